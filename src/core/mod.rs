@@ -1,0 +1,13 @@
+//! The domain core: problem model, fleet state, optimizers, ranking and metrics.
+//!
+//! Nothing here knows about ROS. The layout follows argmin's split:
+//! - the *problem* ([`problem::Problem`]) evaluates coalitions,
+//! - a *solver* ([`optimizer::Optimizer`]) does one iteration at a time,
+//! - the *executor* ([`optimizer::run`]) owns the loop, the stopping rule, the
+//!   repository and the instrumentation.
+pub mod metrics;
+pub mod model;
+pub mod optimizer;
+pub mod pareto;
+pub mod problem;
+pub mod promethee;

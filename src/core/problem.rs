@@ -1,0 +1,849 @@
+//! The coalition problem over the filtered candidates: objectives, the feasibility
+//! degree (paper eqs. 24-27), constraint domination and the repository.
+//!
+//! A coalition is handed around as a sorted list of candidate indices (`&[u32]`): at
+//! thousands of candidates and coalitions of a few dozen members this is what keeps
+//! one evaluation at about a microsecond, whatever the optimizer's own representation.
+use super::model::{Relation, Robot, Task};
+use super::pareto::{dominates, same_point, weakly_dominates, Point};
+use std::time::Instant;
+
+/// Tolerance of "the coalition's sum is >= the requirement".
+pub const CAP_TOL: f64 = 1e-9;
+
+/// Weights of the feasibility degree `P_feas = W_T sat_T + W_C sat_C` (eq. 26).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeasibilityWeights {
+    /// `W_T`, weight of the capability requirements.
+    pub w_t: f64,
+    /// `W_C`, weight of the locational constraints.
+    pub w_c: f64,
+}
+
+impl Default for FeasibilityWeights {
+    fn default() -> Self {
+        FeasibilityWeights { w_t: 0.5, w_c: 0.5 }
+    }
+}
+
+/// The selection thresholds of Algorithm 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thresholds {
+    /// Most members.
+    pub max_robots: usize,
+    /// Latest arrival, seconds.
+    pub max_time: f64,
+    /// Highest total cost.
+    pub max_cost: f64,
+}
+
+impl Thresholds {
+    /// Which threshold `p` breaks, if any (`"max_time"`, `"max_cost"`, `"max_robots"`).
+    pub fn violated(&self, p: &Point) -> Option<&'static str> {
+        if p[0] > self.max_time {
+            Some("max_time")
+        } else if p[1] > self.max_cost {
+            Some("max_cost")
+        } else if p[2] > self.max_robots as f64 {
+            Some("max_robots")
+        } else {
+            None
+        }
+    }
+}
+
+/// Result of evaluating one coalition.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    /// `[time, cost, robot_count]`.
+    pub point: Point,
+    /// Share of positive capability components met (eq. 24).
+    pub sat_t: f64,
+    /// Share of locational constraints met (eq. 25).
+    pub sat_c: f64,
+    /// Feasibility degree (eq. 26); 1 for a feasible coalition.
+    pub p_feas: f64,
+    /// `sat_T = 1` and `sat_C = 1` and not empty.
+    pub feasible: bool,
+}
+
+/// Outcome of comparing two coalitions under constraint domination.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cmp {
+    /// The first is better.
+    First,
+    /// The second is better.
+    Second,
+    /// Neither is better.
+    Neither,
+}
+
+/// Constraint domination (spec "Comparing two coalitions"): both feasible, Pareto
+/// dominance; one feasible, it wins; both infeasible, the higher `P_feas` wins.
+pub fn compare(a: &Evaluation, b: &Evaluation) -> Cmp {
+    match (a.feasible, b.feasible) {
+        (true, true) => {
+            if dominates(&a.point, &b.point) {
+                Cmp::First
+            } else if dominates(&b.point, &a.point) {
+                Cmp::Second
+            } else {
+                Cmp::Neither
+            }
+        }
+        (true, false) => Cmp::First,
+        (false, true) => Cmp::Second,
+        (false, false) => {
+            if a.p_feas > b.p_feas + 1e-12 {
+                Cmp::First
+            } else if b.p_feas > a.p_feas + 1e-12 {
+                Cmp::Second
+            } else {
+                Cmp::Neither
+            }
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Constraint {
+    /// Dimension index of the sensing kind.
+    s: usize,
+    /// Dimension index of the actuating kind (r + l).
+    a: usize,
+    relation: Relation,
+}
+
+/// Indices of the robots that pass the filtering rule (Algorithm 1, `Filter_Robots`):
+/// `battery >= min_battery`. The caller hands in only robots that are idle and known.
+pub fn filter_robots(robots: &[Robot], min_battery: f64) -> Vec<usize> {
+    robots
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.battery >= min_battery)
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// The problem over a set of candidates. Data are kept flat (structure of arrays)
+/// for cache-friendly evaluation.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    ids: Vec<String>,
+    source: Vec<usize>,
+    dims: usize,
+    caps: Vec<f64>,
+    time: Vec<f64>,
+    cost: Vec<f64>,
+    req: Vec<f64>,
+    positive: Vec<usize>,
+    constraints: Vec<Constraint>,
+    weights: FeasibilityWeights,
+    /// The task's thresholds (used for selection, and by steering optimizers).
+    pub thresholds: Thresholds,
+}
+
+impl Problem {
+    /// Builds the problem for `task` over `robots[i]` for `i` in `candidates`. The task
+    /// must be valid for the robots' vector lengths (see [`Task::validate`]).
+    pub fn new(
+        robots: &[Robot],
+        candidates: &[usize],
+        task: &Task,
+        weights: FeasibilityWeights,
+    ) -> Problem {
+        let (s_req, a_req) = task.requirement();
+        let r = s_req.len();
+        let dims = r + a_req.len();
+        let mut req = s_req;
+        req.extend_from_slice(&a_req);
+        let positive = (0..dims).filter(|&k| req[k] > 0.0).collect();
+        let n = candidates.len();
+        let mut caps = Vec::with_capacity(n * dims);
+        let mut time = Vec::with_capacity(n);
+        let mut cost = Vec::with_capacity(n);
+        let mut ids = Vec::with_capacity(n);
+        for &i in candidates {
+            let rb = &robots[i];
+            for k in 0..dims {
+                let v = if k < r {
+                    rb.sensing.get(k)
+                } else {
+                    rb.actuating.get(k - r)
+                };
+                caps.push(v.copied().unwrap_or(0.0));
+            }
+            let dist = (0..3)
+                .map(|k| (rb.position[k] - task.target[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            time.push(dist / rb.speed);
+            cost.push(rb.cost);
+            ids.push(rb.id.clone());
+        }
+        let constraints = task
+            .locational_constraints
+            .iter()
+            .map(|c| Constraint {
+                s: c.sensor,
+                a: r + c.actuator,
+                relation: c.relation,
+            })
+            .collect();
+        Problem {
+            ids,
+            source: candidates.to_vec(),
+            dims,
+            caps,
+            time,
+            cost,
+            req,
+            positive,
+            constraints,
+            weights,
+            thresholds: Thresholds {
+                max_robots: task.max_robots,
+                max_time: task.max_time,
+                max_cost: task.max_cost,
+            },
+        }
+    }
+
+    /// Number of candidates (the particle dimension).
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// True when there are no candidates.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+
+    /// Number of capability dimensions (r + d).
+    pub fn dims(&self) -> usize {
+        self.dims
+    }
+
+    /// Id of candidate `i`.
+    pub fn id(&self, i: usize) -> &str {
+        &self.ids[i]
+    }
+
+    /// Index in the robots slice the problem was built from.
+    pub fn source_index(&self, i: usize) -> usize {
+        self.source[i]
+    }
+
+    /// Capability vector (sensing then actuating) of candidate `i`.
+    pub fn caps(&self, i: usize) -> &[f64] {
+        &self.caps[i * self.dims..(i + 1) * self.dims]
+    }
+
+    /// Arrival time of candidate `i` (distance to the target / speed).
+    pub fn time_of(&self, i: usize) -> f64 {
+        self.time[i]
+    }
+
+    /// Deployment cost of candidate `i`.
+    pub fn cost_of(&self, i: usize) -> f64 {
+        self.cost[i]
+    }
+
+    /// The task requirement (sensing then actuating).
+    pub fn requirement(&self) -> &[f64] {
+        &self.req
+    }
+
+    /// Dimension indices with a positive requirement.
+    pub fn positive_components(&self) -> &[usize] {
+        &self.positive
+    }
+
+    /// Locational constraints as `(sensing dim, actuating dim, relation)`.
+    pub fn constraints(&self) -> impl Iterator<Item = (usize, usize, Relation)> + '_ {
+        self.constraints.iter().map(|c| (c.s, c.a, c.relation))
+    }
+
+    /// The objective vector of a coalition (no feasibility check).
+    pub fn objectives(&self, members: &[u32]) -> Point {
+        let mut t = 0.0f64;
+        let mut c = 0.0;
+        for &m in members {
+            let m = m as usize;
+            t = t.max(self.time[m]);
+            c += self.cost[m];
+        }
+        [t, c, members.len() as f64]
+    }
+
+    /// Evaluates a coalition: objectives and feasibility degree.
+    pub fn evaluate(&self, members: &[u32], scratch: &mut Scratch) -> Evaluation {
+        let point = self.objectives(members);
+        let (sat_t, sat_c) = self.satisfaction(members, scratch);
+        self.finish(point, sat_t, sat_c, members.is_empty())
+    }
+
+    /// `P_feas` and the feasible flag from the two satisfaction degrees.
+    fn finish(&self, point: Point, sat_t: f64, sat_c: f64, empty: bool) -> Evaluation {
+        let feasible = !empty && sat_t >= 1.0 && sat_c >= 1.0;
+        let p_feas = if feasible {
+            1.0
+        } else {
+            self.weights.w_t * sat_t + self.weights.w_c * sat_c
+        };
+        Evaluation {
+            point,
+            sat_t,
+            sat_c,
+            p_feas,
+            feasible,
+        }
+    }
+
+    /// `(sat_T, sat_C)` of a coalition (eqs. 24-25), exact for both relations.
+    pub fn satisfaction(&self, members: &[u32], scratch: &mut Scratch) -> (f64, f64) {
+        let dims = self.dims;
+        scratch.sums.clear();
+        scratch.sums.resize(dims, 0.0);
+        for &m in members {
+            let row = &self.caps[m as usize * dims..(m as usize + 1) * dims];
+            for (s, v) in scratch.sums.iter_mut().zip(row) {
+                *s += v;
+            }
+        }
+        let sat_t = if self.positive.is_empty() {
+            1.0
+        } else {
+            let met = self
+                .positive
+                .iter()
+                .filter(|&&k| scratch.sums[k] >= self.req[k] - CAP_TOL)
+                .count();
+            met as f64 / self.positive.len() as f64
+        };
+        let sat_c = if self.constraints.is_empty() {
+            1.0
+        } else {
+            let met = self
+                .constraints
+                .iter()
+                .filter(|c| self.constraint_met(c, members, scratch))
+                .count();
+            met as f64 / self.constraints.len() as f64
+        };
+        (sat_t, sat_c)
+    }
+
+    fn constraint_met(&self, c: &Constraint, members: &[u32], scratch: &mut Scratch) -> bool {
+        let (rs, ra) = (self.req[c.s], self.req[c.a]);
+        let dims = self.dims;
+        match c.relation {
+            Relation::Same => {
+                let (mut ss, mut sa) = (0.0, 0.0);
+                for &m in members {
+                    let row = &self.caps[m as usize * dims..(m as usize + 1) * dims];
+                    if row[c.s] > 0.0 && row[c.a] > 0.0 {
+                        ss += row[c.s];
+                        sa += row[c.a];
+                    }
+                }
+                ss >= rs - CAP_TOL && sa >= ra - CAP_TOL
+            }
+            Relation::Different => {
+                let (mut s_only, mut a_only) = (0.0, 0.0);
+                scratch.both.clear();
+                for &m in members {
+                    let row = &self.caps[m as usize * dims..(m as usize + 1) * dims];
+                    match (row[c.s] > 0.0, row[c.a] > 0.0) {
+                        (true, true) => scratch.both.push((row[c.s], row[c.a])),
+                        (true, false) => s_only += row[c.s],
+                        (false, true) => a_only += row[c.a],
+                        (false, false) => {}
+                    }
+                }
+                can_split(rs - s_only, ra - a_only, &mut scratch.both)
+            }
+        }
+    }
+}
+
+/// Whether the members carrying both kinds, `both[i] = (s_i, a_i)`, can be split into
+/// a group supplying at least `need_s` of the sensing kind and a disjoint group
+/// supplying at least `need_a` of the actuating kind. Decided exactly.
+///
+/// Putting a set `X` on the sensing side works iff `sum_X s >= need_s` and
+/// `sum_X a <= total_a - need_a`: a 0/1 knapsack (value `s`, weight `a`, capacity
+/// `total_a - need_a`) whose optimum must reach `need_s`. Integer weights (the usual
+/// case: counts of sensors and actuators) are solved by dynamic programming over the
+/// capacity; real weights by branch and bound with the fractional (Dantzig) bound.
+/// Both are exact; cheap checks (the greedy solution, the fractional bound) settle
+/// most cases first.
+pub fn can_split(need_s: f64, need_a: f64, both: &mut [(f64, f64)]) -> bool {
+    let need_s = need_s - CAP_TOL;
+    let need_a = need_a - CAP_TOL;
+    let total_s: f64 = both.iter().map(|b| b.0).sum();
+    let total_a: f64 = both.iter().map(|b| b.1).sum();
+    if need_s <= 0.0 && need_a <= 0.0 {
+        return true;
+    }
+    if need_s > total_s || need_a > total_a {
+        return false;
+    }
+    if need_s <= 0.0 || need_a <= 0.0 {
+        // Everything goes to the side that still needs it.
+        return true;
+    }
+    let cap = total_a - need_a;
+    // Sort by value density s/a, best first (a > 0 for every entry).
+    both.sort_by(|x, y| (y.0 * x.1).total_cmp(&(x.0 * y.1)));
+    // Greedy (a lower bound) and fractional bound (an upper bound).
+    let (mut w, mut v, mut frac) = (0.0, 0.0, 0.0);
+    let mut greedy = 0.0;
+    let mut filled = false;
+    for &(s, a) in both.iter() {
+        if !filled {
+            if w + a <= cap + 1e-12 {
+                w += a;
+                v += s;
+            } else {
+                frac = v + s * (cap - w) / a;
+                filled = true;
+            }
+        }
+    }
+    if !filled {
+        frac = v;
+    }
+    // Greedy with skipping: keep adding any item that still fits.
+    let mut gw = 0.0;
+    for &(s, a) in both.iter() {
+        if gw + a <= cap + 1e-12 {
+            gw += a;
+            greedy += s;
+        }
+    }
+    if greedy >= need_s {
+        return true;
+    }
+    if frac < need_s {
+        return false;
+    }
+    let integral = both.iter().all(|b| b.1.fract() == 0.0) && cap < 1e5;
+    if integral {
+        // best[w] = most sensing reachable with actuating weight exactly <= w.
+        let c = cap.floor() as usize;
+        let mut best = vec![0.0f64; c + 1];
+        for &(s, a) in both.iter() {
+            let a = a as usize;
+            if a > c {
+                continue;
+            }
+            for w in (a..=c).rev() {
+                let cand = best[w - a] + s;
+                if cand > best[w] {
+                    best[w] = cand;
+                }
+            }
+        }
+        return best[c] >= need_s;
+    }
+    branch_and_bound(both, 0, cap, 0.0, need_s)
+}
+
+fn branch_and_bound(items: &[(f64, f64)], k: usize, cap: f64, value: f64, need: f64) -> bool {
+    if value >= need {
+        return true;
+    }
+    if k == items.len() {
+        return false;
+    }
+    // Fractional bound over items[k..] (sorted by density).
+    let (mut w, mut v) = (0.0, value);
+    for &(s, a) in &items[k..] {
+        if w + a <= cap + 1e-12 {
+            w += a;
+            v += s;
+        } else {
+            v += s * (cap - w) / a;
+            break;
+        }
+    }
+    if v < need {
+        return false;
+    }
+    let (s, a) = items[k];
+    (a <= cap + 1e-12 && branch_and_bound(items, k + 1, cap - a, value + s, need))
+        || branch_and_bound(items, k + 1, cap, value, need)
+}
+
+/// Reusable buffers for [`Problem::evaluate`].
+#[derive(Debug, Default, Clone)]
+pub struct Scratch {
+    sums: Vec<f64>,
+    both: Vec<(f64, f64)>,
+}
+
+/// Seconds spent in the paper's measured parts of a run.
+#[derive(Debug, Default, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Timings {
+    /// Filtering the robots (Algorithm 1 line 3).
+    pub filter: f64,
+    /// Evaluating coalitions (objectives and feasibility).
+    pub evaluate: f64,
+    /// The feasibility check inside the evaluation.
+    pub feasibility: f64,
+    /// Repository / archive updates.
+    pub repository: f64,
+    /// PROMETHEE II ranking (final selection and global-best selection).
+    pub ranking: f64,
+}
+
+/// Evaluates coalitions, counts them and times the evaluation and the feasibility
+/// check inside it. Timing costs two clock reads per evaluation (~50 ns), cheap
+/// enough to leave on.
+#[derive(Debug, Default)]
+pub struct Evaluator {
+    scratch: Scratch,
+    /// Coalitions evaluated so far.
+    pub evaluations: u64,
+    /// Accumulated timings.
+    pub timings: Timings,
+}
+
+impl Evaluator {
+    /// Evaluates one coalition with instrumentation.
+    pub fn evaluate(&mut self, problem: &Problem, members: &[u32]) -> Evaluation {
+        let t0 = Instant::now();
+        let point = problem.objectives(members);
+        let t1 = Instant::now();
+        let (sat_t, sat_c) = problem.satisfaction(members, &mut self.scratch);
+        let t2 = Instant::now();
+        self.evaluations += 1;
+        self.timings.feasibility += (t2 - t1).as_secs_f64();
+        self.timings.evaluate += (t2 - t0).as_secs_f64();
+        problem.finish(point, sat_t, sat_c, members.is_empty())
+    }
+
+    /// Evaluates without counting or timing (for repair steps that report their own
+    /// work separately).
+    pub fn scratch(&mut self) -> &mut Scratch {
+        &mut self.scratch
+    }
+}
+
+/// A coalition with its evaluation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Entry {
+    /// Sorted candidate indices.
+    pub members: Vec<u32>,
+    /// Its evaluation.
+    pub eval: Evaluation,
+}
+
+/// The repository (REP): the non-dominated feasible coalitions found so far, each
+/// objective vector once, plus the best infeasible coalition seen (by `P_feas`, then
+/// fewer robots) that guides the search while nothing feasible is known.
+#[derive(Debug, Default, Clone)]
+pub struct Archive {
+    entries: Vec<Entry>,
+    best_infeasible: Option<Entry>,
+    version: u64,
+}
+
+impl Archive {
+    /// An empty archive.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Offers a coalition; returns true when it entered the front.
+    pub fn offer(&mut self, members: &[u32], eval: &Evaluation) -> bool {
+        if !eval.feasible {
+            let better = match &self.best_infeasible {
+                None => true,
+                Some(b) => {
+                    eval.p_feas > b.eval.p_feas + 1e-12
+                        || ((eval.p_feas - b.eval.p_feas).abs() <= 1e-12
+                            && eval.point[2] < b.eval.point[2])
+                }
+            };
+            if better && self.entries.is_empty() {
+                self.best_infeasible = Some(Entry {
+                    members: members.to_vec(),
+                    eval: *eval,
+                });
+                self.version += 1;
+            }
+            return false;
+        }
+        if self
+            .entries
+            .iter()
+            .any(|e| weakly_dominates(&e.eval.point, &eval.point))
+        {
+            return false;
+        }
+        self.entries
+            .retain(|e| !dominates(&eval.point, &e.eval.point) && !same_point(&eval.point, &e.eval.point));
+        self.entries.push(Entry {
+            members: members.to_vec(),
+            eval: *eval,
+        });
+        self.best_infeasible = None;
+        self.version += 1;
+        true
+    }
+
+    /// The feasible non-dominated coalitions.
+    pub fn entries(&self) -> &[Entry] {
+        &self.entries
+    }
+
+    /// The best infeasible coalition, while the front is empty.
+    pub fn best_infeasible(&self) -> Option<&Entry> {
+        self.best_infeasible.as_ref()
+    }
+
+    /// Changes whenever the content changes (for caching a ranking).
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+
+    /// The objective vectors of the front.
+    pub fn points(&self) -> Vec<Point> {
+        self.entries.iter().map(|e| e.eval.point).collect()
+    }
+
+    /// Number of feasible coalitions on the front.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// True when no feasible coalition is known.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::model::{CriteriaWeights, LocationalConstraint, SubTask};
+
+    pub(crate) fn robot(id: &str, s: [f64; 2], a: [f64; 2], pos: [f64; 3], speed: f64, cost: f64) -> Robot {
+        Robot {
+            id: id.into(),
+            sensing: s.to_vec(),
+            actuating: a.to_vec(),
+            battery: 1.0,
+            speed,
+            cost,
+            position: pos,
+        }
+    }
+
+    fn task(s: [f64; 2], a: [f64; 2], lc: Vec<LocationalConstraint>) -> Task {
+        Task {
+            id: "t".into(),
+            target: [0.0, 0.0, 0.0],
+            subtasks: vec![SubTask {
+                name: "x".into(),
+                sensing: s.to_vec(),
+                actuating: a.to_vec(),
+            }],
+            locational_constraints: lc,
+            max_robots: 10,
+            max_time: 1e9,
+            max_cost: 1e9,
+            min_battery: 0.0,
+            criteria_weights: CriteriaWeights::default(),
+        }
+    }
+
+    fn problem(robots: &[Robot], t: &Task) -> Problem {
+        let idx: Vec<usize> = (0..robots.len()).collect();
+        Problem::new(robots, &idx, t, FeasibilityWeights::default())
+    }
+
+    #[test]
+    fn objectives_by_hand() {
+        // r0: 30 m at 1.5 m/s = 20 s; r1: 50 m (3-4-5 scaled) at 2 m/s = 25 s.
+        let robots = vec![
+            robot("r0", [1.0, 0.0], [0.0, 0.0], [30.0, 0.0, 0.0], 1.5, 4.0),
+            robot("r1", [0.0, 1.0], [0.0, 0.0], [30.0, 40.0, 0.0], 2.0, 2.5),
+        ];
+        let p = problem(&robots, &task([1.0, 1.0], [0.0, 0.0], vec![]));
+        let pt = p.objectives(&[0, 1]);
+        assert!((pt[0] - 25.0).abs() < 1e-12);
+        assert!((pt[1] - 6.5).abs() < 1e-12);
+        assert_eq!(pt[2], 2.0);
+        assert!((p.objectives(&[0])[0] - 20.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sat_t_counts_positive_components() {
+        let robots = vec![
+            robot("r0", [2.0, 0.0], [1.0, 0.0], [0.0; 3], 1.0, 1.0),
+            robot("r1", [0.0, 1.0], [0.0, 0.0], [0.0; 3], 1.0, 1.0),
+        ];
+        // Requirement S = [2, 2], A = [1, 0]: U = 3.
+        let p = problem(&robots, &task([2.0, 2.0], [1.0, 0.0], vec![]));
+        let mut sc = Scratch::default();
+        let e = p.evaluate(&[0], &mut sc);
+        assert!((e.sat_t - 2.0 / 3.0).abs() < 1e-12);
+        let e = p.evaluate(&[0, 1], &mut sc);
+        assert!((e.sat_t - 2.0 / 3.0).abs() < 1e-12, "s2 = 1 < 2");
+        assert!(!e.feasible);
+        // P_feas = 0.5 * 2/3 + 0.5 * 1 (no constraints).
+        assert!((e.p_feas - (0.5 * 2.0 / 3.0 + 0.5)).abs() < 1e-12);
+        let e = p.evaluate(&[], &mut sc);
+        assert!(!e.feasible);
+    }
+
+    #[test]
+    fn same_constraint_by_hand() {
+        let same = LocationalConstraint {
+            sensor: 0,
+            actuator: 0,
+            relation: Relation::Same,
+        };
+        // r0 carries both s0 and a0; r1 carries only s0.
+        let robots = vec![
+            robot("r0", [1.0, 0.0], [2.0, 0.0], [0.0; 3], 1.0, 1.0),
+            robot("r1", [3.0, 0.0], [0.0, 0.0], [0.0; 3], 1.0, 1.0),
+            robot("r2", [1.0, 0.0], [1.0, 0.0], [0.0; 3], 1.0, 1.0),
+        ];
+        let p = problem(&robots, &task([2.0, 0.0], [2.0, 0.0], vec![same]));
+        let mut sc = Scratch::default();
+        // {r0, r1}: sums met (s0 = 4, a0 = 2) but carriers supply only s0 = 1 < 2.
+        let e = p.evaluate(&[0, 1], &mut sc);
+        assert_eq!(e.sat_t, 1.0);
+        assert_eq!(e.sat_c, 0.0);
+        assert!(!e.feasible);
+        assert!((e.p_feas - 0.5).abs() < 1e-12);
+        // {r0, r2}: carriers supply s0 = 2, a0 = 3.
+        let e = p.evaluate(&[0, 2], &mut sc);
+        assert!(e.feasible);
+        assert_eq!(e.p_feas, 1.0);
+    }
+
+    #[test]
+    fn same_with_zero_side_requirement_is_trivial_on_that_side() {
+        let same = LocationalConstraint {
+            sensor: 0,
+            actuator: 0,
+            relation: Relation::Same,
+        };
+        // Requirement S0 = 1, A0 = 0: carriers must supply s0 = 1; none carries a0.
+        let robots = vec![robot("r0", [1.0, 0.0], [0.0, 0.0], [0.0; 3], 1.0, 1.0)];
+        let p = problem(&robots, &task([1.0, 0.0], [0.0, 0.0], vec![same]));
+        let e = p.evaluate(&[0], &mut Scratch::default());
+        assert_eq!(e.sat_c, 0.0, "no carrier of both supplies s0");
+    }
+
+    #[test]
+    fn different_constraint_by_hand() {
+        let diff = LocationalConstraint {
+            sensor: 0,
+            actuator: 0,
+            relation: Relation::Different,
+        };
+        // Both r0 and r1 carry s0 and a0. Need S0 = 2, A0 = 2.
+        let robots = vec![
+            robot("r0", [2.0, 0.0], [1.0, 0.0], [0.0; 3], 1.0, 1.0),
+            robot("r1", [1.0, 0.0], [2.0, 0.0], [0.0; 3], 1.0, 1.0),
+            robot("r2", [3.0, 0.0], [3.0, 0.0], [0.0; 3], 1.0, 1.0),
+        ];
+        let p = problem(&robots, &task([2.0, 0.0], [2.0, 0.0], vec![diff]));
+        let mut sc = Scratch::default();
+        // r0 -> sensing side (2), r1 -> actuating side (2): satisfied.
+        assert!(p.evaluate(&[0, 1], &mut sc).feasible);
+        // r2 alone cannot be on both sides.
+        let e = p.evaluate(&[2], &mut sc);
+        assert_eq!(e.sat_t, 1.0);
+        assert_eq!(e.sat_c, 0.0);
+    }
+
+    #[test]
+    fn can_split_matches_brute_force() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        for case in 0..3000 {
+            let k = rng.gen_range(0..9);
+            let integral = case % 2 == 0;
+            let items: Vec<(f64, f64)> = (0..k)
+                .map(|_| {
+                    if integral {
+                        (rng.gen_range(1..4) as f64, rng.gen_range(1..4) as f64)
+                    } else {
+                        (rng.gen_range(0.1..3.0), rng.gen_range(0.1..3.0))
+                    }
+                })
+                .collect();
+            let ns = rng.gen_range(-1.0..8.0f64).round();
+            let na = rng.gen_range(-1.0..8.0f64).round();
+            let mut brute = false;
+            for mask in 0u32..(1 << k) {
+                let (mut s, mut a) = (0.0, 0.0);
+                for (i, it) in items.iter().enumerate() {
+                    if mask & (1 << i) != 0 {
+                        s += it.0;
+                    } else {
+                        a += it.1;
+                    }
+                }
+                if s >= ns - CAP_TOL && a >= na - CAP_TOL {
+                    brute = true;
+                    break;
+                }
+            }
+            let mut v = items.clone();
+            assert_eq!(can_split(ns, na, &mut v), brute, "{items:?} {ns} {na}");
+        }
+    }
+
+    #[test]
+    fn constraint_domination_rules() {
+        let f = |p: Point, feas: bool, pf: f64| Evaluation {
+            point: p,
+            sat_t: 1.0,
+            sat_c: 1.0,
+            p_feas: pf,
+            feasible: feas,
+        };
+        let a = f([1.0, 1.0, 1.0], true, 1.0);
+        let b = f([2.0, 1.0, 1.0], true, 1.0);
+        let c = f([0.0, 0.0, 1.0], false, 0.9);
+        let d = f([0.0, 0.0, 1.0], false, 0.5);
+        assert_eq!(compare(&a, &b), Cmp::First);
+        assert_eq!(compare(&b, &a), Cmp::Second);
+        assert_eq!(compare(&b, &c), Cmp::First, "feasible wins");
+        assert_eq!(compare(&c, &d), Cmp::First, "higher P_feas wins");
+        assert_eq!(compare(&d, &d), Cmp::Neither);
+        let e = f([0.5, 2.0, 1.0], true, 1.0);
+        assert_eq!(compare(&a, &e), Cmp::Neither);
+    }
+
+    #[test]
+    fn archive_keeps_nondominated_feasible_once() {
+        let f = |p: Point| Evaluation {
+            point: p,
+            sat_t: 1.0,
+            sat_c: 1.0,
+            p_feas: 1.0,
+            feasible: true,
+        };
+        let mut a = Archive::new();
+        assert!(a.offer(&[0], &f([2.0, 2.0, 1.0])));
+        assert!(!a.offer(&[1], &f([2.0, 2.0, 1.0])), "equal vector kept once");
+        assert!(a.offer(&[2], &f([1.0, 3.0, 1.0])));
+        assert!(a.offer(&[3], &f([1.0, 1.0, 1.0])), "dominates both");
+        assert_eq!(a.len(), 1);
+        assert_eq!(a.entries()[0].members, vec![3]);
+        let mut inf = f([0.0, 0.0, 0.0]);
+        inf.feasible = false;
+        inf.p_feas = 0.9;
+        assert!(!a.offer(&[4], &inf));
+        assert_eq!(a.len(), 1);
+    }
+}
