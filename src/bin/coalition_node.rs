@@ -1,1 +1,117 @@
-fn main(){}
+//! `coalition_node`: the coalition formation node (ROS 2 Jazzy graph, on
+//! ros2-client / RustDDS).
+//!
+//! ```text
+//! coalition_node --ros-args --params-file params/coalition_node.yaml -p algorithm:=nsga2 \
+//!     -r __node:=planner -r __ns:=/team1
+//! ```
+//!
+//! Exit codes: 0 after SIGINT/SIGTERM, 2 for a bad command line, environment
+//! or parameter, 1 when the node cannot start.
+use std::process::ExitCode;
+
+use coalition::ros::args::{RosArgs, RosEnv, USAGE};
+use coalition::ros::names::{check_node_name, normalize_namespace, DEFAULT_NODE_NAME};
+use coalition::ros::node::{run, Settings};
+use coalition::ros::params;
+use log::{error, info};
+
+fn init_logging(level: Option<&str>) {
+    let mut b = env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or("info,rustdds=warn,ros2_client=warn"),
+    );
+    if let Some(l) = level {
+        let filter = match l {
+            "debug" => log::LevelFilter::Debug,
+            "info" => log::LevelFilter::Info,
+            "warn" => log::LevelFilter::Warn,
+            "error" | "fatal" => log::LevelFilter::Error,
+            _ => log::LevelFilter::Info,
+        };
+        // --log-level sets this node's level; the middleware stays quieter.
+        let middleware = filter.min(log::LevelFilter::Warn);
+        b.filter_level(filter)
+            .filter_module("rustdds", middleware)
+            .filter_module("ros2_client", middleware);
+    }
+    b.init();
+}
+
+fn fail(msg: impl std::fmt::Display) -> ExitCode {
+    eprintln!("coalition_node: {msg}");
+    ExitCode::from(2)
+}
+
+fn main() -> ExitCode {
+    let args = match RosArgs::parse(std::env::args().skip(1)) {
+        Ok(a) => a,
+        Err(e) => return fail(format!("{e}\n{USAGE}")),
+    };
+    if args.help {
+        println!("{USAGE}");
+        return ExitCode::SUCCESS;
+    }
+    init_logging(args.log_level.as_deref());
+    let env = match RosEnv::from_process() {
+        Ok(e) => e,
+        Err(e) => return fail(e),
+    };
+    let name = args.node_name(DEFAULT_NODE_NAME);
+    if let Err(e) = check_node_name(&name) {
+        return fail(format!("-r __node: {e}"));
+    }
+    let namespace = match normalize_namespace(&args.namespace(DEFAULT_NODE_NAME, &name)) {
+        Ok(ns) => ns,
+        Err(e) => return fail(format!("-r __ns: {e}")),
+    };
+    let files = match params::read_files(&args.params_files) {
+        Ok(f) => f,
+        Err(e) => return fail(e),
+    };
+    let values = match params::load(&files, &args.params, &namespace, &name) {
+        Ok(p) => p,
+        Err(e) => return fail(e),
+    };
+    let (tx, rx) = smol::channel::bounded::<()>(1);
+    let mut signals = match signal_hook::iterator::Signals::new([
+        signal_hook::consts::SIGINT,
+        signal_hook::consts::SIGTERM,
+    ]) {
+        Ok(s) => s,
+        Err(e) => {
+            error!("cannot install the signal handlers: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let handle = signals.handle();
+    let watcher = std::thread::spawn(move || {
+        let mut seen = 0;
+        for sig in signals.forever() {
+            seen += 1;
+            if seen == 1 {
+                info!("signal {sig} received: stopping");
+                let _ = tx.try_send(());
+            } else {
+                eprintln!("coalition_node: second signal, exiting now");
+                std::process::exit(1);
+            }
+        }
+    });
+    let settings = Settings {
+        remaps: args.topic_remaps(DEFAULT_NODE_NAME, &name),
+        name,
+        namespace,
+        env,
+        params: values,
+    };
+    let result = run(settings, rx);
+    handle.close();
+    let _ = watcher.join();
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            error!("{e}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -5,9 +5,15 @@
 //! - a *solver* ([`optimizer::Optimizer`]) does one iteration at a time,
 //! - the *executor* ([`optimizer::run`]) owns the loop, the stopping rule, the
 //!   repository and the instrumentation.
+pub mod enumerate;
+pub mod generate;
+pub mod fleet;
+pub mod genetic;
 pub mod metrics;
 pub mod model;
 pub mod optimizer;
 pub mod pareto;
 pub mod problem;
 pub mod promethee;
+pub mod qmopso;
+pub mod solve;

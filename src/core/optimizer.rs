@@ -175,3 +175,117 @@ pub fn run(
         seconds: start.elapsed().as_secs_f64(),
     }
 }
+
+/// How the initial population is drawn; shared by every optimizer so that
+/// comparisons are fair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Init {
+    /// The paper's eqs. 17-20: `v ~ U[0, 1]`, bit = 1 when `rand > v`, so each bit
+    /// is 1 with probability 1/2 on average.
+    Uniform,
+    /// Each bit is 1 with probability `density` (expected size `density * n`), drawn
+    /// by geometric skipping in O(expected size), not O(n).
+    Sparse {
+        /// Probability of a bit being 1.
+        density: f64,
+    },
+}
+
+/// Draws one initial coalition (sorted candidate indices) and, for [`Init::Uniform`],
+/// fills `velocity` with the drawn `v` values (left empty for sparse).
+pub fn draw_initial(n: usize, init: Init, rng: &mut Rng, velocity: &mut Vec<f64>) -> Vec<u32> {
+    use rand::Rng as _;
+    velocity.clear();
+    match init {
+        Init::Uniform => {
+            let mut members = Vec::with_capacity(n / 2 + 1);
+            for j in 0..n {
+                let v: f64 = rng.gen();
+                velocity.push(v);
+                if rng.gen::<f64>() > v {
+                    members.push(j as u32);
+                }
+            }
+            members
+        }
+        Init::Sparse { density } => sample_bernoulli_sparse(n, density, rng),
+    }
+}
+
+/// Indices in `0..n` each included independently with probability `p`, in
+/// increasing order, by geometric skipping (O(n p) draws).
+pub fn sample_bernoulli_sparse(n: usize, p: f64, rng: &mut Rng) -> Vec<u32> {
+    use rand::Rng as _;
+    let mut out = Vec::new();
+    if p <= 0.0 || n == 0 {
+        return out;
+    }
+    if p >= 1.0 {
+        return (0..n as u32).collect();
+    }
+    let ln_q = (1.0 - p).ln();
+    let mut j: f64 = -1.0;
+    loop {
+        let u: f64 = rng.gen::<f64>().max(f64::MIN_POSITIVE);
+        j += (u.ln() / ln_q).floor() + 1.0;
+        if j >= n as f64 {
+            break;
+        }
+        out.push(j as u32);
+    }
+    out
+}
+
+/// Estimated number of members a feasible coalition needs: for every positive
+/// requirement component, the requirement over the mean contribution of a
+/// candidate (for the two sides of a `same` constraint, only carriers of both
+/// contribute); the largest such ratio, at least 1 and at most `max_robots` and n.
+pub fn estimated_coalition_size(problem: &Problem) -> f64 {
+    use super::model::Relation;
+    let n = problem.len();
+    if n == 0 {
+        return 1.0;
+    }
+    let dims = problem.dims();
+    let mut mean = vec![0.0; dims];
+    for i in 0..n {
+        for (m, c) in mean.iter_mut().zip(problem.caps(i)) {
+            *m += c;
+        }
+    }
+    let req = problem.requirement();
+    let mut need: f64 = 1.0;
+    for &k in problem.positive_components() {
+        let m = mean[k] / n as f64;
+        need = need.max(if m > 0.0 { req[k] / m } else { n as f64 });
+    }
+    for (s, a, rel) in problem.constraints() {
+        if rel != Relation::Same {
+            continue;
+        }
+        let (mut ms, mut ma) = (0.0, 0.0);
+        for i in 0..n {
+            let c = problem.caps(i);
+            if c[s] > 0.0 && c[a] > 0.0 {
+                ms += c[s];
+                ma += c[a];
+            }
+        }
+        for (r, m) in [(req[s], ms), (req[a], ma)] {
+            if r > 0.0 {
+                let m = m / n as f64;
+                need = need.max(if m > 0.0 { r / m } else { n as f64 });
+            }
+        }
+    }
+    need.min(problem.thresholds.max_robots as f64).min(n as f64).max(1.0)
+}
+
+/// The scaled profile's initialization: sparse, with an expected size of about 1.5
+/// times the estimated coalition size (so that a good share of the first
+/// population can already be feasible, without the O(n) cost of dense particles).
+pub fn scaled_init(problem: &Problem) -> Init {
+    let n = problem.len().max(1) as f64;
+    let k = (1.5 * estimated_coalition_size(problem)).min(n);
+    Init::Sparse { density: (k / n).clamp(0.0, 1.0) }
+}

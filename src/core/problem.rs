@@ -112,6 +112,9 @@ struct Constraint {
     /// Dimension index of the actuating kind (r + l).
     a: usize,
     relation: Relation,
+    /// For `same`: the extended column of the carriers' sensing sum (the actuating
+    /// sum is the next column).
+    col: usize,
 }
 
 /// Indices of the robots that pass the filtering rule (Algorithm 1, `Filter_Robots`):
@@ -132,7 +135,16 @@ pub struct Problem {
     ids: Vec<String>,
     source: Vec<usize>,
     dims: usize,
-    caps: Vec<f64>,
+    /// Extended rows, `ew` wide: the capabilities (sensing then actuating), then for
+    /// every `same` constraint the carrier's sensing and actuating amounts (0 for a
+    /// non-carrier). One pass over a coalition's rows gives every sum the capability
+    /// requirements and the `same` constraints need.
+    ext: Vec<f64>,
+    ew: usize,
+    /// Requirement of every extended column.
+    ext_req: Vec<f64>,
+    /// Extended columns with a positive requirement.
+    ext_positive: Vec<usize>,
     time: Vec<f64>,
     cost: Vec<f64>,
     req: Vec<f64>,
@@ -159,19 +171,48 @@ impl Problem {
         req.extend_from_slice(&a_req);
         let positive = (0..dims).filter(|&k| req[k] > 0.0).collect();
         let n = candidates.len();
-        let mut caps = Vec::with_capacity(n * dims);
+        let mut constraints: Vec<Constraint> = Vec::with_capacity(task.locational_constraints.len());
+        let mut ew = dims;
+        for c in &task.locational_constraints {
+            let col = if c.relation == Relation::Same {
+                ew += 2;
+                ew - 2
+            } else {
+                usize::MAX
+            };
+            constraints.push(Constraint {
+                s: c.sensor,
+                a: r + c.actuator,
+                relation: c.relation,
+                col,
+            });
+        }
+        let mut ext_req = req.clone();
+        for c in constraints.iter().filter(|c| c.relation == Relation::Same) {
+            ext_req.push(req[c.s]);
+            ext_req.push(req[c.a]);
+        }
+        let ext_positive = (0..ew).filter(|&k| ext_req[k] > 0.0).collect();
+        let mut ext = Vec::with_capacity(n * ew);
         let mut time = Vec::with_capacity(n);
         let mut cost = Vec::with_capacity(n);
         let mut ids = Vec::with_capacity(n);
         for &i in candidates {
             let rb = &robots[i];
+            let row_start = ext.len();
             for k in 0..dims {
                 let v = if k < r {
                     rb.sensing.get(k)
                 } else {
                     rb.actuating.get(k - r)
                 };
-                caps.push(v.copied().unwrap_or(0.0));
+                ext.push(v.copied().unwrap_or(0.0));
+            }
+            for c in constraints.iter().filter(|c| c.relation == Relation::Same) {
+                let (vs, va) = (ext[row_start + c.s], ext[row_start + c.a]);
+                let carrier = vs > 0.0 && va > 0.0;
+                ext.push(if carrier { vs } else { 0.0 });
+                ext.push(if carrier { va } else { 0.0 });
             }
             let dist = (0..3)
                 .map(|k| (rb.position[k] - task.target[k]).powi(2))
@@ -181,20 +222,14 @@ impl Problem {
             cost.push(rb.cost);
             ids.push(rb.id.clone());
         }
-        let constraints = task
-            .locational_constraints
-            .iter()
-            .map(|c| Constraint {
-                s: c.sensor,
-                a: r + c.actuator,
-                relation: c.relation,
-            })
-            .collect();
         Problem {
             ids,
             source: candidates.to_vec(),
             dims,
-            caps,
+            ext,
+            ew,
+            ext_req,
+            ext_positive,
             time,
             cost,
             req,
@@ -236,7 +271,55 @@ impl Problem {
 
     /// Capability vector (sensing then actuating) of candidate `i`.
     pub fn caps(&self, i: usize) -> &[f64] {
-        &self.caps[i * self.dims..(i + 1) * self.dims]
+        &self.ext[i * self.ew..i * self.ew + self.dims]
+    }
+
+    /// Width of an extended row (see [`Problem::ext_row`]).
+    pub fn ext_width(&self) -> usize {
+        self.ew
+    }
+
+    /// Extended row of candidate `i`: capabilities, then per `same` constraint the
+    /// carrier's two amounts (0 when it does not carry both).
+    pub fn ext_row(&self, i: usize) -> &[f64] {
+        &self.ext[i * self.ew..(i + 1) * self.ew]
+    }
+
+    /// Requirement of every extended column.
+    pub fn ext_requirement(&self) -> &[f64] {
+        &self.ext_req
+    }
+
+    /// Extended columns with a positive requirement.
+    pub fn ext_positive(&self) -> &[usize] {
+        &self.ext_positive
+    }
+
+    /// True when the problem has `different` constraints (which extended sums
+    /// alone cannot decide).
+    pub fn has_different(&self) -> bool {
+        self.constraints
+            .iter()
+            .any(|c| c.relation == Relation::Different)
+    }
+
+    /// Feasibility from extended sums (as [`Problem::ext_row`] rows add up) and,
+    /// for `different` constraints, the members.
+    pub fn feasible_from_sums(&self, sums: &[f64], members: &[u32], scratch: &mut Scratch) -> bool {
+        if members.is_empty() {
+            return false;
+        }
+        if !self
+            .ext_positive
+            .iter()
+            .all(|&k| sums[k] >= self.ext_req[k] - CAP_TOL)
+        {
+            return false;
+        }
+        self.constraints
+            .iter()
+            .filter(|c| c.relation == Relation::Different)
+            .all(|c| self.constraint_met(c, members, sums, scratch))
     }
 
     /// Arrival time of candidate `i` (distance to the target / speed).
@@ -302,12 +385,13 @@ impl Problem {
 
     /// `(sat_T, sat_C)` of a coalition (eqs. 24-25), exact for both relations.
     pub fn satisfaction(&self, members: &[u32], scratch: &mut Scratch) -> (f64, f64) {
-        let dims = self.dims;
-        scratch.sums.clear();
-        scratch.sums.resize(dims, 0.0);
+        let ew = self.ew;
+        let mut sums = std::mem::take(&mut scratch.sums);
+        sums.clear();
+        sums.resize(ew, 0.0);
         for &m in members {
-            let row = &self.caps[m as usize * dims..(m as usize + 1) * dims];
-            for (s, v) in scratch.sums.iter_mut().zip(row) {
+            let row = &self.ext[m as usize * ew..(m as usize + 1) * ew];
+            for (s, v) in sums.iter_mut().zip(row) {
                 *s += v;
             }
         }
@@ -317,7 +401,7 @@ impl Problem {
             let met = self
                 .positive
                 .iter()
-                .filter(|&&k| scratch.sums[k] >= self.req[k] - CAP_TOL)
+                .filter(|&&k| sums[k] >= self.req[k] - CAP_TOL)
                 .count();
             met as f64 / self.positive.len() as f64
         };
@@ -327,33 +411,24 @@ impl Problem {
             let met = self
                 .constraints
                 .iter()
-                .filter(|c| self.constraint_met(c, members, scratch))
+                .filter(|c| self.constraint_met(c, members, &sums, scratch))
                 .count();
             met as f64 / self.constraints.len() as f64
         };
+        scratch.sums = sums;
         (sat_t, sat_c)
     }
 
-    fn constraint_met(&self, c: &Constraint, members: &[u32], scratch: &mut Scratch) -> bool {
+    fn constraint_met(&self, c: &Constraint, members: &[u32], sums: &[f64], scratch: &mut Scratch) -> bool {
         let (rs, ra) = (self.req[c.s], self.req[c.a]);
-        let dims = self.dims;
         match c.relation {
-            Relation::Same => {
-                let (mut ss, mut sa) = (0.0, 0.0);
-                for &m in members {
-                    let row = &self.caps[m as usize * dims..(m as usize + 1) * dims];
-                    if row[c.s] > 0.0 && row[c.a] > 0.0 {
-                        ss += row[c.s];
-                        sa += row[c.a];
-                    }
-                }
-                ss >= rs - CAP_TOL && sa >= ra - CAP_TOL
-            }
+            Relation::Same => sums[c.col] >= rs - CAP_TOL && sums[c.col + 1] >= ra - CAP_TOL,
             Relation::Different => {
+                let ew = self.ew;
                 let (mut s_only, mut a_only) = (0.0, 0.0);
                 scratch.both.clear();
                 for &m in members {
-                    let row = &self.caps[m as usize * dims..(m as usize + 1) * dims];
+                    let row = &self.ext[m as usize * ew..(m as usize + 1) * ew];
                     match (row[c.s] > 0.0, row[c.a] > 0.0) {
                         (true, true) => scratch.both.push((row[c.s], row[c.a])),
                         (true, false) => s_only += row[c.s],
@@ -496,6 +571,10 @@ pub struct Timings {
     pub repository: f64,
     /// PROMETHEE II ranking (final selection and global-best selection).
     pub ranking: f64,
+    /// Repair and trim steps of the scaled QMOPSO profile (0 elsewhere): the
+    /// single-member feasibility checks they make are not counted as evaluations.
+    #[serde(default)]
+    pub repair: f64,
 }
 
 /// Evaluates coalitions, counts them and times the evaluation and the feasibility

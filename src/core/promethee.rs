@@ -581,12 +581,12 @@ mod tests {
     #[test]
     fn tie_goes_to_smallest_sorted_ids() {
         let pts = [[1.0, 1.0, 2.0], [1.0, 1.0, 2.0], [1.0, 1.0, 2.0]];
-        // Sorted: ["r2","r3"], ["r1","r9"], ["r1","r9"]... the sorted lists compare
-        // ["r1","r9"] < ["r2","r3"]; id "r10" < "r9" as strings.
-        let l = ids(&[&["r3", "r2"], &["r9", "r1"], &["r1", "r10"]]);
+        // Sorted lists: ["r2","r3"], ["r1","r9"], ["r1","r10"]; "r10" < "r9" as
+        // strings, so the third is smallest.
+        let l = ids(&[&["r3", "r2"], &["r9", "r1"], &["r10", "r1"]]);
         assert_eq!(select(&pts, &l, [1.0, 0.0, 0.0]).unwrap(), Some(2));
-        let l = ids(&[&["r3", "r2"], &["r9", "r1"], &["r2", "r3"]]);
-        // Identical sorted lists for 0 and 2: the first index wins (min_by keeps first).
+        // A proper prefix is smaller: ["r1"] < ["r1", "r2"].
+        let l = ids(&[&["r2", "r1"], &["r1"], &["r2"]]);
         assert_eq!(select(&pts, &l, [1.0, 0.0, 0.0]).unwrap(), Some(1));
         // Works with slices of slices too.
         let owned = ids(&[&["b"], &["a"], &["c"]]);
@@ -658,7 +658,7 @@ mod tests {
         }
 
         #[test]
-        fn selected_has_max_flow_and_is_nondominated_among_ties(
+        fn selected_has_max_flow_and_is_nondominated(
             pts in prop::collection::vec(arb_point(), 1..20),
         ) {
             let l: Vec<Vec<String>> = (0..pts.len()).map(|i| vec![format!("r{i}")]).collect();
@@ -667,6 +667,8 @@ mod tests {
             let f = net_flows_range_vshape(&pts, [1.0, 1.0, 1.0]).unwrap();
             let best = f.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             prop_assert!(f[s] >= best - FLOW_TIE_TOL);
+            // With all weights positive, nothing dominates the selected point.
+            prop_assert!(!pts.iter().any(|q| crate::core::pareto::dominates(q, &pts[s])));
         }
     }
 }

@@ -1,1 +1,20 @@
-
+//! The ROS 2 adapter: the only module that imports `ros2-client` or `rustdds`.
+//!
+//! - [`msgs`]: Rust mirrors of `coalition_msgs` (checked against `msg/msg/*.msg`),
+//! - [`names`]: every topic name, node names and namespaces,
+//! - [`qos`]: the QoS of every endpoint,
+//! - [`args`]: the ROS command line and environment,
+//! - [`params`]: the node's parameters and the parameter file,
+//! - [`participant`]: the DDS participant (domain, localhost-only),
+//! - [`request`]: `TaskRequest` to domain task, solver outcome to answer,
+//! - [`coordinator`]: the node's behaviour without the middleware,
+//! - [`node`]: endpoints, parameter services and the event loop.
+pub mod args;
+pub mod coordinator;
+pub mod msgs;
+pub mod names;
+pub mod node;
+pub mod params;
+pub mod participant;
+pub mod qos;
+pub mod request;

@@ -1,0 +1,55 @@
+//! Criterion benchmarks of the optimizer core (no ROS): a full `solve` (filter,
+//! search, ranking) on generated scenarios, population 100, 100 iterations.
+//!
+//! `cargo bench --bench solve` runs all; `cargo bench --bench solve -- 10000` only
+//! the 10,000-robot cases. Demand grows with the fleet as in the spec
+//! (10: D 1, 100: D 2, 1000: D 4, 5000: D 10, 10000: D 20).
+use coalition::core::generate::generate;
+use coalition::core::solve::{solve, Algorithm, Profile, SolverConfig};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::time::Duration;
+
+fn demand(n: usize) -> u32 {
+    match n {
+        0..=10 => 1,
+        11..=100 => 2,
+        101..=1000 => 4,
+        1001..=5000 => 10,
+        _ => 20,
+    }
+}
+
+fn bench_solve(c: &mut Criterion) {
+    let mut group = c.benchmark_group("solve");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(3));
+    for &n in &[10usize, 100, 1000, 5000, 10000] {
+        let sc = generate(n, 1, demand(n));
+        let cases = [
+            ("qmopso-scaled", Algorithm::Qmopso, Profile::Scaled, true),
+            ("qmopso-scaled-nofilter", Algorithm::Qmopso, Profile::Scaled, false),
+            ("qmopso-paper", Algorithm::Qmopso, Profile::Paper, true),
+            ("qmopso-paper-nofilter", Algorithm::Qmopso, Profile::Paper, false),
+            ("nsga2-scaled", Algorithm::Nsga2, Profile::Scaled, true),
+            ("spea2-scaled", Algorithm::Spea2, Profile::Scaled, true),
+            ("nsga2-paper", Algorithm::Nsga2, Profile::Paper, true),
+            ("spea2-paper", Algorithm::Spea2, Profile::Paper, true),
+        ];
+        for (name, algorithm, profile, filter) in cases {
+            let cfg = SolverConfig {
+                algorithm,
+                profile,
+                filter,
+                ..SolverConfig::default()
+            };
+            group.bench_with_input(BenchmarkId::new(name, n), &sc, |b, sc| {
+                b.iter(|| solve(&sc.robots, &sc.task, &cfg))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_solve);
+criterion_main!(benches);

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Runs every test of the project on a fresh machine (the README's test command,
+# called by .ci/run):
+#   1. launch_scripts/setup.sh (idempotent: venv with the rclpy wheels, the
+#      coalition_msgs package built into it, the release build);
+#   2. cargo fmt --check and cargo clippy -D warnings;
+#   3. inside a network namespace of its own with only loopback (so no DDS packet
+#      can leave the machine, whatever a test forgets): the Rust unit and
+#      integration tests, then the rclpy scenario tests against the real node.
+# Extra arguments go to pytest (e.g. `-k namespace`).
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$ROOT"
+
+bash launch_scripts/setup.sh
+echo "[test] cargo fmt --check"
+cargo fmt --all -- --check
+echo "[test] cargo clippy -D warnings"
+cargo clippy --release --all-targets -- -D warnings
+# Build the test binaries while the network is still there (crates.io).
+cargo test --release --no-run --quiet
+echo "[test] Rust tests and rclpy scenario tests, inside a loopback-only network namespace"
+bash launch_scripts/netns_run.sh bash -c '
+  set -euo pipefail
+  cargo test --release --offline
+  .venv/bin/python -m pytest tests/python -q -p no:cacheprovider "$@"
+' netns "$@"

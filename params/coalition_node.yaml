@@ -1,0 +1,40 @@
+# Parameters of coalition_node (ROS 2 parameter file; the defaults).
+#   coalition_node --ros-args --params-file params/coalition_node.yaml
+# The node reads the section of its own name (also /<ns>/<name>) and /**.
+# Every parameter can be changed at run time with `ros2 param set`
+# (except capabilities_depth), and the new value applies to later requests.
+coalition_node:
+  ros__parameters:
+    # Search algorithm: qmopso (the paper's), nsga2 or spea2.
+    algorithm: qmopso
+    # QMOPSO profile: scaled (made for 10,000+ candidates) or paper (Table I only).
+    profile: scaled
+    # Population (swarm) size, >= 2.
+    population: 100
+    # Iterations after the initial population, >= 0.
+    iterations: 100
+    # PSO constants (Table I); w, c1, c2 >= 0.
+    w: 0.25
+    c1: 0.25
+    c2: 0.5
+    # QMOPSO alpha and beta, each in (0, 1), alpha + beta = 1
+    # (setting one alone sets the other to its complement).
+    alpha: 0.3
+    beta: 0.7
+    # Filtering rule used when a request's min_battery is < 0, in [0, 1].
+    min_battery: 0.4
+    # Feasibility degree weights W_T and W_C, each in [0, 1], summing to 1.
+    feasibility_weight_t: 0.5
+    feasibility_weight_c: 0.5
+    # PROMETHEE II weights used when a request's weights are all 0 (>= 0, not all 0).
+    weight_time: 1.0
+    weight_cost: 0.0
+    weight_robots: 0.0
+    # A robot silent on battery and pose for longer than this goes OFFLINE (s, > 0).
+    stale_after_s: 5.0
+    # Depth of the fleet/capabilities reader (>= 1; read-only once running).
+    capabilities_depth: 10000
+    # Period of coalition/fleet_status and of the staleness check (s, > 0).
+    status_period_s: 1.0
+    # Base seed; each task's seed derives from it and the task id.
+    seed: 1

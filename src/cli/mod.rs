@@ -1,0 +1,403 @@
+//! The `coalition` command-line tool (the binary in `src/bin/coalition.rs` only
+//! calls [`main`]).
+//!
+//! Commands:
+//! - `generate --robots N --seed S [--demand D] [--out F]`: a scenario file
+//!   ([`crate::core::generate`]); JSON on stdout without `--out`.
+//! - `solve SCENARIO [--algorithm qmopso|nsga2|spea2] [--profile paper|scaled]
+//!   [--population P] [--iterations I] [--seed S] [--no-filter] [--out FRONT]
+//!   [--json]`: runs [`crate::core::solve::solve`].
+//! - `enumerate SCENARIO [--out FRONT] [--json]`: the true front by exhaustive
+//!   enumeration ([`crate::core::enumerate`], at most 22 candidates), selected with
+//!   the same rule as `solve` ([`crate::core::solve::finish`]).
+//! - `metrics FRONT... [--reference F] [--json]`: the metrics of
+//!   [`crate::core::metrics`] for every front file and set coverage for every
+//!   ordered pair.
+//!
+//! Output: a human-readable summary on stdout, the result as JSON with `--json`
+//! (for `solve` and `enumerate`: the front file). Progress goes to stderr, only for
+//! work that takes more than a second. Errors: one line `error: FILE: PATH: what`
+//! on stderr; exit code 2 for bad input (missing, malformed or invalid files, and
+//! usage errors), 1 when output cannot be written.
+pub mod error;
+pub mod files;
+pub mod report;
+
+use crate::core::enumerate::true_front;
+use crate::core::generate::{generate, DEFAULT_DEMAND};
+use crate::core::metrics::{MetricsReport, Point};
+use crate::core::problem::{filter_robots, FeasibilityWeights, Problem};
+use crate::core::solve::{self, Algorithm, Outcome, Profile, SolverConfig};
+use clap::{Args, Parser, Subcommand};
+pub use error::CliError;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::{Duration, Instant};
+
+/// Robot coalition formation for multi-robot task allocation (QMOPSO, NSGA-II,
+/// SPEA-II, PROMETHEE II).
+#[derive(Debug, Parser)]
+#[command(name = "coalition", version, about)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Generate a random scenario (the paper's setting).
+    Generate(GenerateArgs),
+    /// Form a coalition for the scenario's task with an optimizer.
+    Solve(SolveArgs),
+    /// Enumerate the true Pareto front of a small scenario (at most 22 candidates).
+    Enumerate(EnumerateArgs),
+    /// Compare front files: size, error ratio, spacing, hypervolume, set coverage.
+    Metrics(MetricsArgs),
+}
+
+/// Arguments of `generate`.
+#[derive(Debug, Args)]
+pub struct GenerateArgs {
+    /// Number of robots.
+    #[arg(long)]
+    pub robots: usize,
+    /// Seed (same seed and arguments, same file).
+    #[arg(long)]
+    pub seed: u64,
+    /// Sub-task requirements are uniform integers in 1..=DEMAND per kind.
+    #[arg(long, default_value_t = DEFAULT_DEMAND, value_parser = clap::value_parser!(u32).range(1..))]
+    pub demand: u32,
+    /// Write the scenario here instead of standard output.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Arguments of `solve`.
+#[derive(Debug, Args)]
+pub struct SolveArgs {
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// qmopso, nsga2 or spea2 [default: qmopso].
+    #[arg(long)]
+    pub algorithm: Option<Algorithm>,
+    /// paper or scaled [default: scaled].
+    #[arg(long)]
+    pub profile: Option<Profile>,
+    /// Population (swarm) size [default: 100].
+    #[arg(long)]
+    pub population: Option<usize>,
+    /// Iterations after the initial population [default: 100].
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Seed of the run [default: 1].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Do not apply the battery filter (every robot is a candidate).
+    #[arg(long)]
+    pub no_filter: bool,
+    /// Write the front file here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the front file JSON instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `enumerate`.
+#[derive(Debug, Args)]
+pub struct EnumerateArgs {
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// Write the front file here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the front file JSON instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `metrics`.
+#[derive(Debug, Args)]
+pub struct MetricsArgs {
+    /// Front files to compare.
+    #[arg(required = true, num_args = 1..)]
+    pub fronts: Vec<PathBuf>,
+    /// A front file holding the true front (e.g. from `enumerate`); default: the
+    /// non-dominated union of the fronts.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `work`; if it takes more than a second, prints `message` on stderr after
+/// that second and `done(result, seconds)` at the end.
+fn with_progress<T>(
+    message: &str,
+    done: impl FnOnce(&T, f64) -> String,
+    work: impl FnOnce() -> T,
+) -> T {
+    let start = Instant::now();
+    let (tx, rx) = mpsc::channel::<()>();
+    std::thread::scope(|scope| {
+        let watcher = scope.spawn(move || match rx.recv_timeout(Duration::from_secs(1)) {
+            Err(RecvTimeoutError::Timeout) => {
+                eprintln!("{message}");
+                true
+            }
+            _ => false,
+        });
+        let out = work();
+        // The watcher may have timed out already; then nobody receives.
+        let _ = tx.send(());
+        if watcher.join().unwrap_or(false) {
+            eprintln!("{}", done(&out, start.elapsed().as_secs_f64()));
+        }
+        out
+    })
+}
+
+fn generate_cmd(args: &GenerateArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
+    let scenario = with_progress(
+        &format!("generating {} robots...", args.robots),
+        |_, secs| format!("generated in {secs:.2} s"),
+        || generate(args.robots, args.seed, args.demand),
+    );
+    match &args.out {
+        Some(path) => files::write_json(path, &scenario),
+        None => Ok(stdout.write_all(files::to_json(&scenario)?.as_bytes())?),
+    }
+}
+
+/// Writes the front file and prints the summary or the JSON.
+fn emit(
+    outcome: &Outcome,
+    fleet: usize,
+    out: Option<&Path>,
+    json: bool,
+    stdout: &mut dyn Write,
+) -> Result<(), CliError> {
+    if let Some(path) = out {
+        files::write_json(path, outcome)?;
+    }
+    if json {
+        stdout.write_all(files::to_json(outcome)?.as_bytes())?;
+    } else {
+        stdout.write_all(report::outcome(outcome, fleet).as_bytes())?;
+    }
+    Ok(())
+}
+
+fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
+    let scenario = files::read_scenario(&args.scenario)?;
+    let defaults = SolverConfig::default();
+    let cfg = SolverConfig {
+        algorithm: args.algorithm.unwrap_or(defaults.algorithm),
+        profile: args.profile.unwrap_or(defaults.profile),
+        population: args.population.unwrap_or(defaults.population),
+        iterations: args.iterations.unwrap_or(defaults.iterations),
+        seed: args.seed.unwrap_or(defaults.seed),
+        filter: !args.no_filter,
+        ..defaults
+    };
+    let outcome = with_progress(
+        &format!(
+            "solving {} robots with {} ({} profile, population {}, {} iterations)...",
+            scenario.robots.len(),
+            cfg.algorithm,
+            cfg.profile,
+            cfg.population,
+            cfg.iterations
+        ),
+        |o: &Outcome, secs| {
+            format!(
+                "solved in {secs:.2} s ({} coalitions on the front)",
+                o.front.len()
+            )
+        },
+        || solve::solve(&scenario.robots, &scenario.task, &cfg),
+    );
+    emit(
+        &outcome,
+        scenario.robots.len(),
+        args.out.as_deref(),
+        args.json,
+        stdout,
+    )
+}
+
+fn enumerate_cmd(args: &EnumerateArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
+    let scenario = files::read_scenario(&args.scenario)?;
+    let start = Instant::now();
+    let robots = &scenario.robots;
+    let task = &scenario.task;
+    let candidates = filter_robots(robots, task.min_battery);
+    let filter_secs = start.elapsed().as_secs_f64();
+    let problem = Problem::new(robots, &candidates, task, FeasibilityWeights::default());
+    let enumeration = with_progress(
+        &format!(
+            "enumerating the 2^{} subsets of {} candidates...",
+            problem.len(),
+            problem.len()
+        ),
+        |_, secs| format!("enumerated in {secs:.2} s"),
+        || true_front(&problem),
+    )
+    .map_err(|source| CliError::Enumerate {
+        path: args.scenario.clone(),
+        source,
+    })?;
+    let t = Instant::now();
+    let mut outcome = solve::finish(&problem, &enumeration.archive, task, robots.len());
+    outcome.timings.ranking = t.elapsed().as_secs_f64();
+    outcome.timings.filter = filter_secs;
+    outcome.timings.evaluate = enumeration.seconds;
+    outcome.algorithm = "enumerate".into();
+    outcome.profile = "exhaustive".into();
+    outcome.evaluations = enumeration.subsets;
+    outcome.seconds = start.elapsed().as_secs_f64();
+    emit(
+        &outcome,
+        robots.len(),
+        args.out.as_deref(),
+        args.json,
+        stdout,
+    )
+}
+
+/// The `metrics --json` document: the report plus where it came from.
+#[derive(Debug, serde::Serialize)]
+struct MetricsOutput<'a> {
+    /// The front file given with `--reference`, if any.
+    reference_file: Option<String>,
+    /// The `algorithm` field of every front file, in order.
+    algorithms: &'a [Option<String>],
+    #[serde(flatten)]
+    report: &'a MetricsReport,
+}
+
+fn metrics_cmd(args: &MetricsArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
+    let files: Vec<files::FrontFile> = args
+        .fronts
+        .iter()
+        .map(|p| files::read_front(p))
+        .collect::<Result<_, _>>()?;
+    let reference: Option<Vec<Point>> = match &args.reference {
+        Some(p) => Some(files::read_front(p)?.points()),
+        None => None,
+    };
+    let names: Vec<String> = args
+        .fronts
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    let points: Vec<Vec<Point>> = files.iter().map(files::FrontFile::points).collect();
+    let named: Vec<(&str, &[Point])> = names
+        .iter()
+        .zip(&points)
+        .map(|(n, p)| (n.as_str(), p.as_slice()))
+        .collect();
+    let report = MetricsReport::compute(&named, reference.as_deref());
+    let algorithms: Vec<Option<String>> = files.iter().map(|f| f.algorithm.clone()).collect();
+    let reference_name = args.reference.as_ref().map(|p| p.display().to_string());
+    if args.json {
+        let out = MetricsOutput {
+            reference_file: reference_name,
+            algorithms: &algorithms,
+            report: &report,
+        };
+        stdout.write_all(files::to_json(&out)?.as_bytes())?;
+    } else {
+        let text = report::metrics(&report, &algorithms, reference_name.as_deref());
+        stdout.write_all(text.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Runs a parsed command line, writing results to `stdout`.
+pub fn run(cli: &Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
+    match &cli.command {
+        Command::Generate(a) => generate_cmd(a, stdout),
+        Command::Solve(a) => solve_cmd(a, stdout),
+        Command::Enumerate(a) => enumerate_cmd(a, stdout),
+        Command::Metrics(a) => metrics_cmd(a, stdout),
+    }?;
+    stdout.flush()?;
+    Ok(())
+}
+
+/// The program: parses the process arguments, runs, prints any error as one line
+/// `error: ...` on stderr and returns the exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout with code 0; usage errors exit 2.
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(error::EXIT_BAD_INPUT));
+        }
+    };
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    match run(&cli, &mut lock) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn parses_solve_flags() {
+        let cli = Cli::try_parse_from([
+            "coalition",
+            "solve",
+            "s.json",
+            "--algorithm",
+            "nsga2",
+            "--profile",
+            "paper",
+            "--population",
+            "20",
+            "--no-filter",
+        ])
+        .unwrap();
+        let Command::Solve(a) = cli.command else {
+            panic!("not solve")
+        };
+        assert_eq!(a.algorithm, Some(Algorithm::Nsga2));
+        assert_eq!(a.profile, Some(Profile::Paper));
+        assert_eq!(a.population, Some(20));
+        assert!(a.no_filter);
+        assert!(
+            Cli::try_parse_from(["coalition", "solve", "s.json", "--algorithm", "pso"]).is_err()
+        );
+        assert!(Cli::try_parse_from([
+            "coalition",
+            "generate",
+            "--robots",
+            "3",
+            "--seed",
+            "1",
+            "--demand",
+            "0"
+        ])
+        .is_err());
+    }
+}

@@ -1,0 +1,686 @@
+//! QMOPSO: the quantum-bit multi-objective particle swarm of the paper (section IV.B,
+//! Algorithm 2), in two profiles.
+//!
+//! Each particle has a quantum velocity vector `V` (eq. 17) and a discrete position
+//! `p` (eq. 18): bit `j` is 1 when `rand > v_j` (eqs. 19-20). The velocity update is
+//! eq. 21 with the local and global bests mapped by eqs. 22-23:
+//! `V(t+1) = w V(t) + c1 (alpha p_lb + beta (1 - p_lb)) + c2 (alpha p_gb + beta (1 - p_gb))`.
+//! Positions are evaluated, offered to the repository REP (constraint domination),
+//! local bests are replaced unless the memory dominates the new position, and the
+//! global best is taken from REP by PROMETHEE II ranking.
+//!
+//! # `paper` profile
+//! Table I's parameters and nothing else: `V ~ U[0, 1]` at start (dense, every bit),
+//! the global best is REP's top-ranked coalition under the task's criteria weights.
+//! With `w + c1 + c2 = 1`, a bit whose two bests hold 0 converges to `v = beta`, so it
+//! is 1 with probability `1 - beta = alpha = 0.3`: at 10,000 candidates each particle
+//! keeps about 3,000 robots and nothing within `max_robots` can appear. The profile
+//! stays faithful so the evaluation can show it.
+//!
+//! # `scaled` profile (the default)
+//! The same update family, made to work from 10 to 10,000+ candidates:
+//! - **alpha tied to the problem size.** `alpha_s = explore / n` (at most Table I's
+//!   alpha) and `beta_s = 1 - alpha_s`, so a bit both of whose bests hold 0 is 1 with
+//!   probability `alpha_s`: about `explore` (default 2) fresh random robots per
+//!   particle and iteration, whatever n is. The bits held by a best keep the eq. 21
+//!   dynamics unchanged (with `alpha_s` near 0: kept with probability about 1 when
+//!   both bests hold them, about 1/2 when only the global best does, 1/4 to 1/3 when
+//!   only the local best does).
+//! - **Sparse velocity, exactly.** Since `w + c1 + c2 = 1`, `v = beta_s` is the fixed
+//!   point of every bit both of whose bests are 0, and the initial velocity is set to
+//!   it. A particle stores only the bits whose velocity differs from `beta_s` or whose
+//!   bests hold them (a few dozen); the others are drawn together by geometric
+//!   skipping (`O(n alpha_s)`). A velocity that returns to within 1e-9 of `beta_s` is
+//!   stored no more (changing that bit's probability by at most 1e-9).
+//! - **Sparse initialization** ([`crate::core::optimizer::scaled_init`]): bits are 1
+//!   with probability about 1.5 times the estimated coalition size over n.
+//! - **Global best per preference class.** Particles are spread over preference
+//!   classes (weight vectors on time, cost, robots); each class takes as global best
+//!   REP's top PROMETHEE II coalition under its own weights, so the swarm is pulled
+//!   towards the whole front instead of one corner of it.
+//! - **Repair** (gives up nothing: it only adds members): an infeasible position gets
+//!   members added, each the best of a few random draws from its class's pool of
+//!   useful candidates (largest cover of the missing requirement per unit of
+//!   badness), until it is feasible or holds `max_robots` members.
+//! - **Trim** (exact improvement): a feasible position loses every member whose
+//!   removal keeps it feasible, worst first for its class. The trimmed coalition has
+//!   fewer robots and no more cost or time, so it weakly dominates the untrimmed one:
+//!   nothing on the Pareto front is lost.
+//!
+//! Repair and trim make single-member feasibility checks from running sums; they are
+//! timed as `repair` and not counted as evaluations (each particle is still evaluated
+//! once per iteration, `population x (iterations + 1)` in all).
+use super::optimizer::{draw_initial, sample_bernoulli_sparse, Ctx, Init, Optimizer, Rng};
+use super::problem::{compare, Cmp, Evaluation, Problem};
+use super::promethee;
+use rand::Rng as _;
+use std::time::Instant;
+
+/// The PSO constants of eqs. 21-23.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PsoParams {
+    /// Inertia `w`.
+    pub w: f64,
+    /// Cognitive weight `c1`.
+    pub c1: f64,
+    /// Social weight `c2`.
+    pub c2: f64,
+    /// `alpha` of eqs. 22-23.
+    pub alpha: f64,
+    /// `beta` of eqs. 22-23 (`alpha + beta = 1`).
+    pub beta: f64,
+}
+
+impl Default for PsoParams {
+    /// Table I: w 0.25, c1 0.25, c2 0.5, alpha 0.3, beta 0.7.
+    fn default() -> Self {
+        PsoParams {
+            w: 0.25,
+            c1: 0.25,
+            c2: 0.5,
+            alpha: 0.3,
+            beta: 0.7,
+        }
+    }
+}
+
+/// Options of the scaled profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScaledOptions {
+    /// Expected number of fresh random members per particle and iteration
+    /// (`alpha_s * n`).
+    pub explore: f64,
+    /// Repair infeasible positions.
+    pub repair: bool,
+    /// Trim redundant members of feasible positions.
+    pub trim: bool,
+    /// Number of preference classes.
+    pub classes: usize,
+    /// Size of each class's candidate pool for repair.
+    pub pool: usize,
+    /// Random draws per repair addition.
+    pub draws: usize,
+}
+
+impl Default for ScaledOptions {
+    fn default() -> Self {
+        ScaledOptions {
+            explore: 2.0,
+            repair: true,
+            trim: true,
+            classes: 8,
+            pool: 256,
+            draws: 8,
+        }
+    }
+}
+
+/// Which QMOPSO.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Variant {
+    /// Table I, nothing else.
+    Paper,
+    /// Made to scale (see the module docs).
+    Scaled(ScaledOptions),
+}
+
+/// Velocity state of a particle.
+#[derive(Debug, Clone)]
+enum Velocity {
+    /// Every bit's `v` (paper profile).
+    Dense(Vec<f64>),
+    /// Sorted `(bit, v)` for the bits away from `beta_s` or held by a best.
+    Sparse(Vec<(u32, f64)>),
+}
+
+#[derive(Debug, Clone)]
+struct Particle {
+    velocity: Velocity,
+    position: Vec<u32>,
+    local_best: Vec<u32>,
+    local_eval: Evaluation,
+    class: usize,
+}
+
+/// The QMOPSO optimizer.
+#[derive(Debug, Clone)]
+pub struct Qmopso {
+    params: PsoParams,
+    variant: Variant,
+    population: usize,
+    init: Init,
+    criteria: [f64; 3],
+    particles: Vec<Particle>,
+    // Scaled-profile state.
+    classes: Vec<[f64; 3]>,
+    pools: Vec<Vec<u32>>,
+    badness: Vec<Vec<f64>>,
+    /// Per class, every candidate's rank by badness (0 = worst), for trimming.
+    worst_rank: Vec<Vec<u32>>,
+    global: Vec<Vec<u32>>,
+    global_version: u64,
+    gb_bits: Vec<bool>,
+    lb_bits: Vec<bool>,
+    sums: Vec<f64>,
+    buf: Vec<u32>,
+    buf_v: Vec<(u32, f64)>,
+}
+
+impl Qmopso {
+    /// A QMOPSO with the given constants, profile, population size and
+    /// initialization; `criteria` are the task's PROMETHEE weights (time, cost,
+    /// robots) used for the paper profile's global best.
+    pub fn new(params: PsoParams, variant: Variant, population: usize, init: Init, criteria: [f64; 3]) -> Self {
+        Qmopso {
+            params,
+            variant,
+            population: population.max(1),
+            init,
+            criteria,
+            particles: Vec::new(),
+            classes: Vec::new(),
+            pools: Vec::new(),
+            badness: Vec::new(),
+            worst_rank: Vec::new(),
+            global: Vec::new(),
+            global_version: u64::MAX,
+            gb_bits: Vec::new(),
+            lb_bits: Vec::new(),
+            sums: Vec::new(),
+            buf: Vec::new(),
+            buf_v: Vec::new(),
+        }
+    }
+
+    /// `(alpha, beta)` in force: Table I's, or the scaled profile's size-tied pair.
+    fn alpha_beta(&self, n: usize) -> (f64, f64) {
+        match self.variant {
+            Variant::Paper => (self.params.alpha, self.params.beta),
+            Variant::Scaled(o) => {
+                let a = (o.explore / n.max(1) as f64).min(self.params.alpha);
+                (a, 1.0 - a)
+            }
+        }
+    }
+
+    /// The additive part of eq. 21 for the four (local best bit, global best bit)
+    /// cases, indexed `2 * lb + gb`.
+    fn additive(&self, alpha: f64, beta: f64) -> [f64; 4] {
+        let p = &self.params;
+        let m = |bit: f64| alpha * bit + beta * (1.0 - bit);
+        [
+            p.c1 * m(0.0) + p.c2 * m(0.0),
+            p.c1 * m(0.0) + p.c2 * m(1.0),
+            p.c1 * m(1.0) + p.c2 * m(0.0),
+            p.c1 * m(1.0) + p.c2 * m(1.0),
+        ]
+    }
+
+    fn setup_classes(&mut self, problem: &Problem, opts: &ScaledOptions) {
+        let k = opts.classes.max(1);
+        let base: [[f64; 3]; 8] = [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.5, 0.5, 0.0],
+            [0.5, 0.0, 0.5],
+            [0.0, 0.5, 0.5],
+            [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
+            [0.6, 0.2, 0.2],
+        ];
+        self.classes = (0..k).map(|i| base[i % base.len()]).collect();
+        let n = problem.len();
+        let tmax = (0..n).map(|i| problem.time_of(i)).fold(0.0, f64::max).max(1e-12);
+        let cmax = (0..n).map(|i| problem.cost_of(i)).fold(0.0, f64::max).max(1e-12);
+        let req = problem.ext_requirement();
+        let pos = problem.ext_positive();
+        let usefulness: Vec<f64> = (0..n)
+            .map(|i| {
+                let row = problem.ext_row(i);
+                pos.iter().map(|&c| row[c].min(req[c]) / req[c]).sum::<f64>()
+            })
+            .collect();
+        self.badness.clear();
+        self.worst_rank.clear();
+        self.pools.clear();
+        for lam in &self.classes {
+            let bad: Vec<f64> = (0..n)
+                .map(|i| {
+                    lam[0] * problem.time_of(i) / tmax + lam[1] * problem.cost_of(i) / cmax + lam[2] * 0.5 + 1e-3
+                })
+                .collect();
+            let mut idx: Vec<u32> = (0..n as u32).filter(|&i| usefulness[i as usize] > 0.0).collect();
+            let score = |i: u32| usefulness[i as usize] / bad[i as usize];
+            let p = opts.pool.min(idx.len());
+            if p > 0 && p < idx.len() {
+                idx.select_nth_unstable_by(p - 1, |&a, &b| score(b).total_cmp(&score(a)));
+                idx.truncate(p);
+            }
+            self.pools.push(idx);
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            order.sort_unstable_by(|&a, &b| bad[b as usize].total_cmp(&bad[a as usize]).then(a.cmp(&b)));
+            let mut rank = vec![0u32; n];
+            for (r, &i) in order.iter().enumerate() {
+                rank[i as usize] = r as u32;
+            }
+            self.worst_rank.push(rank);
+            self.badness.push(bad);
+        }
+    }
+
+    /// Global bests: the paper profile's single top-ranked REP coalition under the
+    /// task's weights, or one per preference class. Recomputed only when REP changed.
+    fn update_global(&mut self, ctx: &mut Ctx<'_>) {
+        let version = ctx.archive.version();
+        if version == self.global_version && !self.global.is_empty() {
+            return;
+        }
+        let t = Instant::now();
+        self.global_version = version;
+        let weights: Vec<[f64; 3]> = match self.variant {
+            Variant::Paper => vec![self.criteria],
+            Variant::Scaled(_) => self.classes.clone(),
+        };
+        self.global.clear();
+        let entries = ctx.archive.entries();
+        for w in &weights {
+            let best = if entries.is_empty() {
+                ctx.archive.best_infeasible().map(|e| e.members.clone())
+            } else {
+                let points: Vec<_> = entries.iter().map(|e| e.eval.point).collect();
+                let pick = best_by_flow(&points, *w);
+                pick.map(|i| entries[i].members.clone())
+            };
+            self.global.push(best.unwrap_or_default());
+        }
+        ctx.add_ranking_time(t.elapsed().as_secs_f64());
+    }
+
+    fn offer_and_remember(ctx: &mut Ctx<'_>, particle: &mut Particle, eval: &Evaluation) {
+        ctx.offer(&particle.position, eval);
+        // Keep the memory only when it dominates the new position.
+        if compare(&particle.local_eval, eval) != Cmp::First {
+            particle.local_best.clone_from(&particle.position);
+            particle.local_eval = *eval;
+        }
+    }
+
+    /// Repair then trim a position in place (scaled profile).
+    fn improve(&mut self, problem: &Problem, rng: &mut Rng, position: &mut Vec<u32>, class: usize, opts: &ScaledOptions, scratch: &mut super::problem::Scratch) {
+        let ew = problem.ext_width();
+        self.sums.clear();
+        self.sums.resize(ew, 0.0);
+        for &m in position.iter() {
+            for (s, v) in self.sums.iter_mut().zip(problem.ext_row(m as usize)) {
+                *s += v;
+            }
+        }
+        let req = problem.ext_requirement();
+        let pos_cols = problem.ext_positive();
+        let cap = problem.thresholds.max_robots.min(problem.len());
+        let pool = &self.pools[class];
+        let bad = &self.badness[class];
+        if opts.repair && !pool.is_empty() {
+            let mut misses = 0;
+            while position.len() < cap {
+                let unmet = pos_cols.iter().any(|&c| self.sums[c] < req[c] - super::problem::CAP_TOL);
+                if !unmet && problem.feasible_from_sums(&self.sums, position, scratch) {
+                    break;
+                }
+                let mut best: Option<(u32, f64)> = None;
+                for _ in 0..opts.draws {
+                    let i = pool[rng.gen_range(0..pool.len())];
+                    if position.binary_search(&i).is_ok() {
+                        continue;
+                    }
+                    let row = problem.ext_row(i as usize);
+                    let gain: f64 = pos_cols
+                        .iter()
+                        .map(|&c| {
+                            let deficit = req[c] - self.sums[c];
+                            if deficit > 0.0 {
+                                row[c].min(deficit) / req[c]
+                            } else {
+                                0.0
+                            }
+                        })
+                        .sum();
+                    // With only `different` constraints left unmet, any member may help.
+                    let gain = if unmet { gain } else { gain + 1e-6 };
+                    let score = gain / bad[i as usize];
+                    if gain > 0.0 && best.is_none_or(|(_, s)| score > s) {
+                        best = Some((i, score));
+                    }
+                }
+                match best {
+                    Some((i, _)) => {
+                        let at = position.binary_search(&i).unwrap_or_else(|e| e);
+                        position.insert(at, i);
+                        for (s, v) in self.sums.iter_mut().zip(problem.ext_row(i as usize)) {
+                            *s += v;
+                        }
+                        misses = 0;
+                    }
+                    None => {
+                        misses += 1;
+                        if misses >= 3 {
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        if opts.trim && problem.feasible_from_sums(&self.sums, position, scratch) {
+            self.buf.clear();
+            self.buf.extend_from_slice(position);
+            let rank = &self.worst_rank[class];
+            self.buf.sort_unstable_by_key(|&m| rank[m as usize]);
+            let has_diff = problem.has_different();
+            for k in 0..self.buf.len() {
+                let m = self.buf[k];
+                let row = problem.ext_row(m as usize);
+                let keeps = pos_cols
+                    .iter()
+                    .all(|&c| self.sums[c] - row[c] >= req[c] - super::problem::CAP_TOL);
+                if !keeps || position.len() <= 1 {
+                    continue;
+                }
+                let Ok(at) = position.binary_search(&m) else { continue };
+                position.remove(at);
+                for (s, v) in self.sums.iter_mut().zip(row) {
+                    *s -= v;
+                }
+                if has_diff && !problem.feasible_from_sums(&self.sums, position, scratch) {
+                    position.insert(at, m);
+                    for (s, v) in self.sums.iter_mut().zip(row) {
+                        *s += v;
+                    }
+                }
+            }
+        }
+    }
+
+    fn improve_timed(&mut self, ctx: &mut Ctx<'_>, position: &mut Vec<u32>, class: usize) {
+        if let Variant::Scaled(opts) = self.variant {
+            if opts.repair || opts.trim {
+                let t = Instant::now();
+                let mut scratch = std::mem::take(ctx.evaluator.scratch());
+                self.improve(ctx.problem, &mut ctx.rng, position, class, &opts, &mut scratch);
+                *ctx.evaluator.scratch() = scratch;
+                ctx.evaluator.timings.repair += t.elapsed().as_secs_f64();
+            }
+        }
+    }
+}
+
+/// Index of the alternative with the highest PROMETHEE II net flow under the spec's
+/// V-shape preference (ties by the spec's rules on objectives).
+fn best_by_flow(points: &[super::pareto::Point], weights: [f64; 3]) -> Option<usize> {
+    let ids: Vec<Vec<String>> = vec![Vec::new(); points.len()];
+    promethee::select(points, &ids, weights).ok().flatten()
+}
+
+/// Merges the sorted `extra` (disjoint from `sorted`) into the sorted `sorted`.
+fn merge_into(sorted: &mut Vec<u32>, extra: &[u32]) {
+    if extra.is_empty() {
+        return;
+    }
+    let old = std::mem::take(sorted);
+    sorted.reserve(old.len() + extra.len());
+    let (mut i, mut k) = (0, 0);
+    while i < old.len() || k < extra.len() {
+        if k == extra.len() || (i < old.len() && old[i] < extra[k]) {
+            sorted.push(old[i]);
+            i += 1;
+        } else {
+            sorted.push(extra[k]);
+            k += 1;
+        }
+    }
+}
+
+impl Optimizer for Qmopso {
+    fn name(&self) -> &'static str {
+        "qmopso"
+    }
+
+    fn initialize(&mut self, ctx: &mut Ctx<'_>) {
+        let n = ctx.problem.len();
+        if let Variant::Scaled(opts) = self.variant {
+            self.setup_classes(ctx.problem, &opts);
+        }
+        let (_, beta) = self.alpha_beta(n);
+        let mut v = Vec::new();
+        self.particles.clear();
+        for i in 0..self.population {
+            let mut position = draw_initial(n, self.init, &mut ctx.rng, &mut v);
+            let velocity = match self.variant {
+                Variant::Paper => {
+                    if v.is_empty() {
+                        // Sparse init under the paper's update: start every bit at beta.
+                        v.resize(n, beta);
+                    }
+                    Velocity::Dense(std::mem::take(&mut v))
+                }
+                Variant::Scaled(_) => Velocity::Sparse(Vec::new()),
+            };
+            let class = if self.classes.is_empty() { 0 } else { i % self.classes.len() };
+            self.improve_timed(ctx, &mut position, class);
+            let eval = ctx.evaluate(&position);
+            ctx.offer(&position, &eval);
+            self.particles.push(Particle {
+                velocity,
+                local_best: position.clone(),
+                position,
+                local_eval: eval,
+                class,
+            });
+        }
+    }
+
+    fn step(&mut self, ctx: &mut Ctx<'_>) {
+        let n = ctx.problem.len();
+        let (alpha, beta) = self.alpha_beta(n);
+        let add = self.additive(alpha, beta);
+        let w = self.params.w;
+        self.update_global(ctx);
+        let mut particles = std::mem::take(&mut self.particles);
+        match self.variant {
+            Variant::Paper => {
+                // Dense: bit masks of the global best and of each local best.
+                self.gb_bits.clear();
+                self.gb_bits.resize(n, false);
+                if let Some(g) = self.global.first() {
+                    for &j in g {
+                        self.gb_bits[j as usize] = true;
+                    }
+                }
+                self.lb_bits.resize(n, false);
+                for p in particles.iter_mut() {
+                    for &j in &p.local_best {
+                        self.lb_bits[j as usize] = true;
+                    }
+                    let Velocity::Dense(v) = &mut p.velocity else { continue };
+                    p.position.clear();
+                    for j in 0..n {
+                        let k = 2 * self.lb_bits[j] as usize + self.gb_bits[j] as usize;
+                        let vj = w * v[j] + add[k];
+                        v[j] = vj;
+                        if ctx.rng.gen::<f64>() > vj {
+                            p.position.push(j as u32);
+                        }
+                    }
+                    for &j in &p.local_best {
+                        self.lb_bits[j as usize] = false;
+                    }
+                    let eval = ctx.evaluate(&p.position);
+                    Self::offer_and_remember(ctx, p, &eval);
+                }
+            }
+            Variant::Scaled(_) => {
+                for p in particles.iter_mut() {
+                    let Velocity::Sparse(active) = &mut p.velocity else { continue };
+                    let gb = self.global.get(p.class).or(self.global.first()).map(Vec::as_slice).unwrap_or(&[]);
+                    // One merge over the stored bits, the local best and the global
+                    // best (all sorted); every other bit sits at v = beta_s.
+                    self.buf.clear();
+                    self.buf_v.clear();
+                    p.position.clear();
+                    let lb = &p.local_best;
+                    let (mut ia, mut il, mut ig) = (0, 0, 0);
+                    loop {
+                        let ja = active.get(ia).map_or(u32::MAX, |x| x.0);
+                        let jl = lb.get(il).copied().unwrap_or(u32::MAX);
+                        let jg = gb.get(ig).copied().unwrap_or(u32::MAX);
+                        let j = ja.min(jl).min(jg);
+                        if j == u32::MAX {
+                            break;
+                        }
+                        let v_old = if ja == j {
+                            ia += 1;
+                            active[ia - 1].1
+                        } else {
+                            beta
+                        };
+                        let l = jl == j;
+                        il += l as usize;
+                        let g = jg == j;
+                        ig += g as usize;
+                        let vj = w * v_old + add[2 * l as usize + g as usize];
+                        if ctx.rng.gen::<f64>() > vj {
+                            p.position.push(j);
+                        }
+                        if l || g || (vj - beta).abs() > 1e-9 {
+                            self.buf_v.push((j, vj));
+                        }
+                        self.buf.push(j);
+                    }
+                    std::mem::swap(active, &mut self.buf_v);
+                    // The bits at v = beta_s are 1 with probability alpha_s each.
+                    let fresh = sample_bernoulli_sparse(n, alpha, &mut ctx.rng);
+                    if !fresh.is_empty() {
+                        let decided = &self.buf;
+                        let fresh: Vec<u32> = fresh.into_iter().filter(|j| decided.binary_search(j).is_err()).collect();
+                        merge_into(&mut p.position, &fresh);
+                    }
+                    let mut position = std::mem::take(&mut p.position);
+                    self.improve_timed(ctx, &mut position, p.class);
+                    p.position = position;
+                    let eval = ctx.evaluate(&p.position);
+                    Self::offer_and_remember(ctx, p, &eval);
+                }
+            }
+        }
+        self.particles = particles;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::generate::generate;
+    use crate::core::optimizer::{run, scaled_init, NoObserver, Stop};
+    use crate::core::problem::{filter_robots, FeasibilityWeights, Scratch};
+
+    fn problem_for(robots: usize, seed: u64, demand: u32) -> Problem {
+        let sc = generate(robots, seed, demand);
+        let cand = filter_robots(&sc.robots, sc.task.min_battery);
+        Problem::new(&sc.robots, &cand, &sc.task, FeasibilityWeights::default())
+    }
+
+    fn scaled(p: &Problem, pop: usize) -> Qmopso {
+        Qmopso::new(PsoParams::default(), Variant::Scaled(ScaledOptions::default()), pop, scaled_init(p), [1.0, 0.0, 0.0])
+    }
+
+    #[test]
+    fn eq21_fixed_point_is_beta_when_both_bests_are_zero() {
+        let q = Qmopso::new(PsoParams::default(), Variant::Paper, 10, Init::Uniform, [1.0, 0.0, 0.0]);
+        let (a, b) = q.alpha_beta(10_000);
+        assert_eq!((a, b), (0.3, 0.7));
+        let add = q.additive(a, b);
+        let mut v = 0.05;
+        for _ in 0..60 {
+            v = 0.25 * v + add[0];
+        }
+        assert!((v - 0.7).abs() < 1e-12, "v -> beta, so P(bit = 1) = 1 - beta = alpha");
+        // Both bests hold the bit: v -> alpha, P(bit = 1) -> beta.
+        let mut v = 0.9;
+        for _ in 0..60 {
+            v = 0.25 * v + add[3];
+        }
+        assert!((v - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn scaled_alpha_is_tied_to_problem_size() {
+        let q = Qmopso::new(PsoParams::default(), Variant::Scaled(ScaledOptions::default()), 10, Init::Uniform, [1.0, 0.0, 0.0]);
+        let (a, b) = q.alpha_beta(10_000);
+        assert!((a - 2.0 / 10_000.0).abs() < 1e-15);
+        assert!((a + b - 1.0).abs() < 1e-15);
+        assert_eq!(q.alpha_beta(4).0, 0.3, "never above Table I's alpha");
+    }
+
+    #[test]
+    fn evaluations_are_population_times_iterations_plus_one() {
+        let p = problem_for(200, 3, 2);
+        for variant in [Variant::Paper, Variant::Scaled(ScaledOptions::default())] {
+            let mut q = Qmopso::new(PsoParams::default(), variant, 20, Init::Uniform, [1.0, 0.0, 0.0]);
+            let r = run(&p, &mut q, Stop::iterations(7), 1, &mut NoObserver);
+            assert_eq!(r.evaluations, 20 * 8);
+            assert_eq!(r.iterations, 7);
+        }
+    }
+
+    #[test]
+    fn same_seed_same_front_other_seed_other_run() {
+        let p = problem_for(500, 2, 3);
+        let a = run(&p, &mut scaled(&p, 30), Stop::iterations(20), 9, &mut NoObserver);
+        let b = run(&p, &mut scaled(&p, 30), Stop::iterations(20), 9, &mut NoObserver);
+        assert_eq!(a.archive.entries(), b.archive.entries());
+        let c = run(&p, &mut scaled(&p, 30), Stop::iterations(20), 10, &mut NoObserver);
+        assert_ne!(a.archive.entries(), c.archive.entries());
+    }
+
+    #[test]
+    fn front_is_feasible_nondominated_and_trimmed() {
+        let p = problem_for(1000, 4, 4);
+        let r = run(&p, &mut scaled(&p, 50), Stop::iterations(30), 1, &mut NoObserver);
+        assert!(!r.archive.is_empty(), "a 1000-robot D=4 task is coverable");
+        let mut sc = Scratch::default();
+        for e in r.archive.entries() {
+            let ev = p.evaluate(&e.members, &mut sc);
+            assert!(ev.feasible);
+            assert_eq!(ev.point, e.eval.point);
+            assert!(e.members.len() <= p.thresholds.max_robots);
+            assert!(e.members.windows(2).all(|w| w[0] < w[1]), "sorted, no duplicates");
+            for f in r.archive.entries() {
+                assert!(!crate::core::pareto::dominates(&f.eval.point, &e.eval.point));
+            }
+        }
+        // Trim: the min-robot coalitions have no redundant member.
+        let e = r
+            .archive
+            .entries()
+            .iter()
+            .min_by(|a, b| a.eval.point[2].total_cmp(&b.eval.point[2]))
+            .expect("non-empty");
+        for k in 0..e.members.len() {
+            let mut m = e.members.clone();
+            m.remove(k);
+            assert!(!p.evaluate(&m, &mut sc).feasible, "member {k} is redundant");
+        }
+    }
+
+    #[test]
+    fn paper_profile_at_scale_keeps_about_alpha_of_the_bits() {
+        // The documented failure mode: with uniform init and Table I, a particle's
+        // bits are 1 with probability about alpha = 0.3 once the bests hold few bits.
+        let p = problem_for(2000, 1, 20);
+        let mut q = Qmopso::new(PsoParams::default(), Variant::Paper, 10, Init::Uniform, [1.0, 0.0, 0.0]);
+        let r = run(&p, &mut q, Stop::iterations(10), 1, &mut NoObserver);
+        let sizes: Vec<usize> = q.particles.iter().map(|x| x.position.len()).collect();
+        let mean = sizes.iter().sum::<usize>() as f64 / sizes.len() as f64 / p.len() as f64;
+        assert!(mean > 0.25, "mean share {mean}");
+        assert!(r.archive.entries().iter().all(|e| e.members.len() > p.thresholds.max_robots));
+    }
+}

@@ -1,0 +1,508 @@
+//! The facade every front end uses (the CLI, the node, the evaluation): filter,
+//! search, select, split. Algorithm 1 of the paper.
+use super::genetic::Genetic;
+use super::model::{Robot, Task};
+use super::optimizer::{self, scaled_init, Init, NoObserver, Observer, Optimizer, Stop};
+use super::pareto::Point;
+use super::problem::{filter_robots, Archive, FeasibilityWeights, Problem, Thresholds, Timings, CAP_TOL};
+use super::promethee;
+use super::qmopso::{Qmopso, ScaledOptions, Variant};
+pub use super::qmopso::PsoParams;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+use std::time::{Duration, Instant};
+
+/// The search algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algorithm {
+    /// Quantum multi-objective PSO (the paper's).
+    Qmopso,
+    /// NSGA-II baseline.
+    Nsga2,
+    /// SPEA-II baseline.
+    Spea2,
+}
+
+/// The QMOPSO profile (and the initialization the baselines share with it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Profile {
+    /// Table I and nothing else.
+    Paper,
+    /// Made to scale to 10,000+ candidates (the default).
+    Scaled,
+}
+
+/// An unknown algorithm or profile name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {kind} {name:?} (expected one of: {expected})")]
+pub struct UnknownName {
+    kind: &'static str,
+    name: String,
+    expected: &'static str,
+}
+
+impl FromStr for Algorithm {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "qmopso" => Ok(Algorithm::Qmopso),
+            "nsga2" => Ok(Algorithm::Nsga2),
+            "spea2" => Ok(Algorithm::Spea2),
+            _ => Err(UnknownName {
+                kind: "algorithm",
+                name: s.to_string(),
+                expected: "qmopso, nsga2, spea2",
+            }),
+        }
+    }
+}
+
+impl fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Algorithm::Qmopso => "qmopso",
+            Algorithm::Nsga2 => "nsga2",
+            Algorithm::Spea2 => "spea2",
+        })
+    }
+}
+
+impl FromStr for Profile {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "paper" => Ok(Profile::Paper),
+            "scaled" => Ok(Profile::Scaled),
+            _ => Err(UnknownName {
+                kind: "profile",
+                name: s.to_string(),
+                expected: "paper, scaled",
+            }),
+        }
+    }
+}
+
+impl fmt::Display for Profile {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Profile::Paper => "paper",
+            Profile::Scaled => "scaled",
+        })
+    }
+}
+
+/// Everything that configures one solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverConfig {
+    /// Search algorithm.
+    pub algorithm: Algorithm,
+    /// Profile: QMOPSO's variant, and the initialization every algorithm uses
+    /// (`paper`: uniform, eqs. 17-20; `scaled`: sparse).
+    pub profile: Profile,
+    /// Population (swarm) size.
+    pub population: usize,
+    /// Iterations (generations) after the initial population.
+    pub iterations: usize,
+    /// PSO constants (eqs. 21-23).
+    pub pso: PsoParams,
+    /// Options of the scaled QMOPSO.
+    pub scaled: ScaledOptions,
+    /// Weights of the feasibility degree.
+    pub feasibility: FeasibilityWeights,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Apply the battery filter (Algorithm 1 line 3); off only for measurements.
+    pub filter: bool,
+    /// Stop the search after this wall time (checked between iterations).
+    pub deadline: Option<Duration>,
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        SolverConfig {
+            algorithm: Algorithm::Qmopso,
+            profile: Profile::Scaled,
+            population: 100,
+            iterations: 100,
+            pso: PsoParams::default(),
+            scaled: ScaledOptions::default(),
+            feasibility: FeasibilityWeights::default(),
+            seed: 1,
+            filter: true,
+            deadline: None,
+        }
+    }
+}
+
+/// A coalition as the front file shows it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoalitionSummary {
+    /// Member ids, sorted.
+    pub robots: Vec<String>,
+    /// Arrival time of the last member, seconds.
+    pub time: f64,
+    /// Total deployment cost.
+    pub cost: f64,
+    /// Number of members.
+    pub robot_count: usize,
+}
+
+impl CoalitionSummary {
+    /// The objective vector.
+    pub fn point(&self) -> Point {
+        [self.time, self.cost, self.robot_count as f64]
+    }
+}
+
+/// The members serving one sub-task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SubTaskSplit {
+    /// Sub-task name.
+    pub name: String,
+    /// Member ids serving it, sorted.
+    pub robots: Vec<String>,
+    /// Whether they cover its requirement.
+    pub covered: bool,
+}
+
+/// The outcome of a solve: the spec's front file, plus the sub-task split.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// `qmopso`, `nsga2`, `spea2` (or `enumerate`).
+    pub algorithm: String,
+    /// Profile used.
+    pub profile: String,
+    /// Seed.
+    pub seed: u64,
+    /// Population size.
+    pub population: usize,
+    /// Iterations done.
+    pub iterations: usize,
+    /// Candidates after filtering.
+    pub candidates: usize,
+    /// Coalitions evaluated.
+    pub evaluations: u64,
+    /// Optimizer wall time (filtering, search, ranking).
+    pub seconds: f64,
+    /// Measured parts.
+    pub timings: Timings,
+    /// The feasible non-dominated coalitions found.
+    pub front: Vec<CoalitionSummary>,
+    /// The selected coalition, if any passes the thresholds.
+    pub selected: Option<CoalitionSummary>,
+    /// How the selection went (which rule removed what when nothing is selected).
+    pub selection_note: String,
+    /// The selected coalition split among the sub-tasks (empty when none).
+    #[serde(default)]
+    pub subtasks: Vec<SubTaskSplit>,
+}
+
+/// Solves `task` over `robots` (idle, known robots; the battery filter is applied
+/// here when `cfg.filter`).
+pub fn solve(robots: &[Robot], task: &Task, cfg: &SolverConfig) -> Outcome {
+    solve_observed(robots, task, cfg, &mut NoObserver)
+}
+
+/// [`solve`] with an observer called after every iteration.
+pub fn solve_observed(robots: &[Robot], task: &Task, cfg: &SolverConfig, observer: &mut dyn Observer) -> Outcome {
+    let start = Instant::now();
+    let t = Instant::now();
+    let candidates = if cfg.filter {
+        filter_robots(robots, task.min_battery)
+    } else {
+        (0..robots.len()).collect()
+    };
+    let filter_secs = t.elapsed().as_secs_f64();
+    let problem = Problem::new(robots, &candidates, task, cfg.feasibility);
+    let init = match cfg.profile {
+        Profile::Paper => Init::Uniform,
+        Profile::Scaled => scaled_init(&problem),
+    };
+    let mut opt: Box<dyn Optimizer> = match cfg.algorithm {
+        Algorithm::Qmopso => {
+            let variant = match cfg.profile {
+                Profile::Paper => Variant::Paper,
+                Profile::Scaled => Variant::Scaled(cfg.scaled),
+            };
+            Box::new(Qmopso::new(cfg.pso, variant, cfg.population, init, task.criteria_weights.as_array()))
+        }
+        Algorithm::Nsga2 => Box::new(Genetic::nsga2(cfg.population, init)),
+        Algorithm::Spea2 => Box::new(Genetic::spea2(cfg.population, init)),
+    };
+    let stop = Stop {
+        iterations: cfg.iterations,
+        max_evaluations: None,
+        deadline: cfg.deadline,
+    };
+    let run = optimizer::run(&problem, opt.as_mut(), stop, cfg.seed, observer);
+    let mut timings = run.timings;
+    timings.filter = filter_secs;
+    let t = Instant::now();
+    let mut outcome = finish(&problem, &run.archive, task, robots.len());
+    timings.ranking += t.elapsed().as_secs_f64();
+    outcome.algorithm = cfg.algorithm.to_string();
+    outcome.profile = cfg.profile.to_string();
+    outcome.seed = cfg.seed;
+    outcome.population = cfg.population;
+    outcome.iterations = run.iterations;
+    outcome.evaluations = run.evaluations;
+    outcome.timings = timings;
+    outcome.seconds = start.elapsed().as_secs_f64();
+    outcome
+}
+
+/// Builds the outcome's front, selection and split from a final repository.
+/// `fleet` is the number of robots before filtering (for the notes). The run's
+/// bookkeeping fields (algorithm, seed, counts, timings) are left for the caller.
+pub fn finish(problem: &Problem, archive: &Archive, task: &Task, fleet: usize) -> Outcome {
+    let mut front: Vec<CoalitionSummary> = archive
+        .entries()
+        .iter()
+        .map(|e| summary(problem, &e.members, e.eval.point))
+        .collect();
+    front.sort_by(|a, b| {
+        a.time
+            .total_cmp(&b.time)
+            .then(a.cost.total_cmp(&b.cost))
+            .then(a.robot_count.cmp(&b.robot_count))
+    });
+    let selection = select(&front, &problem.thresholds, task.criteria_weights.as_array());
+    let selection_note = match (&selection, front.is_empty()) {
+        (Ok(_), _) => format!(
+            "selected by PROMETHEE II (weights time {}, cost {}, robots {}) among {} coalitions within the thresholds",
+            task.criteria_weights.time,
+            task.criteria_weights.cost,
+            task.criteria_weights.robots,
+            front.len() - threshold_drops(&front, &problem.thresholds).iter().sum::<usize>()
+        ),
+        (Err(note), false) => note.clone(),
+        (Err(_), true) => empty_front_note(problem, archive, fleet),
+    };
+    let selected = selection.ok().map(|i| front[i].clone());
+    let subtasks = match &selected {
+        Some(s) => split_subtasks(problem, task, &s.robots),
+        None => Vec::new(),
+    };
+    Outcome {
+        algorithm: String::new(),
+        profile: String::new(),
+        seed: 0,
+        population: 0,
+        iterations: 0,
+        candidates: problem.len(),
+        evaluations: 0,
+        seconds: 0.0,
+        timings: Timings::default(),
+        front,
+        selected,
+        selection_note,
+        subtasks,
+    }
+}
+
+fn summary(problem: &Problem, members: &[u32], point: Point) -> CoalitionSummary {
+    let mut robots: Vec<String> = members.iter().map(|&m| problem.id(m as usize).to_string()).collect();
+    robots.sort();
+    CoalitionSummary {
+        robots,
+        time: point[0],
+        cost: point[1],
+        robot_count: members.len(),
+    }
+}
+
+/// How many front members each threshold removes (`[max_time, max_cost, max_robots]`,
+/// each coalition counted under the first threshold it breaks).
+fn threshold_drops(front: &[CoalitionSummary], th: &Thresholds) -> [usize; 3] {
+    let mut drops = [0; 3];
+    for c in front {
+        match th.violated(&c.point()) {
+            Some("max_time") => drops[0] += 1,
+            Some("max_cost") => drops[1] += 1,
+            Some(_) => drops[2] += 1,
+            None => {}
+        }
+    }
+    drops
+}
+
+/// Selection (Algorithm 1 lines 10-20): drop the front members over a threshold,
+/// rank the rest with PROMETHEE II (V-shape preference with the range as `p`,
+/// weights normalized) and take the highest net flow, ties broken by the spec's
+/// rules. Returns the index into `front`, or a note saying which rule removed what.
+pub fn select(front: &[CoalitionSummary], th: &Thresholds, weights: [f64; 3]) -> Result<usize, String> {
+    let kept: Vec<usize> = (0..front.len()).filter(|&i| th.violated(&front[i].point()).is_none()).collect();
+    if kept.is_empty() {
+        if front.is_empty() {
+            return Err("no feasible coalition was found".into());
+        }
+        let d = threshold_drops(front, th);
+        let mut parts = Vec::new();
+        for (k, (name, limit)) in [
+            ("max_time", format_limit(th.max_time)),
+            ("max_cost", format_limit(th.max_cost)),
+            ("max_robots", format_limit(th.max_robots as f64)),
+        ]
+        .iter()
+        .enumerate()
+        {
+            if d[k] > 0 {
+                parts.push(format!("{} over {name} ({limit})", d[k]));
+            }
+        }
+        return Err(format!(
+            "all {} feasible coalitions on the front break a threshold: {}",
+            front.len(),
+            parts.join(", ")
+        ));
+    }
+    let points: Vec<Point> = kept.iter().map(|&i| front[i].point()).collect();
+    let ids: Vec<&[String]> = kept.iter().map(|&i| front[i].robots.as_slice()).collect();
+    match promethee::select(&points, &ids, weights) {
+        Ok(Some(k)) => Ok(kept[k]),
+        Ok(None) => Err("no coalition to rank".into()),
+        Err(e) => Err(format!("ranking failed: {e}")),
+    }
+}
+
+fn format_limit(x: f64) -> String {
+    if x >= 1e300 {
+        "none".into()
+    } else {
+        format!("{x}")
+    }
+}
+
+fn empty_front_note(problem: &Problem, archive: &Archive, fleet: usize) -> String {
+    if problem.is_empty() {
+        return format!("no candidates: none of the {fleet} robots passed the filter (idle, known, battery >= min_battery)");
+    }
+    // Is the task coverable at all by every candidate together?
+    let all: Vec<u32> = (0..problem.len() as u32).collect();
+    let (sat_t, sat_c) = problem.satisfaction(&all, &mut Default::default());
+    if sat_t < 1.0 || sat_c < 1.0 {
+        return format!(
+            "no feasible coalition exists: all {} candidates together meet {:.0}% of the capability requirements and {:.0}% of the locational constraints",
+            problem.len(),
+            sat_t * 100.0,
+            sat_c * 100.0
+        );
+    }
+    match archive.best_infeasible() {
+        Some(b) => format!(
+            "no feasible coalition was found among {} candidates (best found: sat_T {:.2}, sat_C {:.2} with {} robots)",
+            problem.len(),
+            b.eval.sat_t,
+            b.eval.sat_c,
+            b.members.len()
+        ),
+        None => format!("no feasible coalition was found among {} candidates", problem.len()),
+    }
+}
+
+/// Splits the selected members among the sub-tasks (each member serves exactly
+/// one, paper eq. 16): greedily, the (member, sub-task) pair that covers most of a
+/// sub-task's remaining requirement (relative to it) first; members that help no
+/// sub-task go to the sub-task with the largest requirement; then single moves that
+/// cover a sub-task without uncovering another. Coverage counts capability sums per
+/// sub-task (locational constraints are decided on the whole coalition).
+pub fn split_subtasks(problem: &Problem, task: &Task, robots: &[String]) -> Vec<SubTaskSplit> {
+    let index: std::collections::HashMap<&str, usize> = (0..problem.len()).map(|i| (problem.id(i), i)).collect();
+    let members: Vec<usize> = robots.iter().filter_map(|r| index.get(r.as_str()).copied()).collect();
+    let reqs: Vec<Vec<f64>> = task
+        .subtasks
+        .iter()
+        .map(|s| s.sensing.iter().chain(&s.actuating).copied().collect())
+        .collect();
+    let k = reqs.len();
+    let dims = problem.dims();
+    let mut deficit = reqs.clone();
+    let mut owner: Vec<Option<usize>> = vec![None; members.len()];
+    let gain = |def: &[f64], req: &[f64], caps: &[f64]| -> f64 {
+        (0..dims)
+            .filter(|&c| def[c] > CAP_TOL)
+            .map(|c| caps[c].min(def[c]) / req[c])
+            .sum()
+    };
+    loop {
+        let mut best: Option<(usize, usize, f64)> = None;
+        for (mi, &m) in members.iter().enumerate() {
+            if owner[mi].is_some() {
+                continue;
+            }
+            for s in 0..k {
+                let g = gain(&deficit[s], &reqs[s], problem.caps(m));
+                if g > 1e-12 && best.is_none_or(|b| g > b.2) {
+                    best = Some((mi, s, g));
+                }
+            }
+        }
+        let Some((mi, s, _)) = best else { break };
+        owner[mi] = Some(s);
+        for (d, c) in deficit[s].iter_mut().zip(problem.caps(members[mi])) {
+            *d -= c;
+        }
+    }
+    let largest = (0..k)
+        .max_by(|&a, &b| reqs[a].iter().sum::<f64>().total_cmp(&reqs[b].iter().sum::<f64>()))
+        .unwrap_or(0);
+    for o in owner.iter_mut() {
+        if o.is_none() {
+            *o = Some(largest);
+        }
+    }
+    let covered = |def: &[f64]| def.iter().all(|&d| d <= CAP_TOL);
+    // Single moves that cover an uncovered sub-task and keep the donor covered.
+    for _round in 0..members.len() {
+        let mut moved = false;
+        for s in 0..k {
+            if covered(&deficit[s]) {
+                continue;
+            }
+            for mi in 0..members.len() {
+                let Some(from) = owner[mi] else { continue };
+                if from == s {
+                    continue;
+                }
+                let caps = problem.caps(members[mi]);
+                let helps = gain(&deficit[s], &reqs[s], caps) > 1e-12;
+                // A covered donor must stay covered; an uncovered one must not need it.
+                let donor_fine = if covered(&deficit[from]) {
+                    deficit[from].iter().zip(caps).all(|(d, c)| d + c <= CAP_TOL)
+                } else {
+                    gain(&deficit[from], &reqs[from], caps) <= 1e-12
+                };
+                if helps && donor_fine {
+                    owner[mi] = Some(s);
+                    for c in 0..dims {
+                        deficit[from][c] += caps[c];
+                        deficit[s][c] -= caps[c];
+                    }
+                    moved = true;
+                }
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    (0..k)
+        .map(|s| {
+            let mut robots: Vec<String> = members
+                .iter()
+                .enumerate()
+                .filter(|(mi, _)| owner[*mi] == Some(s))
+                .map(|(_, &m)| problem.id(m).to_string())
+                .collect();
+            robots.sort();
+            SubTaskSplit {
+                name: task.subtasks[s].name.clone(),
+                robots,
+                covered: covered(&deficit[s]),
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,976 @@
+//! Rust mirrors of the `coalition_msgs` interface package (`msg/msg/*.msg`) and
+//! of the standard types they use.
+//!
+//! Every struct lists its fields in `.msg` order, because CDR has no field
+//! names: the order *is* the wire format. Each mirror also carries
+//! [`RosType::FIELDS`] (names and ROS types, in order) and
+//! [`RosType::CONSTANTS`]; the tests parse the `.msg` files and check both lists
+//! against them, and check with a recording serde serializer that the struct
+//! serializes exactly those fields, in that order, with those primitive types.
+use ros2_client::{Message, MessageTypeName};
+use serde::{Deserialize, Serialize};
+
+/// The interface package.
+pub const PACKAGE: &str = "coalition_msgs";
+
+/// A mirrored ROS message type.
+pub trait RosType {
+    /// Package of the type (`coalition_msgs`, `std_msgs`, ...).
+    const PACKAGE: &'static str;
+    /// Name of the type inside the package (`TaskRequest`).
+    const NAME: &'static str;
+    /// Fields in CDR order: `(name, ROS type)`, e.g. `("sensing", "float64[]")`.
+    const FIELDS: &'static [(&'static str, &'static str)];
+    /// Constants: `(name, ROS type, value)`.
+    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[];
+
+    /// The type name for `create_topic` (`coalition_msgs/msg/TaskRequest`,
+    /// which ros2-client turns into `coalition_msgs::msg::dds_::TaskRequest_`).
+    fn type_name() -> MessageTypeName {
+        MessageTypeName::new(Self::PACKAGE, Self::NAME)
+    }
+}
+
+/// `builtin_interfaces/Time`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Time {
+    /// Seconds.
+    pub sec: i32,
+    /// Nanoseconds, < 1e9.
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// The system (wall) clock now, as ROS stamps are.
+    pub fn now() -> Time {
+        let d = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
+        Time {
+            sec: i32::try_from(d.as_secs()).unwrap_or(i32::MAX),
+            nanosec: d.subsec_nanos(),
+        }
+    }
+}
+
+impl RosType for Time {
+    const PACKAGE: &'static str = "builtin_interfaces";
+    const NAME: &'static str = "Time";
+    const FIELDS: &'static [(&'static str, &'static str)] =
+        &[("sec", "int32"), ("nanosec", "uint32")];
+}
+
+/// `std_msgs/Header`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Header {
+    /// Time stamp.
+    pub stamp: Time,
+    /// Coordinate frame.
+    pub frame_id: String,
+}
+
+impl Header {
+    /// A header stamped now with an empty frame.
+    pub fn now() -> Header {
+        Header {
+            stamp: Time::now(),
+            frame_id: String::new(),
+        }
+    }
+}
+
+impl RosType for Header {
+    const PACKAGE: &'static str = "std_msgs";
+    const NAME: &'static str = "Header";
+    const FIELDS: &'static [(&'static str, &'static str)] =
+        &[("stamp", "builtin_interfaces/Time"), ("frame_id", "string")];
+}
+
+/// `geometry_msgs/Point`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Point {
+    /// x in metres.
+    pub x: f64,
+    /// y in metres.
+    pub y: f64,
+    /// z in metres.
+    pub z: f64,
+}
+
+impl Point {
+    /// As an array `[x, y, z]`.
+    pub fn to_array(self) -> [f64; 3] {
+        [self.x, self.y, self.z]
+    }
+}
+
+impl RosType for Point {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const NAME: &'static str = "Point";
+    const FIELDS: &'static [(&'static str, &'static str)] =
+        &[("x", "float64"), ("y", "float64"), ("z", "float64")];
+}
+
+/// `coalition_msgs/RobotCapabilities`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RobotCapabilities {
+    /// Header.
+    pub header: Header,
+    /// Unique robot id.
+    pub robot_id: String,
+    /// Sensing quantities (length r).
+    pub sensing: Vec<f64>,
+    /// Actuating quantities (length d).
+    pub actuating: Vec<f64>,
+    /// Speed in m/s.
+    pub speed: f64,
+    /// Deployment cost.
+    pub deployment_cost: f64,
+}
+
+impl RosType for RobotCapabilities {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "RobotCapabilities";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("header", "std_msgs/Header"),
+        ("robot_id", "string"),
+        ("sensing", "float64[]"),
+        ("actuating", "float64[]"),
+        ("speed", "float64"),
+        ("deployment_cost", "float64"),
+    ];
+}
+
+/// `coalition_msgs/RobotBattery`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RobotBattery {
+    /// Header.
+    pub header: Header,
+    /// Robot id.
+    pub robot_id: String,
+    /// Charge in [0, 1].
+    pub percentage: f32,
+}
+
+impl RosType for RobotBattery {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "RobotBattery";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("header", "std_msgs/Header"),
+        ("robot_id", "string"),
+        ("percentage", "float32"),
+    ];
+}
+
+/// `coalition_msgs/RobotPose`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RobotPose {
+    /// Header.
+    pub header: Header,
+    /// Robot id.
+    pub robot_id: String,
+    /// Position in metres.
+    pub position: Point,
+}
+
+impl RosType for RobotPose {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "RobotPose";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("header", "std_msgs/Header"),
+        ("robot_id", "string"),
+        ("position", "geometry_msgs/Point"),
+    ];
+}
+
+/// `coalition_msgs/SubTask`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SubTask {
+    /// Name (echoed in the assignment).
+    pub name: String,
+    /// Sensing requirement (length r).
+    pub sensing: Vec<f64>,
+    /// Actuating requirement (length d).
+    pub actuating: Vec<f64>,
+}
+
+impl RosType for SubTask {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "SubTask";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("name", "string"),
+        ("sensing", "float64[]"),
+        ("actuating", "float64[]"),
+    ];
+}
+
+/// `coalition_msgs/LocationalConstraint`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct LocationalConstraint {
+    /// Index of the sensing kind.
+    pub sensor: u32,
+    /// Index of the actuating kind.
+    pub actuator: u32,
+    /// [`Self::SAME`] or [`Self::DIFFERENT`].
+    pub relation: u8,
+}
+
+impl LocationalConstraint {
+    /// The members carrying both must by themselves supply both requirements.
+    pub const SAME: u8 = 0;
+    /// Two disjoint groups of members supply the two requirements.
+    pub const DIFFERENT: u8 = 1;
+}
+
+impl RosType for LocationalConstraint {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "LocationalConstraint";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("sensor", "uint32"),
+        ("actuator", "uint32"),
+        ("relation", "uint8"),
+    ];
+    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
+        ("SAME", "uint8", Self::SAME as i64),
+        ("DIFFERENT", "uint8", Self::DIFFERENT as i64),
+    ];
+}
+
+/// `coalition_msgs/TaskRequest`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TaskRequest {
+    /// Header.
+    pub header: Header,
+    /// Unique task id.
+    pub task_id: String,
+    /// Where the task is.
+    pub target: Point,
+    /// Sub-tasks.
+    pub subtasks: Vec<SubTask>,
+    /// Locational constraints.
+    pub locational_constraints: Vec<LocationalConstraint>,
+    /// Most robots allowed (0: no limit).
+    pub max_robots: u32,
+    /// Latest arrival allowed in seconds (0: no limit).
+    pub max_time: f64,
+    /// Highest total cost allowed (0: no limit).
+    pub max_cost: f64,
+    /// Lowest battery of a candidate (< 0: the node's default).
+    pub min_battery: f32,
+    /// PROMETHEE II weight of time.
+    pub weight_time: f64,
+    /// PROMETHEE II weight of cost.
+    pub weight_cost: f64,
+    /// PROMETHEE II weight of the robot count.
+    pub weight_robots: f64,
+}
+
+impl RosType for TaskRequest {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "TaskRequest";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("header", "std_msgs/Header"),
+        ("task_id", "string"),
+        ("target", "geometry_msgs/Point"),
+        ("subtasks", "SubTask[]"),
+        ("locational_constraints", "LocationalConstraint[]"),
+        ("max_robots", "uint32"),
+        ("max_time", "float64"),
+        ("max_cost", "float64"),
+        ("min_battery", "float32"),
+        ("weight_time", "float64"),
+        ("weight_cost", "float64"),
+        ("weight_robots", "float64"),
+    ];
+}
+
+/// `coalition_msgs/SubTaskAssignment`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct SubTaskAssignment {
+    /// Sub-task name, as in the request.
+    pub name: String,
+    /// Its members.
+    pub robot_ids: Vec<String>,
+    /// True when the members cover its requirement.
+    pub covered: bool,
+}
+
+impl RosType for SubTaskAssignment {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "SubTaskAssignment";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("name", "string"),
+        ("robot_ids", "string[]"),
+        ("covered", "bool"),
+    ];
+}
+
+/// `coalition_msgs/CoalitionAssignment`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CoalitionAssignment {
+    /// Header.
+    pub header: Header,
+    /// Task id of the request answered.
+    pub task_id: String,
+    /// [`Self::ASSIGNED`], [`Self::INFEASIBLE`] or [`Self::REJECTED`].
+    pub status: u8,
+    /// Why.
+    pub reason: String,
+    /// Members, sorted.
+    pub robot_ids: Vec<String>,
+    /// Members per sub-task.
+    pub subtasks: Vec<SubTaskAssignment>,
+    /// Arrival time of the last member (s).
+    pub time: f64,
+    /// Total deployment cost.
+    pub cost: f64,
+    /// Number of members.
+    pub robot_count: u32,
+    /// Candidates after filtering.
+    pub candidates: u32,
+    /// Size of the feasible front found.
+    pub front_size: u32,
+    /// Optimizer wall time (s).
+    pub solve_seconds: f64,
+    /// Algorithm used.
+    pub algorithm: String,
+}
+
+impl CoalitionAssignment {
+    /// A coalition was formed and its members are BUSY.
+    pub const ASSIGNED: u8 = 0;
+    /// Valid request, but no coalition passes.
+    pub const INFEASIBLE: u8 = 1;
+    /// Invalid request; `reason` names the field.
+    pub const REJECTED: u8 = 2;
+}
+
+impl RosType for CoalitionAssignment {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "CoalitionAssignment";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("header", "std_msgs/Header"),
+        ("task_id", "string"),
+        ("status", "uint8"),
+        ("reason", "string"),
+        ("robot_ids", "string[]"),
+        ("subtasks", "SubTaskAssignment[]"),
+        ("time", "float64"),
+        ("cost", "float64"),
+        ("robot_count", "uint32"),
+        ("candidates", "uint32"),
+        ("front_size", "uint32"),
+        ("solve_seconds", "float64"),
+        ("algorithm", "string"),
+    ];
+    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
+        ("ASSIGNED", "uint8", Self::ASSIGNED as i64),
+        ("INFEASIBLE", "uint8", Self::INFEASIBLE as i64),
+        ("REJECTED", "uint8", Self::REJECTED as i64),
+    ];
+}
+
+/// `coalition_msgs/RobotStateTransition`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct RobotStateTransition {
+    /// Header.
+    pub header: Header,
+    /// Robot id.
+    pub robot_id: String,
+    /// State before.
+    pub from_state: u8,
+    /// State after.
+    pub to_state: u8,
+    /// Task concerned (empty when none).
+    pub task_id: String,
+    /// Why.
+    pub reason: String,
+}
+
+impl RobotStateTransition {
+    /// Available.
+    pub const IDLE: u8 = 0;
+    /// Locked during an optimization.
+    pub const ALLOCATED: u8 = 1;
+    /// Performing a task.
+    pub const BUSY: u8 = 2;
+    /// Silent for too long.
+    pub const OFFLINE: u8 = 3;
+}
+
+impl RosType for RobotStateTransition {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "RobotStateTransition";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("header", "std_msgs/Header"),
+        ("robot_id", "string"),
+        ("from_state", "uint8"),
+        ("to_state", "uint8"),
+        ("task_id", "string"),
+        ("reason", "string"),
+    ];
+    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
+        ("IDLE", "uint8", Self::IDLE as i64),
+        ("ALLOCATED", "uint8", Self::ALLOCATED as i64),
+        ("BUSY", "uint8", Self::BUSY as i64),
+        ("OFFLINE", "uint8", Self::OFFLINE as i64),
+    ];
+}
+
+/// `coalition_msgs/TaskEvent`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TaskEvent {
+    /// Header.
+    pub header: Header,
+    /// Task id.
+    pub task_id: String,
+    /// [`Self::COMPLETED`], [`Self::FAILED`] or [`Self::CANCELLED`].
+    pub event: u8,
+    /// Members concerned (empty: all).
+    pub robot_ids: Vec<String>,
+}
+
+impl TaskEvent {
+    /// The task was completed.
+    pub const COMPLETED: u8 = 0;
+    /// The task failed.
+    pub const FAILED: u8 = 1;
+    /// The task was cancelled.
+    pub const CANCELLED: u8 = 2;
+}
+
+impl RosType for TaskEvent {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "TaskEvent";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("header", "std_msgs/Header"),
+        ("task_id", "string"),
+        ("event", "uint8"),
+        ("robot_ids", "string[]"),
+    ];
+    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
+        ("COMPLETED", "uint8", Self::COMPLETED as i64),
+        ("FAILED", "uint8", Self::FAILED as i64),
+        ("CANCELLED", "uint8", Self::CANCELLED as i64),
+    ];
+}
+
+/// `coalition_msgs/FleetStatus`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct FleetStatus {
+    /// Header.
+    pub header: Header,
+    /// Robots with at least one message received.
+    pub robots_known: u32,
+    /// Idle robots.
+    pub idle: u32,
+    /// Allocated robots.
+    pub allocated: u32,
+    /// Busy robots.
+    pub busy: u32,
+    /// Offline robots.
+    pub offline: u32,
+    /// Requests waiting for the optimizer.
+    pub tasks_queued: u32,
+    /// Tasks with busy members.
+    pub tasks_active: u32,
+}
+
+impl RosType for FleetStatus {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "FleetStatus";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("header", "std_msgs/Header"),
+        ("robots_known", "uint32"),
+        ("idle", "uint32"),
+        ("allocated", "uint32"),
+        ("busy", "uint32"),
+        ("offline", "uint32"),
+        ("tasks_queued", "uint32"),
+        ("tasks_active", "uint32"),
+    ];
+}
+
+impl Message for Time {}
+impl Message for Header {}
+impl Message for Point {}
+impl Message for RobotCapabilities {}
+impl Message for RobotBattery {}
+impl Message for RobotPose {}
+impl Message for SubTask {}
+impl Message for LocationalConstraint {}
+impl Message for TaskRequest {}
+impl Message for SubTaskAssignment {}
+impl Message for CoalitionAssignment {}
+impl Message for RobotStateTransition {}
+impl Message for TaskEvent {}
+impl Message for FleetStatus {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    // ------------------------------------------------------------ .msg parsing
+
+    /// A parsed `.msg` file: fields and constants in order.
+    #[derive(Debug, Default)]
+    struct MsgFile {
+        fields: Vec<(String, String)>,
+        constants: Vec<(String, String, i64)>,
+    }
+
+    fn parse_msg(text: &str) -> MsgFile {
+        let mut out = MsgFile::default();
+        for raw in text.lines() {
+            let line = raw.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let mut parts = line.splitn(2, char::is_whitespace);
+            let ty = parts.next().unwrap().trim().to_string();
+            let rest = parts.next().unwrap_or("").trim();
+            if let Some((name, value)) = rest.split_once('=') {
+                let v: i64 = value.trim().parse().expect("integer constant");
+                out.constants.push((name.trim().to_string(), ty, v));
+            } else {
+                // a default value may follow the name
+                let name = rest.split_whitespace().next().unwrap().to_string();
+                out.fields.push((name, ty));
+            }
+        }
+        out
+    }
+
+    fn msg_dir() -> std::path::PathBuf {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("msg/msg")
+    }
+
+    type Fields = &'static [(&'static str, &'static str)];
+    type Constants = &'static [(&'static str, &'static str, i64)];
+
+    /// FIELDS and CONSTANTS of every coalition_msgs mirror, by type name.
+    fn mirrors() -> BTreeMap<&'static str, (Fields, Constants)> {
+        fn e<T: RosType>() -> (&'static str, (Fields, Constants)) {
+            (T::NAME, (T::FIELDS, T::CONSTANTS))
+        }
+        [
+            e::<RobotCapabilities>(),
+            e::<RobotBattery>(),
+            e::<RobotPose>(),
+            e::<SubTask>(),
+            e::<LocationalConstraint>(),
+            e::<TaskRequest>(),
+            e::<SubTaskAssignment>(),
+            e::<CoalitionAssignment>(),
+            e::<RobotStateTransition>(),
+            e::<TaskEvent>(),
+            e::<FleetStatus>(),
+        ]
+        .into_iter()
+        .collect()
+    }
+
+    #[test]
+    fn every_msg_file_has_a_matching_mirror() {
+        let mirrors = mirrors();
+        let mut seen = Vec::new();
+        for entry in std::fs::read_dir(msg_dir()).expect("msg/msg exists") {
+            let path = entry.unwrap().path();
+            if path.extension().and_then(|e| e.to_str()) != Some("msg") {
+                continue;
+            }
+            let name = path.file_stem().unwrap().to_str().unwrap().to_string();
+            let parsed = parse_msg(&std::fs::read_to_string(&path).unwrap());
+            let (fields, constants) = mirrors
+                .get(name.as_str())
+                .unwrap_or_else(|| panic!("no Rust mirror for {name}.msg"));
+            let want: Vec<(String, String)> = fields
+                .iter()
+                .map(|(n, t)| (n.to_string(), t.to_string()))
+                .collect();
+            assert_eq!(parsed.fields, want, "fields of {name}");
+            let want: Vec<(String, String, i64)> = constants
+                .iter()
+                .map(|(n, t, v)| (n.to_string(), t.to_string(), *v))
+                .collect();
+            assert_eq!(parsed.constants, want, "constants of {name}");
+            seen.push(name);
+        }
+        seen.sort();
+        let mut all: Vec<String> = mirrors.keys().map(|s| s.to_string()).collect();
+        all.sort();
+        assert_eq!(seen, all, "a mirror without a .msg file");
+    }
+
+    #[test]
+    fn type_names_follow_the_dds_mangling() {
+        assert_eq!(
+            TaskRequest::type_name().dds_msg_type(),
+            "coalition_msgs::msg::dds_::TaskRequest_"
+        );
+        assert_eq!(
+            FleetStatus::type_name().dds_msg_type(),
+            "coalition_msgs::msg::dds_::FleetStatus_"
+        );
+    }
+
+    // ------------------------------------------- a serde serializer that records
+
+    /// The shape a value serialized to.
+    #[derive(Debug, Clone, PartialEq)]
+    enum Shape {
+        Prim(&'static str),
+        Seq(Vec<Shape>),
+        Struct(&'static str, Vec<(&'static str, Shape)>),
+    }
+
+    #[derive(Debug)]
+    struct Unsupported(String);
+    impl std::fmt::Display for Unsupported {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str(&self.0)
+        }
+    }
+    impl std::error::Error for Unsupported {}
+    impl serde::ser::Error for Unsupported {
+        fn custom<T: std::fmt::Display>(msg: T) -> Self {
+            Unsupported(msg.to_string())
+        }
+    }
+
+    struct Rec;
+    struct SeqRec(Vec<Shape>);
+    struct StructRec(&'static str, Vec<(&'static str, Shape)>);
+
+    macro_rules! prim {
+        ($f:ident, $t:ty, $n:expr) => {
+            fn $f(self, _v: $t) -> Result<Shape, Unsupported> {
+                Ok(Shape::Prim($n))
+            }
+        };
+    }
+
+    impl serde::Serializer for Rec {
+        type Ok = Shape;
+        type Error = Unsupported;
+        type SerializeSeq = SeqRec;
+        type SerializeTuple = SeqRec;
+        type SerializeTupleStruct = serde::ser::Impossible<Shape, Unsupported>;
+        type SerializeTupleVariant = serde::ser::Impossible<Shape, Unsupported>;
+        type SerializeMap = serde::ser::Impossible<Shape, Unsupported>;
+        type SerializeStruct = StructRec;
+        type SerializeStructVariant = serde::ser::Impossible<Shape, Unsupported>;
+        prim!(serialize_bool, bool, "bool");
+        prim!(serialize_i8, i8, "int8");
+        prim!(serialize_i16, i16, "int16");
+        prim!(serialize_i32, i32, "int32");
+        prim!(serialize_i64, i64, "int64");
+        prim!(serialize_u8, u8, "uint8");
+        prim!(serialize_u16, u16, "uint16");
+        prim!(serialize_u32, u32, "uint32");
+        prim!(serialize_u64, u64, "uint64");
+        prim!(serialize_f32, f32, "float32");
+        prim!(serialize_f64, f64, "float64");
+        prim!(serialize_char, char, "char");
+        prim!(serialize_str, &str, "string");
+        prim!(serialize_bytes, &[u8], "bytes");
+        fn serialize_none(self) -> Result<Shape, Unsupported> {
+            Err(Unsupported("Option".into()))
+        }
+        fn serialize_some<T: ?Sized + Serialize>(self, _: &T) -> Result<Shape, Unsupported> {
+            Err(Unsupported("Option".into()))
+        }
+        fn serialize_unit(self) -> Result<Shape, Unsupported> {
+            Err(Unsupported("unit".into()))
+        }
+        fn serialize_unit_struct(self, _: &'static str) -> Result<Shape, Unsupported> {
+            Err(Unsupported("unit struct".into()))
+        }
+        fn serialize_unit_variant(
+            self,
+            _: &'static str,
+            _: u32,
+            _: &'static str,
+        ) -> Result<Shape, Unsupported> {
+            Err(Unsupported("enum".into()))
+        }
+        fn serialize_newtype_struct<T: ?Sized + Serialize>(
+            self,
+            _: &'static str,
+            _: &T,
+        ) -> Result<Shape, Unsupported> {
+            Err(Unsupported("newtype".into()))
+        }
+        fn serialize_newtype_variant<T: ?Sized + Serialize>(
+            self,
+            _: &'static str,
+            _: u32,
+            _: &'static str,
+            _: &T,
+        ) -> Result<Shape, Unsupported> {
+            Err(Unsupported("enum".into()))
+        }
+        fn serialize_seq(self, _: Option<usize>) -> Result<SeqRec, Unsupported> {
+            Ok(SeqRec(Vec::new()))
+        }
+        fn serialize_tuple(self, _: usize) -> Result<SeqRec, Unsupported> {
+            Err(Unsupported("tuple".into()))
+        }
+        fn serialize_tuple_struct(
+            self,
+            _: &'static str,
+            _: usize,
+        ) -> Result<Self::SerializeTupleStruct, Unsupported> {
+            Err(Unsupported("tuple struct".into()))
+        }
+        fn serialize_tuple_variant(
+            self,
+            _: &'static str,
+            _: u32,
+            _: &'static str,
+            _: usize,
+        ) -> Result<Self::SerializeTupleVariant, Unsupported> {
+            Err(Unsupported("enum".into()))
+        }
+        fn serialize_map(self, _: Option<usize>) -> Result<Self::SerializeMap, Unsupported> {
+            Err(Unsupported("map".into()))
+        }
+        fn serialize_struct(self, name: &'static str, _: usize) -> Result<StructRec, Unsupported> {
+            Ok(StructRec(name, Vec::new()))
+        }
+        fn serialize_struct_variant(
+            self,
+            _: &'static str,
+            _: u32,
+            _: &'static str,
+            _: usize,
+        ) -> Result<Self::SerializeStructVariant, Unsupported> {
+            Err(Unsupported("enum".into()))
+        }
+    }
+
+    impl serde::ser::SerializeSeq for SeqRec {
+        type Ok = Shape;
+        type Error = Unsupported;
+        fn serialize_element<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Unsupported> {
+            self.0.push(v.serialize(Rec)?);
+            Ok(())
+        }
+        fn end(self) -> Result<Shape, Unsupported> {
+            Ok(Shape::Seq(self.0))
+        }
+    }
+    impl serde::ser::SerializeTuple for SeqRec {
+        type Ok = Shape;
+        type Error = Unsupported;
+        fn serialize_element<T: ?Sized + Serialize>(&mut self, v: &T) -> Result<(), Unsupported> {
+            self.0.push(v.serialize(Rec)?);
+            Ok(())
+        }
+        fn end(self) -> Result<Shape, Unsupported> {
+            Ok(Shape::Seq(self.0))
+        }
+    }
+    impl serde::ser::SerializeStruct for StructRec {
+        type Ok = Shape;
+        type Error = Unsupported;
+        fn serialize_field<T: ?Sized + Serialize>(
+            &mut self,
+            key: &'static str,
+            v: &T,
+        ) -> Result<(), Unsupported> {
+            self.1.push((key, v.serialize(Rec)?));
+            Ok(())
+        }
+        fn end(self) -> Result<Shape, Unsupported> {
+            Ok(Shape::Struct(self.0, self.1))
+        }
+    }
+
+    /// FIELDS of every mirrored type (standard ones included), by NAME.
+    fn all_fields() -> BTreeMap<&'static str, Fields> {
+        let mut m: BTreeMap<&'static str, Fields> =
+            mirrors().into_iter().map(|(k, (f, _))| (k, f)).collect();
+        m.insert(Time::NAME, Time::FIELDS);
+        m.insert(Header::NAME, Header::FIELDS);
+        m.insert(Point::NAME, Point::FIELDS);
+        m
+    }
+
+    /// Checks that `shape` is what the ROS type `ty` serializes to.
+    fn check_shape(ty: &str, shape: &Shape, path: &str) {
+        let fields = all_fields();
+        if let Some(elem) = ty.strip_suffix("[]") {
+            match shape {
+                Shape::Seq(items) => {
+                    assert!(
+                        !items.is_empty(),
+                        "{path}: sample sequence is empty, cannot check its element type"
+                    );
+                    for (i, it) in items.iter().enumerate() {
+                        check_shape(elem, it, &format!("{path}[{i}]"));
+                    }
+                }
+                other => panic!("{path}: expected a sequence of {elem}, got {other:?}"),
+            }
+            return;
+        }
+        let base = ty.rsplit('/').next().unwrap_or(ty);
+        if let Some(spec) = fields.get(base) {
+            match shape {
+                Shape::Struct(name, got) => {
+                    assert_eq!(*name, base, "{path}: struct name");
+                    let names: Vec<&str> = got.iter().map(|(n, _)| *n).collect();
+                    let want: Vec<&str> = spec.iter().map(|(n, _)| *n).collect();
+                    assert_eq!(names, want, "{path}: field order of {base}");
+                    for ((n, s), (_, t)) in got.iter().zip(spec.iter()) {
+                        check_shape(t, s, &format!("{path}.{n}"));
+                    }
+                }
+                other => panic!("{path}: expected struct {base}, got {other:?}"),
+            }
+            return;
+        }
+        const PRIMITIVES: &[&str] = &[
+            "bool", "int8", "int16", "int32", "int64", "uint8", "uint16", "uint32", "uint64",
+            "float32", "float64", "string",
+        ];
+        assert!(PRIMITIVES.contains(&ty), "{path}: unknown ROS type {ty}");
+        match shape {
+            Shape::Prim(p) => assert_eq!(*p, ty, "{path}: primitive type"),
+            other => panic!("{path}: expected {ty}, got {other:?}"),
+        }
+    }
+
+    fn header() -> Header {
+        Header {
+            stamp: Time { sec: 1, nanosec: 2 },
+            frame_id: "map".into(),
+        }
+    }
+
+    fn samples() -> Vec<(&'static str, Shape)> {
+        fn rec<T: RosType + Serialize>(v: &T) -> (&'static str, Shape) {
+            (T::NAME, v.serialize(Rec).expect("serializable"))
+        }
+        let sub = SubTask {
+            name: "s".into(),
+            sensing: vec![1.0],
+            actuating: vec![2.0],
+        };
+        let lc = LocationalConstraint {
+            sensor: 0,
+            actuator: 1,
+            relation: LocationalConstraint::SAME,
+        };
+        let sta = SubTaskAssignment {
+            name: "s".into(),
+            robot_ids: vec!["r".into()],
+            covered: true,
+        };
+        vec![
+            rec(&RobotCapabilities {
+                header: header(),
+                robot_id: "r".into(),
+                sensing: vec![1.0],
+                actuating: vec![1.0],
+                speed: 1.0,
+                deployment_cost: 1.0,
+            }),
+            rec(&RobotBattery {
+                header: header(),
+                robot_id: "r".into(),
+                percentage: 0.5,
+            }),
+            rec(&RobotPose {
+                header: header(),
+                robot_id: "r".into(),
+                position: Point::default(),
+            }),
+            rec(&sub),
+            rec(&lc),
+            rec(&TaskRequest {
+                header: header(),
+                task_id: "t".into(),
+                subtasks: vec![sub.clone()],
+                locational_constraints: vec![lc],
+                ..TaskRequest::default()
+            }),
+            rec(&sta),
+            rec(&CoalitionAssignment {
+                header: header(),
+                robot_ids: vec!["r".into()],
+                subtasks: vec![sta.clone()],
+                ..CoalitionAssignment::default()
+            }),
+            rec(&RobotStateTransition {
+                header: header(),
+                ..RobotStateTransition::default()
+            }),
+            rec(&TaskEvent {
+                header: header(),
+                robot_ids: vec!["r".into()],
+                ..TaskEvent::default()
+            }),
+            rec(&FleetStatus {
+                header: header(),
+                ..FleetStatus::default()
+            }),
+        ]
+    }
+
+    #[test]
+    fn structs_serialize_the_fields_in_msg_order_with_msg_types() {
+        let samples = samples();
+        assert_eq!(samples.len(), mirrors().len(), "a sample per mirror");
+        for (name, shape) in &samples {
+            check_shape(name, shape, name);
+        }
+    }
+
+    #[test]
+    fn cdr_round_trip() {
+        use rustdds::serialization::{deserialize_from_cdr_with_rep_id, to_writer_with_rep_id};
+        use rustdds::RepresentationIdentifier as Rep;
+        fn ser<T: Serialize>(v: &T) -> Vec<u8> {
+            let mut out = Vec::new();
+            to_writer_with_rep_id(&mut out, v, Rep::CDR_LE).expect("ser");
+            out
+        }
+        let req = TaskRequest {
+            header: header(),
+            task_id: "tâche-1".into(),
+            target: Point {
+                x: 1.0,
+                y: -2.0,
+                z: 0.5,
+            },
+            subtasks: vec![SubTask {
+                name: "search".into(),
+                sensing: vec![1.0, 0.0, 2.0],
+                actuating: vec![],
+            }],
+            locational_constraints: vec![LocationalConstraint {
+                sensor: 2,
+                actuator: 0,
+                relation: LocationalConstraint::DIFFERENT,
+            }],
+            max_robots: 7,
+            max_time: 0.0,
+            max_cost: 1e9,
+            min_battery: -1.0,
+            weight_time: 1.0,
+            weight_cost: 0.5,
+            weight_robots: 0.0,
+        };
+        let bytes = ser(&req);
+        let (back, _): (TaskRequest, usize) =
+            deserialize_from_cdr_with_rep_id(&bytes, Rep::CDR_LE).expect("de");
+        assert_eq!(back, req);
+        // FleetStatus: header (8 + 4 + 0 chars + nul = 13 -> pad to 16) + 7 u32
+        let fs = FleetStatus::default();
+        let bytes = ser(&fs);
+        assert_eq!(bytes.len(), 16 + 7 * 4);
+    }
+}

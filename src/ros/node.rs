@@ -1,0 +1,483 @@
+//! The node: participant, endpoints, parameter services and the event loop.
+//!
+//! One smol thread runs the ros2-client spinner (discovery, parameter
+//! services) and the event loop, which selects over the five subscriptions,
+//! the status timer, the solver's results, parameter changes and the shutdown
+//! signal. The behaviour itself is in [`Coordinator`]; this module only moves
+//! messages. A solve runs on its own thread, so the subscriptions keep being
+//! served meanwhile; one solve runs at a time (its candidates are locked, and
+//! the machine has few cores), the other requests wait in arrival order.
+//!
+//! Parameters live in an `Arc<Mutex<Params>>` shared with ros2-client's
+//! parameter validator and set action: every set through the parameter
+//! services is checked with [`Params::updated`], stored, and announced to the
+//! event loop, which applies it (staleness limit, status period) and mirrors a
+//! derived complement (`alpha` set alone moves `beta`) into the node's
+//! parameter store. Every request takes a snapshot of the parameters when its
+//! solve starts.
+use std::pin::pin;
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+use futures::{select, StreamExt};
+use log::{debug, error, info, warn};
+use ros2_client::qos::{Durability, History, QosProfile, Reliability};
+use ros2_client::{Name, Node, NodeName, NodeOptions, Publisher, Subscription};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::core::solve::{solve, Outcome};
+
+use super::args::RosEnv;
+use super::coordinator::{Coordinator, Job, Output};
+use super::msgs::{
+    CoalitionAssignment, FleetStatus, RobotBattery, RobotCapabilities, RobotPose,
+    RobotStateTransition, RosType, TaskEvent, TaskRequest,
+};
+use super::names;
+use super::params::Params;
+use super::{participant, qos};
+
+/// What the node is started with.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Node name (after remapping).
+    pub name: String,
+    /// Namespace, absolute (`/` for the root).
+    pub namespace: String,
+    /// The ROS environment.
+    pub env: RosEnv,
+    /// Start-up parameter values (already checked).
+    pub params: Params,
+    /// Topic remapping rules `(from, to)`.
+    pub remaps: Vec<(String, String)>,
+}
+
+fn lock(p: &Mutex<Params>) -> MutexGuard<'_, Params> {
+    p.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn describe(q: &QosProfile) -> String {
+    format!(
+        "{}, {}, {}",
+        match q.reliability {
+            Reliability::BestEffort => "best effort",
+            Reliability::Reliable { .. } => "reliable",
+        },
+        match q.durability {
+            Durability::Volatile => "volatile",
+            Durability::TransientLocal => "transient local",
+        },
+        match q.history {
+            History::KeepLast { depth } => format!("keep last {depth}"),
+            History::KeepAll => "keep all".to_string(),
+        }
+    )
+}
+
+fn subscribe<M: RosType + DeserializeOwned + 'static>(
+    node: &mut Node,
+    topic: &str,
+    qos: QosProfile,
+) -> Result<Subscription<M>, String> {
+    let name = Name::parse(topic).map_err(|e| format!("bad topic name {topic}: {e}"))?;
+    let t = node
+        .create_topic(&name, M::type_name(), &qos)
+        .map_err(|e| format!("cannot create topic {topic}: {e}"))?;
+    let s = node
+        .create_subscription::<M>(&t, Some(qos.clone()))
+        .map_err(|e| format!("cannot subscribe to {topic}: {e}"))?;
+    info!(
+        "subscribed to {topic} [{}/msg/{}] ({})",
+        M::PACKAGE,
+        M::NAME,
+        describe(&qos)
+    );
+    Ok(s)
+}
+
+fn advertise<M: RosType + Serialize>(
+    node: &mut Node,
+    topic: &str,
+    qos: QosProfile,
+) -> Result<Publisher<M>, String> {
+    let name = Name::parse(topic).map_err(|e| format!("bad topic name {topic}: {e}"))?;
+    let t = node
+        .create_topic(&name, M::type_name(), &qos)
+        .map_err(|e| format!("cannot create topic {topic}: {e}"))?;
+    let p = node
+        .create_publisher::<M>(&t, Some(qos.clone()))
+        .map_err(|e| format!("cannot publish on {topic}: {e}"))?;
+    info!(
+        "publishing on {topic} [{}/msg/{}] ({})",
+        M::PACKAGE,
+        M::NAME,
+        describe(&qos)
+    );
+    Ok(p)
+}
+
+/// A publisher that counts and logs (sparingly) its failures.
+struct Out<M: Serialize> {
+    publisher: Publisher<M>,
+    topic: String,
+    failures: u64,
+}
+
+impl<M: Serialize> Out<M> {
+    fn publish(&mut self, m: M) {
+        if let Err(e) = self.publisher.publish(m) {
+            self.failures += 1;
+            if self.failures == 1 || self.failures.is_multiple_of(1000) {
+                warn!(
+                    "{}: publish failed ({} failure(s) so far): {e}",
+                    self.topic, self.failures
+                );
+            }
+        }
+    }
+}
+
+struct Subs {
+    caps: Subscription<RobotCapabilities>,
+    battery: Subscription<RobotBattery>,
+    pose: Subscription<RobotPose>,
+    requests: Subscription<TaskRequest>,
+    events: Subscription<TaskEvent>,
+}
+
+struct Outs {
+    assignments: Out<CoalitionAssignment>,
+    states: Out<RobotStateTransition>,
+    status: Out<FleetStatus>,
+}
+
+struct Endpoints {
+    subs: Subs,
+    outs: Outs,
+}
+
+impl Endpoints {
+    fn create(node: &mut Node, s: &Settings) -> Result<Endpoints, String> {
+        let t = |rel: &str| names::resolve(&s.namespace, rel, &s.remaps);
+        let depth = usize::try_from(s.params.capabilities_depth).unwrap_or(1);
+        fn out<M: Serialize>(topic: String, publisher: Publisher<M>) -> Out<M> {
+            Out {
+                publisher,
+                topic,
+                failures: 0,
+            }
+        }
+        Ok(Endpoints {
+            subs: Subs {
+                caps: subscribe(node, &t(names::CAPABILITIES), qos::capabilities(depth))?,
+                battery: subscribe(node, &t(names::BATTERY), qos::telemetry())?,
+                pose: subscribe(node, &t(names::POSE), qos::telemetry())?,
+                requests: subscribe(node, &t(names::TASK_REQUESTS), qos::task_input())?,
+                events: subscribe(node, &t(names::TASK_EVENTS), qos::task_input())?,
+            },
+            outs: Outs {
+                assignments: out(
+                    t(names::ASSIGNMENTS),
+                    advertise(node, &t(names::ASSIGNMENTS), qos::assignments())?,
+                ),
+                states: out(
+                    t(names::ROBOT_STATES),
+                    advertise(node, &t(names::ROBOT_STATES), qos::robot_states())?,
+                ),
+                status: out(
+                    t(names::FLEET_STATUS),
+                    advertise(node, &t(names::FLEET_STATUS), qos::fleet_status())?,
+                ),
+            },
+        })
+    }
+}
+
+impl Outs {
+    fn publish_all(&mut self, out: Vec<Output>) {
+        for o in out {
+            match o {
+                Output::Assignment(a) => self.assignments.publish(a),
+                Output::Transition(t) => self.states.publish(t),
+            }
+        }
+    }
+}
+
+/// The message of a panic payload.
+fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "solver panicked".to_string()
+    }
+}
+
+type Solved = (String, Result<Outcome, String>);
+
+/// Runs `job` on a thread of its own; the result comes back on `tx`.
+fn spawn_solver(job: Job, tx: smol::channel::Sender<Solved>) {
+    let task_id = job.task_id.clone();
+    let tx2 = tx.clone();
+    let spawned = std::thread::Builder::new()
+        .name("solver".into())
+        .stack_size(64 << 20)
+        .spawn(move || {
+            let Job {
+                task_id,
+                robots,
+                task,
+                cfg,
+            } = job;
+            debug!(
+                "task {task_id:?}: solving over {} candidates ({} population {} iterations {})",
+                robots.len(),
+                cfg.algorithm,
+                cfg.population,
+                cfg.iterations
+            );
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                solve(&robots, &task, &cfg)
+            }))
+            .map_err(panic_message);
+            // The receiver is gone only when the node shuts down.
+            let _ = tx.send_blocking((task_id, r));
+        });
+    if let Err(e) = spawned {
+        let _ = tx2.try_send((task_id, Err(format!("cannot start a solver thread: {e}"))));
+    }
+}
+
+fn period(p: &Params) -> Duration {
+    Duration::from_secs_f64(p.status_period_s.clamp(0.001, 86_400.0))
+}
+
+/// Runs the node until `shutdown` receives (or closes). Errors are start-up
+/// failures (participant, node, endpoints).
+pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<(), String> {
+    let context = participant::context(&settings.env)?;
+    let shared = Arc::new(Mutex::new(settings.params.clone()));
+    let (param_tx, param_rx) = smol::channel::unbounded::<String>();
+
+    let mut options = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(true);
+    for (n, v) in settings.params.declarations() {
+        options = options.declare_parameter(n, v);
+    }
+    let for_validator = Arc::clone(&shared);
+    let for_action = Arc::clone(&shared);
+    options = options
+        .parameter_validator(Box::new(move |name, value| {
+            lock(&for_validator)
+                .updated(name, value)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }))
+        .parameter_set_action(Box::new(move |name, value| {
+            let mut p = lock(&for_action);
+            let next = p.updated(name, value).map_err(|e| e.to_string())?;
+            if next != *p {
+                *p = next;
+                // Unbounded: only fails once the event loop is gone.
+                let _ = param_tx.try_send(name.to_string());
+            }
+            Ok(())
+        }));
+
+    let node_name = NodeName::new(&settings.namespace, &settings.name).map_err(|e| {
+        format!(
+            "bad node name {}/{}: {e}",
+            settings.namespace, settings.name
+        )
+    })?;
+    let mut node = context
+        .new_node(node_name, options)
+        .map_err(|e| format!("cannot create the node: {e}"))?;
+    info!(
+        "node {} on ROS_DOMAIN_ID {} ({}), discovery range {}",
+        node.fully_qualified_name(),
+        settings.env.domain_id,
+        if settings.env.localhost_only() {
+            "localhost only"
+        } else {
+            "all interfaces"
+        },
+        settings.env.range
+    );
+    let mut endpoints = Endpoints::create(&mut node, &settings)?;
+    let spinner = node
+        .spinner()
+        .map_err(|e| format!("cannot start the spinner: {e}"))?;
+    {
+        let p = lock(&shared);
+        info!(
+            "algorithm {} (profile {}, population {}, iterations {}, seed {}), min_battery {}, stale_after_s {}",
+            p.algorithm, p.profile, p.population, p.iterations, p.seed, p.min_battery, p.stale_after_s
+        );
+    }
+
+    let executor = smol::LocalExecutor::new();
+    executor
+        .spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                error!("the ROS spinner stopped: {e}");
+            }
+        })
+        .detach();
+    smol::block_on(executor.run(event_loop(
+        &node,
+        &mut endpoints,
+        &shared,
+        param_rx,
+        shutdown,
+    )));
+    info!("shutting down");
+    // The executor (and the spinner task in it) goes before the node and the
+    // context, as ros2-client wants.
+    drop(executor);
+    drop(endpoints);
+    drop(node);
+    drop(context);
+    Ok(())
+}
+
+async fn event_loop(
+    node: &Node,
+    ep: &mut Endpoints,
+    shared: &Mutex<Params>,
+    param_rx: smol::channel::Receiver<String>,
+    shutdown: smol::channel::Receiver<()>,
+) {
+    let start = Instant::now();
+    let now = || start.elapsed().as_secs_f64();
+    let mut current = lock(shared).clone();
+    let mut coord = Coordinator::new(current.stale_after_s);
+    let (solved_tx, solved_rx) = smol::channel::unbounded::<Solved>();
+    let mut solved_rx = pin!(solved_rx);
+    let mut param_rx = pin!(param_rx);
+    let mut shutdown = pin!(shutdown.fuse());
+
+    let subs = &ep.subs;
+    let outs = &mut ep.outs;
+    let mut caps = pin!(subs.caps.async_stream());
+    let mut battery = pin!(subs.battery.async_stream());
+    let mut pose = pin!(subs.pose.async_stream());
+    let mut requests = pin!(subs.requests.async_stream());
+    let mut events = pin!(subs.events.async_stream());
+    let mut timer = smol::Timer::interval(period(&current)).fuse();
+
+    let mut status_out = Vec::new();
+    let mut read_errors: u64 = 0;
+    let mut last_dropped: u64 = 0;
+    let mut last_drop_report = 0.0;
+    status_out.push(coord.status());
+    info!("ready");
+
+    loop {
+        let mut out: Vec<Output> = Vec::new();
+        let mut read_error: Option<(&str, String)> = None;
+        let mut stop = false;
+        let mut ticked = false;
+        let mut param_changed: Option<String> = None;
+        select! {
+            r = caps.select_next_some() => match r {
+                Ok((m, _)) => out.extend(coord.on_capabilities(m, now())),
+                Err(e) => read_error = Some((names::CAPABILITIES, e.to_string())),
+            },
+            r = battery.select_next_some() => match r {
+                Ok((m, _)) => out.extend(coord.on_battery(m, now())),
+                Err(e) => read_error = Some((names::BATTERY, e.to_string())),
+            },
+            r = pose.select_next_some() => match r {
+                Ok((m, _)) => out.extend(coord.on_pose(m, now())),
+                Err(e) => read_error = Some((names::POSE, e.to_string())),
+            },
+            r = requests.select_next_some() => match r {
+                Ok((m, _)) => coord.on_request(m),
+                Err(e) => read_error = Some((names::TASK_REQUESTS, e.to_string())),
+            },
+            r = events.select_next_some() => match r {
+                Ok((m, _)) => coord.on_event(m, &mut out),
+                Err(e) => read_error = Some((names::TASK_EVENTS, e.to_string())),
+            },
+            _ = timer.select_next_some() => ticked = true,
+            (task_id, result) = solved_rx.select_next_some() => {
+                debug!("task {task_id:?}: solve finished");
+                coord.on_solved(result, &mut out);
+                status_out.push(coord.status());
+            },
+            name = param_rx.select_next_some() => param_changed = Some(name),
+            _ = shutdown.next() => stop = true,
+            complete => stop = true,
+        }
+        if stop {
+            break;
+        }
+        if let Some((topic, e)) = read_error {
+            read_errors += 1;
+            if read_errors == 1 || read_errors.is_multiple_of(1000) {
+                warn!("{topic}: cannot read a message ({read_errors} read error(s) so far): {e}");
+            }
+        }
+        if ticked {
+            let t = now();
+            coord.tick(t, &mut out);
+            status_out.push(coord.status());
+            let dropped = coord.fleet().dropped_total();
+            if dropped != last_dropped && t - last_drop_report >= 10.0 {
+                let by: Vec<String> = coord
+                    .fleet()
+                    .dropped()
+                    .into_iter()
+                    .filter(|(_, n)| *n > 0)
+                    .map(|(r, n)| format!("{r}: {n}"))
+                    .collect();
+                info!(
+                    "invalid robot messages dropped so far: {dropped} ({})",
+                    by.join(", ")
+                );
+                last_dropped = dropped;
+                last_drop_report = t;
+            }
+        }
+        if let Some(name) = param_changed {
+            let next = lock(shared).clone();
+            for n in next.changed(&current) {
+                if let Some(v) = next.get(n) {
+                    info!("parameter {n} = {v:?}");
+                    // Mirror a derived complement into the node's store.
+                    if n != name && node.get_parameter(n).as_ref() != Some(&v) {
+                        if let Err(e) = node.set_parameter(n, v) {
+                            warn!("cannot update parameter {n}: {e}");
+                        }
+                    }
+                }
+            }
+            coord.set_stale_after(next.stale_after_s);
+            if next.status_period_s != current.status_period_s {
+                timer = smol::Timer::interval(period(&next)).fuse();
+            }
+            current = lock(shared).clone();
+        }
+        if !coord.is_solving() && coord.queued() > 0 {
+            let snapshot = lock(shared).clone();
+            if let Some(job) = coord.next_job(&snapshot, now(), &mut out) {
+                spawn_solver(job, solved_tx.clone());
+            }
+            status_out.push(coord.status());
+        }
+        if !out.is_empty() {
+            outs.publish_all(out);
+        }
+        for s in status_out.drain(..) {
+            outs.status.publish(s);
+        }
+    }
+    if coord.is_solving() {
+        info!("a solve is still running; it is abandoned");
+    }
+}

@@ -1,0 +1,25 @@
+//! The DDS participant and the ros2-client context, built from the ROS
+//! environment (ros2-client alone would use domain 0 and every interface).
+use std::net::{IpAddr, Ipv4Addr};
+
+use ros2_client::Context;
+use rustdds::DomainParticipantBuilder;
+
+use super::args::RosEnv;
+
+/// Builds the participant on `ROS_DOMAIN_ID`; when the environment asks for
+/// localhost only, discovery and data use the loopback interface alone.
+pub fn context(env: &RosEnv) -> Result<Context, String> {
+    let mut builder = DomainParticipantBuilder::new(env.domain_id);
+    if env.localhost_only() {
+        builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    let participant = builder.build().map_err(|e| {
+        format!(
+            "cannot create the DDS participant on domain {}: {e:?}",
+            env.domain_id
+        )
+    })?;
+    Context::from_domain_participant(participant)
+        .map_err(|e| format!("cannot create the ROS context: {e:?}"))
+}

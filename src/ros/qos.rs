@@ -1,0 +1,94 @@
+//! QoS of every endpoint, per the spec's table (`ros-interface.md`).
+//!
+//! Subscriptions always get an explicit QoS. RustDDS caps a `KeepAll` reader
+//! cache at 64 samples, so every reader is `KeepLast` with a large depth.
+use ros2_client::qos::{Durability, History, QosProfile, Reliability, WhenFull};
+
+/// Depth of the best-effort battery and pose readers: a burst of one message
+/// per robot from 10,000 robots must fit.
+pub const TELEMETRY_DEPTH: usize = 10_000;
+/// Depth of the task request and task event readers and of the assignments
+/// writer.
+pub const TASK_DEPTH: usize = 100;
+/// Depth of the robot state transition writer.
+pub const ROBOT_STATES_DEPTH: usize = 1000;
+
+fn profile(reliable: bool, transient_local: bool, depth: usize) -> QosProfile {
+    let base = QosProfile::subscription_default().history(History::KeepLast {
+        depth: depth.max(1),
+    });
+    let base = if reliable {
+        base.reliability(Reliability::Reliable {
+            when_full: WhenFull::DEFAULT,
+        })
+    } else {
+        base.reliability(Reliability::BestEffort)
+    };
+    base.durability(if transient_local {
+        Durability::TransientLocal
+    } else {
+        Durability::Volatile
+    })
+}
+
+/// `fleet/capabilities` reader: reliable, transient local, keep last `depth`
+/// (the `capabilities_depth` parameter).
+pub fn capabilities(depth: usize) -> QosProfile {
+    profile(true, true, depth)
+}
+
+/// `fleet/battery` and `fleet/pose` readers: best effort (matches reliable and
+/// best-effort publishers), volatile, keep last [`TELEMETRY_DEPTH`].
+pub fn telemetry() -> QosProfile {
+    profile(false, false, TELEMETRY_DEPTH)
+}
+
+/// `coalition/task_requests` and `coalition/task_events` readers: reliable,
+/// volatile, keep last [`TASK_DEPTH`].
+pub fn task_input() -> QosProfile {
+    profile(true, false, TASK_DEPTH)
+}
+
+/// `coalition/assignments` writer: reliable, transient local, keep last 100.
+pub fn assignments() -> QosProfile {
+    profile(true, true, TASK_DEPTH)
+}
+
+/// `coalition/robot_states` writer: reliable, volatile, keep last 1000.
+pub fn robot_states() -> QosProfile {
+    profile(true, false, ROBOT_STATES_DEPTH)
+}
+
+/// `coalition/fleet_status` writer: reliable, transient local, keep last 1.
+pub fn fleet_status() -> QosProfile {
+    profile(true, true, 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shape(q: &QosProfile) -> (bool, bool, usize) {
+        let depth = match q.history {
+            History::KeepLast { depth } => depth,
+            History::KeepAll => 0,
+        };
+        (
+            matches!(q.reliability, Reliability::Reliable { .. }),
+            q.durability == Durability::TransientLocal,
+            depth,
+        )
+    }
+
+    #[test]
+    fn qos_table_of_the_spec() {
+        assert_eq!(shape(&capabilities(10_000)), (true, true, 10_000));
+        assert_eq!(shape(&capabilities(0)), (true, true, 1));
+        assert_eq!(shape(&telemetry()), (false, false, 10_000));
+        assert_eq!(shape(&task_input()), (true, false, 100));
+        assert_eq!(shape(&assignments()), (true, true, 100));
+        assert_eq!(shape(&robot_states()), (true, false, 1000));
+        assert_eq!(shape(&fleet_status()), (true, true, 1));
+        assert_eq!(telemetry().deadline, None);
+    }
+}

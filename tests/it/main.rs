@@ -1,0 +1,2 @@
+//! The single integration-test binary (one binary links faster than many).
+mod cli;

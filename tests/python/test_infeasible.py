@@ -1,0 +1,72 @@
+"""A valid request that no coalition can satisfy is answered INFEASIBLE with a
+reason, and every robot it locked goes back to IDLE."""
+
+import pytest
+
+from coalition_msgs.msg import CoalitionAssignment
+
+from harness import ALLOCATED, IDLE, describe_transition, generate_robots, make_request
+from harness.checks import assert_status
+
+N = 20
+
+
+@pytest.fixture
+def ready(rig):
+    rig.start_node()
+    robots = generate_robots(N, seed=21)
+    for r in robots:
+        r.battery = 0.8
+    rig.start_fleet(robots)
+    rig.wait_ready()
+    return rig
+
+
+def assert_all_released(rig, mark, answer):
+    """Every candidate locked for the task went back (IDLE->ALLOCATED->IDLE,
+    with the task id), and the fleet is all idle again."""
+    task_id = answer.task_id
+    rig.outputs.wait_transitions(lambda t: True, 2 * answer.candidates, since=mark,
+                                 what="lock and release transitions")
+    rig.outputs.wait_status_counts(idle=N, allocated=0, busy=0, tasks_active=0)
+    assert len(rig.outputs.sequences(since=mark)) == answer.candidates
+    seqs = rig.outputs.sequences(since=mark)
+    for rid, seq in seqs.items():
+        assert seq == [(IDLE, ALLOCATED), (ALLOCATED, IDLE)], f"{rid}: {seq}"
+    wrong = [describe_transition(t) for t in rig.outputs.transitions(since=mark) if t.task_id != task_id]
+    assert not wrong, f"transitions without the task id: {wrong}"
+
+
+def test_requirement_beyond_fleet_is_infeasible(ready):
+    """More sensing than the whole fleet has (at most 3 per robot)."""
+    mark = ready.outputs.states.mark()
+    total = sum(r.sensing[0] for r in ready.robots.values())
+    req = make_request("t-toomuch", [("s", [total + 1, 0, 0], [0, 0, 0])], min_battery=0.0)
+    a = ready.solve(req)
+    assert_status(a, CoalitionAssignment.INFEASIBLE)
+    assert a.reason.strip(), "an INFEASIBLE answer must say why"
+    assert not list(a.robot_ids)
+    assert_all_released(ready, mark, a)
+
+
+def test_no_candidate_is_infeasible(ready):
+    """min_battery above every robot's battery leaves no candidate."""
+    mark = ready.outputs.states.mark()
+    req = make_request("t-nobattery", [("s", [1, 0, 0], [0, 0, 0])], min_battery=0.95)
+    a = ready.solve(req)
+    assert_status(a, CoalitionAssignment.INFEASIBLE)
+    assert a.candidates == 0
+    assert a.reason.strip(), "an INFEASIBLE answer must say why"
+    assert_all_released(ready, mark, a)
+    assert not ready.outputs.transitions(since=mark), "no candidate: nothing should be locked"
+
+
+def test_threshold_removes_every_coalition(ready):
+    """Every coalition needs >= 2 robots (3 sensing units each at most), but
+    max_robots is 1."""
+    mark = ready.outputs.states.mark()
+    req = make_request("t-maxrobots", [("s", [4, 0, 0], [0, 0, 0])], min_battery=0.0, max_robots=1)
+    a = ready.solve(req)
+    assert_status(a, CoalitionAssignment.INFEASIBLE)
+    assert a.reason.strip(), "an INFEASIBLE answer must say why"
+    assert_all_released(ready, mark, a)
