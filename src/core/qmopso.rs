@@ -30,8 +30,8 @@
 //!   point of every bit both of whose bests are 0, and the initial velocity is set to
 //!   it. A particle stores only the bits whose velocity differs from `beta_s` or whose
 //!   bests hold them (a few dozen); the others are drawn together by geometric
-//!   skipping (`O(n alpha_s)`). A velocity that returns to within 1e-9 of `beta_s` is
-//!   stored no more (changing that bit's probability by at most 1e-9).
+//!   skipping (`O(n alpha_s)`). A velocity that returns to within 1e-6 of `beta_s` is
+//!   stored no more (changing that bit's probability by at most 1e-6).
 //! - **Sparse initialization** ([`crate::core::optimizer::scaled_init`]): bits are 1
 //!   with probability about 1.5 times the estimated coalition size over n.
 //! - **Global best per preference class.** Particles are spread over preference
@@ -110,7 +110,7 @@ impl Default for ScaledOptions {
             trim: true,
             classes: 8,
             pool: 256,
-            draws: 8,
+            draws: 4,
         }
     }
 }
@@ -155,13 +155,15 @@ pub struct Qmopso {
     classes: Vec<[f64; 3]>,
     pools: Vec<Vec<u32>>,
     badness: Vec<Vec<f64>>,
-    /// Per class, every candidate's rank by badness (0 = worst), for trimming.
-    worst_rank: Vec<Vec<u32>>,
     global: Vec<Vec<u32>>,
     global_version: u64,
-    gb_bits: Vec<bool>,
-    lb_bits: Vec<bool>,
+    gb_bits: Vec<u8>,
+    lb_bits: Vec<u8>,
     sums: Vec<f64>,
+    deficit: Vec<f64>,
+    slack: Vec<f64>,
+    /// `1 / requirement` of every extended column with a positive requirement, else 0.
+    inv_req: Vec<f64>,
     buf: Vec<u32>,
     buf_v: Vec<(u32, f64)>,
 }
@@ -181,12 +183,14 @@ impl Qmopso {
             classes: Vec::new(),
             pools: Vec::new(),
             badness: Vec::new(),
-            worst_rank: Vec::new(),
             global: Vec::new(),
             global_version: u64::MAX,
             gb_bits: Vec::new(),
             lb_bits: Vec::new(),
             sums: Vec::new(),
+            deficit: Vec::new(),
+            slack: Vec::new(),
+            inv_req: Vec::new(),
             buf: Vec::new(),
             buf_v: Vec::new(),
         }
@@ -234,6 +238,9 @@ impl Qmopso {
         let cmax = (0..n).map(|i| problem.cost_of(i)).fold(0.0, f64::max).max(1e-12);
         let req = problem.ext_requirement();
         let pos = problem.ext_positive();
+        self.inv_req = (0..problem.ext_width())
+            .map(|c| if pos.contains(&c) { 1.0 / req[c] } else { 0.0 })
+            .collect();
         let usefulness: Vec<f64> = (0..n)
             .map(|i| {
                 let row = problem.ext_row(i);
@@ -241,7 +248,6 @@ impl Qmopso {
             })
             .collect();
         self.badness.clear();
-        self.worst_rank.clear();
         self.pools.clear();
         for lam in &self.classes {
             let bad: Vec<f64> = (0..n)
@@ -257,13 +263,6 @@ impl Qmopso {
                 idx.truncate(p);
             }
             self.pools.push(idx);
-            let mut order: Vec<u32> = (0..n as u32).collect();
-            order.sort_unstable_by(|&a, &b| bad[b as usize].total_cmp(&bad[a as usize]).then(a.cmp(&b)));
-            let mut rank = vec![0u32; n];
-            for (r, &i) in order.iter().enumerate() {
-                rank[i as usize] = r as u32;
-            }
-            self.worst_rank.push(rank);
             self.badness.push(bad);
         }
     }
@@ -305,9 +304,22 @@ impl Qmopso {
         }
     }
 
-    /// Repair then trim a position in place (scaled profile).
-    fn improve(&mut self, problem: &Problem, rng: &mut Rng, position: &mut Vec<u32>, class: usize, opts: &ScaledOptions, scratch: &mut super::problem::Scratch) {
+    /// Repair then trim a position in place (scaled profile). All checks run on
+    /// running extended sums (`Problem::ext_row`): per-column deficits for the repair
+    /// gains, per-column slack for the trim, both branch-free over the row.
+    #[allow(clippy::too_many_arguments)]
+    fn improve(
+        &mut self,
+        problem: &Problem,
+        rng: &mut Rng,
+        position: &mut Vec<u32>,
+        class: usize,
+        opts: &ScaledOptions,
+        scratch: &mut super::problem::Scratch,
+    ) {
         let ew = problem.ext_width();
+        let req = problem.ext_requirement();
+        let tol = super::problem::CAP_TOL;
         self.sums.clear();
         self.sums.resize(ew, 0.0);
         for &m in position.iter() {
@@ -315,38 +327,37 @@ impl Qmopso {
                 *s += v;
             }
         }
-        let req = problem.ext_requirement();
-        let pos_cols = problem.ext_positive();
         let cap = problem.thresholds.max_robots.min(problem.len());
         let pool = &self.pools[class];
         let bad = &self.badness[class];
+        let inv = &self.inv_req;
+        let deficit = &mut self.deficit;
+        deficit.clear();
+        deficit.extend((0..ew).map(|c| if inv[c] > 0.0 { (req[c] - self.sums[c]).max(0.0) } else { 0.0 }));
+        let unmet = |d: &[f64]| d.iter().any(|&x| x > tol);
+        let mut draw = WyRand::new(rng.gen());
         if opts.repair && !pool.is_empty() {
             let mut misses = 0;
             while position.len() < cap {
-                let unmet = pos_cols.iter().any(|&c| self.sums[c] < req[c] - super::problem::CAP_TOL);
-                if !unmet && problem.feasible_from_sums(&self.sums, position, scratch) {
+                let short = unmet(deficit);
+                if !short && problem.feasible_from_sums(&self.sums, position, scratch) {
                     break;
                 }
                 let mut best: Option<(u32, f64)> = None;
                 for _ in 0..opts.draws {
-                    let i = pool[rng.gen_range(0..pool.len())];
+                    let i = pool[draw.below(pool.len())];
                     if position.binary_search(&i).is_ok() {
                         continue;
                     }
                     let row = problem.ext_row(i as usize);
-                    let gain: f64 = pos_cols
-                        .iter()
-                        .map(|&c| {
-                            let deficit = req[c] - self.sums[c];
-                            if deficit > 0.0 {
-                                row[c].min(deficit) / req[c]
-                            } else {
-                                0.0
-                            }
-                        })
-                        .sum();
+                    let mut gain = 0.0;
+                    for c in 0..ew {
+                        gain += row[c].min(deficit[c]) * inv[c];
+                    }
                     // With only `different` constraints left unmet, any member may help.
-                    let gain = if unmet { gain } else { gain + 1e-6 };
+                    if !short {
+                        gain += 1e-6;
+                    }
                     let score = gain / bad[i as usize];
                     if gain > 0.0 && best.is_none_or(|(_, s)| score > s) {
                         best = Some((i, score));
@@ -356,8 +367,10 @@ impl Qmopso {
                     Some((i, _)) => {
                         let at = position.binary_search(&i).unwrap_or_else(|e| e);
                         position.insert(at, i);
-                        for (s, v) in self.sums.iter_mut().zip(problem.ext_row(i as usize)) {
-                            *s += v;
+                        let row = problem.ext_row(i as usize);
+                        for c in 0..ew {
+                            self.sums[c] += row[c];
+                            deficit[c] = (deficit[c] - row[c]).max(0.0);
                         }
                         misses = 0;
                     }
@@ -370,31 +383,39 @@ impl Qmopso {
                 }
             }
         }
-        if opts.trim && problem.feasible_from_sums(&self.sums, position, scratch) {
+        if opts.trim && !unmet(deficit) && problem.feasible_from_sums(&self.sums, position, scratch) {
+            // slack[c]: how much column c may lose (infinite where nothing is required).
+            let slack = &mut self.slack;
+            slack.clear();
+            slack.extend((0..ew).map(|c| if inv[c] > 0.0 { self.sums[c] - req[c] + tol } else { f64::INFINITY }));
+            let fits = |row: &[f64], slack: &[f64]| row.iter().zip(slack).fold(true, |ok, (r, s)| ok & (r <= s));
+            // A member that cannot leave now never can later (slack only falls), so only
+            // the removable ones are ordered, worst first.
             self.buf.clear();
-            self.buf.extend_from_slice(position);
-            let rank = &self.worst_rank[class];
-            self.buf.sort_unstable_by_key(|&m| rank[m as usize]);
+            self.buf
+                .extend(position.iter().copied().filter(|&m| fits(problem.ext_row(m as usize), slack)));
+            self.buf
+                .sort_unstable_by(|&a, &b| bad[b as usize].total_cmp(&bad[a as usize]).then(a.cmp(&b)));
             let has_diff = problem.has_different();
-            for k in 0..self.buf.len() {
-                let m = self.buf[k];
+            for &m in &self.buf {
                 let row = problem.ext_row(m as usize);
-                let keeps = pos_cols
-                    .iter()
-                    .all(|&c| self.sums[c] - row[c] >= req[c] - super::problem::CAP_TOL);
-                if !keeps || position.len() <= 1 {
+                if position.len() <= 1 || !fits(row, slack) {
                     continue;
                 }
                 let Ok(at) = position.binary_search(&m) else { continue };
                 position.remove(at);
-                for (s, v) in self.sums.iter_mut().zip(row) {
-                    *s -= v;
+                for c in 0..ew {
+                    self.sums[c] -= row[c];
                 }
                 if has_diff && !problem.feasible_from_sums(&self.sums, position, scratch) {
                     position.insert(at, m);
-                    for (s, v) in self.sums.iter_mut().zip(row) {
-                        *s += v;
+                    for c in 0..ew {
+                        self.sums[c] += row[c];
                     }
+                    continue;
+                }
+                for c in 0..ew {
+                    slack[c] -= row[c];
                 }
             }
         }
@@ -418,6 +439,36 @@ impl Qmopso {
 fn best_by_flow(points: &[super::pareto::Point], weights: [f64; 3]) -> Option<usize> {
     let ids: Vec<Vec<String>> = vec![Vec::new(); points.len()];
     promethee::select(points, &ids, weights).ok().flatten()
+}
+
+/// A stored velocity within this of `beta_s` is dropped (the bit's probability of
+/// being 1 changes by at most this much).
+const SNAP: f64 = 1e-6;
+
+/// A small, fast generator for the per-bit draws of a particle update (wyrand),
+/// seeded from the run's generator at every particle update, so runs stay
+/// reproducible.
+struct WyRand(u64);
+
+impl WyRand {
+    fn new(seed: u64) -> Self {
+        WyRand(seed)
+    }
+
+    /// Uniform in `0..n` (n > 0), by the multiply-shift method.
+    #[inline]
+    fn below(&mut self, n: usize) -> usize {
+        ((self.unit() * n as f64) as usize).min(n - 1)
+    }
+
+    /// Uniform in [0, 1) with 53 random bits.
+    #[inline]
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0xa076_1d64_78bd_642f);
+        let t = u128::from(self.0) * u128::from(self.0 ^ 0xe703_7ed1_a0b4_28db);
+        let r = ((t >> 64) as u64) ^ (t as u64);
+        (r >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
 }
 
 /// Merges the sorted `extra` (disjoint from `sorted`) into the sorted `sorted`.
@@ -487,31 +538,34 @@ impl Optimizer for Qmopso {
         let mut particles = std::mem::take(&mut self.particles);
         match self.variant {
             Variant::Paper => {
-                // Dense: bit masks of the global best and of each local best.
+                // Dense: bit masks of the global best and of each local best, and a
+                // branch-free loop over every bit (eqs. 19-21).
                 self.gb_bits.clear();
-                self.gb_bits.resize(n, false);
+                self.gb_bits.resize(n, 0);
                 if let Some(g) = self.global.first() {
                     for &j in g {
-                        self.gb_bits[j as usize] = true;
+                        self.gb_bits[j as usize] = 1;
                     }
                 }
-                self.lb_bits.resize(n, false);
+                self.lb_bits.resize(n, 0);
                 for p in particles.iter_mut() {
                     for &j in &p.local_best {
-                        self.lb_bits[j as usize] = true;
+                        self.lb_bits[j as usize] = 2;
                     }
                     let Velocity::Dense(v) = &mut p.velocity else { continue };
+                    let mut bits = WyRand::new(ctx.rng.gen());
                     p.position.clear();
-                    for j in 0..n {
-                        let k = 2 * self.lb_bits[j] as usize + self.gb_bits[j] as usize;
-                        let vj = w * v[j] + add[k];
-                        v[j] = vj;
-                        if ctx.rng.gen::<f64>() > vj {
-                            p.position.push(j as u32);
-                        }
+                    p.position.resize(n, 0);
+                    let mut len = 0;
+                    for (j, (vj, (&l, &g))) in v.iter_mut().zip(self.lb_bits.iter().zip(&self.gb_bits)).enumerate() {
+                        let nv = w * *vj + add[(l | g) as usize];
+                        *vj = nv;
+                        p.position[len] = j as u32;
+                        len += (bits.unit() > nv) as usize;
                     }
+                    p.position.truncate(len);
                     for &j in &p.local_best {
-                        self.lb_bits[j as usize] = false;
+                        self.lb_bits[j as usize] = 0;
                     }
                     let eval = ctx.evaluate(&p.position);
                     Self::offer_and_remember(ctx, p, &eval);
@@ -520,6 +574,7 @@ impl Optimizer for Qmopso {
             Variant::Scaled(_) => {
                 for p in particles.iter_mut() {
                     let Velocity::Sparse(active) = &mut p.velocity else { continue };
+                    let mut bits = WyRand::new(ctx.rng.gen());
                     let gb = self.global.get(p.class).or(self.global.first()).map(Vec::as_slice).unwrap_or(&[]);
                     // One merge over the stored bits, the local best and the global
                     // best (all sorted); every other bit sits at v = beta_s.
@@ -547,10 +602,10 @@ impl Optimizer for Qmopso {
                         let g = jg == j;
                         ig += g as usize;
                         let vj = w * v_old + add[2 * l as usize + g as usize];
-                        if ctx.rng.gen::<f64>() > vj {
+                        if bits.unit() > vj {
                             p.position.push(j);
                         }
-                        if l || g || (vj - beta).abs() > 1e-9 {
+                        if l || g || (vj - beta).abs() > SNAP {
                             self.buf_v.push((j, vj));
                         }
                         self.buf.push(j);
