@@ -17,9 +17,10 @@ use coalition::ros::params;
 use log::{error, info};
 
 fn init_logging(level: Option<&str>) {
-    let mut b = env_logger::Builder::from_env(
-        env_logger::Env::default().default_filter_or("info,rustdds=warn,ros2_client=warn"),
-    );
+    let mut b =
+        env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(
+            "info,rustdds=warn,ros2_client=warn,ros2_client::distributions=error",
+        ));
     if let Some(l) = level {
         let filter = match l {
             "debug" => log::LevelFilter::Debug,

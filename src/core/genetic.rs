@@ -91,6 +91,7 @@
 //! the constructor (the same options as QMOPSO, so comparisons are fair). A run
 //! is deterministic for a seed.
 use super::optimizer::{draw_initial, Ctx, Init, Optimizer, Rng};
+use super::pareto::{Point, EQ_TOL};
 use super::problem::{compare, Cmp, Evaluation};
 use rand::{Rng as _, RngCore};
 
@@ -156,6 +157,8 @@ pub struct Spea2 {
     strength: Vec<usize>,
     raw: Vec<usize>,
     fitness: Vec<f64>,
+    /// Objective vectors scaled by the ranges.
+    scaled: Vec<[f64; 3]>,
     /// Squared scaled distances, `m x m`.
     dist: Vec<f64>,
     row: Vec<f64>,
@@ -503,6 +506,22 @@ fn mutate(row: &mut [u64], n: usize, ln_q: f64, rng: &mut Rng) {
     }
 }
 
+/// The `k`-th smallest (1-based) of `row` without position `skip` (a selection in
+/// the reused buffer `buf`). Requires `1 <= k < row.len()`.
+fn kth_smallest(row: &[f64], skip: usize, k: usize, buf: &mut Vec<f64>) -> f64 {
+    buf.clear();
+    buf.extend(
+        row.iter()
+            .enumerate()
+            .filter(|&(j, _)| j != skip)
+            .map(|(_, &x)| x),
+    );
+    if k == 0 || k > buf.len() {
+        return f64::INFINITY;
+    }
+    *buf.select_nth_unstable_by(k - 1, f64::total_cmp).1
+}
+
 /// The sorted member list of a bitset.
 fn bits_to_members(bits: &[u64], out: &mut Vec<u32>) {
     out.clear();
@@ -527,6 +546,40 @@ fn for_each_bit(row: &[u64], mut f: impl FnMut(usize)) {
     }
 }
 
+/// An objective vector with the equality tolerance of each value,
+/// `EQ_TOL * max(|v|, 1)`.
+#[derive(Debug, Clone, Copy, Default)]
+struct TolPoint {
+    v: Point,
+    t: Point,
+}
+
+impl TolPoint {
+    fn new(v: Point) -> Self {
+        TolPoint {
+            v,
+            t: v.map(|x| EQ_TOL * x.abs().max(1.0)),
+        }
+    }
+}
+
+/// Pareto relation of two objective vectors in one branch-free pass:
+/// `(a weakly dominates b, b weakly dominates a)`, exactly as
+/// [`crate::core::pareto::weakly_dominates`] decides it: in every objective
+/// `x <= y` or `|x - y| <= EQ_TOL * max(|x|, |y|, 1)`, the bound being
+/// `max(t_x, t_y)` (rounding is monotone, so the two are equal).
+#[inline]
+fn weak_pair(a: &TolPoint, b: &TolPoint) -> (bool, bool) {
+    let (mut ab, mut ba) = (true, true);
+    for k in 0..3 {
+        let (x, y) = (a.v[k], b.v[k]);
+        let t = a.t[k].max(b.t[k]);
+        ab &= (x <= y) | (x - y <= t);
+        ba &= (y <= x) | (y - x <= t);
+    }
+    (ab, ba)
+}
+
 /// Constraint-domination relation of a set: row `i` has bit `j` set when `i`
 /// dominates `j` under [`compare`].
 #[derive(Debug, Clone, Default)]
@@ -534,21 +587,64 @@ struct DomMatrix {
     m: usize,
     words: usize,
     bits: Vec<u64>,
+    feasible: Vec<usize>,
+    /// Objective vectors of the feasible ones, in the order of `feasible`.
+    fpoints: Vec<TolPoint>,
+    infeasible: Vec<usize>,
+    infeasible_mask: Vec<u64>,
 }
 
 impl DomMatrix {
+    /// Builds the relation: every feasible row gets the infeasible ones as a
+    /// word mask; only pairs of the same kind are compared one by one.
     fn build(&mut self, evals: &[Evaluation]) {
         let m = evals.len();
+        let w = m.div_ceil(64);
         self.m = m;
-        self.words = m.div_ceil(64);
+        self.words = w;
         self.bits.clear();
-        self.bits.resize(m * self.words, 0);
-        for i in 0..m {
-            for j in i + 1..m {
+        self.bits.resize(m * w, 0);
+        self.feasible.clear();
+        self.infeasible.clear();
+        self.infeasible_mask.clear();
+        self.infeasible_mask.resize(w, 0);
+        for (i, e) in evals.iter().enumerate() {
+            if e.feasible {
+                self.feasible.push(i);
+            } else {
+                self.infeasible.push(i);
+                self.infeasible_mask[i / 64] |= 1u64 << (i % 64);
+            }
+        }
+        let bits = &mut self.bits;
+        // Feasible pairs, branch-free (the outcome is unpredictable).
+        self.fpoints.clear();
+        self.fpoints
+            .extend(self.feasible.iter().map(|&i| TolPoint::new(evals[i].point)));
+        for (x, (&i, p)) in self.feasible.iter().zip(&self.fpoints).enumerate() {
+            for (&j, q) in self.feasible[x + 1..].iter().zip(&self.fpoints[x + 1..]) {
+                let (ab, ba) = weak_pair(p, q);
+                bits[i * w + j / 64] |= ((ab & !ba) as u64) << (j % 64);
+                bits[j * w + i / 64] |= ((ba & !ab) as u64) << (i % 64);
+            }
+        }
+        let mut set = |i: usize, j: usize| bits[i * w + j / 64] |= 1u64 << (j % 64);
+        for (x, &i) in self.infeasible.iter().enumerate() {
+            for &j in &self.infeasible[x + 1..] {
                 match compare(&evals[i], &evals[j]) {
-                    Cmp::First => self.bits[i * self.words + j / 64] |= 1u64 << (j % 64),
-                    Cmp::Second => self.bits[j * self.words + i / 64] |= 1u64 << (i % 64),
+                    Cmp::First => set(i, j),
+                    Cmp::Second => set(j, i),
                     Cmp::Neither => {}
+                }
+            }
+        }
+        if !self.infeasible.is_empty() {
+            for &i in &self.feasible {
+                for (r, &mk) in self.bits[i * w..(i + 1) * w]
+                    .iter_mut()
+                    .zip(&self.infeasible_mask)
+                {
+                    *r |= mk;
                 }
             }
         }
@@ -734,8 +830,9 @@ pub fn spea2_fitness(evals: &[Evaluation]) -> Spea2Fitness {
 }
 
 impl Spea2 {
-    /// Strength, raw fitness, distances and fitness of `evals`.
-    fn assign(&mut self, evals: &[Evaluation]) {
+    /// Strength, raw fitness and distances of `evals`; fitness is left to
+    /// [`Spea2::fitness_of`] (marked unknown).
+    fn assign_raw(&mut self, evals: &[Evaluation]) {
         let m = evals.len();
         self.dom.build(evals);
         self.strength.clear();
@@ -753,7 +850,7 @@ impl Spea2 {
             let raw = &mut self.raw;
             for_each_bit(self.dom.row(i), |j| raw[j] += s);
         }
-        // Scaled squared distances.
+        // Squared distances between the range-scaled objective vectors.
         let mut scale = [0.0f64; 3];
         for (k, sc) in scale.iter_mut().enumerate() {
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -768,35 +865,54 @@ impl Spea2 {
                 0.0
             };
         }
+        self.scaled.clear();
+        for e in evals {
+            let mut q = [0.0; 3];
+            for k in 0..3 {
+                let x = e.point[k] * scale[k];
+                q[k] = if x.is_finite() { x } else { 0.0 };
+            }
+            self.scaled.push(q);
+        }
         self.dist.clear();
         self.dist.resize(m * m, 0.0);
         for i in 0..m {
+            let p = self.scaled[i];
             for j in i + 1..m {
-                let (p, q) = (&evals[i].point, &evals[j].point);
-                let mut d = 0.0;
-                for k in 0..3 {
-                    let x = (p[k] - q[k]) * scale[k];
-                    if x.is_finite() {
-                        d += x * x;
-                    }
-                }
+                let q = &self.scaled[j];
+                let (a, b, c) = (p[0] - q[0], p[1] - q[1], p[2] - q[2]);
+                let d = a * a + b * b + c * c;
                 self.dist[i * m + j] = d;
                 self.dist[j * m + i] = d;
             }
         }
-        let k = ((m as f64).sqrt().floor() as usize).clamp(1, m.saturating_sub(1).max(1));
         self.fitness.clear();
-        for i in 0..m {
+        self.fitness.resize(m, f64::NAN);
+    }
+
+    /// `F(i) = R(i) + 1 / (sigma_k + 2)`, `k = floor(sqrt(m))`, computed on first
+    /// use (survival needs it only for the survivors and for the dominated
+    /// individuals that tie on `R` at the archive's boundary).
+    fn fitness_of(&mut self, i: usize) -> f64 {
+        if self.fitness[i].is_nan() {
+            let m = self.raw.len();
             let density = if m < 2 {
                 0.0
             } else {
-                self.row.clear();
-                self.row
-                    .extend((0..m).filter(|&j| j != i).map(|j| self.dist[i * m + j]));
-                let (_, kth, _) = self.row.select_nth_unstable_by(k - 1, f64::total_cmp);
+                let k = ((m as f64).sqrt().floor() as usize).clamp(1, m - 1);
+                let kth = kth_smallest(&self.dist[i * m..(i + 1) * m], i, k, &mut self.row);
                 1.0 / (kth.sqrt() + 2.0)
             };
-            self.fitness.push(self.raw[i] as f64 + density);
+            self.fitness[i] = self.raw[i] as f64 + density;
+        }
+        self.fitness[i]
+    }
+
+    /// Strength, raw fitness, distances and every fitness of `evals`.
+    fn assign(&mut self, evals: &[Evaluation]) {
+        self.assign_raw(evals);
+        for i in 0..evals.len() {
+            self.fitness_of(i);
         }
     }
 }
@@ -818,7 +934,7 @@ impl Strategy for Spea2 {
         if keep == 0 {
             return;
         }
-        self.assign(evals);
+        self.assign_raw(evals);
         let m = evals.len();
         self.nd.clear();
         self.rest.clear();
@@ -830,17 +946,32 @@ impl Strategy for Spea2 {
             }
         }
         if self.nd.len() <= keep {
+            // Fill with the best dominated by F: by R, and inside the R group at
+            // the boundary by F (D < 1, so this is the order of F).
             survivors.extend_from_slice(&self.nd);
-            let fit = &self.fitness;
-            self.rest
-                .sort_unstable_by(|&x, &y| fit[x].total_cmp(&fit[y]).then(x.cmp(&y)));
             let need = keep - survivors.len();
-            survivors.extend_from_slice(&self.rest[..need]);
+            let raw = &self.raw;
+            self.rest
+                .sort_unstable_by(|&x, &y| raw[x].cmp(&raw[y]).then(x.cmp(&y)));
+            if need > 0 {
+                let edge = raw[self.rest[need - 1]];
+                let lo = self.rest.partition_point(|&i| raw[i] < edge);
+                let hi = self.rest.partition_point(|&i| raw[i] <= edge);
+                for t in lo..hi {
+                    let i = self.rest[t];
+                    self.fitness_of(i);
+                }
+                let fit = &self.fitness;
+                self.rest[lo..hi]
+                    .sort_unstable_by(|&x, &y| fit[x].total_cmp(&fit[y]).then(x.cmp(&y)));
+                survivors.extend_from_slice(&self.rest[..need]);
+            }
         } else {
             self.trunc.run(&self.dist, m, &self.nd, keep, survivors);
         }
         for &i in survivors.iter() {
-            keys.push([self.fitness[i], 0.0]);
+            let f = self.fitness_of(i);
+            keys.push([f, 0.0]);
         }
     }
 }
@@ -1142,6 +1273,64 @@ mod tests {
     }
 
     #[test]
+    fn dominance_matrix_equals_compare() {
+        use rand::Rng;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(21);
+        // Values within the equality tolerance of each other on purpose.
+        let vals = [
+            0.0,
+            1.0,
+            1.0 + 1e-12,
+            2.0,
+            1e6,
+            1e6 * (1.0 + 1e-12),
+            1e6 + 1.0,
+        ];
+        let mut dom = DomMatrix::default();
+        for _ in 0..300 {
+            let m = rng.gen_range(1..90);
+            let evals: Vec<Evaluation> = (0..m)
+                .map(|_| {
+                    let p = [
+                        vals[rng.gen_range(0..vals.len())],
+                        vals[rng.gen_range(0..vals.len())],
+                        vals[rng.gen_range(0..vals.len())],
+                    ];
+                    if rng.gen_bool(0.5) {
+                        feas(p)
+                    } else {
+                        ev(p, false, rng.gen_range(0..3) as f64 / 3.0)
+                    }
+                })
+                .collect();
+            dom.build(&evals);
+            for i in 0..m {
+                for j in 0..m {
+                    let bit = dom.row(i)[j / 64] >> (j % 64) & 1 == 1;
+                    let want = i != j && compare(&evals[i], &evals[j]) == Cmp::First;
+                    assert_eq!(bit, want, "{:?} {:?}", evals[i], evals[j]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn kth_smallest_matches_sort() {
+        use rand::Rng;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(8);
+        let mut buf = Vec::new();
+        for _ in 0..500 {
+            let len = rng.gen_range(2..60);
+            let row: Vec<f64> = (0..len).map(|_| rng.gen_range(0..10) as f64).collect();
+            let skip = rng.gen_range(0..len);
+            let k = rng.gen_range(1..len);
+            let mut others: Vec<f64> = (0..len).filter(|&j| j != skip).map(|j| row[j]).collect();
+            others.sort_by(f64::total_cmp);
+            assert_eq!(kth_smallest(&row, skip, k, &mut buf), others[k - 1]);
+        }
+    }
+
+    #[test]
     fn crowding_by_hand() {
         // Third objective constant: contributes nothing, no infinite boundary.
         let evals = [
@@ -1248,6 +1437,50 @@ mod tests {
         sp.survive(&evals2, 6, &mut s, &mut k);
         assert_eq!(s, vec![0, 1, 2, 3, 4, 5]);
         assert_eq!(k.len(), 6);
+    }
+
+    #[test]
+    fn spea2_survival_matches_definition() {
+        use rand::Rng;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(17);
+        let mut sp = Spea2::default();
+        let (mut s, mut k) = (Vec::new(), Vec::new());
+        for _ in 0..300 {
+            let m = rng.gen_range(1..40);
+            let evals: Vec<Evaluation> = (0..m)
+                .map(|_| {
+                    let p = [
+                        rng.gen_range(0..6) as f64,
+                        rng.gen_range(0..6) as f64,
+                        rng.gen_range(0..3) as f64,
+                    ];
+                    if rng.gen_bool(0.7) {
+                        feas(p)
+                    } else {
+                        ev(p, false, rng.gen_range(0..3) as f64 / 3.0)
+                    }
+                })
+                .collect();
+            let keep = rng.gen_range(1..=m);
+            let f = spea2_fitness(&evals);
+            let nd: Vec<usize> = (0..m).filter(|&i| f.raw[i] == 0).collect();
+            sp.survive(&evals, keep, &mut s, &mut k);
+            assert_eq!(s.len(), keep);
+            for (&i, key) in s.iter().zip(&k) {
+                assert_eq!(key[0], f.fitness[i]);
+            }
+            if nd.len() <= keep {
+                let mut order: Vec<usize> = (0..m).collect();
+                order.sort_by(|&x, &y| f.fitness[x].total_cmp(&f.fitness[y]).then(x.cmp(&y)));
+                let mut want = order[..keep].to_vec();
+                want.sort_unstable();
+                let mut got = s.clone();
+                got.sort_unstable();
+                assert_eq!(got, want);
+            } else {
+                assert!(s.iter().all(|i| nd.contains(i)));
+            }
+        }
     }
 
     #[test]

@@ -6,6 +6,7 @@
 //! - the *executor* ([`optimizer::run`]) owns the loop, the stopping rule, the
 //!   repository and the instrumentation.
 pub mod enumerate;
+pub mod exact;
 pub mod generate;
 pub mod fleet;
 pub mod genetic;

@@ -303,6 +303,40 @@ impl Problem {
             .any(|c| c.relation == Relation::Different)
     }
 
+    /// Adds the extended rows of `members` into `sums` (length `ext_width`). The
+    /// common widths get a fixed-size loop the compiler unrolls and vectorizes
+    /// (a coalition of the paper profile at 10,000 robots has thousands of members).
+    pub fn add_rows(&self, members: &[u32], sums: &mut [f64]) {
+        fn fixed<const W: usize>(ext: &[f64], members: &[u32], sums: &mut [f64]) {
+            let mut acc = [0.0f64; W];
+            for &m in members {
+                let start = m as usize * W;
+                if let Some(row) = ext.get(start..start + W) {
+                    for c in 0..W {
+                        acc[c] += row[c];
+                    }
+                }
+            }
+            for (s, a) in sums.iter_mut().zip(acc) {
+                *s += a;
+            }
+        }
+        match self.ew {
+            6 => fixed::<6>(&self.ext, members, sums),
+            8 => fixed::<8>(&self.ext, members, sums),
+            10 => fixed::<10>(&self.ext, members, sums),
+            12 => fixed::<12>(&self.ext, members, sums),
+            ew => {
+                for &m in members {
+                    let row = &self.ext[m as usize * ew..(m as usize + 1) * ew];
+                    for (s, v) in sums.iter_mut().zip(row) {
+                        *s += v;
+                    }
+                }
+            }
+        }
+    }
+
     /// Feasibility from extended sums (as [`Problem::ext_row`] rows add up) and,
     /// for `different` constraints, the members.
     pub fn feasible_from_sums(&self, sums: &[f64], members: &[u32], scratch: &mut Scratch) -> bool {
@@ -389,12 +423,7 @@ impl Problem {
         let mut sums = std::mem::take(&mut scratch.sums);
         sums.clear();
         sums.resize(ew, 0.0);
-        for &m in members {
-            let row = &self.ext[m as usize * ew..(m as usize + 1) * ew];
-            for (s, v) in sums.iter_mut().zip(row) {
-                *s += v;
-            }
-        }
+        self.add_rows(members, &mut sums);
         let sat_t = if self.positive.is_empty() {
             1.0
         } else {

@@ -128,7 +128,7 @@ pub enum Variant {
 #[derive(Debug, Clone)]
 enum Velocity {
     /// Every bit's `v` (paper profile).
-    Dense(Vec<f64>),
+    Dense(Vec<f32>),
     /// Sorted `(bit, v)` for the bits away from `beta_s` or held by a best.
     Sparse(Vec<(u32, f64)>),
 }
@@ -157,8 +157,10 @@ pub struct Qmopso {
     badness: Vec<Vec<f64>>,
     global: Vec<Vec<u32>>,
     global_version: u64,
-    gb_bits: Vec<u8>,
-    lb_bits: Vec<u8>,
+    gb_bits: Vec<f32>,
+    lb_bits: Vec<f32>,
+    ones: Vec<u8>,
+    idx: Vec<u32>,
     sums: Vec<f64>,
     deficit: Vec<f64>,
     slack: Vec<f64>,
@@ -187,6 +189,8 @@ impl Qmopso {
             global_version: u64::MAX,
             gb_bits: Vec::new(),
             lb_bits: Vec::new(),
+            ones: Vec::new(),
+            idx: Vec::new(),
             sums: Vec::new(),
             deficit: Vec::new(),
             slack: Vec::new(),
@@ -455,20 +459,41 @@ impl WyRand {
         WyRand(seed)
     }
 
+
     /// Uniform in `0..n` (n > 0), by the multiply-shift method.
     #[inline]
     fn below(&mut self, n: usize) -> usize {
         ((self.unit() * n as f64) as usize).min(n - 1)
     }
 
+    /// 64 random bits.
+    #[inline]
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0xa076_1d64_78bd_642f);
+        let t = u128::from(self.0) * u128::from(self.0 ^ 0xe703_7ed1_a0b4_28db);
+        ((t >> 64) as u64) ^ (t as u64)
+    }
+
     /// Uniform in [0, 1) with 53 random bits.
     #[inline]
     fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0xa076_1d64_78bd_642f);
-        let t = u128::from(self.0) * u128::from(self.0 ^ 0xe703_7ed1_a0b4_28db);
-        let r = ((t >> 64) as u64) ^ (t as u64);
-        (r >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
+}
+
+/// A uniform in [0, 1) (24 bits) for bit `j` under `key`: murmur3's 32-bit
+/// finalizer of `key ^ (j * golden ratio)`, a counter-based generator with no
+/// state carried from bit to bit. The key is drawn from the run's seeded generator
+/// for every particle update, so runs stay reproducible.
+#[inline]
+fn unit_hash(key: u32, j: u32) -> f32 {
+    let mut x = key ^ j.wrapping_mul(0x9e37_79b9);
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x85eb_ca6b);
+    x ^= x >> 13;
+    x = x.wrapping_mul(0xc2b2_ae35);
+    x ^= x >> 16;
+    (x >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
 /// Merges the sorted `extra` (disjoint from `sorted`) into the sorted `sorted`.
@@ -511,7 +536,7 @@ impl Optimizer for Qmopso {
                         // Sparse init under the paper's update: start every bit at beta.
                         v.resize(n, beta);
                     }
-                    Velocity::Dense(std::mem::take(&mut v))
+                    Velocity::Dense(v.iter().map(|&x| x as f32).collect())
                 }
                 Variant::Scaled(_) => Velocity::Sparse(Vec::new()),
             };
@@ -541,31 +566,49 @@ impl Optimizer for Qmopso {
                 // Dense: bit masks of the global best and of each local best, and a
                 // branch-free loop over every bit (eqs. 19-21).
                 self.gb_bits.clear();
-                self.gb_bits.resize(n, 0);
+                self.gb_bits.resize(n, 0.0);
                 if let Some(g) = self.global.first() {
                     for &j in g {
-                        self.gb_bits[j as usize] = 1;
+                        self.gb_bits[j as usize] = 1.0;
                     }
                 }
-                self.lb_bits.resize(n, 0);
+                self.lb_bits.resize(n, 0.0);
+                self.ones.resize(n, 0);
+                // Eq. 21 with eqs. 22-23 folded in: v' = w v + a0 + kl p_lb + kg p_gb.
+                let (a0, kl, kg) = (add[0] as f32, (add[2] - add[0]) as f32, (add[1] - add[0]) as f32);
+                let w32 = w as f32;
                 for p in particles.iter_mut() {
                     for &j in &p.local_best {
-                        self.lb_bits[j as usize] = 2;
+                        self.lb_bits[j as usize] = 1.0;
                     }
                     let Velocity::Dense(v) = &mut p.velocity else { continue };
-                    let mut bits = WyRand::new(ctx.rng.gen());
-                    p.position.clear();
-                    p.position.resize(n, 0);
-                    let mut len = 0;
-                    for (j, (vj, (&l, &g))) in v.iter_mut().zip(self.lb_bits.iter().zip(&self.gb_bits)).enumerate() {
-                        let nv = w * *vj + add[(l | g) as usize];
+                    // Pass 1: velocities and the bits that come out 1 (eqs. 19-20),
+                    // with a counter-based uniform per bit.
+                    let key = ctx.rng.gen::<u32>();
+                    for (j, (((vj, &l), &g), one)) in v
+                        .iter_mut()
+                        .zip(&self.lb_bits)
+                        .zip(&self.gb_bits)
+                        .zip(self.ones.iter_mut())
+                        .enumerate()
+                    {
+                        let nv = w32 * *vj + a0 + kl * l + kg * g;
                         *vj = nv;
-                        p.position[len] = j as u32;
-                        len += (bits.unit() > nv) as usize;
+                        *one = u8::from(unit_hash(key, j as u32) > nv);
                     }
-                    p.position.truncate(len);
+                    // Pass 2: the members, branch-free, into a buffer of n slots.
+                    self.idx.resize(n, 0);
+                    let mut len = 0;
+                    for (j, &one) in self.ones.iter().enumerate() {
+                        if let Some(slot) = self.idx.get_mut(len) {
+                            *slot = j as u32;
+                        }
+                        len += one as usize;
+                    }
+                    p.position.clear();
+                    p.position.extend_from_slice(&self.idx[..len]);
                     for &j in &p.local_best {
-                        self.lb_bits[j as usize] = 0;
+                        self.lb_bits[j as usize] = 0.0;
                     }
                     let eval = ctx.evaluate(&p.position);
                     Self::offer_and_remember(ctx, p, &eval);

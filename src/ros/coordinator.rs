@@ -5,8 +5,8 @@
 //!
 //! Order of an answer's messages: the candidates' `ALLOCATED` transitions when
 //! the solve starts; when it ends, the members' `BUSY` transitions, then the
-//! `CoalitionAssignment`, then the `IDLE` transitions of the candidates not
-//! selected.
+//! `IDLE` transitions of the candidates not selected, then the
+//! `CoalitionAssignment` (so the fleet has settled once the answer is out).
 //!
 //! Idempotence: `ASSIGNED` and `INFEASIBLE` answers are stored by task id; a
 //! later request with that id gets the stored answer again when it is the same
@@ -135,7 +135,6 @@ pub struct Coordinator {
     answered: HashMap<String, Answered>,
     solving: Option<Solving>,
     pending_events: Vec<TaskEvent>,
-    read_errors: u64,
 }
 
 impl Coordinator {
@@ -147,7 +146,6 @@ impl Coordinator {
             answered: HashMap::new(),
             solving: None,
             pending_events: Vec::new(),
-            read_errors: 0,
         }
     }
 
@@ -169,12 +167,6 @@ impl Coordinator {
     /// Requests waiting.
     pub fn queued(&self) -> usize {
         self.queue.len()
-    }
-
-    /// Counts an undecodable message (the caller logs the first).
-    pub fn count_read_error(&mut self) -> u64 {
-        self.read_errors += 1;
-        self.read_errors
     }
 
     fn robot_update(r: Result<Option<Transition>, crate::core::fleet::Dropped>) -> Option<Output> {
@@ -444,30 +436,26 @@ impl Coordinator {
                         members.len()
                     );
                 }
-                let (to_busy, rest): (Vec<Transition>, Vec<Transition>) = transitions
-                    .into_iter()
-                    .partition(|t| t.to == RobotState::Busy);
+                // Members' BUSY first, then the others' IDLE, then the answer:
+                // once the answer is out, the fleet has settled.
                 out.extend(
-                    to_busy
+                    transitions
                         .into_iter()
                         .map(|t| Output::Transition(transition_msg(t))),
                 );
                 self.answer(&request, a, true, out);
-                out.extend(
-                    rest.into_iter()
-                        .map(|t| Output::Transition(transition_msg(t))),
-                );
             }
             Err(e) => {
                 let released = self.fleet.unlock(&task_id);
-                let v = Verdict::Infeasible(format!("solver failed: {e}"));
-                let a = verdict_answer(&task_id, &v, released.len(), "");
-                self.answer(&request, a, false, out);
+                let n = released.len();
                 out.extend(
                     released
                         .into_iter()
                         .map(|t| Output::Transition(transition_msg(t))),
                 );
+                let v = Verdict::Infeasible(format!("solver failed: {e}"));
+                let a = verdict_answer(&task_id, &v, n, "");
+                self.answer(&request, a, false, out);
             }
         }
         self.apply_pending(&task_id, out);
@@ -624,16 +612,18 @@ mod tests {
         let mut sorted = a.robot_ids.clone();
         sorted.sort();
         assert_eq!(a.robot_ids, sorted);
-        // order: BUSY transitions, the assignment, then the IDLE ones
+        // order: BUSY transitions, then the IDLE ones, then the assignment
         let pos = out
             .iter()
             .position(|o| matches!(o, Output::Assignment(_)))
             .unwrap();
-        assert!(out[..pos].iter().all(
+        assert_eq!(pos, out.len() - 1);
+        assert_eq!(pos, 6);
+        let n = a.robot_count as usize;
+        assert!(out[..n].iter().all(
             |o| matches!(o, Output::Transition(t) if t.to_state == RobotStateTransition::BUSY)
         ));
-        assert_eq!(pos, a.robot_count as usize);
-        assert!(out[pos + 1..].iter().all(
+        assert!(out[n..pos].iter().all(
             |o| matches!(o, Output::Transition(t) if t.to_state == RobotStateTransition::IDLE)
         ));
         let s = c.status();

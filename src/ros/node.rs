@@ -1,9 +1,10 @@
 //! The node: participant, endpoints, parameter services and the event loop.
 //!
 //! One smol thread runs the ros2-client spinner (discovery, parameter
-//! services) and the event loop, which selects over the five subscriptions,
+//! services), the event loop, which selects over the five subscriptions,
 //! the status timer, the solver's results, parameter changes and the shutdown
-//! signal. The behaviour itself is in [`Coordinator`]; this module only moves
+//! signal, and a publishing task that writes the event loop's outputs (a full
+//! reliable send window then delays outputs, never inputs; see [`Outs::run`]). The behaviour itself is in [`Coordinator`]; this module only moves
 //! messages. A solve runs on its own thread, so the subscriptions keep being
 //! served meanwhile; one solve runs at a time (its candidates are locked, and
 //! the machine has few cores), the other requests wait in arrival order.
@@ -125,8 +126,8 @@ struct Out<M: Serialize> {
 }
 
 impl<M: Serialize> Out<M> {
-    fn publish(&mut self, m: M) {
-        if let Err(e) = self.publisher.publish(m) {
+    async fn publish(&mut self, m: M) {
+        if let Err(e) = self.publisher.async_publish(m).await {
             self.failures += 1;
             if self.failures == 1 || self.failures.is_multiple_of(1000) {
                 warn!(
@@ -136,6 +137,12 @@ impl<M: Serialize> Out<M> {
             }
         }
     }
+}
+
+/// An answer or a status for the publishing task.
+enum Publish {
+    Assignment(CoalitionAssignment),
+    Status(FleetStatus),
 }
 
 struct Subs {
@@ -195,14 +202,45 @@ impl Endpoints {
 }
 
 impl Outs {
-    fn publish_all(&mut self, out: Vec<Output>) {
-        for o in out {
-            match o {
-                Output::Assignment(a) => self.assignments.publish(a),
-                Output::Transition(t) => self.states.publish(t),
+    /// Publishes everything the two queues bring, each in order, until they
+    /// close. Transitions have a queue of their own: a slow `robot_states`
+    /// reader (thousands of transitions per request fill RustDDS's send window
+    /// of 8192 unacknowledged samples) then delays only them, never an
+    /// answer or the fleet status. While the window has room, which is the
+    /// usual case, everything goes out in the order the event loop produced it
+    /// (the transitions' task is woken first and drains its queue without
+    /// yielding).
+    async fn run(
+        self,
+        transitions: smol::channel::Receiver<RobotStateTransition>,
+        answers: smol::channel::Receiver<Publish>,
+    ) {
+        let Outs {
+            mut assignments,
+            mut states,
+            mut status,
+        } = self;
+        let t = async {
+            while let Ok(m) = transitions.recv().await {
+                states.publish(m).await;
             }
-        }
+        };
+        let a = async {
+            while let Ok(p) = answers.recv().await {
+                match p {
+                    Publish::Assignment(m) => assignments.publish(m).await,
+                    Publish::Status(m) => status.publish(m).await,
+                }
+            }
+        };
+        futures::join!(t, a);
     }
+}
+
+/// The event loop's ends of the publishing queues.
+struct Queues {
+    transitions: smol::channel::Sender<RobotStateTransition>,
+    answers: smol::channel::Sender<Publish>,
 }
 
 /// The message of a panic payload.
@@ -308,7 +346,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         },
         settings.env.range
     );
-    let mut endpoints = Endpoints::create(&mut node, &settings)?;
+    let endpoints = Endpoints::create(&mut node, &settings)?;
     let spinner = node
         .spinner()
         .map_err(|e| format!("cannot start the spinner: {e}"))?;
@@ -320,6 +358,9 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         );
     }
 
+    let Endpoints { subs, outs } = endpoints;
+    let (transitions_tx, transitions_rx) = smol::channel::unbounded::<RobotStateTransition>();
+    let (answers_tx, answers_rx) = smol::channel::unbounded::<Publish>();
     let executor = smol::LocalExecutor::new();
     executor
         .spawn(async move {
@@ -328,26 +369,41 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
             }
         })
         .detach();
+    let publishing = executor.spawn(outs.run(transitions_rx, answers_rx));
     smol::block_on(executor.run(event_loop(
         &node,
-        &mut endpoints,
+        &subs,
+        Queues {
+            transitions: transitions_tx,
+            answers: answers_tx,
+        },
         &shared,
         param_rx,
         shutdown,
     )));
     info!("shutting down");
-    // The executor (and the spinner task in it) goes before the node and the
-    // context, as ros2-client wants.
-    drop(executor);
-    drop(endpoints);
+    // The event loop dropped its sender: let the publishing task flush what is
+    // queued, for a second at most.
+    smol::block_on(executor.run(futures::future::select(
+        publishing,
+        smol::Timer::after(Duration::from_secs(1)),
+    )));
+    // Nothing runs now (the executor is only driven inside block_on). The node
+    // goes first so that its stop signal still finds the spinner's channel open
+    // (dropping the executor first makes ros2-client log a spurious error);
+    // then the executor with the spinner and publishing tasks, then the
+    // context.
+    drop(subs);
     drop(node);
+    drop(executor);
     drop(context);
     Ok(())
 }
 
 async fn event_loop(
     node: &Node,
-    ep: &mut Endpoints,
+    subs: &Subs,
+    queues: Queues,
     shared: &Mutex<Params>,
     param_rx: smol::channel::Receiver<String>,
     shutdown: smol::channel::Receiver<()>,
@@ -361,8 +417,6 @@ async fn event_loop(
     let mut param_rx = pin!(param_rx);
     let mut shutdown = pin!(shutdown.fuse());
 
-    let subs = &ep.subs;
-    let outs = &mut ep.outs;
     let mut caps = pin!(subs.caps.async_stream());
     let mut battery = pin!(subs.battery.async_stream());
     let mut pose = pin!(subs.pose.async_stream());
@@ -470,11 +524,18 @@ async fn event_loop(
             }
             status_out.push(coord.status());
         }
-        if !out.is_empty() {
-            outs.publish_all(out);
+        // Unbounded: fails only if the publishing task is gone.
+        for o in out {
+            let _ = match o {
+                Output::Transition(t) => queues.transitions.try_send(t).map_err(|_| ()),
+                Output::Assignment(a) => queues
+                    .answers
+                    .try_send(Publish::Assignment(a))
+                    .map_err(|_| ()),
+            };
         }
         for s in status_out.drain(..) {
-            outs.status.publish(s);
+            let _ = queues.answers.try_send(Publish::Status(s));
         }
     }
     if coord.is_solving() {

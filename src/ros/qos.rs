@@ -2,6 +2,8 @@
 //!
 //! Subscriptions always get an explicit QoS. RustDDS caps a `KeepAll` reader
 //! cache at 64 samples, so every reader is `KeepLast` with a large depth.
+use std::time::Duration;
+
 use ros2_client::qos::{Durability, History, QosProfile, Reliability, WhenFull};
 
 /// Depth of the best-effort battery and pose readers: a burst of one message
@@ -12,6 +14,13 @@ pub const TELEMETRY_DEPTH: usize = 10_000;
 pub const TASK_DEPTH: usize = 100;
 /// Depth of the robot state transition writer.
 pub const ROBOT_STATES_DEPTH: usize = 1000;
+/// How long a reliable write of the node may wait for room in the send
+/// window. RustDDS lets 8192 samples be unacknowledged and a reader's
+/// acknowledgement may wait for the next heartbeat (up to 1 s), so a burst of
+/// transitions (two per candidate and request) can fill the window; the writes
+/// run on a publishing task of their own, so waiting does not stall the event
+/// loop, and nothing is lost to a short wait. Not part of QoS matching.
+pub const WRITER_WAIT: Duration = Duration::from_secs(2);
 
 fn profile(reliable: bool, transient_local: bool, depth: usize) -> QosProfile {
     let base = QosProfile::subscription_default().history(History::KeepLast {
@@ -49,19 +58,25 @@ pub fn task_input() -> QosProfile {
     profile(true, false, TASK_DEPTH)
 }
 
+fn writer(transient_local: bool, depth: usize) -> QosProfile {
+    profile(true, transient_local, depth).reliability(Reliability::Reliable {
+        when_full: WhenFull::Wait(WRITER_WAIT),
+    })
+}
+
 /// `coalition/assignments` writer: reliable, transient local, keep last 100.
 pub fn assignments() -> QosProfile {
-    profile(true, true, TASK_DEPTH)
+    writer(true, TASK_DEPTH)
 }
 
 /// `coalition/robot_states` writer: reliable, volatile, keep last 1000.
 pub fn robot_states() -> QosProfile {
-    profile(true, false, ROBOT_STATES_DEPTH)
+    writer(false, ROBOT_STATES_DEPTH)
 }
 
 /// `coalition/fleet_status` writer: reliable, transient local, keep last 1.
 pub fn fleet_status() -> QosProfile {
-    profile(true, true, 1)
+    writer(true, 1)
 }
 
 #[cfg(test)]

@@ -163,7 +163,7 @@ def test_late_subscriber_gets_assignment(ready, session):
 def test_same_request_twice_same_answer(ready):
     """Re-sending a request re-publishes the stored answer; no second coalition."""
     req = covering_request("t-twice")
-    first = ready.solve(req)
+    first = ready.solve_settled(req)
     assert_status(first, CoalitionAssignment.ASSIGNED)
     k = len(first.robot_ids)
     ready.outputs.wait_status_counts(busy=k, allocated=0)
@@ -181,7 +181,7 @@ def test_same_request_twice_same_answer(ready):
 def test_other_request_same_id_rejected(ready):
     """A different request under an answered task id is REJECTED naming task_id,
     and the first coalition stays as it was."""
-    first = ready.solve(covering_request("t-dup"))
+    first = ready.solve_settled(covering_request("t-dup"))
     assert_status(first, CoalitionAssignment.ASSIGNED)
     k = len(first.robot_ids)
     ready.outputs.wait_status_counts(busy=k, allocated=0)

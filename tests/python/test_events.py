@@ -5,7 +5,7 @@ import pytest
 
 from coalition_msgs.msg import CoalitionAssignment, TaskEvent
 
-from harness import ALLOCATED, BUSY, IDLE, describe_transition, generate_robots, make_request
+from harness import BUSY, IDLE, describe_transition, generate_robots, make_request
 from harness.checks import assert_status
 
 N = 30
@@ -23,12 +23,9 @@ def assign(rig, task_id):
     """A coalition of at least two robots (4 units of sensing kind 0 need two
     robots: at most 3 each), all BUSY."""
     req = make_request(task_id, [("s", [4, 0, 0], [0, 1, 0])], max_robots=6, min_battery=0.0)
-    mark = rig.outputs.states.mark()
-    a = rig.solve(req)
+    a = rig.solve_settled(req)
     assert_status(a, CoalitionAssignment.ASSIGNED)
     assert len(a.robot_ids) >= 2
-    for rid in a.robot_ids:
-        rig.outputs.wait_transition(rid, ALLOCATED, BUSY, since=mark)
     rig.outputs.wait_status_counts(busy=len(a.robot_ids), allocated=0, tasks_active=1)
     return a
 

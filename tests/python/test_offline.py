@@ -45,7 +45,8 @@ def test_offline_robot_is_not_a_candidate(ready):
 
 def test_busy_robot_comes_back_busy(ready):
     mark = ready.outputs.states.mark()
-    a = ready.solve(make_request("t-busy", [("s", [1, 0, 0], [0, 1, 0])], max_robots=3, min_battery=0.0))
+    a = ready.solve_settled(make_request("t-busy", [("s", [1, 0, 0], [0, 1, 0])], max_robots=3,
+                                         min_battery=0.0))
     assert_status(a, CoalitionAssignment.ASSIGNED)
     member = a.robot_ids[0]
     ready.outputs.wait_transition(member, ALLOCATED, BUSY, since=mark)

@@ -20,6 +20,8 @@ def test_ten_thousand_robots(rig):
     rig.tasks.wait_matched()
     rig.fleet.wait_matched()
     rig.outputs.wait_status_counts(timeout=90.0, robots_known=N, idle=N, offline=0)
+    # Battery and pose of every robot went out twice since (1 s a round).
+    rig.fleet.wait_rounds(2, timeout=30.0)
     req = make_request("t-large", [("a", [5, 5, 5], [0, 0, 0]), ("b", [0, 0, 0], [5, 5, 5])],
                        max_robots=50, min_battery=0.4)
     a = rig.solve(req, timeout=120.0)

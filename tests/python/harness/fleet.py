@@ -149,6 +149,18 @@ class FleetSimulator:
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
 
+    @classmethod
+    def from_scenario(cls, session: RosSession, path, namespace: str = "/", **kwargs) -> "FleetSimulator":
+        """A simulator of the robots of a scenario file (problem.md's format)."""
+        robots, _task = load_scenario(path)
+        return cls(session, robots, namespace, **kwargs)
+
+    @classmethod
+    def generated(cls, session: RosSession, n: int, seed: int, namespace: str = "/",
+                  **kwargs) -> "FleetSimulator":
+        """A simulator of `n` robots from `generate_robots(n, seed)`."""
+        return cls(session, generate_robots(n, seed), namespace, **kwargs)
+
     def _rebuild(self, r: Robot) -> None:
         b = RobotBattery()
         b.robot_id = r.id

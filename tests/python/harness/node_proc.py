@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import atexit
+import ctypes
 import os
 import signal
 import subprocess
@@ -14,6 +16,25 @@ REPO_ROOT = Path(__file__).resolve().parents[3]
 # Every node process started (and not yet reported), for the log sections that
 # conftest.py adds to a failing test's report.
 STARTED: List["NodeProcess"] = []
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: get SIGKILL when the test process dies, so
+    that a killed test run (timeout, Ctrl-C twice) leaves no node behind."""
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except OSError:
+        pass
+
+
+@atexit.register
+def _kill_leftovers() -> None:
+    for proc in STARTED:
+        if proc.proc.poll() is None:
+            proc.proc.kill()
 
 
 def node_binary() -> Path:
@@ -43,7 +64,8 @@ class NodeProcess:
         self._log = open(self.log_path, "wb")
         self.command = [str(binary), *self.args]
         self.proc = subprocess.Popen(self.command, stdout=self._log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, env=full_env, cwd=REPO_ROOT)
+                                     stdin=subprocess.DEVNULL, env=full_env, cwd=REPO_ROOT,
+                                     preexec_fn=_die_with_parent)
         STARTED.append(self)
 
     @property

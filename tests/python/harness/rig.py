@@ -78,6 +78,19 @@ class Rig:
         self.tasks.send(request)
         return self.outputs.wait_assignment(request.task_id, timeout, since=mark)
 
+    def solve_settled(self, request: TaskRequest, timeout: float = 30.0) -> CoalitionAssignment:
+        """`solve()`, then wait until every transition of the answer has
+        arrived: each candidate's lock (IDLE->ALLOCATED) and its move to BUSY
+        or back to IDLE, two per candidate (none for a REJECTED answer). The
+        transitions come on another topic than the answer and may arrive
+        after it; a test that then takes marks must not see them late."""
+        mark = self.outputs.states.mark()
+        answer = self.solve(request, timeout)
+        expected = 0 if answer.status == CoalitionAssignment.REJECTED else 2 * answer.candidates
+        self.outputs.wait_transitions(lambda t: t.task_id == request.task_id, expected, timeout, since=mark,
+                                      what=f"lock and release transitions of {request.task_id!r}")
+        return answer
+
     def close(self) -> None:
         """Stop the fleet, then the node (asserting a clean SIGINT exit)."""
         if self.fleet is not None:

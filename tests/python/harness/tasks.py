@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Iterable, Optional, Sequence, Tuple
+from typing import Iterable, Sequence, Tuple
 
 from coalition_msgs.msg import LocationalConstraint, SubTask, TaskEvent, TaskRequest
 
