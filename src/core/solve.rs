@@ -406,9 +406,12 @@ fn empty_front_note(problem: &Problem, archive: &Archive, fleet: usize) -> Strin
 /// Splits the selected members among the sub-tasks (each member serves exactly
 /// one, paper eq. 16): greedily, the (member, sub-task) pair that covers most of a
 /// sub-task's remaining requirement (relative to it) first; members that help no
-/// sub-task go to the sub-task with the largest requirement; then single moves that
-/// cover a sub-task without uncovering another. Coverage counts capability sums per
-/// sub-task (locational constraints are decided on the whole coalition).
+/// sub-task go to the sub-task with the largest requirement; then a local search of
+/// single moves and pairwise swaps that lowers first the number of uncovered
+/// sub-tasks, then their total relative shortfall. Coverage counts capability sums
+/// per sub-task (locational constraints are decided on the whole coalition). A
+/// trimmed coalition has little slack, so covering every sub-task is not always
+/// possible even when the coalition covers the task; `covered` says so truthfully.
 pub fn split_subtasks(problem: &Problem, task: &Task, robots: &[String]) -> Vec<SubTaskSplit> {
     let index: std::collections::HashMap<&str, usize> = (0..problem.len()).map(|i| (problem.id(i), i)).collect();
     let members: Vec<usize> = robots.iter().filter_map(|r| index.get(r.as_str()).copied()).collect();
@@ -455,37 +458,71 @@ pub fn split_subtasks(problem: &Problem, task: &Task, robots: &[String]) -> Vec<
         }
     }
     let covered = |def: &[f64]| def.iter().all(|&d| d <= CAP_TOL);
-    // Single moves that cover an uncovered sub-task and keep the donor covered.
-    for _round in 0..members.len() {
-        let mut moved = false;
-        for s in 0..k {
-            if covered(&deficit[s]) {
-                continue;
+    // Local search on (uncovered sub-tasks, total relative shortfall), lexicographic:
+    // single moves and pairwise swaps, first improvement, until none improves.
+    let score = |deficit: &[Vec<f64>]| -> (usize, f64) {
+        let uncovered = deficit.iter().filter(|d| !covered(d)).count();
+        let short: f64 = deficit
+            .iter()
+            .zip(&reqs)
+            .map(|(d, r)| {
+                d.iter()
+                    .zip(r)
+                    .filter(|(&x, _)| x > CAP_TOL)
+                    .map(|(&x, &q)| x / q)
+                    .sum::<f64>()
+            })
+            .sum();
+        (uncovered, short)
+    };
+    let better = |a: (usize, f64), b: (usize, f64)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1 - 1e-12);
+    let shift = |deficit: &mut [Vec<f64>], caps: &[f64], from: usize, to: usize| {
+        for c in 0..dims {
+            deficit[from][c] += caps[c];
+            deficit[to][c] -= caps[c];
+        }
+    };
+    let mut current = score(&deficit);
+    for _pass in 0..4 * members.len().max(1) {
+        if current.0 == 0 {
+            break;
+        }
+        let mut improved = false;
+        'search: for mi in 0..members.len() {
+            let Some(from) = owner[mi] else { continue };
+            let caps_i = problem.caps(members[mi]);
+            for to in (0..k).filter(|&t| t != from) {
+                shift(&mut deficit, caps_i, from, to);
+                let sc = score(&deficit);
+                if better(sc, current) {
+                    owner[mi] = Some(to);
+                    current = sc;
+                    improved = true;
+                    break 'search;
+                }
+                shift(&mut deficit, caps_i, to, from);
             }
-            for mi in 0..members.len() {
-                let Some(from) = owner[mi] else { continue };
-                if from == s {
+            for mj in (mi + 1)..members.len() {
+                let Some(other) = owner[mj] else { continue };
+                if other == from {
                     continue;
                 }
-                let caps = problem.caps(members[mi]);
-                let helps = gain(&deficit[s], &reqs[s], caps) > 1e-12;
-                // A covered donor must stay covered; an uncovered one must not need it.
-                let donor_fine = if covered(&deficit[from]) {
-                    deficit[from].iter().zip(caps).all(|(d, c)| d + c <= CAP_TOL)
-                } else {
-                    gain(&deficit[from], &reqs[from], caps) <= 1e-12
-                };
-                if helps && donor_fine {
-                    owner[mi] = Some(s);
-                    for c in 0..dims {
-                        deficit[from][c] += caps[c];
-                        deficit[s][c] -= caps[c];
-                    }
-                    moved = true;
+                let caps_j = problem.caps(members[mj]);
+                shift(&mut deficit, caps_i, from, other);
+                shift(&mut deficit, caps_j, other, from);
+                let sc = score(&deficit);
+                if better(sc, current) {
+                    owner[mi] = Some(other);
+                    owner[mj] = Some(from);
+                    current = sc;
+                    improved = true;
+                    break 'search;
                 }
+                shift(&mut deficit, caps_j, from, other);
+                shift(&mut deficit, caps_i, other, from);
             }
         }
-        if !moved {
+        if !improved {
             break;
         }
     }
@@ -505,4 +542,104 @@ pub fn split_subtasks(problem: &Problem, task: &Task, robots: &[String]) -> Vec<
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::model::{CriteriaWeights, SubTask};
+
+    fn robot(id: &str, s: [f64; 2]) -> Robot {
+        Robot {
+            id: id.into(),
+            sensing: s.to_vec(),
+            actuating: vec![0.0],
+            battery: 1.0,
+            speed: 1.0,
+            cost: 1.0,
+            position: [0.0; 3],
+        }
+    }
+
+    fn task(subs: &[[f64; 2]]) -> Task {
+        Task {
+            id: "t".into(),
+            target: [0.0; 3],
+            subtasks: subs
+                .iter()
+                .enumerate()
+                .map(|(k, s)| SubTask {
+                    name: format!("s{k}"),
+                    sensing: s.to_vec(),
+                    actuating: vec![0.0],
+                })
+                .collect(),
+            locational_constraints: vec![],
+            max_robots: 10,
+            max_time: 1e9,
+            max_cost: 1e9,
+            min_battery: 0.0,
+            criteria_weights: CriteriaWeights::default(),
+        }
+    }
+
+    #[test]
+    fn split_covers_every_subtask_when_possible() {
+        // Greedy on relative cover would give a the first sub-task's 2 and strand
+        // the second; the local search fixes it: a -> s1 ([0, 2]), b + c -> s0.
+        let robots = vec![robot("a", [2.0, 2.0]), robot("b", [1.0, 0.0]), robot("c", [1.0, 0.0])];
+        let t = task(&[[2.0, 0.0], [0.0, 2.0]]);
+        let idx: Vec<usize> = (0..3).collect();
+        let p = Problem::new(&robots, &idx, &t, FeasibilityWeights::default());
+        let ids: Vec<String> = ["a", "b", "c"].iter().map(|s| s.to_string()).collect();
+        let split = split_subtasks(&p, &t, &ids);
+        assert!(split.iter().all(|s| s.covered), "{split:?}");
+        let mut all: Vec<String> = split.iter().flat_map(|s| s.robots.clone()).collect();
+        all.sort();
+        assert_eq!(all, ids, "each member serves exactly one sub-task");
+    }
+
+    #[test]
+    fn split_reports_uncoverable_subtasks_truthfully() {
+        let robots = vec![robot("a", [1.0, 1.0])];
+        let t = task(&[[1.0, 0.0], [0.0, 1.0]]);
+        let p = Problem::new(&robots, &[0], &t, FeasibilityWeights::default());
+        let split = split_subtasks(&p, &t, &["a".to_string()]);
+        assert_eq!(split.iter().filter(|s| s.covered).count(), 1);
+    }
+
+    #[test]
+    fn selection_drops_threshold_breakers_and_says_why() {
+        let c = |t: f64, n: usize| CoalitionSummary {
+            robots: (0..n).map(|i| format!("r{i}")).collect(),
+            time: t,
+            cost: 1.0,
+            robot_count: n,
+        };
+        let front = vec![c(10.0, 60), c(20.0, 3)];
+        let th = Thresholds {
+            max_robots: 50,
+            max_time: 1e9,
+            max_cost: 1e9,
+        };
+        assert_eq!(select(&front, &th, [1.0, 0.0, 0.0]), Ok(1));
+        let th = Thresholds {
+            max_robots: 2,
+            max_time: 1e9,
+            max_cost: 1e9,
+        };
+        let note = select(&front, &th, [1.0, 0.0, 0.0]).unwrap_err();
+        assert!(note.contains("2 over max_robots (2)"), "{note}");
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for a in [Algorithm::Qmopso, Algorithm::Nsga2, Algorithm::Spea2] {
+            assert_eq!(a.to_string().parse::<Algorithm>(), Ok(a));
+        }
+        for p in [Profile::Paper, Profile::Scaled] {
+            assert_eq!(p.to_string().parse::<Profile>(), Ok(p));
+        }
+        assert!("pso".parse::<Algorithm>().is_err());
+    }
 }
