@@ -1,2 +1,3 @@
 //! The single integration-test binary (one binary links faster than many).
 mod cli;
+mod fuzz;

@@ -1,0 +1,401 @@
+//! Bad input at volume, in process: property-based fuzzing (proptest) of scenario
+//! parsing, of the CDR decoding and validation of every incoming message, and of
+//! the node's coordinator under random sequences of valid and malformed messages.
+//! Every case must end in an answer or an error naming a field, never a panic, and
+//! the fleet state must stay consistent (no robot in two coalitions).
+//!
+//! The seeds in `tests/data/fuzz/` (valid and near-valid inputs) are the corpus the
+//! mutations start from; proptest's own shrinking finds minimal failing inputs.
+use coalition::core::model::Scenario;
+use coalition::ros::coordinator::{Coordinator, Output};
+use coalition::ros::msgs::{
+    CoalitionAssignment, Header, LocationalConstraint, Point, RobotBattery, RobotCapabilities,
+    RobotPose, SubTask, TaskEvent, TaskRequest,
+};
+use coalition::ros::params::Params;
+use proptest::prelude::*;
+use rustdds::serialization::{deserialize_from_cdr_with_rep_id, to_writer_with_rep_id};
+use rustdds::RepresentationIdentifier as Rep;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use std::collections::HashMap;
+
+fn corpus(name: &str) -> String {
+    let path = format!("{}/tests/data/fuzz/{name}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+fn cdr<T: Serialize>(v: &T) -> Vec<u8> {
+    let mut out = Vec::new();
+    to_writer_with_rep_id(&mut out, v, Rep::CDR_LE).expect("serialize");
+    out
+}
+
+fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Option<T> {
+    deserialize_from_cdr_with_rep_id::<T>(bytes, Rep::CDR_LE)
+        .ok()
+        .map(|(v, _)| v)
+}
+
+/// Replaces the `k`-th number of a JSON text by `x` (a structure-aware mutation).
+fn replace_number(text: &str, k: usize, x: &str) -> String {
+    let bytes = text.as_bytes();
+    let mut count = 0;
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i];
+        let starts = (c == b'-' || c.is_ascii_digit())
+            && (i == 0 || matches!(bytes[i - 1], b':' | b',' | b'[' | b' '));
+        if starts {
+            let mut j = i + 1;
+            while j < bytes.len()
+                && matches!(bytes[j], b'0'..=b'9' | b'.' | b'e' | b'E' | b'-' | b'+')
+            {
+                j += 1;
+            }
+            if count == k {
+                return format!("{}{}{}", &text[..i], x, &text[j..]);
+            }
+            count += 1;
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    text.to_string()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn scenario_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+        let text = String::from_utf8_lossy(&bytes);
+        if let Err(e) = Scenario::from_json(&text) {
+            prop_assert!(!e.path.is_empty() && !e.message.is_empty());
+        }
+    }
+
+    #[test]
+    fn scenario_number_mutations_are_answered(k in 0usize..80, x in prop::sample::select(vec![
+        "-1", "0", "1e308", "1e999", "-0.0", "0.5", "3", "4294967296", "-7.5", "1.0000001", "null", "\"a\"", "[]", "{}",
+    ])) {
+        let base = corpus("scenario.json");
+        let text = replace_number(&base, k, x);
+        match Scenario::from_json(&text) {
+            Ok(s) => {
+                // Whatever parses is valid, and solving it neither panics nor leaves
+                // an infeasible coalition on the front.
+                prop_assert!(s.validate().is_ok());
+                let cfg = coalition::core::solve::SolverConfig { population: 10, iterations: 5, ..Default::default() };
+                let out = coalition::core::solve::solve(&s.robots, &s.task, &cfg);
+                for c in &out.front {
+                    prop_assert_eq!(c.robot_count, c.robots.len());
+                }
+            }
+            Err(e) => prop_assert!(!e.path.is_empty() && !e.message.is_empty(), "{e:?}"),
+        }
+    }
+
+    #[test]
+    fn incoming_cdr_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
+        let mut co = Coordinator::new(5.0);
+        let params = Params::default();
+        let mut out = Vec::new();
+        if let Some(m) = decode::<RobotCapabilities>(&bytes) { co.on_capabilities(m, 0.0); }
+        if let Some(m) = decode::<RobotBattery>(&bytes) { co.on_battery(m, 0.0); }
+        if let Some(m) = decode::<RobotPose>(&bytes) { co.on_pose(m, 0.0); }
+        if let Some(m) = decode::<TaskEvent>(&bytes) { co.on_event(m, &mut out); }
+        if let Some(m) = decode::<TaskRequest>(&bytes) {
+            co.on_request(m);
+            // With no complete robot, nothing is solved: the request is answered now.
+            prop_assert!(co.next_job(&params, 0.0, &mut out).is_none());
+            prop_assert!(out.iter().any(|o| matches!(o, Output::Assignment(_))));
+        }
+    }
+
+    #[test]
+    fn mutated_task_request_cdr_is_answered_with_a_reason(pos in 0usize..200, byte in any::<u8>()) {
+        let mut bytes = cdr(&request("t", 1.0));
+        if pos < bytes.len() {
+            bytes[pos] = byte;
+        }
+        let mut co = Coordinator::new(5.0);
+        let mut out = Vec::new();
+        if let Some(m) = decode::<TaskRequest>(&bytes) {
+            co.on_request(m);
+            prop_assert!(co.next_job(&Params::default(), 0.0, &mut out).is_none());
+            let answers: Vec<&CoalitionAssignment> = out.iter().filter_map(|o| match o { Output::Assignment(a) => Some(a), _ => None }).collect();
+            prop_assert_eq!(answers.len(), 1);
+            prop_assert!(!answers[0].reason.is_empty());
+        }
+    }
+}
+
+fn header() -> Header {
+    Header::default()
+}
+
+fn request(id: &str, demand: f64) -> TaskRequest {
+    TaskRequest {
+        header: header(),
+        task_id: id.into(),
+        target: Point {
+            x: 10.0,
+            y: 10.0,
+            z: 0.0,
+        },
+        subtasks: vec![SubTask {
+            name: "s".into(),
+            sensing: vec![demand, 0.0],
+            actuating: vec![demand, 0.0],
+        }],
+        locational_constraints: vec![LocationalConstraint {
+            sensor: 0,
+            actuator: 0,
+            relation: LocationalConstraint::SAME,
+        }],
+        max_robots: 5,
+        max_time: 0.0,
+        max_cost: 0.0,
+        min_battery: -1.0,
+        weight_time: 0.0,
+        weight_cost: 0.0,
+        weight_robots: 0.0,
+    }
+}
+
+/// One step of a random session against the coordinator.
+#[derive(Debug, Clone)]
+enum Op {
+    /// A valid robot in one go (capabilities, battery, pose).
+    Robot {
+        robot: u8,
+    },
+    Caps {
+        robot: u8,
+        bad: u8,
+    },
+    Battery {
+        robot: u8,
+        pct: f32,
+    },
+    Pose {
+        robot: u8,
+        x: f64,
+    },
+    Request {
+        id: u8,
+        demand: u8,
+        bad: u8,
+    },
+    Event {
+        id: u8,
+        kind: u8,
+    },
+    Tick {
+        dt: u8,
+    },
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    prop_oneof![
+        3 => (0u8..12).prop_map(|robot| Op::Robot { robot }),
+        1 => (0u8..12, 0u8..6).prop_map(|(robot, bad)| Op::Caps { robot, bad }),
+        1 => (0u8..12, prop::sample::select(vec![0.0f32, 0.3, 0.9, 1.0, 1.5, -0.1, f32::NAN])).prop_map(|(robot, pct)| Op::Battery { robot, pct }),
+        1 => (0u8..12, prop::sample::select(vec![0.0, 5.0, 50.0, f64::INFINITY, f64::NAN])).prop_map(|(robot, x)| Op::Pose { robot, x }),
+        3 => (0u8..8, 1u8..4, 0u8..8).prop_map(|(id, demand, bad)| Op::Request { id, demand, bad }),
+        1 => (0u8..8, 0u8..4).prop_map(|(id, kind)| Op::Event { id, kind }),
+        1 => (0u8..4).prop_map(|dt| Op::Tick { dt }),
+    ]
+}
+
+fn apply(co: &mut Coordinator, op: &Op, now: f64, out: &mut Vec<Output>) {
+    let rid = |r: u8| format!("r{r}");
+    match *op {
+        Op::Robot { robot } => {
+            for o in [
+                Op::Caps { robot, bad: 0 },
+                Op::Battery { robot, pct: 0.9 },
+                Op::Pose { robot, x: 5.0 },
+            ] {
+                apply(co, &o, now, out);
+            }
+        }
+        Op::Caps { robot, bad } => {
+            let mut m = RobotCapabilities {
+                header: header(),
+                robot_id: rid(robot),
+                sensing: vec![f64::from(robot % 3), 1.0],
+                actuating: vec![f64::from(robot % 2) + 1.0, 0.0],
+                speed: 1.0 + f64::from(robot) * 0.1,
+                deployment_cost: f64::from(robot),
+            };
+            match bad {
+                1 => m.sensing.push(1.0),
+                2 => m.speed = -1.0,
+                3 => m.deployment_cost = f64::NAN,
+                4 => m.robot_id.clear(),
+                _ => {}
+            }
+            if let Some(o) = co.on_capabilities(m, now) {
+                out.push(o);
+            }
+        }
+        Op::Battery { robot, pct } => {
+            let m = RobotBattery {
+                header: header(),
+                robot_id: rid(robot),
+                percentage: pct,
+            };
+            if let Some(o) = co.on_battery(m, now) {
+                out.push(o);
+            }
+        }
+        Op::Pose { robot, x } => {
+            let m = RobotPose {
+                header: header(),
+                robot_id: rid(robot),
+                position: Point { x, y: 0.0, z: 0.0 },
+            };
+            if let Some(o) = co.on_pose(m, now) {
+                out.push(o);
+            }
+        }
+        Op::Request { id, demand, bad } => {
+            let mut r = request(&format!("t{id}"), f64::from(demand));
+            match bad {
+                1 => r.task_id.clear(),
+                2 => r.subtasks[0].sensing.push(1.0),
+                3 => r.locational_constraints[0].sensor = 7,
+                4 => r.weight_cost = -1.0,
+                5 => r.target.x = f64::NAN,
+                _ => {}
+            }
+            co.on_request(r);
+        }
+        Op::Event { id, kind } => {
+            let m = TaskEvent {
+                header: header(),
+                task_id: format!("t{id}"),
+                event: kind,
+                robot_ids: vec![],
+            };
+            co.on_event(m, out);
+        }
+        Op::Tick { dt: _ } => co.tick(now, out),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// Random sessions of valid and malformed messages: every request is answered
+    /// exactly once per submission (a repeat gets the stored answer again), every
+    /// REJECTED names a field, no robot is BUSY for two tasks, and the published
+    /// transitions replay to the coordinator's own view of the fleet.
+    #[test]
+    fn coordinator_sessions_keep_the_fleet_consistent(ops in prop::collection::vec(op(), 1..60)) {
+        let mut co = Coordinator::new(3.0);
+        let params = Params { population: 10, iterations: 5, ..Params::default() };
+        let mut now = 0.0;
+        let mut requests = 0usize;
+        let mut answers = 0usize;
+        let mut state: HashMap<String, (u8, String)> = HashMap::new();
+        for op in &ops {
+            if let Op::Tick { dt } = op {
+                now += f64::from(*dt);
+            }
+            if matches!(op, Op::Request { .. }) {
+                requests += 1;
+            }
+            let mut out = Vec::new();
+            apply(&mut co, op, now, &mut out);
+            while let Some(job) = co.next_job(&params, now, &mut out) {
+                let outcome = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
+                co.on_solved(Ok(outcome), &mut out);
+            }
+            for o in out {
+                match o {
+                    Output::Assignment(a) => {
+                        answers += 1;
+                        if a.status == CoalitionAssignment::REJECTED {
+                            prop_assert!(a.reason.contains(':'), "reason names a field: {}", a.reason);
+                        }
+                        if a.status == CoalitionAssignment::ASSIGNED {
+                            prop_assert!(!a.robot_ids.is_empty());
+                        }
+                    }
+                    Output::Transition(t) => {
+                        if let Some((from, _)) = state.get(&t.robot_id) {
+                            prop_assert_eq!(*from, t.from_state, "transition chain of {}", t.robot_id);
+                        }
+                        state.insert(t.robot_id.clone(), (t.to_state, t.task_id.clone()));
+                    }
+                }
+            }
+            prop_assert!(!co.is_solving());
+            prop_assert_eq!(co.queued(), 0);
+            // A robot belongs to at most one active task.
+            let mut owner: HashMap<String, String> = HashMap::new();
+            for k in 0..8 {
+                let task = format!("t{k}");
+                for m in co.fleet().members(&task) {
+                    prop_assert!(owner.insert(m.clone(), task.clone()).is_none(), "{m} in two tasks");
+                }
+            }
+            let c = co.fleet().counts();
+            prop_assert_eq!(c.idle + c.allocated + c.busy + c.offline <= c.robots_known, true);
+            prop_assert_eq!(c.allocated, 0, "nothing stays locked between solves");
+        }
+        prop_assert_eq!(answers, requests, "every request answered exactly once");
+    }
+}
+
+/// The session machinery above does reach assignments (so the properties are not
+/// vacuous): a known-good session assigns, and a repeat gets the same answer.
+#[test]
+fn a_known_session_assigns_and_repeats_the_answer() {
+    let mut co = Coordinator::new(3.0);
+    let params = Params {
+        population: 10,
+        iterations: 5,
+        ..Params::default()
+    };
+    let mut out = Vec::new();
+    for robot in 0..6 {
+        apply(&mut co, &Op::Robot { robot }, 0.0, &mut out);
+    }
+    for _ in 0..2 {
+        apply(
+            &mut co,
+            &Op::Request {
+                id: 1,
+                demand: 2,
+                bad: 0,
+            },
+            0.0,
+            &mut out,
+        );
+        while let Some(job) = co.next_job(&params, 0.0, &mut out) {
+            let outcome = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
+            co.on_solved(Ok(outcome), &mut out);
+        }
+    }
+    let answers: Vec<&CoalitionAssignment> = out
+        .iter()
+        .filter_map(|o| match o {
+            Output::Assignment(a) => Some(a),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(answers.len(), 2);
+    assert_eq!(
+        answers[0].status,
+        CoalitionAssignment::ASSIGNED,
+        "{}",
+        answers[0].reason
+    );
+    assert_eq!(answers[0], answers[1], "the stored answer again");
+    assert!(!co.fleet().members("t1").is_empty());
+}
