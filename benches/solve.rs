@@ -28,9 +28,19 @@ fn bench_solve(c: &mut Criterion) {
         let sc = generate(n, 1, demand(n));
         let cases = [
             ("qmopso-scaled", Algorithm::Qmopso, Profile::Scaled, true),
-            ("qmopso-scaled-nofilter", Algorithm::Qmopso, Profile::Scaled, false),
+            (
+                "qmopso-scaled-nofilter",
+                Algorithm::Qmopso,
+                Profile::Scaled,
+                false,
+            ),
             ("qmopso-paper", Algorithm::Qmopso, Profile::Paper, true),
-            ("qmopso-paper-nofilter", Algorithm::Qmopso, Profile::Paper, false),
+            (
+                "qmopso-paper-nofilter",
+                Algorithm::Qmopso,
+                Profile::Paper,
+                false,
+            ),
             ("nsga2-scaled", Algorithm::Nsga2, Profile::Scaled, true),
             ("spea2-scaled", Algorithm::Spea2, Profile::Scaled, true),
             ("nsga2-paper", Algorithm::Nsga2, Profile::Paper, true),

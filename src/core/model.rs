@@ -151,7 +151,10 @@ impl Task {
         }
         check_finite_vec("target", &self.target, false)?;
         if self.subtasks.is_empty() {
-            return Err(FieldError::new("subtasks", "must hold at least one sub-task"));
+            return Err(FieldError::new(
+                "subtasks",
+                "must hold at least one sub-task",
+            ));
         }
         let mut any_positive = false;
         for (k, st) in self.subtasks.iter().enumerate() {
@@ -171,7 +174,10 @@ impl Task {
             if c.sensor >= r {
                 return Err(FieldError::new(
                     format!("locational_constraints[{k}].sensor"),
-                    format!("index {} out of range (the fleet has {r} sensing kinds)", c.sensor),
+                    format!(
+                        "index {} out of range (the fleet has {r} sensing kinds)",
+                        c.sensor
+                    ),
                 ));
             }
             if c.actuator >= d {
@@ -261,7 +267,9 @@ impl Scenario {
         let (r, d) = self.dims();
         let mut seen = std::collections::HashMap::with_capacity(self.robots.len());
         for (i, robot) in self.robots.iter().enumerate() {
-            robot.validate(r, d).map_err(|e| e.under(&format!("robots[{i}]")))?;
+            robot
+                .validate(r, d)
+                .map_err(|e| e.under(&format!("robots[{i}]")))?;
             if let Some(j) = seen.insert(robot.id.as_str(), i) {
                 return Err(FieldError::new(
                     format!("robots[{i}].id"),
@@ -336,10 +344,16 @@ fn check_len(path: &str, got: usize, want: usize) -> Result<(), FieldError> {
 fn check_finite_vec(path: &str, v: &[f64], nonneg: bool) -> Result<(), FieldError> {
     for (i, &x) in v.iter().enumerate() {
         if !x.is_finite() {
-            return Err(FieldError::new(format!("{path}[{i}]"), format!("must be finite, got {x}")));
+            return Err(FieldError::new(
+                format!("{path}[{i}]"),
+                format!("must be finite, got {x}"),
+            ));
         }
         if nonneg && x < 0.0 {
-            return Err(FieldError::new(format!("{path}[{i}]"), format!("must be >= 0, got {x}")));
+            return Err(FieldError::new(
+                format!("{path}[{i}]"),
+                format!("must be >= 0, got {x}"),
+            ));
         }
     }
     Ok(())
@@ -347,7 +361,10 @@ fn check_finite_vec(path: &str, v: &[f64], nonneg: bool) -> Result<(), FieldErro
 
 fn check_nonneg(path: &str, x: f64) -> Result<(), FieldError> {
     if !x.is_finite() || x < 0.0 {
-        return Err(FieldError::new(path, format!("must be a finite number >= 0, got {x}")));
+        return Err(FieldError::new(
+            path,
+            format!("must be a finite number >= 0, got {x}"),
+        ));
     }
     Ok(())
 }
@@ -394,7 +411,10 @@ mod tests {
         let e = Scenario::from_json(&bad).unwrap_err();
         assert_eq!(e.path, "robots[0].battery");
         let bad = sample().replace("\"sensing\":[2,1,0]", "\"sensing\":[2,1]");
-        assert_eq!(Scenario::from_json(&bad).unwrap_err().path, "task.subtasks[0].sensing");
+        assert_eq!(
+            Scenario::from_json(&bad).unwrap_err().path,
+            "task.subtasks[0].sensing"
+        );
         let bad = sample().replace("\"speed\":1.2,", "");
         let e = Scenario::from_json(&bad).unwrap_err();
         assert!(e.message.contains("speed"), "{e}");

@@ -278,7 +278,9 @@ pub fn estimated_coalition_size(problem: &Problem) -> f64 {
             }
         }
     }
-    need.min(problem.thresholds.max_robots as f64).min(n as f64).max(1.0)
+    need.min(problem.thresholds.max_robots as f64)
+        .min(n as f64)
+        .max(1.0)
 }
 
 /// The scaled profile's initialization: sparse, with an expected size of about 1.5
@@ -287,5 +289,7 @@ pub fn estimated_coalition_size(problem: &Problem) -> f64 {
 pub fn scaled_init(problem: &Problem) -> Init {
     let n = problem.len().max(1) as f64;
     let k = (1.5 * estimated_coalition_size(problem)).min(n);
-    Init::Sparse { density: (k / n).clamp(0.0, 1.0) }
+    Init::Sparse {
+        density: (k / n).clamp(0.0, 1.0),
+    }
 }

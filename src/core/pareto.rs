@@ -78,7 +78,12 @@ mod tests {
 
     #[test]
     fn nondominated_keeps_equal_vectors_once() {
-        let pts = [[1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [2.0, 0.0, 1.0], [2.0, 2.0, 2.0]];
+        let pts = [
+            [1.0, 1.0, 1.0],
+            [1.0, 1.0, 1.0],
+            [2.0, 0.0, 1.0],
+            [2.0, 2.0, 2.0],
+        ];
         assert_eq!(nondominated_indices(&pts), vec![0, 2]);
     }
 

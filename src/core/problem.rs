@@ -171,7 +171,8 @@ impl Problem {
         req.extend_from_slice(&a_req);
         let positive = (0..dims).filter(|&k| req[k] > 0.0).collect();
         let n = candidates.len();
-        let mut constraints: Vec<Constraint> = Vec::with_capacity(task.locational_constraints.len());
+        let mut constraints: Vec<Constraint> =
+            Vec::with_capacity(task.locational_constraints.len());
         let mut ew = dims;
         for c in &task.locational_constraints {
             let col = if c.relation == Relation::Same {
@@ -448,7 +449,13 @@ impl Problem {
         (sat_t, sat_c)
     }
 
-    fn constraint_met(&self, c: &Constraint, members: &[u32], sums: &[f64], scratch: &mut Scratch) -> bool {
+    fn constraint_met(
+        &self,
+        c: &Constraint,
+        members: &[u32],
+        sums: &[f64],
+        scratch: &mut Scratch,
+    ) -> bool {
         let (rs, ra) = (self.req[c.s], self.req[c.a]);
         match c.relation {
             Relation::Same => sums[c.col] >= rs - CAP_TOL && sums[c.col + 1] >= ra - CAP_TOL,
@@ -691,8 +698,9 @@ impl Archive {
         {
             return false;
         }
-        self.entries
-            .retain(|e| !dominates(&eval.point, &e.eval.point) && !same_point(&eval.point, &e.eval.point));
+        self.entries.retain(|e| {
+            !dominates(&eval.point, &e.eval.point) && !same_point(&eval.point, &e.eval.point)
+        });
         self.entries.push(Entry {
             members: members.to_vec(),
             eval: *eval,
@@ -738,7 +746,14 @@ mod tests {
     use super::*;
     use crate::core::model::{CriteriaWeights, LocationalConstraint, SubTask};
 
-    pub(crate) fn robot(id: &str, s: [f64; 2], a: [f64; 2], pos: [f64; 3], speed: f64, cost: f64) -> Robot {
+    pub(crate) fn robot(
+        id: &str,
+        s: [f64; 2],
+        a: [f64; 2],
+        pos: [f64; 3],
+        speed: f64,
+        cost: f64,
+    ) -> Robot {
         Robot {
             id: id.into(),
             sensing: s.to_vec(),
@@ -943,7 +958,10 @@ mod tests {
         };
         let mut a = Archive::new();
         assert!(a.offer(&[0], &f([2.0, 2.0, 1.0])));
-        assert!(!a.offer(&[1], &f([2.0, 2.0, 1.0])), "equal vector kept once");
+        assert!(
+            !a.offer(&[1], &f([2.0, 2.0, 1.0])),
+            "equal vector kept once"
+        );
         assert!(a.offer(&[2], &f([1.0, 3.0, 1.0])));
         assert!(a.offer(&[3], &f([1.0, 1.0, 1.0])), "dominates both");
         assert_eq!(a.len(), 1);

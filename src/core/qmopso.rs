@@ -174,7 +174,13 @@ impl Qmopso {
     /// A QMOPSO with the given constants, profile, population size and
     /// initialization; `criteria` are the task's PROMETHEE weights (time, cost,
     /// robots) used for the paper profile's global best.
-    pub fn new(params: PsoParams, variant: Variant, population: usize, init: Init, criteria: [f64; 3]) -> Self {
+    pub fn new(
+        params: PsoParams,
+        variant: Variant,
+        population: usize,
+        init: Init,
+        criteria: [f64; 3],
+    ) -> Self {
         Qmopso {
             params,
             variant,
@@ -238,8 +244,14 @@ impl Qmopso {
         ];
         self.classes = (0..k).map(|i| base[i % base.len()]).collect();
         let n = problem.len();
-        let tmax = (0..n).map(|i| problem.time_of(i)).fold(0.0, f64::max).max(1e-12);
-        let cmax = (0..n).map(|i| problem.cost_of(i)).fold(0.0, f64::max).max(1e-12);
+        let tmax = (0..n)
+            .map(|i| problem.time_of(i))
+            .fold(0.0, f64::max)
+            .max(1e-12);
+        let cmax = (0..n)
+            .map(|i| problem.cost_of(i))
+            .fold(0.0, f64::max)
+            .max(1e-12);
         let req = problem.ext_requirement();
         let pos = problem.ext_positive();
         self.inv_req = (0..problem.ext_width())
@@ -248,7 +260,9 @@ impl Qmopso {
         let usefulness: Vec<f64> = (0..n)
             .map(|i| {
                 let row = problem.ext_row(i);
-                pos.iter().map(|&c| row[c].min(req[c]) / req[c]).sum::<f64>()
+                pos.iter()
+                    .map(|&c| row[c].min(req[c]) / req[c])
+                    .sum::<f64>()
             })
             .collect();
         self.badness.clear();
@@ -256,10 +270,15 @@ impl Qmopso {
         for lam in &self.classes {
             let bad: Vec<f64> = (0..n)
                 .map(|i| {
-                    lam[0] * problem.time_of(i) / tmax + lam[1] * problem.cost_of(i) / cmax + lam[2] * 0.5 + 1e-3
+                    lam[0] * problem.time_of(i) / tmax
+                        + lam[1] * problem.cost_of(i) / cmax
+                        + lam[2] * 0.5
+                        + 1e-3
                 })
                 .collect();
-            let mut idx: Vec<u32> = (0..n as u32).filter(|&i| usefulness[i as usize] > 0.0).collect();
+            let mut idx: Vec<u32> = (0..n as u32)
+                .filter(|&i| usefulness[i as usize] > 0.0)
+                .collect();
             let score = |i: u32| usefulness[i as usize] / bad[i as usize];
             let p = opts.pool.min(idx.len());
             if p > 0 && p < idx.len() {
@@ -337,7 +356,13 @@ impl Qmopso {
         let inv = &self.inv_req;
         let deficit = &mut self.deficit;
         deficit.clear();
-        deficit.extend((0..ew).map(|c| if inv[c] > 0.0 { (req[c] - self.sums[c]).max(0.0) } else { 0.0 }));
+        deficit.extend((0..ew).map(|c| {
+            if inv[c] > 0.0 {
+                (req[c] - self.sums[c]).max(0.0)
+            } else {
+                0.0
+            }
+        }));
         let unmet = |d: &[f64]| d.iter().any(|&x| x > tol);
         let mut draw = WyRand::new(rng.gen());
         if opts.repair && !pool.is_empty() {
@@ -387,26 +412,42 @@ impl Qmopso {
                 }
             }
         }
-        if opts.trim && !unmet(deficit) && problem.feasible_from_sums(&self.sums, position, scratch) {
+        if opts.trim && !unmet(deficit) && problem.feasible_from_sums(&self.sums, position, scratch)
+        {
             // slack[c]: how much column c may lose (infinite where nothing is required).
             let slack = &mut self.slack;
             slack.clear();
-            slack.extend((0..ew).map(|c| if inv[c] > 0.0 { self.sums[c] - req[c] + tol } else { f64::INFINITY }));
-            let fits = |row: &[f64], slack: &[f64]| row.iter().zip(slack).fold(true, |ok, (r, s)| ok & (r <= s));
+            slack.extend((0..ew).map(|c| {
+                if inv[c] > 0.0 {
+                    self.sums[c] - req[c] + tol
+                } else {
+                    f64::INFINITY
+                }
+            }));
+            let fits = |row: &[f64], slack: &[f64]| {
+                row.iter().zip(slack).fold(true, |ok, (r, s)| ok & (r <= s))
+            };
             // A member that cannot leave now never can later (slack only falls), so only
             // the removable ones are ordered, worst first.
             self.buf.clear();
-            self.buf
-                .extend(position.iter().copied().filter(|&m| fits(problem.ext_row(m as usize), slack)));
-            self.buf
-                .sort_unstable_by(|&a, &b| bad[b as usize].total_cmp(&bad[a as usize]).then(a.cmp(&b)));
+            self.buf.extend(
+                position
+                    .iter()
+                    .copied()
+                    .filter(|&m| fits(problem.ext_row(m as usize), slack)),
+            );
+            self.buf.sort_unstable_by(|&a, &b| {
+                bad[b as usize].total_cmp(&bad[a as usize]).then(a.cmp(&b))
+            });
             let has_diff = problem.has_different();
             for &m in &self.buf {
                 let row = problem.ext_row(m as usize);
                 if position.len() <= 1 || !fits(row, slack) {
                     continue;
                 }
-                let Ok(at) = position.binary_search(&m) else { continue };
+                let Ok(at) = position.binary_search(&m) else {
+                    continue;
+                };
                 position.remove(at);
                 for c in 0..ew {
                     self.sums[c] -= row[c];
@@ -430,7 +471,14 @@ impl Qmopso {
             if opts.repair || opts.trim {
                 let t = Instant::now();
                 let mut scratch = std::mem::take(ctx.evaluator.scratch());
-                self.improve(ctx.problem, &mut ctx.rng, position, class, &opts, &mut scratch);
+                self.improve(
+                    ctx.problem,
+                    &mut ctx.rng,
+                    position,
+                    class,
+                    &opts,
+                    &mut scratch,
+                );
                 *ctx.evaluator.scratch() = scratch;
                 ctx.evaluator.timings.repair += t.elapsed().as_secs_f64();
             }
@@ -458,7 +506,6 @@ impl WyRand {
     fn new(seed: u64) -> Self {
         WyRand(seed)
     }
-
 
     /// Uniform in `0..n` (n > 0), by the multiply-shift method.
     #[inline]
@@ -540,7 +587,11 @@ impl Optimizer for Qmopso {
                 }
                 Variant::Scaled(_) => Velocity::Sparse(Vec::new()),
             };
-            let class = if self.classes.is_empty() { 0 } else { i % self.classes.len() };
+            let class = if self.classes.is_empty() {
+                0
+            } else {
+                i % self.classes.len()
+            };
             self.improve_timed(ctx, &mut position, class);
             let eval = ctx.evaluate(&position);
             ctx.offer(&position, &eval);
@@ -575,13 +626,19 @@ impl Optimizer for Qmopso {
                 self.lb_bits.resize(n, 0.0);
                 self.ones.resize(n, 0);
                 // Eq. 21 with eqs. 22-23 folded in: v' = w v + a0 + kl p_lb + kg p_gb.
-                let (a0, kl, kg) = (add[0] as f32, (add[2] - add[0]) as f32, (add[1] - add[0]) as f32);
+                let (a0, kl, kg) = (
+                    add[0] as f32,
+                    (add[2] - add[0]) as f32,
+                    (add[1] - add[0]) as f32,
+                );
                 let w32 = w as f32;
                 for p in particles.iter_mut() {
                     for &j in &p.local_best {
                         self.lb_bits[j as usize] = 1.0;
                     }
-                    let Velocity::Dense(v) = &mut p.velocity else { continue };
+                    let Velocity::Dense(v) = &mut p.velocity else {
+                        continue;
+                    };
                     // Pass 1: velocities and the bits that come out 1 (eqs. 19-20),
                     // with a counter-based uniform per bit.
                     let key = ctx.rng.gen::<u32>();
@@ -616,9 +673,16 @@ impl Optimizer for Qmopso {
             }
             Variant::Scaled(_) => {
                 for p in particles.iter_mut() {
-                    let Velocity::Sparse(active) = &mut p.velocity else { continue };
+                    let Velocity::Sparse(active) = &mut p.velocity else {
+                        continue;
+                    };
                     let mut bits = WyRand::new(ctx.rng.gen());
-                    let gb = self.global.get(p.class).or(self.global.first()).map(Vec::as_slice).unwrap_or(&[]);
+                    let gb = self
+                        .global
+                        .get(p.class)
+                        .or(self.global.first())
+                        .map(Vec::as_slice)
+                        .unwrap_or(&[]);
                     // One merge over the stored bits, the local best and the global
                     // best (all sorted); every other bit sits at v = beta_s.
                     self.buf.clear();
@@ -658,7 +722,10 @@ impl Optimizer for Qmopso {
                     let fresh = sample_bernoulli_sparse(n, alpha, &mut ctx.rng);
                     if !fresh.is_empty() {
                         let decided = &self.buf;
-                        let fresh: Vec<u32> = fresh.into_iter().filter(|j| decided.binary_search(j).is_err()).collect();
+                        let fresh: Vec<u32> = fresh
+                            .into_iter()
+                            .filter(|j| decided.binary_search(j).is_err())
+                            .collect();
                         merge_into(&mut p.position, &fresh);
                     }
                     let mut position = std::mem::take(&mut p.position);
@@ -687,12 +754,24 @@ mod tests {
     }
 
     fn scaled(p: &Problem, pop: usize) -> Qmopso {
-        Qmopso::new(PsoParams::default(), Variant::Scaled(ScaledOptions::default()), pop, scaled_init(p), [1.0, 0.0, 0.0])
+        Qmopso::new(
+            PsoParams::default(),
+            Variant::Scaled(ScaledOptions::default()),
+            pop,
+            scaled_init(p),
+            [1.0, 0.0, 0.0],
+        )
     }
 
     #[test]
     fn eq21_fixed_point_is_beta_when_both_bests_are_zero() {
-        let q = Qmopso::new(PsoParams::default(), Variant::Paper, 10, Init::Uniform, [1.0, 0.0, 0.0]);
+        let q = Qmopso::new(
+            PsoParams::default(),
+            Variant::Paper,
+            10,
+            Init::Uniform,
+            [1.0, 0.0, 0.0],
+        );
         let (a, b) = q.alpha_beta(10_000);
         assert_eq!((a, b), (0.3, 0.7));
         let add = q.additive(a, b);
@@ -700,7 +779,10 @@ mod tests {
         for _ in 0..60 {
             v = 0.25 * v + add[0];
         }
-        assert!((v - 0.7).abs() < 1e-12, "v -> beta, so P(bit = 1) = 1 - beta = alpha");
+        assert!(
+            (v - 0.7).abs() < 1e-12,
+            "v -> beta, so P(bit = 1) = 1 - beta = alpha"
+        );
         // Both bests hold the bit: v -> alpha, P(bit = 1) -> beta.
         let mut v = 0.9;
         for _ in 0..60 {
@@ -711,7 +793,13 @@ mod tests {
 
     #[test]
     fn scaled_alpha_is_tied_to_problem_size() {
-        let q = Qmopso::new(PsoParams::default(), Variant::Scaled(ScaledOptions::default()), 10, Init::Uniform, [1.0, 0.0, 0.0]);
+        let q = Qmopso::new(
+            PsoParams::default(),
+            Variant::Scaled(ScaledOptions::default()),
+            10,
+            Init::Uniform,
+            [1.0, 0.0, 0.0],
+        );
         let (a, b) = q.alpha_beta(10_000);
         assert!((a - 2.0 / 10_000.0).abs() < 1e-15);
         assert!((a + b - 1.0).abs() < 1e-15);
@@ -722,7 +810,13 @@ mod tests {
     fn evaluations_are_population_times_iterations_plus_one() {
         let p = problem_for(200, 3, 2);
         for variant in [Variant::Paper, Variant::Scaled(ScaledOptions::default())] {
-            let mut q = Qmopso::new(PsoParams::default(), variant, 20, Init::Uniform, [1.0, 0.0, 0.0]);
+            let mut q = Qmopso::new(
+                PsoParams::default(),
+                variant,
+                20,
+                Init::Uniform,
+                [1.0, 0.0, 0.0],
+            );
             let r = run(&p, &mut q, Stop::iterations(7), 1, &mut NoObserver);
             assert_eq!(r.evaluations, 20 * 8);
             assert_eq!(r.iterations, 7);
@@ -732,17 +826,41 @@ mod tests {
     #[test]
     fn same_seed_same_front_other_seed_other_run() {
         let p = problem_for(500, 2, 3);
-        let a = run(&p, &mut scaled(&p, 30), Stop::iterations(20), 9, &mut NoObserver);
-        let b = run(&p, &mut scaled(&p, 30), Stop::iterations(20), 9, &mut NoObserver);
+        let a = run(
+            &p,
+            &mut scaled(&p, 30),
+            Stop::iterations(20),
+            9,
+            &mut NoObserver,
+        );
+        let b = run(
+            &p,
+            &mut scaled(&p, 30),
+            Stop::iterations(20),
+            9,
+            &mut NoObserver,
+        );
         assert_eq!(a.archive.entries(), b.archive.entries());
-        let c = run(&p, &mut scaled(&p, 30), Stop::iterations(20), 10, &mut NoObserver);
+        let c = run(
+            &p,
+            &mut scaled(&p, 30),
+            Stop::iterations(20),
+            10,
+            &mut NoObserver,
+        );
         assert_ne!(a.archive.entries(), c.archive.entries());
     }
 
     #[test]
     fn front_is_feasible_nondominated_and_trimmed() {
         let p = problem_for(1000, 4, 4);
-        let r = run(&p, &mut scaled(&p, 50), Stop::iterations(30), 1, &mut NoObserver);
+        let r = run(
+            &p,
+            &mut scaled(&p, 50),
+            Stop::iterations(30),
+            1,
+            &mut NoObserver,
+        );
         assert!(!r.archive.is_empty(), "a 1000-robot D=4 task is coverable");
         let mut sc = Scratch::default();
         for e in r.archive.entries() {
@@ -750,9 +868,15 @@ mod tests {
             assert!(ev.feasible);
             assert_eq!(ev.point, e.eval.point);
             assert!(e.members.len() <= p.thresholds.max_robots);
-            assert!(e.members.windows(2).all(|w| w[0] < w[1]), "sorted, no duplicates");
+            assert!(
+                e.members.windows(2).all(|w| w[0] < w[1]),
+                "sorted, no duplicates"
+            );
             for f in r.archive.entries() {
-                assert!(!crate::core::pareto::dominates(&f.eval.point, &e.eval.point));
+                assert!(!crate::core::pareto::dominates(
+                    &f.eval.point,
+                    &e.eval.point
+                ));
             }
         }
         // Trim: the min-robot coalitions have no redundant member.
@@ -774,11 +898,21 @@ mod tests {
         // The documented failure mode: with uniform init and Table I, a particle's
         // bits are 1 with probability about alpha = 0.3 once the bests hold few bits.
         let p = problem_for(2000, 1, 20);
-        let mut q = Qmopso::new(PsoParams::default(), Variant::Paper, 10, Init::Uniform, [1.0, 0.0, 0.0]);
+        let mut q = Qmopso::new(
+            PsoParams::default(),
+            Variant::Paper,
+            10,
+            Init::Uniform,
+            [1.0, 0.0, 0.0],
+        );
         let r = run(&p, &mut q, Stop::iterations(10), 1, &mut NoObserver);
         let sizes: Vec<usize> = q.particles.iter().map(|x| x.position.len()).collect();
         let mean = sizes.iter().sum::<usize>() as f64 / sizes.len() as f64 / p.len() as f64;
         assert!(mean > 0.25, "mean share {mean}");
-        assert!(r.archive.entries().iter().all(|e| e.members.len() > p.thresholds.max_robots));
+        assert!(r
+            .archive
+            .entries()
+            .iter()
+            .all(|e| e.members.len() > p.thresholds.max_robots));
     }
 }

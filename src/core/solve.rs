@@ -4,10 +4,12 @@ use super::genetic::Genetic;
 use super::model::{Robot, Task};
 use super::optimizer::{self, scaled_init, Init, NoObserver, Observer, Optimizer, Stop};
 use super::pareto::Point;
-use super::problem::{filter_robots, Archive, FeasibilityWeights, Problem, Thresholds, Timings, CAP_TOL};
+use super::problem::{
+    filter_robots, Archive, FeasibilityWeights, Problem, Thresholds, Timings, CAP_TOL,
+};
 use super::promethee;
-use super::qmopso::{Qmopso, ScaledOptions, Variant};
 pub use super::qmopso::PsoParams;
+use super::qmopso::{Qmopso, ScaledOptions, Variant};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -207,7 +209,12 @@ pub fn solve(robots: &[Robot], task: &Task, cfg: &SolverConfig) -> Outcome {
 }
 
 /// [`solve`] with an observer called after every iteration.
-pub fn solve_observed(robots: &[Robot], task: &Task, cfg: &SolverConfig, observer: &mut dyn Observer) -> Outcome {
+pub fn solve_observed(
+    robots: &[Robot],
+    task: &Task,
+    cfg: &SolverConfig,
+    observer: &mut dyn Observer,
+) -> Outcome {
     let start = Instant::now();
     let t = Instant::now();
     let candidates = if cfg.filter {
@@ -227,7 +234,13 @@ pub fn solve_observed(robots: &[Robot], task: &Task, cfg: &SolverConfig, observe
                 Profile::Paper => Variant::Paper,
                 Profile::Scaled => Variant::Scaled(cfg.scaled),
             };
-            Box::new(Qmopso::new(cfg.pso, variant, cfg.population, init, task.criteria_weights.as_array()))
+            Box::new(Qmopso::new(
+                cfg.pso,
+                variant,
+                cfg.population,
+                init,
+                task.criteria_weights.as_array(),
+            ))
         }
         Algorithm::Nsga2 => Box::new(Genetic::nsga2(cfg.population, init)),
         Algorithm::Spea2 => Box::new(Genetic::spea2(cfg.population, init)),
@@ -269,7 +282,11 @@ pub fn finish(problem: &Problem, archive: &Archive, task: &Task, fleet: usize) -
             .then(a.cost.total_cmp(&b.cost))
             .then(a.robot_count.cmp(&b.robot_count))
     });
-    let selection = select(&front, &problem.thresholds, task.criteria_weights.as_array());
+    let selection = select(
+        &front,
+        &problem.thresholds,
+        task.criteria_weights.as_array(),
+    );
     let selection_note = match (&selection, front.is_empty()) {
         (Ok(_), _) => format!(
             "selected by PROMETHEE II (weights time {}, cost {}, robots {}) among {} coalitions within the thresholds",
@@ -304,7 +321,10 @@ pub fn finish(problem: &Problem, archive: &Archive, task: &Task, fleet: usize) -
 }
 
 fn summary(problem: &Problem, members: &[u32], point: Point) -> CoalitionSummary {
-    let mut robots: Vec<String> = members.iter().map(|&m| problem.id(m as usize).to_string()).collect();
+    let mut robots: Vec<String> = members
+        .iter()
+        .map(|&m| problem.id(m as usize).to_string())
+        .collect();
     robots.sort();
     CoalitionSummary {
         robots,
@@ -333,8 +353,14 @@ fn threshold_drops(front: &[CoalitionSummary], th: &Thresholds) -> [usize; 3] {
 /// rank the rest with PROMETHEE II (V-shape preference with the range as `p`,
 /// weights normalized) and take the highest net flow, ties broken by the spec's
 /// rules. Returns the index into `front`, or a note saying which rule removed what.
-pub fn select(front: &[CoalitionSummary], th: &Thresholds, weights: [f64; 3]) -> Result<usize, String> {
-    let kept: Vec<usize> = (0..front.len()).filter(|&i| th.violated(&front[i].point()).is_none()).collect();
+pub fn select(
+    front: &[CoalitionSummary],
+    th: &Thresholds,
+    weights: [f64; 3],
+) -> Result<usize, String> {
+    let kept: Vec<usize> = (0..front.len())
+        .filter(|&i| th.violated(&front[i].point()).is_none())
+        .collect();
     if kept.is_empty() {
         if front.is_empty() {
             return Err("no feasible coalition was found".into());
@@ -413,8 +439,12 @@ fn empty_front_note(problem: &Problem, archive: &Archive, fleet: usize) -> Strin
 /// trimmed coalition has little slack, so covering every sub-task is not always
 /// possible even when the coalition covers the task; `covered` says so truthfully.
 pub fn split_subtasks(problem: &Problem, task: &Task, robots: &[String]) -> Vec<SubTaskSplit> {
-    let index: std::collections::HashMap<&str, usize> = (0..problem.len()).map(|i| (problem.id(i), i)).collect();
-    let members: Vec<usize> = robots.iter().filter_map(|r| index.get(r.as_str()).copied()).collect();
+    let index: std::collections::HashMap<&str, usize> =
+        (0..problem.len()).map(|i| (problem.id(i), i)).collect();
+    let members: Vec<usize> = robots
+        .iter()
+        .filter_map(|r| index.get(r.as_str()).copied())
+        .collect();
     let reqs: Vec<Vec<f64>> = task
         .subtasks
         .iter()
@@ -450,7 +480,12 @@ pub fn split_subtasks(problem: &Problem, task: &Task, robots: &[String]) -> Vec<
         }
     }
     let largest = (0..k)
-        .max_by(|&a, &b| reqs[a].iter().sum::<f64>().total_cmp(&reqs[b].iter().sum::<f64>()))
+        .max_by(|&a, &b| {
+            reqs[a]
+                .iter()
+                .sum::<f64>()
+                .total_cmp(&reqs[b].iter().sum::<f64>())
+        })
         .unwrap_or(0);
     for o in owner.iter_mut() {
         if o.is_none() {
@@ -587,7 +622,11 @@ mod tests {
     fn split_covers_every_subtask_when_possible() {
         // Greedy on relative cover would give a the first sub-task's 2 and strand
         // the second; the local search fixes it: a -> s1 ([0, 2]), b + c -> s0.
-        let robots = vec![robot("a", [2.0, 2.0]), robot("b", [1.0, 0.0]), robot("c", [1.0, 0.0])];
+        let robots = vec![
+            robot("a", [2.0, 2.0]),
+            robot("b", [1.0, 0.0]),
+            robot("c", [1.0, 0.0]),
+        ];
         let t = task(&[[2.0, 0.0], [0.0, 2.0]]);
         let idx: Vec<usize> = (0..3).collect();
         let p = Problem::new(&robots, &idx, &t, FeasibilityWeights::default());
