@@ -449,18 +449,18 @@ impl Qmopso {
                     continue;
                 };
                 position.remove(at);
-                for c in 0..ew {
-                    self.sums[c] -= row[c];
+                for (s, r) in self.sums.iter_mut().zip(row) {
+                    *s -= r;
                 }
                 if has_diff && !problem.feasible_from_sums(&self.sums, position, scratch) {
                     position.insert(at, m);
-                    for c in 0..ew {
-                        self.sums[c] += row[c];
+                    for (s, r) in self.sums.iter_mut().zip(row) {
+                        *s += r;
                     }
                     continue;
                 }
-                for c in 0..ew {
-                    slack[c] -= row[c];
+                for (s, r) in slack.iter_mut().zip(row) {
+                    *s -= r;
                 }
             }
         }

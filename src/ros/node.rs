@@ -4,7 +4,7 @@
 //! services), the event loop, which selects over the five subscriptions,
 //! the status timer, the solver's results, parameter changes and the shutdown
 //! signal, and a publishing task that writes the event loop's outputs (a full
-//! reliable send window then delays outputs, never inputs; see [`Outs::run`]). The behaviour itself is in [`Coordinator`]; this module only moves
+//! reliable send window then delays outputs, never inputs; see `Outs::run`). The behaviour itself is in [`Coordinator`]; this module only moves
 //! messages. A solve runs on its own thread, so the subscriptions keep being
 //! served meanwhile; one solve runs at a time (its candidates are locked, and
 //! the machine has few cores), the other requests wait in arrival order.

@@ -43,6 +43,9 @@ pub struct ParamError {
     pub message: String,
     /// Where the value came from (`-p`, a file), when known.
     pub source: Option<String>,
+    /// True when the error is about a whole parameter file (`name` is its
+    /// path), not about one parameter.
+    pub file: bool,
 }
 
 impl ParamError {
@@ -51,6 +54,14 @@ impl ParamError {
             name: name.to_string(),
             message: message.into(),
             source: None,
+            file: false,
+        }
+    }
+
+    fn file_error(path: &str, message: impl Into<String>) -> ParamError {
+        ParamError {
+            file: true,
+            ..ParamError::new(path, message)
         }
     }
 
@@ -62,6 +73,9 @@ impl ParamError {
 
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.file {
+            return write!(f, "params file {}: {}", self.name, self.message);
+        }
         match &self.source {
             Some(s) => write!(f, "parameter '{}' ({s}): {}", self.name, self.message),
             None => write!(f, "parameter '{}': {}", self.name, self.message),
@@ -573,11 +587,7 @@ pub fn parse_params_file(
     namespace: &str,
     name: &str,
 ) -> Result<Vec<(String, ParameterValue)>, ParamError> {
-    let file_err = |m: String| ParamError {
-        name: source.to_string(),
-        message: m,
-        source: None,
-    };
+    let file_err = |m: String| ParamError::file_error(source, m);
     let docs = YamlLoader::load_from_str(text).map_err(|e| file_err(format!("bad YAML: {e}")))?;
     let mut out = Vec::new();
     for doc in &docs {
@@ -633,11 +643,10 @@ fn flatten(
             Yaml::Integer(i) => i.to_string(),
             Yaml::Boolean(b) => b.to_string(),
             other => {
-                return Err(ParamError {
-                    name: source.to_string(),
-                    message: format!("bad parameter name {other:?}"),
-                    source: None,
-                })
+                return Err(ParamError::file_error(
+                    source,
+                    format!("bad parameter name {other:?}"),
+                ))
             }
         };
         let full = if prefix.is_empty() {
@@ -708,11 +717,7 @@ pub fn read_files(paths: &[std::path::PathBuf]) -> Result<Vec<(String, String)>,
             let shown = p.display().to_string();
             std::fs::read_to_string(Path::new(p))
                 .map(|t| (shown.clone(), t))
-                .map_err(|e| ParamError {
-                    name: shown.clone(),
-                    message: format!("cannot read the parameter file: {e}"),
-                    source: None,
-                })
+                .map_err(|e| ParamError::file_error(&shown, format!("cannot be read: {e}")))
         })
         .collect()
 }
