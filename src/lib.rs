@@ -7,4 +7,5 @@
 //!   the only module that imports `ros2-client` or `rustdds`.
 pub mod cli;
 pub mod core;
+pub mod eval;
 pub mod ros;

@@ -13,6 +13,9 @@
 //! - `metrics FRONT... [--reference F] [--json]`: the metrics of
 //!   [`crate::core::metrics`] for every front file and set coverage for every
 //!   ordered pair.
+//! - `evaluate --out DIR [--quick] [--seeds N] [--first-seed S]`: the paper's
+//!   evaluation and the quality benchmark ([`crate::eval`]): scenarios, every
+//!   algorithm and profile, a Markdown report with figures and the raw numbers.
 //!
 //! Output: a human-readable summary on stdout, the result as JSON with `--json`
 //! (for `solve` and `enumerate`: the front file). Progress goes to stderr, only for
@@ -57,6 +60,25 @@ pub enum Command {
     Enumerate(EnumerateArgs),
     /// Compare front files: size, error ratio, spacing, hypervolume, set coverage.
     Metrics(MetricsArgs),
+    /// Run the evaluation (paper section V and the quality benchmark) and write a report.
+    Evaluate(EvaluateArgs),
+}
+
+/// Arguments of `evaluate`.
+#[derive(Debug, Args)]
+pub struct EvaluateArgs {
+    /// Output folder: report.md, quality.md, figures/, raw/.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Smaller sizes, fewer seeds and iterations (the same experiments; for CI).
+    #[arg(long)]
+    pub quick: bool,
+    /// Number of scenario seeds [default: 5, quick: 2].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub seeds: Option<u64>,
+    /// First scenario seed.
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
 }
 
 /// Arguments of `generate`.
@@ -319,6 +341,35 @@ fn metrics_cmd(args: &MetricsArgs, stdout: &mut dyn Write) -> Result<(), CliErro
     Ok(())
 }
 
+fn evaluate_cmd(args: &EvaluateArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
+    let command = std::iter::once("coalition".to_string())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let opts = crate::eval::EvalOptions {
+        out: args.out.clone(),
+        quick: args.quick,
+        seeds: args.seeds.map(|n| n as usize),
+        first_seed: args.first_seed,
+        quiet: false,
+        command,
+    };
+    let summary = crate::eval::evaluate(&opts).map_err(|e| CliError::Write {
+        path: e.path().map_or_else(|| args.out.clone(), Path::to_path_buf),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    writeln!(
+        stdout,
+        "report: {} ({} runs, {} figures, {} tables, {:.1} s)",
+        summary.report.display(),
+        summary.runs,
+        summary.figures,
+        summary.tables,
+        summary.wall_seconds
+    )?;
+    Ok(())
+}
+
 /// Runs a parsed command line, writing results to `stdout`.
 pub fn run(cli: &Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
     match &cli.command {
@@ -326,6 +377,7 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
         Command::Solve(a) => solve_cmd(a, stdout),
         Command::Enumerate(a) => enumerate_cmd(a, stdout),
         Command::Metrics(a) => metrics_cmd(a, stdout),
+        Command::Evaluate(a) => evaluate_cmd(a, stdout),
     }?;
     stdout.flush()?;
     Ok(())

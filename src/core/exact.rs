@@ -101,9 +101,17 @@ pub fn exact_front(problem: &Problem, limit: Option<Duration>) -> Result<ExactFr
     }
     let n = problem.len();
     let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| problem.time_of(a).total_cmp(&problem.time_of(b)).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| {
+        problem
+            .time_of(a)
+            .total_cmp(&problem.time_of(b))
+            .then(a.cmp(&b))
+    });
     let columns: Vec<usize> = problem.ext_positive().to_vec();
-    let req: Vec<f64> = columns.iter().map(|&k| problem.ext_requirement()[k]).collect();
+    let req: Vec<f64> = columns
+        .iter()
+        .map(|&k| problem.ext_requirement()[k])
+        .collect();
 
     let mut archive = Archive::new();
     let mut scratch = Scratch::default();
@@ -259,7 +267,9 @@ mod tests {
     use super::*;
     use crate::core::enumerate::true_front;
     use crate::core::generate::generate;
-    use crate::core::model::{CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task};
+    use crate::core::model::{
+        CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task,
+    };
     use crate::core::pareto::same_point;
     use crate::core::problem::{filter_robots, FeasibilityWeights};
     use rand::{Rng, SeedableRng};
@@ -288,7 +298,11 @@ mod tests {
                 }
                 let want = true_front(&p).unwrap().archive.points();
                 let got = exact_front(&p, None).unwrap();
-                assert_same_front(&got.points(), &want, &format!("seed {seed}, {robots} robots"));
+                assert_same_front(
+                    &got.points(),
+                    &want,
+                    &format!("seed {seed}, {robots} robots"),
+                );
                 for e in got.archive.entries() {
                     assert!(e.eval.feasible);
                     assert!(same_point(&e.eval.point, &p.objectives(&e.members)));
@@ -333,7 +347,10 @@ mod tests {
                 target: [0.0; 3],
                 subtasks: vec![SubTask {
                     name: "a".into(),
-                    sensing: vec![f64::from(rng.gen_range(0..=4)), f64::from(rng.gen_range(1..=4))],
+                    sensing: vec![
+                        f64::from(rng.gen_range(0..=4)),
+                        f64::from(rng.gen_range(1..=4)),
+                    ],
                     actuating: vec![f64::from(rng.gen_range(0..=4)), 0.0],
                 }],
                 locational_constraints: (0..rng.gen_range(0..=2))
@@ -366,7 +383,10 @@ mod tests {
         task.locational_constraints[0].relation = Relation::Different;
         let idx: Vec<usize> = (0..s.robots.len()).collect();
         let p = Problem::new(&s.robots, &idx, &task, FeasibilityWeights::default());
-        assert_eq!(exact_front(&p, None).unwrap_err(), ExactError::DifferentConstraints);
+        assert_eq!(
+            exact_front(&p, None).unwrap_err(),
+            ExactError::DifferentConstraints
+        );
     }
 
     #[test]

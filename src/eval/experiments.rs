@@ -17,6 +17,10 @@ use crate::core::solve::{solve_observed, Algorithm, Outcome, Profile, SolverConf
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
+/// The fronts of every scenario of the quality benchmark, keyed by `(robots,
+/// seed)`: `(run id, configuration, front)` per configuration.
+pub type ScenarioFronts = HashMap<(usize, u64), Vec<(String, Config, Vec<Point>)>>;
+
 /// Progress lines on stderr, prefixed with the elapsed time.
 #[derive(Debug)]
 pub struct Progress {
@@ -55,7 +59,14 @@ pub fn long_config(profile: Profile) -> Config {
 }
 
 /// Runs one optimizer on a scenario.
-fn run(scenario: &Scenario, cfg: &Config, population: usize, iterations: usize, seed: u64, observer: &mut dyn Observer) -> Outcome {
+fn run(
+    scenario: &Scenario,
+    cfg: &Config,
+    population: usize,
+    iterations: usize,
+    seed: u64,
+    observer: &mut dyn Observer,
+) -> Outcome {
     let solver = SolverConfig {
         algorithm: cfg.algorithm,
         profile: cfg.profile,
@@ -72,7 +83,14 @@ fn run_id(experiment: &str, robots: usize, seed: u64, config: &str) -> String {
     format!("{experiment}/{robots}/{seed}/{config}")
 }
 
-fn record(id: String, experiment: &str, size: Size, seed: u64, cfg: &Config, o: &Outcome) -> RunRecord {
+fn record(
+    id: String,
+    experiment: &str,
+    size: Size,
+    seed: u64,
+    cfg: &Config,
+    o: &Outcome,
+) -> RunRecord {
     RunRecord {
         id,
         experiment: experiment.into(),
@@ -104,7 +122,12 @@ fn points(o: &Outcome) -> Vec<Point> {
 
 fn problem_of(scenario: &Scenario) -> Problem {
     let c = filter_robots(&scenario.robots, scenario.task.min_battery);
-    Problem::new(&scenario.robots, &c, &scenario.task, FeasibilityWeights::default())
+    Problem::new(
+        &scenario.robots,
+        &c,
+        &scenario.task,
+        FeasibilityWeights::default(),
+    )
 }
 
 /// Same set of objective vectors (each vector of one is in the other).
@@ -131,7 +154,11 @@ impl Fronts {
         truth: Option<&[Point]>,
         coverage: bool,
     ) {
-        let named: Vec<(&str, &[Point])> = self.items.iter().map(|(_, c, p)| (c.id.as_str(), p.as_slice())).collect();
+        let named: Vec<(&str, &[Point])> = self
+            .items
+            .iter()
+            .map(|(_, c, p)| (c.id.as_str(), p.as_slice()))
+            .collect();
         let report = MetricsReport::compute(&named, truth);
         for ((id, cfg, _), m) in self.items.iter().zip(&report.fronts) {
             raw.metrics.push(MetricRecord {
@@ -195,7 +222,14 @@ fn run_all(
         };
         let outcome = match observe.as_deref_mut() {
             Some(_) => run(scenario, &cfg, population, iterations, seed, &mut snaps),
-            None => run(scenario, &cfg, population, iterations, seed, &mut crate::core::optimizer::NoObserver),
+            None => run(
+                scenario,
+                &cfg,
+                population,
+                iterations,
+                seed,
+                &mut crate::core::optimizer::NoObserver,
+            ),
         };
         if let Some(map) = observe.as_deref_mut() {
             map.insert(cfg.id.clone(), snaps);
@@ -207,7 +241,8 @@ fn run_all(
             outcome.seconds,
             outcome.front.len()
         ));
-        raw.runs.push(record(id.clone(), experiment, size, seed, &cfg, &outcome));
+        raw.runs
+            .push(record(id.clone(), experiment, size, seed, &cfg, &outcome));
         let p = points(&outcome);
         raw.fronts.push(FrontRecord {
             id: id.clone(),
@@ -237,7 +272,8 @@ pub fn small(plan: &Plan, raw: &mut RawData, progress: &Progress) {
                 continue;
             }
         };
-        let exact_matches = exact_front(&problem, None).is_ok_and(|f| same_front(&f.points(), &truth));
+        let exact_matches =
+            exact_front(&problem, None).is_ok_and(|f| same_front(&f.points(), &truth));
         let use_it = !truth.is_empty();
         raw.seed_scan.push(SeedRecord {
             robots: sp.size.robots,
@@ -254,10 +290,22 @@ pub fn small(plan: &Plan, raw: &mut RawData, progress: &Progress) {
                 id: format!("true/{}/{seed}", sp.size.robots),
                 points: truth.clone(),
             });
-            let fronts = run_all(raw, progress, "small", &scenario, sp.size, seed, sp.population, sp.iterations, None);
+            let fronts = run_all(
+                raw,
+                progress,
+                "small",
+                &scenario,
+                sp.size,
+                seed,
+                sp.population,
+                sp.iterations,
+                None,
+            );
             fronts.metrics(raw, "small", sp.size, seed, "true", Some(&truth), true);
         } else {
-            progress.say(&format!("small: seed {seed} has no feasible coalition (empty true front), skipped"));
+            progress.say(&format!(
+                "small: seed {seed} has no feasible coalition (empty true front), skipped"
+            ));
         }
         seed += 1;
     }
@@ -268,7 +316,7 @@ pub fn small(plan: &Plan, raw: &mut RawData, progress: &Progress) {
 /// largest size also the long NSGA-II runs and the convergence curves. Returns
 /// the fronts of every scenario, keyed by `(robots, seed)`, for the exact
 /// comparison.
-pub fn quality(plan: &Plan, raw: &mut RawData, progress: &Progress) -> HashMap<(usize, u64), Vec<(String, Config, Vec<Point>)>> {
+pub fn quality(plan: &Plan, raw: &mut RawData, progress: &Progress) -> ScenarioFronts {
     let mut kept = HashMap::new();
     let largest = plan.largest();
     for &size in &plan.quality_sizes {
@@ -320,7 +368,14 @@ fn long_runs(
             at: (0..=plan.long_generations).step_by(10).collect(),
             ..Snapshots::default()
         };
-        let outcome = run(scenario, &cfg, plan.population, plan.long_generations, seed, &mut s);
+        let outcome = run(
+            scenario,
+            &cfg,
+            plan.population,
+            plan.long_generations,
+            seed,
+            &mut s,
+        );
         progress.say(&format!(
             "long: {} robots, seed {seed}, {} ({} generations): {:.2} s, {} front points",
             size.robots,
@@ -330,7 +385,8 @@ fn long_runs(
             outcome.front.len()
         ));
         let id = run_id("long", size.robots, seed, &cfg.id);
-        raw.runs.push(record(id.clone(), "long", size, seed, &cfg, &outcome));
+        raw.runs
+            .push(record(id.clone(), "long", size, seed, &cfg, &outcome));
         let p = points(&outcome);
         raw.fronts.push(FrontRecord {
             id: id.clone(),
@@ -368,13 +424,17 @@ fn long_runs(
 /// Exact reference fronts: for each exact size and seed, the exact front, the
 /// fronts of the six configurations (reused from the quality benchmark when the
 /// size is one of its sizes, else run now) and their metrics against it.
-pub fn exact(plan: &Plan, raw: &mut RawData, progress: &Progress, quality: &HashMap<(usize, u64), Vec<(String, Config, Vec<Point>)>>) {
+pub fn exact(plan: &Plan, raw: &mut RawData, progress: &Progress, quality: &ScenarioFronts) {
     for &size in &plan.exact.sizes {
         let reuse = plan.quality_sizes.contains(&size);
         let seeds: Vec<u64> = if reuse {
             plan.seeds.clone()
         } else {
-            plan.seeds.iter().copied().take(plan.exact.seeds_new).collect()
+            plan.seeds
+                .iter()
+                .copied()
+                .take(plan.exact.seeds_new)
+                .collect()
         };
         for seed in seeds {
             let scenario = generate(size.robots, seed, size.demand);
@@ -384,11 +444,26 @@ pub fn exact(plan: &Plan, raw: &mut RawData, progress: &Progress, quality: &Hash
                 size.robots,
                 problem.len()
             ));
-            let result = exact_front(&problem, Some(Duration::from_secs_f64(plan.exact.limit_seconds)));
+            let result = exact_front(
+                &problem,
+                Some(Duration::from_secs_f64(plan.exact.limit_seconds)),
+            );
             let fronts = match quality.get(&(size.robots, seed)) {
-                Some(items) if reuse => Fronts { items: items.clone() },
+                Some(items) if reuse => Fronts {
+                    items: items.clone(),
+                },
                 _ => {
-                    let f = run_all(raw, progress, "exact", &scenario, size, seed, plan.population, plan.iterations, None);
+                    let f = run_all(
+                        raw,
+                        progress,
+                        "exact",
+                        &scenario,
+                        size,
+                        seed,
+                        plan.population,
+                        plan.iterations,
+                        None,
+                    );
                     f.metrics(raw, "exact", size, seed, "union", None, false);
                     f
                 }
@@ -421,10 +496,18 @@ pub fn exact(plan: &Plan, raw: &mut RawData, progress: &Progress, quality: &Hash
                     rec.front_size = Some(pts.len());
                     rec.subproblems = Some(f.subproblems);
                     rec.seconds = f.seconds;
-                    rec.union_on_exact = union.iter().filter(|u| pts.iter().any(|p| same_point(p, u))).count();
-                    rec.union_violations = union.iter().filter(|u| !pts.iter().any(|p| weakly_dominates(p, u))).count();
+                    rec.union_on_exact = union
+                        .iter()
+                        .filter(|u| pts.iter().any(|p| same_point(p, u)))
+                        .count();
+                    rec.union_violations = union
+                        .iter()
+                        .filter(|u| !pts.iter().any(|p| weakly_dominates(p, u)))
+                        .count();
                     if problem.len() <= crate::core::enumerate::MAX_CANDIDATES {
-                        rec.matches_enumeration = true_front(&problem).ok().map(|e| same_front(&e.archive.points(), &pts));
+                        rec.matches_enumeration = true_front(&problem)
+                            .ok()
+                            .map(|e| same_front(&e.archive.points(), &pts));
                     }
                     fronts.metrics(raw, "exact", size, seed, "exact", Some(&pts), false);
                     raw.fronts.push(FrontRecord {
@@ -433,7 +516,10 @@ pub fn exact(plan: &Plan, raw: &mut RawData, progress: &Progress, quality: &Hash
                     });
                 }
                 Err(e) => {
-                    progress.say(&format!("exact: {} robots, seed {seed}: failed: {e}", size.robots));
+                    progress.say(&format!(
+                        "exact: {} robots, seed {seed}: failed: {e}",
+                        size.robots
+                    ));
                     rec.error = Some(e.to_string());
                 }
             }
@@ -464,7 +550,14 @@ pub fn fig1(plan: &Plan, raw: &mut RawData, progress: &Progress) {
             outcome.seconds,
             outcome.front.len()
         ));
-        raw.runs.push(record(run_id("fig1", fp.size.robots, seed, &cfg.id), "fig1", fp.size, seed, &cfg, &outcome));
+        raw.runs.push(record(
+            run_id("fig1", fp.size.robots, seed, &cfg.id),
+            "fig1",
+            fp.size,
+            seed,
+            &cfg,
+            &outcome,
+        ));
         finals.push(points(&outcome));
         taken.push((cfg, s));
     }
@@ -501,12 +594,26 @@ pub fn scaling(plan: &Plan, raw: &mut RawData, progress: &Progress) {
         for &seed in &plan.timing_seeds {
             let scenario = generate(size.robots, seed, size.demand);
             for cfg in scaling_configs() {
-                let outcome = run(&scenario, &cfg, plan.population, plan.iterations, seed, &mut crate::core::optimizer::NoObserver);
+                let outcome = run(
+                    &scenario,
+                    &cfg,
+                    plan.population,
+                    plan.iterations,
+                    seed,
+                    &mut crate::core::optimizer::NoObserver,
+                );
                 progress.say(&format!(
                     "scaling: {} robots, seed {seed}, {}: {:.3} s",
                     size.robots, cfg.label, outcome.seconds
                 ));
-                raw.runs.push(record(run_id("scaling", size.robots, seed, &cfg.id), "scaling", size, seed, &cfg, &outcome));
+                raw.runs.push(record(
+                    run_id("scaling", size.robots, seed, &cfg.id),
+                    "scaling",
+                    size,
+                    seed,
+                    &cfg,
+                    &outcome,
+                ));
             }
         }
     }
@@ -521,13 +628,24 @@ pub fn popsize(plan: &Plan, raw: &mut RawData, progress: &Progress) {
             let scenario = generate(size.robots, seed, size.demand);
             for profile in [Profile::Scaled, Profile::Paper] {
                 let cfg = Config::new(Algorithm::Qmopso, profile);
-                let outcome = run(&scenario, &cfg, population, plan.iterations, seed, &mut crate::core::optimizer::NoObserver);
+                let outcome = run(
+                    &scenario,
+                    &cfg,
+                    population,
+                    plan.iterations,
+                    seed,
+                    &mut crate::core::optimizer::NoObserver,
+                );
                 progress.say(&format!(
                     "popsize: {} robots, population {population}, seed {seed}, {}: {:.3} s",
                     size.robots, cfg.label, outcome.seconds
                 ));
-                let id = format!("{}/p{population}", run_id("popsize", size.robots, seed, &cfg.id));
-                raw.runs.push(record(id, "popsize", size, seed, &cfg, &outcome));
+                let id = format!(
+                    "{}/p{population}",
+                    run_id("popsize", size.robots, seed, &cfg.id)
+                );
+                raw.runs
+                    .push(record(id, "popsize", size, seed, &cfg, &outcome));
             }
         }
     }

@@ -182,32 +182,65 @@ impl Plan {
             timing_seeds: list.iter().copied().take(3).collect(),
             seeds: list,
             small: SmallPlan {
-                size: Size { robots: 10, demand: 1 },
+                size: Size {
+                    robots: 10,
+                    demand: 1,
+                },
                 population: 200,
                 iterations: 100,
                 seeds,
                 max_scan: 1000,
             },
             quality_sizes: vec![
-                Size { robots: 10, demand: 1 },
-                Size { robots: 1000, demand: 4 },
-                Size { robots: 5000, demand: 10 },
-                Size { robots: 10000, demand: 20 },
+                Size {
+                    robots: 10,
+                    demand: 1,
+                },
+                Size {
+                    robots: 1000,
+                    demand: 4,
+                },
+                Size {
+                    robots: 5000,
+                    demand: 10,
+                },
+                Size {
+                    robots: 10000,
+                    demand: 20,
+                },
             ],
             population: 100,
             iterations: 100,
             long_generations: 1000,
             fig1: SnapshotPlan {
-                size: Size { robots: 5000, demand: 10 },
+                size: Size {
+                    robots: 5000,
+                    demand: 10,
+                },
                 population: 200,
                 iterations: 100,
                 at: vec![0, 5, 10, 25, 50, 100],
             },
-            scaling_sizes: [10, 100, 500, 1000, 2000, 5000, 10000].into_iter().map(Size::scaled).collect(),
-            popsize_size: Size { robots: 10000, demand: 20 },
+            scaling_sizes: [10, 100, 500, 1000, 2000, 5000, 10000]
+                .into_iter()
+                .map(Size::scaled)
+                .collect(),
+            popsize_size: Size {
+                robots: 10000,
+                demand: 20,
+            },
             populations: vec![25, 50, 100, 200, 400],
             exact: ExactPlan {
-                sizes: vec![Size { robots: 1000, demand: 4 }, Size { robots: 2000, demand: 6 }],
+                sizes: vec![
+                    Size {
+                        robots: 1000,
+                        demand: 4,
+                    },
+                    Size {
+                        robots: 2000,
+                        demand: 6,
+                    },
+                ],
                 seeds_new: 3,
                 limit_seconds: 120.0,
             },
@@ -224,31 +257,58 @@ impl Plan {
             timing_seeds: list.iter().copied().take(1).collect(),
             seeds: list,
             small: SmallPlan {
-                size: Size { robots: 10, demand: 1 },
+                size: Size {
+                    robots: 10,
+                    demand: 1,
+                },
                 population: 50,
                 iterations: 20,
                 seeds,
                 max_scan: 200,
             },
             quality_sizes: vec![
-                Size { robots: 10, demand: 1 },
-                Size { robots: 200, demand: 2 },
-                Size { robots: 1000, demand: 4 },
+                Size {
+                    robots: 10,
+                    demand: 1,
+                },
+                Size {
+                    robots: 200,
+                    demand: 2,
+                },
+                Size {
+                    robots: 1000,
+                    demand: 4,
+                },
             ],
             population: 50,
             iterations: 30,
             long_generations: 150,
             fig1: SnapshotPlan {
-                size: Size { robots: 1000, demand: 4 },
+                size: Size {
+                    robots: 1000,
+                    demand: 4,
+                },
                 population: 50,
                 iterations: 30,
                 at: vec![0, 5, 10, 30],
             },
             scaling_sizes: [10, 200, 1000].into_iter().map(Size::scaled).collect(),
-            popsize_size: Size { robots: 1000, demand: 4 },
+            popsize_size: Size {
+                robots: 1000,
+                demand: 4,
+            },
             populations: vec![20, 50],
             exact: ExactPlan {
-                sizes: vec![Size { robots: 200, demand: 2 }, Size { robots: 300, demand: 3 }],
+                sizes: vec![
+                    Size {
+                        robots: 200,
+                        demand: 2,
+                    },
+                    Size {
+                        robots: 300,
+                        demand: 3,
+                    },
+                ],
                 seeds_new: 1,
                 limit_seconds: 60.0,
             },
@@ -286,6 +346,11 @@ mod tests {
         ids.dedup();
         assert_eq!(ids.len(), 6);
         assert_eq!(c[0].id, "qmopso-scaled");
-        assert_eq!(Config::new(Algorithm::Qmopso, Profile::Paper).unfiltered().id, "qmopso-paper-nofilter");
+        assert_eq!(
+            Config::new(Algorithm::Qmopso, Profile::Paper)
+                .unfiltered()
+                .id,
+            "qmopso-paper-nofilter"
+        );
     }
 }

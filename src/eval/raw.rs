@@ -302,10 +302,27 @@ impl RawData {
     pub fn csv_files(&self) -> Vec<(&'static str, String)> {
         let runs = csv(
             &[
-                "id", "experiment", "robots", "demand", "seed", "config", "population", "iterations",
-                "candidates", "evaluations", "seconds", "t_filter", "t_evaluate", "t_feasibility",
-                "t_repository", "t_ranking", "t_repair", "front_size", "selected_time",
-                "selected_cost", "selected_robots",
+                "id",
+                "experiment",
+                "robots",
+                "demand",
+                "seed",
+                "config",
+                "population",
+                "iterations",
+                "candidates",
+                "evaluations",
+                "seconds",
+                "t_filter",
+                "t_evaluate",
+                "t_feasibility",
+                "t_repository",
+                "t_ranking",
+                "t_repair",
+                "front_size",
+                "selected_time",
+                "selected_cost",
+                "selected_robots",
             ],
             self.runs.iter().map(|r| {
                 vec![
@@ -335,8 +352,18 @@ impl RawData {
         );
         let metrics = csv(
             &[
-                "run", "experiment", "robots", "seed", "config", "reference", "reference_size",
-                "front_size", "error_ratio", "spacing", "spacing_normalized", "hypervolume",
+                "run",
+                "experiment",
+                "robots",
+                "seed",
+                "config",
+                "reference",
+                "reference_size",
+                "front_size",
+                "error_ratio",
+                "spacing",
+                "spacing_normalized",
+                "hypervolume",
             ],
             self.metrics.iter().map(|m| {
                 vec![
@@ -369,7 +396,16 @@ impl RawData {
             }),
         );
         let convergence = csv(
-            &["experiment", "robots", "seed", "config", "iteration", "evaluations", "hypervolume", "front_size"],
+            &[
+                "experiment",
+                "robots",
+                "seed",
+                "config",
+                "iteration",
+                "evaluations",
+                "hypervolume",
+                "front_size",
+            ],
             self.convergence.iter().map(|c| {
                 vec![
                     c.experiment.field(),
@@ -384,7 +420,17 @@ impl RawData {
             }),
         );
         let snapshots = csv(
-            &["config", "robots", "seed", "iteration", "evaluations", "hypervolume", "time", "cost", "robot_count"],
+            &[
+                "config",
+                "robots",
+                "seed",
+                "iteration",
+                "evaluations",
+                "hypervolume",
+                "time",
+                "cost",
+                "robot_count",
+            ],
             self.snapshots.iter().flat_map(|s| {
                 s.points.iter().map(move |p| {
                     vec![
@@ -403,8 +449,18 @@ impl RawData {
         );
         let exact = csv(
             &[
-                "robots", "demand", "seed", "candidates", "front_size", "subproblems", "seconds",
-                "error", "union_size", "union_on_exact", "union_violations", "matches_enumeration",
+                "robots",
+                "demand",
+                "seed",
+                "candidates",
+                "front_size",
+                "subproblems",
+                "seconds",
+                "error",
+                "union_size",
+                "union_on_exact",
+                "union_violations",
+                "matches_enumeration",
             ],
             self.exact.iter().map(|e| {
                 vec![
@@ -424,7 +480,15 @@ impl RawData {
             }),
         );
         let seeds = csv(
-            &["robots", "demand", "seed", "candidates", "true_front_size", "exact_matches", "used"],
+            &[
+                "robots",
+                "demand",
+                "seed",
+                "candidates",
+                "true_front_size",
+                "exact_matches",
+                "used",
+            ],
             self.seed_scan.iter().map(|s| {
                 vec![
                     s.robots.field(),

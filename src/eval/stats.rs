@@ -80,7 +80,12 @@ pub fn cell(values: &[Option<f64>], f: Format) -> String {
             let mut out = if s.count == 1 {
                 num(s.median, f)
             } else {
-                format!("{} [{}, {}]", num(s.median, f), num(s.min, f), num(s.max, f))
+                format!(
+                    "{} [{}, {}]",
+                    num(s.median, f),
+                    num(s.min, f),
+                    num(s.max, f)
+                )
             };
             if s.count < s.total {
                 out.push_str(&format!(" ({}/{})", s.count, s.total));
@@ -115,7 +120,10 @@ mod tests {
         assert_eq!(cell(&[], Format::Fixed(2)), "n/a");
         assert_eq!(cell(&[None, None], Format::Fixed(2)), "n/a");
         assert_eq!(cell(&[Some(0.5)], Format::Fixed(3)), "0.500");
-        assert_eq!(cell(&[Some(0.5), Some(0.25), None], Format::Fixed(2)), "0.38 [0.25, 0.50] (2/3)");
+        assert_eq!(
+            cell(&[Some(0.5), Some(0.25), None], Format::Fixed(2)),
+            "0.38 [0.25, 0.50] (2/3)"
+        );
         assert_eq!(num(0.0012345, Format::Sig(3)), "0.00123");
         assert_eq!(num(12.345, Format::Sig(3)), "12.3");
         assert_eq!(num(1234.5, Format::Sig(3)), "1234");

@@ -50,10 +50,20 @@ impl Table {
     pub fn markdown(&self) -> String {
         let esc = |s: &str| s.replace('|', "\\|");
         let mut out = format!("<!-- table: {} -->\n**{}**\n\n", self.id, self.title);
-        out.push_str(&format!("| {} |\n", self.header.iter().map(|h| esc(h)).collect::<Vec<_>>().join(" | ")));
+        out.push_str(&format!(
+            "| {} |\n",
+            self.header
+                .iter()
+                .map(|h| esc(h))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        ));
         out.push_str(&format!("|{}\n", " --- |".repeat(self.header.len())));
         for row in &self.rows {
-            out.push_str(&format!("| {} |\n", row.iter().map(|c| esc(c)).collect::<Vec<_>>().join(" | ")));
+            out.push_str(&format!(
+                "| {} |\n",
+                row.iter().map(|c| esc(c)).collect::<Vec<_>>().join(" | ")
+            ));
         }
         out
     }
@@ -69,21 +79,38 @@ pub fn all_configs() -> Vec<Config> {
 
 /// The label of a configuration id (the id itself when unknown).
 pub fn label(id: &str) -> String {
-    all_configs().into_iter().find(|c| c.id == id).map_or_else(|| id.to_string(), |c| c.label)
+    all_configs()
+        .into_iter()
+        .find(|c| c.id == id)
+        .map_or_else(|| id.to_string(), |c| c.label)
 }
 
 /// Metric values of the records matching `keep`, one per record.
-pub fn metric_values(raw: &RawData, keep: impl Fn(&MetricRecord) -> bool, field: impl Fn(&MetricRecord) -> Option<f64>) -> Vec<Option<f64>> {
+pub fn metric_values(
+    raw: &RawData,
+    keep: impl Fn(&MetricRecord) -> bool,
+    field: impl Fn(&MetricRecord) -> Option<f64>,
+) -> Vec<Option<f64>> {
     raw.metrics.iter().filter(|m| keep(m)).map(field).collect()
 }
 
 /// Run values of the runs matching `keep`, one per run.
-pub fn run_values(raw: &RawData, keep: impl Fn(&RunRecord) -> bool, field: impl Fn(&RunRecord) -> Option<f64>) -> Vec<Option<f64>> {
+pub fn run_values(
+    raw: &RawData,
+    keep: impl Fn(&RunRecord) -> bool,
+    field: impl Fn(&RunRecord) -> Option<f64>,
+) -> Vec<Option<f64>> {
     raw.runs.iter().filter(|r| keep(r)).map(field).collect()
 }
 
 /// Coverage values `SC(a, b)` of an experiment and size over the seeds.
-pub fn coverage_values(raw: &RawData, experiment: &str, robots: usize, a: &str, b: &str) -> Vec<Option<f64>> {
+pub fn coverage_values(
+    raw: &RawData,
+    experiment: &str,
+    robots: usize,
+    a: &str,
+    b: &str,
+) -> Vec<Option<f64>> {
     raw.coverage
         .iter()
         .filter(|c| c.experiment == experiment && c.robots == robots && c.a == a && c.b == b)
@@ -94,7 +121,10 @@ pub fn coverage_values(raw: &RawData, experiment: &str, robots: usize, a: &str, 
 /// Error ratio, spacing (raw and normalized) and hypervolume of one metric group.
 fn metric_cells(raw: &RawData, keep: impl Fn(&MetricRecord) -> bool + Copy) -> Vec<String> {
     vec![
-        cell(&metric_values(raw, keep, |m| Some(m.front_size as f64)), COUNT),
+        cell(
+            &metric_values(raw, keep, |m| Some(m.front_size as f64)),
+            COUNT,
+        ),
         cell(&metric_values(raw, keep, |m| m.error_ratio), RATIO),
         cell(&metric_values(raw, keep, |m| m.spacing), SPACING),
         cell(&metric_values(raw, keep, |m| m.spacing_normalized), RATIO),
@@ -118,7 +148,10 @@ fn coverage_table(raw: &RawData, id: &str, title: &str, experiment: &str, robots
             row.push(if a.id == b.id {
                 "-".into()
             } else {
-                cell(&coverage_values(raw, experiment, robots, &a.id, &b.id), Format::Fixed(2))
+                cell(
+                    &coverage_values(raw, experiment, robots, &a.id, &b.id),
+                    Format::Fixed(2),
+                )
             });
         }
         t.rows.push(row);
@@ -129,7 +162,13 @@ fn coverage_table(raw: &RawData, id: &str, title: &str, experiment: &str, robots
 /// The sizes of test case 1's larger problems: the quality sizes except the
 /// smallest plan's size.
 pub fn large_sizes(raw: &RawData) -> Vec<Size> {
-    raw.plan.as_ref().map_or_else(Vec::new, |p| p.quality_sizes.iter().copied().filter(|s| *s != p.small.size).collect())
+    raw.plan.as_ref().map_or_else(Vec::new, |p| {
+        p.quality_sizes
+            .iter()
+            .copied()
+            .filter(|s| *s != p.small.size)
+            .collect()
+    })
 }
 
 /// Builds every table of the report from the raw data, in report order.
@@ -155,13 +194,23 @@ pub fn build(raw: &RawData) -> Vec<Table> {
             s.candidates.to_string(),
             s.true_front_size.to_string(),
             if s.exact_matches { "yes" } else { "NO" }.into(),
-            if s.used { "yes" } else { "no (no feasible coalition)" }.into(),
+            if s.used {
+                "yes"
+            } else {
+                "no (no feasible coalition)"
+            }
+            .into(),
         ]);
     }
     tables.push(t);
 
     // Table II.
-    let used: Vec<String> = raw.seed_scan.iter().filter(|s| s.used).map(|s| s.seed.to_string()).collect();
+    let used: Vec<String> = raw
+        .seed_scan
+        .iter()
+        .filter(|s| s.used)
+        .map(|s| s.seed.to_string())
+        .collect();
     let mut t = Table::new(
         "table2",
         &format!(
@@ -175,7 +224,9 @@ pub fn build(raw: &RawData) -> Vec<Table> {
     );
     for c in &cs {
         let mut row = vec![c.label.clone()];
-        row.extend(metric_cells(raw, |m| m.experiment == "small" && m.reference == "true" && m.config == c.id));
+        row.extend(metric_cells(raw, |m| {
+            m.experiment == "small" && m.reference == "true" && m.config == c.id
+        }));
         t.rows.push(row);
     }
     tables.push(t);
@@ -188,7 +239,12 @@ pub fn build(raw: &RawData) -> Vec<Table> {
     ));
 
     // Tables III and IV.
-    let exact_sizes: Vec<usize> = raw.exact.iter().filter(|e| e.front_size.is_some()).map(|e| e.robots).collect();
+    let exact_sizes: Vec<usize> = raw
+        .exact
+        .iter()
+        .filter(|e| e.front_size.is_some())
+        .map(|e| e.robots)
+        .collect();
     let mut t = Table::new(
         "table3",
         &format!(
@@ -210,11 +266,25 @@ pub fn build(raw: &RawData) -> Vec<Table> {
     );
     for size in large_sizes(raw) {
         for c in &cs {
-            let keep = |m: &MetricRecord| m.experiment == "quality" && m.reference == "union" && m.robots == size.robots && m.config == c.id;
+            let keep = |m: &MetricRecord| {
+                m.experiment == "quality"
+                    && m.reference == "union"
+                    && m.robots == size.robots
+                    && m.config == c.id
+            };
             let cells = metric_cells(raw, keep);
             let exact = if exact_sizes.contains(&size.robots) {
                 cell(
-                    &metric_values(raw, |m| m.experiment == "exact" && m.reference == "exact" && m.robots == size.robots && m.config == c.id, |m| m.error_ratio),
+                    &metric_values(
+                        raw,
+                        |m| {
+                            m.experiment == "exact"
+                                && m.reference == "exact"
+                                && m.robots == size.robots
+                                && m.config == c.id
+                        },
+                        |m| m.error_ratio,
+                    ),
                     RATIO,
                 )
             } else {
@@ -237,7 +307,10 @@ pub fn build(raw: &RawData) -> Vec<Table> {
         tables.push(coverage_table(
             raw,
             &format!("table3_sc_{}", size.robots),
-            &format!("Table III (set coverage): {} robots, SC(row, column)", size.robots),
+            &format!(
+                "Table III (set coverage): {} robots, SC(row, column)",
+                size.robots
+            ),
             "quality",
             size.robots,
         ));
@@ -266,7 +339,10 @@ pub fn build(raw: &RawData) -> Vec<Table> {
             e.demand.to_string(),
             e.seed.to_string(),
             e.candidates.to_string(),
-            e.front_size.map_or_else(|| format!("failed: {}", e.error.clone().unwrap_or_default()), |v| v.to_string()),
+            e.front_size.map_or_else(
+                || format!("failed: {}", e.error.clone().unwrap_or_default()),
+                |v| v.to_string(),
+            ),
             e.subproblems.map_or_else(|| "-".into(), |v| v.to_string()),
             super::stats::num(e.seconds, SECONDS),
             e.union_size.to_string(),
@@ -279,20 +355,48 @@ pub fn build(raw: &RawData) -> Vec<Table> {
     sizes.dedup();
     let mut t = Table::new(
         "exact_metrics",
-        &format!("Against the exact front (population {}, {} iterations)", plan.population, plan.iterations),
-        &["Robots", "Algorithm", "Front points", "Error ratio (exact)", "Error ratio (union)", "Hypervolume (exact)", "Hypervolume (union)"],
+        &format!(
+            "Against the exact front (population {}, {} iterations)",
+            plan.population, plan.iterations
+        ),
+        &[
+            "Robots",
+            "Algorithm",
+            "Front points",
+            "Error ratio (exact)",
+            "Error ratio (union)",
+            "Hypervolume (exact)",
+            "Hypervolume (union)",
+        ],
     );
     for &robots in &sizes {
-        let seeds: Vec<u64> = raw.exact.iter().filter(|e| e.robots == robots && e.front_size.is_some()).map(|e| e.seed).collect();
+        let seeds: Vec<u64> = raw
+            .exact
+            .iter()
+            .filter(|e| e.robots == robots && e.front_size.is_some())
+            .map(|e| e.seed)
+            .collect();
         for c in &cs {
-            let ex = |m: &MetricRecord| m.experiment == "exact" && m.reference == "exact" && m.robots == robots && m.config == c.id;
+            let ex = |m: &MetricRecord| {
+                m.experiment == "exact"
+                    && m.reference == "exact"
+                    && m.robots == robots
+                    && m.config == c.id
+            };
             let un = |m: &MetricRecord| {
-                (m.experiment == "exact" || m.experiment == "quality") && m.reference == "union" && m.robots == robots && m.config == c.id && seeds.contains(&m.seed)
+                (m.experiment == "exact" || m.experiment == "quality")
+                    && m.reference == "union"
+                    && m.robots == robots
+                    && m.config == c.id
+                    && seeds.contains(&m.seed)
             };
             t.rows.push(vec![
                 robots.to_string(),
                 c.label.clone(),
-                cell(&metric_values(raw, ex, |m| Some(m.front_size as f64)), COUNT),
+                cell(
+                    &metric_values(raw, ex, |m| Some(m.front_size as f64)),
+                    COUNT,
+                ),
                 cell(&metric_values(raw, ex, |m| m.error_ratio), RATIO),
                 cell(&metric_values(raw, un, |m| m.error_ratio), RATIO),
                 cell(&metric_values(raw, ex, |m| m.hypervolume), RATIO),
@@ -325,10 +429,20 @@ pub fn build(raw: &RawData) -> Vec<Table> {
     );
     for &size in &plan.quality_sizes {
         for c in &cs {
-            let run = |r: &RunRecord| r.experiment == "quality" && r.robots == size.robots && r.config == c.id;
-            let met = |m: &MetricRecord| m.experiment == "quality" && m.reference == "union" && m.robots == size.robots && m.config == c.id;
+            let run = |r: &RunRecord| {
+                r.experiment == "quality" && r.robots == size.robots && r.config == c.id
+            };
+            let met = |m: &MetricRecord| {
+                m.experiment == "quality"
+                    && m.reference == "union"
+                    && m.robots == size.robots
+                    && m.config == c.id
+            };
             let runs = run_values(raw, run, |r| Some(r.front_size as f64));
-            let selected = run_values(raw, run, |r| r.selected_time).iter().flatten().count();
+            let selected = run_values(raw, run, |r| r.selected_time)
+                .iter()
+                .flatten()
+                .count();
             t.rows.push(vec![
                 format!("{} ({})", size.robots, size.demand),
                 c.label.clone(),
@@ -337,7 +451,10 @@ pub fn build(raw: &RawData) -> Vec<Table> {
                 cell(&metric_values(raw, met, |m| m.error_ratio), RATIO),
                 median_cell(&run_values(raw, run, |r| r.selected_time), OBJECTIVE),
                 median_cell(&run_values(raw, run, |r| r.selected_cost), OBJECTIVE),
-                median_cell(&run_values(raw, run, |r| r.selected_robots.map(|v| v as f64)), COUNT),
+                median_cell(
+                    &run_values(raw, run, |r| r.selected_robots.map(|v| v as f64)),
+                    COUNT,
+                ),
                 format!("{selected}/{}", runs.len()),
             ]);
         }
@@ -358,13 +475,28 @@ pub fn build(raw: &RawData) -> Vec<Table> {
         ids.push(long_config(Profile::Scaled));
         ids.push(long_config(Profile::Paper));
         for c in &ids {
-            let met = |m: &MetricRecord| m.experiment == "long" && m.reference == "union+long" && m.config == c.id;
-            let run = |r: &RunRecord| (r.experiment == "quality" || r.experiment == "long") && r.robots == largest.robots && r.config == c.id;
+            let met = |m: &MetricRecord| {
+                m.experiment == "long" && m.reference == "union+long" && m.config == c.id
+            };
+            let run = |r: &RunRecord| {
+                (r.experiment == "quality" || r.experiment == "long")
+                    && r.robots == largest.robots
+                    && r.config == c.id
+            };
             t.rows.push(vec![
                 c.label.clone(),
-                median_cell(&run_values(raw, run, |r| Some(r.iterations as f64)), Format::Fixed(0)),
-                median_cell(&run_values(raw, run, |r| Some(r.evaluations as f64)), Format::Fixed(0)),
-                cell(&metric_values(raw, met, |m| Some(m.front_size as f64)), COUNT),
+                median_cell(
+                    &run_values(raw, run, |r| Some(r.iterations as f64)),
+                    Format::Fixed(0),
+                ),
+                median_cell(
+                    &run_values(raw, run, |r| Some(r.evaluations as f64)),
+                    Format::Fixed(0),
+                ),
+                cell(
+                    &metric_values(raw, met, |m| Some(m.front_size as f64)),
+                    COUNT,
+                ),
                 cell(&metric_values(raw, met, |m| m.hypervolume), RATIO),
                 cell(&metric_values(raw, met, |m| m.error_ratio), RATIO),
                 cell(&run_values(raw, run, |r| Some(r.seconds)), SECONDS),
@@ -373,7 +505,10 @@ pub fn build(raw: &RawData) -> Vec<Table> {
         tables.push(t);
 
         // Convergence.
-        let mut marks: Vec<usize> = [0usize, 10, 20, 50, 100].into_iter().filter(|&i| i <= plan.iterations).collect();
+        let mut marks: Vec<usize> = [0usize, 10, 20, 50, 100]
+            .into_iter()
+            .filter(|&i| i <= plan.iterations)
+            .collect();
         if !marks.contains(&plan.iterations) {
             marks.push(plan.iterations);
         }
@@ -435,7 +570,16 @@ pub fn build(raw: &RawData) -> Vec<Table> {
                 raw.snapshots
                     .iter()
                     .find(|s| s.config == c.id && s.iteration == it)
-                    .map_or_else(|| "n/a".into(), |s| format!("{} ({})", super::stats::num(s.hypervolume, RATIO), s.points.len())),
+                    .map_or_else(
+                        || "n/a".into(),
+                        |s| {
+                            format!(
+                                "{} ({})",
+                                super::stats::num(s.hypervolume, RATIO),
+                                s.points.len()
+                            )
+                        },
+                    ),
             );
         }
         t.rows.push(row);
@@ -444,7 +588,11 @@ pub fn build(raw: &RawData) -> Vec<Table> {
 
     // Fig. 2.
     let mut header: Vec<String> = vec!["Algorithm".into()];
-    header.extend(plan.scaling_sizes.iter().map(|s| format!("{} robots (s)", s.robots)));
+    header.extend(
+        plan.scaling_sizes
+            .iter()
+            .map(|s| format!("{} robots (s)", s.robots)),
+    );
     let mut t = Table {
         id: "fig2".into(),
         title: format!(
@@ -460,7 +608,11 @@ pub fn build(raw: &RawData) -> Vec<Table> {
         let mut row = vec![c.label.clone()];
         for s in &plan.scaling_sizes {
             row.push(cell(
-                &run_values(raw, |r| r.experiment == "scaling" && r.robots == s.robots && r.config == c.id, |r| Some(r.seconds)),
+                &run_values(
+                    raw,
+                    |r| r.experiment == "scaling" && r.robots == s.robots && r.config == c.id,
+                    |r| Some(r.seconds),
+                ),
                 SECONDS,
             ));
         }
@@ -483,20 +635,31 @@ pub fn build(raw: &RawData) -> Vec<Table> {
             "Feasibility share of the two",
             "Whole evaluation (s)",
             "Processing time (s)",
+            "Feasibility share of processing time",
         ],
     );
     for profile in [Profile::Scaled, Profile::Paper] {
         let c = Config::new(crate::core::solve::Algorithm::Qmopso, profile);
         for &p in &plan.populations {
-            let keep = |r: &RunRecord| r.experiment == "popsize" && r.population == p && r.config == c.id;
+            let keep =
+                |r: &RunRecord| r.experiment == "popsize" && r.population == p && r.config == c.id;
             t.rows.push(vec![
                 c.label.clone(),
                 p.to_string(),
                 cell(&run_values(raw, keep, |r| Some(r.t_feasibility)), SECONDS),
                 cell(&run_values(raw, keep, |r| Some(r.t_repository)), SECONDS),
-                cell(&run_values(raw, keep, |r| share(r.t_feasibility, r.t_feasibility + r.t_repository)), RATIO),
+                cell(
+                    &run_values(raw, keep, |r| {
+                        share(r.t_feasibility, r.t_feasibility + r.t_repository)
+                    }),
+                    RATIO,
+                ),
                 cell(&run_values(raw, keep, |r| Some(r.t_evaluate)), SECONDS),
                 cell(&run_values(raw, keep, |r| Some(r.seconds)), SECONDS),
+                cell(
+                    &run_values(raw, keep, |r| share(r.t_feasibility, r.seconds)),
+                    RATIO,
+                ),
             ]);
         }
     }
@@ -506,18 +669,29 @@ pub fn build(raw: &RawData) -> Vec<Table> {
     let mut t = Table::new(
         "fig4",
         "Fig. 4 data: filtering time against the whole processing time (QMOPSO, filter on)",
-        &["Algorithm", "Robots", "Filtering (s)", "Processing time (s)", "Filtering share"],
+        &[
+            "Algorithm",
+            "Robots",
+            "Filtering (s)",
+            "Processing time (s)",
+            "Filtering share",
+        ],
     );
     for profile in [Profile::Scaled, Profile::Paper] {
         let c = Config::new(crate::core::solve::Algorithm::Qmopso, profile);
         for s in &plan.scaling_sizes {
-            let keep = |r: &RunRecord| r.experiment == "scaling" && r.robots == s.robots && r.config == c.id;
+            let keep = |r: &RunRecord| {
+                r.experiment == "scaling" && r.robots == s.robots && r.config == c.id
+            };
             t.rows.push(vec![
                 c.label.clone(),
                 s.robots.to_string(),
                 cell(&run_values(raw, keep, |r| Some(r.t_filter)), SECONDS),
                 cell(&run_values(raw, keep, |r| Some(r.seconds)), SECONDS),
-                cell(&run_values(raw, keep, |r| share(r.t_filter, r.seconds)), Format::Sig(2)),
+                cell(
+                    &run_values(raw, keep, |r| share(r.t_filter, r.seconds)),
+                    Format::Sig(2),
+                ),
             ]);
         }
     }

@@ -1,0 +1,505 @@
+//! The paper side by side: each of its claims, the paper's numbers, ours, and a
+//! verdict computed by a fixed rule (stated in the claim), separately for the
+//! `scaled` and the `paper` profile (each QMOPSO compared with the baselines that
+//! use the same initialization).
+use super::experiments::scaling_configs;
+use super::plan::Config;
+use super::raw::RawData;
+use super::stats::{median, num, Format};
+use super::tables::{
+    coverage_values, large_sizes, metric_values, run_values, share, Table, RATIO, SECONDS, SPACING,
+};
+use crate::core::solve::{Algorithm, Profile};
+
+/// Share below which a time is called negligible.
+pub const NEGLIGIBLE: f64 = 0.05;
+
+fn med(values: &[Option<f64>]) -> Option<f64> {
+    let v: Vec<f64> = values.iter().flatten().copied().collect();
+    median(&v)
+}
+
+fn show(x: Option<f64>, f: Format) -> String {
+    x.map_or_else(|| "n/a".into(), |v| num(v, f))
+}
+
+/// Median of a metric of one configuration in one experiment and size.
+pub fn metric_median(
+    raw: &RawData,
+    experiment: &str,
+    reference: &str,
+    robots: usize,
+    config: &str,
+    field: fn(&super::raw::MetricRecord) -> Option<f64>,
+) -> Option<f64> {
+    med(&metric_values(
+        raw,
+        |m| {
+            m.experiment == experiment
+                && m.reference == reference
+                && m.robots == robots
+                && m.config == config
+        },
+        field,
+    ))
+}
+
+/// The outcome of one case of a claim.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tri {
+    /// The claim holds.
+    Yes,
+    /// It does not.
+    No,
+    /// Neither side is better (equal values).
+    Tie,
+}
+
+fn tri(yes: bool, tie: bool) -> Tri {
+    if yes {
+        Tri::Yes
+    } else if tie {
+        Tri::Tie
+    } else {
+        Tri::No
+    }
+}
+
+/// Verdict over several cases (sizes, populations): `holds`, `does not hold`,
+/// `does not hold (tie)`, or which cases hold, which do not and which tie; cases
+/// without data are named.
+fn verdict(cases: &[(String, Option<Tri>)]) -> String {
+    let pick = |t: Option<Tri>| -> Vec<&str> {
+        cases
+            .iter()
+            .filter(|c| c.1 == t)
+            .map(|c| c.0.as_str())
+            .collect()
+    };
+    let (yes, no, tie, none) = (
+        pick(Some(Tri::Yes)),
+        pick(Some(Tri::No)),
+        pick(Some(Tri::Tie)),
+        pick(None),
+    );
+    let defined = yes.len() + no.len() + tie.len();
+    let mut v = if defined == 0 {
+        "undefined (no data)".to_string()
+    } else if yes.len() == defined {
+        "holds".to_string()
+    } else if no.len() == defined {
+        "does not hold".to_string()
+    } else if tie.len() == defined {
+        "does not hold (tie)".to_string()
+    } else {
+        let mut parts = Vec::new();
+        if !yes.is_empty() {
+            parts.push(format!("holds at {}", yes.join(", ")));
+        }
+        if !no.is_empty() {
+            parts.push(format!("does not hold at {}", no.join(", ")));
+        }
+        if !tie.is_empty() {
+            parts.push(format!("tie at {}", tie.join(", ")));
+        }
+        parts.join("; ")
+    };
+    if !none.is_empty() && defined > 0 {
+        v.push_str(&format!("; undefined at {}", none.join(", ")));
+    }
+    v
+}
+
+/// `a` is strictly the lowest of the three (tie: it shares the lowest value).
+fn lowest(a: Option<f64>, b: Option<f64>, c: Option<f64>) -> Option<Tri> {
+    let (a, b, c) = (a?, b?, c?);
+    Some(tri(a < b && a < c, a <= b.min(c)))
+}
+
+/// `a` is strictly the highest of the three (tie: it shares the highest value).
+fn highest(a: Option<f64>, b: Option<f64>, c: Option<f64>) -> Option<Tri> {
+    lowest(a.map(|x| -x), b.map(|x| -x), c.map(|x| -x))
+}
+
+fn below(x: Option<f64>, limit: f64) -> Option<Tri> {
+    x.map(|v| tri(v < limit, false))
+}
+
+struct Trio {
+    q: Config,
+    n: Config,
+    s: Config,
+}
+
+fn trio(profile: Profile) -> Trio {
+    Trio {
+        q: Config::new(Algorithm::Qmopso, profile),
+        n: Config::new(Algorithm::Nsga2, profile),
+        s: Config::new(Algorithm::Spea2, profile),
+    }
+}
+
+/// The claims table.
+pub fn table(raw: &RawData) -> Table {
+    let mut t = Table {
+        id: "claims".into(),
+        title: format!(
+            "The paper's claims against our numbers (medians over the seeds; \"negligible\" means below {:.0}% of the compared time)",
+            NEGLIGIBLE * 100.0
+        ),
+        header: ["Claim (paper)", "Profile", "Paper's numbers", "Our numbers", "Verdict"].iter().map(|s| s.to_string()).collect(),
+        rows: Vec::new(),
+    };
+    let Some(plan) = raw.plan.as_ref() else {
+        return t;
+    };
+    let small = plan.small.size.robots;
+    let er = |m: &super::raw::MetricRecord| m.error_ratio;
+    let sp = |m: &super::raw::MetricRecord| m.spacing;
+    for profile in [Profile::Scaled, Profile::Paper] {
+        let tr = trio(profile);
+        let p = profile.to_string();
+
+        // Table II: NSGA-II converges better at 10 robots.
+        let (eq, en) = (
+            metric_median(raw, "small", "true", small, &tr.q.id, er),
+            metric_median(raw, "small", "true", small, &tr.n.id, er),
+        );
+        let (sc_qn, sc_nq) = (
+            med(&coverage_values(raw, "small", small, &tr.q.id, &tr.n.id)),
+            med(&coverage_values(raw, "small", small, &tr.n.id, &tr.q.id)),
+        );
+        // Which side each measure favours: NSGA-II (Yes), QMOPSO (No) or neither.
+        let er_side = eq.zip(en).map(|(q, n)| tri(n < q, n == q));
+        let sc_side = sc_qn.zip(sc_nq).map(|(qn, nq)| tri(nq > qn, nq == qn));
+        let side = |t: Tri| match t {
+            Tri::Yes => "favours NSGA-II",
+            Tri::No => "favours QMOPSO",
+            Tri::Tie => "ties",
+        };
+        let v = match (er_side, sc_side) {
+            (Some(Tri::Yes), Some(Tri::Yes)) => "holds".to_string(),
+            (Some(Tri::No), Some(Tri::No)) => "does not hold (QMOPSO better on both)".to_string(),
+            (Some(Tri::Tie), Some(Tri::Tie)) => "does not hold (tie on both)".to_string(),
+            (Some(a), Some(b)) => {
+                format!("partly: error ratio {}, set coverage {}", side(a), side(b))
+            }
+            _ => "undefined (no data)".to_string(),
+        };
+        t.rows.push(vec![
+            format!("Table II: at {small} robots NSGA-II converges better than QMOPSO (lower error ratio, SC(NSGA-II, QMOPSO) > SC(QMOPSO, NSGA-II))"),
+            p.clone(),
+            "ER 0.6 (QMOPSO) vs 0.8 (NSGA-II); SC(Q,N) 0.3, SC(N,Q) 0.66".into(),
+            format!(
+                "ER {} vs {}; SC(Q,N) {}, SC(N,Q) {}",
+                show(eq, RATIO),
+                show(en, RATIO),
+                show(sc_qn, Format::Fixed(2)),
+                show(sc_nq, Format::Fixed(2))
+            ),
+            v,
+        ]);
+
+        // Table II: QMOPSO lowest spacing at 10 robots.
+        let s3: Vec<Option<f64>> = [&tr.q, &tr.n, &tr.s]
+            .iter()
+            .map(|c| metric_median(raw, "small", "true", small, &c.id, sp))
+            .collect();
+        t.rows.push(vec![
+            format!("Table II: at {small} robots QMOPSO has the lowest spacing (best diversity)"),
+            p.clone(),
+            "31.63 vs 51.45 (NSGA-II), 67.14 (SPEA-II)".into(),
+            format!(
+                "{} vs {}, {}",
+                show(s3[0], SPACING),
+                show(s3[1], SPACING),
+                show(s3[2], SPACING)
+            ),
+            verdict(&[(format!("{small} robots"), lowest(s3[0], s3[1], s3[2]))]),
+        ]);
+
+        // Table III: lowest error ratio (union, and exact where computed).
+        let large = large_sizes(raw);
+        for (reference, experiment) in [("union", "quality"), ("exact", "exact")] {
+            let mut cases = Vec::new();
+            let mut ours = Vec::new();
+            for s in &large {
+                if reference == "exact"
+                    && !raw
+                        .exact
+                        .iter()
+                        .any(|e| e.robots == s.robots && e.front_size.is_some())
+                {
+                    continue;
+                }
+                let v: Vec<Option<f64>> = [&tr.q, &tr.n, &tr.s]
+                    .iter()
+                    .map(|c| metric_median(raw, experiment, reference, s.robots, &c.id, er))
+                    .collect();
+                ours.push(format!(
+                    "{}: {} vs {}, {}",
+                    s.robots,
+                    show(v[0], RATIO),
+                    show(v[1], RATIO),
+                    show(v[2], RATIO)
+                ));
+                cases.push((format!("{} robots", s.robots), lowest(v[0], v[1], v[2])));
+            }
+            if cases.is_empty() {
+                continue;
+            }
+            t.rows.push(vec![
+                format!("Table III: QMOPSO has the lowest error ratio for large problems (reference: {reference})"),
+                p.clone(),
+                "1000: 0.23 vs 0.32, 0.30; 5000: 0.20 vs 0.31, 0.41; 10000: 0.11 vs 0.26, 0.2 (union)".into(),
+                ours.join("; "),
+                verdict(&cases),
+            ]);
+        }
+
+        // Table III: set coverage.
+        let mut cases = Vec::new();
+        let mut ours = Vec::new();
+        for s in &large {
+            let c = |a: &Config, b: &Config| {
+                med(&coverage_values(raw, "quality", s.robots, &a.id, &b.id))
+            };
+            let (qn, nq, qs, sq) = (
+                c(&tr.q, &tr.n),
+                c(&tr.n, &tr.q),
+                c(&tr.q, &tr.s),
+                c(&tr.s, &tr.q),
+            );
+            ours.push(format!(
+                "{}: SC(Q,N) {} / SC(N,Q) {}, SC(Q,S) {} / SC(S,Q) {}",
+                s.robots,
+                show(qn, Format::Fixed(2)),
+                show(nq, Format::Fixed(2)),
+                show(qs, Format::Fixed(2)),
+                show(sq, Format::Fixed(2))
+            ));
+            let ok = (|| {
+                let (qn, nq, qs, sq) = (qn?, nq?, qs?, sq?);
+                Some(tri(qn > nq && qs > sq, qn >= nq && qs >= sq))
+            })();
+            cases.push((format!("{} robots", s.robots), ok));
+        }
+        t.rows.push(vec![
+            "Table III: QMOPSO covers NSGA-II and SPEA-II more than they cover it, at every large size".into(),
+            p.clone(),
+            "1000: 0.72/0, 0.8/0.1; 5000: 0.9/0.1, 1/0; 10000: 1/0, 0.93/0".into(),
+            ours.join("; "),
+            verdict(&cases),
+        ]);
+
+        // Table IV: spacing.
+        let mut cases = Vec::new();
+        let mut ours = Vec::new();
+        for s in &large {
+            let v: Vec<Option<f64>> = [&tr.q, &tr.n, &tr.s]
+                .iter()
+                .map(|c| metric_median(raw, "quality", "union", s.robots, &c.id, sp))
+                .collect();
+            ours.push(format!(
+                "{}: {} vs {}, {}",
+                s.robots,
+                show(v[0], SPACING),
+                show(v[1], SPACING),
+                show(v[2], SPACING)
+            ));
+            cases.push((format!("{} robots", s.robots), lowest(v[0], v[1], v[2])));
+        }
+        t.rows.push(vec![
+            "Table IV: QMOPSO has the lowest spacing (best diversity) at every large size".into(),
+            p.clone(),
+            "1000: 18.23 vs 23.11, 40.36; 5000: 16.11 vs 35.61, 37.22; 10000: 8.24 vs 19.23, 28.19"
+                .into(),
+            ours.join("; "),
+            verdict(&cases),
+        ]);
+
+        // Fig. 1: evolves faster.
+        let mut cases = Vec::new();
+        let mut ours = Vec::new();
+        for &it in plan.fig1.at.iter().filter(|&&i| i > 0) {
+            let hv = |c: &Config| {
+                raw.snapshots
+                    .iter()
+                    .find(|s| s.config == c.id && s.iteration == it)
+                    .map(|s| s.hypervolume)
+            };
+            let (q, n, s) = (hv(&tr.q), hv(&tr.n), hv(&tr.s));
+            ours.push(format!(
+                "it. {it}: {} vs {}, {}",
+                show(q, RATIO),
+                show(n, RATIO),
+                show(s, RATIO)
+            ));
+            cases.push((format!("iteration {it}"), highest(q, n, s)));
+        }
+        t.rows.push(vec![
+            format!(
+                "Fig. 1: QMOPSO's front evolves more quickly than NSGA-II's and SPEA-II's ({} robots, population {}; measured as a higher hypervolume at each iteration)",
+                plan.fig1.size.robots, plan.fig1.population
+            ),
+            p.clone(),
+            "qualitative (plots only)".into(),
+            ours.join("; "),
+            verdict(&cases),
+        ]);
+
+        // Fig. 2: processing time.
+        let sec = |id: &str, robots: usize| {
+            med(&run_values(
+                raw,
+                |r| r.experiment == "scaling" && r.robots == robots && r.config == id,
+                |r| Some(r.seconds),
+            ))
+        };
+        let nofilter = scaling_configs()
+            .into_iter()
+            .find(|c| c.algorithm == Algorithm::Qmopso && c.profile == profile && !c.filter);
+        let nf_id = nofilter.map(|c| c.id).unwrap_or_default();
+        let mut c_fast = Vec::new();
+        let mut c_filter = Vec::new();
+        let mut c_nf_fast = Vec::new();
+        let mut ours = Vec::new();
+        let mut ours_f = Vec::new();
+        for s in &plan.scaling_sizes {
+            let (q, n, sp2, nf) = (
+                sec(&tr.q.id, s.robots),
+                sec(&tr.n.id, s.robots),
+                sec(&tr.s.id, s.robots),
+                sec(&nf_id, s.robots),
+            );
+            ours.push(format!(
+                "{}: {} vs {}, {}",
+                s.robots,
+                show(q, SECONDS),
+                show(n, SECONDS),
+                show(sp2, SECONDS)
+            ));
+            ours_f.push(format!(
+                "{}: {} with vs {} without",
+                s.robots,
+                show(q, SECONDS),
+                show(nf, SECONDS)
+            ));
+            let name = format!("{}", s.robots);
+            c_fast.push((name.clone(), lowest(q, n, sp2)));
+            c_filter.push((name.clone(), q.zip(nf).map(|(a, b)| tri(a < b, a == b))));
+            c_nf_fast.push((name, lowest(nf, n, sp2)));
+        }
+        t.rows.push(vec![
+            "Fig. 2: QMOPSO's processing time is lower than NSGA-II's and SPEA-II's (seconds, by robots)".into(),
+            p.clone(),
+            "qualitative (plot; \"significantly short processing time\")".into(),
+            ours.join("; "),
+            verdict(&c_fast),
+        ]);
+        t.rows.push(vec![
+            "Fig. 2: filtering lowers QMOPSO's processing time (seconds, by robots)".into(),
+            p.clone(),
+            "qualitative (plot)".into(),
+            ours_f.join("; "),
+            verdict(&c_filter),
+        ]);
+        let ours_nf: Vec<String> = plan
+            .scaling_sizes
+            .iter()
+            .map(|s| {
+                format!(
+                    "{}: {} vs {}, {}",
+                    s.robots,
+                    show(sec(&nf_id, s.robots), SECONDS),
+                    show(sec(&tr.n.id, s.robots), SECONDS),
+                    show(sec(&tr.s.id, s.robots), SECONDS)
+                )
+            })
+            .collect();
+        t.rows.push(vec![
+            "Fig. 2: even without filtering QMOPSO is faster than NSGA-II and SPEA-II (seconds, by robots)".into(),
+            p.clone(),
+            "qualitative (plot)".into(),
+            ours_nf.join("; "),
+            verdict(&c_nf_fast),
+        ]);
+
+        // Fig. 3: feasibility share.
+        let mut cases = Vec::new();
+        let mut ours = Vec::new();
+        for &pop in &plan.populations {
+            let v = med(&run_values(
+                raw,
+                |r| r.experiment == "popsize" && r.population == pop && r.config == tr.q.id,
+                |r| share(r.t_feasibility, r.t_feasibility + r.t_repository),
+            ));
+            ours.push(format!(
+                "population {pop}: {}",
+                show(v.map(|x| x * 100.0), Format::Fixed(1)) + "%"
+            ));
+            cases.push((format!("population {pop}"), below(v, NEGLIGIBLE)));
+        }
+        t.rows.push(vec![
+            "Fig. 3: the feasibility check takes a negligible share of the repository update time (ours: feasibility / (feasibility + archive update))".into(),
+            p.clone(),
+            "qualitative (plot)".into(),
+            ours.join("; "),
+            verdict(&cases),
+        ]);
+
+        // Fig. 4: filtering share.
+        let mut cases = Vec::new();
+        let mut ours = Vec::new();
+        for s in &plan.scaling_sizes {
+            let v = med(&run_values(
+                raw,
+                |r| r.experiment == "scaling" && r.robots == s.robots && r.config == tr.q.id,
+                |r| share(r.t_filter, r.seconds),
+            ));
+            ours.push(format!(
+                "{}: {}%",
+                s.robots,
+                show(v.map(|x| x * 100.0), Format::Sig(2))
+            ));
+            cases.push((format!("{} robots", s.robots), below(v, NEGLIGIBLE)));
+        }
+        t.rows.push(vec![
+            "Fig. 4: filtering time is negligible against the whole processing time".into(),
+            p.clone(),
+            "qualitative (plot)".into(),
+            ours.join("; "),
+            verdict(&cases),
+        ]);
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn verdicts() {
+        assert_eq!(verdict(&[]), "undefined (no data)");
+        assert_eq!(verdict(&[("a".into(), Some(Tri::Yes))]), "holds");
+        assert_eq!(verdict(&[("a".into(), Some(Tri::No))]), "does not hold");
+        assert_eq!(
+            verdict(&[("a".into(), Some(Tri::Tie))]),
+            "does not hold (tie)"
+        );
+        assert_eq!(
+            verdict(&[
+                ("a".into(), Some(Tri::Yes)),
+                ("b".into(), Some(Tri::No)),
+                ("d".into(), Some(Tri::Tie)),
+                ("c".into(), None)
+            ]),
+            "holds at a; does not hold at b; tie at d; undefined at c"
+        );
+        assert_eq!(lowest(Some(1.0), Some(2.0), None), None);
+        assert_eq!(lowest(Some(1.0), Some(2.0), Some(1.0)), Some(Tri::Tie));
+        assert_eq!(lowest(Some(3.0), Some(2.0), Some(1.0)), Some(Tri::No));
+        assert_eq!(highest(Some(3.0), Some(2.0), Some(1.0)), Some(Tri::Yes));
+    }
+}
