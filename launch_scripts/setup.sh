@@ -40,6 +40,12 @@ pytest
 pytest-timeout
 "
 
+# One set-up at a time (a demo and a test run started together would otherwise
+# rebuild the same folders under each other).
+mkdir -p "$ROOT/target"
+exec 9>"$ROOT/target/.setup.lock"
+flock 9
+
 START=$(date +%s)
 log() { echo "[setup $(($(date +%s) - START))s] $*"; }
 

@@ -44,7 +44,7 @@ def node_binary() -> Path:
 
 class NodeProcess:
     """`coalition_node` started with `args` (e.g. ["--ros-args", "-p",
-    "population:=50"]) in DDS domain `domain_id`, with RUST_LOG=info and its
+    "population:=50"]) in DDS domain `domain_id`, with RUST_LOG=info,rustdds=warn and its
     stdout and stderr in `log_path`."""
 
     def __init__(self, args: Sequence[str], domain_id: int, log_path: Path,
@@ -57,7 +57,7 @@ class NodeProcess:
             raise AssertionError(f"node binary {binary} not found: run launch_scripts/setup.sh "
                                  f"(or set COALITION_NODE_BIN)")
         full_env = dict(os.environ)
-        full_env.setdefault("RUST_LOG", "info")
+        full_env.setdefault("RUST_LOG", "info,rustdds=warn")
         full_env["ROS_DOMAIN_ID"] = str(domain_id)
         full_env.update(env or {})
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
