@@ -34,7 +34,13 @@ coalition_node:
     stale_after_s: 5.0
     # Depth of the fleet/capabilities reader (>= 1; read-only once running).
     capabilities_depth: 10000
-    # Period of coalition/fleet_status and of the staleness check (s, > 0).
+    # Period of coalition/fleet_status (s, > 0). Staleness (and the repair of
+    # coalitions that lost a member) is checked every 0.1 s, or this often if shorter.
     status_period_s: 1.0
     # Base seed; each task's seed derives from it and the task id.
     seed: 1
+    # Directory of the crash-safe state journal (created if missing; read-only
+    # once running). "" keeps no state: a restart forgets tasks and coalitions.
+    # With a directory, accepted requests, answers, coalitions and repairs are
+    # journaled (fsync'ed before the answer is published) and restored on start.
+    state_dir: ""

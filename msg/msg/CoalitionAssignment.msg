@@ -30,3 +30,8 @@ uint32 front_size
 float64 solve_seconds
 # Algorithm used (qmopso, nsga2, spea2).
 string algorithm
+# 0 for the answer to the request; each coalition repair of the same task (a
+# member went OFFLINE, or a TaskEvent FAILED named members) publishes the
+# revised assignment with the next number. A revision that cannot restore the
+# task is INFEASIBLE, lists the members that remain (still BUSY) and says why.
+uint32 revision

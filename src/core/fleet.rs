@@ -624,6 +624,54 @@ impl Fleet {
         out
     }
 
+    /// The robot `robot_id` as the optimizer sees it, whatever its state, when
+    /// its capabilities, battery and pose are all known (used to evaluate the
+    /// members that remain in a coalition under repair).
+    pub fn robot(&self, robot_id: &str) -> Option<Robot> {
+        let e = self.get(robot_id)?;
+        let (s, a, speed, cost) = e.caps.as_ref()?;
+        Some(Robot {
+            id: robot_id.to_string(),
+            sensing: s.clone(),
+            actuating: a.clone(),
+            battery: e.battery?,
+            speed: *speed,
+            cost: *cost,
+            position: e.position?,
+        })
+    }
+
+    /// True when `robot_id` is known and online (heard within the staleness
+    /// limit at the last check).
+    pub fn is_online(&self, robot_id: &str) -> bool {
+        self.get(robot_id).is_some_and(|e| e.online)
+    }
+
+    /// Makes `robot_id` a busy member of `task` again after a restart (from
+    /// the node's journal), without a transition. A robot not heard of yet is
+    /// created as first seen at `now`: it shows as `BUSY` and, like any robot,
+    /// goes `OFFLINE` if no battery or pose message arrives within the
+    /// staleness limit. Refused (false) when the robot already belongs to
+    /// another task, so that a damaged journal can never put a robot in two
+    /// coalitions.
+    pub fn restore_member(&mut self, task: &str, robot_id: &str, now: f64) -> bool {
+        if robot_id.trim().is_empty() {
+            return false;
+        }
+        let (entry, _) = self.entry(robot_id.to_string(), now);
+        match &entry.membership {
+            Membership::None => {}
+            Membership::Busy(t) | Membership::Locked(t) if t == task => {}
+            _ => return false,
+        }
+        entry.membership = Membership::Busy(task.to_string());
+        self.tasks
+            .entry(task.to_string())
+            .or_default()
+            .insert(robot_id.to_string());
+        true
+    }
+
     /// Members (busy or offline) of `task`, sorted.
     pub fn members(&self, task: &str) -> Vec<String> {
         let mut v: Vec<String> = self
@@ -631,6 +679,17 @@ impl Fleet {
             .get(task)
             .map(|m| m.iter().cloned().collect())
             .unwrap_or_default();
+        v.sort();
+        v
+    }
+
+    /// Every task with members, sorted, each with its members sorted.
+    pub fn memberships(&self) -> Vec<(String, Vec<String>)> {
+        let mut v: Vec<(String, Vec<String>)> = self
+            .tasks
+            .keys()
+            .map(|t| (t.clone(), self.members(t)))
+            .collect();
         v.sort();
         v
     }
@@ -1179,6 +1238,37 @@ mod tests {
         f.unlock("t");
         f.check_stale(20.0);
         assert!(f.lock(&["r0".to_string()], "u").is_empty());
+    }
+
+    #[test]
+    fn restored_members_are_busy_until_they_go_silent() {
+        let mut f = Fleet::new(5.0);
+        assert!(f.restore_member("t", "a", 0.0));
+        assert!(f.restore_member("t", "a", 0.0), "again: no change");
+        assert!(f.restore_member("t", "b", 0.0));
+        assert!(!f.restore_member("u", "a", 0.0), "never in two tasks");
+        assert!(!f.restore_member("u", " ", 0.0));
+        assert_eq!(
+            f.memberships(),
+            vec![("t".to_string(), vec!["a".to_string(), "b".to_string()])]
+        );
+        let c = f.counts();
+        assert_eq!((c.robots_known, c.busy, c.tasks_active), (2, 2, 1));
+        assert!(f.robot("a").is_none(), "no data yet");
+        assert!(f.is_online("a"));
+        // a is heard again: no transition (already BUSY); b stays silent
+        assert_eq!(f.update_battery("a".into(), 0.9, 4.0).unwrap(), None);
+        let t = f.check_stale(5.5);
+        assert_eq!(t.len(), 1);
+        assert_eq!(
+            (t[0].robot_id.as_str(), t[0].from, t[0].to),
+            ("b", RobotState::Busy, RobotState::Offline)
+        );
+        assert!(!f.is_online("b"));
+        f.update_capabilities(caps("a"), 4.0).unwrap();
+        f.update_pose("a".into(), [1.0, 0.0, 0.0], 4.0).unwrap();
+        let r = f.robot("a").unwrap();
+        assert_eq!((r.battery, r.position), (0.9, [1.0, 0.0, 0.0]));
     }
 
     #[test]

@@ -7,8 +7,8 @@
 //!   repository and the instrumentation.
 pub mod enumerate;
 pub mod exact;
-pub mod generate;
 pub mod fleet;
+pub mod generate;
 pub mod genetic;
 pub mod metrics;
 pub mod model;
@@ -17,4 +17,5 @@ pub mod pareto;
 pub mod problem;
 pub mod promethee;
 pub mod qmopso;
+pub mod repair;
 pub mod solve;

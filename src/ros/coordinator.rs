@@ -1,7 +1,9 @@
 //! The node's behaviour without the middleware: the fleet, the request queue,
-//! idempotence, locking, and what to publish. The event loop ([`super::node`])
-//! feeds it messages and timer ticks, runs the [`Job`]s it hands out on a
-//! solver thread, and publishes the [`Output`]s in the order given.
+//! idempotence, locking, coalition repair, the journal's records and their
+//! replay, and what to publish. The event loop ([`super::node`]) feeds it
+//! messages and timer ticks, runs the [`Job`]s it hands out on a solver
+//! thread, writes the [`Record`]s it hands out to the journal, and publishes
+//! the [`Output`]s in the order given once their records are durable.
 //!
 //! Order of an answer's messages: the candidates' `ALLOCATED` transitions when
 //! the solve starts; when it ends, the members' `BUSY` transitions, then the
@@ -9,28 +11,79 @@
 //! `CoalitionAssignment` (so the fleet has settled once the answer is out).
 //!
 //! Idempotence: `ASSIGNED` and `INFEASIBLE` answers are stored by task id; a
-//! later request with that id gets the stored answer again when it is the same
-//! request (header aside), and a `REJECTED` naming `task_id` when it differs.
-//! A `REJECTED` answer is not stored (the request changed nothing, so the id
-//! stays free), nor is an answer after a solver failure.
+//! later request with that id gets the stored answer again (its latest
+//! revision) when it is the same request (header aside), and a `REJECTED`
+//! naming `task_id` when it differs. A `REJECTED` answer is not stored (the
+//! request changed nothing, so the id stays free), nor is an answer after a
+//! solver failure. With a journal the stored answers survive restarts.
 //!
 //! A `TaskEvent` for a task still queued or being solved is kept and applied
 //! right after that task is answered.
-use std::collections::{HashMap, VecDeque};
+//!
+//! # Coalition repair
+//!
+//! A coalition loses members when a member goes `OFFLINE` (silent for longer
+//! than `stale_after_s`), or when a `TaskEvent` FAILED names some of them.
+//! The node then looks for replacements among the idle candidates that
+//! restore the task's requirements and constraints (a greedy cover and trim
+//! over the remaining members and the idle robots, [`crate::core::repair`]),
+//! and publishes the revised `CoalitionAssignment` for the same task id with
+//! `revision` one higher:
+//!
+//! - The lost member leaves the task. An `OFFLINE` member stays `OFFLINE`
+//!   (a transition `OFFLINE -> OFFLINE` with the task id says that it left the
+//!   task) and comes back `IDLE` when heard again; a member named by FAILED
+//!   goes `IDLE` (as every `TaskEvent` release does) and is not a candidate
+//!   for this repair.
+//! - The added members go `IDLE -> ALLOCATED -> BUSY` (reason: the repair).
+//! - `ASSIGNED`: the revised coalition covers the task again (possibly with no
+//!   new member, when the remaining ones still cover it).
+//! - `INFEASIBLE`: no repair exists; `robot_ids` are the members that remain
+//!   (they stay `BUSY`: the operator decides with a `TaskEvent`), and `reason`
+//!   says why. The node retries such a task every second while it is
+//!   unrepaired and publishes the next revision only when a retry succeeds.
+//!
+//! A FAILED event without robot ids (the whole task failed) releases every
+//! member and repairs nothing. Repairs wait while a solve runs (its candidates
+//! are locked) and run at the next tick after it. A member that comes back
+//! before its repair runs stays in the coalition.
+//!
+//! # Journal and restart
+//!
+//! With [`Coordinator::enable_journal`], every change of the durable state
+//! yields a [`Record`] ([`Coordinator::take_records`]): a request on receipt,
+//! each answer (which consumes the oldest queued request with its task id),
+//! each event with a known code, each revision, and marks of what has been
+//! published. [`Coordinator::restore`] replays them through the same rules, so
+//! after a restart the stored answers, the queue (requests received but not
+//! answered, the one being solved included), the pending events, the
+//! coalitions and the unrepaired tasks are as they were. Telemetry is not
+//! journaled: restored members are created as first seen at the restart, so
+//! they show `BUSY` and, if they are not heard within `stale_after_s`, go
+//! `OFFLINE` and are repaired like any lost member. After a restore that left
+//! requests queued or tasks active, requests and repairs wait `stale_after_s`
+//! (the fleet's capabilities, battery and pose come back meanwhile) before
+//! they are served.
+use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
 
 use log::{debug, info, warn};
 
 use crate::core::fleet::{Capabilities, Fleet, RobotState, Transition};
 use crate::core::model::{Robot, Task};
 use crate::core::problem::FeasibilityWeights;
+use crate::core::repair::repair;
 use crate::core::solve::{Algorithm, Outcome, Profile, PsoParams, SolverConfig};
 
+use super::journal::Record;
 use super::msgs::{
     CoalitionAssignment, FleetStatus, Header, RobotBattery, RobotCapabilities, RobotPose,
-    RobotStateTransition, TaskEvent, TaskRequest,
+    RobotStateTransition, SubTaskAssignment, TaskEvent, TaskRequest,
 };
 use super::params::Params;
 use super::request::{outcome_answer, same_request, task_seed, to_task, verdict_answer, Verdict};
+
+/// Seconds between two retries of the repair of unrepaired tasks.
+pub const REPAIR_RETRY_S: f64 = 1.0;
 
 /// Something to publish.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,14 +107,51 @@ pub struct Job {
     pub cfg: SolverConfig,
 }
 
+/// What [`Coordinator::restore`] brought back.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Restored {
+    /// Records replayed.
+    pub records: usize,
+    /// Requests queued again (received but not answered before the stop).
+    pub queued: usize,
+    /// Tasks with members (or unrepaired) after the replay.
+    pub active: usize,
+    /// Robots that are members of a task again.
+    pub members: usize,
+    /// Answers and revisions that may not have been published before the
+    /// stop (after the last publication mark).
+    pub unpublished: usize,
+    /// What to publish at start: the possibly unpublished answers in journal
+    /// order, then the latest answer of every active task not among them.
+    pub republish: Vec<CoalitionAssignment>,
+    /// Requests and repairs wait until this time (s, the clock of `now`).
+    pub hold_until: f64,
+}
+
 struct Answered {
     request: TaskRequest,
     answer: CoalitionAssignment,
+    /// The task the solve used (defaults filled in), for repairs.
+    task: Option<Task>,
 }
 
 struct Solving {
     request: TaskRequest,
     task_id: String,
+    task: Task,
+}
+
+/// A repair waiting to run.
+#[derive(Debug, Clone)]
+struct PendingRepair {
+    task_id: String,
+    /// Members that went OFFLINE (they leave the task if still offline when
+    /// the repair runs).
+    lost: Vec<String>,
+    /// Members a FAILED event released (already out; no candidates for it).
+    failed: Vec<String>,
+    /// What happened, for the reason.
+    cause: String,
 }
 
 /// The state code of a robot state in `RobotStateTransition`.
@@ -95,12 +185,27 @@ fn event_name(e: u8) -> Option<&'static str> {
     }
 }
 
-fn status_name(s: u8) -> &'static str {
+/// `ASSIGNED`, `INFEASIBLE` or `REJECTED`.
+pub fn status_name(s: u8) -> &'static str {
     match s {
         CoalitionAssignment::ASSIGNED => "ASSIGNED",
         CoalitionAssignment::INFEASIBLE => "INFEASIBLE",
         _ => "REJECTED",
     }
+}
+
+fn list(ids: &[String]) -> String {
+    const SHOWN: usize = 8;
+    let mut s = ids
+        .iter()
+        .take(SHOWN)
+        .cloned()
+        .collect::<Vec<_>>()
+        .join(", ");
+    if ids.len() > SHOWN {
+        s.push_str(&format!(" and {} more", ids.len() - SHOWN));
+    }
+    s
 }
 
 /// The solver configuration for `task_id` under the parameters `p`.
@@ -135,17 +240,45 @@ pub struct Coordinator {
     answered: HashMap<String, Answered>,
     solving: Option<Solving>,
     pending_events: Vec<TaskEvent>,
+    params: Params,
+    /// Records not yet taken (`None`: no journal).
+    journal: Option<Vec<Record>>,
+    next_seq: u64,
+    published_mark: u64,
+    repairs: Vec<PendingRepair>,
+    unrepaired: BTreeSet<String>,
+    last_retry: f64,
+    hold_until: f64,
+    replaying: bool,
 }
 
 impl Coordinator {
-    /// A node with no robots, whose robots go offline after `stale_after_s`.
+    /// A node with no robots, whose robots go offline after `stale_after_s`,
+    /// with the other parameters at their defaults.
     pub fn new(stale_after_s: f64) -> Coordinator {
+        Coordinator::with_params(&Params {
+            stale_after_s,
+            ..Params::default()
+        })
+    }
+
+    /// A node with no robots under the parameters `p`.
+    pub fn with_params(p: &Params) -> Coordinator {
         Coordinator {
-            fleet: Fleet::new(stale_after_s),
+            fleet: Fleet::new(p.stale_after_s),
             queue: VecDeque::new(),
             answered: HashMap::new(),
             solving: None,
             pending_events: Vec::new(),
+            params: p.clone(),
+            journal: None,
+            next_seq: 1,
+            published_mark: 0,
+            repairs: Vec::new(),
+            unrepaired: BTreeSet::new(),
+            last_retry: f64::NEG_INFINITY,
+            hold_until: f64::NEG_INFINITY,
+            replaying: false,
         }
     }
 
@@ -156,7 +289,15 @@ impl Coordinator {
 
     /// Changes the staleness limit.
     pub fn set_stale_after(&mut self, s: f64) {
+        self.params.stale_after_s = s;
         self.fleet.set_stale_after(s);
+    }
+
+    /// Applies new parameters (staleness limit, feasibility weights of
+    /// repairs; a solve takes its own snapshot in [`Coordinator::next_job`]).
+    pub fn set_params(&mut self, p: &Params) {
+        self.params = p.clone();
+        self.fleet.set_stale_after(p.stale_after_s);
     }
 
     /// True while a solve runs.
@@ -167,6 +308,60 @@ impl Coordinator {
     /// Requests waiting.
     pub fn queued(&self) -> usize {
         self.queue.len()
+    }
+
+    /// True while requests and repairs wait after a restore (see
+    /// [`Restored::hold_until`]).
+    pub fn is_holding(&self, now: f64) -> bool {
+        now < self.hold_until
+    }
+
+    /// Tasks whose last revision found no repair (retried every
+    /// [`REPAIR_RETRY_S`]).
+    pub fn unrepaired(&self) -> Vec<String> {
+        self.unrepaired.iter().cloned().collect()
+    }
+
+    /// The stored answer (latest revision) of `task_id`.
+    pub fn stored_answer(&self, task_id: &str) -> Option<&CoalitionAssignment> {
+        self.answered.get(task_id).map(|a| &a.answer)
+    }
+
+    /// Turns the journal on: from now on every change of the durable state
+    /// yields a record (see [`Coordinator::take_records`]).
+    pub fn enable_journal(&mut self) {
+        if self.journal.is_none() {
+            self.journal = Some(Vec::new());
+        }
+    }
+
+    /// The records made since the last call, in order; they must be durable
+    /// before the outputs made with them are published.
+    pub fn take_records(&mut self) -> Vec<Record> {
+        self.journal
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
+    }
+
+    /// Every answer and revision whose record has a sequence number up to
+    /// `upto` has been handed to DDS (journaled as a publication mark).
+    pub fn mark_published(&mut self, upto: u64) {
+        if upto > self.published_mark {
+            self.published_mark = upto;
+            self.record(|seq| Record::Published { seq, upto });
+        }
+    }
+
+    fn record(&mut self, make: impl FnOnce(u64) -> Record) {
+        if self.replaying {
+            return;
+        }
+        if let Some(j) = self.journal.as_mut() {
+            let seq = self.next_seq;
+            self.next_seq += 1;
+            j.push(make(seq));
+        }
     }
 
     fn robot_update(r: Result<Option<Transition>, crate::core::fleet::Dropped>) -> Option<Output> {
@@ -211,17 +406,23 @@ impl Coordinator {
         )
     }
 
-    /// A `TaskRequest`: queued in arrival order.
+    /// A `TaskRequest`: journaled, then queued in arrival order.
     pub fn on_request(&mut self, m: TaskRequest) {
         debug!(
             "task request {:?} queued ({} waiting)",
             m.task_id,
             self.queue.len()
         );
+        self.record(|seq| Record::Request {
+            seq,
+            task_id: m.task_id.clone(),
+            msg: m.clone(),
+        });
         self.queue.push_back(m);
     }
 
-    /// A `TaskEvent`: releases the named members (or all) of its task.
+    /// A `TaskEvent`: releases the named members (or all) of its task; a
+    /// FAILED naming members also schedules a repair of the task.
     pub fn on_event(&mut self, m: TaskEvent, out: &mut Vec<Output>) {
         let Some(what) = event_name(m.event) else {
             warn!(
@@ -230,6 +431,13 @@ impl Coordinator {
             );
             return;
         };
+        self.record(|seq| Record::Event {
+            seq,
+            task_id: m.task_id.clone(),
+            event: m.event,
+            robot_ids: m.robot_ids.clone(),
+            msg: m.clone(),
+        });
         let pending = self
             .solving
             .as_ref()
@@ -244,10 +452,17 @@ impl Coordinator {
             return;
         }
         if !self.fleet.is_active(&m.task_id) {
-            info!(
-                "task {:?} {what}: the task has no members, nothing to release",
-                m.task_id
-            );
+            if self.close(&m.task_id) {
+                info!(
+                    "task {:?} {what}: the task had no members left; it is closed (no more repairs)",
+                    m.task_id
+                );
+            } else {
+                info!(
+                    "task {:?} {what}: the task has no members, nothing to release",
+                    m.task_id
+                );
+            }
             return;
         }
         let ids = if m.robot_ids.is_empty() {
@@ -255,22 +470,62 @@ impl Coordinator {
         } else {
             Some(m.robot_ids.as_slice())
         };
+        let before = self.fleet.members(&m.task_id);
         let reason = format!("task {} {what}", m.task_id);
         let released = self.fleet.release(&m.task_id, ids, &reason);
+        let after = self.fleet.members(&m.task_id);
+        let removed: Vec<String> = before.into_iter().filter(|r| !after.contains(r)).collect();
         info!(
             "task {:?} {what}: {} member(s) released, {} still busy in it",
             m.task_id,
-            released.len(),
-            self.fleet.members(&m.task_id).len()
+            removed.len(),
+            after.len()
         );
         out.extend(
             released
                 .into_iter()
                 .map(|t| Output::Transition(transition_msg(t))),
         );
+        if m.event == TaskEvent::FAILED && !m.robot_ids.is_empty() && !removed.is_empty() {
+            let cause = format!("TaskEvent FAILED named {}", list(&removed));
+            self.queue_repair(&m.task_id, Vec::new(), removed, cause);
+        } else if after.is_empty() {
+            self.close(&m.task_id);
+        }
     }
 
-    /// The periodic check: robots silent for too long go offline.
+    /// Ends the repairs of a task without members; true if it was unrepaired
+    /// or had a repair waiting.
+    fn close(&mut self, task_id: &str) -> bool {
+        let n = self.repairs.len();
+        self.repairs.retain(|r| r.task_id != task_id);
+        self.unrepaired.remove(task_id) || self.repairs.len() != n
+    }
+
+    fn queue_repair(
+        &mut self,
+        task_id: &str,
+        lost: Vec<String>,
+        failed: Vec<String>,
+        cause: String,
+    ) {
+        if let Some(p) = self.repairs.iter_mut().find(|p| p.task_id == task_id) {
+            p.lost.extend(lost);
+            p.failed.extend(failed);
+            p.cause = format!("{}; {cause}", p.cause);
+        } else {
+            self.repairs.push(PendingRepair {
+                task_id: task_id.to_string(),
+                lost,
+                failed,
+                cause,
+            });
+        }
+    }
+
+    /// The periodic check: robots silent for too long go offline; members
+    /// that did are repaired (unless a solve runs or a restore holds), and
+    /// unrepaired tasks are retried every [`REPAIR_RETRY_S`].
     pub fn tick(&mut self, now: f64, out: &mut Vec<Output>) {
         let stale = self.fleet.check_stale(now);
         if !stale.is_empty() {
@@ -279,11 +534,244 @@ impl Coordinator {
                 stale.len()
             );
         }
+        for t in &stale {
+            if t.from == RobotState::Busy && !t.task_id.is_empty() {
+                let cause = format!("{} went OFFLINE ({})", t.robot_id, t.reason);
+                self.queue_repair(&t.task_id, vec![t.robot_id.clone()], Vec::new(), cause);
+            }
+        }
         out.extend(
             stale
                 .into_iter()
                 .map(|t| Output::Transition(transition_msg(t))),
         );
+        self.run_repairs(now, out);
+    }
+
+    fn run_repairs(&mut self, now: f64, out: &mut Vec<Output>) {
+        if self.solving.is_some() || self.is_holding(now) || self.replaying {
+            return;
+        }
+        let done: HashSet<String> = self.repairs.iter().map(|r| r.task_id.clone()).collect();
+        for r in std::mem::take(&mut self.repairs) {
+            self.repair_task(r, now, false, out);
+        }
+        if !self.unrepaired.is_empty() && now - self.last_retry >= REPAIR_RETRY_S {
+            self.last_retry = now;
+            let retry: Vec<String> = self
+                .unrepaired
+                .iter()
+                .filter(|t| !done.contains(*t))
+                .cloned()
+                .collect();
+            for task_id in retry {
+                let r = PendingRepair {
+                    task_id,
+                    lost: Vec::new(),
+                    failed: Vec::new(),
+                    cause: "retry of an unrepaired coalition".into(),
+                };
+                self.repair_task(r, now, true, out);
+            }
+        }
+    }
+
+    /// A member without full data (restored, not heard yet) as the repair
+    /// sees it: no capabilities, at the target.
+    fn placeholder(id: &str, task: &Task) -> Robot {
+        let (r, d) = task
+            .subtasks
+            .first()
+            .map(|s| (s.sensing.len(), s.actuating.len()))
+            .unwrap_or((0, 0));
+        Robot {
+            id: id.to_string(),
+            sensing: vec![0.0; r],
+            actuating: vec![0.0; d],
+            battery: 0.0,
+            speed: 1.0,
+            cost: 0.0,
+            position: task.target,
+        }
+    }
+
+    fn repair_task(&mut self, p: PendingRepair, now: f64, retry: bool, out: &mut Vec<Output>) {
+        let task_id = p.task_id.clone();
+        let Some(entry) = self.answered.get(&task_id) else {
+            return;
+        };
+        let revisable =
+            entry.answer.status == CoalitionAssignment::ASSIGNED || entry.answer.revision > 0;
+        let (Some(task), true) = (entry.task.clone(), revisable) else {
+            return;
+        };
+        let revision = entry.answer.revision.saturating_add(1);
+        let members_now = self.fleet.members(&task_id);
+        let mut lost: Vec<String> = p
+            .lost
+            .iter()
+            .filter(|id| members_now.contains(id) && !self.fleet.is_online(id))
+            .cloned()
+            .collect();
+        lost.sort();
+        lost.dedup();
+        if lost.is_empty() && p.failed.is_empty() && !retry {
+            debug!(
+                "task {task_id:?}: the lost member(s) came back before the repair; nothing to do"
+            );
+            return;
+        }
+        let mut transitions: Vec<Transition> = Vec::new();
+        if !lost.is_empty() {
+            let why = format!("left task {task_id}: {}", p.cause);
+            transitions.extend(self.fleet.release(&task_id, Some(&lost), &why));
+            for id in &lost {
+                transitions.push(Transition {
+                    robot_id: id.clone(),
+                    from: RobotState::Offline,
+                    to: RobotState::Offline,
+                    task_id: task_id.clone(),
+                    reason: why.clone(),
+                });
+            }
+        }
+        let mut removed: Vec<String> = lost.iter().chain(p.failed.iter()).cloned().collect();
+        removed.sort();
+        removed.dedup();
+        let kept_ids = self.fleet.members(&task_id);
+        let kept: Vec<Robot> = kept_ids
+            .iter()
+            .map(|id| {
+                self.fleet
+                    .robot(id)
+                    .unwrap_or_else(|| Self::placeholder(id, &task))
+            })
+            .collect();
+        let excluded: HashSet<&String> = removed.iter().collect();
+        let idle: Vec<Robot> = self
+            .fleet
+            .candidates(task.min_battery, now)
+            .into_iter()
+            .filter(|r| !excluded.contains(&r.id))
+            .collect();
+        let weights = FeasibilityWeights {
+            w_t: self.params.feasibility_weight_t,
+            w_c: self.params.feasibility_weight_c,
+        };
+        let left = if removed.is_empty() {
+            String::new()
+        } else {
+            format!("; {} left the coalition", list(&removed))
+        };
+        let (answer, added) = match repair(&kept, &idle, &task, weights) {
+            Ok(r) => {
+                if !r.added.is_empty() {
+                    let why = format!("replacement in the coalition for task {task_id} (repair)");
+                    for mut t in self.fleet.lock(&r.added, &task_id) {
+                        t.reason = why.clone();
+                        transitions.push(t);
+                    }
+                    for mut t in self.fleet.assign(&task_id, &r.added) {
+                        t.reason = why.clone();
+                        transitions.push(t);
+                    }
+                }
+                let what = if r.added.is_empty() {
+                    "the remaining members still cover the task".to_string()
+                } else {
+                    format!(
+                        "added {} (greedy cover and trim over {} idle candidates)",
+                        list(&r.added),
+                        r.candidates
+                    )
+                };
+                self.unrepaired.remove(&task_id);
+                let a = CoalitionAssignment {
+                    header: Header::now(),
+                    task_id: task_id.clone(),
+                    status: CoalitionAssignment::ASSIGNED,
+                    reason: format!("revision {revision}: {}{left}; {what}", p.cause),
+                    robot_count: u32::try_from(r.members.len()).unwrap_or(u32::MAX),
+                    robot_ids: r.members,
+                    subtasks: r
+                        .subtasks
+                        .into_iter()
+                        .map(|s| {
+                            let mut robot_ids = s.robots;
+                            robot_ids.sort();
+                            SubTaskAssignment {
+                                name: s.name,
+                                robot_ids,
+                                covered: s.covered,
+                            }
+                        })
+                        .collect(),
+                    time: r.point[0],
+                    cost: r.point[1],
+                    candidates: u32::try_from(r.candidates).unwrap_or(u32::MAX),
+                    front_size: 1,
+                    solve_seconds: r.seconds,
+                    algorithm: "repair".into(),
+                    revision,
+                };
+                (a, r.added)
+            }
+            Err(e) => {
+                if retry {
+                    debug!("task {task_id:?}: still no repair: {}", e.reason);
+                    return;
+                }
+                self.unrepaired.insert(task_id.clone());
+                let a = CoalitionAssignment {
+                    header: Header::now(),
+                    task_id: task_id.clone(),
+                    status: CoalitionAssignment::INFEASIBLE,
+                    reason: format!(
+                        "revision {revision}: {}{left}; no repair: {}; the {} remaining member(s) stay BUSY in the task until a TaskEvent releases them, and the repair is retried every {REPAIR_RETRY_S} s",
+                        p.cause,
+                        e.reason,
+                        kept_ids.len()
+                    ),
+                    robot_count: u32::try_from(kept_ids.len()).unwrap_or(u32::MAX),
+                    robot_ids: kept_ids.clone(),
+                    candidates: u32::try_from(e.candidates).unwrap_or(u32::MAX),
+                    algorithm: "repair".into(),
+                    revision,
+                    ..CoalitionAssignment::default()
+                };
+                (a, Vec::new())
+            }
+        };
+        match answer.status {
+            CoalitionAssignment::ASSIGNED => info!(
+                "task {task_id:?}: revision {revision} ASSIGNED {} robot(s): {}",
+                answer.robot_count, answer.reason
+            ),
+            _ => warn!(
+                "task {task_id:?}: revision {revision} INFEASIBLE: {}",
+                answer.reason
+            ),
+        }
+        let members = answer.robot_ids.clone();
+        self.record(|seq| Record::Revision {
+            seq,
+            task_id: task_id.clone(),
+            status: status_name(answer.status).to_string(),
+            revision,
+            removed,
+            added,
+            members,
+            msg: answer.clone(),
+        });
+        if let Some(e) = self.answered.get_mut(&task_id) {
+            e.answer = answer.clone();
+        }
+        out.extend(
+            transitions
+                .into_iter()
+                .map(|t| Output::Transition(transition_msg(t))),
+        );
+        out.push(Output::Assignment(answer));
     }
 
     /// The `FleetStatus` now.
@@ -307,6 +795,8 @@ impl Coordinator {
         req: &TaskRequest,
         a: CoalitionAssignment,
         store: bool,
+        task: Option<Task>,
+        members: Vec<String>,
         out: &mut Vec<Output>,
     ) {
         match a.status {
@@ -324,12 +814,23 @@ impl Coordinator {
             ),
             s => warn!("task {:?}: {}: {}", a.task_id, status_name(s), a.reason),
         }
+        self.record(|seq| Record::Answer {
+            seq,
+            task_id: a.task_id.clone(),
+            status: status_name(a.status).to_string(),
+            revision: a.revision,
+            stored: store,
+            members,
+            task: task.clone(),
+            msg: a.clone(),
+        });
         if store {
             self.answered.insert(
                 a.task_id.clone(),
                 Answered {
                     request: req.clone(),
                     answer: a.clone(),
+                    task,
                 },
             );
         }
@@ -337,32 +838,36 @@ impl Coordinator {
     }
 
     /// Answers queued requests that need no solve, and hands out the next
-    /// solve (locking its candidates) unless one is running. `params` is the
-    /// current parameter set, `now` the monotonic time in seconds.
+    /// solve (locking its candidates) unless one is running or a restore
+    /// holds. `params` is the current parameter set, `now` the monotonic
+    /// time in seconds.
     pub fn next_job(&mut self, params: &Params, now: f64, out: &mut Vec<Output>) -> Option<Job> {
-        if self.solving.is_some() {
+        if self.solving.is_some() || self.is_holding(now) {
             return None;
         }
         while let Some(req) = self.queue.pop_front() {
             if let Some(prev) = self.answered.get(&req.task_id) {
-                if same_request(&prev.request, &req) {
+                let again = same_request(&prev.request, &req);
+                let prev_answer = prev.answer.clone();
+                if again {
                     info!(
-                        "task {:?}: same request again, stored answer ({}) published again",
+                        "task {:?}: same request again, stored answer ({}, revision {}) published again",
                         req.task_id,
-                        status_name(prev.answer.status)
+                        status_name(prev_answer.status),
+                        prev_answer.revision
                     );
-                    out.push(Output::Assignment(prev.answer.clone()));
+                    self.answer(&req, prev_answer, false, None, Vec::new(), out);
                 } else {
                     let v = Verdict::Rejected {
                         field: "task_id".into(),
                         message: format!(
                             "task id {:?} was already answered ({}) for a different request; use a new task id",
                             req.task_id,
-                            status_name(prev.answer.status)
+                            status_name(prev_answer.status)
                         ),
                     };
                     let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
-                    self.answer(&req, a, false, out);
+                    self.answer(&req, a, false, None, Vec::new(), out);
                 }
                 self.apply_pending(&req.task_id, out);
                 continue;
@@ -372,7 +877,7 @@ impl Coordinator {
                 Err(v) => {
                     let store = matches!(v, Verdict::Infeasible(_));
                     let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
-                    self.answer(&req, a, store, out);
+                    self.answer(&req, a, store, None, Vec::new(), out);
                     self.apply_pending(&req.task_id, out);
                     continue;
                 }
@@ -385,7 +890,7 @@ impl Coordinator {
                     c.robots_known, c.idle, c.allocated, c.busy, c.offline, task.min_battery
                 ));
                 let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
-                self.answer(&req, a, true, out);
+                self.answer(&req, a, true, None, Vec::new(), out);
                 self.apply_pending(&req.task_id, out);
                 continue;
             }
@@ -402,6 +907,7 @@ impl Coordinator {
             self.solving = Some(Solving {
                 request: req,
                 task_id: task_id.clone(),
+                task: task.clone(),
             });
             return Some(Job {
                 task_id,
@@ -415,18 +921,20 @@ impl Coordinator {
 
     /// The end of the running solve: `Err` carries a solver failure.
     pub fn on_solved(&mut self, result: Result<Outcome, String>, out: &mut Vec<Output>) {
-        let Some(Solving { request, task_id }) = self.solving.take() else {
+        let Some(Solving {
+            request,
+            task_id,
+            task,
+        }) = self.solving.take()
+        else {
             warn!("a solve ended while none was running (ignored)");
             return;
         };
         match result {
             Ok(outcome) => {
                 let a = outcome_answer(&task_id, &outcome);
-                let members: &[String] = if a.status == CoalitionAssignment::ASSIGNED {
-                    &a.robot_ids
-                } else {
-                    &[]
-                };
+                let assigned = a.status == CoalitionAssignment::ASSIGNED;
+                let members: &[String] = if assigned { &a.robot_ids } else { &[] };
                 let transitions = self.fleet.assign(&task_id, members);
                 let busy = self.fleet.members(&task_id);
                 if busy.len() != members.len() {
@@ -443,7 +951,17 @@ impl Coordinator {
                         .into_iter()
                         .map(|t| Output::Transition(transition_msg(t))),
                 );
-                self.answer(&request, a, true, out);
+                let offline: Vec<String> = busy
+                    .iter()
+                    .filter(|id| !self.fleet.is_online(id))
+                    .cloned()
+                    .collect();
+                let task = assigned.then_some(task);
+                self.answer(&request, a, true, task, busy, out);
+                for id in offline {
+                    let cause = format!("{id} went OFFLINE while the task was being solved");
+                    self.queue_repair(&task_id, vec![id], Vec::new(), cause);
+                }
             }
             Err(e) => {
                 let released = self.fleet.unlock(&task_id);
@@ -455,7 +973,7 @@ impl Coordinator {
                 );
                 let v = Verdict::Infeasible(format!("solver failed: {e}"));
                 let a = verdict_answer(&task_id, &v, n, "");
-                self.answer(&request, a, false, out);
+                self.answer(&request, a, false, None, Vec::new(), out);
             }
         }
         self.apply_pending(&task_id, out);
@@ -476,6 +994,134 @@ impl Coordinator {
         self.pending_events = later;
         for e in now {
             self.on_event(e, out);
+        }
+    }
+
+    /// Replays a journal's records (see the module documentation) into this
+    /// coordinator, which must be new; `now` is the time of the restart on
+    /// the clock later calls use. Returns what was restored, with the
+    /// answers to publish again at start.
+    pub fn restore(&mut self, records: Vec<Record>, now: f64) -> Restored {
+        self.replaying = true;
+        let mut sink = Vec::new();
+        let n = records.len();
+        let mut seen: Vec<(u64, CoalitionAssignment)> = Vec::new();
+        let mut watermark = 0u64;
+        let mut max_seq = 0u64;
+        for r in records {
+            max_seq = max_seq.max(r.seq());
+            match r {
+                Record::Request { msg, .. } => self.queue.push_back(msg),
+                Record::Answer {
+                    seq,
+                    task_id,
+                    stored,
+                    members,
+                    task,
+                    msg,
+                    ..
+                } => {
+                    let request = match self.queue.iter().position(|q| q.task_id == task_id) {
+                        Some(i) => self.queue.remove(i),
+                        None => {
+                            warn!("journal: answer #{seq} for {task_id:?} without a queued request (ignored for idempotence)");
+                            None
+                        }
+                    };
+                    if let (true, Some(request)) = (stored, request) {
+                        self.answered.insert(
+                            task_id.clone(),
+                            Answered {
+                                request,
+                                answer: msg.clone(),
+                                task,
+                            },
+                        );
+                    }
+                    for m in &members {
+                        if !self.fleet.restore_member(&task_id, m, now) {
+                            warn!("journal: {m:?} already belongs to another task; not restored as a member of {task_id:?}");
+                        }
+                    }
+                    seen.push((seq, msg));
+                    self.apply_pending(&task_id, &mut sink);
+                }
+                Record::Event { msg, .. } => self.on_event(msg, &mut sink),
+                Record::Revision {
+                    seq,
+                    task_id,
+                    removed,
+                    added,
+                    msg,
+                    ..
+                } => {
+                    self.fleet.release(&task_id, Some(&removed), "restored");
+                    for m in &added {
+                        if !self.fleet.restore_member(&task_id, m, now) {
+                            warn!("journal: {m:?} already belongs to another task; not restored as a member of {task_id:?}");
+                        }
+                    }
+                    self.repairs.retain(|p| p.task_id != task_id);
+                    if msg.status == CoalitionAssignment::ASSIGNED {
+                        self.unrepaired.remove(&task_id);
+                    } else {
+                        self.unrepaired.insert(task_id.clone());
+                    }
+                    if let Some(e) = self.answered.get_mut(&task_id) {
+                        e.answer = msg.clone();
+                    }
+                    seen.push((seq, msg));
+                }
+                Record::Published { upto, .. } => watermark = watermark.max(upto),
+            }
+        }
+        // Keep only the memberships: releases during the replay left robots
+        // known without any data, which the live fleet must not count.
+        let memberships = self.fleet.memberships();
+        self.fleet = Fleet::new(self.params.stale_after_s);
+        let mut members = 0;
+        for (task, ids) in &memberships {
+            for id in ids {
+                if self.fleet.restore_member(task, id, now) {
+                    members += 1;
+                }
+            }
+        }
+        self.next_seq = self.next_seq.max(max_seq + 1);
+        self.published_mark = watermark;
+        self.replaying = false;
+        let mut republish: Vec<CoalitionAssignment> = seen
+            .into_iter()
+            .filter(|(s, _)| *s > watermark)
+            .map(|(_, a)| a)
+            .collect();
+        let unpublished = republish.len();
+        let mut active: Vec<&String> = self
+            .answered
+            .keys()
+            .filter(|t| self.fleet.is_active(t) || self.unrepaired.contains(*t))
+            .collect();
+        active.sort();
+        let n_active = active.len();
+        for t in active {
+            if let Some(e) = self.answered.get(t) {
+                if !republish.contains(&e.answer) {
+                    republish.push(e.answer.clone());
+                }
+            }
+        }
+        if !self.queue.is_empty() || n_active > 0 || !self.repairs.is_empty() {
+            self.hold_until = now + self.params.stale_after_s;
+        }
+        self.last_retry = now;
+        Restored {
+            records: n,
+            queued: self.queue.len(),
+            active: n_active,
+            members,
+            unpublished,
+            republish,
+            hold_until: self.hold_until,
         }
     }
 }
@@ -776,6 +1422,333 @@ mod tests {
             )
             .unwrap();
         assert!(matches!(back, Output::Transition(t) if t.to_state == RobotStateTransition::IDLE));
+    }
+
+    fn run_at(c: &mut Coordinator, now: f64, out: &mut Vec<Output>) {
+        while let Some(job) = c.next_job(&params(), now, out) {
+            let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
+            c.on_solved(Ok(o), out);
+        }
+    }
+
+    fn heard(c: &mut Coordinator, ids: &[String], now: f64) {
+        for id in ids {
+            c.on_battery(
+                RobotBattery {
+                    robot_id: id.clone(),
+                    percentage: 0.9,
+                    ..RobotBattery::default()
+                },
+                now,
+            );
+        }
+    }
+
+    fn ids(n: usize) -> Vec<String> {
+        (0..n).map(|i| format!("r{i:02}")).collect()
+    }
+
+    /// (from, to) of every transition of `robot`, in order.
+    fn moves(out: &[Output], robot: &str) -> Vec<(u8, u8)> {
+        transitions(out)
+            .iter()
+            .filter(|t| t.robot_id == robot)
+            .map(|t| (t.from_state, t.to_state))
+            .collect()
+    }
+
+    use RobotStateTransition as S;
+
+    #[test]
+    fn a_silent_member_is_replaced_by_a_repair() {
+        let mut c = coord(6);
+        let mut out = Vec::new();
+        c.on_request(request("t", 2.0));
+        run(&mut c, &mut out);
+        let a = assignments(&out)[0].clone();
+        assert_eq!((a.status, a.robot_count, a.revision), (0, 2, 0));
+        let lost = a.robot_ids[0].clone();
+        let others: Vec<String> = ids(6).into_iter().filter(|id| *id != lost).collect();
+        heard(&mut c, &others, 4.0);
+        out.clear();
+        c.tick(6.0, &mut out);
+        let revs = assignments(&out);
+        assert_eq!(revs.len(), 1);
+        let r = revs[0].clone();
+        assert_eq!(r.status, CoalitionAssignment::ASSIGNED, "{}", r.reason);
+        assert_eq!((r.revision, r.task_id.as_str()), (1, "t"));
+        assert_eq!(r.algorithm, "repair");
+        assert!(!r.robot_ids.contains(&lost));
+        assert!(r.robot_ids.contains(&a.robot_ids[1]), "the others stay");
+        assert_eq!(r.robot_count, 2);
+        assert_eq!(r.subtasks.len(), 1);
+        assert!(
+            r.reason.contains(&format!("{lost} went OFFLINE")),
+            "{}",
+            r.reason
+        );
+        assert_eq!(
+            moves(&out, &lost),
+            vec![(S::BUSY, S::OFFLINE), (S::OFFLINE, S::OFFLINE)],
+            "it goes offline, then leaves the task"
+        );
+        let new = r
+            .robot_ids
+            .iter()
+            .find(|id| !a.robot_ids.contains(id))
+            .unwrap()
+            .clone();
+        assert_eq!(
+            moves(&out, &new),
+            vec![(S::IDLE, S::ALLOCATED), (S::ALLOCATED, S::BUSY)]
+        );
+        assert!(transitions(&out)
+            .iter()
+            .filter(|t| t.robot_id == new)
+            .all(|t| t.task_id == "t" && t.reason.contains("repair")));
+        assert!(matches!(out.last(), Some(Output::Assignment(_))));
+        assert_eq!(c.fleet().members("t"), r.robot_ids);
+        assert_eq!(c.stored_answer("t"), Some(&r));
+        // The lost robot comes back IDLE: it left the task.
+        let back = c
+            .on_battery(
+                RobotBattery {
+                    robot_id: lost.clone(),
+                    percentage: 0.9,
+                    ..RobotBattery::default()
+                },
+                7.0,
+            )
+            .unwrap();
+        assert!(
+            matches!(back, Output::Transition(t) if t.to_state == S::IDLE && t.task_id.is_empty())
+        );
+        // A repeated request gets the revised answer.
+        out.clear();
+        c.on_request(request("t", 2.0));
+        run_at(&mut c, 7.0, &mut out);
+        assert_eq!(assignments(&out), vec![&r]);
+    }
+
+    #[test]
+    fn failed_members_are_replaced_by_others() {
+        let mut c = coord(6);
+        let mut out = Vec::new();
+        c.on_request(request("t", 2.0));
+        run(&mut c, &mut out);
+        let a = assignments(&out)[0].clone();
+        let failed = a.robot_ids[0].clone();
+        out.clear();
+        c.on_event(
+            TaskEvent {
+                task_id: "t".into(),
+                event: TaskEvent::FAILED,
+                robot_ids: vec![failed.clone()],
+                ..TaskEvent::default()
+            },
+            &mut out,
+        );
+        assert_eq!(moves(&out, &failed), vec![(S::BUSY, S::IDLE)]);
+        assert!(assignments(&out).is_empty(), "the repair runs at the tick");
+        c.tick(0.1, &mut out);
+        let r = assignments(&out)[0].clone();
+        assert_eq!((r.status, r.revision), (CoalitionAssignment::ASSIGNED, 1));
+        assert!(
+            !r.robot_ids.contains(&failed),
+            "a failed robot is no candidate"
+        );
+        assert_eq!(r.robot_count, 2);
+        assert!(r.reason.contains("FAILED named"), "{}", r.reason);
+        // FAILED without ids: the whole task failed, nothing is repaired.
+        out.clear();
+        c.on_event(
+            TaskEvent {
+                task_id: "t".into(),
+                event: TaskEvent::FAILED,
+                ..TaskEvent::default()
+            },
+            &mut out,
+        );
+        c.tick(0.2, &mut out);
+        assert!(assignments(&out).is_empty());
+        assert_eq!(c.status().busy, 0);
+    }
+
+    #[test]
+    fn no_repair_says_why_keeps_the_rest_and_is_retried() {
+        let mut c = coord(2);
+        let mut out = Vec::new();
+        c.on_request(request("t", 2.0));
+        run(&mut c, &mut out);
+        assert_eq!(assignments(&out)[0].robot_count, 2);
+        heard(&mut c, &["r01".to_string()], 4.0);
+        out.clear();
+        c.tick(6.0, &mut out);
+        let r = assignments(&out)[0].clone();
+        assert_eq!((r.status, r.revision), (CoalitionAssignment::INFEASIBLE, 1));
+        assert_eq!(r.robot_ids, vec!["r01"], "the remaining member is listed");
+        assert!(r.reason.contains("no repair"), "{}", r.reason);
+        assert!(r.reason.contains("r00 went OFFLINE"), "{}", r.reason);
+        assert_eq!(c.unrepaired(), vec!["t"]);
+        assert_eq!((c.status().busy, c.status().tasks_active), (1, 1));
+        // r00 is back (IDLE now); the retry a second later repairs the task.
+        heard(&mut c, &ids(2), 6.5);
+        out.clear();
+        c.tick(6.6, &mut out);
+        assert!(
+            assignments(&out).is_empty(),
+            "not yet a second since the last try"
+        );
+        c.tick(7.1, &mut out);
+        let r2 = assignments(&out)[0].clone();
+        assert_eq!((r2.status, r2.revision), (CoalitionAssignment::ASSIGNED, 2));
+        assert_eq!(r2.robot_ids, ids(2));
+        assert!(c.unrepaired().is_empty());
+        // A failed retry publishes nothing; COMPLETED closes an unrepaired task.
+        heard(&mut c, &["r01".to_string()], 10.0);
+        out.clear();
+        c.tick(11.6, &mut out);
+        assert_eq!(assignments(&out)[0].revision, 3);
+        out.clear();
+        c.tick(13.0, &mut out);
+        assert!(assignments(&out).is_empty());
+        c.on_event(
+            TaskEvent {
+                task_id: "t".into(),
+                event: TaskEvent::COMPLETED,
+                ..TaskEvent::default()
+            },
+            &mut out,
+        );
+        assert!(c.unrepaired().is_empty());
+        assert_eq!(c.status().tasks_active, 0);
+    }
+
+    #[test]
+    fn a_repair_waits_for_the_running_solve() {
+        let mut c = coord(6);
+        let mut out = Vec::new();
+        c.on_request(request("t1", 2.0));
+        run(&mut c, &mut out);
+        let a = assignments(&out)[0].clone();
+        c.on_request(request("t2", 1.0));
+        let job = c.next_job(&params(), 3.0, &mut out).unwrap();
+        let others: Vec<String> = ids(6)
+            .into_iter()
+            .filter(|id| *id != a.robot_ids[0])
+            .collect();
+        heard(&mut c, &others, 4.0);
+        out.clear();
+        c.tick(6.0, &mut out);
+        assert_eq!(moves(&out, &a.robot_ids[0]), vec![(S::BUSY, S::OFFLINE)]);
+        assert!(assignments(&out).is_empty(), "no repair while a solve runs");
+        let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
+        c.on_solved(Ok(o), &mut out);
+        c.tick(6.1, &mut out);
+        let a = assignments(&out);
+        assert_eq!(a.len(), 2);
+        assert_eq!((a[0].task_id.as_str(), a[0].revision), ("t2", 0));
+        assert_eq!((a[1].task_id.as_str(), a[1].revision), ("t1", 1));
+        assert_eq!(
+            a[1].status,
+            CoalitionAssignment::ASSIGNED,
+            "{}",
+            a[1].reason
+        );
+        assert!(a[1].robot_ids.iter().all(|id| !a[0].robot_ids.contains(id)));
+    }
+
+    #[test]
+    fn a_restart_restores_tasks_queue_and_idempotence() {
+        let mut c = coord(6);
+        c.enable_journal();
+        let mut out = Vec::new();
+        c.on_request(request("t1", 2.0));
+        run(&mut c, &mut out);
+        let t1 = assignments(&out)[0].clone();
+        let mut records = c.take_records();
+        assert_eq!(records.len(), 2, "request, answer");
+        // t2 is being solved, t3 waits, when the node dies.
+        c.on_request(request("t2", 1.0));
+        c.on_request(request("t3", 1.0));
+        let _job = c.next_job(&params(), 0.0, &mut out).unwrap();
+        records.extend(c.take_records());
+        let mut b = Coordinator::new(5.0);
+        b.enable_journal();
+        let r = b.restore(records, 0.0);
+        assert_eq!((r.records, r.queued, r.active, r.members), (4, 2, 1, 2));
+        assert_eq!(r.republish, vec![t1.clone()], "unpublished, and active");
+        assert_eq!(r.hold_until, 5.0);
+        assert_eq!(b.fleet().members("t1"), t1.robot_ids);
+        let s = b.status();
+        assert_eq!((s.busy, s.tasks_active, s.tasks_queued), (2, 1, 2));
+        assert!(b.take_records().is_empty(), "the replay journals nothing");
+        // Nothing is served while the fleet reports again.
+        out.clear();
+        assert!(b.next_job(&params(), 1.0, &mut out).is_none());
+        assert!(out.is_empty());
+        // Every robot reports but one member of t1.
+        let silent = t1.robot_ids[0].clone();
+        for i in 0..6 {
+            let id = format!("r{i:02}");
+            if id == silent {
+                continue;
+            }
+            b.on_capabilities(
+                RobotCapabilities {
+                    robot_id: id.clone(),
+                    sensing: vec![1.0, 1.0],
+                    actuating: vec![1.0],
+                    speed: 1.0,
+                    deployment_cost: 1.0,
+                    ..RobotCapabilities::default()
+                },
+                4.0,
+            );
+            heard(&mut b, std::slice::from_ref(&id), 4.0);
+            b.on_pose(
+                RobotPose {
+                    robot_id: id,
+                    position: Point {
+                        x: i as f64,
+                        y: 0.0,
+                        z: 0.0,
+                    },
+                    ..RobotPose::default()
+                },
+                4.0,
+            );
+        }
+        out.clear();
+        b.tick(5.5, &mut out);
+        run_at(&mut b, 5.5, &mut out);
+        let a: Vec<CoalitionAssignment> = assignments(&out).into_iter().cloned().collect();
+        // The silent restored member is lost and repaired, then t2 and t3.
+        assert_eq!(moves(&out, &silent)[0], (S::BUSY, S::OFFLINE));
+        assert_eq!((a[0].task_id.as_str(), a[0].revision), ("t1", 1));
+        assert_eq!(
+            a[0].status,
+            CoalitionAssignment::ASSIGNED,
+            "{}",
+            a[0].reason
+        );
+        assert_eq!((a[1].task_id.as_str(), a[2].task_id.as_str()), ("t2", "t3"));
+        let mut seen = std::collections::HashSet::new();
+        for x in &a {
+            for id in &x.robot_ids {
+                assert!(seen.insert(id.clone()), "{id} in two coalitions");
+            }
+        }
+        // The same request for t1 after the restart: the stored answer.
+        out.clear();
+        b.on_request(request("t1", 2.0));
+        run_at(&mut b, 5.6, &mut out);
+        assert_eq!(assignments(&out), vec![&a[0]]);
+        assert!(transitions(&out).is_empty());
+        // ... and the journal goes on with increasing numbers.
+        let more = b.take_records();
+        assert!(more.windows(2).all(|w| w[0].seq() < w[1].seq()));
+        assert!(more[0].seq() > 4);
     }
 
     #[test]

@@ -6,11 +6,13 @@
 //! - [`args`]: the ROS command line and environment,
 //! - [`params`]: the node's parameters and the parameter file,
 //! - [`participant`]: the DDS participant (domain, localhost-only),
+//! - [`journal`]: the crash-safe state journal (records, replay input, file),
 //! - [`request`]: `TaskRequest` to domain task, solver outcome to answer,
 //! - [`coordinator`]: the node's behaviour without the middleware,
 //! - [`node`]: endpoints, parameter services and the event loop.
 pub mod args;
 pub mod coordinator;
+pub mod journal;
 pub mod msgs;
 pub mod names;
 pub mod node;

@@ -332,8 +332,11 @@ pub struct CoalitionAssignment {
     pub front_size: u32,
     /// Optimizer wall time (s).
     pub solve_seconds: f64,
-    /// Algorithm used.
+    /// Algorithm used (`repair` for a revision made by coalition repair).
     pub algorithm: String,
+    /// 0 for the answer to the request, then 1, 2, ... for each revision of
+    /// the same task's coalition (repair after a lost or failed member).
+    pub revision: u32,
 }
 
 impl CoalitionAssignment {
@@ -362,6 +365,7 @@ impl RosType for CoalitionAssignment {
         ("front_size", "uint32"),
         ("solve_seconds", "float64"),
         ("algorithm", "string"),
+        ("revision", "uint32"),
     ];
     const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
         ("ASSIGNED", "uint8", Self::ASSIGNED as i64),

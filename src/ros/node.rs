@@ -1,11 +1,15 @@
 //! The node: participant, endpoints, parameter services and the event loop.
 //!
 //! One smol thread runs the ros2-client spinner (discovery, parameter
-//! services), the event loop, which selects over the five subscriptions,
-//! the status timer, the solver's results, parameter changes and the shutdown
-//! signal, and a publishing task that writes the event loop's outputs (a full
-//! reliable send window then delays outputs, never inputs; see `Outs::run`). The behaviour itself is in [`Coordinator`]; this module only moves
-//! messages. A solve runs on its own thread, so the subscriptions keep being
+//! services) and the event loop, which selects over the five subscriptions,
+//! the status and staleness timers, the solver's results, the journal's
+//! durability reports, parameter changes and the shutdown signal. A
+//! publishing thread writes the event loop's outputs (a full reliable send
+//! window, or the thousands of lock and release transitions of a request on a
+//! large fleet, then delays outputs, never inputs; see `Outs::run`). The
+//! behaviour itself is in [`Coordinator`]; this module only moves messages.
+//! A request that arrives makes the event loop take every request already
+//! received, so a burst is read before the reader's history overflows. A solve runs on its own thread, so the subscriptions keep being
 //! served meanwhile; one solve runs at a time (its candidates are locked, and
 //! the machine has few cores), the other requests wait in arrival order.
 //!
@@ -16,6 +20,19 @@
 //! derived complement (`alpha` set alone moves `beta`) into the node's
 //! parameter store. Every request takes a snapshot of the parameters when its
 //! solve starts.
+//!
+//! With a `state_dir`, the node keeps the journal of [`super::journal`]: it is
+//! replayed into the coordinator before the event loop starts (the possibly
+//! unpublished answers and the active assignments are published again first),
+//! and a writer thread appends the coordinator's records. The outputs made
+//! with records are held until the writer reports them durable (fsync), so
+//! nothing is published before its record is on disk; outputs made without
+//! records keep their place behind held ones. The publishing thread reports
+//! which answers it has handed to DDS, and the event loop journals that mark.
+//!
+//! Staleness is checked every [`CHECK_PERIOD_S`] (or every `status_period_s`
+//! if shorter), so a lost member is repaired soon after `stale_after_s`.
+use std::collections::VecDeque;
 use std::pin::pin;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -31,6 +48,7 @@ use crate::core::solve::{solve, Outcome};
 
 use super::args::RosEnv;
 use super::coordinator::{Coordinator, Job, Output};
+use super::journal::{self, Journal, Record};
 use super::msgs::{
     CoalitionAssignment, FleetStatus, RobotBattery, RobotCapabilities, RobotPose,
     RobotStateTransition, RosType, TaskEvent, TaskRequest,
@@ -139,9 +157,20 @@ impl<M: Serialize> Out<M> {
     }
 }
 
-/// An answer or a status for the publishing task.
+/// Longest time between two staleness checks (and repair passes), seconds.
+pub const CHECK_PERIOD_S: f64 = 0.1;
+
+/// The publishing thread turns to the answers after this many transitions.
+const TRANSITIONS_PER_YIELD: u32 = 128;
+
+/// Most requests (or events) taken from the reader in one go once one came:
+/// a burst is absorbed before the reader's keep-last history overflows.
+const DRAIN_MAX: usize = 1000;
+
+/// An answer or a status for the publishing thread. An answer may carry the
+/// journal sequence number up to which it completes the published answers.
 enum Publish {
-    Assignment(CoalitionAssignment),
+    Assignment(CoalitionAssignment, Option<u64>),
     Status(FleetStatus),
 }
 
@@ -214,6 +243,7 @@ impl Outs {
         self,
         transitions: smol::channel::Receiver<RobotStateTransition>,
         answers: smol::channel::Receiver<Publish>,
+        published: smol::channel::Sender<u64>,
     ) {
         let Outs {
             mut assignments,
@@ -221,14 +251,27 @@ impl Outs {
             mut status,
         } = self;
         let t = async {
+            let mut n = 0u32;
             while let Ok(m) = transitions.recv().await {
                 states.publish(m).await;
+                // Thousands of transitions a request: let the answers go
+                // out in between.
+                n = n.wrapping_add(1);
+                if n.is_multiple_of(TRANSITIONS_PER_YIELD) {
+                    smol::future::yield_now().await;
+                }
             }
         };
         let a = async {
             while let Ok(p) = answers.recv().await {
                 match p {
-                    Publish::Assignment(m) => assignments.publish(m).await,
+                    Publish::Assignment(m, seq) => {
+                        assignments.publish(m).await;
+                        if let Some(seq) = seq {
+                            // Unbounded; only fails once the event loop is gone.
+                            let _ = published.try_send(seq);
+                        }
+                    }
                     Publish::Status(m) => status.publish(m).await,
                 }
             }
@@ -293,9 +336,31 @@ fn period(p: &Params) -> Duration {
     Duration::from_secs_f64(p.status_period_s.clamp(0.001, 86_400.0))
 }
 
+fn check_period(p: &Params) -> Duration {
+    Duration::from_secs_f64(p.status_period_s.clamp(0.001, CHECK_PERIOD_S))
+}
+
+/// The journal of `state_dir` and what it held (`None` without a state_dir).
+fn open_journal(p: &Params) -> Result<Option<(Journal, Vec<Record>)>, String> {
+    if p.state_dir.is_empty() {
+        info!("state_dir is empty: no journal, a restart forgets tasks and coalitions");
+        return Ok(None);
+    }
+    let dir = std::path::Path::new(&p.state_dir);
+    let (j, loaded) = Journal::open(dir).map_err(|e| format!("parameter 'state_dir': {e}"))?;
+    journal::log_warnings(j.path(), &loaded);
+    info!(
+        "journal {}: {} record(s) to restore",
+        j.path().display(),
+        loaded.records.len()
+    );
+    Ok(Some((j, loaded.records)))
+}
+
 /// Runs the node until `shutdown` receives (or closes). Errors are start-up
 /// failures (participant, node, endpoints).
 pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<(), String> {
+    let journal = open_journal(&settings.params)?;
     let context = participant::context(&settings.env)?;
     let shared = Arc::new(Mutex::new(settings.params.clone()));
     let (param_tx, param_rx) = smol::channel::unbounded::<String>();
@@ -361,6 +426,11 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
     let Endpoints { subs, outs } = endpoints;
     let (transitions_tx, transitions_rx) = smol::channel::unbounded::<RobotStateTransition>();
     let (answers_tx, answers_rx) = smol::channel::unbounded::<Publish>();
+    let (published_tx, published_rx) = smol::channel::unbounded::<u64>();
+    let (mut writer, records) = match journal {
+        Some((j, records)) => (Some(journal::spawn_writer(j)?), Some(records)),
+        None => (None, None),
+    };
     let executor = smol::LocalExecutor::new();
     executor
         .spawn(async move {
@@ -369,7 +439,22 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
             }
         })
         .detach();
-    let publishing = executor.spawn(outs.run(transitions_rx, answers_rx));
+    // Publishing runs on a thread of its own: thousands of transitions a
+    // request then never keep the event loop from reading its inputs (a
+    // reliable keep-last reader that is not read in time loses samples).
+    let (published_done_tx, published_done_rx) = smol::channel::bounded::<()>(1);
+    let publishing = std::thread::Builder::new()
+        .name("publish".into())
+        .spawn(move || {
+            smol::block_on(outs.run(transitions_rx, answers_rx, published_tx));
+            let _ = published_done_tx.try_send(());
+        })
+        .map_err(|e| format!("cannot start the publishing thread: {e}"))?;
+    let durability = writer.as_ref().map(|w| JournalEnds {
+        records: w.records.clone(),
+        durable: w.durable.clone(),
+        restore: records.unwrap_or_default(),
+    });
     smol::block_on(executor.run(event_loop(
         &node,
         &subs,
@@ -379,20 +464,41 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         },
         &shared,
         param_rx,
+        published_rx,
+        durability,
         shutdown,
     )));
     info!("shutting down");
-    // The event loop dropped its sender: let the publishing task flush what is
-    // queued, for a second at most.
-    smol::block_on(executor.run(futures::future::select(
-        publishing,
-        smol::Timer::after(Duration::from_secs(1)),
-    )));
+    // Every record sent is written before the journal thread ends.
+    if let Some(mut w) = writer.take() {
+        drop(w.records);
+        if let Some(t) = w.thread.take() {
+            if t.join().is_err() {
+                error!("the journal thread panicked");
+            }
+        }
+    }
+    // The event loop dropped its senders: let the publishing thread flush
+    // what is queued, for a second at most.
+    let done = published_done_rx.recv();
+    let flushed = matches!(
+        smol::block_on(executor.run(futures::future::select(
+            pin!(done),
+            smol::Timer::after(Duration::from_secs(1)),
+        ))),
+        futures::future::Either::Left(_)
+    );
+    if flushed {
+        if publishing.join().is_err() {
+            error!("the publishing thread panicked");
+        }
+    } else {
+        warn!("outputs still queued after 1 s are dropped");
+    }
     // Nothing runs now (the executor is only driven inside block_on). The node
     // goes first so that its stop signal still finds the spinner's channel open
     // (dropping the executor first makes ros2-client log a spurious error);
-    // then the executor with the spinner and publishing tasks, then the
-    // context.
+    // then the executor with the spinner task, then the context.
     drop(subs);
     drop(node);
     drop(executor);
@@ -400,18 +506,119 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
     Ok(())
 }
 
+/// The event loop's ends of the journal.
+struct JournalEnds {
+    /// Record batches for the writer thread.
+    records: smol::channel::Sender<Vec<Record>>,
+    /// Highest durable sequence number after each write.
+    durable: smol::channel::Receiver<u64>,
+    /// The journal's records at start, to replay.
+    restore: Vec<Record>,
+}
+
+/// Outputs waiting for their records to be durable, in order.
+#[derive(Default)]
+struct Held {
+    items: VecDeque<(u64, Vec<Output>)>,
+    durable: u64,
+}
+
+impl Held {
+    /// Sends `out` now, or holds it until `needs` is durable (and behind
+    /// anything held).
+    fn push(&mut self, needs: Option<u64>, out: Vec<Output>, queues: &Queues) {
+        let needs = match (needs, self.items.back()) {
+            (Some(n), _) => n,
+            (None, Some((n, _))) => *n,
+            (None, None) => 0,
+        };
+        if needs <= self.durable && self.items.is_empty() {
+            send(out, Some(needs).filter(|&n| n > 0), queues);
+        } else if !out.is_empty() {
+            self.items.push_back((needs, out));
+        }
+    }
+
+    /// `upto` is durable: sends what waited for it.
+    fn durable(&mut self, upto: u64, queues: &Queues) {
+        self.durable = self.durable.max(upto);
+        while self.items.front().is_some_and(|(n, _)| *n <= self.durable) {
+            if let Some((n, out)) = self.items.pop_front() {
+                send(out, Some(n), queues);
+            }
+        }
+    }
+}
+
+/// Queues outputs for the publishing thread; the last answer carries `seq`
+/// (the journal mark it completes).
+fn send(out: Vec<Output>, seq: Option<u64>, queues: &Queues) {
+    let last = out.iter().rposition(|o| matches!(o, Output::Assignment(_)));
+    // Unbounded: fails only if the publishing thread is gone.
+    for (i, o) in out.into_iter().enumerate() {
+        let _ = match o {
+            Output::Transition(t) => queues.transitions.try_send(t).map_err(|_| ()),
+            Output::Assignment(a) => {
+                let mark = if Some(i) == last { seq } else { None };
+                queues
+                    .answers
+                    .try_send(Publish::Assignment(a, mark))
+                    .map_err(|_| ())
+            }
+        };
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 async fn event_loop(
     node: &Node,
     subs: &Subs,
     queues: Queues,
     shared: &Mutex<Params>,
     param_rx: smol::channel::Receiver<String>,
+    published_rx: smol::channel::Receiver<u64>,
+    durability: Option<JournalEnds>,
     shutdown: smol::channel::Receiver<()>,
 ) {
     let start = Instant::now();
     let now = || start.elapsed().as_secs_f64();
     let mut current = lock(shared).clone();
-    let mut coord = Coordinator::new(current.stale_after_s);
+    let mut coord = Coordinator::with_params(&current);
+    let mut held = Held::default();
+    let (records_tx, durable_rx) = match durability {
+        Some(d) => {
+            coord.enable_journal();
+            let r = coord.restore(d.restore, now());
+            info!(
+                "restored from the journal: {} record(s), {} request(s) queued again, {} active task(s) with {} member(s), {} answer(s) possibly unpublished; publishing {} answer(s) again{}",
+                r.records,
+                r.queued,
+                r.active,
+                r.members,
+                r.unpublished,
+                r.republish.len(),
+                if r.hold_until > 0.0 {
+                    format!(
+                        "; requests and repairs wait {:.1} s for the fleet to report",
+                        r.hold_until
+                    )
+                } else {
+                    String::new()
+                }
+            );
+            send(
+                r.republish.into_iter().map(Output::Assignment).collect(),
+                None,
+                &queues,
+            );
+            (Some(d.records), Some(d.durable))
+        }
+        None => (None, None),
+    };
+    // A receiver that never brings anything when there is no journal.
+    let (_never_tx, never_rx) = smol::channel::unbounded::<u64>();
+    let mut durable_rx = pin!(durable_rx.unwrap_or(never_rx));
+    let mut published_rx = pin!(published_rx);
     let (solved_tx, solved_rx) = smol::channel::unbounded::<Solved>();
     let mut solved_rx = pin!(solved_rx);
     let mut param_rx = pin!(param_rx);
@@ -423,6 +630,7 @@ async fn event_loop(
     let mut requests = pin!(subs.requests.async_stream());
     let mut events = pin!(subs.events.async_stream());
     let mut timer = smol::Timer::interval(period(&current)).fuse();
+    let mut check = smol::Timer::interval(check_period(&current)).fuse();
 
     let mut status_out = Vec::new();
     let mut read_errors: u64 = 0;
@@ -436,6 +644,8 @@ async fn event_loop(
         let mut read_error: Option<(&str, String)> = None;
         let mut stop = false;
         let mut ticked = false;
+        let mut checked = false;
+        let mut drain_requests = false;
         let mut param_changed: Option<String> = None;
         select! {
             r = caps.select_next_some() => match r {
@@ -451,7 +661,10 @@ async fn event_loop(
                 Err(e) => read_error = Some((names::POSE, e.to_string())),
             },
             r = requests.select_next_some() => match r {
-                Ok((m, _)) => coord.on_request(m),
+                Ok((m, _)) => {
+                    coord.on_request(m);
+                    drain_requests = true;
+                }
                 Err(e) => read_error = Some((names::TASK_REQUESTS, e.to_string())),
             },
             r = events.select_next_some() => match r {
@@ -459,6 +672,9 @@ async fn event_loop(
                 Err(e) => read_error = Some((names::TASK_EVENTS, e.to_string())),
             },
             _ = timer.select_next_some() => ticked = true,
+            _ = check.select_next_some() => checked = true,
+            upto = durable_rx.select_next_some() => held.durable(upto, &queues),
+            seq = published_rx.select_next_some() => coord.mark_published(seq),
             (task_id, result) = solved_rx.select_next_some() => {
                 debug!("task {task_id:?}: solve finished");
                 coord.on_solved(result, &mut out);
@@ -471,15 +687,31 @@ async fn event_loop(
         if stop {
             break;
         }
+        if drain_requests {
+            // Every request already received, without waiting.
+            for _ in 0..DRAIN_MAX {
+                match futures::FutureExt::now_or_never(requests.next()) {
+                    Some(Some(Ok((m, _)))) => coord.on_request(m),
+                    Some(Some(Err(e))) => read_error = Some((names::TASK_REQUESTS, e.to_string())),
+                    _ => break,
+                }
+            }
+        }
         if let Some((topic, e)) = read_error {
             read_errors += 1;
             if read_errors == 1 || read_errors.is_multiple_of(1000) {
                 warn!("{topic}: cannot read a message ({read_errors} read error(s) so far): {e}");
             }
         }
+        if checked {
+            let n = out.len();
+            coord.tick(now(), &mut out);
+            if out.len() != n {
+                status_out.push(coord.status());
+            }
+        }
         if ticked {
             let t = now();
-            coord.tick(t, &mut out);
             status_out.push(coord.status());
             let dropped = coord.fleet().dropped_total();
             if dropped != last_dropped && t - last_drop_report >= 10.0 {
@@ -511,34 +743,46 @@ async fn event_loop(
                     }
                 }
             }
-            coord.set_stale_after(next.stale_after_s);
+            coord.set_params(&next);
             if next.status_period_s != current.status_period_s {
                 timer = smol::Timer::interval(period(&next)).fuse();
+                check = smol::Timer::interval(check_period(&next)).fuse();
             }
             current = lock(shared).clone();
         }
-        if !coord.is_solving() && coord.queued() > 0 {
+        if !coord.is_solving() && coord.queued() > 0 && !coord.is_holding(now()) {
             let snapshot = lock(shared).clone();
             if let Some(job) = coord.next_job(&snapshot, now(), &mut out) {
                 spawn_solver(job, solved_tx.clone());
             }
             status_out.push(coord.status());
         }
-        // Unbounded: fails only if the publishing task is gone.
-        for o in out {
-            let _ = match o {
-                Output::Transition(t) => queues.transitions.try_send(t).map_err(|_| ()),
-                Output::Assignment(a) => queues
-                    .answers
-                    .try_send(Publish::Assignment(a))
-                    .map_err(|_| ()),
-            };
+        // Records first (to the writer thread), then the outputs, held until
+        // their records are durable.
+        let records = coord.take_records();
+        let needs = records.last().map(Record::seq);
+        if let (Some(tx), false) = (&records_tx, records.is_empty()) {
+            // Unbounded: fails only if the writer thread is gone.
+            if tx.try_send(records).is_err() {
+                error!("the journal thread is gone: the node's state is NOT safe against a crash");
+            }
         }
+        held.push(needs.filter(|_| records_tx.is_some()), out, &queues);
         for s in status_out.drain(..) {
             let _ = queues.answers.try_send(Publish::Status(s));
         }
     }
     if coord.is_solving() {
-        info!("a solve is still running; it is abandoned");
+        info!("a solve is still running; it is abandoned (its request stays journaled)");
+    }
+    // Publish what waits for the journal, for a second at most.
+    let deadline = smol::Timer::after(Duration::from_secs(1));
+    let mut deadline = pin!(futures::FutureExt::fuse(deadline));
+    while !held.items.is_empty() {
+        select! {
+            upto = durable_rx.select_next_some() => held.durable(upto, &queues),
+            _ = deadline.as_mut() => break,
+            complete => break,
+        }
     }
 }

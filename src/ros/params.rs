@@ -21,7 +21,7 @@
 //! given (in a file, with `-p`, or by a set through the parameter services) the
 //! other becomes its complement, so `ros2 param set /coalition_node alpha 0.4`
 //! works; when both are given at start-up they must sum to 1.
-//! `capabilities_depth` is read-only once the node runs.
+//! `capabilities_depth` and `state_dir` are read-only once the node runs.
 use std::collections::HashSet;
 use std::fmt;
 use std::path::Path;
@@ -173,6 +173,11 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
         Kind::Int,
         "base seed; each task's seed derives from it and the task id",
     ),
+    (
+        "state_dir",
+        Kind::Str,
+        "directory of the crash-safe journal (\"\": no persistence; read-only)",
+    ),
 ];
 
 /// Parameters ROS itself declares on every node (accepted, not ours).
@@ -219,6 +224,9 @@ pub struct Params {
     pub status_period_s: f64,
     /// Base seed.
     pub seed: i64,
+    /// Directory of the crash-safe journal (empty: no persistence). See
+    /// [`super::journal`].
+    pub state_dir: String,
 }
 
 impl Default for Params {
@@ -243,6 +251,7 @@ impl Default for Params {
             capabilities_depth: 10_000,
             status_period_s: 1.0,
             seed: 1,
+            state_dir: String::new(),
         }
     }
 }
@@ -304,6 +313,7 @@ impl Params {
             "capabilities_depth" => I(self.capabilities_depth),
             "status_period_s" => D(self.status_period_s),
             "seed" => I(self.seed),
+            "state_dir" => S(self.state_dir.clone()),
             _ => return None,
         })
     }
@@ -349,6 +359,7 @@ impl Params {
                 let s = s.clone();
                 match name {
                     "algorithm" => self.algorithm = s,
+                    "state_dir" => self.state_dir = s,
                     _ => self.profile = s,
                 }
             }
@@ -467,6 +478,12 @@ impl Params {
             ));
         }
         positive("status_period_s", self.status_period_s)?;
+        if self.state_dir.contains('\0') {
+            return Err(ParamError::new(
+                "state_dir",
+                "must be a directory path (it contains a NUL character)",
+            ));
+        }
         Ok(())
     }
 
@@ -477,7 +494,9 @@ impl Params {
         if BUILTIN.contains(&name) {
             return Ok(self.clone());
         }
-        if name == "capabilities_depth" && self.get(name).as_ref() != Some(value) {
+        if matches!(name, "capabilities_depth" | "state_dir")
+            && self.get(name).as_ref() != Some(value)
+        {
             return Err(ParamError::new(
                 name,
                 "is read-only once the node runs (set it in the parameter file or with -p)",
@@ -796,6 +815,7 @@ mod tests {
             "capabilities_depth"
         );
         assert_eq!(bad("status_period_s", V::Double(-1.0)), "status_period_s");
+        assert_eq!(bad("state_dir", V::String("a\0b".into())), "state_dir");
         let mut p = Params::default();
         p.set("iterations", &V::Integer(0), true).unwrap();
         p.set("seed", &V::Integer(-7), true).unwrap();
@@ -931,6 +951,12 @@ mod tests {
             "capabilities_depth"
         );
         assert!(p.updated("capabilities_depth", &V::Integer(10_000)).is_ok());
+        assert_eq!(
+            p.updated("state_dir", &V::String("/tmp/x".into()))
+                .unwrap_err()
+                .name,
+            "state_dir"
+        );
         assert_eq!(
             p.updated("weight_time", &V::Double(0.0)).unwrap_err().name,
             "weight_time"

@@ -9,16 +9,23 @@ use ros2_client::qos::{Durability, History, QosProfile, Reliability, WhenFull};
 /// Depth of the best-effort battery and pose readers: a burst of one message
 /// per robot from 10,000 robots must fit.
 pub const TELEMETRY_DEPTH: usize = 10_000;
-/// Depth of the task request and task event readers and of the assignments
-/// writer.
+/// Depth of the assignments writer (what a late subscriber gets), and the
+/// spec's depth of the task request and task event topics.
 pub const TASK_DEPTH: usize = 100;
+
+/// Depth of the task request and task event readers: deeper than the spec's
+/// 100 (depth is not part of QoS matching), because a reliable keep-last
+/// reader that is not read in time loses samples, and a burst of 1,000
+/// requests on a busy two-core machine can outrun the event loop by more
+/// than 100 (issue 5's burst test). A request is a few hundred bytes.
+pub const TASK_INPUT_DEPTH: usize = 10_000;
 /// Depth of the robot state transition writer.
 pub const ROBOT_STATES_DEPTH: usize = 1000;
 /// How long a reliable write of the node may wait for room in the send
 /// window. RustDDS lets 8192 samples be unacknowledged and a reader's
 /// acknowledgement may wait for the next heartbeat (up to 1 s), so a burst of
 /// transitions (two per candidate and request) can fill the window; the writes
-/// run on a publishing task of their own, so waiting does not stall the event
+/// run on a publishing thread of their own, so waiting does not stall the event
 /// loop, and nothing is lost to a short wait. Not part of QoS matching.
 pub const WRITER_WAIT: Duration = Duration::from_secs(2);
 
@@ -53,9 +60,9 @@ pub fn telemetry() -> QosProfile {
 }
 
 /// `coalition/task_requests` and `coalition/task_events` readers: reliable,
-/// volatile, keep last [`TASK_DEPTH`].
+/// volatile, keep last [`TASK_INPUT_DEPTH`].
 pub fn task_input() -> QosProfile {
-    profile(true, false, TASK_DEPTH)
+    profile(true, false, TASK_INPUT_DEPTH)
 }
 
 fn writer(transient_local: bool, depth: usize) -> QosProfile {
@@ -100,7 +107,7 @@ mod tests {
         assert_eq!(shape(&capabilities(10_000)), (true, true, 10_000));
         assert_eq!(shape(&capabilities(0)), (true, true, 1));
         assert_eq!(shape(&telemetry()), (false, false, 10_000));
-        assert_eq!(shape(&task_input()), (true, false, 100));
+        assert_eq!(shape(&task_input()), (true, false, TASK_INPUT_DEPTH));
         assert_eq!(shape(&assignments()), (true, true, 100));
         assert_eq!(shape(&robot_states()), (true, false, 1000));
         assert_eq!(shape(&fleet_status()), (true, true, 1));

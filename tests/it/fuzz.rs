@@ -8,6 +8,7 @@
 //! mutations start from; proptest's own shrinking finds minimal failing inputs.
 use coalition::core::model::Scenario;
 use coalition::ros::coordinator::{Coordinator, Output};
+use coalition::ros::journal::Record;
 use coalition::ros::msgs::{
     CoalitionAssignment, Header, LocationalConstraint, Point, RobotBattery, RobotCapabilities,
     RobotPose, SubTask, TaskEvent, TaskRequest,
@@ -192,6 +193,8 @@ enum Op {
     Event {
         id: u8,
         kind: u8,
+        /// A robot the event names (none: every member).
+        robot: Option<u8>,
     },
     Tick {
         dt: u8,
@@ -205,7 +208,7 @@ fn op() -> impl Strategy<Value = Op> {
         1 => (0u8..12, prop::sample::select(vec![0.0f32, 0.3, 0.9, 1.0, 1.5, -0.1, f32::NAN])).prop_map(|(robot, pct)| Op::Battery { robot, pct }),
         1 => (0u8..12, prop::sample::select(vec![0.0, 5.0, 50.0, f64::INFINITY, f64::NAN])).prop_map(|(robot, x)| Op::Pose { robot, x }),
         3 => (0u8..8, 1u8..4, 0u8..8).prop_map(|(id, demand, bad)| Op::Request { id, demand, bad }),
-        1 => (0u8..8, 0u8..4).prop_map(|(id, kind)| Op::Event { id, kind }),
+        1 => (0u8..8, 0u8..4, prop::option::of(0u8..12)).prop_map(|(id, kind, robot)| Op::Event { id, kind, robot }),
         1 => (0u8..4).prop_map(|dt| Op::Tick { dt }),
     ]
 }
@@ -274,16 +277,180 @@ fn apply(co: &mut Coordinator, op: &Op, now: f64, out: &mut Vec<Output>) {
             }
             co.on_request(r);
         }
-        Op::Event { id, kind } => {
+        Op::Event { id, kind, robot } => {
             let m = TaskEvent {
                 header: header(),
                 task_id: format!("t{id}"),
                 event: kind,
-                robot_ids: vec![],
+                robot_ids: robot.map(rid).into_iter().collect(),
             };
             co.on_event(m, out);
         }
         Op::Tick { dt: _ } => co.tick(now, out),
+    }
+}
+
+/// Runs every solve the coordinator hands out, to completion.
+fn settle(co: &mut Coordinator, params: &Params, now: f64, out: &mut Vec<Output>) {
+    while let Some(job) = co.next_job(params, now, out) {
+        let outcome = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
+        co.on_solved(Ok(outcome), out);
+    }
+}
+
+/// No robot is a member of two tasks.
+fn disjoint(co: &Coordinator) -> Result<(), TestCaseError> {
+    let mut owner: HashMap<String, String> = HashMap::new();
+    for (task, members) in co.fleet().memberships() {
+        for m in members {
+            prop_assert!(
+                owner.insert(m.clone(), task.clone()).is_none(),
+                "{m} in two tasks"
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Coalitions, stored answers (by task t0..t7) and unrepaired tasks.
+type DurableView = (
+    Vec<(String, Vec<String>)>,
+    Vec<Option<CoalitionAssignment>>,
+    Vec<String>,
+);
+
+/// What must survive a restart: the coalitions, the stored answers (latest
+/// revision), the unrepaired tasks.
+fn durable_view(co: &Coordinator) -> DurableView {
+    let answers = (0..8)
+        .map(|k| co.stored_answer(&format!("t{k}")).cloned())
+        .collect();
+    (co.fleet().memberships(), answers, co.unrepaired())
+}
+
+fn fuzz_params() -> Params {
+    Params {
+        population: 10,
+        iterations: 5,
+        stale_after_s: 3.0,
+        ..Params::default()
+    }
+}
+
+/// Random sessions of valid and malformed messages: every request is answered
+/// exactly once per submission (a repeat gets the stored answer again), every
+/// REJECTED names a field, revisions (repairs) only follow an ASSIGNED answer
+/// and count up by one, no robot is BUSY for two tasks, and the published
+/// transitions replay to the coordinator's own view of the fleet.
+fn session(ops: &[Op], tally: &mut Tally) -> Result<(), TestCaseError> {
+    let params = fuzz_params();
+    let mut co = Coordinator::with_params(&params);
+    let mut now = 0.0;
+    let mut requests = 0usize;
+    let mut answers = 0usize;
+    let mut revision: HashMap<String, u32> = HashMap::new();
+    let mut state: HashMap<String, (u8, String)> = HashMap::new();
+    for op in ops {
+        if let Op::Tick { dt } = op {
+            now += f64::from(*dt);
+        }
+        if matches!(op, Op::Request { .. }) {
+            requests += 1;
+        }
+        tally.count(op);
+        let mut out = Vec::new();
+        apply(&mut co, op, now, &mut out);
+        settle(&mut co, &params, now, &mut out);
+        for o in out {
+            match o {
+                Output::Assignment(a) => {
+                    tally.answer(&a);
+                    // Requests are answered within their own operation;
+                    // repairs run only at ticks.
+                    if !matches!(op, Op::Tick { .. }) {
+                        answers += 1;
+                        if a.status == CoalitionAssignment::ASSIGNED && a.revision == 0 {
+                            revision.entry(a.task_id.clone()).or_insert(0);
+                        }
+                    } else {
+                        let last = revision.get(&a.task_id).copied();
+                        prop_assert!(last.is_some(), "revision of a task never ASSIGNED: {:?}", a);
+                        let last = last.unwrap_or(0);
+                        prop_assert_eq!(a.revision, last + 1, "revisions count up by one");
+                        prop_assert_eq!(a.algorithm.as_str(), "repair");
+                        prop_assert!(a.reason.starts_with("revision "), "{}", a.reason);
+                        revision.insert(a.task_id.clone(), a.revision);
+                    }
+                    if a.status == CoalitionAssignment::REJECTED {
+                        prop_assert!(a.reason.contains(':'), "reason names a field: {}", a.reason);
+                    }
+                    if a.status == CoalitionAssignment::ASSIGNED {
+                        prop_assert!(!a.robot_ids.is_empty());
+                    }
+                }
+                Output::Transition(t) => {
+                    if let Some((from, _)) = state.get(&t.robot_id) {
+                        prop_assert_eq!(*from, t.from_state, "transition chain of {}", t.robot_id);
+                    }
+                    state.insert(t.robot_id.clone(), (t.to_state, t.task_id.clone()));
+                }
+            }
+        }
+        prop_assert!(!co.is_solving());
+        prop_assert_eq!(co.queued(), 0);
+        disjoint(&co)?;
+        let c = co.fleet().counts();
+        prop_assert_eq!(
+            c.idle + c.allocated + c.busy + c.offline <= c.robots_known,
+            true
+        );
+        prop_assert_eq!(c.allocated, 0, "nothing stays locked between solves");
+    }
+    prop_assert_eq!(answers, requests, "every request answered exactly once");
+    prop_assert_eq!(answers, requests, "every request answered exactly once");
+    tally.dropped += co.fleet().dropped_total();
+    tally.sessions += 1;
+    Ok(())
+}
+
+/// What the fuzzed sessions tried and what came of it.
+#[derive(Debug, Default)]
+struct Tally {
+    sessions: u64,
+    ops: u64,
+    robot_messages: u64,
+    dropped: u64,
+    requests: u64,
+    events: u64,
+    ticks: u64,
+    rejected: u64,
+    assigned: u64,
+    infeasible: u64,
+    revisions_assigned: u64,
+    revisions_infeasible: u64,
+}
+
+impl Tally {
+    fn count(&mut self, op: &Op) {
+        self.ops += 1;
+        match op {
+            Op::Robot { .. } => self.robot_messages += 3,
+            Op::Caps { .. } | Op::Battery { .. } | Op::Pose { .. } => self.robot_messages += 1,
+            Op::Request { .. } => self.requests += 1,
+            Op::Event { .. } => self.events += 1,
+            Op::Tick { .. } => self.ticks += 1,
+        }
+    }
+
+    fn answer(&mut self, a: &CoalitionAssignment) {
+        let repair = a.algorithm == "repair" && a.revision > 0;
+        match (a.status, repair) {
+            (CoalitionAssignment::REJECTED, _) => self.rejected += 1,
+            (CoalitionAssignment::ASSIGNED, false) => self.assigned += 1,
+            (CoalitionAssignment::ASSIGNED, true) => self.revisions_assigned += 1,
+            (_, false) => self.infeasible += 1,
+            (_, true) => self.revisions_infeasible += 1,
+        }
     }
 }
 
@@ -292,63 +459,96 @@ proptest! {
 
     /// Random sessions of valid and malformed messages: every request is answered
     /// exactly once per submission (a repeat gets the stored answer again), every
-    /// REJECTED names a field, no robot is BUSY for two tasks, and the published
+    /// REJECTED names a field, revisions (repairs) only follow an ASSIGNED answer
+    /// and count up by one, no robot is BUSY for two tasks, and the published
     /// transitions replay to the coordinator's own view of the fleet.
     #[test]
     fn coordinator_sessions_keep_the_fleet_consistent(ops in prop::collection::vec(op(), 1..60)) {
-        let mut co = Coordinator::new(3.0);
-        let params = Params { population: 10, iterations: 5, ..Params::default() };
+        session(&ops, &mut Tally::default())?;
+    }
+
+    /// The journal: a crash after any record (the file cut there) restores a
+    /// coordinator whose coalitions are disjoint, whose queue holds exactly the
+    /// requests journaled but not answered, and which answers each of them once
+    /// after the restart; a crash at the end of an operation restores exactly
+    /// the coalitions, stored answers and unrepaired tasks the node had.
+    #[test]
+    fn a_restart_from_any_journal_prefix_is_consistent(
+        ops in prop::collection::vec(op(), 1..50),
+        cut in 0.0f64..1.0,
+    ) {
+        let params = fuzz_params();
+        let mut co = Coordinator::with_params(&params);
+        co.enable_journal();
         let mut now = 0.0;
-        let mut requests = 0usize;
-        let mut answers = 0usize;
-        let mut state: HashMap<String, (u8, String)> = HashMap::new();
+        let mut records = Vec::new();
+        let mut views = Vec::new(); // (records so far, durable view, now)
         for op in &ops {
             if let Op::Tick { dt } = op {
                 now += f64::from(*dt);
             }
-            if matches!(op, Op::Request { .. }) {
-                requests += 1;
-            }
             let mut out = Vec::new();
             apply(&mut co, op, now, &mut out);
-            while let Some(job) = co.next_job(&params, now, &mut out) {
-                let outcome = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
-                co.on_solved(Ok(outcome), &mut out);
+            settle(&mut co, &params, now, &mut out);
+            // The node journals the publication of what it sent.
+            if let Some(last) = co.take_records().into_iter().inspect(|r| records.push(r.clone())).last() {
+                co.mark_published(last.seq());
+                records.extend(co.take_records());
             }
-            for o in out {
-                match o {
-                    Output::Assignment(a) => {
-                        answers += 1;
-                        if a.status == CoalitionAssignment::REJECTED {
-                            prop_assert!(a.reason.contains(':'), "reason names a field: {}", a.reason);
-                        }
-                        if a.status == CoalitionAssignment::ASSIGNED {
-                            prop_assert!(!a.robot_ids.is_empty());
-                        }
-                    }
-                    Output::Transition(t) => {
-                        if let Some((from, _)) = state.get(&t.robot_id) {
-                            prop_assert_eq!(*from, t.from_state, "transition chain of {}", t.robot_id);
-                        }
-                        state.insert(t.robot_id.clone(), (t.to_state, t.task_id.clone()));
-                    }
-                }
-            }
-            prop_assert!(!co.is_solving());
-            prop_assert_eq!(co.queued(), 0);
-            // A robot belongs to at most one active task.
-            let mut owner: HashMap<String, String> = HashMap::new();
-            for k in 0..8 {
-                let task = format!("t{k}");
-                for m in co.fleet().members(&task) {
-                    prop_assert!(owner.insert(m.clone(), task.clone()).is_none(), "{m} in two tasks");
-                }
-            }
-            let c = co.fleet().counts();
-            prop_assert_eq!(c.idle + c.allocated + c.busy + c.offline <= c.robots_known, true);
-            prop_assert_eq!(c.allocated, 0, "nothing stays locked between solves");
+            views.push((records.len(), durable_view(&co), now));
         }
-        prop_assert_eq!(answers, requests, "every request answered exactly once");
+        // A crash at the end of an operation.
+        let (n, view, t) = views[((cut * views.len() as f64) as usize).min(views.len() - 1)].clone();
+        let mut back = Coordinator::with_params(&params);
+        back.enable_journal();
+        let r = back.restore(records[..n].to_vec(), t);
+        prop_assert_eq!(r.queued, 0);
+        prop_assert_eq!(r.unpublished, 0, "every answer was marked published");
+        prop_assert_eq!(durable_view(&back), view, "restored state differs");
+        // A crash after any record.
+        let k = ((cut * records.len() as f64) as usize).min(records.len());
+        let prefix = records[..k].to_vec();
+        let mut pending: Vec<String> = Vec::new();
+        for rec in &prefix {
+            match rec {
+                Record::Request { task_id, .. } => pending.push(task_id.clone()),
+                Record::Answer { task_id, .. } => {
+                    let i = pending.iter().position(|p| p == task_id);
+                    prop_assert!(i.is_some(), "an answer without its request");
+                    if let Some(i) = i {
+                        pending.remove(i);
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut back = Coordinator::with_params(&params);
+        back.enable_journal();
+        let r = back.restore(prefix, 0.0);
+        prop_assert_eq!(r.queued, pending.len());
+        disjoint(&back)?;
+        // The restored members are known again; after the hold every queued
+        // request is answered once.
+        let mut out = Vec::new();
+        for robot in 0..12 {
+            apply(&mut back, &Op::Robot { robot }, 0.5, &mut out);
+        }
+        prop_assert!(back.next_job(&params, 0.5, &mut out).is_none() || r.hold_until <= 0.5);
+        let later = r.hold_until.max(0.0) + 0.1;
+        back.tick(later, &mut out);
+        out.clear();
+        settle(&mut back, &params, later, &mut out);
+        let answered: Vec<String> = out.iter().filter_map(|o| match o {
+            Output::Assignment(a) if a.revision == 0 => Some(a.task_id.clone()),
+            _ => None,
+        }).collect();
+        let mut want = pending.clone();
+        want.sort();
+        let mut got = answered.clone();
+        got.sort();
+        prop_assert_eq!(got, want, "each queued request answered once after the restart");
+        prop_assert_eq!(back.queued(), 0);
+        disjoint(&back)?;
     }
 }
 
@@ -398,4 +598,37 @@ fn a_known_session_assigns_and_repeats_the_answer() {
     );
     assert_eq!(answers[0], answers[1], "the stored answer again");
     assert!(!co.fleet().members("t1").is_empty());
+}
+
+/// The counts of a fixed, reproducible fuzz run of 300 coordinator sessions
+/// (printed; the reliability report quotes them), with proof that every
+/// kind of outcome, repairs included, is reached.
+#[test]
+fn fuzz_counts_are_reported() {
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases: 300,
+            ..Config::default()
+        },
+        TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+    );
+    let tally = std::cell::RefCell::new(Tally::default());
+    runner
+        .run(&prop::collection::vec(op(), 1..60), |ops| {
+            session(&ops, &mut tally.borrow_mut())
+        })
+        .unwrap();
+    let t = tally.into_inner();
+    eprintln!("fuzz counts: {t:?}");
+    assert!(t.sessions >= 300);
+    assert!(
+        t.rejected > 0 && t.assigned > 0 && t.infeasible > 0,
+        "{t:?}"
+    );
+    assert!(
+        t.revisions_assigned > 0 && t.revisions_infeasible > 0,
+        "{t:?}"
+    );
+    assert!(t.dropped > 0, "{t:?}");
 }

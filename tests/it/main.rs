@@ -1,4 +1,4 @@
 //! The single integration-test binary (one binary links faster than many).
 mod cli;
-mod fuzz;
 mod eval;
+mod fuzz;

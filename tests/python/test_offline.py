@@ -1,6 +1,7 @@
 """A robot silent on battery and pose for longer than stale_after_s goes
 OFFLINE; a new message brings it back to IDLE, or to BUSY if it still belongs
-to a task (spec: Behaviour, fleet state)."""
+to a task (spec: Behaviour, fleet state). A silent member of a coalition is
+repaired out of it, so it comes back IDLE."""
 
 import pytest
 
@@ -43,16 +44,26 @@ def test_offline_robot_is_not_a_candidate(ready):
     assert_status(a, CoalitionAssignment.ASSIGNED)
 
 
-def test_busy_robot_comes_back_busy(ready):
+def test_silent_member_leaves_its_task_and_comes_back_idle(ready):
+    """A silent member is repaired out of its coalition (issue 5: coalition
+    repair, see test_reliability.py): it goes BUSY->OFFLINE, leaves the task
+    (OFFLINE->OFFLINE with the task id), the revised assignment no longer lists
+    it, and when it is heard again it comes back IDLE."""
     mark = ready.outputs.states.mark()
     a = ready.solve_settled(make_request("t-busy", [("s", [1, 0, 0], [0, 1, 0])], max_robots=3,
                                          min_battery=0.0))
     assert_status(a, CoalitionAssignment.ASSIGNED)
     member = a.robot_ids[0]
     ready.outputs.wait_transition(member, ALLOCATED, BUSY, since=mark)
+    answers = ready.outputs.assignments.mark()
     ready.fleet.silence(member)
     ready.outputs.wait_transition(member, BUSY, OFFLINE, timeout=10 * STALE_S, since=mark)
-    ready.fleet.resume(member)
-    t = ready.outputs.wait_transition(member, OFFLINE, BUSY, since=mark)
+    t = ready.outputs.wait_transition(member, OFFLINE, OFFLINE, since=mark)
     assert t.task_id == "t-busy", describe_transition(t)
-    ready.outputs.wait_status_counts(offline=0, busy=len(a.robot_ids), tasks_active=1)
+    revised = ready.outputs.assignments.wait_for(lambda x: x.task_id == "t-busy" and x.revision == 1, 10.0,
+                                                 "the revised assignment", since=answers)
+    assert member not in revised.robot_ids
+    ready.fleet.resume(member)
+    t = ready.outputs.wait_transition(member, OFFLINE, IDLE, since=mark)
+    assert t.task_id == "", describe_transition(t)
+    ready.outputs.wait_status_counts(offline=0, busy=len(revised.robot_ids), tasks_active=1)

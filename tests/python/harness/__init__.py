@@ -16,7 +16,8 @@ Every helper takes a namespace (default the root) and builds absolute names.
 from . import names
 from .fleet import FleetSimulator, Robot, coalition_supply, f32, generate_robots, load_scenario, write_scenario
 from .node_proc import NodeProcess, node_binary
-from .outputs import ALLOCATED, BUSY, IDLE, OFFLINE, NodeOutputs, describe_assignment, describe_transition
+from .outputs import (ALLOCATED, BUSY, IDLE, OFFLINE, NodeOutputs, assignment_key, describe_assignment,
+                      describe_transition)
 from .params import ParamClient
 from .rig import Rig
 from .session import Collector, RosSession, WaitTimeout
@@ -25,7 +26,7 @@ from .tasks import DIFFERENT, SAME, TaskClient, make_event, make_request, reques
 __all__ = [
     "names", "FleetSimulator", "Robot", "coalition_supply", "f32", "generate_robots", "load_scenario",
     "write_scenario", "NodeProcess", "node_binary", "ALLOCATED", "BUSY", "IDLE", "OFFLINE", "NodeOutputs",
-    "describe_assignment", "describe_transition", "ParamClient", "Rig", "Collector", "RosSession",
+    "assignment_key", "describe_assignment", "describe_transition", "ParamClient", "Rig", "Collector", "RosSession",
     "WaitTimeout", "DIFFERENT", "SAME", "TaskClient", "make_event", "make_request",
     "request_from_scenario", "requirement",
 ]

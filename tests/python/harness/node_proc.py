@@ -118,6 +118,15 @@ class NodeProcess:
                 f"log tail:\n{self.log_text(60)}")
         return self.proc.returncode
 
+    def crash(self, timeout: float = 5.0) -> int:
+        """kill -9 (SIGKILL: no clean-up, no flush), as a power cut or an OOM
+        kill would stop the node; returns the exit code (-9)."""
+        self.proc.send_signal(signal.SIGKILL)
+        code = self.proc.wait(timeout=timeout)
+        if not self._log.closed:
+            self._log.close()
+        return code
+
     def kill(self) -> None:
         """Kill without checks (clean-up after a failure)."""
         if self.running:

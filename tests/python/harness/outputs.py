@@ -22,8 +22,15 @@ OFFLINE = RobotStateTransition.OFFLINE
 
 
 def describe_assignment(a: CoalitionAssignment) -> str:
-    return (f"{a.task_id!r} {STATUS_NAMES.get(a.status, a.status)} reason={a.reason!r} "
+    return (f"{a.task_id!r} {STATUS_NAMES.get(a.status, a.status)} revision={a.revision} reason={a.reason!r} "
             f"robots={list(a.robot_ids)} candidates={a.candidates} algorithm={a.algorithm!r}")
+
+
+def assignment_key(a: CoalitionAssignment) -> tuple:
+    """What identifies one assignment message: the same answer published
+    again (after a restart, or for a repeated request) has the same key."""
+    return (a.task_id, a.revision, a.header.stamp.sec, a.header.stamp.nanosec, a.status,
+            tuple(a.robot_ids), a.reason)
 
 
 def describe_transition(t: RobotStateTransition) -> str:
@@ -35,13 +42,21 @@ class NodeOutputs:
     """Collectors of `coalition/assignments`, `coalition/robot_states` and
     `coalition/fleet_status` in namespace `namespace`."""
 
-    def __init__(self, session: RosSession, namespace: str = "/"):
+    def __init__(self, session: RosSession, namespace: str = "/", transitions: bool = True,
+                 assignments_depth: int = 100):
+        """`transitions=False` leaves `coalition/robot_states` unsubscribed
+        (`states` is then None): a burst on a large fleet publishes millions
+        of lock and release transitions that a Python reader cannot keep up
+        with. `assignments_depth`: the reader's keep-last depth (a burst of
+        answers larger than it can overflow rclpy's reader)."""
         self.session = session
         self.namespace = names.normalize_namespace(namespace)
         self.assignments: Collector = session.subscribe(
-            CoalitionAssignment, names.topic(namespace, names.ASSIGNMENTS), names.QOS_ASSIGNMENTS)
-        self.states: Collector = session.subscribe(
-            RobotStateTransition, names.topic(namespace, names.ROBOT_STATES), names.QOS_ROBOT_STATES)
+            CoalitionAssignment, names.topic(namespace, names.ASSIGNMENTS),
+            names.qos(assignments_depth, transient_local=True))
+        self.states: Optional[Collector] = session.subscribe(
+            RobotStateTransition, names.topic(namespace, names.ROBOT_STATES),
+            names.QOS_ROBOT_STATES) if transitions else None
         self.status: Collector = session.subscribe(
             FleetStatus, names.topic(namespace, names.FLEET_STATUS), names.QOS_FLEET_STATUS)
 
@@ -49,7 +64,8 @@ class NodeOutputs:
         """Wait until the node's three publishers are matched (robot_states is
         volatile: transitions published before would be missed)."""
         for c in (self.assignments, self.states, self.status):
-            c.wait_publishers(1, timeout)
+            if c is not None:
+                c.wait_publishers(1, timeout)
 
     # -- assignments -------------------------------------------------------------
     def wait_assignment(self, task_id: str, timeout: float = 30.0, since: int = 0) -> CoalitionAssignment:

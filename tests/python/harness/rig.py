@@ -24,11 +24,13 @@ class Rig:
     """Everything one scenario test talks to. Create the node with
     `start_node()`, the fleet with `start_fleet()`, then `wait_ready()`."""
 
-    def __init__(self, session: RosSession, log_dir: Path, namespace: str = "/"):
+    def __init__(self, session: RosSession, log_dir: Path, namespace: str = "/", transitions: bool = True,
+                 assignments_depth: int = 100):
         self.session = session
         self.log_dir = Path(log_dir)
         self.namespace = names.normalize_namespace(namespace)
-        self.outputs = NodeOutputs(session, self.namespace)
+        self.outputs = NodeOutputs(session, self.namespace, transitions=transitions,
+                                   assignments_depth=assignments_depth)
         self.tasks = TaskClient(session, self.namespace)
         self.fleet: Optional[FleetSimulator] = None
         self.node: Optional[NodeProcess] = None

@@ -138,6 +138,11 @@ class Collector(Generic[T]):
         with self._lock:
             return [m for _, m in self._items[since:]]
 
+    def items(self, since: int = 0) -> List[tuple]:
+        """(arrival time.monotonic(), message) pairs from index `since` on."""
+        with self._lock:
+            return list(self._items[since:])
+
     def mark(self) -> int:
         """Index of the next message to arrive (for `since=`)."""
         with self._lock:

@@ -1,0 +1,360 @@
+//! Coalition repair: when members of an active coalition are lost (a member
+//! went `OFFLINE`, or a `TaskEvent` FAILED named some members), find
+//! replacements among the idle candidates that restore the task's capability
+//! requirements and locational constraints, keeping every remaining member.
+//!
+//! This is a small optimization over the remaining robots, not a new solve:
+//!
+//! 1. The problem is built over the remaining members (fixed, always kept) and
+//!    the idle candidates whose own arrival time and cost are within the task's
+//!    `max_time` / `max_cost` (a member over either would break the threshold
+//!    by itself).
+//! 2. Greedy cover: while the coalition is infeasible, add the candidate that
+//!    covers most of the remaining shortfall, relative to each requirement,
+//!    over every positive column of the extended rows (the capability sums and
+//!    the carriers' sums of every `same` constraint); ties go to the earlier
+//!    arrival, then the lower cost, then the candidate order (ids sorted).
+//!    When only `different` constraints are unmet (sums alone cannot decide
+//!    them), add the candidate that meets most constraints, ties as above.
+//! 3. Trim: drop added members, slowest first, while the coalition stays
+//!    feasible (every objective can only improve).
+//! 4. Feasibility is checked exactly with [`Problem::evaluate`], and the
+//!    result against `max_robots`, `max_time` and `max_cost`.
+//!
+//! The members are then split among the sub-tasks as for a solve
+//! ([`split_subtasks`]). At 10,000 candidates a repair takes milliseconds.
+use std::time::Instant;
+
+use super::model::{Robot, Task};
+use super::pareto::Point;
+use super::problem::{FeasibilityWeights, Problem, Scratch, CAP_TOL};
+use super::solve::{split_subtasks, SubTaskSplit};
+
+/// A repaired coalition.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Repaired {
+    /// Every member (the remaining ones and the added ones), sorted.
+    pub members: Vec<String>,
+    /// The added members, sorted (empty when the remaining members still
+    /// cover the task).
+    pub added: Vec<String>,
+    /// `[time, cost, robot_count]` of the repaired coalition.
+    pub point: Point,
+    /// The members split among the sub-tasks.
+    pub subtasks: Vec<SubTaskSplit>,
+    /// Idle candidates that could be added (after the threshold filter).
+    pub candidates: usize,
+    /// Wall time of the repair in seconds.
+    pub seconds: f64,
+}
+
+/// Why no repair exists, with the number of usable candidates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoRepair {
+    /// What rules out a repair.
+    pub reason: String,
+    /// Idle candidates that could have been added.
+    pub candidates: usize,
+}
+
+/// Repairs the coalition of `task`: `kept` are the remaining members (always
+/// kept), `idle` the idle candidates (already filtered by battery); see the
+/// module documentation.
+pub fn repair(
+    kept: &[Robot],
+    idle: &[Robot],
+    task: &Task,
+    weights: FeasibilityWeights,
+) -> Result<Repaired, NoRepair> {
+    let start = Instant::now();
+    let robots: Vec<Robot> = kept.iter().chain(idle.iter()).cloned().collect();
+    let all: Vec<usize> = (0..robots.len()).collect();
+    let problem = Problem::new(&robots, &all, task, weights);
+    let th = problem.thresholds;
+    let f = kept.len();
+    let usable: Vec<u32> = (f..robots.len())
+        .filter(|&c| problem.time_of(c) <= th.max_time && problem.cost_of(c) <= th.max_cost)
+        .filter_map(|c| u32::try_from(c).ok())
+        .collect();
+    let fail = |reason: String| NoRepair {
+        reason,
+        candidates: usable.len(),
+    };
+    let mut members: Vec<u32> = (0..f).filter_map(|i| u32::try_from(i).ok()).collect();
+    let mut in_set = vec![false; robots.len()];
+    for &m in &members {
+        in_set[m as usize] = true;
+    }
+    let ew = problem.ext_width();
+    let mut sums = vec![0.0; ew];
+    problem.add_rows(&members, &mut sums);
+    let mut scratch = Scratch::default();
+    let req = problem.ext_requirement().to_vec();
+    let positive = problem.ext_positive().to_vec();
+    let better = |a: u32, b: u32| -> bool {
+        let (ta, tb) = (problem.time_of(a as usize), problem.time_of(b as usize));
+        if ta != tb {
+            return ta < tb;
+        }
+        let (ca, cb) = (problem.cost_of(a as usize), problem.cost_of(b as usize));
+        if ca != cb {
+            return ca < cb;
+        }
+        a < b
+    };
+    loop {
+        let mut sorted = members.clone();
+        sorted.sort_unstable();
+        let ev = problem.evaluate(&sorted, &mut scratch);
+        if ev.feasible {
+            break;
+        }
+        if members.len() >= th.max_robots {
+            return Err(fail(format!(
+                "covering the task again needs more than max_robots ({}) robots: {} remain and they do not cover it (sat_T {:.2}, sat_C {:.2})",
+                th.max_robots,
+                f,
+                ev.sat_t,
+                ev.sat_c
+            )));
+        }
+        let deficit: Vec<(usize, f64)> = positive
+            .iter()
+            .filter(|&&k| sums[k] < req[k] - CAP_TOL)
+            .map(|&k| (k, req[k] - sums[k]))
+            .collect();
+        let mut best: Option<(u32, f64)> = None;
+        if !deficit.is_empty() {
+            for &c in usable.iter().filter(|&&c| !in_set[c as usize]) {
+                let row = problem.ext_row(c as usize);
+                let gain: f64 = deficit.iter().map(|&(k, d)| row[k].min(d) / req[k]).sum();
+                if gain <= 1e-12 {
+                    continue;
+                }
+                best = match best {
+                    Some((b, g)) if g > gain + 1e-12 || (g >= gain - 1e-12 && better(b, c)) => {
+                        Some((b, g))
+                    }
+                    _ => Some((c, gain)),
+                };
+            }
+        } else {
+            // Only `different` constraints are unmet: count what each
+            // candidate would satisfy.
+            for &c in usable.iter().filter(|&&c| !in_set[c as usize]) {
+                let mut with = sorted.clone();
+                with.push(c);
+                with.sort_unstable();
+                let (_, sat_c) = problem.satisfaction(&with, &mut scratch);
+                if sat_c <= ev.sat_c + 1e-12 {
+                    continue;
+                }
+                best = match best {
+                    Some((b, g)) if g > sat_c + 1e-12 || (g >= sat_c - 1e-12 && better(b, c)) => {
+                        Some((b, g))
+                    }
+                    _ => Some((c, sat_c)),
+                };
+            }
+        }
+        let Some((c, _)) = best else {
+            let mut everyone: Vec<u32> = members.clone();
+            everyone.extend(usable.iter().filter(|&&c| !in_set[c as usize]));
+            everyone.sort_unstable();
+            let (sat_t, sat_c) = problem.satisfaction(&everyone, &mut scratch);
+            return Err(fail(format!(
+                "the {} remaining member(s) and all {} usable idle candidate(s) together meet {:.0}% of the capability requirements and {:.0}% of the locational constraints",
+                f,
+                usable.len(),
+                sat_t * 100.0,
+                sat_c * 100.0
+            )));
+        };
+        in_set[c as usize] = true;
+        members.push(c);
+        problem.add_rows(&[c], &mut sums);
+    }
+    // Trim the added members, slowest first.
+    let mut added: Vec<u32> = members[f..].to_vec();
+    added.sort_by(|&a, &b| {
+        problem
+            .time_of(b as usize)
+            .total_cmp(&problem.time_of(a as usize))
+            .then(b.cmp(&a))
+    });
+    for c in added {
+        let without: Vec<u32> = members.iter().copied().filter(|&m| m != c).collect();
+        let mut sorted = without.clone();
+        sorted.sort_unstable();
+        if problem.evaluate(&sorted, &mut scratch).feasible {
+            members = without;
+        }
+    }
+    members.sort_unstable();
+    let point = problem.objectives(&members);
+    if let Some(rule) = th.violated(&point) {
+        let limit = match rule {
+            "max_time" => th.max_time,
+            "max_cost" => th.max_cost,
+            _ => th.max_robots as f64,
+        };
+        return Err(fail(format!(
+            "the best repair found ({} robots, time {:.1} s, cost {:.2}) breaks {rule} ({limit})",
+            members.len(),
+            point[0],
+            point[1]
+        )));
+    }
+    let ids: Vec<String> = members
+        .iter()
+        .map(|&m| problem.id(m as usize).to_string())
+        .collect();
+    let mut added: Vec<String> = members
+        .iter()
+        .filter(|&&m| m as usize >= f)
+        .map(|&m| problem.id(m as usize).to_string())
+        .collect();
+    added.sort();
+    let mut sorted_ids = ids.clone();
+    sorted_ids.sort();
+    let subtasks = split_subtasks(&problem, task, &sorted_ids);
+    Ok(Repaired {
+        members: sorted_ids,
+        added,
+        point,
+        subtasks,
+        candidates: usable.len(),
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::model::{CriteriaWeights, LocationalConstraint, Relation, SubTask};
+
+    fn robot(id: &str, s: [f64; 2], a: [f64; 1], x: f64) -> Robot {
+        Robot {
+            id: id.into(),
+            sensing: s.to_vec(),
+            actuating: a.to_vec(),
+            battery: 0.9,
+            speed: 1.0,
+            cost: 1.0,
+            position: [x, 0.0, 0.0],
+        }
+    }
+
+    fn task(s: [f64; 2], a: [f64; 1]) -> Task {
+        Task {
+            id: "t".into(),
+            target: [0.0; 3],
+            subtasks: vec![SubTask {
+                name: "s".into(),
+                sensing: s.to_vec(),
+                actuating: a.to_vec(),
+            }],
+            locational_constraints: vec![],
+            max_robots: usize::MAX,
+            max_time: f64::MAX,
+            max_cost: f64::MAX,
+            min_battery: 0.0,
+            criteria_weights: CriteriaWeights::default(),
+        }
+    }
+
+    fn w() -> FeasibilityWeights {
+        FeasibilityWeights::default()
+    }
+
+    #[test]
+    fn replaces_the_lost_capability_with_the_nearest_fitting_robot() {
+        let kept = [robot("k", [1.0, 0.0], [0.0], 1.0)];
+        let idle = [
+            robot("far", [0.0, 1.0], [1.0], 50.0),
+            robot("near", [0.0, 1.0], [1.0], 5.0),
+            robot("useless", [1.0, 0.0], [0.0], 0.0),
+        ];
+        let r = repair(&kept, &idle, &task([1.0, 1.0], [1.0]), w()).unwrap();
+        assert_eq!(r.members, vec!["k", "near"]);
+        assert_eq!(r.added, vec!["near"]);
+        assert_eq!(r.point, [5.0, 2.0, 2.0]);
+        assert_eq!(r.candidates, 3);
+        assert_eq!(r.subtasks.len(), 1);
+        assert!(r.subtasks[0].covered);
+    }
+
+    #[test]
+    fn remaining_members_that_still_cover_need_nobody() {
+        let kept = [robot("a", [2.0, 2.0], [2.0], 1.0)];
+        let idle = [robot("b", [1.0, 1.0], [1.0], 0.0)];
+        let r = repair(&kept, &idle, &task([1.0, 1.0], [1.0]), w()).unwrap();
+        assert_eq!(r.members, vec!["a"]);
+        assert!(r.added.is_empty());
+    }
+
+    #[test]
+    fn greedy_then_trim_drops_redundant_additions() {
+        // Equal gains: greedy takes x (fastest), then y, then z; trim (slowest
+        // first) keeps z and y, and finds x redundant.
+        let idle = [
+            robot("x", [1.0, 1.0], [0.0], 1.0),
+            robot("y", [2.0, 0.0], [0.0], 2.0),
+            robot("z", [0.0, 2.0], [0.0], 3.0),
+        ];
+        let r = repair(&[], &idle, &task([2.0, 2.0], [0.0]), w()).unwrap();
+        assert_eq!(r.members, vec!["y", "z"]);
+        assert_eq!(r.added, vec!["y", "z"]);
+    }
+
+    #[test]
+    fn no_repair_says_why() {
+        let kept = [robot("k", [1.0, 0.0], [0.0], 1.0)];
+        let idle = [robot("x", [1.0, 0.0], [0.0], 1.0)];
+        let e = repair(&kept, &idle, &task([1.0, 1.0], [0.0]), w()).unwrap_err();
+        assert!(e.reason.contains("50% of the capability"), "{}", e.reason);
+        assert_eq!(e.candidates, 1);
+        // max_robots: one remains, the limit is one, it does not cover
+        let mut t = task([1.0, 1.0], [0.0]);
+        t.max_robots = 1;
+        let idle = [robot("y", [0.0, 1.0], [0.0], 1.0)];
+        let e = repair(&kept, &idle, &t, w()).unwrap_err();
+        assert!(e.reason.contains("max_robots (1)"), "{}", e.reason);
+        // max_time filters candidates that are too far
+        let mut t = task([1.0, 1.0], [0.0]);
+        t.max_time = 10.0;
+        let idle = [robot("far", [0.0, 1.0], [0.0], 100.0)];
+        let e = repair(&kept, &idle, &t, w()).unwrap_err();
+        assert_eq!(e.candidates, 0, "{}", e.reason);
+        // nothing at all
+        let e = repair(&[], &[], &task([1.0, 0.0], [0.0]), w()).unwrap_err();
+        assert!(e.reason.contains("0 remaining"), "{}", e.reason);
+    }
+
+    #[test]
+    fn locational_constraints_are_restored() {
+        // same(s0, a0): the carriers of both must supply S[0] and A[0].
+        let mut t = task([1.0, 0.0], [1.0]);
+        t.locational_constraints = vec![LocationalConstraint {
+            sensor: 0,
+            actuator: 0,
+            relation: Relation::Same,
+        }];
+        let kept = [robot("s-only", [1.0, 0.0], [0.0], 1.0)];
+        let idle = [
+            robot("a-only", [0.0, 0.0], [1.0], 0.5),
+            robot("both", [1.0, 0.0], [1.0], 20.0),
+        ];
+        let r = repair(&kept, &idle, &t, w()).unwrap();
+        assert!(r.members.contains(&"both".to_string()), "{:?}", r.members);
+        // different(s0, a0): two disjoint groups
+        t.locational_constraints[0].relation = Relation::Different;
+        let kept = [robot("both1", [1.0, 0.0], [1.0], 1.0)];
+        let idle = [
+            robot("nothing", [0.0, 1.0], [0.0], 0.0),
+            robot("a2", [0.0, 0.0], [1.0], 3.0),
+        ];
+        let r = repair(&kept, &idle, &t, w()).unwrap();
+        assert_eq!(r.members, vec!["a2", "both1"]);
+    }
+}
