@@ -490,16 +490,10 @@ fn mutate(row: &mut [u64], n: usize, ln_q: f64, rng: &mut Rng) {
         return;
     }
     let mut flipped = false;
-    let mut j: f64 = -1.0;
-    loop {
-        let u: f64 = rng.gen::<f64>().max(f64::MIN_POSITIVE);
-        j += (u.ln() / ln_q).floor() + 1.0;
-        if j >= n as f64 {
-            break;
-        }
-        flip(row, j as usize);
+    super::optimizer::for_each_geometric(n, ln_q, rng, |j| {
+        flip(row, j);
         flipped = true;
-    }
+    });
     if !flipped {
         let j = rng.gen_range(0..n);
         flip(row, j);

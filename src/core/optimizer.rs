@@ -215,7 +215,6 @@ pub fn draw_initial(n: usize, init: Init, rng: &mut Rng, velocity: &mut Vec<f64>
 /// Indices in `0..n` each included independently with probability `p`, in
 /// increasing order, by geometric skipping (O(n p) draws).
 pub fn sample_bernoulli_sparse(n: usize, p: f64, rng: &mut Rng) -> Vec<u32> {
-    use rand::Rng as _;
     let mut out = Vec::new();
     if p <= 0.0 || n == 0 {
         return out;
@@ -223,7 +222,16 @@ pub fn sample_bernoulli_sparse(n: usize, p: f64, rng: &mut Rng) -> Vec<u32> {
     if p >= 1.0 {
         return (0..n as u32).collect();
     }
-    let ln_q = (1.0 - p).ln();
+    for_each_geometric(n, (1.0 - p).ln(), rng, |j| out.push(j as u32));
+    out
+}
+
+/// Calls `f` on the indices in `0..n` that come out 1 when each is 1 with
+/// probability `p`, in increasing order, by geometric skipping; `ln_q` is
+/// `ln(1 - p)` (0 < p < 1). Shared by the sparse initialization and the genetic
+/// loop's bit-flip mutation.
+pub fn for_each_geometric(n: usize, ln_q: f64, rng: &mut Rng, mut f: impl FnMut(usize)) {
+    use rand::Rng as _;
     let mut j: f64 = -1.0;
     loop {
         let u: f64 = rng.gen::<f64>().max(f64::MIN_POSITIVE);
@@ -231,9 +239,8 @@ pub fn sample_bernoulli_sparse(n: usize, p: f64, rng: &mut Rng) -> Vec<u32> {
         if j >= n as f64 {
             break;
         }
-        out.push(j as u32);
+        f(j as usize);
     }
-    out
 }
 
 /// Estimated number of members a feasible coalition needs: for every positive
