@@ -452,7 +452,11 @@ impl Coordinator {
             return;
         }
         if !self.fleet.is_active(&m.task_id) {
-            if self.close(&m.task_id) {
+            // A FAILED that names robots which are no longer members changes nothing:
+            // in particular it must not cancel the repair an earlier FAILED queued
+            // (that repair publishes the revision that says where the task stands).
+            let names_non_members = m.event == TaskEvent::FAILED && !m.robot_ids.is_empty();
+            if !names_non_members && self.close(&m.task_id) {
                 info!(
                     "task {:?} {what}: the task had no members left; it is closed (no more repairs)",
                     m.task_id
