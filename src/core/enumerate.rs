@@ -88,13 +88,7 @@ pub fn true_front(problem: &Problem) -> Result<Enumeration, EnumerateError> {
         });
     }
     // Bit p of a mask is the p-th fastest candidate (ties by index).
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| {
-        problem
-            .time_of(a)
-            .total_cmp(&problem.time_of(b))
-            .then(a.cmp(&b))
-    });
+    let order = problem.by_arrival();
 
     let positive: Vec<usize> = problem.positive_components().to_vec();
     let req: Vec<f64> = positive.iter().map(|&k| problem.requirement()[k]).collect();

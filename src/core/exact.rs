@@ -100,13 +100,7 @@ pub fn exact_front(problem: &Problem, limit: Option<Duration>) -> Result<ExactFr
         return Err(ExactError::DifferentConstraints);
     }
     let n = problem.len();
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| {
-        problem
-            .time_of(a)
-            .total_cmp(&problem.time_of(b))
-            .then(a.cmp(&b))
-    });
+    let order = problem.by_arrival();
     let columns: Vec<usize> = problem.ext_positive().to_vec();
     let req: Vec<f64> = columns
         .iter()

@@ -362,6 +362,13 @@ impl Problem {
         self.time[i]
     }
 
+    /// Candidate indices ordered by arrival time, fastest first (ties by index).
+    pub fn by_arrival(&self) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by(|&a, &b| self.time[a].total_cmp(&self.time[b]).then(a.cmp(&b)));
+        order
+    }
+
     /// Deployment cost of candidate `i`.
     pub fn cost_of(&self, i: usize) -> f64 {
         self.cost[i]
