@@ -195,6 +195,7 @@ pub struct Genetic<S: Strategy> {
     survivors: Vec<usize>,
     is_parent: Vec<bool>,
     velocity: Vec<f64>,
+    batch: Vec<Evaluation>,
 }
 
 impl Genetic<Nsga2> {
@@ -213,6 +214,23 @@ impl Genetic<Spea2> {
 }
 
 impl<S: Strategy> Genetic<S> {
+    /// Evaluates the coalitions of `slots` (their `members` are up to date), offers
+    /// them to REP in order and stores their evaluations; one timed batch each.
+    fn evaluate_and_offer(
+        &mut self,
+        ctx: &mut Ctx<'_>,
+        slots: impl Iterator<Item = usize> + Clone,
+    ) {
+        let members = &self.members;
+        let mut batch = std::mem::take(&mut self.batch);
+        ctx.evaluate_batch(slots.clone().map(|o| members[o].as_slice()), &mut batch);
+        ctx.offer_batch(slots.clone().map(|o| members[o].as_slice()).zip(&batch));
+        for (o, e) in slots.zip(&batch) {
+            self.evals[o] = *e;
+        }
+        self.batch = batch;
+    }
+
     /// The loop with a given strategy, Table I operators and `init`.
     pub fn new(strategy: S, population: usize, init: Init) -> Self {
         Genetic {
@@ -236,6 +254,7 @@ impl<S: Strategy> Genetic<S> {
             survivors: Vec::new(),
             is_parent: Vec::new(),
             velocity: Vec::new(),
+            batch: Vec::new(),
         }
     }
 
@@ -364,11 +383,9 @@ impl<S: Strategy> Optimizer for Genetic<S> {
             for &j in &m {
                 row[j as usize / 64] |= 1u64 << (j % 64);
             }
-            let e = ctx.evaluate(&m);
-            ctx.offer(&m, &e);
-            self.evals[s] = e;
             self.members[s] = m;
         }
+        self.evaluate_and_offer(ctx, 0..pop);
         self.combined.clear();
         self.combined.extend(0..pop);
         self.select();
@@ -434,12 +451,12 @@ impl<S: Strategy> Optimizer for Genetic<S> {
             let o = self.free[k];
             let mut m = std::mem::take(&mut self.members[o]);
             bits_to_members(self.slot_bits(o), &mut m);
-            let e = ctx.evaluate(&m);
-            ctx.offer(&m, &e);
-            self.evals[o] = e;
             self.members[o] = m;
             self.combined.push(o);
         }
+        let free = std::mem::take(&mut self.free);
+        self.evaluate_and_offer(ctx, free[..pop].iter().copied());
+        self.free = free;
         self.select();
     }
 }

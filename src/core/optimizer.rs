@@ -75,6 +75,25 @@ impl<'a> Ctx<'a> {
         added
     }
 
+    /// Evaluates a batch of coalitions into `out` (counted, timed once for the
+    /// batch; see [`Evaluator::evaluate_batch`]).
+    pub fn evaluate_batch<'m, I>(&mut self, batch: I, out: &mut Vec<Evaluation>)
+    where
+        I: Iterator<Item = &'m [u32]> + Clone,
+    {
+        self.evaluator.evaluate_batch(self.problem, batch, out);
+    }
+
+    /// Offers evaluated coalitions to the repository in order (timed once for the
+    /// batch); the same as offering them one by one.
+    pub fn offer_batch<'m>(&mut self, batch: impl Iterator<Item = (&'m [u32], &'m Evaluation)>) {
+        let t = Instant::now();
+        for (members, eval) in batch {
+            self.archive.offer(members, eval);
+        }
+        self.evaluator.timings.repository += t.elapsed().as_secs_f64();
+    }
+
     /// Adds `secs` to the ranking timing.
     pub fn add_ranking_time(&mut self, secs: f64) {
         self.evaluator.timings.ranking += secs;

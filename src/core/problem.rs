@@ -646,6 +646,34 @@ impl Evaluator {
         problem.finish(point, sat_t, sat_c, members.is_empty())
     }
 
+    /// Evaluates a batch of coalitions into `out` (cleared first), in order, with
+    /// the same counting as [`Evaluator::evaluate`] but three clock reads for the
+    /// whole batch: the objectives of all, then the feasibility of all. Results are
+    /// those of `evaluate` one by one.
+    pub fn evaluate_batch<'m, I>(&mut self, problem: &Problem, batch: I, out: &mut Vec<Evaluation>)
+    where
+        I: Iterator<Item = &'m [u32]> + Clone,
+    {
+        out.clear();
+        let t0 = Instant::now();
+        out.extend(batch.clone().map(|m| Evaluation {
+            point: problem.objectives(m),
+            sat_t: 0.0,
+            sat_c: 0.0,
+            p_feas: 0.0,
+            feasible: false,
+        }));
+        let t1 = Instant::now();
+        for (e, m) in out.iter_mut().zip(batch) {
+            let (sat_t, sat_c) = problem.satisfaction(m, &mut self.scratch);
+            *e = problem.finish(e.point, sat_t, sat_c, m.is_empty());
+            self.evaluations += 1;
+        }
+        let t2 = Instant::now();
+        self.timings.feasibility += (t2 - t1).as_secs_f64();
+        self.timings.evaluate += (t2 - t0).as_secs_f64();
+    }
+
     /// Evaluates without counting or timing (for repair steps that report their own
     /// work separately).
     pub fn scratch(&mut self) -> &mut Scratch {

@@ -168,6 +168,8 @@ pub struct Qmopso {
     inv_req: Vec<f64>,
     buf: Vec<u32>,
     buf_v: Vec<(u32, f64)>,
+    evals: Vec<Evaluation>,
+    seeds: Vec<Option<u64>>,
 }
 
 impl Qmopso {
@@ -203,6 +205,8 @@ impl Qmopso {
             inv_req: Vec::new(),
             buf: Vec::new(),
             buf_v: Vec::new(),
+            evals: Vec::new(),
+            seeds: Vec::new(),
         }
     }
 
@@ -318,15 +322,6 @@ impl Qmopso {
         ctx.add_ranking_time(t.elapsed().as_secs_f64());
     }
 
-    fn offer_and_remember(ctx: &mut Ctx<'_>, particle: &mut Particle, eval: &Evaluation) {
-        ctx.offer(&particle.position, eval);
-        // Keep the memory only when it dominates the new position.
-        if compare(&particle.local_eval, eval) != Cmp::First {
-            particle.local_best.clone_from(&particle.position);
-            particle.local_eval = *eval;
-        }
-    }
-
     /// Repair then trim a position in place (scaled profile). All checks run on
     /// running extended sums (`Problem::ext_row`): per-column deficits for the repair
     /// gains, per-column slack for the trim, both branch-free over the row.
@@ -334,7 +329,7 @@ impl Qmopso {
     fn improve(
         &mut self,
         problem: &Problem,
-        rng: &mut Rng,
+        seed: u64,
         position: &mut Vec<u32>,
         class: usize,
         opts: &ScaledOptions,
@@ -345,11 +340,7 @@ impl Qmopso {
         let tol = super::problem::CAP_TOL;
         self.sums.clear();
         self.sums.resize(ew, 0.0);
-        for &m in position.iter() {
-            for (s, v) in self.sums.iter_mut().zip(problem.ext_row(m as usize)) {
-                *s += v;
-            }
-        }
+        problem.add_rows(position, &mut self.sums);
         let cap = problem.thresholds.max_robots.min(problem.len());
         let pool = &self.pools[class];
         let bad = &self.badness[class];
@@ -364,7 +355,7 @@ impl Qmopso {
             }
         }));
         let unmet = |d: &[f64]| d.iter().any(|&x| x > tol);
-        let mut draw = WyRand::new(rng.gen());
+        let mut draw = WyRand::new(seed);
         if opts.repair && !pool.is_empty() {
             let mut misses = 0;
             while position.len() < cap {
@@ -466,23 +457,60 @@ impl Qmopso {
         }
     }
 
-    fn improve_timed(&mut self, ctx: &mut Ctx<'_>, position: &mut Vec<u32>, class: usize) {
-        if let Variant::Scaled(opts) = self.variant {
-            if opts.repair || opts.trim {
-                let t = Instant::now();
-                let mut scratch = std::mem::take(ctx.evaluator.scratch());
+    /// The seed of a particle's repair and trim, drawn from the run's generator
+    /// when the profile repairs or trims (`None` otherwise: nothing is drawn).
+    fn improve_seed(&self, rng: &mut Rng) -> Option<u64> {
+        match self.variant {
+            Variant::Scaled(o) if o.repair || o.trim => Some(rng.gen()),
+            _ => None,
+        }
+    }
+
+    /// Repairs and trims the particles' positions, those with a seed, timed once
+    /// as `repair`.
+    fn improve_all(
+        &mut self,
+        ctx: &mut Ctx<'_>,
+        particles: &mut [Particle],
+        seeds: &[Option<u64>],
+    ) {
+        let Variant::Scaled(opts) = self.variant else {
+            return;
+        };
+        let t = Instant::now();
+        let mut scratch = std::mem::take(ctx.evaluator.scratch());
+        for (p, seed) in particles.iter_mut().zip(seeds) {
+            if let Some(seed) = *seed {
+                let mut position = std::mem::take(&mut p.position);
                 self.improve(
                     ctx.problem,
-                    &mut ctx.rng,
-                    position,
-                    class,
+                    seed,
+                    &mut position,
+                    p.class,
                     &opts,
                     &mut scratch,
                 );
-                *ctx.evaluator.scratch() = scratch;
-                ctx.evaluator.timings.repair += t.elapsed().as_secs_f64();
+                p.position = position;
             }
         }
+        *ctx.evaluator.scratch() = scratch;
+        ctx.evaluator.timings.repair += t.elapsed().as_secs_f64();
+    }
+
+    /// Evaluates every particle's position, offers them all to REP in order and
+    /// updates the local bests (evaluation and REP timed once per batch).
+    fn evaluate_and_remember(&mut self, ctx: &mut Ctx<'_>, particles: &mut [Particle]) {
+        let mut evals = std::mem::take(&mut self.evals);
+        ctx.evaluate_batch(particles.iter().map(|p| p.position.as_slice()), &mut evals);
+        ctx.offer_batch(particles.iter().map(|p| p.position.as_slice()).zip(&evals));
+        for (p, e) in particles.iter_mut().zip(&evals) {
+            // Keep the memory only when it dominates the new position.
+            if compare(&p.local_eval, e) != Cmp::First {
+                p.local_best.clone_from(&p.position);
+                p.local_eval = *e;
+            }
+        }
+        self.evals = evals;
     }
 }
 
@@ -574,9 +602,12 @@ impl Optimizer for Qmopso {
         }
         let (_, beta) = self.alpha_beta(n);
         let mut v = Vec::new();
-        self.particles.clear();
+        let mut particles = std::mem::take(&mut self.particles);
+        particles.clear();
+        let mut seeds = std::mem::take(&mut self.seeds);
+        seeds.clear();
         for i in 0..self.population {
-            let mut position = draw_initial(n, self.init, &mut ctx.rng, &mut v);
+            let position = draw_initial(n, self.init, &mut ctx.rng, &mut v);
             let velocity = match self.variant {
                 Variant::Paper => {
                     if v.is_empty() {
@@ -592,17 +623,33 @@ impl Optimizer for Qmopso {
             } else {
                 i % self.classes.len()
             };
-            self.improve_timed(ctx, &mut position, class);
-            let eval = ctx.evaluate(&position);
-            ctx.offer(&position, &eval);
-            self.particles.push(Particle {
+            seeds.push(self.improve_seed(&mut ctx.rng));
+            particles.push(Particle {
                 velocity,
-                local_best: position.clone(),
+                local_best: Vec::new(),
                 position,
-                local_eval: eval,
+                // Set below from the evaluation.
+                local_eval: Evaluation {
+                    point: [f64::INFINITY; 3],
+                    sat_t: 0.0,
+                    sat_c: 0.0,
+                    p_feas: 0.0,
+                    feasible: false,
+                },
                 class,
             });
         }
+        self.improve_all(ctx, &mut particles, &seeds);
+        let mut evals = std::mem::take(&mut self.evals);
+        ctx.evaluate_batch(particles.iter().map(|p| p.position.as_slice()), &mut evals);
+        ctx.offer_batch(particles.iter().map(|p| p.position.as_slice()).zip(&evals));
+        for (p, e) in particles.iter_mut().zip(&evals) {
+            p.local_best.clone_from(&p.position);
+            p.local_eval = *e;
+        }
+        self.evals = evals;
+        self.seeds = seeds;
+        self.particles = particles;
     }
 
     fn step(&mut self, ctx: &mut Ctx<'_>) {
@@ -667,11 +714,10 @@ impl Optimizer for Qmopso {
                     for &j in &p.local_best {
                         self.lb_bits[j as usize] = 0.0;
                     }
-                    let eval = ctx.evaluate(&p.position);
-                    Self::offer_and_remember(ctx, p, &eval);
                 }
             }
             Variant::Scaled(_) => {
+                self.seeds.clear();
                 for p in particles.iter_mut() {
                     let Velocity::Sparse(active) = &mut p.velocity else {
                         continue;
@@ -728,14 +774,15 @@ impl Optimizer for Qmopso {
                             .collect();
                         merge_into(&mut p.position, &fresh);
                     }
-                    let mut position = std::mem::take(&mut p.position);
-                    self.improve_timed(ctx, &mut position, p.class);
-                    p.position = position;
-                    let eval = ctx.evaluate(&p.position);
-                    Self::offer_and_remember(ctx, p, &eval);
+                    let seed = self.improve_seed(&mut ctx.rng);
+                    self.seeds.push(seed);
                 }
+                let seeds = std::mem::take(&mut self.seeds);
+                self.improve_all(ctx, &mut particles, &seeds);
+                self.seeds = seeds;
             }
         }
+        self.evaluate_and_remember(ctx, &mut particles);
         self.particles = particles;
     }
 }
