@@ -6,9 +6,15 @@
 //! the [`Output`]s in the order given once their records are durable.
 //!
 //! Order of an answer's messages: the candidates' `ALLOCATED` transitions when
-//! the solve starts; when it ends, the members' `BUSY` transitions, then the
-//! `IDLE` transitions of the candidates not selected, then the
-//! `CoalitionAssignment` (so the fleet has settled once the answer is out).
+//! the solve starts; when it ends, the `CoalitionAssignment` first, then the
+//! members' `BUSY` transitions, then the `IDLE` transitions of the candidates
+//! not selected (a revision likewise: the revised assignment, then the
+//! transitions it made). The fleet state has settled before any of these is
+//! handed out (a request that comes next already sees the members `BUSY` and
+//! the others idle), so the answer does not wait behind the thousands of
+//! release transitions of a large fleet; a subscriber to both topics must
+//! not count on the transitions arriving before the answer (nor after: they
+//! are separate topics).
 //!
 //! Idempotence: `ASSIGNED` and `INFEASIBLE` answers are stored by task id; a
 //! later request with that id gets the stored answer again (its latest
@@ -770,12 +776,12 @@ impl Coordinator {
         if let Some(e) = self.answered.get_mut(&task_id) {
             e.answer = answer.clone();
         }
+        out.push(Output::Assignment(answer));
         out.extend(
             transitions
                 .into_iter()
                 .map(|t| Output::Transition(transition_msg(t))),
         );
-        out.push(Output::Assignment(answer));
     }
 
     /// The `FleetStatus` now.
@@ -948,20 +954,20 @@ impl Coordinator {
                         members.len()
                     );
                 }
-                // Members' BUSY first, then the others' IDLE, then the answer:
-                // once the answer is out, the fleet has settled.
-                out.extend(
-                    transitions
-                        .into_iter()
-                        .map(|t| Output::Transition(transition_msg(t))),
-                );
                 let offline: Vec<String> = busy
                     .iter()
                     .filter(|id| !self.fleet.is_online(id))
                     .cloned()
                     .collect();
                 let task = assigned.then_some(task);
+                // The answer first (the fleet has settled already), then the
+                // members' BUSY, then the others' IDLE.
                 self.answer(&request, a, true, task, busy, out);
+                out.extend(
+                    transitions
+                        .into_iter()
+                        .map(|t| Output::Transition(transition_msg(t))),
+                );
                 for id in offline {
                     let cause = format!("{id} went OFFLINE while the task was being solved");
                     self.queue_repair(&task_id, vec![id], Vec::new(), cause);
@@ -970,14 +976,14 @@ impl Coordinator {
             Err(e) => {
                 let released = self.fleet.unlock(&task_id);
                 let n = released.len();
+                let v = Verdict::Infeasible(format!("solver failed: {e}"));
+                let a = verdict_answer(&task_id, &v, n, "");
+                self.answer(&request, a, false, None, Vec::new(), out);
                 out.extend(
                     released
                         .into_iter()
                         .map(|t| Output::Transition(transition_msg(t))),
                 );
-                let v = Verdict::Infeasible(format!("solver failed: {e}"));
-                let a = verdict_answer(&task_id, &v, n, "");
-                self.answer(&request, a, false, None, Vec::new(), out);
             }
         }
         self.apply_pending(&task_id, out);
@@ -1262,18 +1268,14 @@ mod tests {
         let mut sorted = a.robot_ids.clone();
         sorted.sort();
         assert_eq!(a.robot_ids, sorted);
-        // order: BUSY transitions, then the IDLE ones, then the assignment
-        let pos = out
-            .iter()
-            .position(|o| matches!(o, Output::Assignment(_)))
-            .unwrap();
-        assert_eq!(pos, out.len() - 1);
-        assert_eq!(pos, 6);
+        // order: the assignment, then the BUSY transitions, then the IDLE ones
+        assert_eq!(out.len(), 7);
+        assert!(matches!(&out[0], Output::Assignment(x) if *x == a));
         let n = a.robot_count as usize;
-        assert!(out[..n].iter().all(
+        assert!(out[1..=n].iter().all(
             |o| matches!(o, Output::Transition(t) if t.to_state == RobotStateTransition::BUSY)
         ));
-        assert!(out[n..pos].iter().all(
+        assert!(out[n + 1..].iter().all(
             |o| matches!(o, Output::Transition(t) if t.to_state == RobotStateTransition::IDLE)
         ));
         let s = c.status();
@@ -1353,6 +1355,11 @@ mod tests {
         assert_eq!(a.status, CoalitionAssignment::INFEASIBLE);
         assert!(a.reason.contains("solver failed"));
         assert_eq!(c.status().idle, 2, "candidates released");
+        // the answer first, then the releases
+        assert_eq!(out.len(), 3);
+        assert!(matches!(out[0], Output::Assignment(_)));
+        assert!(out[1..].iter().all(|o| matches!(o, Output::Transition(t)
+            if (t.from_state, t.to_state) == (RobotStateTransition::ALLOCATED, RobotStateTransition::IDLE))));
         // not stored: the same id can be tried again
         out.clear();
         c.on_request(request("boom", 1.0));
@@ -1510,7 +1517,20 @@ mod tests {
             .iter()
             .filter(|t| t.robot_id == new)
             .all(|t| t.task_id == "t" && t.reason.contains("repair")));
-        assert!(matches!(out.last(), Some(Output::Assignment(_))));
+        // Order: the staleness check's BUSY -> OFFLINE, then the revision,
+        // then the transitions it made.
+        let at = |want: &dyn Fn(&Output) -> bool| out.iter().position(want).unwrap();
+        let revision = at(&|o| matches!(o, Output::Assignment(_)));
+        let offline = at(&|o| {
+            matches!(o, Output::Transition(t)
+            if t.robot_id == lost && t.to_state == S::OFFLINE && t.from_state == S::BUSY)
+        });
+        let left = at(&|o| {
+            matches!(o, Output::Transition(t)
+            if t.robot_id == lost && t.from_state == S::OFFLINE)
+        });
+        let added = at(&|o| matches!(o, Output::Transition(t) if t.robot_id == new));
+        assert!(offline < revision && revision < left && revision < added);
         assert_eq!(c.fleet().members("t"), r.robot_ids);
         assert_eq!(c.stored_answer("t"), Some(&r));
         // The lost robot comes back IDLE: it left the task.

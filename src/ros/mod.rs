@@ -7,10 +7,12 @@
 //! - [`params`]: the node's parameters and the parameter file,
 //! - [`participant`]: the DDS participant (domain, localhost-only),
 //! - [`journal`]: the crash-safe state journal (records, replay input, file),
+//! - [`backlog`]: the bounded queue of state transitions before the writer,
 //! - [`request`]: `TaskRequest` to domain task, solver outcome to answer,
 //! - [`coordinator`]: the node's behaviour without the middleware,
 //! - [`node`]: endpoints, parameter services and the event loop.
 pub mod args;
+pub mod backlog;
 pub mod coordinator;
 pub mod journal;
 pub mod msgs;

@@ -6,7 +6,12 @@
 //! durability reports, parameter changes and the shutdown signal. A
 //! publishing thread writes the event loop's outputs (a full reliable send
 //! window, or the thousands of lock and release transitions of a request on a
-//! large fleet, then delays outputs, never inputs; see `Outs::run`). The
+//! large fleet, then delays outputs, never inputs; see `Outs::run`). Answers
+//! and fleet status go out ahead of state transitions: an answer is handed to
+//! DDS before the transitions of the fleet update it made (the coordinator
+//! gives it first), and transitions wait in a queue of their own, bounded by
+//! [`TRANSITION_BACKLOG`] (the oldest are dropped, counted and logged, when
+//! a slow `robot_states` subscriber holds the writer back). The
 //! behaviour itself is in [`Coordinator`]; this module only moves messages.
 //! A request that arrives makes the event loop take every request already
 //! received, so a burst is read before the reader's history overflows. A solve runs on its own thread, so the subscriptions keep being
@@ -47,6 +52,7 @@ use serde::Serialize;
 use crate::core::solve::{solve, Outcome};
 
 use super::args::RosEnv;
+use super::backlog::DropOldest;
 use super::coordinator::{Coordinator, Job, Output};
 use super::journal::{self, Journal, Record};
 use super::msgs::{
@@ -72,8 +78,8 @@ pub struct Settings {
     pub remaps: Vec<(String, String)>,
 }
 
-fn lock(p: &Mutex<Params>) -> MutexGuard<'_, Params> {
-    p.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
 fn describe(q: &QosProfile) -> String {
@@ -161,7 +167,22 @@ impl<M: Serialize> Out<M> {
 pub const CHECK_PERIOD_S: f64 = 0.1;
 
 /// The publishing thread turns to the answers after this many transitions.
-const TRANSITIONS_PER_YIELD: u32 = 128;
+const TRANSITIONS_PER_YIELD: usize = 128;
+
+/// Most state transitions waiting for the `robot_states` writer; beyond it
+/// the oldest pending ones are dropped (counted, and logged at most every
+/// [`DROP_WARN_PERIOD_S`]). Two requests' worth at 10,000 robots in the worst
+/// case (every robot a candidate: 10,000 locks and 10,000 releases each),
+/// about three typical ones (6,000 candidates: 12,000 transitions): a
+/// subscriber that keeps up on average loses nothing to a burst, and a slow
+/// one costs at most about 10 MB (a pending transition is about 250 bytes
+/// with its strings) on top of RustDDS's send window of 8192 samples. The
+/// topic is keep last 1000 and volatile, so DDS already lets such a reader
+/// miss old samples.
+pub const TRANSITION_BACKLOG: usize = 40_000;
+
+/// Shortest time between two warnings about dropped transitions, seconds.
+const DROP_WARN_PERIOD_S: f64 = 10.0;
 
 /// Most requests (or events) taken from the reader in one go once one came:
 /// a burst is absorbed before the reader's keep-last history overflows.
@@ -231,17 +252,21 @@ impl Endpoints {
 }
 
 impl Outs {
-    /// Publishes everything the two queues bring, each in order, until they
-    /// close. Transitions have a queue of their own: a slow `robot_states`
-    /// reader (thousands of transitions per request fill RustDDS's send window
-    /// of 8192 unacknowledged samples) then delays only them, never an
-    /// answer or the fleet status. While the window has room, which is the
-    /// usual case, everything goes out in the order the event loop produced it
-    /// (the transitions' task is woken first and drains its queue without
-    /// yielding).
+    /// Publishes the answers and statuses of `answers` and the transitions
+    /// of `transitions`, each in order, until the event loop closes them
+    /// (`wake` closed: the transitions still pending are published, then it
+    /// returns). Answers and statuses go first: they are polled before the
+    /// transitions, which are published in batches of
+    /// [`TRANSITIONS_PER_YIELD`] between which the answers get their turn.
+    /// So the thousands of transitions of a request on a large fleet never
+    /// hold an answer back, and a slow `robot_states` reader (once RustDDS's
+    /// reliable send window of 8192 unacknowledged samples is full, its
+    /// writer blocks) delays only the transitions, whose queue is bounded
+    /// ([`TRANSITION_BACKLOG`], dropping the oldest).
     async fn run(
         self,
-        transitions: smol::channel::Receiver<RobotStateTransition>,
+        transitions: Arc<Mutex<DropOldest<RobotStateTransition>>>,
+        wake: smol::channel::Receiver<()>,
         answers: smol::channel::Receiver<Publish>,
         published: smol::channel::Sender<u64>,
     ) {
@@ -251,15 +276,24 @@ impl Outs {
             mut status,
         } = self;
         let t = async {
-            let mut n = 0u32;
-            while let Ok(m) = transitions.recv().await {
-                states.publish(m).await;
-                // Thousands of transitions a request: let the answers go
-                // out in between.
-                n = n.wrapping_add(1);
-                if n.is_multiple_of(TRANSITIONS_PER_YIELD) {
-                    smol::future::yield_now().await;
+            loop {
+                let batch = lock(&transitions).take(TRANSITIONS_PER_YIELD);
+                if batch.is_empty() {
+                    if wake.recv().await.is_ok() {
+                        continue;
+                    }
+                    // The event loop is gone: what it left, then stop.
+                    let rest = lock(&transitions).take(usize::MAX);
+                    for m in rest {
+                        states.publish(m).await;
+                    }
+                    break;
                 }
+                for m in batch {
+                    states.publish(m).await;
+                }
+                // Let the answers go out in between.
+                smol::future::yield_now().await;
             }
         };
         let a = async {
@@ -276,14 +310,48 @@ impl Outs {
                 }
             }
         };
-        futures::join!(t, a);
+        futures::join!(a, t);
     }
 }
 
 /// The event loop's ends of the publishing queues.
 struct Queues {
-    transitions: smol::channel::Sender<RobotStateTransition>,
+    /// Transitions, bounded (shared with the publishing thread).
+    transitions: Arc<Mutex<DropOldest<RobotStateTransition>>>,
+    /// Tells the publishing thread that transitions are waiting (one signal
+    /// is enough, so a full channel is fine).
+    wake: smol::channel::Sender<()>,
     answers: smol::channel::Sender<Publish>,
+    /// The `robot_states` topic, for the warning about drops.
+    states_topic: String,
+    /// Drops already reported, and when.
+    reported: std::cell::Cell<(u64, Option<Instant>)>,
+}
+
+impl Queues {
+    /// Queues `ts` for the publishing thread (dropping the oldest pending
+    /// ones beyond [`TRANSITION_BACKLOG`]) and wakes it.
+    fn transitions(&self, ts: Vec<RobotStateTransition>) {
+        if ts.is_empty() {
+            return;
+        }
+        let (dropped, pending) = {
+            let mut q = lock(&self.transitions);
+            q.extend(ts);
+            (q.dropped(), q.len())
+        };
+        // Full: the publishing thread has a signal to take already.
+        let _ = self.wake.try_send(());
+        let (reported, at) = self.reported.get();
+        let due = at.is_none_or(|t| t.elapsed().as_secs_f64() >= DROP_WARN_PERIOD_S);
+        if dropped > reported && due {
+            warn!(
+                "{}: a subscriber is slow, the oldest pending state transitions are dropped: {dropped} so far ({pending} waiting, at most {TRANSITION_BACKLOG})",
+                self.states_topic
+            );
+            self.reported.set((dropped, Some(Instant::now())));
+        }
+    }
 }
 
 /// The message of a panic payload.
@@ -424,7 +492,12 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
     }
 
     let Endpoints { subs, outs } = endpoints;
-    let (transitions_tx, transitions_rx) = smol::channel::unbounded::<RobotStateTransition>();
+    let states_topic = outs.states.topic.clone();
+    let transitions = Arc::new(Mutex::new(DropOldest::new(TRANSITION_BACKLOG)));
+    let transitions_out = Arc::clone(&transitions);
+    let transitions_left = Arc::clone(&transitions);
+    let states_topic_left = states_topic.clone();
+    let (wake_tx, wake_rx) = smol::channel::bounded::<()>(1);
     let (answers_tx, answers_rx) = smol::channel::unbounded::<Publish>();
     let (published_tx, published_rx) = smol::channel::unbounded::<u64>();
     let (mut writer, records) = match journal {
@@ -446,7 +519,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
     let publishing = std::thread::Builder::new()
         .name("publish".into())
         .spawn(move || {
-            smol::block_on(outs.run(transitions_rx, answers_rx, published_tx));
+            smol::block_on(outs.run(transitions_out, wake_rx, answers_rx, published_tx));
             let _ = published_done_tx.try_send(());
         })
         .map_err(|e| format!("cannot start the publishing thread: {e}"))?;
@@ -459,8 +532,11 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         &node,
         &subs,
         Queues {
-            transitions: transitions_tx,
+            transitions,
+            wake: wake_tx,
             answers: answers_tx,
+            states_topic,
+            reported: std::cell::Cell::new((0, None)),
         },
         &shared,
         param_rx,
@@ -494,6 +570,12 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         }
     } else {
         warn!("outputs still queued after 1 s are dropped");
+    }
+    let dropped = lock(&transitions_left).dropped();
+    if dropped > 0 {
+        info!(
+            "{states_topic_left}: {dropped} state transition(s) dropped in all (a slow subscriber; at most {TRANSITION_BACKLOG} wait for the writer)"
+        );
     }
     // Nothing runs now (the executor is only driven inside block_on). The node
     // goes first so that its stop signal still finds the spinner's channel open
@@ -550,23 +632,23 @@ impl Held {
     }
 }
 
-/// Queues outputs for the publishing thread; the last answer carries `seq`
-/// (the journal mark it completes).
+/// Queues outputs for the publishing thread, the answers (in order) before
+/// the transitions (in order); the last answer carries `seq` (the journal
+/// mark it completes).
 fn send(out: Vec<Output>, seq: Option<u64>, queues: &Queues) {
     let last = out.iter().rposition(|o| matches!(o, Output::Assignment(_)));
-    // Unbounded: fails only if the publishing thread is gone.
+    let mut transitions = Vec::new();
     for (i, o) in out.into_iter().enumerate() {
-        let _ = match o {
-            Output::Transition(t) => queues.transitions.try_send(t).map_err(|_| ()),
+        match o {
+            Output::Transition(t) => transitions.push(t),
             Output::Assignment(a) => {
                 let mark = if Some(i) == last { seq } else { None };
-                queues
-                    .answers
-                    .try_send(Publish::Assignment(a, mark))
-                    .map_err(|_| ())
+                // Unbounded: fails only if the publishing thread is gone.
+                let _ = queues.answers.try_send(Publish::Assignment(a, mark));
             }
-        };
+        }
     }
+    queues.transitions(transitions);
 }
 
 #[allow(clippy::too_many_arguments)]

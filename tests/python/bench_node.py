@@ -14,8 +14,9 @@ directory first, so a concurrent rebuild cannot swap it mid-run):
    solve = the answer's solve_seconds; other = end-to-end - solve, split with
    the answer's header stamp (the node stamps it when the solve is done; same
    machine, same clock) into "in" (request delivery, queueing, candidate
-   filtering and locking, solver thread start) and "out" (the members' and
-   other candidates' state transitions, then the answer, delivered to rclpy).
+   filtering and locking, solver thread start) and "out" (the fleet update
+   after the solve, then the answer, which goes out before that update's
+   state transitions, delivered to rclpy).
 2. The highest rate of robot state messages (battery + pose) the node keeps
    up with, at 10,000 robots with stale_after_s 2.0: for each rate, the fleet
    publishers send battery 0.2 for a few seconds, then one last round of
@@ -38,6 +39,7 @@ import json
 import os
 import platform
 import random
+import re
 import shutil
 import statistics
 import subprocess
@@ -293,9 +295,6 @@ class Bench:
                         break
                     time.sleep(0.2)
                 received = last
-                if received != expected:
-                    self.problems.append(f"latency {n} with a robot_states subscriber: it received {received:,} "
-                                         f"transitions, {expected:,} expected")
             time.sleep(1.5)
             st = c.last_status()
             hwm, rss = node.status_kb("VmHWM"), node.status_kb("VmRSS")
@@ -320,13 +319,24 @@ class Bench:
                     f"the last {delivered_after:.1f} s after the last answer")
             if st is not None and (st.busy or st.allocated or st.offline):
                 self.problems.append(f"latency {n}: after the run the fleet status was {st}")
-            return res
         finally:
             workers.close()
             if sink is not None:
                 sink.close()
             self.stop_node(node, f"latency {n}")
             c.close()
+        # The node logs at exit how many transitions its bounded queue dropped
+        # for a slow subscriber (the oldest pending ones; the topic is keep last).
+        dropped = 0
+        for line in node.log_path.read_text(encoding="utf-8", errors="replace").splitlines():
+            m = re.search(r"(\d+) state transition\(s\) dropped in all", line)
+            if m:
+                dropped = int(m.group(1))
+        res["dropped"] = dropped
+        if received is not None and received + dropped != expected:
+            self.problems.append(f"latency {n} with a robot_states subscriber: it received {received:,} "
+                                 f"transitions and the node dropped {dropped:,}, {expected:,} expected")
+        return res
 
     # -- 2. message rate ---------------------------------------------------------------
     def rates(self, n: int, rates: list, seconds: float, publishers: int) -> dict:
@@ -443,8 +453,9 @@ def report(a, bench: Bench, lat: list, rate: dict, load_start: str, load_end: st
              "TaskEvent COMPLETED (3 warm-up requests not counted); fleet battery and pose at 1 Hz throughout. "
              "ms, median / p99 (interpolated). other = end-to-end - solve_seconds = in + out: in = request "
              "delivery, queueing, candidate filtering and locking, solver start (up to the answer's header stamp, "
-             "minus the solve); out = publishing the candidates' state transitions, then the answer, to receipt "
-             "in rclpy. Node CPU = % of one core over the requests. Without a subscriber on "
+             "minus the solve); out = from that stamp through the fleet update (members BUSY, the other "
+             "candidates IDLE) and publishing the answer, which goes out before the state transitions of that "
+             "update, to receipt in rclpy. Node CPU = % of one core over the requests. Without a subscriber on "
              "coalition/robot_states the node's transitions go nowhere; the row with one (a separate rclpy "
              "process) shows what a monitoring client costs.")
     L.append("")
@@ -463,11 +474,15 @@ def report(a, bench: Bench, lat: list, rate: dict, load_start: str, load_end: st
             got, exp, after, span = r["transitions"]
             after = after or 0.0
             L.append("")
+            dropped = r.get("dropped", 0)
             L.append(f"The robot_states subscriber (rclpy) received {got:,} of the {exp:,} transitions the node had "
-                     f"to publish ({'all' if got == exp else 'NOT all'}; 2 per candidate and request, 1 per member "
-                     f"released), the last {after:.1f} s after the last answer: about "
-                     f"{got / max(after + span, 1e-9):,.0f} transitions/s from the first request on; the answers "
-                     f"did not wait for them. Node peak RSS in that run: {(r['hwm_kb'] or 0) / 1024:.1f} MB.")
+                     f"to publish (2 per candidate and request, 1 per member released), the last {after:.1f} s "
+                     f"after the last answer: about {got / max(after + span, 1e-9):,.0f} transitions/s from the "
+                     f"first request on; the answers did not wait for them. The node dropped {dropped:,} (the "
+                     f"oldest pending ones, once its bounded queue in front of the writer was full; the topic is "
+                     f"keep last 1000, so DDS lets a slow reader miss old samples too)"
+                     f"{'' if got + dropped == exp else ', and the rest is MISSING'}. Node peak RSS in that run: "
+                     f"{(r['hwm_kb'] or 0) / 1024:.1f} MB.")
     L.append("")
     L.append("## Robot state message rate (battery + pose) at 10,000 robots")
     L.append("")
