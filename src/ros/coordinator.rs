@@ -852,8 +852,25 @@ impl Coordinator {
     /// holds. `params` is the current parameter set, `now` the monotonic
     /// time in seconds.
     pub fn next_job(&mut self, params: &Params, now: f64, out: &mut Vec<Output>) -> Option<Job> {
+        let mut job = None;
+        self.start_next(params, now, out, |j| job = Some(j));
+        job
+    }
+
+    /// [`Coordinator::next_job`] that hands the job to `start` (true when it
+    /// did) before it locks the candidates: the solve can then begin while
+    /// the lock and its transitions are made, thousands on a large fleet.
+    /// The state and the outputs are the same as `next_job`'s once it
+    /// returns; nothing else can use the fleet in between.
+    pub fn start_next(
+        &mut self,
+        params: &Params,
+        now: f64,
+        out: &mut Vec<Output>,
+        start: impl FnOnce(Job),
+    ) -> bool {
         if self.solving.is_some() || self.is_holding(now) {
-            return None;
+            return false;
         }
         while let Some(req) = self.queue.pop_front() {
             if let Some(prev) = self.answered.get(&req.task_id) {
@@ -905,13 +922,6 @@ impl Coordinator {
                 continue;
             }
             let ids: Vec<String> = robots.iter().map(|r| r.id.clone()).collect();
-            let locked = self.fleet.lock(&ids, &req.task_id);
-            debug!("task {:?}: {} candidates locked", req.task_id, locked.len());
-            out.extend(
-                locked
-                    .into_iter()
-                    .map(|t| Output::Transition(transition_msg(t))),
-            );
             let cfg = solver_config(params, &req.task_id);
             let task_id = req.task_id.clone();
             self.solving = Some(Solving {
@@ -919,14 +929,22 @@ impl Coordinator {
                 task_id: task_id.clone(),
                 task: task.clone(),
             });
-            return Some(Job {
-                task_id,
+            start(Job {
+                task_id: task_id.clone(),
                 robots,
                 task,
                 cfg,
             });
+            let locked = self.fleet.lock(&ids, &task_id);
+            debug!("task {task_id:?}: {} candidates locked", locked.len());
+            out.extend(
+                locked
+                    .into_iter()
+                    .map(|t| Output::Transition(transition_msg(t))),
+            );
+            return true;
         }
-        None
+        false
     }
 
     /// The end of the running solve: `Err` carries a solver failure.
@@ -1302,6 +1320,54 @@ mod tests {
         assert!(transitions(&out)
             .iter()
             .all(|t| t.to_state == RobotStateTransition::IDLE && t.task_id == "t1"));
+    }
+
+    #[test]
+    fn start_next_is_next_job_with_the_solve_started_before_the_lock() {
+        let (mut a, mut b) = (coord(6), coord(6));
+        let (mut out_a, mut out_b) = (Vec::new(), Vec::new());
+        for c in [&mut a, &mut b] {
+            c.on_request(request("bad", f64::NAN));
+            c.on_request(request("t", 2.0));
+        }
+        let job_a = a.next_job(&params(), 0.0, &mut out_a).unwrap();
+        let mut job_b = None;
+        assert!(b.start_next(&params(), 0.0, &mut out_b, |j| job_b = Some(j)));
+        let job_b = job_b.unwrap();
+        // The same outputs, stamps aside.
+        let unstamped = |out: &[Output]| -> Vec<Output> {
+            out.iter()
+                .cloned()
+                .map(|o| match o {
+                    Output::Assignment(mut x) => {
+                        x.header = Header::default();
+                        Output::Assignment(x)
+                    }
+                    Output::Transition(mut t) => {
+                        t.header = Header::default();
+                        Output::Transition(t)
+                    }
+                })
+                .collect()
+        };
+        assert_eq!(unstamped(&out_a), unstamped(&out_b));
+        // The REJECTED answer, then the six locks.
+        assert_eq!(assignments(&out_b).len(), 1);
+        assert_eq!(transitions(&out_b).len(), 6);
+        assert_eq!(job_a.task_id, job_b.task_id);
+        assert_eq!(job_a.robots, job_b.robots);
+        let counts = |c: &Coordinator| FleetStatus {
+            header: Header::default(),
+            ..c.status()
+        };
+        assert_eq!(counts(&b), counts(&a));
+        assert_eq!(b.status().allocated, 6);
+        assert!(b.is_solving());
+        // Nothing to start while a solve runs.
+        b.on_request(request("t2", 1.0));
+        let mut called = false;
+        assert!(!b.start_next(&params(), 0.0, &mut out_b, |_| called = true));
+        assert!(!called);
     }
 
     #[test]

@@ -14,7 +14,9 @@
 //! a slow `robot_states` subscriber holds the writer back). The
 //! behaviour itself is in [`Coordinator`]; this module only moves messages.
 //! A request that arrives makes the event loop take every request already
-//! received, so a burst is read before the reader's history overflows. A solve runs on its own thread, so the subscriptions keep being
+//! received, so a burst is read before the reader's history overflows. A
+//! solve runs on the solver thread (started once; the solve begins before
+//! the candidates' lock transitions are made), so the subscriptions keep being
 //! served meanwhile; one solve runs at a time (its candidates are locked, and
 //! the machine has few cores), the other requests wait in arrival order.
 //!
@@ -367,36 +369,71 @@ fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
 
 type Solved = (String, Result<Outcome, String>);
 
-/// Runs `job` on a thread of its own; the result comes back on `tx`.
-fn spawn_solver(job: Job, tx: smol::channel::Sender<Solved>) {
-    let task_id = job.task_id.clone();
-    let tx2 = tx.clone();
-    let spawned = std::thread::Builder::new()
-        .name("solver".into())
-        .stack_size(64 << 20)
-        .spawn(move || {
-            let Job {
-                task_id,
-                robots,
-                task,
-                cfg,
-            } = job;
-            debug!(
-                "task {task_id:?}: solving over {} candidates ({} population {} iterations {})",
-                robots.len(),
-                cfg.algorithm,
-                cfg.population,
-                cfg.iterations
-            );
-            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                solve(&robots, &task, &cfg)
-            }))
-            .map_err(panic_message);
-            // The receiver is gone only when the node shuts down.
-            let _ = tx.send_blocking((task_id, r));
-        });
-    if let Err(e) = spawned {
-        let _ = tx2.try_send((task_id, Err(format!("cannot start a solver thread: {e}"))));
+/// Solves `job`, catching a panic as an error.
+fn run_job(job: Job) -> Solved {
+    let Job {
+        task_id,
+        robots,
+        task,
+        cfg,
+    } = job;
+    debug!(
+        "task {task_id:?}: solving over {} candidates ({} population {} iterations {})",
+        robots.len(),
+        cfg.algorithm,
+        cfg.population,
+        cfg.iterations
+    );
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solve(&robots, &task, &cfg)))
+        .map_err(panic_message);
+    (task_id, r)
+}
+
+/// The solver thread, started once (a thread per request cost a
+/// millisecond or more of each answer's latency): it runs the jobs it
+/// receives one after the other and sends each result back on the event
+/// loop's channel. It ends when the event loop drops its end of `jobs`.
+struct Solver {
+    jobs: smol::channel::Sender<Job>,
+    /// For a job that cannot be handed over.
+    failed: smol::channel::Sender<Solved>,
+    /// The results, in order.
+    results: smol::channel::Receiver<Solved>,
+}
+
+impl Solver {
+    fn start() -> Result<Solver, String> {
+        let (jobs, rx) = smol::channel::unbounded::<Job>();
+        let (tx, results) = smol::channel::unbounded::<Solved>();
+        let failed = tx.clone();
+        std::thread::Builder::new()
+            .name("solver".into())
+            .stack_size(64 << 20)
+            .spawn(move || {
+                while let Ok(job) = rx.recv_blocking() {
+                    // The receiver is gone only when the node shuts down.
+                    if tx.send_blocking(run_job(job)).is_err() {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| format!("cannot start the solver thread: {e}"))?;
+        Ok(Solver {
+            jobs,
+            failed,
+            results,
+        })
+    }
+
+    /// Hands `job` to the solver thread (its result comes back as usual,
+    /// a failure too).
+    fn solve(&self, job: Job) {
+        if let Err(e) = self.jobs.try_send(job) {
+            let task_id = e.into_inner().task_id;
+            let _ = self
+                .failed
+                .try_send((task_id, Err("the solver thread is gone".to_string())));
+        }
     }
 }
 
@@ -504,6 +541,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         Some((j, records)) => (Some(journal::spawn_writer(j)?), Some(records)),
         None => (None, None),
     };
+    let solver = Solver::start()?;
     let executor = smol::LocalExecutor::new();
     executor
         .spawn(async move {
@@ -539,6 +577,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
             reported: std::cell::Cell::new((0, None)),
         },
         &shared,
+        &solver,
         param_rx,
         published_rx,
         durability,
@@ -657,6 +696,7 @@ async fn event_loop(
     subs: &Subs,
     queues: Queues,
     shared: &Mutex<Params>,
+    solver: &Solver,
     param_rx: smol::channel::Receiver<String>,
     published_rx: smol::channel::Receiver<u64>,
     durability: Option<JournalEnds>,
@@ -701,8 +741,7 @@ async fn event_loop(
     let (_never_tx, never_rx) = smol::channel::unbounded::<u64>();
     let mut durable_rx = pin!(durable_rx.unwrap_or(never_rx));
     let mut published_rx = pin!(published_rx);
-    let (solved_tx, solved_rx) = smol::channel::unbounded::<Solved>();
-    let mut solved_rx = pin!(solved_rx);
+    let mut solved_rx = pin!(solver.results.clone());
     let mut param_rx = pin!(param_rx);
     let mut shutdown = pin!(shutdown.fuse());
 
@@ -834,9 +873,9 @@ async fn event_loop(
         }
         if !coord.is_solving() && coord.queued() > 0 && !coord.is_holding(now()) {
             let snapshot = lock(shared).clone();
-            if let Some(job) = coord.next_job(&snapshot, now(), &mut out) {
-                spawn_solver(job, solved_tx.clone());
-            }
+            // The solver starts before the candidates are locked (thousands
+            // of transitions on a large fleet), in this same turn.
+            coord.start_next(&snapshot, now(), &mut out, |job| solver.solve(job));
             status_out.push(coord.status());
         }
         // Records first (to the writer thread), then the outputs, held until
