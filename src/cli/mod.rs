@@ -121,6 +121,10 @@ pub struct SolveArgs {
     /// Do not apply the battery filter (every robot is a candidate).
     #[arg(long)]
     pub no_filter: bool,
+    /// Threads of the search; the front is the same for any number [default: the
+    /// machine's cores].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
     /// Write the front file here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -225,6 +229,7 @@ fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
         iterations: args.iterations.unwrap_or(defaults.iterations),
         seed: args.seed.unwrap_or(defaults.seed),
         filter: !args.no_filter,
+        threads: args.threads.map_or(defaults.threads, |t| t as usize),
         ..defaults
     };
     let outcome = with_progress(

@@ -48,6 +48,8 @@ pub struct Ctx<'a> {
     pub archive: Archive,
     /// Iteration about to run (0 = initialization).
     pub iteration: usize,
+    /// The run's worker threads (`None`: everything on the calling thread).
+    pool: Option<&'a rayon::ThreadPool>,
 }
 
 impl<'a> Ctx<'a> {
@@ -59,6 +61,44 @@ impl<'a> Ctx<'a> {
             evaluator: Evaluator::default(),
             archive: Archive::new(),
             iteration: 0,
+            pool: None,
+        }
+    }
+
+    /// Number of threads a step may use.
+    pub fn threads(&self) -> usize {
+        self.pool.map_or(1, |p| p.current_num_threads().max(1))
+    }
+
+    /// Runs `f(worker, chunk)` on `items` cut into `workers.len()` contiguous chunks
+    /// (fewer when there are fewer items), one per worker: in parallel on the run's
+    /// threads when it has them, else one after the other. `f` must treat each
+    /// item on its own (its own seed, no shared mutable state), so that the result
+    /// does not depend on the number of threads.
+    pub fn for_chunks<T: Send, W: Send>(
+        &self,
+        items: &mut [T],
+        workers: &mut [W],
+        f: impl Fn(&mut W, &mut [T]) + Sync,
+    ) {
+        let k = workers.len().min(items.len());
+        if k == 0 {
+            return;
+        }
+        let size = items.len().div_ceil(k);
+        match self.pool {
+            Some(pool) if k > 1 => pool.install(|| {
+                use rayon::prelude::*;
+                items
+                    .par_chunks_mut(size)
+                    .zip(workers.par_iter_mut())
+                    .for_each(|(chunk, w)| f(w, chunk));
+            }),
+            _ => {
+                for (chunk, w) in items.chunks_mut(size).zip(workers.iter_mut()) {
+                    f(w, chunk);
+                }
+            }
         }
     }
 
@@ -158,7 +198,7 @@ pub struct RunResult {
     pub seconds: f64,
 }
 
-/// Runs an optimizer until the stopping rule holds.
+/// Runs an optimizer until the stopping rule holds, on the calling thread.
 pub fn run(
     problem: &Problem,
     optimizer: &mut dyn Optimizer,
@@ -166,8 +206,33 @@ pub fn run(
     seed: u64,
     observer: &mut dyn Observer,
 ) -> RunResult {
+    run_threads(problem, optimizer, stop, seed, observer, 1)
+}
+
+/// Runs an optimizer until the stopping rule holds, letting its steps use
+/// `threads` threads (a pool made for the run; 1 or a pool that cannot be made:
+/// the calling thread alone). The front is the same for every `threads`; the
+/// phase timings are then summed over the threads.
+pub fn run_threads(
+    problem: &Problem,
+    optimizer: &mut dyn Optimizer,
+    stop: Stop,
+    seed: u64,
+    observer: &mut dyn Observer,
+    threads: usize,
+) -> RunResult {
     let start = Instant::now();
+    let pool = if threads > 1 {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("solver-{i}"))
+            .build()
+            .ok()
+    } else {
+        None
+    };
     let mut ctx = Ctx::new(problem, seed);
+    ctx.pool = pool.as_ref();
     let mut done = 0;
     if !problem.is_empty() {
         optimizer.initialize(&mut ctx);
@@ -233,7 +298,7 @@ pub fn draw_initial(n: usize, init: Init, rng: &mut Rng, velocity: &mut Vec<f64>
 
 /// Indices in `0..n` each included independently with probability `p`, in
 /// increasing order, by geometric skipping (O(n p) draws).
-pub fn sample_bernoulli_sparse(n: usize, p: f64, rng: &mut Rng) -> Vec<u32> {
+pub fn sample_bernoulli_sparse<R: rand::Rng + ?Sized>(n: usize, p: f64, rng: &mut R) -> Vec<u32> {
     let mut out = Vec::new();
     if p <= 0.0 || n == 0 {
         return out;
@@ -249,8 +314,12 @@ pub fn sample_bernoulli_sparse(n: usize, p: f64, rng: &mut Rng) -> Vec<u32> {
 /// probability `p`, in increasing order, by geometric skipping; `ln_q` is
 /// `ln(1 - p)` (0 < p < 1). Shared by the sparse initialization and the genetic
 /// loop's bit-flip mutation.
-pub fn for_each_geometric(n: usize, ln_q: f64, rng: &mut Rng, mut f: impl FnMut(usize)) {
-    use rand::Rng as _;
+pub fn for_each_geometric<R: rand::Rng + ?Sized>(
+    n: usize,
+    ln_q: f64,
+    rng: &mut R,
+    mut f: impl FnMut(usize),
+) {
     let mut j: f64 = -1.0;
     loop {
         let u: f64 = rng.gen::<f64>().max(f64::MIN_POSITIVE);

@@ -308,6 +308,7 @@ impl Problem {
     /// common widths get a fixed-size loop the compiler unrolls and vectorizes
     /// (a coalition of the paper profile at 10,000 robots has thousands of members).
     pub fn add_rows(&self, members: &[u32], sums: &mut [f64]) {
+        #[inline(always)]
         fn fixed<const W: usize>(ext: &[f64], members: &[u32], sums: &mut [f64]) {
             let mut acc = [0.0f64; W];
             for &m in members {
@@ -322,20 +323,41 @@ impl Problem {
                 *s += a;
             }
         }
-        match self.ew {
-            6 => fixed::<6>(&self.ext, members, sums),
-            8 => fixed::<8>(&self.ext, members, sums),
-            10 => fixed::<10>(&self.ext, members, sums),
-            12 => fixed::<12>(&self.ext, members, sums),
-            ew => {
-                for &m in members {
-                    let row = &self.ext[m as usize * ew..(m as usize + 1) * ew];
-                    for (s, v) in sums.iter_mut().zip(row) {
-                        *s += v;
+        #[inline(always)]
+        fn any(ext: &[f64], ew: usize, members: &[u32], sums: &mut [f64]) {
+            match ew {
+                6 => fixed::<6>(ext, members, sums),
+                8 => fixed::<8>(ext, members, sums),
+                10 => fixed::<10>(ext, members, sums),
+                12 => fixed::<12>(ext, members, sums),
+                16 => fixed::<16>(ext, members, sums),
+                ew => {
+                    for &m in members {
+                        let row = &ext[m as usize * ew..(m as usize + 1) * ew];
+                        for (s, v) in sums.iter_mut().zip(row) {
+                            *s += v;
+                        }
                     }
                 }
             }
         }
+        // The same code compiled for AVX2 where the CPU has it: each column is
+        // still summed member after member (no reassociation, no fused
+        // multiply-add), so the sums are identical on every CPU.
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        fn any_avx2(ext: &[f64], ew: usize, members: &[u32], sums: &mut [f64]) {
+            any(ext, ew, members, sums)
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if members.len() >= 64 && std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2, checked just above.
+                unsafe { any_avx2(&self.ext, self.ew, members, sums) };
+                return;
+            }
+        }
+        any(&self.ext, self.ew, members, sums)
     }
 
     /// Feasibility from extended sums (as [`Problem::ext_row`] rows add up) and,
@@ -391,19 +413,32 @@ impl Problem {
 
     /// The objective vector of a coalition (no feasibility check).
     pub fn objectives(&self, members: &[u32]) -> Point {
+        // Times are finite and non-negative (validated), so a plain comparison
+        // gives `f64::max` without its NaN handling.
         let mut t = 0.0f64;
         let mut c = 0.0;
         for &m in members {
             let m = m as usize;
-            t = t.max(self.time[m]);
-            c += self.cost[m];
+            let tm = self.time.get(m).copied().unwrap_or(0.0);
+            t = if tm > t { tm } else { t };
+            c += self.cost.get(m).copied().unwrap_or(0.0);
         }
         [t, c, members.len() as f64]
     }
 
     /// Evaluates a coalition: objectives and feasibility degree.
     pub fn evaluate(&self, members: &[u32], scratch: &mut Scratch) -> Evaluation {
-        let point = self.objectives(members);
+        self.evaluate_with_point(self.objectives(members), members, scratch)
+    }
+
+    /// [`Problem::evaluate`] given the coalition's objective vector `point`
+    /// (as [`Problem::objectives`] computes it).
+    pub fn evaluate_with_point(
+        &self,
+        point: Point,
+        members: &[u32],
+        scratch: &mut Scratch,
+    ) -> Evaluation {
         let (sat_t, sat_c) = self.satisfaction(members, scratch);
         self.finish(point, sat_t, sat_c, members.is_empty())
     }
@@ -672,6 +707,19 @@ impl Evaluator {
         let t2 = Instant::now();
         self.timings.feasibility += (t2 - t1).as_secs_f64();
         self.timings.evaluate += (t2 - t0).as_secs_f64();
+    }
+
+    /// Adds evaluations made elsewhere (an optimizer's worker threads) and their
+    /// timings.
+    pub fn add_counted(&mut self, evaluations: u64, timings: &Timings) {
+        self.evaluations += evaluations;
+        let t = &mut self.timings;
+        t.filter += timings.filter;
+        t.evaluate += timings.evaluate;
+        t.feasibility += timings.feasibility;
+        t.repository += timings.repository;
+        t.ranking += timings.ranking;
+        t.repair += timings.repair;
     }
 
     /// Evaluates without counting or timing (for repair steps that report their own

@@ -50,8 +50,8 @@
 //! Repair and trim make single-member feasibility checks from running sums; they are
 //! timed as `repair` and not counted as evaluations (each particle is still evaluated
 //! once per iteration, `population x (iterations + 1)` in all).
-use super::optimizer::{draw_initial, sample_bernoulli_sparse, Ctx, Init, Optimizer, Rng};
-use super::problem::{compare, Cmp, Evaluation, Problem};
+use super::optimizer::{draw_initial, for_each_geometric, Ctx, Init, Optimizer};
+use super::problem::{compare, Cmp, Evaluation, Problem, Scratch, Timings};
 use super::promethee;
 use rand::Rng as _;
 use std::time::Instant;
@@ -140,6 +140,52 @@ struct Particle {
     local_best: Vec<u32>,
     local_eval: Evaluation,
     class: usize,
+    /// This update's seed, drawn in particle order from the run's generator: a
+    /// particle's update depends on nothing else random, so the run is the same
+    /// whatever the number of threads.
+    seed: u64,
+    /// The evaluation of `position` in this update.
+    eval: Evaluation,
+}
+
+/// An evaluation no coalition has (set before the first evaluation).
+const UNEVALUATED: Evaluation = Evaluation {
+    point: [f64::INFINITY; 3],
+    sat_t: 0.0,
+    sat_c: 0.0,
+    p_feas: 0.0,
+    feasible: false,
+};
+
+/// The scratch space and accumulated timings of one worker (thread) of a step.
+#[derive(Debug, Clone, Default)]
+struct Worker {
+    improve_seeds: Vec<u64>,
+    sums: Vec<f64>,
+    deficit: Vec<f64>,
+    slack: Vec<f64>,
+    buf: Vec<u32>,
+    buf_v: Vec<(u32, f64)>,
+    fresh: Vec<u32>,
+    scratch: Scratch,
+    evaluations: u64,
+    timings: Timings,
+}
+
+/// What every worker of a step reads.
+struct Shared<'a> {
+    problem: &'a Problem,
+    variant: Variant,
+    w: f64,
+    alpha: f64,
+    beta: f64,
+    /// The additive part of eq. 21, see [`Qmopso::additive`].
+    add: [f64; 4],
+    global: &'a [Vec<u32>],
+    gb_bits: &'a [f32],
+    pools: &'a [Vec<u32>],
+    badness: &'a [Vec<f64>],
+    inv_req: &'a [f64],
 }
 
 /// The QMOPSO optimizer.
@@ -158,18 +204,9 @@ pub struct Qmopso {
     global: Vec<Vec<u32>>,
     global_version: u64,
     gb_bits: Vec<f32>,
-    lb_bits: Vec<f32>,
-    ones: Vec<u8>,
-    idx: Vec<u32>,
-    sums: Vec<f64>,
-    deficit: Vec<f64>,
-    slack: Vec<f64>,
     /// `1 / requirement` of every extended column with a positive requirement, else 0.
     inv_req: Vec<f64>,
-    buf: Vec<u32>,
-    buf_v: Vec<(u32, f64)>,
-    evals: Vec<Evaluation>,
-    seeds: Vec<Option<u64>>,
+    workers: Vec<Worker>,
 }
 
 impl Qmopso {
@@ -196,17 +233,8 @@ impl Qmopso {
             global: Vec::new(),
             global_version: u64::MAX,
             gb_bits: Vec::new(),
-            lb_bits: Vec::new(),
-            ones: Vec::new(),
-            idx: Vec::new(),
-            sums: Vec::new(),
-            deficit: Vec::new(),
-            slack: Vec::new(),
             inv_req: Vec::new(),
-            buf: Vec::new(),
-            buf_v: Vec::new(),
-            evals: Vec::new(),
-            seeds: Vec::new(),
+            workers: Vec::new(),
         }
     }
 
@@ -321,20 +349,150 @@ impl Qmopso {
         }
         ctx.add_ranking_time(t.elapsed().as_secs_f64());
     }
+}
+
+impl Worker {
+    /// One particle's new position from its velocity and bests (eqs. 19-23).
+    fn update_position(&mut self, sh: &Shared<'_>, p: &mut Particle, draw: &mut WyRand) {
+        let n = sh.problem.len();
+        match &mut p.velocity {
+            Velocity::Dense(v) => {
+                // Dense (paper profile): a branch-free loop over every bit with the
+                // bit masks of the global and local bests.
+                // Eq. 21 with eqs. 22-23 folded in: v' = w v + a0 + kl p_lb + kg p_gb,
+                // eqs. 19-20 with a counter-based uniform per bit, and the members.
+                let (a0, kl, kg) = (
+                    sh.add[0] as f32,
+                    (sh.add[2] - sh.add[0]) as f32,
+                    (sh.add[1] - sh.add[0]) as f32,
+                );
+                p.position.clear();
+                dense_pass(
+                    v,
+                    &p.local_best,
+                    sh.gb_bits,
+                    &mut p.position,
+                    [sh.w as f32, a0, kl, kg],
+                    draw.next() as u32,
+                );
+            }
+            Velocity::Sparse(active) => {
+                let (w, beta, add) = (sh.w, sh.beta, sh.add);
+                let gb = sh
+                    .global
+                    .get(p.class)
+                    .or(sh.global.first())
+                    .map(Vec::as_slice)
+                    .unwrap_or(&[]);
+                // One merge over the stored bits, the local best and the global
+                // best (all sorted); every other bit sits at v = beta_s.
+                self.buf.clear();
+                self.buf_v.clear();
+                p.position.clear();
+                let lb = &p.local_best;
+                let (mut ia, mut il, mut ig) = (0, 0, 0);
+                loop {
+                    let ja = active.get(ia).map_or(u32::MAX, |x| x.0);
+                    let jl = lb.get(il).copied().unwrap_or(u32::MAX);
+                    let jg = gb.get(ig).copied().unwrap_or(u32::MAX);
+                    let j = ja.min(jl).min(jg);
+                    if j == u32::MAX {
+                        break;
+                    }
+                    let v_old = if ja == j {
+                        ia += 1;
+                        active[ia - 1].1
+                    } else {
+                        beta
+                    };
+                    let l = jl == j;
+                    il += l as usize;
+                    let g = jg == j;
+                    ig += g as usize;
+                    let vj = w * v_old + add[2 * l as usize + g as usize];
+                    if draw.unit() > vj {
+                        p.position.push(j);
+                    }
+                    if l || g || (vj - beta).abs() > SNAP {
+                        self.buf_v.push((j, vj));
+                    }
+                    self.buf.push(j);
+                }
+                std::mem::swap(active, &mut self.buf_v);
+                // The bits at v = beta_s are 1 with probability alpha_s each: the
+                // fresh ones not decided above.
+                self.fresh.clear();
+                let decided = &self.buf;
+                if sh.alpha > 0.0 {
+                    let fresh = &mut self.fresh;
+                    for_each_geometric(n, (1.0 - sh.alpha).ln(), draw, |j| {
+                        let j = j as u32;
+                        if decided.binary_search(&j).is_err() {
+                            fresh.push(j);
+                        }
+                    });
+                }
+                merge_into(&mut p.position, &self.fresh);
+            }
+        }
+    }
+
+    /// A chunk of particles: new positions, then (scaled profile) repair and trim,
+    /// then evaluation; the phases are timed once per chunk.
+    fn update_chunk(&mut self, sh: &Shared<'_>, chunk: &mut [Particle]) {
+        let improve = match sh.variant {
+            Variant::Scaled(o) if o.repair || o.trim => Some(o),
+            _ => None,
+        };
+        let mut seeds = std::mem::take(&mut self.improve_seeds);
+        seeds.clear();
+        for p in chunk.iter_mut() {
+            let mut draw = WyRand::new(p.seed);
+            self.update_position(sh, p, &mut draw);
+            seeds.push(draw.next());
+        }
+        if let Some(opts) = improve {
+            let t = Instant::now();
+            for (p, &seed) in chunk.iter_mut().zip(&seeds) {
+                let mut position = std::mem::take(&mut p.position);
+                self.improve(sh, seed, &mut position, p.class, &opts);
+                p.position = position;
+            }
+            self.timings.repair += t.elapsed().as_secs_f64();
+        }
+        self.improve_seeds = seeds;
+        self.evaluate_chunk(sh.problem, chunk);
+    }
+
+    /// Evaluates the particles' positions into their `eval` (timed once).
+    fn evaluate_chunk(&mut self, problem: &Problem, chunk: &mut [Particle]) {
+        let t0 = Instant::now();
+        for p in chunk.iter_mut() {
+            p.eval.point = problem.objectives(&p.position);
+        }
+        let t1 = Instant::now();
+        for p in chunk.iter_mut() {
+            p.eval = problem.evaluate_with_point(p.eval.point, &p.position, &mut self.scratch);
+        }
+        let t2 = Instant::now();
+        self.evaluations += chunk.len() as u64;
+        self.timings.feasibility += (t2 - t1).as_secs_f64();
+        self.timings.evaluate += (t2 - t0).as_secs_f64();
+    }
 
     /// Repair then trim a position in place (scaled profile). All checks run on
     /// running extended sums (`Problem::ext_row`): per-column deficits for the repair
     /// gains, per-column slack for the trim, both branch-free over the row.
-    #[allow(clippy::too_many_arguments)]
     fn improve(
         &mut self,
-        problem: &Problem,
+        sh: &Shared<'_>,
         seed: u64,
         position: &mut Vec<u32>,
         class: usize,
         opts: &ScaledOptions,
-        scratch: &mut super::problem::Scratch,
     ) {
+        let problem = sh.problem;
+        let scratch = &mut self.scratch;
         let ew = problem.ext_width();
         let req = problem.ext_requirement();
         let tol = super::problem::CAP_TOL;
@@ -342,9 +500,9 @@ impl Qmopso {
         self.sums.resize(ew, 0.0);
         problem.add_rows(position, &mut self.sums);
         let cap = problem.thresholds.max_robots.min(problem.len());
-        let pool = &self.pools[class];
-        let bad = &self.badness[class];
-        let inv = &self.inv_req;
+        let pool = &sh.pools[class];
+        let bad = &sh.badness[class];
+        let inv = sh.inv_req;
         let deficit = &mut self.deficit;
         deficit.clear();
         deficit.extend((0..ew).map(|c| {
@@ -456,63 +614,91 @@ impl Qmopso {
             }
         }
     }
+}
 
-    /// The seed of a particle's repair and trim, drawn from the run's generator
-    /// when the profile repairs or trims (`None` otherwise: nothing is drawn).
-    fn improve_seed(&self, rng: &mut Rng) -> Option<u64> {
-        match self.variant {
-            Variant::Scaled(o) if o.repair || o.trim => Some(rng.gen()),
-            _ => None,
-        }
-    }
-
-    /// Repairs and trims the particles' positions, those with a seed, timed once
-    /// as `repair`.
-    fn improve_all(
-        &mut self,
-        ctx: &mut Ctx<'_>,
-        particles: &mut [Particle],
-        seeds: &[Option<u64>],
-    ) {
-        let Variant::Scaled(opts) = self.variant else {
+/// Eq. 21 and eqs. 19-20 over every bit of a dense particle, then the members
+/// (the indices of the 1 bits, in order) appended to `idx`; `lb` is the local
+/// best (sorted members), `gb` the global best as 0/1 per bit. `k` is
+/// `[w, a0, kl, kg]` of `v' = w v + a0 + kl p_lb + kg p_gb`. On x86-64 CPUs with
+/// AVX2 the same code is compiled for AVX2 and chosen at run time: the operations
+/// and their order are the same (no fused multiply-add), so the results are
+/// identical on every CPU.
+fn dense_pass(v: &mut [f32], lb: &[u32], gb: &[f32], idx: &mut Vec<u32>, k: [f32; 4], key: u32) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { dense_pass_avx2(v, lb, gb, idx, k, key) };
             return;
-        };
-        let t = Instant::now();
-        let mut scratch = std::mem::take(ctx.evaluator.scratch());
-        for (p, seed) in particles.iter_mut().zip(seeds) {
-            if let Some(seed) = *seed {
-                let mut position = std::mem::take(&mut p.position);
-                self.improve(
-                    ctx.problem,
-                    seed,
-                    &mut position,
-                    p.class,
-                    &opts,
-                    &mut scratch,
-                );
-                p.position = position;
-            }
         }
-        *ctx.evaluator.scratch() = scratch;
-        ctx.evaluator.timings.repair += t.elapsed().as_secs_f64();
     }
+    dense_pass_body(v, lb, gb, idx, k, key)
+}
 
-    /// Evaluates every particle's position, offers them all to REP in order and
-    /// updates the local bests (evaluation and REP timed once per batch).
-    fn evaluate_and_remember(&mut self, ctx: &mut Ctx<'_>, particles: &mut [Particle]) {
-        let mut evals = std::mem::take(&mut self.evals);
-        ctx.evaluate_batch(particles.iter().map(|p| p.position.as_slice()), &mut evals);
-        ctx.offer_batch(particles.iter().map(|p| p.position.as_slice()).zip(&evals));
-        for (p, e) in particles.iter_mut().zip(&evals) {
-            // Keep the memory only when it dominates the new position.
-            if compare(&p.local_eval, e) != Cmp::First {
-                p.local_best.clone_from(&p.position);
-                p.local_eval = *e;
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn dense_pass_avx2(
+    v: &mut [f32],
+    lb: &[u32],
+    gb: &[f32],
+    idx: &mut Vec<u32>,
+    k: [f32; 4],
+    key: u32,
+) {
+    dense_pass_body(v, lb, gb, idx, k, key)
+}
+
+#[inline(always)]
+fn dense_pass_body(
+    v: &mut [f32],
+    lb: &[u32],
+    gb: &[f32],
+    idx: &mut Vec<u32>,
+    k: [f32; 4],
+    key: u32,
+) {
+    let [w, a0, kl, kg] = k;
+    // v' = ((w v + a0) + kl p_lb) + kg p_gb, in three passes: every bit, the local
+    // best's bits (adding kl * 0 elsewhere changes nothing), every bit again.
+    for vj in v.iter_mut() {
+        *vj = w * *vj + a0;
+    }
+    for &j in lb {
+        if let Some(vj) = v.get_mut(j as usize) {
+            *vj += kl;
+        }
+    }
+    for ((vb, gbb), start) in v
+        .chunks_mut(DENSE_BLOCK)
+        .zip(gb.chunks(DENSE_BLOCK))
+        .zip((0u32..).step_by(DENSE_BLOCK))
+    {
+        let mut ones = [0u8; DENSE_BLOCK];
+        for (o, ((vj, &g), j)) in ones.iter_mut().zip(vb.iter_mut().zip(gbb).zip(start..)) {
+            let nv = *vj + kg * g;
+            *vj = nv;
+            *o = u8::from(unit_hash(key, j) > nv);
+        }
+        // The members: the 0/1 flags packed into 64-bit words (eight flags at a
+        // time by one multiplication: flag i of the eight lands on bit 56 + i and
+        // nothing carries), then one step per 1. Flags past the last bit are 0.
+        for (word, base) in ones.chunks_exact(64).zip((start..).step_by(64)) {
+            let mut mask = 0u64;
+            for (k, bytes) in word.chunks_exact(8).enumerate() {
+                let b: [u8; 8] = bytes.try_into().unwrap_or([0; 8]);
+                let packed = u64::from_le_bytes(b).wrapping_mul(0x0102_0408_1020_4080) >> 56;
+                mask |= packed << (8 * k);
+            }
+            while mask != 0 {
+                idx.push(base + mask.trailing_zeros());
+                mask &= mask - 1;
             }
         }
-        self.evals = evals;
     }
 }
+
+/// Bits per block of [`dense_pass`] (the 0/1 flags of a block stay on the stack).
+const DENSE_BLOCK: usize = 256;
 
 /// Index of the alternative with the highest PROMETHEE II net flow under the spec's
 /// V-shape preference (ties by the spec's rules on objectives).
@@ -556,11 +742,33 @@ impl WyRand {
     }
 }
 
+impl rand::RngCore for WyRand {
+    fn next_u32(&mut self) -> u32 {
+        (self.next() >> 32) as u32
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        self.next()
+    }
+
+    fn fill_bytes(&mut self, dest: &mut [u8]) {
+        for chunk in dest.chunks_mut(8) {
+            let b = self.next().to_le_bytes();
+            chunk.copy_from_slice(&b[..chunk.len()]);
+        }
+    }
+
+    fn try_fill_bytes(&mut self, dest: &mut [u8]) -> Result<(), rand::Error> {
+        self.fill_bytes(dest);
+        Ok(())
+    }
+}
+
 /// A uniform in [0, 1) (24 bits) for bit `j` under `key`: murmur3's 32-bit
 /// finalizer of `key ^ (j * golden ratio)`, a counter-based generator with no
 /// state carried from bit to bit. The key is drawn from the run's seeded generator
 /// for every particle update, so runs stay reproducible.
-#[inline]
+#[inline(always)]
 fn unit_hash(key: u32, j: u32) -> f32 {
     let mut x = key ^ j.wrapping_mul(0x9e37_79b9);
     x ^= x >> 16;
@@ -590,6 +798,68 @@ fn merge_into(sorted: &mut Vec<u32>, extra: &[u32]) {
     }
 }
 
+impl Qmopso {
+    /// Updates every particle (new position, repair and trim, evaluation) on the
+    /// run's threads, one chunk of particles per worker, then offers the positions
+    /// to REP in particle order and updates the local bests.
+    fn update_particles(&mut self, ctx: &mut Ctx<'_>, particles: &mut [Particle], first: bool) {
+        let n = ctx.problem.len();
+        let (alpha, beta) = self.alpha_beta(n);
+        let sh = Shared {
+            problem: ctx.problem,
+            variant: self.variant,
+            w: self.params.w,
+            alpha,
+            beta,
+            add: self.additive(alpha, beta),
+            global: &self.global,
+            gb_bits: &self.gb_bits,
+            pools: &self.pools,
+            badness: &self.badness,
+            inv_req: &self.inv_req,
+        };
+        let k = ctx.threads().min(particles.len()).max(1);
+        self.workers.resize_with(k, Worker::default);
+        let mut workers = std::mem::take(&mut self.workers);
+        if first {
+            ctx.for_chunks(particles, &mut workers, |wk, chunk| {
+                let improve = match sh.variant {
+                    Variant::Scaled(o) if o.repair || o.trim => Some(o),
+                    _ => None,
+                };
+                if let Some(opts) = improve {
+                    let t = Instant::now();
+                    for p in chunk.iter_mut() {
+                        let mut position = std::mem::take(&mut p.position);
+                        wk.improve(&sh, p.seed, &mut position, p.class, &opts);
+                        p.position = position;
+                    }
+                    wk.timings.repair += t.elapsed().as_secs_f64();
+                }
+                wk.evaluate_chunk(sh.problem, chunk);
+            });
+        } else {
+            ctx.for_chunks(particles, &mut workers, |wk, chunk| {
+                wk.update_chunk(&sh, chunk)
+            });
+        }
+        for wk in &mut workers {
+            ctx.evaluator.add_counted(wk.evaluations, &wk.timings);
+            wk.evaluations = 0;
+            wk.timings = Timings::default();
+        }
+        self.workers = workers;
+        ctx.offer_batch(particles.iter().map(|p| (p.position.as_slice(), &p.eval)));
+        for p in particles.iter_mut() {
+            // Keep the memory only when it dominates the new position.
+            if first || compare(&p.local_eval, &p.eval) != Cmp::First {
+                p.local_best.clone_from(&p.position);
+                p.local_eval = p.eval;
+            }
+        }
+    }
+}
+
 impl Optimizer for Qmopso {
     fn name(&self) -> &'static str {
         "qmopso"
@@ -604,8 +874,6 @@ impl Optimizer for Qmopso {
         let mut v = Vec::new();
         let mut particles = std::mem::take(&mut self.particles);
         particles.clear();
-        let mut seeds = std::mem::take(&mut self.seeds);
-        seeds.clear();
         for i in 0..self.population {
             let position = draw_initial(n, self.init, &mut ctx.rng, &mut v);
             let velocity = match self.variant {
@@ -623,166 +891,38 @@ impl Optimizer for Qmopso {
             } else {
                 i % self.classes.len()
             };
-            seeds.push(self.improve_seed(&mut ctx.rng));
             particles.push(Particle {
                 velocity,
                 local_best: Vec::new(),
                 position,
-                // Set below from the evaluation.
-                local_eval: Evaluation {
-                    point: [f64::INFINITY; 3],
-                    sat_t: 0.0,
-                    sat_c: 0.0,
-                    p_feas: 0.0,
-                    feasible: false,
-                },
+                local_eval: UNEVALUATED,
                 class,
+                seed: ctx.rng.gen(),
+                eval: UNEVALUATED,
             });
         }
-        self.improve_all(ctx, &mut particles, &seeds);
-        let mut evals = std::mem::take(&mut self.evals);
-        ctx.evaluate_batch(particles.iter().map(|p| p.position.as_slice()), &mut evals);
-        ctx.offer_batch(particles.iter().map(|p| p.position.as_slice()).zip(&evals));
-        for (p, e) in particles.iter_mut().zip(&evals) {
-            p.local_best.clone_from(&p.position);
-            p.local_eval = *e;
-        }
-        self.evals = evals;
-        self.seeds = seeds;
+        self.update_particles(ctx, &mut particles, true);
         self.particles = particles;
     }
 
     fn step(&mut self, ctx: &mut Ctx<'_>) {
         let n = ctx.problem.len();
-        let (alpha, beta) = self.alpha_beta(n);
-        let add = self.additive(alpha, beta);
-        let w = self.params.w;
         self.update_global(ctx);
-        let mut particles = std::mem::take(&mut self.particles);
-        match self.variant {
-            Variant::Paper => {
-                // Dense: bit masks of the global best and of each local best, and a
-                // branch-free loop over every bit (eqs. 19-21).
-                self.gb_bits.clear();
-                self.gb_bits.resize(n, 0.0);
-                if let Some(g) = self.global.first() {
-                    for &j in g {
-                        self.gb_bits[j as usize] = 1.0;
-                    }
+        if self.variant == Variant::Paper {
+            // The global best's bit mask, shared by every particle.
+            self.gb_bits.clear();
+            self.gb_bits.resize(n, 0.0);
+            if let Some(g) = self.global.first() {
+                for &j in g {
+                    self.gb_bits[j as usize] = 1.0;
                 }
-                self.lb_bits.resize(n, 0.0);
-                self.ones.resize(n, 0);
-                // Eq. 21 with eqs. 22-23 folded in: v' = w v + a0 + kl p_lb + kg p_gb.
-                let (a0, kl, kg) = (
-                    add[0] as f32,
-                    (add[2] - add[0]) as f32,
-                    (add[1] - add[0]) as f32,
-                );
-                let w32 = w as f32;
-                for p in particles.iter_mut() {
-                    for &j in &p.local_best {
-                        self.lb_bits[j as usize] = 1.0;
-                    }
-                    let Velocity::Dense(v) = &mut p.velocity else {
-                        continue;
-                    };
-                    // Pass 1: velocities and the bits that come out 1 (eqs. 19-20),
-                    // with a counter-based uniform per bit.
-                    let key = ctx.rng.gen::<u32>();
-                    for (j, (((vj, &l), &g), one)) in v
-                        .iter_mut()
-                        .zip(&self.lb_bits)
-                        .zip(&self.gb_bits)
-                        .zip(self.ones.iter_mut())
-                        .enumerate()
-                    {
-                        let nv = w32 * *vj + a0 + kl * l + kg * g;
-                        *vj = nv;
-                        *one = u8::from(unit_hash(key, j as u32) > nv);
-                    }
-                    // Pass 2: the members, branch-free, into a buffer of n slots.
-                    self.idx.resize(n, 0);
-                    let mut len = 0;
-                    for (j, &one) in self.ones.iter().enumerate() {
-                        if let Some(slot) = self.idx.get_mut(len) {
-                            *slot = j as u32;
-                        }
-                        len += one as usize;
-                    }
-                    p.position.clear();
-                    p.position.extend_from_slice(&self.idx[..len]);
-                    for &j in &p.local_best {
-                        self.lb_bits[j as usize] = 0.0;
-                    }
-                }
-            }
-            Variant::Scaled(_) => {
-                self.seeds.clear();
-                for p in particles.iter_mut() {
-                    let Velocity::Sparse(active) = &mut p.velocity else {
-                        continue;
-                    };
-                    let mut bits = WyRand::new(ctx.rng.gen());
-                    let gb = self
-                        .global
-                        .get(p.class)
-                        .or(self.global.first())
-                        .map(Vec::as_slice)
-                        .unwrap_or(&[]);
-                    // One merge over the stored bits, the local best and the global
-                    // best (all sorted); every other bit sits at v = beta_s.
-                    self.buf.clear();
-                    self.buf_v.clear();
-                    p.position.clear();
-                    let lb = &p.local_best;
-                    let (mut ia, mut il, mut ig) = (0, 0, 0);
-                    loop {
-                        let ja = active.get(ia).map_or(u32::MAX, |x| x.0);
-                        let jl = lb.get(il).copied().unwrap_or(u32::MAX);
-                        let jg = gb.get(ig).copied().unwrap_or(u32::MAX);
-                        let j = ja.min(jl).min(jg);
-                        if j == u32::MAX {
-                            break;
-                        }
-                        let v_old = if ja == j {
-                            ia += 1;
-                            active[ia - 1].1
-                        } else {
-                            beta
-                        };
-                        let l = jl == j;
-                        il += l as usize;
-                        let g = jg == j;
-                        ig += g as usize;
-                        let vj = w * v_old + add[2 * l as usize + g as usize];
-                        if bits.unit() > vj {
-                            p.position.push(j);
-                        }
-                        if l || g || (vj - beta).abs() > SNAP {
-                            self.buf_v.push((j, vj));
-                        }
-                        self.buf.push(j);
-                    }
-                    std::mem::swap(active, &mut self.buf_v);
-                    // The bits at v = beta_s are 1 with probability alpha_s each.
-                    let fresh = sample_bernoulli_sparse(n, alpha, &mut ctx.rng);
-                    if !fresh.is_empty() {
-                        let decided = &self.buf;
-                        let fresh: Vec<u32> = fresh
-                            .into_iter()
-                            .filter(|j| decided.binary_search(j).is_err())
-                            .collect();
-                        merge_into(&mut p.position, &fresh);
-                    }
-                    let seed = self.improve_seed(&mut ctx.rng);
-                    self.seeds.push(seed);
-                }
-                let seeds = std::mem::take(&mut self.seeds);
-                self.improve_all(ctx, &mut particles, &seeds);
-                self.seeds = seeds;
             }
         }
-        self.evaluate_and_remember(ctx, &mut particles);
+        let mut particles = std::mem::take(&mut self.particles);
+        for p in particles.iter_mut() {
+            p.seed = ctx.rng.gen();
+        }
+        self.update_particles(ctx, &mut particles, false);
         self.particles = particles;
     }
 }
@@ -868,6 +1008,69 @@ mod tests {
             assert_eq!(r.evaluations, 20 * 8);
             assert_eq!(r.iterations, 7);
         }
+    }
+
+    #[test]
+    fn front_is_the_same_whatever_the_number_of_threads() {
+        use crate::core::optimizer::run_threads;
+        let p = problem_for(800, 3, 4);
+        for variant in [Variant::Scaled(ScaledOptions::default()), Variant::Paper] {
+            let init = match variant {
+                Variant::Paper => Init::Uniform,
+                Variant::Scaled(_) => scaled_init(&p),
+            };
+            let go = |threads| {
+                let mut q = Qmopso::new(PsoParams::default(), variant, 25, init, [1.0, 0.0, 0.0]);
+                run_threads(
+                    &p,
+                    &mut q,
+                    Stop::iterations(15),
+                    4,
+                    &mut NoObserver,
+                    threads,
+                )
+            };
+            let one = go(1);
+            assert!(
+                !one.archive.entries().is_empty(),
+                "{variant:?}: an empty front proves nothing"
+            );
+            for threads in [2, 3, 7] {
+                let r = go(threads);
+                assert_eq!(
+                    r.archive.entries(),
+                    one.archive.entries(),
+                    "{variant:?}, {threads} threads"
+                );
+                assert_eq!(r.evaluations, one.evaluations);
+            }
+        }
+    }
+
+    #[test]
+    fn dense_pass_is_the_same_on_every_code_path() {
+        // The run-time dispatched pass (AVX2 where the CPU has it) against the
+        // portable body, on a length that is not a multiple of the block.
+        let n = 3 * DENSE_BLOCK + 37;
+        let mut draw = WyRand::new(5);
+        let v0: Vec<f32> = (0..n).map(|_| draw.unit() as f32).collect();
+        let lb: Vec<u32> = (0..n as u32).filter(|j| j % 3 == 0).collect();
+        let gb: Vec<f32> = (0..n).map(|j| (j % 5 == 0) as u8 as f32).collect();
+        let k = [0.25, 0.525, -0.1, -0.2];
+        let (mut va, mut vb) = (v0.clone(), v0.clone());
+        let (mut ia, mut ib) = (vec![9], vec![9]);
+        dense_pass(&mut va, &lb, &gb, &mut ia, k, 77);
+        dense_pass_body(&mut vb, &lb, &gb, &mut ib, k, 77);
+        assert_eq!(va, vb);
+        assert_eq!(ia, ib);
+        assert_eq!(ia[0], 9, "appended, not overwritten");
+        let la = ia.len() - 1;
+        // And the members are the bits whose uniform exceeds the new velocity.
+        let expect: Vec<u32> = (0..n as u32)
+            .filter(|&j| unit_hash(77, j) > va[j as usize])
+            .collect();
+        assert!(la > 0 && la < n);
+        assert_eq!(ia[1..], expect[..]);
     }
 
     #[test]

@@ -120,6 +120,14 @@ pub struct SolverConfig {
     pub filter: bool,
     /// Stop the search after this wall time (checked between iterations).
     pub deadline: Option<Duration>,
+    /// Threads the search may use (QMOPSO's particle updates and evaluations);
+    /// the front does not depend on it. Default: the machine's cores.
+    pub threads: usize,
+}
+
+/// The machine's cores (1 when unknown): the default of [`SolverConfig::threads`].
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 impl Default for SolverConfig {
@@ -135,6 +143,7 @@ impl Default for SolverConfig {
             seed: 1,
             filter: true,
             deadline: None,
+            threads: default_threads(),
         }
     }
 }
@@ -250,7 +259,14 @@ pub fn solve_observed(
         max_evaluations: None,
         deadline: cfg.deadline,
     };
-    let run = optimizer::run(&problem, opt.as_mut(), stop, cfg.seed, observer);
+    let run = optimizer::run_threads(
+        &problem,
+        opt.as_mut(),
+        stop,
+        cfg.seed,
+        observer,
+        cfg.threads,
+    );
     let mut timings = run.timings;
     timings.filter = filter_secs;
     let t = Instant::now();
