@@ -2,10 +2,11 @@
 //! search, ranking) on generated scenarios, population 100, 100 iterations.
 //!
 //! `cargo bench --bench solve` runs all; `cargo bench --bench solve -- 10000` only
-//! the 10,000-robot cases. Demand grows with the fleet as in the spec
+//! the 10,000-robot cases. Every case runs on one thread; the QMOPSO cases also
+//! on the machine's cores (`-Nthreads`). Demand grows with the fleet as in the spec
 //! (10: D 1, 100: D 2, 1000: D 4, 5000: D 10, 10000: D 20).
 use coalition::core::generate::generate;
-use coalition::core::solve::{solve, Algorithm, Profile, SolverConfig};
+use coalition::core::solve::{default_threads, solve, Algorithm, Profile, SolverConfig};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
 
@@ -47,15 +48,30 @@ fn bench_solve(c: &mut Criterion) {
             ("spea2-paper", Algorithm::Spea2, Profile::Paper, true),
         ];
         for (name, algorithm, profile, filter) in cases {
-            let cfg = SolverConfig {
-                algorithm,
-                profile,
-                filter,
-                ..SolverConfig::default()
+            // Every case on one thread, and QMOPSO also on the machine's cores (its
+            // particle updates run in parallel; the front is the same).
+            let threads = if algorithm == Algorithm::Qmopso && filter {
+                vec![1, default_threads()]
+            } else {
+                vec![1]
             };
-            group.bench_with_input(BenchmarkId::new(name, n), &sc, |b, sc| {
-                b.iter(|| solve(&sc.robots, &sc.task, &cfg))
-            });
+            for t in threads {
+                let cfg = SolverConfig {
+                    algorithm,
+                    profile,
+                    filter,
+                    threads: t,
+                    ..SolverConfig::default()
+                };
+                let id = if t == 1 {
+                    name.to_string()
+                } else {
+                    format!("{name}-{t}threads")
+                };
+                group.bench_with_input(BenchmarkId::new(id, n), &sc, |b, sc| {
+                    b.iter(|| solve(&sc.robots, &sc.task, &cfg))
+                });
+            }
         }
     }
     group.finish();

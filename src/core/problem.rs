@@ -140,6 +140,9 @@ pub struct Problem {
     /// non-carrier). One pass over a coalition's rows gives every sum the capability
     /// requirements and the `same` constraints need.
     ext: Vec<f64>,
+    /// The same matrix as bit planes when every value is a small non-negative
+    /// integer (see [`Planes`]).
+    planes: Option<Planes>,
     ew: usize,
     /// Requirement of every extended column.
     ext_req: Vec<f64>,
@@ -153,6 +156,108 @@ pub struct Problem {
     weights: FeasibilityWeights,
     /// The task's thresholds (used for selection, and by steering optimizers).
     pub thresholds: Thresholds,
+}
+
+/// The extended matrix as bit planes, for capabilities that are small
+/// non-negative integers (the generator's, and typical hand-made fleets): plane
+/// `b` of column `c` has bit `i` set when bit `b` of candidate `i`'s value is 1.
+/// A dense coalition's column sums are then `sum_b 2^b popcount(mask & plane)`,
+/// about `ew * bits * n / 64` word operations instead of `ew` additions per
+/// member (thousands of members in the paper profile). Exact: integer sums below
+/// 2^53 are what the row-by-row f64 additions give, to the bit.
+#[derive(Debug, Clone)]
+struct Planes {
+    /// 64-bit words per plane.
+    words: usize,
+    /// Per column, its planes' `(start word, bits)`.
+    cols: Vec<(usize, u32)>,
+    data: Vec<u64>,
+    /// Coalitions of at least this many members use the planes.
+    dense_from: usize,
+}
+
+impl Planes {
+    /// Largest value (exclusive) the planes represent.
+    const LIMIT: f64 = 256.0;
+
+    /// The planes of `ext` (`n` rows of `ew`), or `None` when some value is not an
+    /// integer in `0..LIMIT`.
+    fn new(ext: &[f64], ew: usize, n: usize) -> Option<Planes> {
+        if n == 0
+            || !ext
+                .iter()
+                .all(|&v| (0.0..Self::LIMIT).contains(&v) && v.fract() == 0.0)
+        {
+            return None;
+        }
+        let words = n.div_ceil(64);
+        let mut cols = Vec::with_capacity(ew);
+        let mut data = Vec::new();
+        for c in 0..ew {
+            let max = (0..n).map(|i| ext[i * ew + c] as u64).max().unwrap_or(0);
+            let bits = 64 - max.leading_zeros();
+            cols.push((data.len(), bits));
+            for b in 0..bits {
+                let start = data.len();
+                data.resize(start + words, 0);
+                for i in 0..n {
+                    if (ext[i * ew + c] as u64 >> b) & 1 == 1 {
+                        data[start + i / 64] |= 1 << (i % 64);
+                    }
+                }
+            }
+        }
+        let planes: usize = cols.iter().map(|&(_, b)| b as usize).sum();
+        // Row by row costs about ew per member; the planes about `planes * words`
+        // for any coalition, plus one step per member for its mask.
+        let dense_from = (planes * words / ew.max(1)).max(64);
+        Some(Planes {
+            words,
+            cols,
+            data,
+            dense_from,
+        })
+    }
+
+    /// Adds the column sums of `members` to `sums`.
+    fn add(&self, members: &[u32], sums: &mut [f64]) {
+        let mut mask = vec![0u64; self.words];
+        for &m in members {
+            if let Some(w) = mask.get_mut(m as usize / 64) {
+                *w |= 1 << (m % 64);
+            }
+        }
+        #[inline(always)]
+        fn count(p: &Planes, mask: &[u64], sums: &mut [f64]) {
+            for (s, &(start, bits)) in sums.iter_mut().zip(&p.cols) {
+                let mut total = 0u64;
+                for b in 0..bits as usize {
+                    let plane = &p.data[start + b * p.words..start + (b + 1) * p.words];
+                    let ones: u64 = plane
+                        .iter()
+                        .zip(mask)
+                        .map(|(x, y)| u64::from((x & y).count_ones()))
+                        .sum();
+                    total += ones << b;
+                }
+                *s += total as f64;
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "popcnt")]
+        fn count_popcnt(p: &Planes, mask: &[u64], sums: &mut [f64]) {
+            count(p, mask, sums)
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("popcnt") {
+                // SAFETY: the CPU has POPCNT, checked just above.
+                unsafe { count_popcnt(self, &mask, sums) };
+                return;
+            }
+        }
+        count(self, &mask, sums)
+    }
 }
 
 impl Problem {
@@ -223,7 +328,9 @@ impl Problem {
             cost.push(rb.cost);
             ids.push(rb.id.clone());
         }
+        let planes = Planes::new(&ext, ew, n);
         Problem {
+            planes,
             ids,
             source: candidates.to_vec(),
             dims,
@@ -308,6 +415,17 @@ impl Problem {
     /// common widths get a fixed-size loop the compiler unrolls and vectorizes
     /// (a coalition of the paper profile at 10,000 robots has thousands of members).
     pub fn add_rows(&self, members: &[u32], sums: &mut [f64]) {
+        if let Some(planes) = &self.planes {
+            if members.len() >= planes.dense_from {
+                planes.add(members, sums);
+                return;
+            }
+        }
+        self.add_rows_gather(members, sums);
+    }
+
+    /// [`Problem::add_rows`] row by row.
+    fn add_rows_gather(&self, members: &[u32], sums: &mut [f64]) {
         #[inline(always)]
         fn fixed<const W: usize>(ext: &[f64], members: &[u32], sums: &mut [f64]) {
             let mut acc = [0.0f64; W];
@@ -869,6 +987,40 @@ mod tests {
     fn problem(robots: &[Robot], t: &Task) -> Problem {
         let idx: Vec<usize> = (0..robots.len()).collect();
         Problem::new(robots, &idx, t, FeasibilityWeights::default())
+    }
+
+    #[test]
+    fn bit_planes_give_the_row_by_row_sums() {
+        use crate::core::generate::generate;
+        use rand::{Rng, SeedableRng};
+        let sc = generate(700, 3, 4);
+        let idx: Vec<usize> = (0..sc.robots.len()).collect();
+        let p = Problem::new(&sc.robots, &idx, &sc.task, FeasibilityWeights::default());
+        let planes = p
+            .planes
+            .as_ref()
+            .expect("the generator's capabilities are small integers");
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        for density in [0.02, 0.3, 0.9, 1.0] {
+            let members: Vec<u32> = (0..p.len() as u32)
+                .filter(|_| rng.gen::<f64>() < density)
+                .collect();
+            let (mut a, mut b) = (vec![0.5; p.ext_width()], vec![0.5; p.ext_width()]);
+            planes.add(&members, &mut a);
+            p.add_rows_gather(&members, &mut b);
+            assert_eq!(a, b, "density {density}");
+            assert!(a.iter().any(|&x| x > 0.5));
+        }
+        // Not integers: no planes, and add_rows still sums row by row.
+        let mut robots = sc.robots.clone();
+        robots[5].sensing[0] = 0.25;
+        let q = Problem::new(&robots, &idx, &sc.task, FeasibilityWeights::default());
+        assert!(q.planes.is_none());
+        let all: Vec<u32> = (0..q.len() as u32).collect();
+        let mut s = vec![0.0; q.ext_width()];
+        q.add_rows(&all, &mut s);
+        let direct: f64 = robots.iter().map(|r| r.sensing[0]).sum();
+        assert_eq!(s[0], direct);
     }
 
     #[test]

@@ -689,10 +689,16 @@ fn dense_pass_body(
                 let packed = u64::from_le_bytes(b).wrapping_mul(0x0102_0408_1020_4080) >> 56;
                 mask |= packed << (8 * k);
             }
+            // Through a local buffer: no reload of the vector's length and
+            // pointer per member.
+            let mut buf = [0u32; 64];
+            let mut len = 0;
             while mask != 0 {
-                idx.push(base + mask.trailing_zeros());
+                buf[len % 64] = base + mask.trailing_zeros();
+                len += 1;
                 mask &= mask - 1;
             }
+            idx.extend_from_slice(&buf[..len.min(64)]);
         }
     }
 }
