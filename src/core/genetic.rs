@@ -122,7 +122,7 @@ impl Default for GeneticParams {
 pub type MatingKey = [f64; 2];
 
 /// What distinguishes NSGA-II from SPEA-II: ranking and environmental survival.
-pub trait Strategy {
+pub trait Strategy: Send {
     /// Short name (`nsga2`, `spea2`).
     fn name(&self) -> &'static str;
 

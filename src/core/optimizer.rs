@@ -142,7 +142,7 @@ impl<'a> Ctx<'a> {
 
 /// One optimizer: it initializes its population and then does one iteration at a
 /// time; the executor calls it and decides when to stop.
-pub trait Optimizer {
+pub trait Optimizer: Send {
     /// Short name (`qmopso`, `nsga2`, `spea2`).
     fn name(&self) -> &'static str;
     /// Creates and evaluates the initial population (iteration 0).
@@ -152,7 +152,7 @@ pub trait Optimizer {
 }
 
 /// Watches a run after every iteration (for convergence plots and progress).
-pub trait Observer {
+pub trait Observer: Send {
     /// Called after initialization (iteration 0) and after every iteration.
     fn observe(&mut self, iteration: usize, evaluations: u64, archive: &Archive);
 }
@@ -231,8 +231,26 @@ pub fn run_threads(
     } else {
         None
     };
+    match &pool {
+        // The whole run on a pool thread: a step's parallel chunks then start by
+        // work stealing between the pool's threads, not by waking them from
+        // outside at every step.
+        Some(p) => p.install(|| execute(problem, optimizer, stop, seed, observer, Some(p), start)),
+        None => execute(problem, optimizer, stop, seed, observer, None, start),
+    }
+}
+
+fn execute(
+    problem: &Problem,
+    optimizer: &mut dyn Optimizer,
+    stop: Stop,
+    seed: u64,
+    observer: &mut dyn Observer,
+    pool: Option<&rayon::ThreadPool>,
+    start: Instant,
+) -> RunResult {
     let mut ctx = Ctx::new(problem, seed);
-    ctx.pool = pool.as_ref();
+    ctx.pool = pool;
     let mut done = 0;
     if !problem.is_empty() {
         optimizer.initialize(&mut ctx);

@@ -141,8 +141,8 @@ pub struct Problem {
     /// requirements and the `same` constraints need.
     ext: Vec<f64>,
     /// The same matrix as bit planes when every value is a small non-negative
-    /// integer (see [`Planes`]).
-    planes: Option<Planes>,
+    /// integer (see [`Planes`]); built at the first dense coalition's sums.
+    planes: std::sync::OnceLock<Option<Planes>>,
     ew: usize,
     /// Requirement of every extended column.
     ext_req: Vec<f64>,
@@ -328,9 +328,8 @@ impl Problem {
             cost.push(rb.cost);
             ids.push(rb.id.clone());
         }
-        let planes = Planes::new(&ext, ew, n);
         Problem {
-            planes,
+            planes: std::sync::OnceLock::new(),
             ids,
             source: candidates.to_vec(),
             dims,
@@ -415,10 +414,17 @@ impl Problem {
     /// common widths get a fixed-size loop the compiler unrolls and vectorizes
     /// (a coalition of the paper profile at 10,000 robots has thousands of members).
     pub fn add_rows(&self, members: &[u32], sums: &mut [f64]) {
-        if let Some(planes) = &self.planes {
-            if members.len() >= planes.dense_from {
-                planes.add(members, sums);
-                return;
+        // The planes pay from about `n / 64` members per bit of the largest value
+        // on (see `Planes::new`): smaller coalitions never build them.
+        if members.len() >= (self.len() / 32).max(64) {
+            let planes = self
+                .planes
+                .get_or_init(|| Planes::new(&self.ext, self.ew, self.len()));
+            if let Some(planes) = planes {
+                if members.len() >= planes.dense_from {
+                    planes.add(members, sums);
+                    return;
+                }
             }
         }
         self.add_rows_gather(members, sums);
@@ -996,8 +1002,8 @@ mod tests {
         let sc = generate(700, 3, 4);
         let idx: Vec<usize> = (0..sc.robots.len()).collect();
         let p = Problem::new(&sc.robots, &idx, &sc.task, FeasibilityWeights::default());
-        let planes = p
-            .planes
+        let planes = Planes::new(&p.ext, p.ew, p.len());
+        let planes = planes
             .as_ref()
             .expect("the generator's capabilities are small integers");
         let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
@@ -1015,7 +1021,7 @@ mod tests {
         let mut robots = sc.robots.clone();
         robots[5].sensing[0] = 0.25;
         let q = Problem::new(&robots, &idx, &sc.task, FeasibilityWeights::default());
-        assert!(q.planes.is_none());
+        assert!(Planes::new(&q.ext, q.ew, q.len()).is_none());
         let all: Vec<u32> = (0..q.len() as u32).collect();
         let mut s = vec![0.0; q.ext_width()];
         q.add_rows(&all, &mut s);

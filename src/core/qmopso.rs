@@ -167,6 +167,7 @@ struct Worker {
     buf: Vec<u32>,
     buf_v: Vec<(u32, f64)>,
     fresh: Vec<u32>,
+    keys: Vec<(u64, u32)>,
     scratch: Scratch,
     evaluations: u64,
     timings: Timings,
@@ -262,7 +263,8 @@ impl Qmopso {
         ]
     }
 
-    fn setup_classes(&mut self, problem: &Problem, opts: &ScaledOptions) {
+    fn setup_classes(&mut self, ctx: &Ctx<'_>, opts: &ScaledOptions) {
+        let problem = ctx.problem;
         let k = opts.classes.max(1);
         let base: [[f64; 3]; 8] = [
             [1.0, 0.0, 0.0],
@@ -297,28 +299,45 @@ impl Qmopso {
                     .sum::<f64>()
             })
             .collect();
+        // Each class's badness and pool, the classes on the run's threads.
+        let mut classes: Vec<([f64; 3], Vec<f64>, Vec<u32>)> = self
+            .classes
+            .iter()
+            .map(|&lam| (lam, Vec::new(), Vec::new()))
+            .collect();
+        let mut workers = vec![(); ctx.threads()];
+        ctx.for_chunks(&mut classes, &mut workers, |_, chunk| {
+            for (lam, bad, pool) in chunk.iter_mut() {
+                *bad = (0..n)
+                    .map(|i| {
+                        lam[0] * problem.time_of(i) / tmax
+                            + lam[1] * problem.cost_of(i) / cmax
+                            + lam[2] * 0.5
+                            + 1e-3
+                    })
+                    .collect();
+                // Best usefulness per unit of badness first (ties by index).
+                let mut scored: Vec<(f64, u32)> = (0..n as u32)
+                    .filter(|&i| usefulness[i as usize] > 0.0)
+                    .map(|i| (usefulness[i as usize] / bad[i as usize], i))
+                    .collect();
+                let p = opts.pool.min(scored.len());
+                if p > 0 && p < scored.len() {
+                    scored.select_nth_unstable_by(p - 1, |a, b| {
+                        b.0.total_cmp(&a.0).then(a.1.cmp(&b.1))
+                    });
+                    scored.truncate(p);
+                }
+                *pool = scored.into_iter().map(|(_, i)| i).collect();
+                // In index order, whatever order the selection left.
+                pool.sort_unstable();
+            }
+        });
         self.badness.clear();
         self.pools.clear();
-        for lam in &self.classes {
-            let bad: Vec<f64> = (0..n)
-                .map(|i| {
-                    lam[0] * problem.time_of(i) / tmax
-                        + lam[1] * problem.cost_of(i) / cmax
-                        + lam[2] * 0.5
-                        + 1e-3
-                })
-                .collect();
-            let mut idx: Vec<u32> = (0..n as u32)
-                .filter(|&i| usefulness[i as usize] > 0.0)
-                .collect();
-            let score = |i: u32| usefulness[i as usize] / bad[i as usize];
-            let p = opts.pool.min(idx.len());
-            if p > 0 && p < idx.len() {
-                idx.select_nth_unstable_by(p - 1, |&a, &b| score(b).total_cmp(&score(a)));
-                idx.truncate(p);
-            }
-            self.pools.push(idx);
+        for (_, bad, pool) in classes {
             self.badness.push(bad);
+            self.pools.push(pool);
         }
     }
 
@@ -578,18 +597,19 @@ impl Worker {
             };
             // A member that cannot leave now never can later (slack only falls), so only
             // the removable ones are ordered, worst first.
-            self.buf.clear();
-            self.buf.extend(
+            // Sort keys: badness is positive and finite, so its bits order like its
+            // value; worst first, ties by index.
+            self.keys.clear();
+            self.keys.extend(
                 position
                     .iter()
                     .copied()
-                    .filter(|&m| fits(problem.ext_row(m as usize), slack)),
+                    .filter(|&m| fits(problem.ext_row(m as usize), slack))
+                    .map(|m| (u64::MAX - bad[m as usize].to_bits(), m)),
             );
-            self.buf.sort_unstable_by(|&a, &b| {
-                bad[b as usize].total_cmp(&bad[a as usize]).then(a.cmp(&b))
-            });
+            self.keys.sort_unstable();
             let has_diff = problem.has_different();
-            for &m in &self.buf {
+            for &(_, m) in &self.keys {
                 let row = problem.ext_row(m as usize);
                 if position.len() <= 1 || !fits(row, slack) {
                     continue;
@@ -874,7 +894,7 @@ impl Optimizer for Qmopso {
     fn initialize(&mut self, ctx: &mut Ctx<'_>) {
         let n = ctx.problem.len();
         if let Variant::Scaled(opts) = self.variant {
-            self.setup_classes(ctx.problem, &opts);
+            self.setup_classes(ctx, &opts);
         }
         let (_, beta) = self.alpha_beta(n);
         let mut v = Vec::new();
