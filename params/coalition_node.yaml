@@ -39,6 +39,9 @@ coalition_node:
     status_period_s: 1.0
     # Base seed; each task's seed derives from it and the task id.
     seed: 1
+    # Threads of a solve (0..=1024; 0: every core). The answer is the same for any
+    # number; fewer threads leave more CPU to the rest of the machine.
+    solver_threads: 0
     # Directory of the crash-safe state journal (created if missing; read-only
     # once running). "" keeps no state: a restart forgets tasks and coalitions.
     # With a directory, accepted requests, answers, coalitions and repairs are

@@ -50,6 +50,18 @@
 //! Repair and trim make single-member feasibility checks from running sums; they are
 //! timed as `repair` and not counted as evaluations (each particle is still evaluated
 //! once per iteration, `population x (iterations + 1)` in all).
+//!
+//! # Threads and reproducibility
+//! Every particle update draws one seed, in particle order, from the run's seeded
+//! generator; its new position, repair, trim and evaluation use only that seed, the
+//! previous iteration's state and the global bests fixed at the start of the step.
+//! The particles are therefore updated in chunks on the run's threads
+//! ([`Ctx::for_chunks`]) and offered to REP in particle order afterwards: the front
+//! is the same for any number of threads (tested). The dense pass of the paper
+//! profile and the capability sums are also compiled for AVX2 and chosen at run
+//! time, with the same operations in the same order (identical results); dense
+//! coalitions' sums come from bit planes when the capabilities are small integers
+//! (exact, see `Problem::add_rows`).
 use super::optimizer::{draw_initial, for_each_geometric, Ctx, Init, Optimizer};
 use super::problem::{compare, Cmp, Evaluation, Problem, Scratch, Timings};
 use super::promethee;

@@ -78,7 +78,7 @@ use crate::core::fleet::{Capabilities, Fleet, RobotState, Transition};
 use crate::core::model::{Robot, Task};
 use crate::core::problem::FeasibilityWeights;
 use crate::core::repair::repair;
-use crate::core::solve::{Algorithm, Outcome, Profile, PsoParams, SolverConfig};
+use crate::core::solve::{default_threads, Algorithm, Outcome, Profile, PsoParams, SolverConfig};
 
 use super::journal::Record;
 use super::msgs::{
@@ -235,6 +235,10 @@ pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
         seed: task_seed(p.seed, task_id),
         filter: true,
         deadline: None,
+        threads: match usize::try_from(p.solver_threads) {
+            Ok(t) if t > 0 => t,
+            _ => default_threads(),
+        },
         ..SolverConfig::default()
     }
 }
@@ -1861,5 +1865,15 @@ mod tests {
         assert_eq!(cfg.pso.alpha, 0.4);
         assert_eq!(cfg.feasibility.w_t, 0.8);
         assert_eq!(cfg.seed, task_seed(1, "t"));
+        assert_eq!(
+            cfg.threads,
+            default_threads(),
+            "solver_threads 0: every core"
+        );
+        let p3 = Params {
+            solver_threads: 3,
+            ..p
+        };
+        assert_eq!(solver_config(&p3, "t").threads, 3);
     }
 }

@@ -174,6 +174,11 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
         "base seed; each task's seed derives from it and the task id",
     ),
     (
+        "solver_threads",
+        Kind::Int,
+        "threads of a solve, 0..=1024 (0: every core); the answer does not depend on it",
+    ),
+    (
         "state_dir",
         Kind::Str,
         "directory of the crash-safe journal (\"\": no persistence; read-only)",
@@ -224,6 +229,8 @@ pub struct Params {
     pub status_period_s: f64,
     /// Base seed.
     pub seed: i64,
+    /// Threads of a solve (0: every core).
+    pub solver_threads: i64,
     /// Directory of the crash-safe journal (empty: no persistence). See
     /// [`super::journal`].
     pub state_dir: String,
@@ -251,6 +258,7 @@ impl Default for Params {
             capabilities_depth: 10_000,
             status_period_s: 1.0,
             seed: 1,
+            solver_threads: 0,
             state_dir: String::new(),
         }
     }
@@ -313,6 +321,7 @@ impl Params {
             "capabilities_depth" => I(self.capabilities_depth),
             "status_period_s" => D(self.status_period_s),
             "seed" => I(self.seed),
+            "solver_threads" => I(self.solver_threads),
             "state_dir" => S(self.state_dir.clone()),
             _ => return None,
         })
@@ -369,6 +378,7 @@ impl Params {
                     "population" => self.population = i,
                     "iterations" => self.iterations = i,
                     "capabilities_depth" => self.capabilities_depth = i,
+                    "solver_threads" => self.solver_threads = i,
                     _ => self.seed = i,
                 }
             }
@@ -467,6 +477,12 @@ impl Params {
             ));
         }
         positive("stale_after_s", self.stale_after_s)?;
+        if !(0..=1024).contains(&self.solver_threads) {
+            return Err(ParamError::new(
+                "solver_threads",
+                format!("must be in 0..=1024, got {}", self.solver_threads),
+            ));
+        }
         if !(1..=i64::from(i32::MAX)).contains(&self.capabilities_depth) {
             return Err(ParamError::new(
                 "capabilities_depth",
@@ -792,6 +808,8 @@ mod tests {
         assert_eq!(bad("algorithm", V::String("ga".into())), "algorithm");
         assert_eq!(bad("profile", V::String("fast".into())), "profile");
         assert_eq!(bad("population", V::Integer(1)), "population");
+        assert_eq!(bad("solver_threads", V::Integer(-1)), "solver_threads");
+        assert_eq!(bad("solver_threads", V::Integer(1025)), "solver_threads");
         assert_eq!(bad("iterations", V::Integer(-1)), "iterations");
         assert_eq!(bad("w", V::Double(-0.1)), "w");
         assert_eq!(bad("c2", V::Double(f64::NAN)), "c2");

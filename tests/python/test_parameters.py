@@ -16,13 +16,14 @@ PARAMETERS = [
     "algorithm", "profile", "population", "iterations", "w", "c1", "c2", "alpha", "beta",
     "min_battery", "feasibility_weight_t", "feasibility_weight_c", "weight_time", "weight_cost",
     "weight_robots", "stale_after_s", "capabilities_depth", "status_period_s", "seed", "state_dir",
+    "solver_threads",
 ]
 
 # Defaults fixed by the spec and problem.md.
 DEFAULTS = {
     "algorithm": "qmopso", "min_battery": 0.4, "feasibility_weight_t": 0.5, "feasibility_weight_c": 0.5,
     "weight_time": 1.0, "weight_cost": 0.0, "weight_robots": 0.0, "stale_after_s": 5.0,
-    "capabilities_depth": 10000, "status_period_s": 1.0, "state_dir": "",
+    "capabilities_depth": 10000, "status_period_s": 1.0, "state_dir": "", "solver_threads": 0,
 }
 
 
