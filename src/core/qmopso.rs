@@ -160,6 +160,9 @@ struct Particle {
     eval: Evaluation,
 }
 
+/// Chunks of particles per thread in a step (see `Qmopso::update_particles`).
+const CHUNKS_PER_THREAD: usize = 5;
+
 /// An evaluation no coalition has (set before the first evaluation).
 const UNEVALUATED: Evaluation = Evaluation {
     point: [f64::INFINITY; 3],
@@ -176,7 +179,6 @@ struct Worker {
     sums: Vec<f64>,
     deficit: Vec<f64>,
     slack: Vec<f64>,
-    buf: Vec<u32>,
     buf_v: Vec<(u32, f64)>,
     fresh: Vec<u32>,
     keys: Vec<(u64, u32)>,
@@ -417,7 +419,6 @@ impl Worker {
                     .unwrap_or(&[]);
                 // One merge over the stored bits, the local best and the global
                 // best (all sorted); every other bit sits at v = beta_s.
-                self.buf.clear();
                 self.buf_v.clear();
                 p.position.clear();
                 let lb = &p.local_best;
@@ -447,22 +448,24 @@ impl Worker {
                     if l || g || (vj - beta).abs() > SNAP {
                         self.buf_v.push((j, vj));
                     }
-                    self.buf.push(j);
                 }
-                std::mem::swap(active, &mut self.buf_v);
                 // The bits at v = beta_s are 1 with probability alpha_s each: the
-                // fresh ones not decided above.
+                // fresh ones not decided above (in none of the three lists).
                 self.fresh.clear();
-                let decided = &self.buf;
                 if sh.alpha > 0.0 {
                     let fresh = &mut self.fresh;
+                    let old: &[(u32, f64)] = active;
                     for_each_geometric(n, (1.0 - sh.alpha).ln(), draw, |j| {
                         let j = j as u32;
-                        if decided.binary_search(&j).is_err() {
+                        if old.binary_search_by_key(&j, |x| x.0).is_err()
+                            && lb.binary_search(&j).is_err()
+                            && gb.binary_search(&j).is_err()
+                        {
                             fresh.push(j);
                         }
                     });
                 }
+                std::mem::swap(active, &mut self.buf_v);
                 merge_into(&mut p.position, &self.fresh);
             }
         }
@@ -856,7 +859,13 @@ impl Qmopso {
             badness: &self.badness,
             inv_req: &self.inv_req,
         };
-        let k = ctx.threads().min(particles.len()).max(1);
+        // Several chunks per thread: the thread that starts the step begins at
+        // once and the others join as they wake, stealing what is left (one
+        // chunk per thread left the step to one thread whenever the other woke
+        // late).
+        let threads = ctx.threads();
+        let per_thread = if threads > 1 { CHUNKS_PER_THREAD } else { 1 };
+        let k = (threads * per_thread).min(particles.len()).max(1);
         self.workers.resize_with(k, Worker::default);
         let mut workers = std::mem::take(&mut self.workers);
         if first {
