@@ -18,7 +18,7 @@
 //!    individual that was already evaluated. With odd `N` the last pair gives one
 //!    child.
 //! 3. **Evaluation**: the `N` offspring are evaluated and every one is offered to
-//!    the repository (`ctx.offer`), which is the spec's "archive of everything
+//!    the repository (`ctx.offer_batch`), which is the spec's "archive of everything
 //!    evaluated". `evaluations = N * (iterations + 1)` exactly.
 //! 4. **Survival**: parents and offspring (`2N`) are ranked by the strategy and
 //!    `N` survive; they are the next generation's parents.

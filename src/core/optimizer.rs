@@ -102,19 +102,6 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    /// Evaluates a coalition (counted and timed).
-    pub fn evaluate(&mut self, members: &[u32]) -> Evaluation {
-        self.evaluator.evaluate(self.problem, members)
-    }
-
-    /// Offers an evaluated coalition to the repository (timed).
-    pub fn offer(&mut self, members: &[u32], eval: &Evaluation) -> bool {
-        let t = Instant::now();
-        let added = self.archive.offer(members, eval);
-        self.evaluator.timings.repository += t.elapsed().as_secs_f64();
-        added
-    }
-
     /// Evaluates a batch of coalitions into `out` (counted, timed once for the
     /// batch; see [`Evaluator::evaluate_batch`]).
     pub fn evaluate_batch<'m, I>(&mut self, batch: I, out: &mut Vec<Evaluation>)

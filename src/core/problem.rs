@@ -780,8 +780,8 @@ pub struct Timings {
 }
 
 /// Evaluates coalitions, counts them and times the evaluation and the feasibility
-/// check inside it. Timing costs two clock reads per evaluation (~50 ns), cheap
-/// enough to leave on.
+/// check inside it. Timing costs three clock reads per batch (a step's
+/// coalitions), cheap enough to leave on.
 #[derive(Debug, Default)]
 pub struct Evaluator {
     scratch: Scratch,
@@ -792,23 +792,10 @@ pub struct Evaluator {
 }
 
 impl Evaluator {
-    /// Evaluates one coalition with instrumentation.
-    pub fn evaluate(&mut self, problem: &Problem, members: &[u32]) -> Evaluation {
-        let t0 = Instant::now();
-        let point = problem.objectives(members);
-        let t1 = Instant::now();
-        let (sat_t, sat_c) = problem.satisfaction(members, &mut self.scratch);
-        let t2 = Instant::now();
-        self.evaluations += 1;
-        self.timings.feasibility += (t2 - t1).as_secs_f64();
-        self.timings.evaluate += (t2 - t0).as_secs_f64();
-        problem.finish(point, sat_t, sat_c, members.is_empty())
-    }
-
-    /// Evaluates a batch of coalitions into `out` (cleared first), in order, with
-    /// the same counting as [`Evaluator::evaluate`] but three clock reads for the
-    /// whole batch: the objectives of all, then the feasibility of all. Results are
-    /// those of `evaluate` one by one.
+    /// Evaluates a batch of coalitions into `out` (cleared first), in order,
+    /// counting each and timing the whole batch with three clock reads: the
+    /// objectives of all, then the feasibility of all. Results are those of
+    /// [`Problem::evaluate`] one by one.
     pub fn evaluate_batch<'m, I>(&mut self, problem: &Problem, batch: I, out: &mut Vec<Evaluation>)
     where
         I: Iterator<Item = &'m [u32]> + Clone,

@@ -473,7 +473,9 @@ impl Worker {
 
     /// A chunk of particles: new positions, then (scaled profile) repair and trim,
     /// then evaluation; the phases are timed once per chunk.
-    fn update_chunk(&mut self, sh: &Shared<'_>, chunk: &mut [Particle]) {
+    /// With `moved` false (the initial population) the positions stay as drawn
+    /// and the particles' seeds go to the repair and trim directly.
+    fn update_chunk(&mut self, sh: &Shared<'_>, chunk: &mut [Particle], moved: bool) {
         let improve = match sh.variant {
             Variant::Scaled(o) if o.repair || o.trim => Some(o),
             _ => None,
@@ -481,9 +483,13 @@ impl Worker {
         let mut seeds = std::mem::take(&mut self.improve_seeds);
         seeds.clear();
         for p in chunk.iter_mut() {
-            let mut draw = WyRand::new(p.seed);
-            self.update_position(sh, p, &mut draw);
-            seeds.push(draw.next());
+            if moved {
+                let mut draw = WyRand::new(p.seed);
+                self.update_position(sh, p, &mut draw);
+                seeds.push(draw.next());
+            } else {
+                seeds.push(p.seed);
+            }
         }
         if let Some(opts) = improve {
             let t = Instant::now();
@@ -868,28 +874,9 @@ impl Qmopso {
         let k = (threads * per_thread).min(particles.len()).max(1);
         self.workers.resize_with(k, Worker::default);
         let mut workers = std::mem::take(&mut self.workers);
-        if first {
-            ctx.for_chunks(particles, &mut workers, |wk, chunk| {
-                let improve = match sh.variant {
-                    Variant::Scaled(o) if o.repair || o.trim => Some(o),
-                    _ => None,
-                };
-                if let Some(opts) = improve {
-                    let t = Instant::now();
-                    for p in chunk.iter_mut() {
-                        let mut position = std::mem::take(&mut p.position);
-                        wk.improve(&sh, p.seed, &mut position, p.class, &opts);
-                        p.position = position;
-                    }
-                    wk.timings.repair += t.elapsed().as_secs_f64();
-                }
-                wk.evaluate_chunk(sh.problem, chunk);
-            });
-        } else {
-            ctx.for_chunks(particles, &mut workers, |wk, chunk| {
-                wk.update_chunk(&sh, chunk)
-            });
-        }
+        ctx.for_chunks(particles, &mut workers, |wk, chunk| {
+            wk.update_chunk(&sh, chunk, !first)
+        });
         for wk in &mut workers {
             ctx.evaluator.add_counted(wk.evaluations, &wk.timings);
             wk.evaluations = 0;
