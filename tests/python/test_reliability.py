@@ -292,8 +292,10 @@ def test_burst_of_a_thousand_requests_on_ten_thousand_robots(session, tmp_path):
     # candidates (two transitions each), millions in all.
     rig = Rig(session, tmp_path, transitions=False, assignments_depth=2 * BURST)
     try:
+        # stale_after_s 30: the fleet simulator shares the 2 cores with the burst;
+        # a robot it leaves silent that long is repaired away (handled below).
         rig.start_node(["-p", f"state_dir:={tmp_path / 'state'}", "-p", "population:=20", "-p",
-                        "iterations:=10", "-p", "stale_after_s:=10.0"])
+                        "iterations:=10", "-p", "stale_after_s:=30.0"])
         rig.start_fleet(generate_robots(N_BURST, seed=93), period_s=1.0, batch_size=500)
         rig.outputs.wait_matched()
         rig.tasks.wait_matched()
@@ -317,15 +319,23 @@ def test_burst_of_a_thousand_requests_on_ten_thousand_robots(session, tmp_path):
             sent[req.task_id] = time.monotonic()
         t_sent = time.monotonic()
         got = {}
+        latest = {}  # task id -> its latest revision (a member gone silent is repaired)
 
         cursor = [mark]
 
-        def all_answered():
+        def drain():
             new = rig.outputs.assignments.items(cursor[0])
             cursor[0] += len(new)
             for arrived, a in new:
-                if a.task_id in requests and a.task_id not in got:
+                if a.task_id not in requests:
+                    continue
+                if a.task_id not in got:
                     got[a.task_id] = (arrived, a)
+                if a.task_id not in latest or a.revision >= latest[a.task_id].revision:
+                    latest[a.task_id] = a
+
+        def all_answered():
+            drain()
             return len(got) == BURST
         rig.session.wait_until(all_answered, 300.0, f"answers to all {BURST} requests")
         t_end = time.monotonic()
@@ -342,15 +352,35 @@ def test_burst_of_a_thousand_requests_on_ten_thousand_robots(session, tmp_path):
                     owner[rid] = task_id
         assert statuses.get(CoalitionAssignment.ASSIGNED, 0) == BURST, \
             f"statuses {statuses}: with {N_BURST} robots every small request fits"
-        final = rig.outputs.wait_status_counts(timeout=60.0, busy=len(owner), tasks_active=BURST, tasks_queued=0,
-                                               allocated=0)
+        # The fleet settles with every task active and the members of each task's
+        # latest revision BUSY, in disjoint coalitions (revisions only when a member
+        # went silent under load).
+        def members_now():
+            drain()
+            now = {}
+            for task_id, a in latest.items():
+                for rid in a.robot_ids:
+                    assert rid not in now, f"{rid} is in both {now[rid]} and {task_id} (latest revisions)"
+                    now[rid] = task_id
+            return now
+
+        def settled(st):
+            return (st.tasks_active == BURST and st.tasks_queued == 0 and st.allocated == 0
+                    and st.busy == len(members_now()))
+        try:
+            final = rig.outputs.wait_status(settled, 60.0, rig.outputs.status.mark(),
+                                            what=f"all {BURST} tasks active, their latest members BUSY")
+        except AssertionError as e:
+            raise AssertionError(f"{e}; last status: {rig.outputs.status.messages()[-1:]}, "
+                                 f"{len(members_now())} members in the latest revisions") from None
+        revised = sum(1 for a in latest.values() if a.revision > 0)
         med, p90, p99 = (percentile(latencies, q) for q in (0.5, 0.9, 0.99))
         total = t_end - t_start
         line = (f"{BURST} requests on {N_BURST} robots: all answered in {total:.1f} s "
                 f"(sent in {t_sent - t_start:.1f} s, {BURST / total:.0f} answers/s); latency "
                 f"min {min(latencies) * 1e3:.0f} ms, median {med * 1e3:.0f} ms, p90 {p90 * 1e3:.0f} ms, "
-                f"p99 {p99 * 1e3:.0f} ms, max {max(latencies) * 1e3:.0f} ms; {len(owner)} robots BUSY in "
-                f"{BURST} disjoint coalitions")
+                f"p99 {p99 * 1e3:.0f} ms, max {max(latencies) * 1e3:.0f} ms; {final.busy} robots BUSY in "
+                f"{BURST} disjoint coalitions ({revised} revised after a member went silent)")
         print(line)
         write_result("burst of 1,000 requests on 10,000 robots", f"""
 {line}.
