@@ -782,7 +782,7 @@ pub struct Timings {
 /// Evaluates coalitions, counts them and times the evaluation and the feasibility
 /// check inside it. Timing costs three clock reads per batch (a step's
 /// coalitions), cheap enough to leave on.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub struct Evaluator {
     scratch: Scratch,
     /// Coalitions evaluated so far.
@@ -831,6 +831,11 @@ impl Evaluator {
         t.repository += timings.repository;
         t.ranking += timings.ranking;
         t.repair += timings.repair;
+    }
+
+    /// Its scratch space, for keeping across evaluators.
+    pub fn into_scratch(self) -> Scratch {
+        self.scratch
     }
 
     /// Evaluates without counting or timing (for repair steps that report their own

@@ -63,7 +63,7 @@
 //! coalitions' sums come from bit planes when the capabilities are small integers
 //! (exact, see `Problem::add_rows`).
 use super::optimizer::{draw_initial, for_each_geometric, Ctx, Init, Optimizer};
-use super::problem::{compare, Cmp, Evaluation, Problem, Scratch, Timings};
+use super::problem::{compare, Cmp, Evaluation, Evaluator, Problem};
 use super::promethee;
 use rand::Rng as _;
 use std::time::Instant;
@@ -182,9 +182,10 @@ struct Worker {
     buf_v: Vec<(u32, f64)>,
     fresh: Vec<u32>,
     keys: Vec<(u64, u32)>,
-    scratch: Scratch,
-    evaluations: u64,
-    timings: Timings,
+    /// Counts, times and evaluates this worker's coalitions; its scratch also
+    /// serves repair and trim.
+    evaluator: Evaluator,
+    evals: Vec<Evaluation>,
 }
 
 /// What every worker of a step reads.
@@ -498,7 +499,7 @@ impl Worker {
                 self.improve(sh, seed, &mut position, p.class, &opts);
                 p.position = position;
             }
-            self.timings.repair += t.elapsed().as_secs_f64();
+            self.evaluator.timings.repair += t.elapsed().as_secs_f64();
         }
         self.improve_seeds = seeds;
         self.evaluate_chunk(sh.problem, chunk);
@@ -506,18 +507,14 @@ impl Worker {
 
     /// Evaluates the particles' positions into their `eval` (timed once).
     fn evaluate_chunk(&mut self, problem: &Problem, chunk: &mut [Particle]) {
-        let t0 = Instant::now();
-        for p in chunk.iter_mut() {
-            p.eval.point = problem.objectives(&p.position);
+        self.evaluator.evaluate_batch(
+            problem,
+            chunk.iter().map(|p| p.position.as_slice()),
+            &mut self.evals,
+        );
+        for (p, e) in chunk.iter_mut().zip(&self.evals) {
+            p.eval = *e;
         }
-        let t1 = Instant::now();
-        for p in chunk.iter_mut() {
-            p.eval = problem.evaluate_with_point(p.eval.point, &p.position, &mut self.scratch);
-        }
-        let t2 = Instant::now();
-        self.evaluations += chunk.len() as u64;
-        self.timings.feasibility += (t2 - t1).as_secs_f64();
-        self.timings.evaluate += (t2 - t0).as_secs_f64();
     }
 
     /// Repair then trim a position in place (scaled profile). All checks run on
@@ -532,7 +529,7 @@ impl Worker {
         opts: &ScaledOptions,
     ) {
         let problem = sh.problem;
-        let scratch = &mut self.scratch;
+        let scratch = self.evaluator.scratch();
         let ew = problem.ext_width();
         let req = problem.ext_requirement();
         let tol = super::problem::CAP_TOL;
@@ -878,9 +875,9 @@ impl Qmopso {
             wk.update_chunk(&sh, chunk, !first)
         });
         for wk in &mut workers {
-            ctx.evaluator.add_counted(wk.evaluations, &wk.timings);
-            wk.evaluations = 0;
-            wk.timings = Timings::default();
+            let done = std::mem::take(&mut wk.evaluator);
+            ctx.evaluator.add_counted(done.evaluations, &done.timings);
+            *wk.evaluator.scratch() = done.into_scratch();
         }
         self.workers = workers;
         ctx.offer_batch(particles.iter().map(|p| (p.position.as_slice(), &p.eval)));
