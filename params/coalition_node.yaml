@@ -42,6 +42,11 @@ coalition_node:
     # Threads of a solve (0..=1024; 0: every core). The answer is the same for any
     # number; fewer threads leave more CPU to the rest of the machine.
     solver_threads: 0
+    # Coverage mode of requests whose `coverage` field is COVERAGE_DEFAULT (0):
+    # subtasks (every sub-task is staffed by its own team covering its requirement
+    # and locational constraints) or task (the paper's model: the whole coalition
+    # covers the sum of the sub-tasks; a sub-task may be left uncovered).
+    coverage: subtasks
     # Directory of the crash-safe state journal (created if missing; read-only
     # once running). "" keeps no state: a restart forgets tasks and coalitions.
     # With a directory, accepted requests, answers, coalitions and repairs are

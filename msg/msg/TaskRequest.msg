@@ -20,3 +20,11 @@ float32 min_battery
 float64 weight_time
 float64 weight_cost
 float64 weight_robots
+# What feasibility means with several sub-tasks. COVERAGE_DEFAULT: the node's
+# parameter `coverage` (default subtasks). COVERAGE_TASK: the paper's model (the whole
+# coalition covers the sum of the sub-tasks). COVERAGE_SUBTASKS: every sub-task is
+# staffed by its own team that covers that sub-task's requirement and constraints.
+uint8 COVERAGE_DEFAULT=0
+uint8 COVERAGE_TASK=1
+uint8 COVERAGE_SUBTASKS=2
+uint8 coverage

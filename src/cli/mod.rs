@@ -29,6 +29,7 @@ pub mod report;
 use crate::core::enumerate::true_front;
 use crate::core::generate::{generate, DEFAULT_DEMAND};
 use crate::core::metrics::{MetricsReport, Point};
+use crate::core::model::Coverage;
 use crate::core::problem::{filter_robots, FeasibilityWeights, Problem};
 use crate::core::solve::{self, Algorithm, Outcome, Profile, SolverConfig};
 use clap::{Args, Parser, Subcommand};
@@ -93,6 +94,9 @@ pub struct GenerateArgs {
     /// Sub-task requirements are uniform integers in 1..=DEMAND per kind.
     #[arg(long, default_value_t = DEFAULT_DEMAND, value_parser = clap::value_parser!(u32).range(1..))]
     pub demand: u32,
+    /// Coverage mode written into the task: `subtasks` or `task` [default: subtasks].
+    #[arg(long, default_value_t = Coverage::Subtasks)]
+    pub coverage: Coverage,
     /// Write the scenario here instead of standard output.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -125,6 +129,10 @@ pub struct SolveArgs {
     /// machine's cores].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
+    /// Coverage mode: `subtasks` (every sub-task staffed by its own team) or `task`
+    /// (the paper's model) [default: the scenario's `coverage`, else subtasks].
+    #[arg(long)]
+    pub coverage: Option<Coverage>,
     /// Write the front file here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -138,6 +146,10 @@ pub struct SolveArgs {
 pub struct EnumerateArgs {
     /// The scenario file.
     pub scenario: PathBuf,
+    /// Coverage mode: `subtasks` (every sub-task staffed by its own team) or `task`
+    /// (the paper's model) [default: the scenario's `coverage`, else subtasks].
+    #[arg(long)]
+    pub coverage: Option<Coverage>,
     /// Write the front file here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -192,7 +204,11 @@ fn generate_cmd(args: &GenerateArgs, stdout: &mut dyn Write) -> Result<(), CliEr
     let scenario = with_progress(
         &format!("generating {} robots...", args.robots),
         |_, secs| format!("generated in {secs:.2} s"),
-        || generate(args.robots, args.seed, args.demand),
+        || {
+            let mut s = generate(args.robots, args.seed, args.demand);
+            s.task.coverage = args.coverage;
+            s
+        },
     );
     match &args.out {
         Some(path) => files::write_json(path, &scenario),
@@ -220,7 +236,10 @@ fn emit(
 }
 
 fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
-    let scenario = files::read_scenario(&args.scenario)?;
+    let mut scenario = files::read_scenario(&args.scenario)?;
+    if let Some(c) = args.coverage {
+        scenario.task.coverage = c;
+    }
     let defaults = SolverConfig::default();
     let cfg = SolverConfig {
         algorithm: args.algorithm.unwrap_or(defaults.algorithm),
@@ -259,7 +278,10 @@ fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
 }
 
 fn enumerate_cmd(args: &EnumerateArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
-    let scenario = files::read_scenario(&args.scenario)?;
+    let mut scenario = files::read_scenario(&args.scenario)?;
+    if let Some(c) = args.coverage {
+        scenario.task.coverage = c;
+    }
     let start = Instant::now();
     let robots = &scenario.robots;
     let task = &scenario.task;

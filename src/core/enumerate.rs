@@ -235,6 +235,7 @@ mod tests {
             max_cost: 1e9,
             min_battery: 0.0,
             criteria_weights: CriteriaWeights::default(),
+            coverage: crate::core::model::Coverage::Task,
         };
         (robots, task)
     }

@@ -276,7 +276,8 @@ mod tests {
     }
 
     fn generated_problem(robots: usize, seed: u64, demand: u32) -> Problem {
-        let s = generate(robots, seed, demand);
+        let mut s = generate(robots, seed, demand);
+        s.task.coverage = crate::core::model::Coverage::Task;
         let c = filter_robots(&s.robots, s.task.min_battery);
         Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default())
     }
@@ -359,6 +360,7 @@ mod tests {
                 max_cost: 1e9,
                 min_battery: 0.0,
                 criteria_weights: CriteriaWeights::default(),
+                coverage: crate::core::model::Coverage::Task,
             };
             let idx: Vec<usize> = (0..n).collect();
             let p = Problem::new(&robots, &idx, &task, FeasibilityWeights::default());

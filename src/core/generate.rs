@@ -27,7 +27,7 @@
 //! Small fleets are often infeasible under three `same` constraints (10 robots,
 //! `D = 1`: about 3 seeds in 4 have a feasible coalition); nothing here hides that.
 use super::model::{
-    CriteriaWeights, LocationalConstraint, Relation, Robot, Scenario, SubTask, Task,
+    Coverage, CriteriaWeights, LocationalConstraint, Relation, Robot, Scenario, SubTask, Task,
 };
 use super::optimizer::rng_from_seed;
 use rand::Rng;
@@ -116,6 +116,7 @@ pub fn generate(robots: usize, seed: u64, demand: u32) -> Scenario {
             max_cost: 1e9,
             min_battery: 0.4,
             criteria_weights: CriteriaWeights::default(),
+            coverage: Coverage::default(),
         },
     }
 }

@@ -224,7 +224,13 @@ impl<S: Strategy> Genetic<S> {
         let members = &self.members;
         let mut batch = std::mem::take(&mut self.batch);
         ctx.evaluate_batch(slots.clone().map(|o| members[o].as_slice()), &mut batch);
-        ctx.offer_batch(slots.clone().map(|o| members[o].as_slice()).zip(&batch));
+        ctx.offer_batch(
+            slots
+                .clone()
+                .map(|o| members[o].as_slice())
+                .zip(&batch)
+                .map(|(m, e)| (m, e, &[][..])),
+        );
         for (o, e) in slots.zip(&batch) {
             self.evals[o] = *e;
         }
@@ -1197,6 +1203,7 @@ mod tests {
             max_cost: 1e9,
             min_battery: 0.0,
             criteria_weights: CriteriaWeights::default(),
+            coverage: crate::core::model::Coverage::Task,
         };
         let idx: Vec<usize> = (0..n).collect();
         Problem::new(&robots, &idx, &task, FeasibilityWeights::default())

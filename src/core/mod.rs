@@ -19,3 +19,4 @@ pub mod promethee;
 pub mod qmopso;
 pub mod repair;
 pub mod solve;
+pub mod teams;

@@ -87,6 +87,51 @@ impl CriteriaWeights {
     }
 }
 
+/// What feasibility means for a task with several sub-tasks (spec "Sub-task split
+/// and the two coverage modes").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Coverage {
+    /// The paper's model: the whole coalition covers the sum of the sub-tasks'
+    /// requirements; the split into sub-tasks comes after selection and may leave a
+    /// sub-task uncovered.
+    Task,
+    /// The default: the members can be assigned to the sub-tasks (each to one) so
+    /// that every sub-task's own team covers its requirement and the locational
+    /// constraints within it.
+    #[default]
+    Subtasks,
+}
+
+impl Coverage {
+    /// The name used in files and messages (`task`, `subtasks`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Coverage::Task => "task",
+            Coverage::Subtasks => "subtasks",
+        }
+    }
+}
+
+impl fmt::Display for Coverage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Coverage {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "task" => Ok(Coverage::Task),
+            "subtasks" => Ok(Coverage::Subtasks),
+            _ => Err(format!(
+                "unknown coverage {s:?} (expected one of: task, subtasks)"
+            )),
+        }
+    }
+}
+
 fn default_max_robots() -> usize {
     usize::MAX
 }
@@ -122,6 +167,9 @@ pub struct Task {
     /// Ranking weights.
     #[serde(default)]
     pub criteria_weights: CriteriaWeights,
+    /// What feasibility means with several sub-tasks (default `subtasks`).
+    #[serde(default)]
+    pub coverage: Coverage,
 }
 
 impl Task {

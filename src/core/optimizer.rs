@@ -112,11 +112,16 @@ impl<'a> Ctx<'a> {
     }
 
     /// Offers evaluated coalitions to the repository in order (timed once for the
-    /// batch); the same as offering them one by one.
-    pub fn offer_batch<'m>(&mut self, batch: impl Iterator<Item = (&'m [u32], &'m Evaluation)>) {
+    /// batch); the same as offering them one by one. Each comes with its sub-task
+    /// teams when the optimizer built them (see [`super::problem::Entry::teams`]),
+    /// else an empty slice.
+    pub fn offer_batch<'m>(
+        &mut self,
+        batch: impl Iterator<Item = (&'m [u32], &'m Evaluation, &'m [u16])>,
+    ) {
         let t = Instant::now();
-        for (members, eval) in batch {
-            self.archive.offer(members, eval);
+        for (members, eval, teams) in batch {
+            self.archive.offer_with_teams(members, eval, teams);
         }
         self.evaluator.timings.repository += t.elapsed().as_secs_f64();
     }

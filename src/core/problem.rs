@@ -4,8 +4,9 @@
 //! A coalition is handed around as a sorted list of candidate indices (`&[u32]`): at
 //! thousands of candidates and coalitions of a few dozen members this is what keeps
 //! one evaluation at about a microsecond, whatever the optimizer's own representation.
-use super::model::{Relation, Robot, Task};
+use super::model::{Coverage, Relation, Robot, Task};
 use super::pareto::{dominates, same_point, weakly_dominates, Point};
+use super::teams::{TeamScratch, TeamStats, Teams, SEARCH_BUDGET};
 use std::time::Instant;
 
 /// Tolerance of "the coalition's sum is >= the requirement".
@@ -154,6 +155,11 @@ pub struct Problem {
     positive: Vec<usize>,
     constraints: Vec<Constraint>,
     weights: FeasibilityWeights,
+    coverage: Coverage,
+    /// The sub-task teams in coverage `subtasks` with two or more sub-tasks.
+    teams: Option<Teams>,
+    /// Node budget of the teams' exact search in evaluations (see [`super::teams`]).
+    search_budget: u64,
     /// The task's thresholds (used for selection, and by steering optimizers).
     pub thresholds: Thresholds,
 }
@@ -299,6 +305,15 @@ impl Problem {
             ext_req.push(req[c.a]);
         }
         let ext_positive = (0..ew).filter(|&k| ext_req[k] > 0.0).collect();
+        let same_cols: Vec<usize> = constraints
+            .iter()
+            .filter(|c| c.relation == Relation::Same)
+            .map(|c| c.col)
+            .collect();
+        let teams = match task.coverage {
+            Coverage::Subtasks => Teams::new(task, ew, dims, &same_cols),
+            Coverage::Task => None,
+        };
         let mut ext = Vec::with_capacity(n * ew);
         let mut time = Vec::with_capacity(n);
         let mut cost = Vec::with_capacity(n);
@@ -343,6 +358,9 @@ impl Problem {
             positive,
             constraints,
             weights,
+            coverage: task.coverage,
+            teams,
+            search_budget: SEARCH_BUDGET,
             thresholds: Thresholds {
                 max_robots: task.max_robots,
                 max_time: task.max_time,
@@ -400,6 +418,77 @@ impl Problem {
     /// Extended columns with a positive requirement.
     pub fn ext_positive(&self) -> &[usize] {
         &self.ext_positive
+    }
+
+    /// The task's coverage mode.
+    pub fn coverage(&self) -> Coverage {
+        self.coverage
+    }
+
+    /// Number of sub-task teams feasibility assigns members to: the sub-task count
+    /// in coverage `subtasks` (when it is two or more), else 1.
+    pub fn teams(&self) -> usize {
+        self.teams.as_ref().map_or(1, |t| t.len())
+    }
+
+    /// Requirement of team `k` over the extended columns (see [`Problem::ext_row`]):
+    /// sub-task `k`'s capabilities, then per `same` constraint `S_k[j]`, `A_k[l]`.
+    /// With a single team, the task's requirement.
+    pub fn team_requirement(&self, k: usize) -> &[f64] {
+        match &self.teams {
+            Some(t) => t.requirement(k),
+            None => &self.ext_req,
+        }
+    }
+
+    /// The teams of coverage `subtasks`, when there are several.
+    pub fn team_rules(&self) -> Option<&Teams> {
+        self.teams.as_ref()
+    }
+
+    /// A feasible team for every member (in `members` order, sorted candidate
+    /// indices), decided exactly; `None` when the coalition is infeasible. With a
+    /// single team (coverage `task`, or one sub-task) every member is in team 0.
+    pub fn assign(&self, members: &[u32], scratch: &mut Scratch) -> Option<Vec<u16>> {
+        let (sat_t, sat_c) = self.satisfaction_within(members, scratch, SEARCH_BUDGET);
+        if members.is_empty() || sat_t < 1.0 || sat_c < 1.0 {
+            return None;
+        }
+        Some(match &self.teams {
+            Some(_) => scratch.teams.assignment.clone(),
+            None => vec![0; members.len()],
+        })
+    }
+
+    /// The teams of a feasible coalition: `known` (one team per member, e.g. an
+    /// optimizer's witness) when it checks out, else [`Problem::assign`]'s.
+    pub fn teams_of(
+        &self,
+        members: &[u32],
+        known: &[u16],
+        scratch: &mut Scratch,
+    ) -> Option<Vec<u16>> {
+        if let Some(t) = &self.teams {
+            if !known.is_empty() && t.verify(self, members, known, &mut scratch.teams) {
+                return Some(known.to_vec());
+            }
+        }
+        self.assign(members, scratch)
+    }
+
+    /// Sets the node budget of the teams' exact search in [`Problem::evaluate`],
+    /// [`Problem::satisfaction`] and [`Problem::feasible_from_sums`] (default
+    /// [`SEARCH_BUDGET`]; [`Problem::assign`] always uses that). A coalition the
+    /// search cannot decide within the budget counts as infeasible.
+    pub fn set_search_budget(&mut self, nodes: u64) {
+        self.search_budget = nodes;
+    }
+
+    /// True when a member's removal can break feasibility even though every
+    /// extended sum still covers its requirement (`different` constraints, or
+    /// sub-task teams): checks after such a removal need the members.
+    pub fn needs_member_check(&self) -> bool {
+        self.has_different() || self.teams.is_some()
     }
 
     /// True when the problem has `different` constraints (which extended sums
@@ -497,6 +586,11 @@ impl Problem {
         {
             return false;
         }
+        if let Some(teams) = &self.teams {
+            return teams
+                .check(self, members, sums, &mut scratch.teams, self.search_budget)
+                .feasible;
+        }
         self.constraints
             .iter()
             .filter(|c| c.relation == Relation::Different)
@@ -586,11 +680,26 @@ impl Problem {
 
     /// `(sat_T, sat_C)` of a coalition (eqs. 24-25), exact for both relations.
     pub fn satisfaction(&self, members: &[u32], scratch: &mut Scratch) -> (f64, f64) {
+        self.satisfaction_within(members, scratch, self.search_budget)
+    }
+
+    /// [`Problem::satisfaction`] with the teams' search budget `budget`.
+    fn satisfaction_within(
+        &self,
+        members: &[u32],
+        scratch: &mut Scratch,
+        budget: u64,
+    ) -> (f64, f64) {
         let ew = self.ew;
         let mut sums = std::mem::take(&mut scratch.sums);
         sums.clear();
         sums.resize(ew, 0.0);
         self.add_rows(members, &mut sums);
+        if let Some(teams) = &self.teams {
+            let check = teams.check(self, members, &sums, &mut scratch.teams, budget);
+            scratch.sums = sums;
+            return (check.sat_t, check.sat_c);
+        }
         let sat_t = if self.positive.is_empty() {
             1.0
         } else {
@@ -758,6 +867,19 @@ fn branch_and_bound(items: &[(f64, f64)], k: usize, cap: f64, value: f64, need: 
 pub struct Scratch {
     sums: Vec<f64>,
     both: Vec<(f64, f64)>,
+    teams: TeamScratch,
+}
+
+impl Scratch {
+    /// How the sub-task team checks made with this scratch were decided.
+    pub fn team_stats(&self) -> TeamStats {
+        self.teams.stats
+    }
+
+    /// The sub-task team check's buffers.
+    pub fn teams_mut(&mut self) -> &mut TeamScratch {
+        &mut self.teams
+    }
 }
 
 /// Seconds spent in the paper's measured parts of a run.
@@ -800,9 +922,23 @@ impl Evaluator {
     where
         I: Iterator<Item = &'m [u32]> + Clone,
     {
+        self.evaluate_batch_with(problem, batch.map(|m| (m, false)), out)
+    }
+
+    /// [`Evaluator::evaluate_batch`] where a coalition flagged `true` is known to be
+    /// feasible (an optimizer built it with a witness, e.g. its sub-task teams):
+    /// its feasibility is not checked again.
+    pub fn evaluate_batch_with<'m, I>(
+        &mut self,
+        problem: &Problem,
+        batch: I,
+        out: &mut Vec<Evaluation>,
+    ) where
+        I: Iterator<Item = (&'m [u32], bool)> + Clone,
+    {
         out.clear();
         let t0 = Instant::now();
-        out.extend(batch.clone().map(|m| Evaluation {
+        out.extend(batch.clone().map(|(m, _)| Evaluation {
             point: problem.objectives(m),
             sat_t: 0.0,
             sat_c: 0.0,
@@ -810,8 +946,12 @@ impl Evaluator {
             feasible: false,
         }));
         let t1 = Instant::now();
-        for (e, m) in out.iter_mut().zip(batch) {
-            let (sat_t, sat_c) = problem.satisfaction(m, &mut self.scratch);
+        for (e, (m, known)) in out.iter_mut().zip(batch) {
+            let (sat_t, sat_c) = if known {
+                (1.0, 1.0)
+            } else {
+                problem.satisfaction(m, &mut self.scratch)
+            };
             *e = problem.finish(e.point, sat_t, sat_c, m.is_empty());
             self.evaluations += 1;
         }
@@ -852,6 +992,10 @@ pub struct Entry {
     pub members: Vec<u32>,
     /// Its evaluation.
     pub eval: Evaluation,
+    /// Coverage `subtasks`: the team of every member (in `members` order) that an
+    /// optimizer found feasible, when it kept them; empty otherwise (then
+    /// [`Problem::assign`] finds teams).
+    pub teams: Vec<u16>,
 }
 
 /// The repository (REP): the non-dominated feasible coalitions found so far, each
@@ -872,6 +1016,12 @@ impl Archive {
 
     /// Offers a coalition; returns true when it entered the front.
     pub fn offer(&mut self, members: &[u32], eval: &Evaluation) -> bool {
+        self.offer_with_teams(members, eval, &[])
+    }
+
+    /// [`Archive::offer`] with the coalition's sub-task teams (see [`Entry::teams`];
+    /// empty when unknown).
+    pub fn offer_with_teams(&mut self, members: &[u32], eval: &Evaluation, teams: &[u16]) -> bool {
         if !eval.feasible {
             let better = match &self.best_infeasible {
                 None => true,
@@ -885,6 +1035,7 @@ impl Archive {
                 self.best_infeasible = Some(Entry {
                     members: members.to_vec(),
                     eval: *eval,
+                    teams: Vec::new(),
                 });
                 self.version += 1;
             }
@@ -903,6 +1054,7 @@ impl Archive {
         self.entries.push(Entry {
             members: members.to_vec(),
             eval: *eval,
+            teams: teams.to_vec(),
         });
         self.best_infeasible = None;
         self.version += 1;
@@ -979,6 +1131,7 @@ mod tests {
             max_cost: 1e9,
             min_battery: 0.0,
             criteria_weights: CriteriaWeights::default(),
+            coverage: crate::core::model::Coverage::Task,
         }
     }
 

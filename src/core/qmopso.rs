@@ -65,6 +65,7 @@
 use super::optimizer::{draw_initial, for_each_geometric, Ctx, Init, Optimizer};
 use super::problem::{compare, Cmp, Evaluation, Evaluator, Problem};
 use super::promethee;
+use super::teams::TeamState;
 use rand::Rng as _;
 use std::time::Instant;
 
@@ -158,6 +159,11 @@ struct Particle {
     seed: u64,
     /// The evaluation of `position` in this update.
     eval: Evaluation,
+    /// The team-wise repair left `position` feasible with its teams as witness
+    /// (coverage `subtasks`): its evaluation needs no assignment search.
+    witness: bool,
+    /// With `witness`: the team of every member of `position` (else empty).
+    teams: Vec<u16>,
 }
 
 /// Chunks of particles per thread in a step (see `Qmopso::update_particles`).
@@ -182,6 +188,7 @@ struct Worker {
     buf_v: Vec<(u32, f64)>,
     fresh: Vec<u32>,
     keys: Vec<(u64, u32)>,
+    teams: TeamState,
     /// Counts, times and evaluates this worker's coalitions; its scratch also
     /// serves repair and trim.
     evaluator: Evaluator,
@@ -494,9 +501,19 @@ impl Worker {
         }
         if let Some(opts) = improve {
             let t = Instant::now();
+            let teamwise = sh
+                .problem
+                .team_rules()
+                .is_some_and(|t| !t.has_different_constraints());
             for (p, &seed) in chunk.iter_mut().zip(&seeds) {
                 let mut position = std::mem::take(&mut p.position);
-                self.improve(sh, seed, &mut position, p.class, &opts);
+                p.teams.clear();
+                p.witness = if teamwise {
+                    self.improve_teams(sh, seed, &mut position, &mut p.teams, p.class, &opts)
+                } else {
+                    self.improve(sh, seed, &mut position, p.class, &opts);
+                    false
+                };
                 p.position = position;
             }
             self.evaluator.timings.repair += t.elapsed().as_secs_f64();
@@ -505,16 +522,104 @@ impl Worker {
         self.evaluate_chunk(sh.problem, chunk);
     }
 
-    /// Evaluates the particles' positions into their `eval` (timed once).
+    /// Evaluates the particles' positions into their `eval` (timed once). A
+    /// position with a team witness is feasible: only its objectives are computed.
     fn evaluate_chunk(&mut self, problem: &Problem, chunk: &mut [Particle]) {
-        self.evaluator.evaluate_batch(
+        self.evaluator.evaluate_batch_with(
             problem,
-            chunk.iter().map(|p| p.position.as_slice()),
+            chunk.iter().map(|p| (p.position.as_slice(), p.witness)),
             &mut self.evals,
         );
         for (p, e) in chunk.iter_mut().zip(&self.evals) {
             p.eval = *e;
+            p.witness = false;
         }
+    }
+
+    /// [`Worker::improve`] in coverage `subtasks`: the members keep a team each
+    /// ([`TeamState`], greedy from the drawn position), the repair adds the draw
+    /// that helps some team most per unit of badness to that team, and the trim
+    /// drops, worst first, every member whose own team still covers its sub-task
+    /// without it. True when every team covers its sub-task: the position is
+    /// feasible, its teams the witness.
+    fn improve_teams(
+        &mut self,
+        sh: &Shared<'_>,
+        seed: u64,
+        position: &mut Vec<u32>,
+        witness: &mut Vec<u16>,
+        class: usize,
+        opts: &ScaledOptions,
+    ) -> bool {
+        let problem = sh.problem;
+        let Some(teams) = problem.team_rules() else {
+            return false;
+        };
+        let mut state = std::mem::take(&mut self.teams);
+        teams.start(
+            problem,
+            position,
+            &mut state,
+            self.evaluator.scratch().teams_mut(),
+        );
+        let cap = problem.thresholds.max_robots.min(problem.len());
+        let pool = &sh.pools[class];
+        let bad = &sh.badness[class];
+        let mut draw = WyRand::new(seed);
+        if opts.repair && !pool.is_empty() {
+            let mut misses = 0;
+            while state.members.len() < cap && !teams.all_covered(&state) {
+                let mut best: Option<(u32, u16, f64)> = None;
+                for _ in 0..opts.draws {
+                    let i = pool[draw.below(pool.len())];
+                    if state.members.binary_search_by_key(&i, |x| x.0).is_ok() {
+                        continue;
+                    }
+                    let (t, gain) = teams.best_for(problem.ext_row(i as usize), &state);
+                    let score = gain / bad[i as usize];
+                    if gain > 0.0 && best.is_none_or(|(_, _, s)| score > s) {
+                        best = Some((i, t, score));
+                    }
+                }
+                match best {
+                    Some((i, t, _)) => {
+                        teams.add(i, t, problem.ext_row(i as usize), &mut state);
+                        misses = 0;
+                    }
+                    None => {
+                        misses += 1;
+                        if misses >= 3 {
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        let covered = teams.all_covered(&state);
+        if opts.trim && covered {
+            self.keys.clear();
+            self.keys.extend(
+                state
+                    .members
+                    .iter()
+                    .map(|&(m, _)| (u64::MAX - bad[m as usize].to_bits(), m)),
+            );
+            self.keys.sort_unstable();
+            for &(_, m) in &self.keys {
+                if state.members.len() <= 1 {
+                    break;
+                }
+                teams.remove_if_spare(m, problem.ext_row(m as usize), &mut state);
+            }
+        }
+        position.clear();
+        position.extend(state.members.iter().map(|x| x.0));
+        let feasible = covered && !position.is_empty();
+        if feasible {
+            witness.extend(state.members.iter().map(|x| x.1));
+        }
+        self.teams = state;
+        feasible
     }
 
     /// Repair then trim a position in place (scaled profile). All checks run on
@@ -626,7 +731,7 @@ impl Worker {
                     .map(|m| (u64::MAX - bad[m as usize].to_bits(), m)),
             );
             self.keys.sort_unstable();
-            let has_diff = problem.has_different();
+            let has_diff = problem.needs_member_check();
             for &(_, m) in &self.keys {
                 let row = problem.ext_row(m as usize);
                 if position.len() <= 1 || !fits(row, slack) {
@@ -880,7 +985,11 @@ impl Qmopso {
             *wk.evaluator.scratch() = done.into_scratch();
         }
         self.workers = workers;
-        ctx.offer_batch(particles.iter().map(|p| (p.position.as_slice(), &p.eval)));
+        ctx.offer_batch(
+            particles
+                .iter()
+                .map(|p| (p.position.as_slice(), &p.eval, p.teams.as_slice())),
+        );
         for p in particles.iter_mut() {
             // Keep the memory only when it dominates the new position.
             if first || compare(&p.local_eval, &p.eval) != Cmp::First {
@@ -927,6 +1036,8 @@ impl Optimizer for Qmopso {
                 local_best: Vec::new(),
                 position,
                 local_eval: UNEVALUATED,
+                witness: false,
+                teams: Vec::new(),
                 class,
                 seed: ctx.rng.gen(),
                 eval: UNEVALUATED,

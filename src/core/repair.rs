@@ -260,6 +260,7 @@ mod tests {
             max_cost: f64::MAX,
             min_battery: 0.0,
             criteria_weights: CriteriaWeights::default(),
+            coverage: crate::core::model::Coverage::Task,
         }
     }
 

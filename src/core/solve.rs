@@ -1,7 +1,7 @@
 //! The facade every front end uses (the CLI, the node, the evaluation): filter,
 //! search, select, split. Algorithm 1 of the paper.
 use super::genetic::Genetic;
-use super::model::{Robot, Task};
+use super::model::{Coverage, Robot, Task};
 use super::optimizer::{self, scaled_init, Init, NoObserver, Observer, Optimizer, Stop};
 use super::pareto::Point;
 use super::problem::{
@@ -159,6 +159,10 @@ pub struct CoalitionSummary {
     pub cost: f64,
     /// Number of members.
     pub robot_count: usize,
+    /// Coverage `subtasks`: the members of every sub-task's team (the assignment
+    /// that makes the coalition feasible). Empty in coverage `task`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub subtasks: Vec<SubTaskSplit>,
 }
 
 impl CoalitionSummary {
@@ -209,6 +213,9 @@ pub struct Outcome {
     /// The selected coalition split among the sub-tasks (empty when none).
     #[serde(default)]
     pub subtasks: Vec<SubTaskSplit>,
+    /// The coverage mode the front was computed in (`task` or `subtasks`).
+    #[serde(default)]
+    pub coverage: Coverage,
 }
 
 /// Solves `task` over `robots` (idle, known robots; the battery filter is applied
@@ -232,7 +239,8 @@ pub fn solve_observed(
         (0..robots.len()).collect()
     };
     let filter_secs = t.elapsed().as_secs_f64();
-    let problem = Problem::new(robots, &candidates, task, cfg.feasibility);
+    let mut problem = Problem::new(robots, &candidates, task, cfg.feasibility);
+    problem.set_search_budget(super::teams::SEARCH_BUDGET_INNER);
     let init = match cfg.profile {
         Profile::Paper => Init::Uniform,
         Profile::Scaled => scaled_init(&problem),
@@ -290,7 +298,7 @@ pub fn finish(problem: &Problem, archive: &Archive, task: &Task, fleet: usize) -
     let mut front: Vec<CoalitionSummary> = archive
         .entries()
         .iter()
-        .map(|e| summary(problem, &e.members, e.eval.point))
+        .map(|e| summary(problem, &e.members, e.eval.point, &e.teams))
         .collect();
     front.sort_by(|a, b| {
         a.time
@@ -316,6 +324,7 @@ pub fn finish(problem: &Problem, archive: &Archive, task: &Task, fleet: usize) -
     };
     let selected = selection.ok().map(|i| front[i].clone());
     let subtasks = match &selected {
+        Some(s) if problem.coverage() == Coverage::Subtasks => teams_of(problem, task, s),
         Some(s) => split_subtasks(problem, task, &s.robots),
         None => Vec::new(),
     };
@@ -333,20 +342,67 @@ pub fn finish(problem: &Problem, archive: &Archive, task: &Task, fleet: usize) -
         selected,
         selection_note,
         subtasks,
+        coverage: problem.coverage(),
     }
 }
 
-fn summary(problem: &Problem, members: &[u32], point: Point) -> CoalitionSummary {
+/// The teams of a feasible coalition in coverage `subtasks` (every one covered).
+fn teams_of(problem: &Problem, task: &Task, c: &CoalitionSummary) -> Vec<SubTaskSplit> {
+    if !c.subtasks.is_empty() {
+        return c.subtasks.clone();
+    }
+    // A single sub-task: every member serves it.
+    task.subtasks
+        .iter()
+        .map(|st| SubTaskSplit {
+            name: st.name.clone(),
+            robots: c.robots.clone(),
+            covered: problem.teams() == 1,
+        })
+        .collect()
+}
+
+/// A front entry as the front file shows it; in coverage `subtasks` with several
+/// sub-tasks, with the teams of an exact feasible assignment.
+pub fn summary(
+    problem: &Problem,
+    members: &[u32],
+    point: Point,
+    known: &[u16],
+) -> CoalitionSummary {
     let mut robots: Vec<String> = members
         .iter()
         .map(|&m| problem.id(m as usize).to_string())
         .collect();
     robots.sort();
+    let subtasks = match problem.team_rules() {
+        Some(rules) => {
+            let teams = problem.teams_of(members, known, &mut Default::default());
+            (0..rules.len())
+                .map(|t| {
+                    let mut ids: Vec<String> = members
+                        .iter()
+                        .zip(teams.iter().flatten())
+                        .filter(|(_, &k)| k as usize == t)
+                        .map(|(&m, _)| problem.id(m as usize).to_string())
+                        .collect();
+                    ids.sort();
+                    SubTaskSplit {
+                        name: rules.name(t).to_string(),
+                        robots: ids,
+                        covered: teams.is_some(),
+                    }
+                })
+                .collect()
+        }
+        None => Vec::new(),
+    };
     CoalitionSummary {
         robots,
         time: point[0],
         cost: point[1],
         robot_count: members.len(),
+        subtasks,
     }
 }
 
@@ -631,6 +687,7 @@ mod tests {
             max_cost: 1e9,
             min_battery: 0.0,
             criteria_weights: CriteriaWeights::default(),
+            coverage: crate::core::model::Coverage::Task,
         }
     }
 

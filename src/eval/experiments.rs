@@ -7,15 +7,23 @@ use super::raw::{
 };
 use crate::core::enumerate::true_front;
 use crate::core::exact::exact_front;
-use crate::core::generate::generate;
+use crate::core::generate;
 use crate::core::metrics::{hypervolume, reference_set, MetricsReport, Point};
-use crate::core::model::Scenario;
+use crate::core::model::{Coverage, Scenario};
 use crate::core::optimizer::{Observer, Snapshots};
 use crate::core::pareto::{same_point, weakly_dominates};
 use crate::core::problem::{filter_robots, FeasibilityWeights, Problem};
 use crate::core::solve::{solve_observed, Algorithm, Outcome, Profile, SolverConfig};
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
+
+/// A generated scenario in the paper's coverage mode (`task`): the evaluation
+/// reproduces the paper's model.
+fn generate(robots: usize, seed: u64, demand: u32) -> Scenario {
+    let mut s = generate::generate(robots, seed, demand);
+    s.task.coverage = Coverage::Task;
+    s
+}
 
 /// The fronts of every scenario of the quality benchmark, keyed by `(robots,
 /// seed)`: `(run id, configuration, front)` per configuration.

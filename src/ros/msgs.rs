@@ -263,6 +263,17 @@ pub struct TaskRequest {
     pub weight_cost: f64,
     /// PROMETHEE II weight of the robot count.
     pub weight_robots: f64,
+    /// Coverage mode (`COVERAGE_*`).
+    pub coverage: u8,
+}
+
+impl TaskRequest {
+    /// The node's `coverage` parameter.
+    pub const COVERAGE_DEFAULT: u8 = 0;
+    /// The paper's model.
+    pub const COVERAGE_TASK: u8 = 1;
+    /// Every sub-task staffed by its own team.
+    pub const COVERAGE_SUBTASKS: u8 = 2;
 }
 
 impl RosType for TaskRequest {
@@ -281,6 +292,12 @@ impl RosType for TaskRequest {
         ("weight_time", "float64"),
         ("weight_cost", "float64"),
         ("weight_robots", "float64"),
+        ("coverage", "uint8"),
+    ];
+    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
+        ("COVERAGE_DEFAULT", "uint8", Self::COVERAGE_DEFAULT as i64),
+        ("COVERAGE_TASK", "uint8", Self::COVERAGE_TASK as i64),
+        ("COVERAGE_SUBTASKS", "uint8", Self::COVERAGE_SUBTASKS as i64),
     ];
 }
 
@@ -967,6 +984,7 @@ mod tests {
             weight_time: 1.0,
             weight_cost: 0.5,
             weight_robots: 0.0,
+            coverage: TaskRequest::COVERAGE_TASK,
         };
         let bytes = ser(&req);
         let (back, _): (TaskRequest, usize) =

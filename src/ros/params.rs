@@ -179,6 +179,11 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
         "threads of a solve, 0..=1024 (0: every core); the answer does not depend on it",
     ),
     (
+        "coverage",
+        Kind::Str,
+        "coverage mode of requests that leave it to the node: subtasks (every sub-task staffed by its own team) or task (the paper's model)",
+    ),
+    (
         "state_dir",
         Kind::Str,
         "directory of the crash-safe journal (\"\": no persistence; read-only)",
@@ -234,6 +239,8 @@ pub struct Params {
     /// Directory of the crash-safe journal (empty: no persistence). See
     /// [`super::journal`].
     pub state_dir: String,
+    /// Coverage mode of requests with `COVERAGE_DEFAULT`: `subtasks` or `task`.
+    pub coverage: String,
 }
 
 impl Default for Params {
@@ -260,6 +267,7 @@ impl Default for Params {
             seed: 1,
             solver_threads: 0,
             state_dir: String::new(),
+            coverage: "subtasks".into(),
         }
     }
 }
@@ -323,6 +331,7 @@ impl Params {
             "seed" => I(self.seed),
             "solver_threads" => I(self.solver_threads),
             "state_dir" => S(self.state_dir.clone()),
+            "coverage" => S(self.coverage.clone()),
             _ => return None,
         })
     }
@@ -369,6 +378,7 @@ impl Params {
                 match name {
                     "algorithm" => self.algorithm = s,
                     "state_dir" => self.state_dir = s,
+                    "coverage" => self.coverage = s,
                     _ => self.profile = s,
                 }
             }
@@ -494,6 +504,12 @@ impl Params {
             ));
         }
         positive("status_period_s", self.status_period_s)?;
+        if !matches!(self.coverage.as_str(), "subtasks" | "task") {
+            return Err(ParamError::new(
+                "coverage",
+                format!("must be subtasks or task, got {:?}", self.coverage),
+            ));
+        }
         if self.state_dir.contains('\0') {
             return Err(ParamError::new(
                 "state_dir",

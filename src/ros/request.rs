@@ -7,7 +7,9 @@
 //! no limit (`f64::MAX`), a negative `min_battery` means the node's
 //! `min_battery` parameter, and all three weights 0 mean the node's
 //! `weight_*` parameters.
-use crate::core::model::{CriteriaWeights, LocationalConstraint as Lc, Relation, SubTask, Task};
+use crate::core::model::{
+    Coverage, CriteriaWeights, LocationalConstraint as Lc, Relation, SubTask, Task,
+};
 use crate::core::solve::Outcome;
 
 use super::msgs::{
@@ -181,6 +183,21 @@ pub fn to_task(
             },
         });
     }
+    let coverage = match req.coverage {
+        TaskRequest::COVERAGE_DEFAULT => params.coverage.parse().map_err(|e: String| {
+            Verdict::rejected("coverage", format!("the node's parameter: {e}"))
+        })?,
+        TaskRequest::COVERAGE_TASK => Coverage::Task,
+        TaskRequest::COVERAGE_SUBTASKS => Coverage::Subtasks,
+        other => {
+            return Err(Verdict::rejected(
+                "coverage",
+                format!(
+                    "must be COVERAGE_DEFAULT (0), COVERAGE_TASK (1) or COVERAGE_SUBTASKS (2), got {other}"
+                ),
+            ))
+        }
+    };
     let unlimited = |x: f64| if x == 0.0 { f64::MAX } else { x };
     let weights = if req.weight_time + req.weight_cost + req.weight_robots > 0.0 {
         CriteriaWeights {
@@ -221,6 +238,7 @@ pub fn to_task(
             min_battery
         },
         criteria_weights: weights,
+        coverage,
     })
 }
 

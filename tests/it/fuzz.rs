@@ -163,6 +163,7 @@ fn request(id: &str, demand: f64) -> TaskRequest {
         weight_time: 0.0,
         weight_cost: 0.0,
         weight_robots: 0.0,
+        coverage: TaskRequest::COVERAGE_DEFAULT,
     }
 }
 

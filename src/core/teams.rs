@@ -1,0 +1,979 @@
+//! Sub-task teams (coverage `subtasks`, spec "Sub-task split and the two coverage
+//! modes"): can a coalition's members be assigned to the sub-tasks, each member to
+//! exactly one, so that every sub-task's team covers that sub-task's own
+//! requirement and every locational constraint holds within every team?
+//!
+//! # The rule and its cost
+//!
+//! Every team `k` has a requirement over the problem's extended columns
+//! ([`super::problem::Problem::ext_row`]): its sub-task's capability vector
+//! `(S_k, A_k)`, and per `same` constraint `(j, l)` the amounts `S_k[j]`, `A_k[l]`
+//! that the team's carriers of both kinds must supply. A capability column that a
+//! `same` constraint also covers is implied by the carrier column (a carrier's amount
+//! is the robot's amount, a non-carrier's 0) and is left out of the check. A
+//! `different` constraint is decided per team by [`super::problem::can_split`].
+//!
+//! The check, cheapest first:
+//! 1. **Aggregate** (necessary): the coalition's column sums cover the sum of the
+//!    teams' requirements (that is the `task` mode's capability check). O(1) given
+//!    the sums the evaluation already has.
+//! 2. **Greedy** (sufficient): members by decreasing relative usefulness, each to
+//!    the team it helps most (relative to that team's requirement). O(members x
+//!    teams x columns).
+//! 3. **Exact search** (decides): depth-first over the members (most useful first),
+//!    each member tried in the teams it helps (a member that helps no team cannot
+//!    matter for the sums, and a state whose deficits are all at most another's is
+//!    no worse); teams with equal deficits are tried once; a branch is cut when for
+//!    some column the remaining members' total is below the teams' total deficit;
+//!    failed states (member index and deficits) are remembered. With `different`
+//!    constraints every member is tried in every team, without memory. Exponential
+//!    in the worst case, so it runs within a budget of nodes: a search that runs out
+//!    calls the coalition infeasible (never a false "feasible"; counted in
+//!    [`TeamStats::gave_up`]). [`SEARCH_BUDGET`] (the default, used for every answer,
+//!    front file, enumeration and exact method) decides every case the tests and the
+//!    evaluation meet; the optimizers' inner loop uses [`SEARCH_BUDGET_INNER`]
+//!    ([`super::problem::Problem::set_search_budget`]): a coalition it cannot decide
+//!    in time is treated as infeasible by the search, which may miss it but never
+//!    reports an infeasible one.
+//!
+//! The result is a function of the members alone (no state carried between
+//! checks), so fronts do not depend on the number of threads.
+//!
+//! Feasibility only grows as members are added (an extra member can join any team
+//! without hurting it), so every monotone argument of `task` mode holds.
+use super::model::{Relation, Task};
+use super::problem::{can_split, Problem, CAP_TOL};
+use std::collections::HashSet;
+
+/// Nodes the exact search may visit before it gives up and calls the coalition
+/// infeasible (never a false "feasible"). Counted in [`TeamStats::gave_up`].
+pub const SEARCH_BUDGET: u64 = 1_000_000;
+
+/// The exact search's budget inside an optimizer's evaluations, repairs and trims.
+pub const SEARCH_BUDGET_INNER: u64 = 400;
+
+/// A `different` constraint as one team sees it.
+#[derive(Debug, Clone, Copy)]
+struct Different {
+    /// Extended (capability) column of the sensing kind.
+    s: usize,
+    /// Extended (capability) column of the actuating kind.
+    a: usize,
+}
+
+/// A `same` constraint: its two carrier columns.
+#[derive(Debug, Clone, Copy)]
+struct Same {
+    col: usize,
+}
+
+/// The teams' requirements of one problem in coverage `subtasks`.
+#[derive(Debug, Clone)]
+pub struct Teams {
+    k: usize,
+    ew: usize,
+    /// Requirement of team `t` in extended column `c`: `req[t * ew + c]`.
+    req: Vec<f64>,
+    /// Columns the sums check (positive for some team, not implied by another).
+    cols: Vec<usize>,
+    /// Sum over the teams of `req`, per column of `cols`.
+    total: Vec<f64>,
+    /// Capability columns (sensing then actuating), for `sat_T`.
+    dims: usize,
+    same: Vec<Same>,
+    different: Vec<Different>,
+    names: Vec<String>,
+}
+
+/// Counters of how the checks were decided (for the evaluation's report).
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct TeamStats {
+    /// Checks made.
+    pub checks: u64,
+    /// Decided by the aggregate sums (infeasible).
+    pub aggregate: u64,
+    /// Decided feasible by the hint or the greedy assignment.
+    pub greedy: u64,
+    /// Decided by the exact search.
+    pub searched: u64,
+    /// Nodes the exact search visited.
+    pub nodes: u64,
+    /// Searches that ran out of [`SEARCH_BUDGET`].
+    pub gave_up: u64,
+}
+
+/// Reusable buffers of the team check.
+#[derive(Debug, Default, Clone)]
+pub struct TeamScratch {
+    /// Per member (in the order of the last check's `members`), its team.
+    pub assignment: Vec<u16>,
+    vals: Vec<f64>,
+    order: Vec<usize>,
+    deficit: Vec<f64>,
+    suffix: Vec<f64>,
+    failed: HashSet<Vec<u64>>,
+    team_sums: Vec<f64>,
+    both: Vec<(f64, f64)>,
+    /// How the checks were decided.
+    pub stats: TeamStats,
+}
+
+/// The outcome of one check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeamCheck {
+    /// An assignment covering every team exists (it is in the scratch's
+    /// `assignment`).
+    pub feasible: bool,
+    /// Share of positive (sub-task, capability) pairs met under the assignment held.
+    pub sat_t: f64,
+    /// Share of (team, constraint) pairs met under the assignment held.
+    pub sat_c: f64,
+}
+
+/// The answer for a feasible coalition.
+const FEASIBLE: TeamCheck = TeamCheck {
+    feasible: true,
+    sat_t: 1.0,
+    sat_c: 1.0,
+};
+
+impl Teams {
+    /// The teams of `task` over the extended layout of a problem: `ew` columns,
+    /// `dims` capability columns (sensing then actuating, `r` of them sensing),
+    /// `same_cols` the first carrier column of every `same` constraint in order.
+    /// `None` when the task has a single sub-task (then both modes agree).
+    pub fn new(task: &Task, ew: usize, dims: usize, same_cols: &[usize]) -> Option<Teams> {
+        let k = task.subtasks.len();
+        if k < 2 {
+            return None;
+        }
+        let r = task.subtasks[0].sensing.len();
+        let mut req = vec![0.0; k * ew];
+        let mut same = Vec::new();
+        let mut different = Vec::new();
+        let mut implied = vec![false; ew];
+        for (t, st) in task.subtasks.iter().enumerate() {
+            let row = &mut req[t * ew..(t + 1) * ew];
+            for (c, v) in st.sensing.iter().chain(&st.actuating).enumerate() {
+                row[c] = *v;
+            }
+            let mut next_same = same_cols.iter();
+            for lc in &task.locational_constraints {
+                let (s, a) = (lc.sensor, r + lc.actuator);
+                match lc.relation {
+                    Relation::Same => {
+                        if let Some(&col) = next_same.next() {
+                            row[col] = row[s];
+                            row[col + 1] = row[a];
+                            implied[s] = true;
+                            implied[a] = true;
+                            if t == 0 {
+                                same.push(Same { col });
+                            }
+                        }
+                    }
+                    Relation::Different => {
+                        if t == 0 {
+                            different.push(Different { s, a });
+                        }
+                    }
+                }
+            }
+        }
+        let cols: Vec<usize> = (0..ew)
+            .filter(|&c| !implied[c] && (0..k).any(|t| req[t * ew + c] > 0.0))
+            .collect();
+        let total = cols
+            .iter()
+            .map(|&c| (0..k).map(|t| req[t * ew + c]).sum())
+            .collect();
+        Some(Teams {
+            k,
+            ew,
+            req,
+            cols,
+            total,
+            dims,
+            same,
+            different,
+            names: task.subtasks.iter().map(|s| s.name.clone()).collect(),
+        })
+    }
+
+    /// Number of teams (sub-tasks).
+    pub fn len(&self) -> usize {
+        self.k
+    }
+
+    /// Always false (a `Teams` has at least two teams).
+    pub fn is_empty(&self) -> bool {
+        self.k == 0
+    }
+
+    /// Requirement of team `t` over the extended columns.
+    pub fn requirement(&self, t: usize) -> &[f64] {
+        &self.req[t * self.ew..(t + 1) * self.ew]
+    }
+
+    /// Name of team `t`'s sub-task.
+    pub fn name(&self, t: usize) -> &str {
+        &self.names[t]
+    }
+
+    /// The aggregate check on a coalition's extended sums (necessary).
+    pub fn aggregate_ok(&self, sums: &[f64]) -> bool {
+        self.cols
+            .iter()
+            .zip(&self.total)
+            .all(|(&c, &r)| sums[c] >= r - CAP_TOL)
+    }
+
+    /// Decides whether `members` (sorted candidate indices) can be assigned to the
+    /// teams; `sums` are their extended column sums. On success the assignment is in
+    /// `scratch.assignment`; otherwise it holds the best greedy one (which `sat_t`,
+    /// `sat_c` describe).
+    pub fn check(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        sums: &[f64],
+        scratch: &mut TeamScratch,
+        budget: u64,
+    ) -> TeamCheck {
+        scratch.stats.checks += 1;
+        self.gather(problem, members, scratch);
+        let aggregate = !members.is_empty() && self.aggregate_ok(sums);
+        self.greedy(scratch);
+        if aggregate && self.covers(problem, members, scratch) {
+            scratch.stats.greedy += 1;
+            return FEASIBLE;
+        }
+        if !aggregate {
+            scratch.stats.aggregate += 1;
+        } else {
+            scratch.stats.searched += 1;
+            let greedy = scratch.assignment.clone();
+            if self.search(problem, members, scratch, budget) {
+                return FEASIBLE;
+            }
+            scratch.assignment = greedy;
+        }
+        let (sat_t, sat_c) = self.satisfaction(problem, members, scratch);
+        TeamCheck {
+            feasible: false,
+            sat_t,
+            sat_c,
+        }
+    }
+
+    /// The members' values in the checked columns, row after row.
+    fn gather(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) {
+        scratch.vals.clear();
+        for &m in members {
+            let row = problem.ext_row(m as usize);
+            scratch.vals.extend(self.cols.iter().map(|&c| row[c]));
+        }
+        scratch.assignment.clear();
+        scratch.assignment.resize(members.len(), 0);
+    }
+
+    /// Relative gain of a member's values `v` for a team with deficits `def`.
+    #[inline]
+    fn gain(&self, t: usize, v: &[f64], def: &[f64]) -> f64 {
+        let mut g = 0.0;
+        for (j, &c) in self.cols.iter().enumerate() {
+            let d = def[j];
+            if d > CAP_TOL {
+                g += v[j].min(d) / self.req[t * self.ew + c];
+            }
+        }
+        g
+    }
+
+    /// Starts the deficits at the teams' requirements.
+    fn reset_deficit(&self, scratch: &mut TeamScratch) {
+        let m = self.cols.len();
+        scratch.deficit.clear();
+        for t in 0..self.k {
+            scratch
+                .deficit
+                .extend(self.cols.iter().map(|&c| self.req[t * self.ew + c]));
+        }
+        debug_assert_eq!(scratch.deficit.len(), self.k * m);
+    }
+
+    /// Adds member `i`'s values to team `t` (deficits only fall).
+    #[inline]
+    fn give(&self, i: usize, t: usize, scratch: &mut TeamScratch) {
+        let m = self.cols.len();
+        for j in 0..m {
+            let d = &mut scratch.deficit[t * m + j];
+            *d = (*d - scratch.vals[i * m + j]).max(0.0);
+        }
+    }
+
+    /// The team member `i` helps most, if any.
+    fn best_team(&self, i: usize, scratch: &TeamScratch) -> Option<usize> {
+        let m = self.cols.len();
+        let v = &scratch.vals[i * m..(i + 1) * m];
+        let mut best: Option<(usize, f64)> = None;
+        for t in 0..self.k {
+            let g = self.gain(t, v, &scratch.deficit[t * m..(t + 1) * m]);
+            if g > 1e-12 && best.is_none_or(|(_, b)| g > b) {
+                best = Some((t, g));
+            }
+        }
+        best.map(|(t, _)| t)
+    }
+
+    /// Members ordered by decreasing usefulness (relative to the total
+    /// requirement), ties by position.
+    fn order_members(&self, scratch: &mut TeamScratch) {
+        let m = self.cols.len();
+        let n = if m == 0 { 0 } else { scratch.vals.len() / m };
+        let useful: Vec<f64> = (0..n)
+            .map(|i| {
+                (0..m)
+                    .map(|j| scratch.vals[i * m + j].min(self.total[j]) / self.total[j])
+                    .sum()
+            })
+            .collect();
+        scratch.order.clear();
+        scratch.order.extend(0..n);
+        scratch
+            .order
+            .sort_by(|&a, &b| useful[b].total_cmp(&useful[a]).then(a.cmp(&b)));
+    }
+
+    /// The greedy assignment into `scratch.assignment` (and its deficits).
+    fn greedy(&self, scratch: &mut TeamScratch) {
+        self.order_members(scratch);
+        self.reset_deficit(scratch);
+        let m = self.cols.len();
+        let order = std::mem::take(&mut scratch.order);
+        let mut idle = Vec::new();
+        for &i in &order {
+            match self.best_team(i, scratch) {
+                Some(t) => {
+                    scratch.assignment[i] = t as u16;
+                    self.give(i, t, scratch);
+                }
+                None => idle.push(i),
+            }
+        }
+        // Members that help no team go to the team with the largest relative
+        // deficit (they help there if anywhere, e.g. for `different` constraints).
+        for i in idle {
+            let t = (0..self.k)
+                .max_by(|&a, &b| {
+                    let rel = |t: usize| -> f64 {
+                        (0..m)
+                            .map(|j| scratch.deficit[t * m + j] / self.total[j].max(1e-300))
+                            .sum()
+                    };
+                    rel(a).total_cmp(&rel(b)).then(b.cmp(&a))
+                })
+                .unwrap_or(0);
+            scratch.assignment[i] = t as u16;
+        }
+        scratch.order = order;
+    }
+
+    fn has_different(&self) -> bool {
+        !self.different.is_empty()
+    }
+
+    /// Whether the assignment in the scratch covers every team (sums from the
+    /// deficits, `different` constraints from the teams' members).
+    fn covers(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) -> bool {
+        scratch.deficit.iter().all(|&d| d <= CAP_TOL)
+            && self.different_ok(problem, members, scratch)
+    }
+
+    /// Every team's `different` constraints under the scratch's assignment.
+    fn different_ok(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) -> bool {
+        (0..self.k).all(|t| {
+            self.different
+                .iter()
+                .all(|d| self.different_met(problem, members, t, *d, scratch))
+        })
+    }
+
+    fn different_met(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        t: usize,
+        d: Different,
+        scratch: &mut TeamScratch,
+    ) -> bool {
+        let req = self.requirement(t);
+        let (rs, ra) = (req[d.s], req[d.a]);
+        let (mut s_only, mut a_only) = (0.0, 0.0);
+        scratch.both.clear();
+        for (i, &mb) in members.iter().enumerate() {
+            if scratch.assignment[i] as usize != t {
+                continue;
+            }
+            let row = problem.ext_row(mb as usize);
+            match (row[d.s] > 0.0, row[d.a] > 0.0) {
+                (true, true) => scratch.both.push((row[d.s], row[d.a])),
+                (true, false) => s_only += row[d.s],
+                (false, true) => a_only += row[d.a],
+                (false, false) => {}
+            }
+        }
+        can_split(rs - s_only, ra - a_only, &mut scratch.both)
+    }
+
+    /// True when the assignment `teams` (one per member, in `members` order) makes
+    /// every team cover its sub-task, constraints included: the check of a witness.
+    pub fn verify(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        teams: &[u16],
+        scratch: &mut TeamScratch,
+    ) -> bool {
+        if members.is_empty()
+            || teams.len() != members.len()
+            || teams.iter().any(|&t| t as usize >= self.k)
+        {
+            return false;
+        }
+        scratch.assignment.clear();
+        scratch.assignment.extend_from_slice(teams);
+        self.satisfaction(problem, members, scratch) == (1.0, 1.0)
+    }
+
+    /// `(sat_T, sat_C)` under the scratch's assignment: met positive (team,
+    /// capability) pairs over all positive pairs, and met (team, constraint) pairs
+    /// over all pairs.
+    fn satisfaction(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        scratch: &mut TeamScratch,
+    ) -> (f64, f64) {
+        let ew = self.ew;
+        let mut sums = std::mem::take(&mut scratch.team_sums);
+        sums.clear();
+        sums.resize(self.k * ew, 0.0);
+        for (i, &mb) in members.iter().enumerate() {
+            let t = scratch.assignment[i] as usize;
+            for (s, v) in sums[t * ew..(t + 1) * ew]
+                .iter_mut()
+                .zip(problem.ext_row(mb as usize))
+            {
+                *s += v;
+            }
+        }
+        let (mut pairs, mut met) = (0usize, 0usize);
+        let (mut cons, mut cons_met) = (0usize, 0usize);
+        for t in 0..self.k {
+            let req = self.requirement(t);
+            let got = &sums[t * ew..(t + 1) * ew];
+            for c in 0..self.dims {
+                if req[c] > 0.0 {
+                    pairs += 1;
+                    met += usize::from(got[c] >= req[c] - CAP_TOL);
+                }
+            }
+            for s in &self.same {
+                cons += 1;
+                let ok = got[s.col] >= req[s.col] - CAP_TOL
+                    && got[s.col + 1] >= req[s.col + 1] - CAP_TOL;
+                cons_met += usize::from(ok);
+            }
+            for d in &self.different {
+                cons += 1;
+                cons_met += usize::from(self.different_met(problem, members, t, *d, scratch));
+            }
+        }
+        scratch.team_sums = sums;
+        let sat_t = if pairs == 0 {
+            1.0
+        } else {
+            met as f64 / pairs as f64
+        };
+        let sat_c = if cons == 0 {
+            1.0
+        } else {
+            cons_met as f64 / cons as f64
+        };
+        (sat_t, sat_c)
+    }
+
+    /// The exact search (see the module docs); on success the assignment is in
+    /// the scratch.
+    fn search(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        scratch: &mut TeamScratch,
+        budget: u64,
+    ) -> bool {
+        let m = self.cols.len();
+        self.order_members(scratch);
+        let n = scratch.order.len();
+        // Suffix sums over the search order.
+        scratch.suffix.clear();
+        scratch.suffix.resize((n + 1) * m, 0.0);
+        for p in (0..n).rev() {
+            let i = scratch.order[p];
+            for j in 0..m {
+                scratch.suffix[p * m + j] =
+                    scratch.suffix[(p + 1) * m + j] + scratch.vals[i * m + j];
+            }
+        }
+        self.reset_deficit(scratch);
+        scratch.failed.clear();
+        let mut nodes = 0u64;
+        let found = self.dfs(problem, members, 0, scratch, &mut nodes, budget);
+        scratch.stats.nodes += nodes;
+        if nodes > budget {
+            scratch.stats.gave_up += 1;
+        }
+        found == Some(true)
+    }
+
+    /// One level of the search: member `scratch.order[p]`. `None` when the budget
+    /// ran out.
+    fn dfs(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        p: usize,
+        scratch: &mut TeamScratch,
+        nodes: &mut u64,
+        budget: u64,
+    ) -> Option<bool> {
+        *nodes += 1;
+        if *nodes > budget {
+            return None;
+        }
+        let m = self.cols.len();
+        let diff = self.has_different();
+        if scratch.deficit.iter().all(|&d| d <= CAP_TOL)
+            && (!diff || self.different_ok(problem, members, scratch))
+        {
+            return Some(true);
+        }
+        let n = scratch.order.len();
+        if p == n {
+            return Some(false);
+        }
+        for j in 0..m {
+            let need: f64 = (0..self.k).map(|t| scratch.deficit[t * m + j]).sum();
+            if need > scratch.suffix[p * m + j] + CAP_TOL {
+                return Some(false);
+            }
+        }
+        let key = if diff {
+            None
+        } else {
+            let mut key = Vec::with_capacity(1 + scratch.deficit.len());
+            key.push(p as u64);
+            key.extend(scratch.deficit.iter().map(|d| d.to_bits()));
+            if scratch.failed.contains(&key) {
+                return Some(false);
+            }
+            Some(key)
+        };
+        let i = scratch.order[p];
+        let v: Vec<f64> = scratch.vals[i * m..(i + 1) * m].to_vec();
+        let mut tries: Vec<(usize, f64)> = (0..self.k)
+            .map(|t| (t, self.gain(t, &v, &scratch.deficit[t * m..(t + 1) * m])))
+            .filter(|&(_, g)| diff || g > 1e-12)
+            .collect();
+        tries.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        let saved: Vec<f64> = scratch.deficit.clone();
+        let mut tried: Vec<usize> = Vec::new();
+        let before = scratch.assignment[i];
+        for &(t, _) in &tries {
+            // Teams with the same deficits (and requirement) are interchangeable.
+            // The rest of the search depends on the deficits alone.
+            if !diff
+                && tried
+                    .iter()
+                    .any(|&u| saved[u * m..(u + 1) * m] == saved[t * m..(t + 1) * m])
+            {
+                continue;
+            }
+            tried.push(t);
+            scratch.assignment[i] = t as u16;
+            self.give(i, t, scratch);
+            match self.dfs(problem, members, p + 1, scratch, nodes, budget) {
+                Some(true) => return Some(true),
+                None => return None,
+                Some(false) => scratch.deficit.copy_from_slice(&saved),
+            }
+        }
+        if tries.is_empty() {
+            // The member helps no team: its place does not matter for the sums.
+            match self.dfs(problem, members, p + 1, scratch, nodes, budget) {
+                Some(true) => return Some(true),
+                None => return None,
+                Some(false) => {}
+            }
+        }
+        scratch.assignment[i] = before;
+        if let Some(key) = key {
+            scratch.failed.insert(key);
+        }
+        Some(false)
+    }
+}
+
+/// A coalition being built team by team (the scaled QMOPSO's repair and trim in
+/// coverage `subtasks`): every member has a team, and every team's sums are kept,
+/// so a coalition whose teams all cover their requirements is feasible by
+/// construction (the teams are the witness), with no search. Sums only; problems
+/// with `different` constraints use the general check.
+#[derive(Debug, Default, Clone)]
+pub struct TeamState {
+    /// `(member, team)`, sorted by member.
+    pub members: Vec<(u32, u16)>,
+    /// Deficit of team `t` in checked column `j`: `deficit[t * m + j]` (>= 0 means
+    /// still missing; may go negative: the slack).
+    balance: Vec<f64>,
+}
+
+impl Teams {
+    /// Number of checked columns.
+    fn width(&self) -> usize {
+        self.cols.len()
+    }
+
+    /// Starts `state` from `members` (sorted) with the greedy assignment.
+    pub fn start(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        state: &mut TeamState,
+        scratch: &mut TeamScratch,
+    ) {
+        self.gather(problem, members, scratch);
+        self.greedy(scratch);
+        let m = self.width();
+        state.members.clear();
+        state.balance.clear();
+        for t in 0..self.k {
+            state
+                .balance
+                .extend(self.cols.iter().map(|&c| self.req[t * self.ew + c]));
+        }
+        for (i, &mb) in members.iter().enumerate() {
+            let t = scratch.assignment[i];
+            state.members.push((mb, t));
+            for j in 0..m {
+                state.balance[t as usize * m + j] -= scratch.vals[i * m + j];
+            }
+        }
+    }
+
+    /// True when every team covers its requirement in `state`.
+    pub fn all_covered(&self, state: &TeamState) -> bool {
+        state.balance.iter().all(|&b| b <= CAP_TOL)
+    }
+
+    /// The best team for a new member with extended row `row`: the largest gain
+    /// relative to the teams' remaining deficits (0 when it helps none).
+    pub fn best_for(&self, row: &[f64], state: &TeamState) -> (u16, f64) {
+        let m = self.width();
+        let mut best = (0u16, 0.0);
+        for t in 0..self.k {
+            let mut g = 0.0;
+            for (j, &c) in self.cols.iter().enumerate() {
+                let d = state.balance[t * m + j];
+                if d > CAP_TOL {
+                    g += row[c].min(d) / self.req[t * self.ew + c];
+                }
+            }
+            if g > best.1 {
+                best = (t as u16, g);
+            }
+        }
+        best
+    }
+
+    /// Adds `member` (not yet in) to team `t`.
+    pub fn add(&self, member: u32, t: u16, row: &[f64], state: &mut TeamState) {
+        let at = state
+            .members
+            .binary_search_by_key(&member, |x| x.0)
+            .unwrap_or_else(|e| e);
+        state.members.insert(at, (member, t));
+        let m = self.width();
+        for (j, &c) in self.cols.iter().enumerate() {
+            state.balance[t as usize * m + j] -= row[c];
+        }
+    }
+
+    /// Removes `member` if its team still covers its requirement without it;
+    /// true when removed.
+    pub fn remove_if_spare(&self, member: u32, row: &[f64], state: &mut TeamState) -> bool {
+        let Ok(at) = state.members.binary_search_by_key(&member, |x| x.0) else {
+            return false;
+        };
+        let t = state.members[at].1 as usize;
+        let m = self.width();
+        let spare = self
+            .cols
+            .iter()
+            .enumerate()
+            .all(|(j, &c)| row[c] <= CAP_TOL || state.balance[t * m + j] + row[c] <= CAP_TOL);
+        if spare {
+            state.members.remove(at);
+            for (j, &c) in self.cols.iter().enumerate() {
+                state.balance[t * m + j] += row[c];
+            }
+        }
+        spare
+    }
+
+    /// The teams' total remaining deficit per extended column (0 elsewhere), for
+    /// steering a repair.
+    pub fn shortfall(&self, state: &TeamState, out: &mut [f64]) {
+        out.iter_mut().for_each(|x| *x = 0.0);
+        let m = self.width();
+        for t in 0..self.k {
+            for (j, &c) in self.cols.iter().enumerate() {
+                out[c] += state.balance[t * m + j].max(0.0);
+            }
+        }
+    }
+
+    /// True when the problem has `different` constraints (the team state cannot
+    /// decide those).
+    pub fn has_different_constraints(&self) -> bool {
+        self.has_different()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::model::{Coverage, CriteriaWeights, LocationalConstraint, Robot, SubTask};
+    use crate::core::problem::{FeasibilityWeights, Scratch};
+
+    fn robot(id: &str, s: [f64; 2], a: [f64; 2]) -> Robot {
+        Robot {
+            id: id.into(),
+            sensing: s.to_vec(),
+            actuating: a.to_vec(),
+            battery: 1.0,
+            speed: 1.0,
+            cost: 1.0,
+            position: [1.0, 0.0, 0.0],
+        }
+    }
+
+    fn task(subs: &[([f64; 2], [f64; 2])], lc: Vec<LocationalConstraint>, cov: Coverage) -> Task {
+        Task {
+            id: "t".into(),
+            target: [0.0; 3],
+            subtasks: subs
+                .iter()
+                .enumerate()
+                .map(|(k, (s, a))| SubTask {
+                    name: format!("sub{}", k + 1),
+                    sensing: s.to_vec(),
+                    actuating: a.to_vec(),
+                })
+                .collect(),
+            locational_constraints: lc,
+            max_robots: 10,
+            max_time: 1e9,
+            max_cost: 1e9,
+            min_battery: 0.0,
+            criteria_weights: CriteriaWeights::default(),
+            coverage: cov,
+        }
+    }
+
+    fn problem(robots: &[Robot], t: &Task) -> Problem {
+        let idx: Vec<usize> = (0..robots.len()).collect();
+        Problem::new(robots, &idx, t, FeasibilityWeights::default())
+    }
+
+    /// Brute force over every assignment: the definition of the `subtasks` mode.
+    fn brute(robots: &[Robot], t: &Task, members: &[usize]) -> bool {
+        let k = t.subtasks.len();
+        let n = members.len();
+        if n == 0 {
+            return false;
+        }
+        let mut code = vec![0usize; n];
+        loop {
+            let ok = (0..k).all(|team| {
+                let ids: Vec<Robot> = members
+                    .iter()
+                    .zip(&code)
+                    .filter(|(_, &c)| c == team)
+                    .map(|(&m, _)| robots[m].clone())
+                    .collect();
+                let mut single = t.clone();
+                single.subtasks = vec![t.subtasks[team].clone()];
+                single.coverage = Coverage::Task;
+                if single.subtasks[0]
+                    .sensing
+                    .iter()
+                    .chain(&single.subtasks[0].actuating)
+                    .all(|&x| x == 0.0)
+                {
+                    return true;
+                }
+                if ids.is_empty() {
+                    return false;
+                }
+                let p = problem(&ids, &single);
+                let all: Vec<u32> = (0..ids.len() as u32).collect();
+                p.evaluate(&all, &mut Scratch::default()).feasible
+            });
+            if ok {
+                return true;
+            }
+            let mut d = 0;
+            loop {
+                if d == n {
+                    return false;
+                }
+                code[d] += 1;
+                if code[d] < k {
+                    break;
+                }
+                code[d] = 0;
+                d += 1;
+            }
+        }
+    }
+
+    #[test]
+    fn task_feasible_but_no_team_split() {
+        // Two sub-tasks each needing s0 = 2; the coalition has one robot with s0 = 4.
+        // Task mode: 4 >= 2 + 2, feasible. Sub-task mode: the robot serves one
+        // sub-task only, the other has nobody.
+        let robots = vec![robot("r0", [4.0, 0.0], [0.0, 0.0])];
+        let subs = [([2.0, 0.0], [0.0, 0.0]), ([2.0, 0.0], [0.0, 0.0])];
+        let mut sc = Scratch::default();
+        let p = problem(&robots, &task(&subs, vec![], Coverage::Task));
+        assert!(p.evaluate(&[0], &mut sc).feasible);
+        let p = problem(&robots, &task(&subs, vec![], Coverage::Subtasks));
+        let e = p.evaluate(&[0], &mut sc);
+        assert!(!e.feasible);
+        // One of the two (sub-task, s0) pairs is met under any assignment.
+        assert!((e.sat_t - 0.5).abs() < 1e-12, "{e:?}");
+        // Two robots of s0 = 2: one per sub-task.
+        let robots = vec![
+            robot("r0", [2.0, 0.0], [0.0, 0.0]),
+            robot("r1", [2.0, 0.0], [0.0, 0.0]),
+        ];
+        let p = problem(&robots, &task(&subs, vec![], Coverage::Subtasks));
+        assert!(p.evaluate(&[0, 1], &mut sc).feasible);
+        let a = p.assign(&[0, 1], &mut sc).expect("feasible");
+        assert_ne!(a[0], a[1]);
+    }
+
+    #[test]
+    fn greedy_trap_is_found_by_the_search() {
+        // sub1 needs s0 = 3; sub2 needs s0 = 2 and s1 = 1. Robots: A (s0 3, s1 1),
+        // B (s0 3). Greedy gives A to sub1 (most useful first, most gain there?) or
+        // not; whatever it does, the search must find A -> sub2, B -> sub1.
+        let robots = vec![
+            robot("a", [3.0, 1.0], [0.0, 0.0]),
+            robot("b", [3.0, 0.0], [0.0, 0.0]),
+        ];
+        let subs = [([3.0, 0.0], [0.0, 0.0]), ([2.0, 1.0], [0.0, 0.0])];
+        let p = problem(&robots, &task(&subs, vec![], Coverage::Subtasks));
+        let mut sc = Scratch::default();
+        let a = p.assign(&[0, 1], &mut sc).expect("feasible");
+        assert_eq!(a, vec![1, 0]);
+    }
+
+    #[test]
+    fn same_constraint_holds_within_each_team() {
+        let same = LocationalConstraint {
+            sensor: 0,
+            actuator: 0,
+            relation: Relation::Same,
+        };
+        // Each sub-task needs s0 = 1 and a0 = 1 from carriers of both. r0 carries both
+        // (1, 1); r1 has s0 only, r2 a0 only: r1 + r2 cover a team's sums but carry
+        // neither jointly.
+        let robots = vec![
+            robot("r0", [1.0, 0.0], [1.0, 0.0]),
+            robot("r1", [1.0, 0.0], [0.0, 0.0]),
+            robot("r2", [0.0, 0.0], [1.0, 0.0]),
+            robot("r3", [2.0, 0.0], [2.0, 0.0]),
+        ];
+        let subs = [([1.0, 0.0], [1.0, 0.0]), ([1.0, 0.0], [1.0, 0.0])];
+        let t = task(&subs, vec![same], Coverage::Subtasks);
+        let p = problem(&robots, &t);
+        let mut sc = Scratch::default();
+        assert!(!p.evaluate(&[0, 1, 2], &mut sc).feasible);
+        assert!(p.evaluate(&[0, 3], &mut sc).feasible);
+        let mut tt = t.clone();
+        tt.coverage = Coverage::Task;
+        // In task mode the carriers r0 + r3 alone suffice too, and {r0, r1, r2}
+        // fails (carriers supply 1 < 2).
+        let q = problem(&robots, &tt);
+        assert!(!q.evaluate(&[0, 1, 2], &mut sc).feasible);
+    }
+
+    #[test]
+    fn matches_brute_force_on_random_cases() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let mut feasible = 0;
+        let mut searched = 0;
+        for case in 0..600 {
+            let n = rng.gen_range(1..7);
+            let robots: Vec<Robot> = (0..n)
+                .map(|i| {
+                    let mut v = || f64::from(rng.gen_range(0..3u32));
+                    robot(&format!("r{i}"), [v(), v()], [v(), v()])
+                })
+                .collect();
+            let k = rng.gen_range(2..4);
+            let subs: Vec<([f64; 2], [f64; 2])> = (0..k)
+                .map(|_| {
+                    let mut v = || f64::from(rng.gen_range(0..3u32));
+                    ([v(), v()], [v(), v()])
+                })
+                .collect();
+            let rel = if case % 3 == 0 {
+                Relation::Different
+            } else {
+                Relation::Same
+            };
+            let lc = if case % 4 == 1 {
+                vec![]
+            } else {
+                vec![LocationalConstraint {
+                    sensor: 0,
+                    actuator: 0,
+                    relation: rel,
+                }]
+            };
+            let t = task(&subs, lc, Coverage::Subtasks);
+            if t.validate(2, 2).is_err() {
+                continue;
+            }
+            let p = problem(&robots, &t);
+            let members: Vec<u32> = (0..n as u32).collect();
+            let mut sc = Scratch::default();
+            let got = p.evaluate(&members, &mut sc).feasible;
+            let idx: Vec<usize> = (0..n).collect();
+            assert_eq!(
+                got,
+                brute(&robots, &t, &idx),
+                "case {case}: {robots:?} {t:?}"
+            );
+            feasible += usize::from(got);
+            searched += sc.team_stats().searched;
+        }
+        assert!(feasible > 50, "only {feasible} feasible cases");
+        assert!(searched > 0, "the exact search never ran");
+    }
+}
