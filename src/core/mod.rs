@@ -7,6 +7,7 @@
 //!   repository and the instrumentation.
 pub mod enumerate;
 pub mod exact;
+pub mod extremes;
 pub mod fleet;
 pub mod generate;
 pub mod genetic;

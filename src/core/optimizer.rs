@@ -1,5 +1,6 @@
 //! The executor: owns the loop, the stopping rule, the repository and the
 //! instrumentation; optimizers only implement one step (argmin's split).
+use super::extremes::Seeded;
 use super::pareto::Point;
 use super::problem::{Archive, Evaluation, Evaluator, Problem, Timings};
 use rand::SeedableRng;
@@ -213,7 +214,21 @@ pub fn run_threads(
     observer: &mut dyn Observer,
     threads: usize,
 ) -> RunResult {
-    let start = Instant::now();
+    run_seeded(problem, optimizer, stop, seed, observer, threads, &[])
+}
+
+/// [`run_threads`] with feasible coalitions offered to the repository before the
+/// first iteration (e.g. [`super::extremes`]); they are not counted as
+/// evaluations.
+pub fn run_seeded(
+    problem: &Problem,
+    optimizer: &mut dyn Optimizer,
+    stop: Stop,
+    seed: u64,
+    observer: &mut dyn Observer,
+    threads: usize,
+    seeds: &[Seeded],
+) -> RunResult {
     let pool = if threads > 1 {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -227,8 +242,8 @@ pub fn run_threads(
         // The whole run on a pool thread: a step's parallel chunks then start by
         // work stealing between the pool's threads, not by waking them from
         // outside at every step.
-        Some(p) => p.install(|| execute(problem, optimizer, stop, seed, observer, Some(p), start)),
-        None => execute(problem, optimizer, stop, seed, observer, None, start),
+        Some(p) => p.install(|| execute(problem, optimizer, stop, seed, observer, Some(p), seeds)),
+        None => execute(problem, optimizer, stop, seed, observer, None, seeds),
     }
 }
 
@@ -239,10 +254,21 @@ fn execute(
     seed: u64,
     observer: &mut dyn Observer,
     pool: Option<&rayon::ThreadPool>,
-    start: Instant,
+    seeds: &[Seeded],
 ) -> RunResult {
+    let start = Instant::now();
     let mut ctx = Ctx::new(problem, seed);
     ctx.pool = pool;
+    for s in seeds {
+        let eval = Evaluation {
+            point: problem.objectives(&s.members),
+            sat_t: 1.0,
+            sat_c: 1.0,
+            p_feas: 1.0,
+            feasible: true,
+        };
+        ctx.archive.offer_with_teams(&s.members, &eval, &s.teams);
+    }
     let mut done = 0;
     if !problem.is_empty() {
         optimizer.initialize(&mut ctx);

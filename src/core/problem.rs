@@ -899,6 +899,10 @@ pub struct Timings {
     /// single-member feasibility checks they make are not counted as evaluations.
     #[serde(default)]
     pub repair: f64,
+    /// The single-objective extremes the scaled profile starts from
+    /// ([`super::extremes`]).
+    #[serde(default)]
+    pub extremes: f64,
 }
 
 /// Evaluates coalitions, counts them and times the evaluation and the feasibility
@@ -971,6 +975,7 @@ impl Evaluator {
         t.repository += timings.repository;
         t.ranking += timings.ranking;
         t.repair += timings.repair;
+        t.extremes += timings.extremes;
     }
 
     /// Its scratch space, for keeping across evaluators.

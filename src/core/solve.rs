@@ -267,16 +267,26 @@ pub fn solve_observed(
         max_evaluations: None,
         deadline: cfg.deadline,
     };
-    let run = optimizer::run_threads(
+    // The scaled profile starts from the exact and greedy extremes; the paper
+    // profile stays as the paper has it.
+    let t = Instant::now();
+    let seeds = match cfg.profile {
+        Profile::Scaled => super::extremes::extremes(&problem),
+        Profile::Paper => Vec::new(),
+    };
+    let extremes_secs = t.elapsed().as_secs_f64();
+    let run = optimizer::run_seeded(
         &problem,
         opt.as_mut(),
         stop,
         cfg.seed,
         observer,
         cfg.threads,
+        &seeds,
     );
     let mut timings = run.timings;
     timings.filter = filter_secs;
+    timings.extremes = extremes_secs;
     let t = Instant::now();
     let mut outcome = finish(&problem, &run.archive, task, robots.len());
     timings.ranking += t.elapsed().as_secs_f64();
@@ -727,6 +737,7 @@ mod tests {
             time: t,
             cost: 1.0,
             robot_count: n,
+            subtasks: Vec::new(),
         };
         let front = vec![c(10.0, 60), c(20.0, 3)];
         let th = Thresholds {

@@ -83,6 +83,10 @@ pub struct Teams {
     same: Vec<Same>,
     different: Vec<Different>,
     names: Vec<String>,
+    /// Relaxations that try to prove infeasibility cheaply before the full search:
+    /// the same teams on one group of columns each (a `same` constraint's two
+    /// carrier columns, or a single column), without `different` constraints.
+    relaxed: Vec<Teams>,
 }
 
 /// Counters of how the checks were decided (for the evaluation's report).
@@ -187,7 +191,7 @@ impl Teams {
             .iter()
             .map(|&c| (0..k).map(|t| req[t * ew + c]).sum())
             .collect();
-        Some(Teams {
+        let mut teams = Teams {
             k,
             ew,
             req,
@@ -197,7 +201,46 @@ impl Teams {
             same,
             different,
             names: task.subtasks.iter().map(|s| s.name.clone()).collect(),
-        })
+            relaxed: Vec::new(),
+        };
+        teams.relaxed = teams.relaxations();
+        Some(teams)
+    }
+
+    /// The column groups' relaxations (none when there is a single group).
+    fn relaxations(&self) -> Vec<Teams> {
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        let mut grouped = vec![false; self.ew];
+        for s in &self.same {
+            let g: Vec<usize> = [s.col, s.col + 1]
+                .into_iter()
+                .filter(|c| self.cols.contains(c))
+                .collect();
+            g.iter().for_each(|&c| grouped[c] = true);
+            if !g.is_empty() {
+                groups.push(g);
+            }
+        }
+        groups.extend(self.cols.iter().filter(|&&c| !grouped[c]).map(|&c| vec![c]));
+        if groups.len() < 2 {
+            return Vec::new();
+        }
+        groups
+            .into_iter()
+            .map(|cols| {
+                let total = cols
+                    .iter()
+                    .map(|&c| (0..self.k).map(|t| self.req[t * self.ew + c]).sum())
+                    .collect();
+                Teams {
+                    cols,
+                    total,
+                    different: Vec::new(),
+                    relaxed: Vec::new(),
+                    ..self.clone()
+                }
+            })
+            .collect()
     }
 
     /// Number of teams (sub-tasks).
@@ -253,8 +296,15 @@ impl Teams {
         } else {
             scratch.stats.searched += 1;
             let greedy = scratch.assignment.clone();
-            if self.search(problem, members, scratch, budget) {
-                return FEASIBLE;
+            let refuted = self.relaxed.iter().any(|r| {
+                r.gather(problem, members, scratch);
+                r.search(problem, members, scratch, budget) == Some(false)
+            });
+            if !refuted {
+                self.gather(problem, members, scratch);
+                if self.search(problem, members, scratch, budget) == Some(true) {
+                    return FEASIBLE;
+                }
             }
             scratch.assignment = greedy;
         }
@@ -330,7 +380,7 @@ impl Teams {
     /// requirement), ties by position.
     fn order_members(&self, scratch: &mut TeamScratch) {
         let m = self.cols.len();
-        let n = if m == 0 { 0 } else { scratch.vals.len() / m };
+        let n = scratch.vals.len().checked_div(m).unwrap_or(0);
         let useful: Vec<f64> = (0..n)
             .map(|i| {
                 (0..m)
@@ -512,7 +562,7 @@ impl Teams {
         members: &[u32],
         scratch: &mut TeamScratch,
         budget: u64,
-    ) -> bool {
+    ) -> Option<bool> {
         let m = self.cols.len();
         self.order_members(scratch);
         let n = scratch.order.len();
@@ -534,7 +584,49 @@ impl Teams {
         if nodes > budget {
             scratch.stats.gave_up += 1;
         }
-        found == Some(true)
+        found
+    }
+
+    /// Whether the members from search position `p` on can still cover the
+    /// deficits, column by column: their total against the teams' total deficit;
+    /// then, as the deficits shrink, their values capped at the largest deficit
+    /// (a member gives a team at most what it still lacks) and the number of
+    /// members carrying the column against the number of teams still short in it.
+    fn bound_ok(&self, p: usize, scratch: &TeamScratch) -> bool {
+        let m = self.cols.len();
+        let order = &scratch.order;
+        for j in 0..m {
+            let (mut need, mut largest, mut short) = (0.0f64, 0.0f64, 0usize);
+            for t in 0..self.k {
+                let d = scratch.deficit[t * m + j];
+                need += d;
+                largest = largest.max(d);
+                short += usize::from(d > CAP_TOL);
+            }
+            if need <= CAP_TOL {
+                continue;
+            }
+            let total = scratch.suffix[p * m + j];
+            if need > total + CAP_TOL {
+                return false;
+            }
+            if short <= 1 {
+                // One short team: the capped sum is at least min(total, need).
+                continue;
+            }
+            let (mut capped, mut carriers) = (0.0, 0usize);
+            for &i in &order[p..] {
+                let v = scratch.vals[i * m + j];
+                if v > 0.0 {
+                    capped += v.min(largest);
+                    carriers += 1;
+                }
+            }
+            if need > capped + CAP_TOL || short > carriers {
+                return false;
+            }
+        }
+        true
     }
 
     /// One level of the search: member `scratch.order[p]`. `None` when the budget
@@ -563,11 +655,8 @@ impl Teams {
         if p == n {
             return Some(false);
         }
-        for j in 0..m {
-            let need: f64 = (0..self.k).map(|t| scratch.deficit[t * m + j]).sum();
-            if need > scratch.suffix[p * m + j] + CAP_TOL {
-                return Some(false);
-            }
+        if !self.bound_ok(p, scratch) {
+            return Some(false);
         }
         let key = if diff {
             None
@@ -668,6 +757,32 @@ impl Teams {
             state.members.push((mb, t));
             for j in 0..m {
                 state.balance[t as usize * m + j] -= scratch.vals[i * m + j];
+            }
+        }
+    }
+
+    /// Starts `state` from `members` (sorted) with the known assignment `teams`
+    /// (one per member).
+    pub fn start_with(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        teams: &[u16],
+        state: &mut TeamState,
+    ) {
+        let m = self.width();
+        state.members.clear();
+        state.balance.clear();
+        for t in 0..self.k {
+            state
+                .balance
+                .extend(self.cols.iter().map(|&c| self.req[t * self.ew + c]));
+        }
+        for (&mb, &t) in members.iter().zip(teams) {
+            state.members.push((mb, t));
+            let row = problem.ext_row(mb as usize);
+            for (j, &c) in self.cols.iter().enumerate() {
+                state.balance[t as usize * m + j] -= row[c];
             }
         }
     }

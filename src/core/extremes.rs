@@ -1,0 +1,342 @@
+//! The single-objective extremes every scaled search starts from: the fastest
+//! coalition (exact), and greedy cheapest and smallest coalitions, all within the
+//! task's thresholds. [`super::solve`] offers them to the repository before the
+//! first iteration, so the front always holds them (and the swarm's preference
+//! classes are pulled from them).
+//!
+//! # The fastest coalition (exact)
+//!
+//! `time(C)` is the arrival of `C`'s last member in arrival order, and
+//! feasibility only grows as members are added (in both coverage modes). So with
+//! the candidates in arrival order, the shortest feasible prefix `P` (found by
+//! bisection, one exact feasibility check per step) ends with the member `h` whose
+//! arrival is the least time any feasible coalition can have, and every feasible
+//! subset of `P` holds `h`. Dropping redundant members of `P` other than `h`, most
+//! expensive first, keeps that time and lowers cost and count. When the result
+//! breaks `max_robots` or `max_cost`, longer prefixes are tried in turn (then the
+//! result is the best found, not proven fastest).
+//!
+//! # The cheapest and the smallest coalitions (greedy)
+//!
+//! A greedy cover over the candidates that arrive within `max_time`: repeatedly
+//! the candidate with the largest relative cover of what is still missing per
+//! unit of cost (cheapest) or in absolute terms (smallest), then the redundant
+//! members dropped. In coverage `subtasks` the cover and the drop work team by
+//! team ([`TeamState`]), so the result's teams are its witness.
+//!
+//! # References
+//! - D. Mouradian, et al., "A Coalition Formation Algorithm for Multi-Robot Task
+//!   Allocation in Large-Scale Natural Disasters", IWCMC 2017 (the model).
+//! - V. Chvátal, "A greedy heuristic for the set-covering problem", Mathematics of
+//!   Operations Research 4(3), 1979 (the greedy cover by gain per unit of cost).
+use super::problem::{Problem, Scratch, CAP_TOL};
+use super::teams::TeamState;
+
+/// A coalition to seed a search with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Seeded {
+    /// Sorted candidate indices.
+    pub members: Vec<u32>,
+    /// In coverage `subtasks` with several sub-tasks, the team of every member;
+    /// else empty.
+    pub teams: Vec<u16>,
+    /// Which extreme (`fastest`, `cheapest`, `smallest`).
+    pub what: &'static str,
+    /// True when it is proven optimal for its objective within the thresholds.
+    pub proven: bool,
+}
+
+/// Prefix extensions tried after the shortest feasible prefix when its reduced
+/// coalition breaks a threshold.
+const EXTENSIONS: usize = 64;
+
+/// The fastest feasible coalition within `max_robots` and `max_cost` (see the
+/// module docs), or `None` when no feasible coalition exists.
+pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
+    let order = problem.by_arrival();
+    let n = order.len();
+    let feasible = |len: usize, scratch: &mut Scratch| {
+        let mut prefix: Vec<u32> = order[..len].iter().map(|&i| i as u32).collect();
+        prefix.sort_unstable();
+        problem.assign(&prefix, scratch).map(|t| (prefix, t))
+    };
+    // The shortest prefix whose sums cover the requirement (a lower bound, exact
+    // when sums decide feasibility), from running sums in arrival order.
+    let lo = sums_cover_from(problem, &order)?;
+    let lo = if problem.needs_member_check() {
+        // Gallop from there to a feasible prefix, then bisect.
+        let (mut below, mut step, mut at) = (lo - 1, 1, lo);
+        loop {
+            if feasible(at, scratch).is_some() {
+                break;
+            }
+            if at == n {
+                return None;
+            }
+            below = at;
+            at = (lo + step).min(n);
+            step *= 2;
+        }
+        let (mut a, mut b) = (below + 1, at);
+        while a < b {
+            let mid = a + (b - a) / 2;
+            if feasible(mid, scratch).is_some() {
+                b = mid;
+            } else {
+                a = mid + 1;
+            }
+        }
+        a
+    } else {
+        lo
+    };
+    let th = problem.thresholds;
+    let mut last = None;
+    for len in lo..n.min(lo + EXTENSIONS + 1) {
+        let (prefix, teams) = feasible(len, scratch)?;
+        let keep = order[len - 1] as u32;
+        let (members, teams) = reduce(problem, prefix, teams, Some(keep), scratch);
+        let point = problem.objectives(&members);
+        let fits = members.len() <= th.max_robots && point[1] <= th.max_cost;
+        let seeded = Seeded {
+            members,
+            teams,
+            what: "fastest",
+            proven: len == lo && fits,
+        };
+        if fits {
+            return Some(seeded);
+        }
+        last = Some(seeded);
+    }
+    last
+}
+
+/// The length of the shortest prefix of `order` whose extended sums cover the
+/// requirement, if any.
+fn sums_cover_from(problem: &Problem, order: &[usize]) -> Option<usize> {
+    let req = problem.ext_requirement();
+    let pos = problem.ext_positive();
+    let mut sums = vec![0.0; problem.ext_width()];
+    for (k, &i) in order.iter().enumerate() {
+        let row = problem.ext_row(i);
+        for &c in pos {
+            sums[c] += row[c];
+        }
+        if pos.iter().all(|&c| sums[c] >= req[c] - CAP_TOL) {
+            return Some(k + 1);
+        }
+    }
+    None
+}
+
+/// Greedy cheapest (`by_cost`) or smallest coalition over the candidates that
+/// arrive within `max_time` (see the module docs); `None` when the greedy cover
+/// does not reach feasibility.
+pub fn greedy_cover(problem: &Problem, by_cost: bool, scratch: &mut Scratch) -> Option<Seeded> {
+    let th = problem.thresholds;
+    let pool = greedy_pool(problem, by_cost);
+    let ew = problem.ext_width();
+    let mut chosen: Vec<u32> = Vec::new();
+    let mut taken = vec![false; problem.len()];
+    let mut state = TeamState::default();
+    let rules = problem
+        .team_rules()
+        .filter(|t| !t.has_different_constraints());
+    let mut deficit = vec![0.0; ew];
+    if let Some(t) = rules {
+        t.start(problem, &[], &mut state, scratch.teams_mut());
+    }
+    let req = problem.ext_requirement();
+    let mut sums = vec![0.0; ew];
+    let cap = th.max_robots.min(problem.len()).max(1) * 2;
+    while chosen.len() < cap {
+        match rules {
+            Some(t) => t.shortfall(&state, &mut deficit),
+            None => {
+                for c in 0..ew {
+                    deficit[c] = (req[c] - sums[c]).max(0.0);
+                }
+            }
+        }
+        let missing = problem.ext_positive().iter().any(|&c| deficit[c] > CAP_TOL);
+        if !missing && (rules.is_some() || feasible_members(problem, &chosen, scratch)) {
+            break;
+        }
+        let mut best: Option<(u32, f64)> = None;
+        for &i in &pool {
+            if taken[i as usize] {
+                continue;
+            }
+            let row = problem.ext_row(i as usize);
+            let gain = match rules {
+                Some(t) => t.best_for(row, &state).1,
+                None => {
+                    problem
+                        .ext_positive()
+                        .iter()
+                        .map(|&c| row[c].min(deficit[c]) / req[c])
+                        .sum::<f64>()
+                        + if missing { 0.0 } else { 1e-9 }
+                }
+            };
+            let score = if by_cost {
+                gain / problem.cost_of(i as usize).max(1e-9)
+            } else {
+                gain
+            };
+            if gain > 0.0 && best.is_none_or(|(_, s)| score > s) {
+                best = Some((i, score));
+            }
+        }
+        let (i, _) = best?;
+        taken[i as usize] = true;
+        chosen.push(i);
+        let row = problem.ext_row(i as usize);
+        match rules {
+            Some(t) => {
+                let (team, _) = t.best_for(row, &state);
+                t.add(i, team, row, &mut state);
+            }
+            None => sums.iter_mut().zip(row).for_each(|(s, r)| *s += r),
+        }
+    }
+    chosen.sort_unstable();
+    let teams = match rules {
+        Some(t) if t.all_covered(&state) => state.members.iter().map(|x| x.1).collect(),
+        Some(_) => return None,
+        None if feasible_members(problem, &chosen, scratch) => Vec::new(),
+        None => return None,
+    };
+    let (members, teams) = reduce(problem, chosen, teams, None, scratch);
+    Some(Seeded {
+        members,
+        teams,
+        what: if by_cost { "cheapest" } else { "smallest" },
+        proven: false,
+    })
+}
+
+/// Candidates the greedy cover looks at: those arriving within `max_time`, at
+/// most [`POOL`] of them, best first by relative usefulness (per unit of cost
+/// when `by_cost`).
+fn greedy_pool(problem: &Problem, by_cost: bool) -> Vec<u32> {
+    let req = problem.ext_requirement();
+    let pos = problem.ext_positive();
+    let mut scored: Vec<(f64, u32)> = (0..problem.len() as u32)
+        .filter(|&i| problem.time_of(i as usize) <= problem.thresholds.max_time)
+        .map(|i| {
+            let row = problem.ext_row(i as usize);
+            let useful: f64 = pos.iter().map(|&c| row[c].min(req[c]) / req[c]).sum();
+            let score = if by_cost {
+                useful / problem.cost_of(i as usize).max(1e-9)
+            } else {
+                useful
+            };
+            (score, i)
+        })
+        .filter(|&(s, _)| s > 0.0)
+        .collect();
+    let by_score = |a: &(f64, u32), b: &(f64, u32)| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1));
+    if scored.len() > POOL {
+        scored.select_nth_unstable_by(POOL - 1, by_score);
+        scored.truncate(POOL);
+    }
+    scored.sort_by(by_score);
+    scored.into_iter().map(|(_, i)| i).collect()
+}
+
+/// Most candidates a greedy cover scans.
+const POOL: usize = 400;
+
+fn feasible_members(problem: &Problem, members: &[u32], scratch: &mut Scratch) -> bool {
+    !members.is_empty() && problem.evaluate(members, scratch).feasible
+}
+
+/// Drops redundant members of a feasible coalition (`teams`: its witness in
+/// coverage `subtasks`, else empty), never `keep`, most expensive first. Returns
+/// the members (sorted) and their teams.
+fn reduce(
+    problem: &Problem,
+    members: Vec<u32>,
+    teams: Vec<u16>,
+    keep: Option<u32>,
+    scratch: &mut Scratch,
+) -> (Vec<u32>, Vec<u16>) {
+    let mut order: Vec<u32> = members
+        .iter()
+        .copied()
+        .filter(|&m| Some(m) != keep)
+        .collect();
+    order.sort_by(|&a, &b| {
+        problem
+            .cost_of(b as usize)
+            .total_cmp(&problem.cost_of(a as usize))
+            .then(a.cmp(&b))
+    });
+    if let Some(rules) = problem
+        .team_rules()
+        .filter(|t| !t.has_different_constraints())
+    {
+        if teams.len() == members.len() {
+            let mut state = TeamState::default();
+            rules.start_with(problem, &members, &teams, &mut state);
+            for m in order {
+                if state.members.len() <= 1 {
+                    break;
+                }
+                rules.remove_if_spare(m, problem.ext_row(m as usize), &mut state);
+            }
+            let members = state.members.iter().map(|x| x.0).collect();
+            let teams = state.members.iter().map(|x| x.1).collect();
+            return (members, teams);
+        }
+    }
+    // Sums with slack per column; an exact check where sums cannot decide.
+    let ew = problem.ext_width();
+    let req = problem.ext_requirement();
+    let mut sums = vec![0.0; ew];
+    problem.add_rows(&members, &mut sums);
+    let mut current = members;
+    for m in order {
+        if current.len() <= 1 {
+            break;
+        }
+        let row = problem.ext_row(m as usize);
+        let fits = problem
+            .ext_positive()
+            .iter()
+            .all(|&c| sums[c] - row[c] >= req[c] - CAP_TOL);
+        if !fits {
+            continue;
+        }
+        let Ok(at) = current.binary_search(&m) else {
+            continue;
+        };
+        current.remove(at);
+        if problem.needs_member_check() && !problem.evaluate(&current, scratch).feasible {
+            current.insert(at, m);
+            continue;
+        }
+        sums.iter_mut().zip(row).for_each(|(s, r)| *s -= r);
+    }
+    let teams = match problem.team_rules() {
+        Some(_) => problem.assign(&current, scratch).unwrap_or_default(),
+        None => Vec::new(),
+    };
+    (current, teams)
+}
+
+/// Every extreme of the problem that exists: fastest, cheapest, smallest.
+pub fn extremes(problem: &Problem) -> Vec<Seeded> {
+    let mut scratch = Scratch::default();
+    let mut out = Vec::new();
+    if let Some(f) = fastest(problem, &mut scratch) {
+        out.push(f);
+    } else {
+        return out;
+    }
+    out.extend(greedy_cover(problem, true, &mut scratch));
+    out.extend(greedy_cover(problem, false, &mut scratch));
+    out
+}
