@@ -210,6 +210,22 @@ class FleetSimulator:
             self._silent.discard(robot_id)
         self._publish_periodic([robot_id])
 
+    def update(self, robot_id: str, position: Optional[Sequence[float]] = None,
+               battery: Optional[float] = None) -> None:
+        """Change a robot's position and/or battery level (sent from its next
+        periodic message on): a moving robot's pose."""
+        with self._lock:
+            r = self.robots[robot_id]
+            if position is not None:
+                r.position = [float(v) for v in position]
+            if battery is not None:
+                r.battery = float(battery)
+            self._rebuild(r)
+
+    def is_silent(self, robot_id: str) -> bool:
+        with self._lock:
+            return robot_id in self._silent
+
     def set_battery(self, robot_id: str, battery: float) -> None:
         """Change a robot's battery level (sent from its next message on)."""
         with self._lock:
