@@ -6,8 +6,10 @@
 #   2. cargo fmt --check and cargo clippy -D warnings;
 #   3. inside a network namespace of its own with only loopback (so no DDS packet
 #      can leave the machine, whatever a test forgets): the Rust unit and
-#      integration tests, then the rclpy scenario tests against the real node.
-# Extra arguments go to pytest (e.g. `-k namespace`).
+#      integration tests, then the rclpy scenario tests against the real node;
+#   4. the example scenarios of tests/scenarios through launch_scripts/scenario.sh
+#      (each in a loopback-only namespace of its own; reports in target/scenarios/).
+# Extra arguments go to pytest (e.g. `-k namespace`) and skip step 4.
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$ROOT"
@@ -25,3 +27,11 @@ bash launch_scripts/netns_run.sh bash -c '
   cargo test --release --offline
   .venv/bin/python -m pytest tests/python -q -p no:cacheprovider "$@"
 ' netns "$@"
+if [ "$#" -gt 0 ]; then
+    echo "[test] pytest arguments given: the example scenarios are skipped"
+    exit 0
+fi
+echo "[test] example scenarios through launch_scripts/scenario.sh"
+for scenario in tests/scenarios/*.yaml; do
+    bash launch_scripts/scenario.sh "$scenario" --out "target/scenarios/$(basename "$scenario" .yaml)"
+done

@@ -12,6 +12,7 @@ Built on the rclpy harness of tests/python/harness (installed alongside).
 
 from harness.fleet import Robot, generate_robots as fleet
 
+from . import report
 from .expectations import Expectation, Result, check_all
 from .model import BatteryModel
 from .player import Player
@@ -22,5 +23,5 @@ from .spec import ScenarioError
 from .taskspec import SubTaskSpec, TaskSpec
 from .world import World
 
-__all__ = ["Robot", "fleet", "Expectation", "Result", "check_all", "BatteryModel", "Player", "Answer", "Event",
+__all__ = ["report", "Robot", "fleet", "Expectation", "Result", "check_all", "BatteryModel", "Player", "Answer", "Event",
            "Record", "Scenario", "Simulation", "ScenarioError", "SubTaskSpec", "TaskSpec", "World"]
