@@ -17,7 +17,7 @@ from .svg import render
 # The timeline table shows at most this many rows (the rest is in record.json).
 MAX_ROWS = 400
 # Map pictures: at most this many snapshots, chosen evenly (repairs first).
-MAX_MAPS = 6
+MAX_MAPS = 8
 
 
 def write(out_dir: Path, title: str, speed: float, record: Record, results: List[Result],
@@ -82,7 +82,8 @@ def _maps(out_dir: Path, record: Record) -> List[str]:
     snaps = record.snapshots
     if not snaps:
         return ["(no snapshot)"]
-    chosen = [s for s in snaps if s.label.startswith(("repair", "replacement"))][:MAX_MAPS - 2]
+    chosen = [s for s in snaps if s.label.startswith(("repair", "replacement")) or " on the way to " in s.label]
+    chosen = chosen[:MAX_MAPS - 2]
     others = [s for s in snaps if s not in chosen]
     room = MAX_MAPS - len(chosen)
     if len(others) > room:

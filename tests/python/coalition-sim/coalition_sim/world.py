@@ -157,6 +157,14 @@ class World:
         run.team_complete = False
         if a.revision > 0 and a.status == "ASSIGNED":
             self.snapshot(f"repair of {a.task} (revision {a.revision})")
+            self._snapshot_on_the_way(run, sorted(new - old), a.t)
+
+    def _snapshot_on_the_way(self, run: TaskRun, added: List[str], t: float) -> None:
+        """A map halfway through the drive of a repair's new members."""
+        drives = [math.dist(self.robots[i].robot.position, run.spec.target) / self.robots[i].robot.speed
+                  for i in added if i in self.robots]
+        if drives and max(drives) > 0:
+            self.snapshot_later(t + max(drives) / 2, f"{', '.join(added)} on the way to {run.spec.id}")
 
     def _join(self, rid: str, task: str, t: float, replacement: bool) -> None:
         sr = self.robots.get(rid)
@@ -208,7 +216,7 @@ class World:
     # -- motion, battery, work ------------------------------------------------------------
     def _move(self, t: float, dt: float) -> None:
         for sr in self.robots.values():
-            if sr.down == "silent" or sr.down == "failed":
+            if sr.down:
                 continue
             r = sr.robot
             metres, moved = 0.0, False
