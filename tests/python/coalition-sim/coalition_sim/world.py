@@ -49,6 +49,7 @@ class SimRobot:
     busy_since: Optional[float] = None
     trail: List[tuple] = field(default_factory=list)
     published_battery: float = -1.0
+    arrived_at: float = 0.0  # when it last reached its target
 
 
 @dataclass
@@ -220,17 +221,18 @@ class World:
                 continue
             r = sr.robot
             metres, moved = 0.0, False
+            mode = self._battery_mode(sr)  # the state the robot was in over this step
             if sr.state == "travel":
                 run = self.runs[sr.task]
                 r.position, metres, arrived = step_towards(r.position, run.spec.target, r.speed, dt)
                 moved = True
-                if arrived:
-                    sr.state = "there"
-                    if sr.replacement:
-                        self._replacement_arrived(sr, t)
                 if math.dist(sr.trail[-1], r.position[:2]) >= TRAIL_STEP_M or arrived:
                     sr.trail.append(tuple(r.position[:2]))
-            mode = self._battery_mode(sr)
+                if arrived:
+                    sr.state = "there"
+                    sr.arrived_at = t
+                    if sr.replacement:
+                        self._replacement_arrived(sr, t)
             r.battery = max(0.0, r.battery - self.battery.drain(mode, metres, dt))
             if moved or abs(r.battery - sr.published_battery) >= 1e-3:
                 self.fleet.update(r.id, r.position if moved else None, r.battery)
@@ -278,9 +280,12 @@ class World:
             for st in run.spec.subtasks:
                 if st.name in run.done:
                     continue
-                if self._team_there(run, run.teams.get(st.name, [])):
-                    run.progress[st.name] = run.progress.get(st.name, 0.0) + dt
-                if run.progress.get(st.name, 0.0) >= st.duration:
+                team = run.teams.get(st.name, []) or run.members
+                if self._team_there(run, team):
+                    # Work from the step after the last member arrived.
+                    ready = max(self.robots[i].arrived_at for i in team if i in self.robots)
+                    run.progress[st.name] = run.progress.get(st.name, 0.0) + min(dt, t - ready)
+                if run.progress.get(st.name, 0.0) >= st.duration - 1e-9:
                     run.done[st.name] = t
             if len(run.done) == len(run.spec.subtasks):
                 self._finish(tid, run, t, TaskEvent.COMPLETED, "completed", "work of every sub-task done")
@@ -350,6 +355,7 @@ class World:
             if sr.task and self.runs[sr.task].status == "active":
                 arrived = math.dist(sr.robot.position, self.runs[sr.task].spec.target) < 1e-9
                 sr.state = "there" if arrived else "travel"
+                sr.arrived_at = self.clock.now()
             else:
                 sr.state = "idle"
             self.fleet.resume(rid)
