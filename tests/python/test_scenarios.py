@@ -18,8 +18,10 @@ import textwrap
 from pathlib import Path
 
 import pytest
+import yaml
+from coalition_msgs.msg import TaskRequest
 
-from coalition_sim import Scenario, ScenarioError
+from coalition_sim import Scenario, ScenarioError, SubTaskSpec, TaskSpec
 from harness.node_proc import REPO_ROOT
 
 SILENT_ON_THE_WAY = textwrap.dedent("""
@@ -91,11 +93,19 @@ BAD_FILES = {
         "subtasks: [{sensing: [1, -2, 0], actuating: [0, 0, 0]}]}\n"),
     "timeline[0]: give exactly one of `at`": "fleet: {generate: {count: 3}}\ntimeline: [{cancel: a}]\n",
     "expect[0].completed_by.seconds": (
-        "fleet: {generate: {count: 3}}\ntimeline: [{at: 0, cancel: a}]\n"
+        "fleet: {generate: {count: 3}}\ntimeline: [{at: 0, snapshot: x}]\n"
         "expect: [{completed_by: {task: a, seconds: soon}}]\n"),
     "timeline[1]: no earlier entry has label 'x'": (
-        "fleet: {generate: {count: 3}}\ntimeline: [{at: 0, cancel: a}, {at: 1, resume: {fault: x}}]\n"),
-    "sim: unknown field(s) ['sped']": "sim: {sped: 3}\nfleet: {generate: {count: 3}}\ntimeline: [{at: 0, cancel: a}]\n",
+        "fleet: {generate: {count: 3}}\ntimeline: [{at: 0, snapshot: a}, {at: 1, resume: {fault: x}}]\n"),
+    "timeline[1].after.assigned: task 'b' is not requested": (
+        "fleet: {generate: {count: 3}}\ntimeline:\n  - at: 0\n    request: {id: a, target: [0, 0, 0], "
+        "subtasks: [{sensing: [1, 0, 0], actuating: [0, 0, 0]}]}\n"
+        "  - {after: {assigned: b}, silence: {member_of: a}}\n"),
+    "expect[0].completed_by.task: 'x*' matches no requested task": (
+        "fleet: {generate: {count: 3}}\ntimeline:\n  - at: 0\n    request: {id: a, target: [0, 0, 0], "
+        "subtasks: [{sensing: [1, 0, 0], actuating: [0, 0, 0]}]}\n"
+        "expect: [{completed_by: {task: 'x*', seconds: 5}}]\n"),
+    "sim: unknown field(s) ['sped']": "sim: {sped: 3}\nfleet: {generate: {count: 3}}\ntimeline: [{at: 0, snapshot: a}]\n",
 }
 
 
@@ -131,3 +141,35 @@ def test_api_example_works_as_documented(tmp_path):
     assert p.returncode == 0, log
     assert "FAIL" not in log and log.count("PASS: ") == 5, log
     assert (Path(tmp_path) / "api" / "report.md").is_file()
+
+
+def test_a_burst_expands_into_requests_with_ids_times_and_seeded_targets():
+    text = textwrap.dedent("""
+        seed: 4
+        fleet: {generate: {count: 3}}
+        timeline:
+          - at: 5
+            count: 3
+            spread: 2
+            area: [100, 200, 300, 400]
+            request: {id: "b-{i}", subtasks: [{sensing: [1, 0, 0], actuating: [0, 0, 0]}]}
+    """)
+    first = Scenario.parse(yaml.safe_load(text))
+    again = Scenario.parse(yaml.safe_load(text))
+    assert [e.task.id for e in first.timeline] == ["b-0", "b-1", "b-2"]
+    assert [e.at for e in first.timeline] == [5.0, 7.0, 9.0]
+    targets = [e.task.target for e in first.timeline]
+    assert all(100 <= x <= 300 and 200 <= y <= 400 and z == 0 for x, y, z in targets), targets
+    assert len({tuple(t) for t in targets}) == 3, "each request of the burst has a target of its own"
+    assert targets == [e.task.target for e in again.timeline], "the same seed gives the same targets"
+
+
+def test_coverage_goes_into_the_request_when_the_message_has_the_field():
+    spec = TaskSpec("c", [0.0, 0.0, 0.0], [SubTaskSpec("s", [1, 0, 0], [0, 0, 0])], coverage="task")
+    if hasattr(TaskRequest(), "coverage"):
+        assert spec.to_request().coverage == TaskRequest.COVERAGE_TASK
+    else:
+        with pytest.raises(ScenarioError, match="task 'c': coverage 'task' asked"):
+            spec.to_request()
+    spec.coverage = "default"
+    assert getattr(spec.to_request(), "coverage", 0) == 0

@@ -14,7 +14,7 @@ from pathlib import Path
 from harness.node_proc import REPO_ROOT
 
 from . import report
-from .expectations import check_all
+from .expectations import Result, check_all
 from .player import Player
 from .scenario import Scenario
 from .simulation import Simulation
@@ -46,11 +46,17 @@ def main(argv=None) -> int:
         print(f"[scenario] could not start: {e}", file=sys.stderr)
         sim.close()
         return 2
+    node_error = None
     try:
         Player(sim, sc, log=lambda m: print(m, flush=True)).play()
     finally:
-        sim.close()
+        try:
+            sim.close()
+        except AssertionError as e:  # the node had died, or did not stop cleanly on SIGINT
+            node_error = str(e)
     results = check_all(sc.expect, sim.record)
+    if node_error is not None:
+        results.append(Result("the node ran to the end and stopped cleanly", False, node_error))
     path = report.write(out, sc.name, speed, sim.record, results, node_log=sim.node_log)
     for r in results:
         print(f"[scenario] {'PASS' if r.ok else 'FAIL'}: {r.name}: {r.detail}", flush=True)

@@ -4,6 +4,7 @@ requests, faults and operator events, and the expectations."""
 
 from __future__ import annotations
 
+import fnmatch
 import random
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -94,9 +95,14 @@ class Scenario:
         for i, e in enumerate(entries):
             timeline.extend(_entry(e, f"timeline[{i}]", rng))
         _check_labels(timeline)
+        requested = _check_task_refs(timeline)
         expect = data.get("expect", []) or []
         if not isinstance(expect, list):
             raise ScenarioError("expect: expected a list")
+        parsed = [expectations.parse(x, f"expect[{k}]") for k, x in enumerate(expect)]
+        for k, e in enumerate(parsed):
+            if e.kind != "exclusive_members" and not any(fnmatch.fnmatchcase(t, e.task) for t in requested):
+                raise ScenarioError(f"expect[{k}].{e.kind}.task: {e.task!r} matches no requested task")
         return Scenario(
             name=str(data.get("name", default_name)), description=str(data.get("description", "")), seed=seed,
             robots=_fleet(data["fleet"], base_dir),
@@ -104,7 +110,7 @@ class Scenario:
             stale_after_s=number(sim.get("stale_after_s", 30.0), "sim.stale_after_s", positive=True),
             battery=_battery(sim.get("battery", {}) or {}),
             node_params=dict(params), timeline=timeline,
-            expect=[expectations.parse(x, f"expect[{k}]") for k, x in enumerate(expect)],
+            expect=parsed,
             snapshots=[number(t, f"report.snapshots[{k}]", minimum=0.0)
                        for k, t in enumerate(report.get("snapshots", []) or [])],
         )
@@ -252,3 +258,24 @@ def _check_labels(timeline: List[Entry]) -> None:
             raise ScenarioError(f"{e.where}: no earlier entry has label {e.selector.fault!r}")
         if e.label:
             labels.add(e.label)
+
+
+def _check_task_refs(timeline: List[Entry]) -> set:
+    """Task ids are requested once, and every entry that names a task names
+    a requested one. Returns the requested ids."""
+    requested = set()
+    for e in timeline:
+        if e.task is not None:
+            if e.task.id in requested:
+                raise ScenarioError(f"{e.where}.request.id: task id {e.task.id!r} is requested twice")
+            requested.add(e.task.id)
+    for e in timeline:
+        refs = [("after.assigned", e.after_task)]
+        if e.selector is not None:
+            refs.append((f"{e.action}.member_of", e.selector.member_of))
+        if e.action in ("cancel", "complete"):
+            refs.append((e.action, e.argument))
+        for where, tid in refs:
+            if tid and tid not in requested:
+                raise ScenarioError(f"{e.where}.{where}: task {tid!r} is not requested in the timeline")
+    return requested

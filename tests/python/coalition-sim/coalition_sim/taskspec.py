@@ -48,7 +48,8 @@ class TaskSpec:
             self.id, [(st.name, st.sensing, st.actuating) for st in self.subtasks], self.constraints,
             self.target, self.max_robots, self.max_time, self.max_cost, self.min_battery, self.weights)
         if hasattr(msg, "coverage"):
-            msg.coverage = {"default": 0, "task": 1, "subtasks": 2}[self.coverage]
+            msg.coverage = {"default": TaskRequest.COVERAGE_DEFAULT, "task": TaskRequest.COVERAGE_TASK,
+                            "subtasks": TaskRequest.COVERAGE_SUBTASKS}[self.coverage]
         elif self.coverage != "default":
             raise ScenarioError(f"task {self.id!r}: coverage {self.coverage!r} asked, but this build's "
                                 f"TaskRequest has no `coverage` field")
