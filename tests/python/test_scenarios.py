@@ -135,7 +135,8 @@ def test_examples_parse():
 
 @pytest.mark.timeout(240)
 def test_api_example_works_as_documented(tmp_path):
-    p = run([str(REPO_ROOT / ".venv" / "bin" / "python"), "tests/scenarios/api_example.py", "--out",
+    # As docs/scenarios.md says (a namespace of its own, so no other test's domain is shared).
+    p = run(["launch_scripts/netns_run.sh", ".venv/bin/python", "tests/scenarios/api_example.py", "--out",
              str(tmp_path / "api")])
     log = p.stdout + p.stderr
     assert p.returncode == 0, log
