@@ -1,6 +1,7 @@
 # A flood: 160 robots and a burst of 40 small tasks (sandbags) at once, a
 # second burst of 15 pumping tasks two minutes later, one evacuation request
-# the fleet cannot staff (INFEASIBLE), and an operator who cancels one task.
+# the fleet cannot staff (INFEASIBLE), and an operator who switches the node to
+# NSGA-II before the second burst and cancels one task.
 # Run: launch_scripts/scenario.sh tests/scenarios/flood.yaml [--speed K] [--out DIR]
 name: flood
 description: many small tasks in a burst
@@ -45,6 +46,9 @@ timeline:
         - {name: boats, sensing: [0, 0, 0], actuating: [0, 0, 5000], duration: 60}
   - at: 130
     cancel: pump-3
+  # The operator switches the node to NSGA-II before the pumping burst.
+  - at: 60
+    set_param: {algorithm: nsga2}
 expect:
   - assigned_within: {task: "flood-*", seconds: 120}
   - assigned_within: {task: "pump-*", seconds: 60}

@@ -44,7 +44,10 @@ def main(argv=None) -> int:
         sim.start()
     except (ScenarioError, AssertionError) as e:
         print(f"[scenario] could not start: {e}", file=sys.stderr)
-        sim.close()
+        try:
+            sim.close()
+        except AssertionError as again:
+            print(f"[scenario] and the node did not stop cleanly: {again}", file=sys.stderr)
         return 2
     node_error = None
     try:

@@ -10,6 +10,7 @@ naming it.
 
 from __future__ import annotations
 
+import threading
 import time
 from typing import Dict, List, Optional
 
@@ -29,6 +30,7 @@ class Player:
         self.pending: List[Entry] = list(scenario.timeline)
         self.hit: Dict[str, List[str]] = {}  # fault label -> robots it hit
         self.log = log
+        self.workers: List[threading.Thread] = []
 
     def due(self, e: Entry, now: float) -> Optional[bool]:
         """True when `e` should fire now, None when it never can."""
@@ -65,6 +67,8 @@ class Player:
             time.sleep(POLL_WALL_S)
         for e in self.pending:
             self._error(e, f"not played by the end of the play ({self.scenario.duration:g} s)")
+        for worker in self.workers:
+            worker.join(timeout=30.0)
 
     def _error(self, e: Entry, why: str) -> None:
         msg = f"{e.where} ({e.action}{' ' + e.label if e.label else ''}): {why}"
@@ -89,11 +93,20 @@ class Player:
             elif e.action == "complete":
                 self.sim.complete(e.argument)
             elif e.action == "set_param":
-                self.sim.set_params(**e.argument)
-                self.sim.record.add(Event(self.sim.now(), "operator", "", [], f"set_param {e.argument}"))
+                # The parameter services answer in about a wall second: off the timeline's thread.
+                worker = threading.Thread(target=self._set_params, args=(e,), name="set_param", daemon=True)
+                worker.start()
+                self.workers.append(worker)
             elif e.action == "snapshot":
                 self.sim.snapshot(e.argument)
         except ScenarioError as err:
+            self._error(e, str(err))
+
+    def _set_params(self, e: Entry) -> None:
+        try:
+            self.sim.set_params(**e.argument)
+            self.sim.record.add(Event(self.sim.now(), "operator", "", [], f"set_param {e.argument} accepted"))
+        except (ScenarioError, AssertionError) as err:
             self._error(e, str(err))
 
     def _robots(self, e: Entry) -> List[str]:

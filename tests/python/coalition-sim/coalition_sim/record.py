@@ -37,12 +37,13 @@ class Answer:
     robots: List[str]
     subtasks: List[tuple]  # (name, robot ids, covered)
     reason: str
+    algorithm: str = ""
 
     @staticmethod
     def from_msg(t: float, a: CoalitionAssignment) -> "Answer":
         return Answer(t, a.task_id, STATUS_NAMES.get(a.status, str(a.status)), int(getattr(a, "revision", 0)),
                       list(a.robot_ids), [(s.name, list(s.robot_ids), bool(s.covered)) for s in a.subtasks],
-                      a.reason)
+                      a.reason, a.algorithm)
 
 
 @dataclass
@@ -81,6 +82,8 @@ class Record:
             self.answers.append(answer)
         kind = "answer" if answer.revision == 0 else "revision"
         detail = f"{answer.status} rev {answer.revision}, {len(answer.robots)} robots"
+        if answer.algorithm:
+            detail += f" ({answer.algorithm})"
         if answer.status != "ASSIGNED" and answer.reason:
             detail += f": {answer.reason}"
         self.add(Event(answer.t, kind, answer.task, list(answer.robots), detail))

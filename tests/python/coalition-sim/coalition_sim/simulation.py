@@ -3,7 +3,7 @@ one loopback DDS domain. The YAML runner uses exactly these objects.
 
     with Simulation(robots, speed=20, out_dir="target/my-run") as sim:
         sim.send(task)                      # a TaskSpec
-        answer = sim.wait_answer(task.id)   # the node's first answer (harness.record.Answer)
+        answer = sim.wait_answer(task.id)   # the node's first answer (a record.Answer)
         sim.silence(sim.pick(task.id)[0])   # a member on its way goes silent
         sim.wait_revision(task.id, 1)       # the node repairs the coalition
         sim.wait_completed(task.id, 900)    # the simulated fleet did the work
