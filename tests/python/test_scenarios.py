@@ -105,7 +105,8 @@ BAD_FILES = {
         "fleet: {generate: {count: 3}}\ntimeline:\n  - at: 0\n    request: {id: a, target: [0, 0, 0], "
         "subtasks: [{sensing: [1, 0, 0], actuating: [0, 0, 0]}]}\n"
         "expect: [{completed_by: {task: 'x*', seconds: 5}}]\n"),
-    "sim: unknown field(s) ['sped']": "sim: {sped: 3}\nfleet: {generate: {count: 3}}\ntimeline: [{at: 0, snapshot: a}]\n",
+    "sim: unknown field(s) ['sped']": (
+        "sim: {sped: 3}\nfleet: {generate: {count: 3}}\ntimeline: [{at: 0, snapshot: a}]\n"),
 }
 
 

@@ -23,5 +23,6 @@ from .spec import ScenarioError
 from .taskspec import SubTaskSpec, TaskSpec
 from .world import World
 
-__all__ = ["report", "Robot", "fleet", "Expectation", "Result", "check_all", "BatteryModel", "Player", "Answer", "Event",
+__all__ = ["report", "Robot", "fleet", "Expectation", "Result", "check_all", "BatteryModel", "Player", "Answer",
+           "Event",
            "Record", "Scenario", "Simulation", "ScenarioError", "SubTaskSpec", "TaskSpec", "World"]

@@ -134,7 +134,8 @@ CHECKS: Dict[str, Callable] = {
     "completed_by": _per_task(_completed_by),
     "exclusive_members": _exclusive,
 }
-_ARGS = {"assigned_within": ("task", "seconds"), "status": ("task", "is"), "subtasks_staffed": ("task",), "subtasks_covered": ("task",),
+_ARGS = {"assigned_within": ("task", "seconds"), "status": ("task", "is"), "subtasks_staffed": ("task",),
+         "subtasks_covered": ("task",),
          "repaired": ("task",), "replacement_arrived": ("task",), "completed_by": ("task", "seconds")}
 
 
