@@ -198,3 +198,20 @@ def test_a_task_id_sent_twice_is_refused():
     with pytest.raises(ScenarioError, match="requested twice"):
         world.send(spec)
     assert math.isfinite(world.record.requested["t"])
+
+
+def test_an_infeasible_revision_stalls_the_work_until_a_later_one_restores_it():
+    world, clock, outputs, tasks, record = make_world([robot("a", 100.0), robot("b", 100.0), robot("c", 100.0)])
+    world.send(TaskSpec("t", [100.0, 0.0, 0.0], [SubTaskSpec("s", [2, 0, 0], [0, 0, 0], duration=10.0)]))
+    outputs.assignments.list.append((0.0, answer("t", {"s": ["a", "b"]})))
+    run_until(world, clock, 2.0)
+    world.silence("b")
+    outputs.assignments.list.append((2.0, answer("t", {"s": ["a"]}, revision=1,
+                                                  status=CoalitionAssignment.INFEASIBLE)))
+    run_until(world, clock, 30.0)
+    assert not tasks.events, "no work while the latest revision is INFEASIBLE"
+    assert world.robots["a"].task == "t", "the remaining member stays in the task"
+    outputs.assignments.list.append((30.0, answer("t", {"s": ["a", "c"]}, revision=2)))
+    run_until(world, clock, 45.0)
+    assert tasks.events == [("t", TaskEvent.COMPLETED, [])]
+    assert 40.0 <= record.completed["t"] <= 42.0
