@@ -102,12 +102,18 @@ mod tests {
         )
     }
 
+    /// The table of `ros-interface.md`, as literals (reliable, transient local,
+    /// depth), so that a changed constant fails here instead of moving the
+    /// expectation with it.
     #[test]
     fn qos_table_of_the_spec() {
         assert_eq!(shape(&capabilities(10_000)), (true, true, 10_000));
         assert_eq!(shape(&capabilities(0)), (true, true, 1));
         assert_eq!(shape(&telemetry()), (false, false, 10_000));
-        assert_eq!(shape(&task_input()), (true, false, TASK_INPUT_DEPTH));
+        // The spec's task topics keep last 100; the reader is deliberately
+        // deeper (depth is not part of QoS matching), never shallower.
+        assert_eq!(shape(&task_input()), (true, false, 10_000));
+        assert!(shape(&task_input()).2 >= 100);
         assert_eq!(shape(&assignments()), (true, true, 100));
         assert_eq!(shape(&robot_states()), (true, false, 1000));
         assert_eq!(shape(&fleet_status()), (true, true, 1));

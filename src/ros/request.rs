@@ -513,11 +513,17 @@ mod tests {
 
     #[test]
     fn seeds_are_stable_and_differ() {
-        assert_eq!(task_seed(1, "t1"), task_seed(1, "t1"));
         assert_ne!(task_seed(1, "t1"), task_seed(1, "t2"));
         assert_ne!(task_seed(1, "t1"), task_seed(2, "t1"));
-        // pinned: the derivation must not change silently between builds
-        assert_eq!(task_seed(1, "t1"), task_seed(1, &String::from("t1")));
+        // Pinned literals (FNV-1a of the id, mixed with the seed by SplitMix64's
+        // finalizer, computed independently): the derivation must not change
+        // silently between builds, or a re-run of a logged request would solve
+        // with another seed.
+        assert_eq!(task_seed(1, "t1"), 0x9621_ff33_a860_c441);
+        assert_eq!(task_seed(1, "t2"), 0x464c_f224_4ae2_cfa0);
+        assert_eq!(task_seed(2, "t1"), 0x61d8_74c0_169d_0ac6);
+        assert_eq!(task_seed(0, ""), 0xf52a_15e9_a9b5_e89b);
+        assert_eq!(task_seed(-1, "task-42"), 0x985a_170b_1ef3_6e25);
     }
 
     #[test]

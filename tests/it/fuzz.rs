@@ -7,7 +7,7 @@
 //! The seeds in `tests/data/fuzz/` (valid and near-valid inputs) are the corpus the
 //! mutations start from; proptest's own shrinking finds minimal failing inputs.
 use coalition::core::model::Scenario;
-use coalition::ros::coordinator::{Coordinator, Output};
+use coalition::ros::coordinator::{state_code, Coordinator, Output};
 use coalition::ros::journal::Record;
 use coalition::ros::msgs::{
     CoalitionAssignment, Header, LocationalConstraint, Point, RobotBattery, RobotCapabilities,
@@ -66,6 +66,76 @@ fn replace_number(text: &str, k: usize, x: &str) -> String {
     text.to_string()
 }
 
+/// How many numbers `tests/data/fuzz/scenario.json` holds (12 robots of 12
+/// numbers, 34 in the task); `every_corpus_number_is_mutable` checks it.
+const SCENARIO_NUMBERS: usize = 178;
+
+#[test]
+fn every_corpus_number_is_mutable() {
+    let base = corpus("scenario.json");
+    assert_ne!(replace_number(&base, SCENARIO_NUMBERS - 1, "X"), base);
+    assert_eq!(replace_number(&base, SCENARIO_NUMBERS, "X"), base);
+    // The last number is the task's last criteria weight.
+    let last = replace_number(&base, SCENARIO_NUMBERS - 1, "X");
+    assert!(last.contains("\"robots\": X}"), "{last}");
+}
+
+/// Every front coalition of `out`, re-evaluated with the model over the whole
+/// scenario: known distinct robots, each at or above `min_battery` (the filter),
+/// feasible (requirements and locational constraints), and the reported time,
+/// cost and size equal to the model's objectives.
+fn front_is_feasible(
+    s: &Scenario,
+    out: &coalition::core::solve::Outcome,
+) -> Result<(), TestCaseError> {
+    use coalition::core::problem::{FeasibilityWeights, Problem, Scratch};
+    let all: Vec<usize> = (0..s.robots.len()).collect();
+    let problem = Problem::new(&s.robots, &all, &s.task, FeasibilityWeights::default());
+    let mut scratch = Scratch::default();
+    for c in &out.front {
+        let mut members = Vec::new();
+        for id in &c.robots {
+            let i = s.robots.iter().position(|r| &r.id == id);
+            prop_assert!(i.is_some(), "unknown robot {} on the front", id);
+            let i = i.unwrap_or(0);
+            prop_assert!(
+                s.robots[i].battery >= s.task.min_battery,
+                "{} below min_battery",
+                id
+            );
+            members.push(i as u32);
+        }
+        members.sort_unstable();
+        members.dedup();
+        prop_assert_eq!(
+            members.len(),
+            c.robots.len(),
+            "a robot twice in {:?}",
+            c.robots
+        );
+        let e = problem.evaluate(&members, &mut scratch);
+        prop_assert!(
+            e.feasible,
+            "infeasible coalition on the front: {:?} ({:?})",
+            c.robots,
+            e
+        );
+        let close =
+            |a: f64, b: f64| a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
+        prop_assert!(
+            close(e.point[0], c.time)
+                && close(e.point[1], c.cost)
+                && e.point[2] == c.robot_count as f64,
+            "reported ({}, {}, {}) vs the model's {:?}",
+            c.time,
+            c.cost,
+            c.robot_count,
+            e.point
+        );
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
@@ -77,41 +147,25 @@ proptest! {
         }
     }
 
+    /// Any number of the corpus scenario (robots' and task's alike) replaced by
+    /// an edge value: the scenario is rejected naming a field, or it is valid
+    /// and every coalition on its front is feasible under the model, passes the
+    /// battery filter and carries the model's objective vector.
     #[test]
-    fn scenario_number_mutations_are_answered(k in 0usize..80, x in prop::sample::select(vec![
+    fn scenario_number_mutations_are_answered(k in 0usize..SCENARIO_NUMBERS, x in prop::sample::select(vec![
         "-1", "0", "1e308", "1e999", "-0.0", "0.5", "3", "4294967296", "-7.5", "1.0000001", "null", "\"a\"", "[]", "{}",
     ])) {
         let base = corpus("scenario.json");
         let text = replace_number(&base, k, x);
+        prop_assert_ne!(&text, &base, "number {} not found", k);
         match Scenario::from_json(&text) {
             Ok(s) => {
-                // Whatever parses is valid, and solving it neither panics nor leaves
-                // an infeasible coalition on the front.
                 prop_assert!(s.validate().is_ok());
                 let cfg = coalition::core::solve::SolverConfig { population: 10, iterations: 5, ..Default::default() };
                 let out = coalition::core::solve::solve(&s.robots, &s.task, &cfg);
-                for c in &out.front {
-                    prop_assert_eq!(c.robot_count, c.robots.len());
-                }
+                front_is_feasible(&s, &out)?;
             }
             Err(e) => prop_assert!(!e.path.is_empty() && !e.message.is_empty(), "{e:?}"),
-        }
-    }
-
-    #[test]
-    fn incoming_cdr_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
-        let mut co = Coordinator::new(5.0);
-        let params = Params::default();
-        let mut out = Vec::new();
-        if let Some(m) = decode::<RobotCapabilities>(&bytes) { co.on_capabilities(m, 0.0); }
-        if let Some(m) = decode::<RobotBattery>(&bytes) { co.on_battery(m, 0.0); }
-        if let Some(m) = decode::<RobotPose>(&bytes) { co.on_pose(m, 0.0); }
-        if let Some(m) = decode::<TaskEvent>(&bytes) { co.on_event(m, &mut out); }
-        if let Some(m) = decode::<TaskRequest>(&bytes) {
-            co.on_request(m);
-            // With no complete robot, nothing is solved: the request is answered now.
-            prop_assert!(co.next_job(&params, 0.0, &mut out).is_none());
-            prop_assert!(out.iter().any(|o| matches!(o, Output::Assignment(_))));
         }
     }
 
@@ -130,6 +184,169 @@ proptest! {
             prop_assert_eq!(answers.len(), 1);
             prop_assert!(!answers[0].reason.is_empty());
         }
+    }
+}
+
+/// Valid CDR encodings of every incoming message type (the prefixes the byte
+/// mutations start from).
+fn valid_incoming() -> Vec<Vec<u8>> {
+    let caps = RobotCapabilities {
+        header: header(),
+        robot_id: "r1".into(),
+        sensing: vec![1.0, 2.0],
+        actuating: vec![0.5, 0.0],
+        speed: 1.5,
+        deployment_cost: 3.0,
+    };
+    let battery = RobotBattery {
+        header: header(),
+        robot_id: "r1".into(),
+        percentage: 0.7,
+    };
+    let pose = RobotPose {
+        header: header(),
+        robot_id: "r1".into(),
+        position: Point {
+            x: 1.0,
+            y: 2.0,
+            z: 0.0,
+        },
+    };
+    let event = TaskEvent {
+        header: header(),
+        task_id: "t".into(),
+        event: TaskEvent::FAILED,
+        robot_ids: vec!["r1".into(), "r2".into()],
+    };
+    vec![
+        cdr(&caps),
+        cdr(&battery),
+        cdr(&pose),
+        cdr(&event),
+        cdr(&request("t", 1.0)),
+    ]
+}
+
+/// A valid message of a random type with a few bytes overwritten, its tail cut
+/// or random bytes appended: inputs that mostly still decode, so the handlers
+/// behind the decoder are what gets fuzzed.
+fn mutated_incoming() -> impl Strategy<Value = Vec<u8>> {
+    (
+        0usize..5,
+        prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 0..4),
+        prop::option::of(any::<prop::sample::Index>()),
+        prop::collection::vec(any::<u8>(), 0..8),
+    )
+        .prop_map(|(kind, writes, cut, tail)| {
+            let mut bytes = valid_incoming().swap_remove(kind);
+            for (at, b) in writes {
+                let i = at.index(bytes.len());
+                bytes[i] = b;
+            }
+            if let Some(at) = cut {
+                bytes.truncate(at.index(bytes.len() + 1));
+            }
+            bytes.extend(tail);
+            bytes
+        })
+}
+
+/// Which handlers one incoming byte string reached (capabilities, battery, pose,
+/// event, request).
+type Reached = [bool; 5];
+
+/// Decodes `bytes` as every incoming type and hands what decodes to a fresh
+/// coordinator's handler, checking what the handler did with it: a robot message
+/// is stored or counted as dropped, a request with no fleet is answered at once
+/// with a reason.
+fn feed_incoming(bytes: &[u8]) -> Result<Reached, TestCaseError> {
+    let mut reached = [false; 5];
+    let robot_kept = |co: &Coordinator| co.fleet().len() == 1 || co.fleet().dropped_total() == 1;
+    if let Some(m) = decode::<RobotCapabilities>(bytes) {
+        let mut co = Coordinator::new(5.0);
+        co.on_capabilities(m, 0.0);
+        prop_assert!(robot_kept(&co), "capabilities neither stored nor counted");
+        reached[0] = true;
+    }
+    if let Some(m) = decode::<RobotBattery>(bytes) {
+        let mut co = Coordinator::new(5.0);
+        co.on_battery(m, 0.0);
+        prop_assert!(robot_kept(&co), "battery neither stored nor counted");
+        reached[1] = true;
+    }
+    if let Some(m) = decode::<RobotPose>(bytes) {
+        let mut co = Coordinator::new(5.0);
+        co.on_pose(m, 0.0);
+        prop_assert!(robot_kept(&co), "pose neither stored nor counted");
+        reached[2] = true;
+    }
+    if let Some(m) = decode::<TaskEvent>(bytes) {
+        let mut co = Coordinator::new(5.0);
+        let mut out = Vec::new();
+        co.on_event(m, &mut out);
+        // No task exists: nothing to release, nothing published.
+        prop_assert!(out.is_empty(), "{out:?}");
+        reached[3] = true;
+    }
+    if let Some(m) = decode::<TaskRequest>(bytes) {
+        let mut co = Coordinator::new(5.0);
+        let mut out = Vec::new();
+        co.on_request(m);
+        // With no robot, nothing is solved: the request is answered now.
+        prop_assert!(co.next_job(&Params::default(), 0.0, &mut out).is_none());
+        let answers: Vec<&CoalitionAssignment> = out
+            .iter()
+            .filter_map(|o| match o {
+                Output::Assignment(a) => Some(a),
+                _ => None,
+            })
+            .collect();
+        prop_assert_eq!(answers.len(), 1);
+        prop_assert!(!answers[0].reason.is_empty());
+        prop_assert_ne!(answers[0].status, CoalitionAssignment::ASSIGNED);
+        reached[4] = true;
+    }
+    Ok(reached)
+}
+
+/// Mutated CDR of every incoming message type never panics the decoder or the
+/// handlers, and most of it does reach a handler (counted per type, so the
+/// property is not vacuous: uniform random bytes almost never decode).
+#[test]
+fn incoming_cdr_mutations_reach_the_handlers() {
+    use proptest::test_runner::{Config, TestRunner};
+    const CASES: u32 = 600;
+    let mut runner = TestRunner::new(Config {
+        cases: CASES,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let counts = std::cell::RefCell::new([0u32; 5]);
+    let any_handler = std::cell::Cell::new(0u32);
+    runner
+        .run(&mutated_incoming(), |bytes| {
+            let reached = feed_incoming(&bytes)?;
+            let mut c = counts.borrow_mut();
+            for (n, r) in c.iter_mut().zip(reached) {
+                *n += u32::from(r);
+            }
+            any_handler.set(any_handler.get() + u32::from(reached.iter().any(|&r| r)));
+            Ok(())
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (counts, any) = (counts.into_inner(), any_handler.get());
+    eprintln!("of {CASES} mutated messages, {any} reached a handler; per handler (caps, battery, pose, event, request): {counts:?}");
+    // Each of the five types is a fifth of the cases and most mutations keep it
+    // decodable.
+    assert!(any >= CASES / 2, "only {any} of {CASES} reached a handler");
+    for (name, n) in ["capabilities", "battery", "pose", "event", "request"]
+        .iter()
+        .zip(counts)
+    {
+        assert!(
+            n >= CASES / 40,
+            "the {name} handler was reached {n} times of {CASES}"
+        );
     }
 }
 
@@ -313,6 +530,44 @@ fn disjoint(co: &Coordinator) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// The published transitions, replayed (`state`: each robot's last `to_state`
+/// and task), give the coordinator's own view of the fleet: every known robot
+/// is in the state its transitions say (IDLE when it never had one), and a
+/// robot ALLOCATED or BUSY is so for the task its last transition named.
+fn replays_to_the_fleet(
+    co: &Coordinator,
+    state: &HashMap<String, (u8, String)>,
+) -> Result<(), TestCaseError> {
+    use coalition::ros::msgs::RobotStateTransition as T;
+    for robot in 0..12u8 {
+        let id = format!("r{robot}");
+        let Some(actual) = co.fleet().state(&id) else {
+            prop_assert!(
+                !state.contains_key(&id),
+                "{id}: transitions published for an unknown robot"
+            );
+            continue;
+        };
+        let (replayed, task) = state.get(&id).cloned().unwrap_or((T::IDLE, String::new()));
+        prop_assert_eq!(
+            state_code(actual),
+            replayed,
+            "state of {} ({:?})",
+            id,
+            actual
+        );
+        if replayed == T::ALLOCATED || replayed == T::BUSY {
+            prop_assert_eq!(
+                co.fleet().task_of(&id),
+                Some(task.as_str()),
+                "task of {}",
+                id
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Coalitions, stored answers (by task t0..t7) and unrepaired tasks.
 type DurableView = (
     Vec<(String, Vec<String>)>,
@@ -399,6 +654,7 @@ fn session(ops: &[Op], tally: &mut Tally) -> Result<(), TestCaseError> {
         }
         prop_assert!(!co.is_solving());
         prop_assert_eq!(co.queued(), 0);
+        replays_to_the_fleet(&co, &state)?;
         disjoint(&co)?;
         let c = co.fleet().counts();
         prop_assert_eq!(
@@ -407,7 +663,6 @@ fn session(ops: &[Op], tally: &mut Tally) -> Result<(), TestCaseError> {
         );
         prop_assert_eq!(c.allocated, 0, "nothing stays locked between solves");
     }
-    prop_assert_eq!(answers, requests, "every request answered exactly once");
     prop_assert_eq!(answers, requests, "every request answered exactly once");
     tally.dropped += co.fleet().dropped_total();
     tally.sessions += 1;
