@@ -1296,29 +1296,37 @@ mod tests {
         );
     }
 
+    /// At 10,000 robots, the candidates after two rounds of battery and pose
+    /// updates are exactly those of the latest values (the id-sorted order kept,
+    /// nothing cached from the first round). The speed of the same work is
+    /// measured by `cargo bench --bench fleet`.
     #[test]
-    fn updates_and_candidates_are_fast_at_ten_thousand_robots() {
+    fn candidates_follow_the_latest_updates_at_ten_thousand_robots() {
         let mut f = fleet(10_000);
-        let start = std::time::Instant::now();
-        for round in 0..2 {
-            for i in 0..10_000 {
-                let t = 1.0 + round as f64;
-                f.update_battery(format!("r{i}"), 0.8, t).unwrap();
-                f.update_pose(format!("r{i}"), [1.0, 2.0, 0.0], t).unwrap();
-            }
+        assert_eq!(f.candidates(0.4, 0.5).len(), 10_000);
+        for i in 0..10_000 {
+            f.update_battery(format!("r{i}"), 0.8, 1.0).unwrap();
+            f.update_pose(format!("r{i}"), [1.0, 2.0, 0.0], 1.0)
+                .unwrap();
         }
-        let updates = start.elapsed();
-        let mut cand = std::time::Duration::MAX;
-        let mut c = Vec::new();
-        for _ in 0..5 {
-            let start = std::time::Instant::now();
-            c = f.candidates(0.4, 2.0);
-            cand = cand.min(start.elapsed());
+        for i in 0..10_000 {
+            let battery = if i % 4 == 0 { 0.3 } else { 0.8 };
+            f.update_battery(format!("r{i}"), battery, 2.0).unwrap();
+            f.update_pose(format!("r{i}"), [i as f64, 2.0, 0.0], 2.0)
+                .unwrap();
         }
-        assert_eq!(c.len(), 10_000);
-        eprintln!("40,000 updates in {updates:?}, candidates of 10,000 in {cand:?}");
-        // generous bounds (debug build, shared CI machine)
-        assert!(updates.as_secs_f64() < 2.0, "40k updates took {updates:?}");
-        assert!(cand.as_secs_f64() < 0.5, "candidates took {cand:?}");
+        let c = f.candidates(0.4, 2.0);
+        assert_eq!(c.len(), 7_500);
+        let mut want: Vec<String> = (0..10_000)
+            .filter(|i| i % 4 != 0)
+            .map(|i| format!("r{i}"))
+            .collect();
+        want.sort();
+        assert_eq!(ids(&c), want);
+        for r in &c {
+            let i: f64 = r.id[1..].parse().unwrap();
+            assert_eq!((r.battery, r.position), (0.8, [i, 2.0, 0.0]), "{}", r.id);
+        }
+        assert_eq!(f.candidates(0.2, 2.0).len(), 10_000);
     }
 }

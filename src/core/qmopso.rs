@@ -1189,10 +1189,30 @@ mod tests {
         }
     }
 
+    /// The AVX2 compilation of the dense pass against the portable body, when
+    /// this CPU can run it (the test says on stderr which it compared; without
+    /// AVX2 it compares the dispatched pass, which is then the portable body).
     #[test]
     fn dense_pass_is_the_same_on_every_code_path() {
-        // The run-time dispatched pass (AVX2 where the CPU has it) against the
-        // portable body, on a length that is not a multiple of the block.
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx2 = false;
+        let pass = |v: &mut [f32], lb: &[u32], gb: &[f32], idx: &mut Vec<u32>, k, key| {
+            #[cfg(target_arch = "x86_64")]
+            if avx2 {
+                // SAFETY: the CPU supports AVX2, checked above.
+                unsafe { dense_pass_avx2(v, lb, gb, idx, k, key) };
+                return;
+            }
+            dense_pass(v, lb, gb, idx, k, key)
+        };
+        if avx2 {
+            eprintln!("dense pass: AVX2 path compared with the portable body");
+        } else {
+            eprintln!("dense pass: AVX2 path skipped (this CPU has no AVX2); dispatch compared");
+        }
+        // A length that is not a multiple of the block.
         let n = 3 * DENSE_BLOCK + 37;
         let mut draw = WyRand::new(5);
         let v0: Vec<f32> = (0..n).map(|_| draw.unit() as f32).collect();
@@ -1201,7 +1221,7 @@ mod tests {
         let k = [0.25, 0.525, -0.1, -0.2];
         let (mut va, mut vb) = (v0.clone(), v0.clone());
         let (mut ia, mut ib) = (vec![9], vec![9]);
-        dense_pass(&mut va, &lb, &gb, &mut ia, k, 77);
+        pass(&mut va, &lb, &gb, &mut ia, k, 77);
         dense_pass_body(&mut vb, &lb, &gb, &mut ib, k, 77);
         assert_eq!(va, vb);
         assert_eq!(ia, ib);
@@ -1286,9 +1306,13 @@ mod tests {
     }
 
     #[test]
-    fn paper_profile_at_scale_keeps_about_alpha_of_the_bits() {
-        // The documented failure mode: with uniform init and Table I, a particle's
-        // bits are 1 with probability about alpha = 0.3 once the bests hold few bits.
+    fn paper_profile_at_scale_keeps_about_half_the_bits() {
+        // The documented failure mode of uniform init with Table I: a bit neither
+        // best holds is 1 with probability alpha = 0.3, one both hold with 0.7,
+        // one only the local (global) best holds with 1 - 0.567 (1 - 0.433). With
+        // bests that are themselves positions of share s, the next share is
+        // 0.3 (1-s)^2 + s (1-s) + 0.7 s^2 = 0.3 + 0.4 s: the swarm stays at its
+        // fixed point s = 0.5 (about half the candidates), far above max_robots.
         let p = problem_for(2000, 1, 20);
         let mut q = Qmopso::new(
             PsoParams::default(),
@@ -1300,10 +1324,22 @@ mod tests {
         let r = run(&p, &mut q, Stop::iterations(10), 1, &mut NoObserver);
         let sizes: Vec<usize> = q.particles.iter().map(|x| x.position.len()).collect();
         let mean = sizes.iter().sum::<usize>() as f64 / sizes.len() as f64 / p.len() as f64;
-        assert!(mean > 0.25, "mean share {mean}");
-        assert!(r
-            .archive
-            .entries()
+        // 10 particles of about 2000 bits each: one particle's share has a spread
+        // of about 0.011, so these bands fail only when the dynamics change (an
+        // all-ones or an empty particle, or the share drifting to alpha, lands
+        // far outside).
+        assert!((mean - 0.5).abs() < 0.04, "mean share {mean}");
+        for (k, &n) in sizes.iter().enumerate() {
+            let share = n as f64 / p.len() as f64;
+            assert!(
+                (share - 0.5).abs() < 0.08,
+                "particle {k} holds a share {share}"
+            );
+        }
+        // So every coalition found is far above max_robots (and some are found).
+        let entries = r.archive.entries();
+        assert!(!entries.is_empty(), "nothing in the archive");
+        assert!(entries
             .iter()
             .all(|e| e.members.len() > p.thresholds.max_robots));
     }

@@ -381,9 +381,52 @@ fn small_fixture_solves_to_the_feasible_pair() {
     let v: Value = serde_json::from_str(&stdout(&o)).expect("JSON");
     // r4 is filtered out (battery 0.2); 4 candidates.
     assert_eq!(v["candidates"], 4);
-    assert!(!v["front"].as_array().expect("front").is_empty());
-    let sel = &v["selected"];
-    assert!(sel.is_object(), "{v}");
+    // Worked by hand: the task needs sensing (2, 1, 0) and actuating (1, 0, 0),
+    // sensor 0 and actuator 0 on the same robots. r3 alone carries it (time
+    // 400 sqrt 2 / 2, cost 9); r1 + r2 carry it together (both have sensor 0
+    // and actuator 0; time 200 sqrt 2 / 0.8 of r2, cost 5). Every other feasible
+    // coalition contains r3 and is dominated by it; r0 has no actuator 0.
+    let coalition = |c: &Value| -> (Vec<String>, f64, f64, u64) {
+        let ids = c["robots"].as_array().expect("robots");
+        (
+            ids.iter()
+                .map(|r| r.as_str().expect("id").to_string())
+                .collect(),
+            c["time"].as_f64().expect("time"),
+            c["cost"].as_f64().expect("cost"),
+            c["robot_count"].as_u64().expect("robot_count"),
+        )
+    };
+    let mut front: Vec<_> = v["front"]
+        .as_array()
+        .expect("front")
+        .iter()
+        .map(coalition)
+        .collect();
+    front.sort_by_key(|a| a.3);
+    let want = [
+        (vec!["r3".to_string()], 400.0 * 2f64.sqrt() / 2.0, 9.0, 1),
+        (
+            vec!["r1".to_string(), "r2".to_string()],
+            200.0 * 2f64.sqrt() / 0.8,
+            5.0,
+            2,
+        ),
+    ];
+    assert_eq!(front.len(), want.len(), "{v}");
+    for (got, want) in front.iter().zip(&want) {
+        assert_eq!(got.0, want.0, "{v}");
+        assert!(
+            (got.1 - want.1).abs() < 1e-9,
+            "time {} vs {}",
+            got.1,
+            want.1
+        );
+        assert_eq!((got.2, got.3), (want.2, want.3), "{v}");
+    }
+    // Time weight 1 only: PROMETHEE II picks the faster coalition, {r3}.
+    assert_eq!(coalition(&v["selected"]), front[0], "{v}");
+    assert_eq!(v["subtasks"][0]["robots"], serde_json::json!(["r3"]), "{v}");
 }
 
 #[test]

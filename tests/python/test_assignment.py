@@ -1,6 +1,8 @@
 """A valid request gets a coalition that covers it (spec: Behaviour, a valid
 request; problem.md: candidates, objectives, selection, sub-task split)."""
 
+import time
+
 import pytest
 
 from coalition_msgs.msg import CoalitionAssignment
@@ -39,7 +41,9 @@ def ready(rig):
 
 def test_assignment_covers_request(ready):
     req = covering_request()
+    sent = time.monotonic()
     a = ready.solve(req)
+    round_trip = time.monotonic() - sent
     assert_status(a, CoalitionAssignment.ASSIGNED)
     assert_covers(a, req, ready.robots)
     assert_objectives(a, req, ready.robots)
@@ -47,7 +51,9 @@ def test_assignment_covers_request(ready):
     assert a.candidates == N, f"min_battery 0: all {N} idle robots are candidates, got {a.candidates}"
     assert a.front_size >= 1
     assert a.algorithm == "qmopso", "the default algorithm is qmopso"
-    assert a.solve_seconds >= 0.0
+    # The solve is part of the round trip the test saw (a consistency check of
+    # the reported time, not a bound on it).
+    assert 0.0 < a.solve_seconds <= round_trip, f"solve_seconds {a.solve_seconds} outside (0, {round_trip}]"
 
 
 def test_members_become_busy(ready):

@@ -68,5 +68,6 @@ def test_threshold_removes_every_coalition(ready):
     req = make_request("t-maxrobots", [("s", [4, 0, 0], [0, 0, 0])], min_battery=0.0, max_robots=1)
     a = ready.solve(req)
     assert_status(a, CoalitionAssignment.INFEASIBLE)
-    assert a.reason.strip(), "an INFEASIBLE answer must say why"
+    assert "max_robots" in a.reason, f"the reason must name the threshold that removed the coalitions: {a.reason!r}"
+    assert "(1)" in a.reason, f"the reason must quote the limit max_robots = 1: {a.reason!r}"
     assert_all_released(ready, mark, a)
