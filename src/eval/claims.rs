@@ -2,12 +2,21 @@
 //! verdict computed by a fixed rule (stated in the claim), separately for the
 //! `scaled` and the `paper` profile (each QMOPSO compared with the baselines that
 //! use the same initialization).
+//!
+//! Timing claims (Figs. 2-4) are judged against the run-to-run spread: every
+//! timing case runs several times on the same scenario and seed
+//! ([`super::plan::Plan::timing_repeats`]), and one time is called lower than
+//! another only when, on every timing scenario, its median is lower by more than
+//! the larger of the two ranges of the runs (max - min); otherwise the verdict is
+//! "within noise". The numbers are shown as `median [min, max]` over all runs.
+use std::collections::BTreeMap;
+
 use super::experiments::scaling_configs;
 use super::plan::Config;
-use super::raw::RawData;
-use super::stats::{median, num, Format};
+use super::raw::{RawData, RunRecord};
+use super::stats::{cell, median, num, Format};
 use super::tables::{
-    coverage_values, large_sizes, metric_values, run_values, share, Table, RATIO, SECONDS, SPACING,
+    coverage_values, large_sizes, metric_values, share, Table, RATIO, SECONDS, SPACING,
 };
 use crate::core::solve::{Algorithm, Profile};
 
@@ -53,6 +62,8 @@ pub enum Tri {
     No,
     /// Neither side is better (equal values).
     Tie,
+    /// The difference is not larger than the measured run-to-run spread.
+    Noise,
 }
 
 fn tri(yes: bool, tie: bool) -> Tri {
@@ -76,13 +87,14 @@ fn verdict(cases: &[(String, Option<Tri>)]) -> String {
             .map(|c| c.0.as_str())
             .collect()
     };
-    let (yes, no, tie, none) = (
+    let (yes, no, tie, noise, none) = (
         pick(Some(Tri::Yes)),
         pick(Some(Tri::No)),
         pick(Some(Tri::Tie)),
+        pick(Some(Tri::Noise)),
         pick(None),
     );
-    let defined = yes.len() + no.len() + tie.len();
+    let defined = yes.len() + no.len() + tie.len() + noise.len();
     let mut v = if defined == 0 {
         "undefined (no data)".to_string()
     } else if yes.len() == defined {
@@ -91,6 +103,8 @@ fn verdict(cases: &[(String, Option<Tri>)]) -> String {
         "does not hold".to_string()
     } else if tie.len() == defined {
         "does not hold (tie)".to_string()
+    } else if noise.len() == defined {
+        "within noise".to_string()
     } else {
         let mut parts = Vec::new();
         if !yes.is_empty() {
@@ -101,6 +115,9 @@ fn verdict(cases: &[(String, Option<Tri>)]) -> String {
         }
         if !tie.is_empty() {
             parts.push(format!("tie at {}", tie.join(", ")));
+        }
+        if !noise.is_empty() {
+            parts.push(format!("within noise at {}", noise.join(", ")));
         }
         parts.join("; ")
     };
@@ -121,8 +138,101 @@ fn highest(a: Option<f64>, b: Option<f64>, c: Option<f64>) -> Option<Tri> {
     lowest(a.map(|x| -x), b.map(|x| -x), c.map(|x| -x))
 }
 
-fn below(x: Option<f64>, limit: f64) -> Option<Tri> {
-    x.map(|v| tri(v < limit, false))
+/// The runs of one timing case, by scenario seed.
+type BySeed = BTreeMap<u64, Vec<f64>>;
+
+fn by_seed(
+    raw: &RawData,
+    keep: impl Fn(&RunRecord) -> bool,
+    field: impl Fn(&RunRecord) -> Option<f64>,
+) -> BySeed {
+    let mut out = BySeed::new();
+    for r in raw.runs.iter().filter(|r| keep(r)) {
+        if let Some(v) = field(r) {
+            out.entry(r.seed).or_default().push(v);
+        }
+    }
+    out
+}
+
+fn range(v: &[f64]) -> (f64, f64) {
+    v.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        })
+}
+
+/// `a` is below `b` beyond the run-to-run spread: on every seed both have, the
+/// median of `a`'s runs is below the median of `b`'s by more than the larger of
+/// the two ranges (max - min of the repeated runs) (`Yes`), or above by more
+/// (`No`), or every run of both has the same value (`Tie`); anything else is
+/// `Noise`.
+fn separated_below(a: &BySeed, b: &BySeed) -> Option<Tri> {
+    let per: Vec<Tri> = a
+        .iter()
+        .filter_map(|(seed, x)| b.get(seed).map(|y| (x, y)))
+        .map(|(x, y)| {
+            let ((xl, xh), (yl, yh)) = (range(x), range(y));
+            let (mx, my) = (median(x).unwrap_or(xl), median(y).unwrap_or(yl));
+            let noise = (xh - xl).max(yh - yl);
+            if xl == xh && yl == yh && xl == yl {
+                Tri::Tie
+            } else if my - mx > noise {
+                Tri::Yes
+            } else if mx - my > noise {
+                Tri::No
+            } else {
+                Tri::Noise
+            }
+        })
+        .collect();
+    let all = |t: Tri| per.iter().all(|&p| p == t);
+    if per.is_empty() {
+        None
+    } else if all(Tri::Yes) {
+        Some(Tri::Yes)
+    } else if all(Tri::No) {
+        Some(Tri::No)
+    } else if all(Tri::Tie) {
+        Some(Tri::Tie)
+    } else {
+        Some(Tri::Noise)
+    }
+}
+
+/// `a` is below both `b` and `c` beyond the spread (`No` as soon as one of them
+/// is below `a` beyond it).
+fn lowest_runs(a: &BySeed, b: &BySeed, c: &BySeed) -> Option<Tri> {
+    let (ab, ac) = (separated_below(a, b)?, separated_below(a, c)?);
+    Some(match (ab, ac) {
+        (Tri::Yes, Tri::Yes) => Tri::Yes,
+        (Tri::No, _) | (_, Tri::No) => Tri::No,
+        (Tri::Tie, Tri::Tie) => Tri::Tie,
+        _ => Tri::Noise,
+    })
+}
+
+/// Every run's value below `limit` (`Yes`), every one at or above it (`No`), or
+/// the runs on both sides of it (`Noise`).
+fn runs_below(runs: &BySeed, limit: f64) -> Option<Tri> {
+    let all: Vec<f64> = runs.values().flatten().copied().collect();
+    if all.is_empty() {
+        return None;
+    }
+    let (lo, hi) = range(&all);
+    Some(if hi < limit {
+        Tri::Yes
+    } else if lo >= limit {
+        Tri::No
+    } else {
+        Tri::Noise
+    })
+}
+
+/// `median [min, max]` over all runs of a timing case.
+fn spread(runs: &BySeed, f: Format) -> String {
+    let all: Vec<Option<f64>> = runs.values().flatten().map(|&v| Some(v)).collect();
+    cell(&all, f)
 }
 
 struct Trio {
@@ -139,12 +249,17 @@ fn trio(profile: Profile) -> Trio {
     }
 }
 
+fn plan_repeats(raw: &RawData) -> usize {
+    raw.plan.as_ref().map_or(1, |p| p.timing_repeats.max(1))
+}
+
 /// The claims table.
 pub fn table(raw: &RawData) -> Table {
     let mut t = Table {
         id: "claims".into(),
         title: format!(
-            "The paper's claims against our numbers (medians over the seeds; \"negligible\" means below {:.0}% of the compared time)",
+            "The paper's claims against our numbers (medians over the seeds; times and time shares as median [min, max] over {} runs of each of the timing seeds; one is called lower only when, on every seed, its median is lower by more than the larger range of the runs: otherwise \"within noise\"; \"negligible\" means below {:.0}% of the compared time)",
+            plan_repeats(raw),
             NEGLIGIBLE * 100.0
         ),
         header: ["Claim (paper)", "Profile", "Paper's numbers", "Our numbers", "Verdict"].iter().map(|s| s.to_string()).collect(),
@@ -175,7 +290,7 @@ pub fn table(raw: &RawData) -> Table {
         let side = |t: Tri| match t {
             Tri::Yes => "favours NSGA-II",
             Tri::No => "favours QMOPSO",
-            Tri::Tie => "ties",
+            Tri::Tie | Tri::Noise => "ties",
         };
         let v = match (er_side, sc_side) {
             (Some(Tri::Yes), Some(Tri::Yes)) => "holds".to_string(),
@@ -350,11 +465,11 @@ pub fn table(raw: &RawData) -> Table {
 
         // Fig. 2: processing time.
         let sec = |id: &str, robots: usize| {
-            med(&run_values(
+            by_seed(
                 raw,
                 |r| r.experiment == "scaling" && r.robots == robots && r.config == id,
                 |r| Some(r.seconds),
-            ))
+            )
         };
         let nofilter = scaling_configs()
             .into_iter()
@@ -365,6 +480,7 @@ pub fn table(raw: &RawData) -> Table {
         let mut c_nf_fast = Vec::new();
         let mut ours = Vec::new();
         let mut ours_f = Vec::new();
+        let mut ours_nf = Vec::new();
         for s in &plan.scaling_sizes {
             let (q, n, sp2, nf) = (
                 sec(&tr.q.id, s.robots),
@@ -375,20 +491,27 @@ pub fn table(raw: &RawData) -> Table {
             ours.push(format!(
                 "{}: {} vs {}, {}",
                 s.robots,
-                show(q, SECONDS),
-                show(n, SECONDS),
-                show(sp2, SECONDS)
+                spread(&q, SECONDS),
+                spread(&n, SECONDS),
+                spread(&sp2, SECONDS)
             ));
             ours_f.push(format!(
                 "{}: {} with vs {} without",
                 s.robots,
-                show(q, SECONDS),
-                show(nf, SECONDS)
+                spread(&q, SECONDS),
+                spread(&nf, SECONDS)
+            ));
+            ours_nf.push(format!(
+                "{}: {} vs {}, {}",
+                s.robots,
+                spread(&nf, SECONDS),
+                spread(&n, SECONDS),
+                spread(&sp2, SECONDS)
             ));
             let name = format!("{}", s.robots);
-            c_fast.push((name.clone(), lowest(q, n, sp2)));
-            c_filter.push((name.clone(), q.zip(nf).map(|(a, b)| tri(a < b, a == b))));
-            c_nf_fast.push((name, lowest(nf, n, sp2)));
+            c_fast.push((name.clone(), lowest_runs(&q, &n, &sp2)));
+            c_filter.push((name.clone(), separated_below(&q, &nf)));
+            c_nf_fast.push((name, lowest_runs(&nf, &n, &sp2)));
         }
         t.rows.push(vec![
             "Fig. 2: QMOPSO's processing time is lower than NSGA-II's and SPEA-II's (seconds, by robots)".into(),
@@ -404,19 +527,6 @@ pub fn table(raw: &RawData) -> Table {
             ours_f.join("; "),
             verdict(&c_filter),
         ]);
-        let ours_nf: Vec<String> = plan
-            .scaling_sizes
-            .iter()
-            .map(|s| {
-                format!(
-                    "{}: {} vs {}, {}",
-                    s.robots,
-                    show(sec(&nf_id, s.robots), SECONDS),
-                    show(sec(&tr.n.id, s.robots), SECONDS),
-                    show(sec(&tr.s.id, s.robots), SECONDS)
-                )
-            })
-            .collect();
         t.rows.push(vec![
             "Fig. 2: even without filtering QMOPSO is faster than NSGA-II and SPEA-II (seconds, by robots)".into(),
             p.clone(),
@@ -429,16 +539,19 @@ pub fn table(raw: &RawData) -> Table {
         let mut cases = Vec::new();
         let mut ours = Vec::new();
         for &pop in &plan.populations {
-            let v = med(&run_values(
+            let v = by_seed(
                 raw,
                 |r| r.experiment == "popsize" && r.population == pop && r.config == tr.q.id,
-                |r| share(r.t_feasibility, r.t_feasibility + r.t_repository),
-            ));
+                |r| share(r.t_feasibility, r.t_feasibility + r.t_repository).map(|x| x * 100.0),
+            );
             ours.push(format!(
-                "population {pop}: {}",
-                show(v.map(|x| x * 100.0), Format::Fixed(1)) + "%"
+                "population {pop}: {} %",
+                spread(&v, Format::Fixed(1))
             ));
-            cases.push((format!("population {pop}"), below(v, NEGLIGIBLE)));
+            cases.push((
+                format!("population {pop}"),
+                runs_below(&v, NEGLIGIBLE * 100.0),
+            ));
         }
         t.rows.push(vec![
             "Fig. 3: the feasibility check takes a negligible share of the repository update time (ours: feasibility / (feasibility + archive update))".into(),
@@ -452,17 +565,16 @@ pub fn table(raw: &RawData) -> Table {
         let mut cases = Vec::new();
         let mut ours = Vec::new();
         for s in &plan.scaling_sizes {
-            let v = med(&run_values(
+            let v = by_seed(
                 raw,
                 |r| r.experiment == "scaling" && r.robots == s.robots && r.config == tr.q.id,
-                |r| share(r.t_filter, r.seconds),
+                |r| share(r.t_filter, r.seconds).map(|x| x * 100.0),
+            );
+            ours.push(format!("{}: {} %", s.robots, spread(&v, Format::Sig(2))));
+            cases.push((
+                format!("{} robots", s.robots),
+                runs_below(&v, NEGLIGIBLE * 100.0),
             ));
-            ours.push(format!(
-                "{}: {}%",
-                s.robots,
-                show(v.map(|x| x * 100.0), Format::Sig(2))
-            ));
-            cases.push((format!("{} robots", s.robots), below(v, NEGLIGIBLE)));
         }
         t.rows.push(vec![
             "Fig. 4: filtering time is negligible against the whole processing time".into(),
@@ -501,5 +613,33 @@ mod tests {
         assert_eq!(lowest(Some(1.0), Some(2.0), Some(1.0)), Some(Tri::Tie));
         assert_eq!(lowest(Some(3.0), Some(2.0), Some(1.0)), Some(Tri::No));
         assert_eq!(highest(Some(3.0), Some(2.0), Some(1.0)), Some(Tri::Yes));
+        assert_eq!(verdict(&[("a".into(), Some(Tri::Noise))]), "within noise");
+    }
+
+    fn runs(v: &[(u64, &[f64])]) -> BySeed {
+        v.iter().map(|(s, x)| (*s, x.to_vec())).collect()
+    }
+
+    #[test]
+    fn timing_verdicts_against_the_spread() {
+        let fast = runs(&[(1, &[1.0, 1.1, 1.2]), (2, &[2.0, 2.1])]);
+        let slow = runs(&[(1, &[1.5, 1.6]), (2, &[2.3, 2.4])]);
+        // Medians 2.05 and 2.2 on seed 2, ranges 0.1 and 0.3: within noise.
+        let close = runs(&[(1, &[1.5, 1.6]), (2, &[2.05, 2.35])]);
+        assert_eq!(separated_below(&fast, &slow), Some(Tri::Yes));
+        assert_eq!(separated_below(&slow, &fast), Some(Tri::No));
+        assert_eq!(separated_below(&fast, &close), Some(Tri::Noise));
+        assert_eq!(separated_below(&fast, &fast), Some(Tri::Noise));
+        let one = runs(&[(1, &[0.5, 0.5])]);
+        assert_eq!(separated_below(&one, &one), Some(Tri::Tie));
+        assert_eq!(separated_below(&fast, &BySeed::new()), None);
+        assert_eq!(lowest_runs(&fast, &slow, &slow), Some(Tri::Yes));
+        assert_eq!(lowest_runs(&fast, &slow, &close), Some(Tri::Noise));
+        assert_eq!(lowest_runs(&slow, &fast, &close), Some(Tri::No));
+        assert_eq!(runs_below(&fast, 5.0), Some(Tri::Yes));
+        assert_eq!(runs_below(&fast, 1.0), Some(Tri::No));
+        assert_eq!(runs_below(&fast, 2.05), Some(Tri::Noise));
+        assert_eq!(runs_below(&BySeed::new(), 1.0), None);
+        assert_eq!(spread(&fast, Format::Fixed(1)), "1.2 [1.0, 2.1]");
     }
 }

@@ -121,6 +121,16 @@ fn record(
         selected_time: o.selected.as_ref().map(|s| s.time),
         selected_cost: o.selected.as_ref().map(|s| s.cost),
         selected_robots: o.selected.as_ref().map(|s| s.robot_count),
+        repeat: 0,
+    }
+}
+
+/// The id of the `repeat`-th run of a timing case (the first keeps the plain id).
+fn repeated(id: String, repeat: usize) -> String {
+    if repeat == 0 {
+        id
+    } else {
+        format!("{id}/r{repeat}")
     }
 }
 
@@ -601,27 +611,28 @@ pub fn scaling(plan: &Plan, raw: &mut RawData, progress: &Progress) {
     for &size in &plan.scaling_sizes {
         for &seed in &plan.timing_seeds {
             let scenario = generate(size.robots, seed, size.demand);
-            for cfg in scaling_configs() {
-                let outcome = run(
-                    &scenario,
-                    &cfg,
-                    plan.population,
-                    plan.iterations,
-                    seed,
-                    &mut crate::core::optimizer::NoObserver,
-                );
-                progress.say(&format!(
-                    "scaling: {} robots, seed {seed}, {}: {:.3} s",
-                    size.robots, cfg.label, outcome.seconds
-                ));
-                raw.runs.push(record(
-                    run_id("scaling", size.robots, seed, &cfg.id),
-                    "scaling",
-                    size,
-                    seed,
-                    &cfg,
-                    &outcome,
-                ));
+            for repeat in 0..plan.timing_repeats.max(1) {
+                for cfg in scaling_configs() {
+                    let outcome = run(
+                        &scenario,
+                        &cfg,
+                        plan.population,
+                        plan.iterations,
+                        seed,
+                        &mut crate::core::optimizer::NoObserver,
+                    );
+                    progress.say(&format!(
+                        "scaling: {} robots, seed {seed}, run {}, {}: {:.3} s",
+                        size.robots,
+                        repeat + 1,
+                        cfg.label,
+                        outcome.seconds
+                    ));
+                    let id = repeated(run_id("scaling", size.robots, seed, &cfg.id), repeat);
+                    let mut r = record(id, "scaling", size, seed, &cfg, &outcome);
+                    r.repeat = repeat;
+                    raw.runs.push(r);
+                }
             }
         }
     }
@@ -634,7 +645,9 @@ pub fn popsize(plan: &Plan, raw: &mut RawData, progress: &Progress) {
     for &population in &plan.populations {
         for &seed in &plan.timing_seeds {
             let scenario = generate(size.robots, seed, size.demand);
-            for profile in [Profile::Scaled, Profile::Paper] {
+            for (repeat, profile) in (0..plan.timing_repeats.max(1))
+                .flat_map(|k| [(k, Profile::Scaled), (k, Profile::Paper)])
+            {
                 let cfg = Config::new(Algorithm::Qmopso, profile);
                 let outcome = run(
                     &scenario,
@@ -645,15 +658,19 @@ pub fn popsize(plan: &Plan, raw: &mut RawData, progress: &Progress) {
                     &mut crate::core::optimizer::NoObserver,
                 );
                 progress.say(&format!(
-                    "popsize: {} robots, population {population}, seed {seed}, {}: {:.3} s",
-                    size.robots, cfg.label, outcome.seconds
+                    "popsize: {} robots, population {population}, seed {seed}, run {}, {}: {:.3} s",
+                    size.robots,
+                    repeat + 1,
+                    cfg.label,
+                    outcome.seconds
                 ));
                 let id = format!(
                     "{}/p{population}",
                     run_id("popsize", size.robots, seed, &cfg.id)
                 );
-                raw.runs
-                    .push(record(id, "popsize", size, seed, &cfg, &outcome));
+                let mut r = record(repeated(id, repeat), "popsize", size, seed, &cfg, &outcome);
+                r.repeat = repeat;
+                raw.runs.push(r);
             }
         }
     }

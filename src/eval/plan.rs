@@ -150,6 +150,10 @@ pub struct Plan {
     pub seeds: Vec<u64>,
     /// Seeds of the timing experiments (Figs. 2-4).
     pub timing_seeds: Vec<u64>,
+    /// Runs of every timing case (same scenario, same seed): their range is the
+    /// run-to-run spread the timing verdicts compare differences with.
+    #[serde(default = "one")]
+    pub timing_repeats: usize,
     /// Test case 1 at 10 robots.
     pub small: SmallPlan,
     /// Quality benchmark and test case 1 at the larger sizes (population, iterations).
@@ -172,6 +176,10 @@ pub struct Plan {
     pub exact: ExactPlan,
 }
 
+fn one() -> usize {
+    1
+}
+
 impl Plan {
     /// The full evaluation: `seeds` scenario seeds from `first_seed` (5 by default).
     pub fn full(seeds: usize, first_seed: u64) -> Plan {
@@ -180,6 +188,7 @@ impl Plan {
         Plan {
             mode: "full".into(),
             timing_seeds: list.iter().copied().take(3).collect(),
+            timing_repeats: 5,
             seeds: list,
             small: SmallPlan {
                 size: Size {
@@ -255,6 +264,7 @@ impl Plan {
         Plan {
             mode: "quick".into(),
             timing_seeds: list.iter().copied().take(1).collect(),
+            timing_repeats: 5,
             seeds: list,
             small: SmallPlan {
                 size: Size {

@@ -10,8 +10,11 @@ use std::fmt::Write as _;
 /// One optimizer run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
-    /// Unique id: `experiment/robots/seed/config[/population]`.
+    /// Unique id: `experiment/robots/seed/config[/population][/rREPEAT]`.
     pub id: String,
+    /// Which run of a repeated timing case (0: the first, or not repeated).
+    #[serde(default)]
+    pub repeat: usize,
     /// `small`, `quality`, `long`, `exact`, `fig1`, `scaling`, `popsize`.
     pub experiment: String,
     /// Robots in the fleet.

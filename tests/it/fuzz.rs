@@ -856,9 +856,11 @@ fn a_known_session_assigns_and_repeats_the_answer() {
     assert!(!co.fleet().members("t1").is_empty());
 }
 
-/// The counts of a fixed, reproducible fuzz run of 300 coordinator sessions
-/// (printed; the reliability report quotes them), with proof that every
-/// kind of outcome, repairs included, is reached.
+/// The counts of a fixed, reproducible fuzz run of 300 coordinator sessions,
+/// with proof that every kind of outcome, repairs included, is reached; the
+/// section "fuzz counts" of `results/reliability.md` quotes them, and this test
+/// checks that it does (update the line there when the coordinator's behaviour
+/// changes on purpose).
 #[test]
 fn fuzz_counts_are_reported() {
     use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
@@ -887,4 +889,14 @@ fn fuzz_counts_are_reported() {
         "{t:?}"
     );
     assert!(t.dropped > 0, "{t:?}");
+    let line = format!("fuzz counts: {t:?}");
+    let report = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/results/reliability.md"
+    ))
+    .expect("results/reliability.md");
+    assert!(
+        report.lines().any(|l| l.trim_matches('`') == line),
+        "results/reliability.md does not quote this run's counts; the line is:\n{line}"
+    );
 }
