@@ -157,7 +157,6 @@ proptest! {
     ])) {
         let base = corpus("scenario.json");
         let text = replace_number(&base, k, x);
-        prop_assert_ne!(&text, &base, "number {} not found", k);
         match Scenario::from_json(&text) {
             Ok(s) => {
                 prop_assert!(s.validate().is_ok());

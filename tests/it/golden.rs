@@ -37,7 +37,7 @@ const SCENARIOS: &[(&str, bool)] = &[("small", true), ("medium", false)];
 
 /// Coverage modes: `None` keeps the scenario's task as it is; `Some(mode)` sets
 /// its `"coverage"` field to `mode` (e.g. `Some("task")`, `Some("subtasks")`).
-const COVERAGES: &[Option<&str>] = &[None];
+const COVERAGES: &[Option<&str>] = &[Some("task"), Some("subtasks")];
 
 /// One pinned run: a name (the golden file's), the `coalition` arguments before
 /// the scenario path and after it, and whether it only runs on scenarios small
