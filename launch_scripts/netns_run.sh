@@ -11,6 +11,7 @@
 #   ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 #   ROS_DOMAIN_ID                   (kept if set, else a random value in 1..100)
 #   FASTRTPS_DEFAULT_PROFILES_FILE  (kept if set, else tests/python/fastdds_profile.xml)
+#   PATH, AMENT_PREFIX_PATH          (.venv first: its ros2 and packages)
 # ROS_LOCALHOST_ONLY is not exported: Jazzy's rcl warns that it is deprecated
 # whenever it is set, and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST does the same.
 # The script exits with the command's exit code. Needs root (or, as another
@@ -62,5 +63,9 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 unset ROS_LOCALHOST_ONLY
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
 export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$ROOT/tests/python/fastdds_profile.xml}"
+# The venv's ros2 command line and its packages (coalition, coalition_msgs),
+# ahead of a sourced ROS 2 installation's.
+export PATH="$ROOT/.venv/bin:$PATH"
+export AMENT_PREFIX_PATH="$ROOT/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 
 exec "$@"

@@ -52,3 +52,8 @@ coalition_node:
     # With a directory, accepted requests, answers, coalitions and repairs are
     # journaled (fsync'ed before the answer is published) and restored on start.
     state_dir: ""
+    # RViz markers on coalition/markers (visualization_msgs/MarkerArray): at most
+    # this many updates a second, in [0, 100]; 0 publishes none.
+    markers_rate_hz: 1.0
+    # frame_id of the markers: the frame the robots' positions are given in.
+    markers_frame_id: map

@@ -16,24 +16,33 @@ use coalition::ros::node::{run, Settings};
 use coalition::ros::params;
 use log::{error, info};
 
-fn init_logging(level: Option<&str>) {
+/// The default filter: the node's own lines at info; the middleware
+/// (RustDDS, ros2-client) only for errors, since their warnings at a normal
+/// start (message sizes, discovery chatter) say nothing to a user.
+const DEFAULT_FILTER: &str = "info,rustdds=error,ros2_client=error";
+
+fn level_filter(l: &str) -> log::LevelFilter {
+    match l {
+        "debug" => log::LevelFilter::Debug,
+        "warn" => log::LevelFilter::Warn,
+        "error" | "fatal" => log::LevelFilter::Error,
+        _ => log::LevelFilter::Info,
+    }
+}
+
+/// `RUST_LOG` when set (a full env_logger filter), else [`DEFAULT_FILTER`];
+/// `--log-level LEVEL` then sets the node's level and `--log-level
+/// rustdds:=LEVEL` (or `ros2_client:=`) a library's.
+fn init_logging(level: Option<&str>, libraries: &[(String, String)]) {
     let mut b =
-        env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(
-            "info,rustdds=warn,ros2_client=warn,ros2_client::distributions=error",
-        ));
+        env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(DEFAULT_FILTER));
     if let Some(l) = level {
-        let filter = match l {
-            "debug" => log::LevelFilter::Debug,
-            "info" => log::LevelFilter::Info,
-            "warn" => log::LevelFilter::Warn,
-            "error" | "fatal" => log::LevelFilter::Error,
-            _ => log::LevelFilter::Info,
-        };
-        // --log-level sets this node's level; the middleware stays quieter.
-        let middleware = filter.min(log::LevelFilter::Warn);
-        b.filter_level(filter)
-            .filter_module("rustdds", middleware)
-            .filter_module("ros2_client", middleware);
+        b.filter_level(level_filter(l))
+            .filter_module("rustdds", log::LevelFilter::Error)
+            .filter_module("ros2_client", log::LevelFilter::Error);
+    }
+    for (lib, l) in libraries {
+        b.filter_module(lib, level_filter(l));
     }
     b.init();
 }
@@ -52,7 +61,7 @@ fn main() -> ExitCode {
         println!("{USAGE}");
         return ExitCode::SUCCESS;
     }
-    init_logging(args.log_level.as_deref());
+    init_logging(args.log_level.as_deref(), &args.library_levels);
     let env = match RosEnv::from_process() {
         Ok(e) => e,
         Err(e) => return fail(e),

@@ -296,12 +296,7 @@ mod tests {
         }
         let time = subset
             .iter()
-            .map(|&i| {
-                let p = robots[i].position;
-                let t = task.target;
-                ((p[0] - t[0]).powi(2) + (p[1] - t[1]).powi(2) + (p[2] - t[2]).powi(2)).sqrt()
-                    / robots[i].speed
-            })
+            .map(|&i| robots[i].travel_time(task.target))
             .fold(0.0, f64::max);
         let cost = subset.iter().map(|&i| robots[i].cost).sum();
         Some([time, cost, subset.len() as f64])

@@ -624,6 +624,15 @@ impl Fleet {
         out
     }
 
+    /// Every robot whose position is known, in the order first heard of:
+    /// id, position, reported state and task (`""`: none). For pictures of
+    /// the fleet (the node's RViz markers).
+    pub fn positions(&self) -> impl Iterator<Item = (&str, [f64; 3], RobotState, &str)> + '_ {
+        self.slots
+            .iter()
+            .filter_map(|(id, e)| e.position.map(|p| (id.as_str(), p, e.state(), e.task())))
+    }
+
     /// The robot `robot_id` as the optimizer sees it, whatever its state, when
     /// its capabilities, battery and pose are all known (used to evaluate the
     /// members that remain in a coalition under repair).

@@ -260,7 +260,33 @@ impl Task {
     }
 }
 
+/// A position in metres. Distances and extents are nalgebra's norms of
+/// point differences, written once here instead of coordinate sums at every
+/// use.
+pub type Position = nalgebra::Point3<f64>;
+
+/// Straight-line distance between two positions.
+pub fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    nalgebra::distance(&Position::from(a), &Position::from(b))
+}
+
+/// Diagonal of the axis-aligned box holding `points` (0 for none or one).
+pub fn extent(points: impl IntoIterator<Item = [f64; 3]>) -> f64 {
+    let mut it = points.into_iter().map(Position::from);
+    let Some(first) = it.next() else {
+        return 0.0;
+    };
+    let (lo, hi) = it.fold((first, first), |(lo, hi), p| (lo.inf(&p), hi.sup(&p)));
+    distance(lo.into(), hi.into())
+}
+
 impl Robot {
+    /// Time to reach `target` in a straight line at the robot's speed (the
+    /// paper's arrival time of a member).
+    pub fn travel_time(&self, target: [f64; 3]) -> f64 {
+        distance(self.position, target) / self.speed
+    }
+
     /// Validates one robot against the fleet's vector lengths; paths relative to it.
     pub fn validate(&self, r: usize, d: usize) -> Result<(), FieldError> {
         if self.id.trim().is_empty() {

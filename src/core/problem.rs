@@ -335,11 +335,7 @@ impl Problem {
                 ext.push(if carrier { vs } else { 0.0 });
                 ext.push(if carrier { va } else { 0.0 });
             }
-            let dist = (0..3)
-                .map(|k| (rb.position[k] - task.target[k]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            time.push(dist / rb.speed);
+            time.push(rb.travel_time(task.target));
             cost.push(rb.cost);
             ids.push(rb.id.clone());
         }

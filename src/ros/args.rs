@@ -13,7 +13,8 @@
 //!   `__ns` or a topic name; a rule may be limited to one node with a
 //!   `NODE:` prefix (`coalition_node:__ns:=/team1`),
 //! - `--log-level LEVEL` or `--log-level NAME:=LEVEL` (debug, info, warn, error,
-//!   fatal),
+//!   fatal): the node's own lines; NAME `rustdds` or `ros2_client` sets that
+//!   middleware library's level instead (by default only its errors show),
 //! - the logging flags `--enable-rosout-logs`, `--disable-rosout-logs`,
 //!   `--enable-stdout-logs`, `--disable-stdout-logs`,
 //!   `--enable-external-lib-logs`, `--disable-external-lib-logs`,
@@ -68,8 +69,11 @@ pub struct RosArgs {
     pub params: Vec<(String, ParameterValue)>,
     /// `-r` arguments, in order.
     pub remaps: Vec<Remap>,
-    /// `--log-level` (the last one), lowercased.
+    /// `--log-level` (the last one for the node), lowercased.
     pub log_level: Option<String>,
+    /// `--log-level rustdds:=LEVEL` / `ros2_client:=LEVEL`: the middleware
+    /// libraries' levels, lowercased, in order.
+    pub library_levels: Vec<(String, String)>,
     /// `-h` / `--help` was given.
     pub help: bool,
 }
@@ -144,9 +148,9 @@ impl RosArgs {
                 }
                 "--log-level" => {
                     let v = value(a)?;
-                    let level = match v.split_once(":=") {
-                        Some((_, l)) => l.to_string(),
-                        None => v.clone(),
+                    let (logger, level) = match v.split_once(":=") {
+                        Some((n, l)) => (Some(n.to_string()), l.to_string()),
+                        None => (None, v.clone()),
                     };
                     let level = level.to_ascii_lowercase();
                     match level.as_str() {
@@ -157,7 +161,12 @@ impl RosArgs {
                             )))
                         }
                     }
-                    out.log_level = Some(level);
+                    match logger.as_deref() {
+                        Some(lib @ ("rustdds" | "ros2_client")) => {
+                            out.library_levels.push((lib.to_string(), level))
+                        }
+                        _ => out.log_level = Some(level),
+                    }
                 }
                 "--enable-rosout-logs"
                 | "--disable-rosout-logs"

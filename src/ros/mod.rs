@@ -10,14 +10,21 @@
 //! - [`backlog`]: the bounded queue of state transitions before the writer,
 //! - [`request`]: `TaskRequest` to domain task, solver outcome to answer,
 //! - [`coordinator`]: the node's behaviour without the middleware,
-//! - [`node`]: endpoints, parameter services and the event loop.
+//! - [`param_descriptors`], [`param_services`]: what `ros2 param describe`
+//!   shows, and the six parameter services,
+//! - [`marker_msgs`], [`markers`]: the RViz markers and their messages,
+//! - [`node`]: endpoints and the event loop.
 pub mod args;
 pub mod backlog;
 pub mod coordinator;
 pub mod journal;
+pub mod marker_msgs;
+pub mod markers;
 pub mod msgs;
 pub mod names;
 pub mod node;
+pub mod param_descriptors;
+pub mod param_services;
 pub mod params;
 pub mod participant;
 pub mod qos;

@@ -21,6 +21,8 @@ pub const ASSIGNMENTS: &str = "coalition/assignments";
 pub const ROBOT_STATES: &str = "coalition/robot_states";
 /// Periodic fleet status (out).
 pub const FLEET_STATUS: &str = "coalition/fleet_status";
+/// RViz markers of the fleet and the tasks (`visualization_msgs/MarkerArray`).
+pub const MARKERS: &str = "coalition/markers";
 
 /// The node's default name.
 pub const DEFAULT_NODE_NAME: &str = "coalition_node";

@@ -57,11 +57,14 @@ use super::args::RosEnv;
 use super::backlog::DropOldest;
 use super::coordinator::{Coordinator, Job, Output};
 use super::journal::{self, Journal, Record};
+use super::marker_msgs::MarkerArray;
+use super::markers::{Scene, MAX_MESSAGE_BYTES};
 use super::msgs::{
     CoalitionAssignment, FleetStatus, RobotBattery, RobotCapabilities, RobotPose,
     RobotStateTransition, RosType, TaskEvent, TaskRequest,
 };
 use super::names;
+use super::param_services::ParamServices;
 use super::params::Params;
 use super::{participant, qos};
 
@@ -328,6 +331,8 @@ struct Queues {
     states_topic: String,
     /// Drops already reported, and when.
     reported: std::cell::Cell<(u64, Option<Instant>)>,
+    /// Marker pictures for [`publish_markers`] (bounded: one waits at most).
+    markers: smol::channel::Sender<Vec<MarkerArray>>,
 }
 
 impl Queues {
@@ -437,6 +442,27 @@ impl Solver {
     }
 }
 
+/// Publishes each marker picture, message after message.
+async fn publish_markers(
+    mut out: Out<MarkerArray>,
+    pictures: smol::channel::Receiver<Vec<MarkerArray>>,
+) {
+    while let Ok(picture) = pictures.recv().await {
+        for m in picture {
+            out.publish(m).await;
+        }
+    }
+}
+
+/// The marker timer: every 1/`markers_rate_hz` s, never at 0.
+fn markers_timer(p: &Params) -> smol::Timer {
+    if p.markers_rate_hz > 0.0 {
+        smol::Timer::interval(Duration::from_secs_f64(1.0 / p.markers_rate_hz.min(100.0)))
+    } else {
+        smol::Timer::never()
+    }
+}
+
 fn period(p: &Params) -> Duration {
     Duration::from_secs_f64(p.status_period_s.clamp(0.001, 86_400.0))
 }
@@ -472,7 +498,8 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
 
     let mut options = NodeOptions::new()
         .enable_rosout(true)
-        .start_parameter_services(true);
+        // Served by `ParamServices` (descriptors with ranges and read-only flags).
+        .start_parameter_services(false);
     for (n, v) in settings.params.declarations() {
         options = options.declare_parameter(n, v);
     }
@@ -517,6 +544,15 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         settings.env.range
     );
     let endpoints = Endpoints::create(&mut node, &settings)?;
+    let param_services = ParamServices::create(&mut node)?;
+    let markers_topic = names::resolve(&settings.namespace, names::MARKERS, &settings.remaps);
+    let markers_out = Out {
+        publisher: advertise(&mut node, &markers_topic, qos::markers())?,
+        topic: markers_topic,
+        failures: 0,
+    };
+    // One picture waits at most: a slower writer skips pictures, never piles them up.
+    let (markers_tx, markers_rx) = smol::channel::bounded::<Vec<MarkerArray>>(1);
     let spinner = node
         .spinner()
         .map_err(|e| format!("cannot start the spinner: {e}"))?;
@@ -566,7 +602,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         durable: w.durable.clone(),
         restore: records.unwrap_or_default(),
     });
-    smol::block_on(executor.run(event_loop(
+    let main = event_loop(
         &node,
         &subs,
         Queues {
@@ -575,6 +611,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
             answers: answers_tx,
             states_topic,
             reported: std::cell::Cell::new((0, None)),
+            markers: markers_tx,
         },
         &shared,
         &solver,
@@ -582,7 +619,14 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         published_rx,
         durability,
         shutdown,
-    )));
+    );
+    // The parameter services and the marker writer run beside the event loop
+    // (same thread) and stop with it.
+    let beside = futures::future::join(
+        param_services.run(&node),
+        publish_markers(markers_out, markers_rx),
+    );
+    smol::block_on(executor.run(futures::future::select(pin!(main), pin!(beside))));
     info!("shutting down");
     // Every record sent is written before the journal thread ends.
     if let Some(mut w) = writer.take() {
@@ -620,6 +664,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
     // goes first so that its stop signal still finds the spinner's channel open
     // (dropping the executor first makes ros2-client log a spurious error);
     // then the executor with the spinner task, then the context.
+    drop(param_services);
     drop(subs);
     drop(node);
     drop(executor);
@@ -752,6 +797,9 @@ async fn event_loop(
     let mut events = pin!(subs.events.async_stream());
     let mut timer = smol::Timer::interval(period(&current)).fuse();
     let mut check = smol::Timer::interval(check_period(&current)).fuse();
+    let mut markers_tick = markers_timer(&current).fuse();
+    let mut scene = Scene::new();
+    let mut pictures_skipped: u64 = 0;
 
     let mut status_out = Vec::new();
     let mut read_errors: u64 = 0;
@@ -767,6 +815,7 @@ async fn event_loop(
         let mut ticked = false;
         let mut checked = false;
         let mut drain_requests = false;
+        let mut draw = false;
         let mut param_changed: Option<String> = None;
         select! {
             r = caps.select_next_some() => match r {
@@ -783,17 +832,22 @@ async fn event_loop(
             },
             r = requests.select_next_some() => match r {
                 Ok((m, _)) => {
+                    scene.on_request(&m);
                     coord.on_request(m);
                     drain_requests = true;
                 }
                 Err(e) => read_error = Some((names::TASK_REQUESTS, e.to_string())),
             },
             r = events.select_next_some() => match r {
-                Ok((m, _)) => coord.on_event(m, &mut out),
+                Ok((m, _)) => {
+                    scene.on_event(&m);
+                    coord.on_event(m, &mut out)
+                }
                 Err(e) => read_error = Some((names::TASK_EVENTS, e.to_string())),
             },
             _ = timer.select_next_some() => ticked = true,
             _ = check.select_next_some() => checked = true,
+            _ = markers_tick.select_next_some() => draw = true,
             upto = durable_rx.select_next_some() => held.durable(upto, &queues),
             seq = published_rx.select_next_some() => coord.mark_published(seq),
             (task_id, result) = solved_rx.select_next_some() => {
@@ -812,7 +866,10 @@ async fn event_loop(
             // Every request already received, without waiting.
             for _ in 0..DRAIN_MAX {
                 match futures::FutureExt::now_or_never(requests.next()) {
-                    Some(Some(Ok((m, _)))) => coord.on_request(m),
+                    Some(Some(Ok((m, _)))) => {
+                        scene.on_request(&m);
+                        coord.on_request(m)
+                    }
                     Some(Some(Err(e))) => read_error = Some((names::TASK_REQUESTS, e.to_string())),
                     _ => break,
                 }
@@ -865,6 +922,9 @@ async fn event_loop(
                 }
             }
             coord.set_params(&next);
+            if next.markers_rate_hz != current.markers_rate_hz {
+                markers_tick = markers_timer(&next).fuse();
+            }
             if next.status_period_s != current.status_period_s {
                 timer = smol::Timer::interval(period(&next)).fuse();
                 check = smol::Timer::interval(check_period(&next)).fuse();
@@ -877,6 +937,28 @@ async fn event_loop(
             // of transitions on a large fleet), in this same turn.
             coord.start_next(&snapshot, now(), &mut out, |job| solver.solve(job));
             status_out.push(coord.status());
+        }
+        for o in &out {
+            if let Output::Assignment(a) = o {
+                scene.on_assignment(a, now());
+            }
+        }
+        if draw {
+            let picture = scene.picture(
+                coord.fleet(),
+                &current.markers_frame_id,
+                now(),
+                MAX_MESSAGE_BYTES,
+            );
+            if queues.markers.try_send(picture).is_err() {
+                pictures_skipped += 1;
+                if pictures_skipped == 1 || pictures_skipped.is_multiple_of(100) {
+                    debug!(
+                        "{}: the writer is behind, {pictures_skipped} marker update(s) skipped",
+                        names::MARKERS
+                    );
+                }
+            }
         }
         // Records first (to the writer thread), then the outputs, held until
         // their records are durable.

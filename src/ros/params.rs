@@ -188,6 +188,16 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
         Kind::Str,
         "directory of the crash-safe journal (\"\": no persistence; read-only)",
     ),
+    (
+        "markers_rate_hz",
+        Kind::Double,
+        "most RViz marker updates a second on coalition/markers, in [0, 100] (0: none)",
+    ),
+    (
+        "markers_frame_id",
+        Kind::Str,
+        "frame_id of the markers (the frame of the robots' positions)",
+    ),
 ];
 
 /// Parameters ROS itself declares on every node (accepted, not ours).
@@ -241,6 +251,10 @@ pub struct Params {
     pub state_dir: String,
     /// Coverage mode of requests with `COVERAGE_DEFAULT`: `subtasks` or `task`.
     pub coverage: String,
+    /// Most marker updates a second (0: no markers).
+    pub markers_rate_hz: f64,
+    /// `header.frame_id` of the markers.
+    pub markers_frame_id: String,
 }
 
 impl Default for Params {
@@ -268,6 +282,8 @@ impl Default for Params {
             solver_threads: 0,
             state_dir: String::new(),
             coverage: "subtasks".into(),
+            markers_rate_hz: 1.0,
+            markers_frame_id: "map".into(),
         }
     }
 }
@@ -332,6 +348,8 @@ impl Params {
             "solver_threads" => I(self.solver_threads),
             "state_dir" => S(self.state_dir.clone()),
             "coverage" => S(self.coverage.clone()),
+            "markers_rate_hz" => D(self.markers_rate_hz),
+            "markers_frame_id" => S(self.markers_frame_id.clone()),
             _ => return None,
         })
     }
@@ -379,6 +397,7 @@ impl Params {
                     "algorithm" => self.algorithm = s,
                     "state_dir" => self.state_dir = s,
                     "coverage" => self.coverage = s,
+                    "markers_frame_id" => self.markers_frame_id = s,
                     _ => self.profile = s,
                 }
             }
@@ -412,6 +431,7 @@ impl Params {
                     "weight_cost" => self.weight_cost = x,
                     "weight_robots" => self.weight_robots = x,
                     "stale_after_s" => self.stale_after_s = x,
+                    "markers_rate_hz" => self.markers_rate_hz = x,
                     _ => self.status_period_s = x,
                 }
             }
@@ -508,6 +528,23 @@ impl Params {
             return Err(ParamError::new(
                 "coverage",
                 format!("must be subtasks or task, got {:?}", self.coverage),
+            ));
+        }
+        if !(self.markers_rate_hz.is_finite() && (0.0..=100.0).contains(&self.markers_rate_hz)) {
+            return Err(ParamError::new(
+                "markers_rate_hz",
+                format!("must be in [0, 100], got {}", self.markers_rate_hz),
+            ));
+        }
+        if self.markers_frame_id.is_empty()
+            || self.markers_frame_id.chars().any(char::is_whitespace)
+        {
+            return Err(ParamError::new(
+                "markers_frame_id",
+                format!(
+                    "must be a non-empty frame name without spaces, got {:?}",
+                    self.markers_frame_id
+                ),
             ));
         }
         if self.state_dir.contains('\0') {

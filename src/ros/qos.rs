@@ -86,6 +86,22 @@ pub fn fleet_status() -> QosProfile {
     writer(true, 1)
 }
 
+/// The parameter services' requests and replies: reliable, volatile, keep
+/// last 10 (rclcpp's service default).
+pub fn services() -> QosProfile {
+    profile(true, false, 10)
+}
+
+/// Depth of the `coalition/markers` writer: every chunk of several marker
+/// updates (see `markers`).
+pub const MARKERS_DEPTH: usize = 100;
+
+/// `coalition/markers`: reliable, volatile, keep last [`MARKERS_DEPTH`]
+/// (what RViz's MarkerArray display subscribes with matches it).
+pub fn markers() -> QosProfile {
+    writer(false, MARKERS_DEPTH)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
