@@ -21,8 +21,11 @@
 # Every step is skipped when already done (stamps in .venv/.setup-stamps).
 
 ROS_TOOLS_PIP="ros-jazzy-visualization-msgs psutil packaging argcomplete pyyaml lark osrf-pycommon"
-# The vendor packages in install order (rrpy is rosidl_runtime_py).
-ROS_TOOLS_VENDOR_PKGS="rrpy ros2cli ros2topic ros2node ros2param ros2service ros2interface ros2pkg ros2run launch launch_xml launch_yaml launch_testing launch_ros ros2launch launch_testing_ros"
+# The vendor packages in install order (rrpy is rosidl_runtime_py). Not
+# launch_testing / launch_testing_ros: nothing here uses them, and their
+# pytest plugin (registered on install) breaks the collection of any pytest
+# run in the venv with the pytest of the wheel set.
+ROS_TOOLS_VENDOR_PKGS="rrpy ros2cli ros2topic ros2node ros2param ros2service ros2interface ros2pkg ros2run launch launch_xml launch_yaml launch_ros ros2launch"
 
 ros_tools_vendor_dir() {
     local d
@@ -58,7 +61,7 @@ ros_tools_pip() {
 # ros2cli, launch, launch_ros ... from the vendor archives.
 ros_tools_vendor() {
     local vendor="$1" want src pkg args=()
-    want="$(cat "$vendor"/*.tar.gz | sha256sum | cut -d' ' -f1)"
+    want="$( (cat "$vendor"/*.tar.gz; echo "$ROS_TOOLS_VENDOR_PKGS") | sha256sum | cut -d' ' -f1)"
     if [ "$(cat "$STAMPS/ros-tools-vendor" 2>/dev/null || true)" = "$want" ] \
         && [ -x "$VENV/bin/ros2" ] && "$PY" -c "import composition_interfaces.srv, launch_ros" >/dev/null 2>&1; then
         log "ros2 command line and launch already installed (from $vendor)"
@@ -70,6 +73,8 @@ ros_tools_vendor() {
     for a in "$vendor"/*.tar.gz; do tar xzf "$a" -C "$src"; done
     for pkg in $ROS_TOOLS_VENDOR_PKGS; do args+=("$src/$pkg"); done
     log "pip install of ros2cli, launch, launch_ros from $vendor"
+    # An earlier set-up may have installed them.
+    "$PY" -m pip uninstall --quiet --yes launch_testing launch_testing_ros >/dev/null 2>&1 || true
     "$PY" -m pip install --quiet --disable-pip-version-check --no-deps "${args[@]}"
     ros_tools_cmake_install composition_interfaces "$src/composition_interfaces" patch
     "$PY" -c "import composition_interfaces.srv, launch_ros" || {

@@ -826,7 +826,7 @@ impl Coordinator {
                 a.algorithm,
                 a.solve_seconds
             ),
-            s => warn!("task {:?}: {}: {}", a.task_id, status_name(s), a.reason),
+            s => info!("task {:?}: {}: {}", a.task_id, status_name(s), a.reason),
         }
         self.record(|seq| Record::Answer {
             seq,
