@@ -54,6 +54,14 @@ pub enum CliError {
         /// Why.
         source: std::io::Error,
     },
+    /// A map could not be drawn or written.
+    #[error("{}: cannot write the map: {message}", path.display())]
+    Map {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
     /// Standard output could not be written.
     #[error("cannot write to standard output: {0}")]
     Stdout(#[from] std::io::Error),
@@ -71,7 +79,10 @@ impl CliError {
             | CliError::Scenario { .. }
             | CliError::Front { .. }
             | CliError::Enumerate { .. } => EXIT_BAD_INPUT,
-            CliError::Write { .. } | CliError::Stdout(_) | CliError::Serialize(_) => EXIT_FAILURE,
+            CliError::Write { .. }
+            | CliError::Map { .. }
+            | CliError::Stdout(_)
+            | CliError::Serialize(_) => EXIT_FAILURE,
         }
     }
 }

@@ -104,6 +104,17 @@ impl FrontFile {
     }
 }
 
+/// Reads a teams file: a JSON list of sub-task teams (`name`, `robots`,
+/// `covered`), the `subtasks` of a front file.
+pub fn read_teams(path: &Path) -> Result<Vec<crate::core::solve::SubTaskSplit>, CliError> {
+    let text = read_text(path)?;
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(de).map_err(|e| CliError::Front {
+        path: path.to_path_buf(),
+        error: FieldError::new(&e.path().to_string(), e.into_inner().to_string()),
+    })
+}
+
 /// Reads, parses and validates a front file.
 pub fn read_front(path: &Path) -> Result<FrontFile, CliError> {
     let text = read_text(path)?;

@@ -29,9 +29,10 @@ pub mod report;
 use crate::core::enumerate::true_front;
 use crate::core::generate::{generate, DEFAULT_DEMAND};
 use crate::core::metrics::{MetricsReport, Point};
-use crate::core::model::Coverage;
+use crate::core::model::{Coverage, Scenario};
 use crate::core::problem::{filter_robots, FeasibilityWeights, Problem};
-use crate::core::solve::{self, Algorithm, Outcome, Profile, SolverConfig};
+use crate::core::solve::{self, Algorithm, Outcome, Profile, SolverConfig, SubTaskSplit};
+use crate::eval::map::{write_map, MapInput};
 use clap::{Args, Parser, Subcommand};
 pub use error::CliError;
 use std::io::Write;
@@ -63,6 +64,8 @@ pub enum Command {
     Metrics(MetricsArgs),
     /// Run the evaluation (paper section V and the quality benchmark) and write a report.
     Evaluate(EvaluateArgs),
+    /// Draw a map (SVG) of a scenario's fleet and target, and optionally teams.
+    Map(MapArgs),
 }
 
 /// Arguments of `evaluate`.
@@ -139,6 +142,25 @@ pub struct SolveArgs {
     /// Print the front file JSON instead of the summary.
     #[arg(long)]
     pub json: bool,
+    /// Also draw a map (SVG) of the fleet, the target and the selected team of
+    /// each sub-task.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+}
+
+/// Arguments of `map`.
+#[derive(Debug, Args)]
+pub struct MapArgs {
+    /// The scenario file (the fleet and the task).
+    pub scenario: PathBuf,
+    /// The teams: a JSON list of `{"name", "robots", "covered"}` per sub-task
+    /// (the `subtasks` of a front file from `solve --out`); none: the fleet
+    /// and the target only.
+    #[arg(long)]
+    pub teams: Option<PathBuf>,
+    /// The SVG file to write.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// Arguments of `enumerate`.
@@ -235,6 +257,40 @@ fn emit(
     Ok(())
 }
 
+fn draw_map(
+    scenario: &Scenario,
+    teams: &[SubTaskSplit],
+    title: String,
+    path: &Path,
+) -> Result<(), CliError> {
+    let input = MapInput {
+        title,
+        robots: &scenario.robots,
+        target: scenario.task.target,
+        teams,
+    };
+    write_map(&input, path).map_err(|message| CliError::Map {
+        path: path.to_path_buf(),
+        message,
+    })
+}
+
+fn map_cmd(args: &MapArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
+    let scenario = files::read_scenario(&args.scenario)?;
+    let teams: Vec<SubTaskSplit> = match &args.teams {
+        Some(p) => files::read_teams(p)?,
+        None => Vec::new(),
+    };
+    let title = format!(
+        "task {} ({} robots)",
+        scenario.task.id,
+        scenario.robots.len()
+    );
+    draw_map(&scenario, &teams, title, &args.out)?;
+    writeln!(stdout, "map written to {}", args.out.display())?;
+    Ok(())
+}
+
 fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
     let mut scenario = files::read_scenario(&args.scenario)?;
     if let Some(c) = args.coverage {
@@ -268,6 +324,16 @@ fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
         },
         || solve::solve(&scenario.robots, &scenario.task, &cfg),
     );
+    if let Some(path) = &args.map {
+        let title = format!(
+            "task {}: {} of {} robots selected ({})",
+            scenario.task.id,
+            outcome.selected.as_ref().map_or(0, |s| s.robot_count),
+            scenario.robots.len(),
+            outcome.algorithm
+        );
+        draw_map(&scenario, &outcome.subtasks, title, path)?;
+    }
     emit(
         &outcome,
         scenario.robots.len(),
@@ -402,6 +468,7 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
     match &cli.command {
         Command::Generate(a) => generate_cmd(a, stdout),
         Command::Solve(a) => solve_cmd(a, stdout),
+        Command::Map(a) => map_cmd(a, stdout),
         Command::Enumerate(a) => enumerate_cmd(a, stdout),
         Command::Metrics(a) => metrics_cmd(a, stdout),
         Command::Evaluate(a) => evaluate_cmd(a, stdout),

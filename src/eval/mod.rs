@@ -15,6 +15,7 @@
 pub mod claims;
 pub mod experiments;
 pub mod figures;
+pub mod map;
 pub mod plan;
 pub mod plots;
 pub mod raw;

@@ -19,15 +19,23 @@ a uniform integer in 1..=D with D in 2..4, the constraints s1=a1, s2=a2, s3=a3
   - after two thirds of the stream a TaskEvent COMPLETED releases the members
     of the first task.
 Ctrl-C stops it early: the node gets one SIGINT and must exit with code 0.
+
+--map FILE writes an SVG map at the end: the fleet, the target of the first
+assigned task and its team per sub-task (with `coalition map`).
+--external-node talks to a node started by someone else (`ros2 launch
+coalition demo.launch.py` starts the node and this script) in ROS_DOMAIN_ID
+and --namespace, instead of starting one.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import random
 import shutil
 import signal
+import subprocess
 import sys
 import textwrap
 import threading
@@ -38,7 +46,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from coalition_msgs.msg import CoalitionAssignment, FleetStatus, RobotStateTransition, TaskEvent  # noqa: E402
 
-from harness import FleetSimulator, RosSession, TaskClient, generate_robots, make_request, names  # noqa: E402
+from harness import (FleetSimulator, RosSession, TaskClient, generate_robots, make_request, names,  # noqa: E402
+                     write_scenario)
 from harness.node_proc import REPO_ROOT  # noqa: E402
 from harness.session import WaitTimeout  # noqa: E402
 from node_launch import NodeRunner  # noqa: E402
@@ -63,6 +72,11 @@ def parse_args() -> argparse.Namespace:
                    help="the node's parameter file")
     p.add_argument("--log", default=str(REPO_ROOT / "target" / "demo" / "coalition_node.log"),
                    help="where the node's log goes")
+    p.add_argument("--map", default=env("DEMO_MAP", str(REPO_ROOT / "target" / "demo" / "map.svg")),
+                   help="SVG map of the fleet and the first assigned team ('' for none)")
+    p.add_argument("--external-node", action="store_true",
+                   help="use a running node (ROS_DOMAIN_ID, --namespace) instead of starting one")
+    p.add_argument("--namespace", default="/", help="the node's namespace (with --external-node)")
     a = p.parse_args()
     if a.robots < 1 or a.requests < 1 or a.interval < 0:
         p.error("--robots and --requests must be >= 1, --interval >= 0")
@@ -106,6 +120,34 @@ def plan(k: int, rng: random.Random) -> list:
     return steps
 
 
+def task_json(req) -> dict:
+    """A TaskRequest in the scenario file's task form (problem.md)."""
+    relation = {0: "same", 1: "different"}
+    return {
+        "id": req.task_id,
+        "target": [req.target.x, req.target.y, req.target.z],
+        "subtasks": [{"name": st.name, "sensing": list(st.sensing), "actuating": list(st.actuating)}
+                     for st in req.subtasks],
+        "locational_constraints": [{"sensor": c.sensor, "actuator": c.actuator, "relation": relation[c.relation]}
+                                   for c in req.locational_constraints],
+        "max_robots": req.max_robots, "max_time": req.max_time, "max_cost": req.max_cost,
+        "min_battery": req.min_battery,
+        "criteria_weights": {"time": 1.0, "cost": 0.0, "robots": 0.0},
+    }
+
+
+def coalition_cli() -> str:
+    """The `coalition` tool: on PATH, beside an installed package, or the cargo build."""
+    found = shutil.which("coalition")
+    if found:
+        return found
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        candidate = Path(prefix) / "lib" / "coalition" / "coalition"
+        if prefix and candidate.exists():
+            return str(candidate)
+    return str(REPO_ROOT / "target" / "release" / "coalition")
+
+
 class Demo:
     def __init__(self, args: argparse.Namespace):
         self.args = args
@@ -119,6 +161,7 @@ class Demo:
         self.session = None
         self.node = None
         self.fleet = None
+        self.robots = []
 
     def say(self, text: str = "") -> None:
         with self.out_lock:
@@ -184,19 +227,24 @@ class Demo:
         a = self.args
         self.say(f"coalition demo: {a.robots} robots (seed {a.seed}), {a.requests} task requests, "
                  f"one every {a.interval:g} s")
-        self.session = s = RosSession("coalition_demo")
+        domain = int(os.environ.get("ROS_DOMAIN_ID", "0")) if a.external_node else None
+        self.session = s = RosSession("coalition_demo", domain_id=domain)
         node = s.node
-        node.create_subscription(CoalitionAssignment, names.topic("/", names.ASSIGNMENTS),
+        node.create_subscription(CoalitionAssignment, names.topic(a.namespace, names.ASSIGNMENTS),
                                  self.on_assignment, names.QOS_ASSIGNMENTS)
-        node.create_subscription(FleetStatus, names.topic("/", names.FLEET_STATUS), self.on_status,
+        node.create_subscription(FleetStatus, names.topic(a.namespace, names.FLEET_STATUS), self.on_status,
                                  names.QOS_FLEET_STATUS)
-        node.create_subscription(RobotStateTransition, names.topic("/", names.ROBOT_STATES),
+        node.create_subscription(RobotStateTransition, names.topic(a.namespace, names.ROBOT_STATES),
                                  self.on_transition, names.QOS_ROBOT_STATES)
-        tasks = TaskClient(s)
-        self.node = NodeRunner(["--ros-args", "--params-file", a.params], s.domain_id, Path(a.log))
-        self.say(f"node: {' '.join(self.node.command[:1] + ['--ros-args', '--params-file', a.params])}")
-        self.say(f"      pid {self.node.pid}, ROS_DOMAIN_ID {s.domain_id}, log {a.log}")
-        self.fleet = FleetSimulator(s, generate_robots(a.robots, a.seed), period_s=1.0, batch_size=500)
+        tasks = TaskClient(s, a.namespace)
+        if a.external_node:
+            self.say(f"node: the running one in namespace {a.namespace}, ROS_DOMAIN_ID {s.domain_id}")
+        else:
+            self.node = NodeRunner(["--ros-args", "--params-file", a.params], s.domain_id, Path(a.log))
+            self.say(f"node: {' '.join(self.node.command[:1] + ['--ros-args', '--params-file', a.params])}")
+            self.say(f"      pid {self.node.pid}, ROS_DOMAIN_ID {s.domain_id}, log {a.log}")
+        self.robots = generate_robots(a.robots, a.seed)
+        self.fleet = FleetSimulator(s, self.robots, a.namespace, period_s=1.0, batch_size=500)
         self.fleet.start()
         t0 = time.monotonic()
         try:
@@ -206,7 +254,8 @@ class Demo:
                          and self.last_status.idle == a.robots, 60.0, "the whole fleet known and idle")
             self.fleet.wait_rounds(2, 30.0)
         except WaitTimeout as e:
-            self.say(f"not ready: {e}\nnode log tail:\n{self.node.log_tail()}")
+            tail = self.node.log_tail() if self.node is not None else "(an external node)"
+            self.say(f"not ready: {e}\nnode log tail:\n{tail}")
             return 1
         self.say(f"ready after {time.monotonic() - t0:.1f} s; battery and pose of every robot at 1 Hz")
         self.say(self.format_status(self.last_status))
@@ -254,7 +303,28 @@ class Demo:
         self.say("answers: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
         if self.last_status is not None:
             self.say(self.format_status(self.last_status))
+        if a.map:
+            self.write_map(steps, Path(a.map))
         return 0 if len(self.answers) == len(ids) else 1
+
+    def write_map(self, steps, path: Path) -> None:
+        """The fleet, the first assigned task's target and its team per
+        sub-task, drawn by `coalition map`."""
+        first = next((w for k, w, _ in steps if k == "request" and w.task_id in self.answers
+                      and self.answers[w.task_id].status == CoalitionAssignment.ASSIGNED), None)
+        if first is None:
+            self.say("no assigned task: no map")
+            return
+        answer = self.answers[first.task_id]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        scenario = path.with_suffix(".scenario.json")
+        teams = path.with_suffix(".teams.json")
+        write_scenario(scenario, self.robots, task_json(first))
+        teams.write_text(json.dumps([{"name": st.name, "robots": list(st.robot_ids), "covered": bool(st.covered)}
+                                     for st in answer.subtasks]))
+        cmd = [coalition_cli(), "map", str(scenario), "--teams", str(teams), "--out", str(path)]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        self.say(f"map of {first.task_id}: {path}" if r.returncode == 0 else f"no map: {r.stderr.strip()}")
 
     def close(self) -> int:
         """Stop the fleet, the node (one SIGINT) and the session; the node's exit code."""

@@ -304,3 +304,19 @@ def test_ros2_launch_applies_namespace_name_and_overrides(session, tmp_path):
     assert rc == 0, log
     # log_level:=warn: the node's info lines (e.g. "ready") are not printed.
     assert "ready" not in log, log
+
+
+def test_ros2_launch_demo_runs_node_fleet_and_requests_and_writes_the_map(session, tmp_path):
+    map_svg = tmp_path / "demo_map.svg"
+    demo = Started(["launch", "coalition", "demo.launch.py", "robots:=150", "requests:=4", "interval:=0.5",
+                    f"map:={map_svg}"], session, tmp_path / "demo_launch.log", group=False)
+    try:
+        rc = demo.proc.wait(timeout=150)
+    except subprocess.TimeoutExpired:
+        demo.stop()
+        raise AssertionError(f"the demo did not end by itself:\n{demo.text()}")
+    log = demo.text()
+    assert rc == 0, log
+    assert re.search(r"answers: .*ASSIGNED", log), log
+    svg = map_svg.read_text()
+    assert "<svg" in svg and "target" in svg and "robot(s)" in svg
