@@ -111,7 +111,7 @@ pub fn read_teams(path: &Path) -> Result<Vec<crate::core::solve::SubTaskSplit>, 
     let de = &mut serde_json::Deserializer::from_str(&text);
     serde_path_to_error::deserialize(de).map_err(|e| CliError::Front {
         path: path.to_path_buf(),
-        error: FieldError::new(&e.path().to_string(), e.into_inner().to_string()),
+        error: FieldError::new(e.path().to_string(), e.into_inner().to_string()),
     })
 }
 
