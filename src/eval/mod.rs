@@ -1,5 +1,5 @@
-//! The evaluation of the paper's section V (issue 4) and the quality benchmark
-//! (issue 2): one call generates the scenarios, runs every algorithm and profile,
+//! The evaluation of the paper's section V and the quality benchmark of the
+//! optimizers: one call generates the scenarios, runs every algorithm and profile,
 //! computes the metrics (against enumerated, exact and union reference fronts),
 //! draws the figures and writes a Markdown report with the raw numbers.
 //!

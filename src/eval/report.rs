@@ -193,7 +193,7 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
 
     out.push_str("## Quality benchmark\n\n");
     out.push_str(
-        "The quality table of issue 2 (also written alone as `quality.md`). The 10-robot rows use seeds as given, \
+        "The quality table (also written alone as `quality.md`). The 10-robot rows use seeds as given, \
          so seeds without a feasible coalition count as runs without a selection.\n\n",
     );
     put(&mut out, tables, "quality");

@@ -17,7 +17,7 @@ pub const TASK_DEPTH: usize = 100;
 /// 100 (depth is not part of QoS matching), because a reliable keep-last
 /// reader that is not read in time loses samples, and a burst of 1,000
 /// requests on a busy two-core machine can outrun the event loop by more
-/// than 100 (issue 5's burst test). A request is a few hundred bytes.
+/// than 100 (the burst test of the reliability suite). A request is a few hundred bytes.
 pub const TASK_INPUT_DEPTH: usize = 10_000;
 /// Depth of the robot state transition writer.
 pub const ROBOT_STATES_DEPTH: usize = 1000;

@@ -1,4 +1,4 @@
-"""Benchmarks of the real coalition_node over ROS 2 (issue 3). Not a test.
+"""Benchmarks of the real coalition_node over ROS 2. Not a test.
 
     launch_scripts/netns_run.sh .venv/bin/python tests/python/bench_node.py [--quick]
 
@@ -436,7 +436,7 @@ def report(a, bench: Bench, lat: list, rate: dict, load_start: str, load_end: st
     git = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=REPO_ROOT, capture_output=True,
                          text=True).stdout.strip()
     L = []
-    L.append("# coalition_node benchmarks (issue 3)")
+    L.append("# coalition_node benchmarks")
     L.append("")
     L.append(f"Run {started}{' (--quick)' if a.quick else ''}, {wall:.0f} s; `bash launch_scripts/netns_run.sh "
              f".venv/bin/python tests/python/bench_node.py{' --quick' if a.quick else ''}`.")

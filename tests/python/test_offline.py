@@ -45,7 +45,7 @@ def test_offline_robot_is_not_a_candidate(ready):
 
 
 def test_silent_member_leaves_its_task_and_comes_back_idle(ready):
-    """A silent member is repaired out of its coalition (issue 5: coalition
+    """A silent member is repaired out of its coalition (coalition
     repair, see test_reliability.py): it goes BUSY->OFFLINE, leaves the task
     (OFFLINE->OFFLINE with the task id), the revised assignment no longer lists
     it, and when it is heard again it comes back IDLE."""

@@ -1,4 +1,4 @@
-"""Issue 5, reliability in a disaster: the node survives a kill -9, a member
+"""Reliability in a disaster: the node survives a kill -9, a member
 lost mid-task and a burst of requests, and the tests inject each fault.
 
 - kill -9 while requests are queued and coalitions are active, then a restart

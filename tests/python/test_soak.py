@@ -1,4 +1,4 @@
-"""Issue 5, bad input at volume over DDS: 10,000 random malformed and valid
+"""Reliability: bad input at volume over DDS: 10,000 random malformed and valid
 task requests, robot messages and task events at a steady rate. The node
 stays up, every bad request is REJECTED with a reason naming the field that
 was broken, and the final fleet state (FleetStatus, and the state every robot

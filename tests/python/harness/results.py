@@ -1,5 +1,5 @@
 """results/reliability.md: the measurements the reliability and soak tests
-report (issue 5), one `## section` per measurement, rewritten by each run."""
+report, one `## section` per measurement, rewritten by each run."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from .node_proc import REPO_ROOT
 
 RESULTS = REPO_ROOT / "results" / "reliability.md"
 
-HEAD = ("# Reliability (issue 5)\n\n"
+HEAD = ("# Reliability\n\n"
         "Written by `tests/python/test_reliability.py` and `tests/python/test_soak.py` (run by\n"
         "`launch_scripts/test.sh`); each section is replaced by the next run of its test.\n")
 
