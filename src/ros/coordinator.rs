@@ -881,7 +881,7 @@ impl Coordinator {
                 let again = same_request(&prev.request, &req);
                 let prev_answer = prev.answer.clone();
                 if again {
-                    info!(
+                    debug!(
                         "task {:?}: same request again, stored answer ({}, revision {}) published again",
                         req.task_id,
                         status_name(prev_answer.status),
