@@ -826,7 +826,7 @@ impl Coordinator {
                 a.algorithm,
                 a.solve_seconds
             ),
-            s => warn!("task {:?}: {}: {}", a.task_id, status_name(s), a.reason),
+            s => info!("task {:?}: {}: {}", a.task_id, status_name(s), a.reason),
         }
         self.record(|seq| Record::Answer {
             seq,
@@ -881,7 +881,7 @@ impl Coordinator {
                 let again = same_request(&prev.request, &req);
                 let prev_answer = prev.answer.clone();
                 if again {
-                    info!(
+                    debug!(
                         "task {:?}: same request again, stored answer ({}, revision {}) published again",
                         req.task_id,
                         status_name(prev_answer.status),
