@@ -42,6 +42,11 @@ coalition_node:
     # Threads of a solve (0..=1024; 0: every core). The answer is the same for any
     # number; fewer threads leave more CPU to the rest of the machine.
     solver_threads: 0
+    # Wall-time budget of a solve's search in ms (0..=3600000; 0: the configured
+    # iterations). At the budget the search stops between iterations and answers
+    # with the best front found so far; the exact extremes are seeded first, so
+    # they are always in it.
+    solve_budget_ms: 0
     # Coverage mode of requests whose `coverage` field is COVERAGE_DEFAULT (0):
     # subtasks (every sub-task is staffed by its own team covering its requirement
     # and locational constraints) or task (the paper's model: the whole coalition

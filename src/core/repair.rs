@@ -23,12 +23,20 @@
 //!
 //! The members are then split among the sub-tasks as for a solve
 //! ([`split_subtasks`]). At 10,000 candidates a repair takes milliseconds.
+//!
+//! In coverage `subtasks` (several sub-tasks, no `different` constraint) the
+//! repair keeps the teams: every remaining member stays in the team it served
+//! (`kept_teams`), the greedy cover adds each candidate to the team it helps most
+//! (so a lost member is replaced within its own sub-task's team where that team
+//! is short), the trim drops added members whose team covers its sub-task without
+//! them, and the answer's teams are the ones built (every sub-task covered).
 use std::time::Instant;
 
 use super::model::{Robot, Task};
 use super::pareto::Point;
 use super::problem::{FeasibilityWeights, Problem, Scratch, CAP_TOL};
-use super::solve::{split_subtasks, SubTaskSplit};
+use super::solve::{split_subtasks, summary, SubTaskSplit};
+use super::teams::{TeamState, Teams};
 
 /// A repaired coalition.
 #[derive(Debug, Clone, PartialEq)]
@@ -62,6 +70,7 @@ pub struct NoRepair {
 /// module documentation.
 pub fn repair(
     kept: &[Robot],
+    kept_teams: &[Option<usize>],
     idle: &[Robot],
     task: &Task,
     weights: FeasibilityWeights,
@@ -80,17 +89,6 @@ pub fn repair(
         reason,
         candidates: usable.len(),
     };
-    let mut members: Vec<u32> = (0..f).filter_map(|i| u32::try_from(i).ok()).collect();
-    let mut in_set = vec![false; robots.len()];
-    for &m in &members {
-        in_set[m as usize] = true;
-    }
-    let ew = problem.ext_width();
-    let mut sums = vec![0.0; ew];
-    problem.add_rows(&members, &mut sums);
-    let mut scratch = Scratch::default();
-    let req = problem.ext_requirement().to_vec();
-    let positive = problem.ext_positive().to_vec();
     let better = |a: u32, b: u32| -> bool {
         let (ta, tb) = (problem.time_of(a as usize), problem.time_of(b as usize));
         if ta != tb {
@@ -102,6 +100,21 @@ pub fn repair(
         }
         a < b
     };
+    if let Some(rules) = problem.team_rules().filter(|t| !t.has_different_constraints()) {
+        let teams = repair_teams(&problem, rules, f, kept_teams, &usable, &better).map_err(fail)?;
+        return finish_repair(&problem, task, f, teams, usable.len(), start).map_err(fail);
+    }
+    let mut members: Vec<u32> = (0..f).filter_map(|i| u32::try_from(i).ok()).collect();
+    let mut in_set = vec![false; robots.len()];
+    for &m in &members {
+        in_set[m as usize] = true;
+    }
+    let ew = problem.ext_width();
+    let mut sums = vec![0.0; ew];
+    problem.add_rows(&members, &mut sums);
+    let mut scratch = Scratch::default();
+    let req = problem.ext_requirement().to_vec();
+    let positive = problem.ext_positive().to_vec();
     loop {
         let mut sorted = members.clone();
         sorted.sort_unstable();
@@ -191,6 +204,99 @@ pub fn repair(
         }
     }
     members.sort_unstable();
+    finish_repair(&problem, task, f, (members, Vec::new()), usable.len(), start).map_err(fail)
+}
+
+/// The greedy cover and trim team by team (coverage `subtasks`, see the module
+/// docs): the members (sorted) and their teams, or why no repair exists.
+fn repair_teams(
+    problem: &Problem,
+    rules: &Teams,
+    f: usize,
+    kept_teams: &[Option<usize>],
+    usable: &[u32],
+    better: &dyn Fn(u32, u32) -> bool,
+) -> Result<(Vec<u32>, Vec<u16>), String> {
+    let th = problem.thresholds;
+    let mut state = TeamState::default();
+    rules.start_with(problem, &[], &[], &mut state);
+    for m in 0..f as u32 {
+        let row = problem.ext_row(m as usize);
+        let t = match kept_teams.get(m as usize).copied().flatten() {
+            Some(t) if t < rules.len() => t as u16,
+            _ => rules.best_for(row, &state).0,
+        };
+        rules.add(m, t, row, &mut state);
+    }
+    let mut added = Vec::new();
+    while !rules.all_covered(&state) {
+        if state.members.len() >= th.max_robots {
+            return Err(format!(
+                "staffing every sub-task again needs more than max_robots ({}) robots: {}",
+                th.max_robots,
+                short_teams(rules, &state)
+            ));
+        }
+        let mut best: Option<(u32, u16, f64)> = None;
+        for &c in usable {
+            if state.members.binary_search_by_key(&c, |x| x.0).is_ok() {
+                continue;
+            }
+            let (t, gain) = rules.best_for(problem.ext_row(c as usize), &state);
+            if gain <= 1e-12 {
+                continue;
+            }
+            best = match best {
+                Some((b, bt, g)) if g > gain + 1e-12 || (g >= gain - 1e-12 && better(b, c)) => {
+                    Some((b, bt, g))
+                }
+                _ => Some((c, t, gain)),
+            };
+        }
+        let Some((c, t, _)) = best else {
+            return Err(format!(
+                "the remaining members and all {} usable idle candidates cannot staff every sub-task: {}",
+                usable.len(),
+                short_teams(rules, &state)
+            ));
+        };
+        rules.add(c, t, problem.ext_row(c as usize), &mut state);
+        added.push(c);
+    }
+    // Trim the added members, slowest first.
+    added.sort_by(|&a, &b| {
+        problem
+            .time_of(b as usize)
+            .total_cmp(&problem.time_of(a as usize))
+            .then(b.cmp(&a))
+    });
+    for c in added {
+        rules.remove_if_spare(c, problem.ext_row(c as usize), &mut state);
+    }
+    Ok(state.members.iter().copied().unzip())
+}
+
+/// The sub-tasks whose teams are still short in `state`, named.
+fn short_teams(rules: &Teams, state: &TeamState) -> String {
+    let short: Vec<&str> = (0..rules.len())
+        .filter(|&t| !rules.team_covered(t, state))
+        .map(|t| rules.name(t))
+        .collect();
+    format!("sub-task {} not staffed", short.join(", "))
+}
+
+/// The repaired coalition from its members (sorted) and, in coverage `subtasks`,
+/// their teams (else empty: the split is made as for a solve); checked against
+/// the thresholds.
+fn finish_repair(
+    problem: &Problem,
+    task: &Task,
+    f: usize,
+    (members, teams): (Vec<u32>, Vec<u16>),
+    candidates: usize,
+    start: Instant,
+) -> Result<Repaired, String> {
+    let th = problem.thresholds;
     let point = problem.objectives(&members);
     if let Some(rule) = th.violated(&point) {
         let limit = match rule {
@@ -198,32 +304,29 @@ pub fn repair(
             "max_cost" => th.max_cost,
             _ => th.max_robots as f64,
         };
-        return Err(fail(format!(
+        return Err(format!(
             "the best repair found ({} robots, time {:.1} s, cost {:.2}) breaks {rule} ({limit})",
             members.len(),
             point[0],
             point[1]
-        )));
+        ));
     }
-    let ids: Vec<String> = members
-        .iter()
-        .map(|&m| problem.id(m as usize).to_string())
-        .collect();
-    let mut added: Vec<String> = members
-        .iter()
-        .filter(|&&m| m as usize >= f)
-        .map(|&m| problem.id(m as usize).to_string())
-        .collect();
+    let id = |m: u32| problem.id(m as usize).to_string();
+    let mut added: Vec<String> = members.iter().filter(|&&m| m as usize >= f).map(|&m| id(m)).collect();
     added.sort();
-    let mut sorted_ids = ids.clone();
+    let mut sorted_ids: Vec<String> = members.iter().map(|&m| id(m)).collect();
     sorted_ids.sort();
-    let subtasks = split_subtasks(&problem, task, &sorted_ids);
+    let subtasks = if teams.is_empty() {
+        split_subtasks(problem, task, &sorted_ids)
+    } else {
+        summary(problem, &members, point, &teams).subtasks
+    };
     Ok(Repaired {
         members: sorted_ids,
         added,
         point,
         subtasks,
-        candidates: usable.len(),
+        candidates,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -276,7 +379,7 @@ mod tests {
             robot("near", [0.0, 1.0], [1.0], 5.0),
             robot("useless", [1.0, 0.0], [0.0], 0.0),
         ];
-        let r = repair(&kept, &idle, &task([1.0, 1.0], [1.0]), w()).unwrap();
+        let r = repair(&kept, &[], &idle, &task([1.0, 1.0], [1.0]), w()).unwrap();
         assert_eq!(r.members, vec!["k", "near"]);
         assert_eq!(r.added, vec!["near"]);
         assert_eq!(r.point, [5.0, 2.0, 2.0]);
@@ -289,7 +392,7 @@ mod tests {
     fn remaining_members_that_still_cover_need_nobody() {
         let kept = [robot("a", [2.0, 2.0], [2.0], 1.0)];
         let idle = [robot("b", [1.0, 1.0], [1.0], 0.0)];
-        let r = repair(&kept, &idle, &task([1.0, 1.0], [1.0]), w()).unwrap();
+        let r = repair(&kept, &[], &idle, &task([1.0, 1.0], [1.0]), w()).unwrap();
         assert_eq!(r.members, vec!["a"]);
         assert!(r.added.is_empty());
     }
@@ -303,7 +406,7 @@ mod tests {
             robot("y", [2.0, 0.0], [0.0], 2.0),
             robot("z", [0.0, 2.0], [0.0], 3.0),
         ];
-        let r = repair(&[], &idle, &task([2.0, 2.0], [0.0]), w()).unwrap();
+        let r = repair(&[], &[], &idle, &task([2.0, 2.0], [0.0]), w()).unwrap();
         assert_eq!(r.members, vec!["y", "z"]);
         assert_eq!(r.added, vec!["y", "z"]);
     }
@@ -312,23 +415,23 @@ mod tests {
     fn no_repair_says_why() {
         let kept = [robot("k", [1.0, 0.0], [0.0], 1.0)];
         let idle = [robot("x", [1.0, 0.0], [0.0], 1.0)];
-        let e = repair(&kept, &idle, &task([1.0, 1.0], [0.0]), w()).unwrap_err();
+        let e = repair(&kept, &[], &idle, &task([1.0, 1.0], [0.0]), w()).unwrap_err();
         assert!(e.reason.contains("50% of the capability"), "{}", e.reason);
         assert_eq!(e.candidates, 1);
         // max_robots: one remains, the limit is one, it does not cover
         let mut t = task([1.0, 1.0], [0.0]);
         t.max_robots = 1;
         let idle = [robot("y", [0.0, 1.0], [0.0], 1.0)];
-        let e = repair(&kept, &idle, &t, w()).unwrap_err();
+        let e = repair(&kept, &[], &idle, &t, w()).unwrap_err();
         assert!(e.reason.contains("max_robots (1)"), "{}", e.reason);
         // max_time filters candidates that are too far
         let mut t = task([1.0, 1.0], [0.0]);
         t.max_time = 10.0;
         let idle = [robot("far", [0.0, 1.0], [0.0], 100.0)];
-        let e = repair(&kept, &idle, &t, w()).unwrap_err();
+        let e = repair(&kept, &[], &idle, &t, w()).unwrap_err();
         assert_eq!(e.candidates, 0, "{}", e.reason);
         // nothing at all
-        let e = repair(&[], &[], &task([1.0, 0.0], [0.0]), w()).unwrap_err();
+        let e = repair(&[], &[], &[], &task([1.0, 0.0], [0.0]), w()).unwrap_err();
         assert!(e.reason.contains("0 remaining"), "{}", e.reason);
     }
 
@@ -346,7 +449,7 @@ mod tests {
             robot("a-only", [0.0, 0.0], [1.0], 0.5),
             robot("both", [1.0, 0.0], [1.0], 20.0),
         ];
-        let r = repair(&kept, &idle, &t, w()).unwrap();
+        let r = repair(&kept, &[], &idle, &t, w()).unwrap();
         assert!(r.members.contains(&"both".to_string()), "{:?}", r.members);
         // different(s0, a0): two disjoint groups
         t.locational_constraints[0].relation = Relation::Different;
@@ -355,7 +458,7 @@ mod tests {
             robot("nothing", [0.0, 1.0], [0.0], 0.0),
             robot("a2", [0.0, 0.0], [1.0], 3.0),
         ];
-        let r = repair(&kept, &idle, &t, w()).unwrap();
+        let r = repair(&kept, &[], &idle, &t, w()).unwrap();
         assert_eq!(r.members, vec!["a2", "both1"]);
     }
 }

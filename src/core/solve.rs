@@ -491,6 +491,26 @@ fn empty_front_note(problem: &Problem, archive: &Archive, fleet: usize) -> Strin
     // Is the task coverable at all by every candidate together?
     let all: Vec<u32> = (0..problem.len() as u32).collect();
     let (sat_t, sat_c) = problem.satisfaction(&all, &mut Default::default());
+    if let (Some(rules), true) = (problem.team_rules(), sat_t < 1.0 || sat_c < 1.0) {
+        let mut sums = vec![0.0; problem.ext_width()];
+        problem.add_rows(&all, &mut sums);
+        let alone = rules.uncoverable(&sums);
+        let names: Vec<&str> = alone.iter().map(|&t| rules.name(t)).collect();
+        return if names.is_empty() {
+            format!(
+                "no feasible coalition exists: no assignment of the {} candidates staffs every sub-task at once (the best found meets {:.0}% of the sub-tasks' capability requirements and {:.0}% of their locational constraints)",
+                problem.len(),
+                sat_t * 100.0,
+                sat_c * 100.0
+            )
+        } else {
+            format!(
+                "no feasible coalition exists: sub-task {} cannot be staffed (all {} candidates together do not cover its requirement and constraints)",
+                names.join(", "),
+                problem.len()
+            )
+        };
+    }
     if sat_t < 1.0 || sat_c < 1.0 {
         return format!(
             "no feasible coalition exists: all {} candidates together meet {:.0}% of the capability requirements and {:.0}% of the locational constraints",

@@ -787,6 +787,24 @@ impl Teams {
         }
     }
 
+    /// The teams whose requirement alone is not covered by the extended sums `sums`
+    /// (e.g. of every candidate): those sub-tasks nobody can staff.
+    pub fn uncoverable(&self, sums: &[f64]) -> Vec<usize> {
+        (0..self.k)
+            .filter(|&t| {
+                self.cols
+                    .iter()
+                    .any(|&c| sums[c] < self.req[t * self.ew + c] - CAP_TOL)
+            })
+            .collect()
+    }
+
+    /// True when team `t` covers its requirement in `state`.
+    pub fn team_covered(&self, t: usize, state: &TeamState) -> bool {
+        let m = self.width();
+        state.balance[t * m..(t + 1) * m].iter().all(|&b| b <= CAP_TOL)
+    }
+
     /// True when every team covers its requirement in `state`.
     pub fn all_covered(&self, state: &TeamState) -> bool {
         state.balance.iter().all(|&b| b <= CAP_TOL)

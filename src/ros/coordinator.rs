@@ -234,7 +234,10 @@ pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
         },
         seed: task_seed(p.seed, task_id),
         filter: true,
-        deadline: None,
+        deadline: match u64::try_from(p.solve_budget_ms) {
+            Ok(ms) if ms > 0 => Some(std::time::Duration::from_millis(ms)),
+            _ => None,
+        },
         threads: match usize::try_from(p.solver_threads) {
             Ok(t) if t > 0 => t,
             _ => default_threads(),
@@ -677,7 +680,15 @@ impl Coordinator {
         } else {
             format!("; {} left the coalition", list(&removed))
         };
-        let (answer, added) = match repair(&kept, &idle, &task, weights) {
+        // The team each remaining member served (coverage `subtasks`: kept).
+        let kept_teams: Vec<Option<usize>> = match self.answered.get(&task_id) {
+            Some(e) => kept_ids
+                .iter()
+                .map(|id| e.answer.subtasks.iter().position(|s| s.robot_ids.contains(id)))
+                .collect(),
+            None => Vec::new(),
+        };
+        let (answer, added) = match repair(&kept, &kept_teams, &idle, &task, weights) {
             Ok(r) => {
                 if !r.added.is_empty() {
                     let why = format!("replacement in the coalition for task {task_id} (repair)");

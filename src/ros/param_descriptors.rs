@@ -126,6 +126,11 @@ pub const DESCRIPTORS: &[Descriptor] = &[
         "0: every core; the answer does not depend on it",
     ),
     d(
+        "solve_budget_ms",
+        Range::Int(0, 3_600_000),
+        "0: the configured iterations; otherwise the search stops at the budget and answers with its best front (the exact extremes are always in it)",
+    ),
+    d(
         "coverage",
         Range::None,
         "one of: subtasks, task; applies to requests whose coverage field is COVERAGE_DEFAULT (0)",

@@ -179,6 +179,11 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
         "threads of a solve, 0..=1024 (0: every core); the answer does not depend on it",
     ),
     (
+        "solve_budget_ms",
+        Kind::Int,
+        "wall-time budget of a solve's search in ms, 0..=3600000 (0: the configured iterations); the answer is the best front found by then, the exact extremes included",
+    ),
+    (
         "coverage",
         Kind::Str,
         "coverage mode of requests that leave it to the node: subtasks (every sub-task staffed by its own team) or task (the paper's model)",
@@ -246,6 +251,8 @@ pub struct Params {
     pub seed: i64,
     /// Threads of a solve (0: every core).
     pub solver_threads: i64,
+    /// Wall-time budget of a solve's search in ms (0: run the iterations).
+    pub solve_budget_ms: i64,
     /// Directory of the crash-safe journal (empty: no persistence). See
     /// [`super::journal`].
     pub state_dir: String,
@@ -280,6 +287,7 @@ impl Default for Params {
             status_period_s: 1.0,
             seed: 1,
             solver_threads: 0,
+            solve_budget_ms: 0,
             state_dir: String::new(),
             coverage: "subtasks".into(),
             markers_rate_hz: 1.0,
@@ -346,6 +354,7 @@ impl Params {
             "status_period_s" => D(self.status_period_s),
             "seed" => I(self.seed),
             "solver_threads" => I(self.solver_threads),
+            "solve_budget_ms" => I(self.solve_budget_ms),
             "state_dir" => S(self.state_dir.clone()),
             "coverage" => S(self.coverage.clone()),
             "markers_rate_hz" => D(self.markers_rate_hz),
@@ -408,6 +417,7 @@ impl Params {
                     "iterations" => self.iterations = i,
                     "capabilities_depth" => self.capabilities_depth = i,
                     "solver_threads" => self.solver_threads = i,
+                    "solve_budget_ms" => self.solve_budget_ms = i,
                     _ => self.seed = i,
                 }
             }
@@ -507,6 +517,12 @@ impl Params {
             ));
         }
         positive("stale_after_s", self.stale_after_s)?;
+        if !(0..=3_600_000).contains(&self.solve_budget_ms) {
+            return Err(ParamError::new(
+                "solve_budget_ms",
+                format!("must be in 0..=3600000, got {}", self.solve_budget_ms),
+            ));
+        }
         if !(0..=1024).contains(&self.solver_threads) {
             return Err(ParamError::new(
                 "solver_threads",
