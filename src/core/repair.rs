@@ -100,7 +100,10 @@ pub fn repair(
         }
         a < b
     };
-    if let Some(rules) = problem.team_rules().filter(|t| !t.has_different_constraints()) {
+    if let Some(rules) = problem
+        .team_rules()
+        .filter(|t| !t.has_different_constraints())
+    {
         let teams = repair_teams(&problem, rules, f, kept_teams, &usable, &better).map_err(fail)?;
         return finish_repair(&problem, task, f, teams, usable.len(), start).map_err(fail);
     }
@@ -204,7 +207,15 @@ pub fn repair(
         }
     }
     members.sort_unstable();
-    finish_repair(&problem, task, f, (members, Vec::new()), usable.len(), start).map_err(fail)
+    finish_repair(
+        &problem,
+        task,
+        f,
+        (members, Vec::new()),
+        usable.len(),
+        start,
+    )
+    .map_err(fail)
 }
 
 /// The greedy cover and trim team by team (coverage `subtasks`, see the module
@@ -312,7 +323,11 @@ fn finish_repair(
         ));
     }
     let id = |m: u32| problem.id(m as usize).to_string();
-    let mut added: Vec<String> = members.iter().filter(|&&m| m as usize >= f).map(|&m| id(m)).collect();
+    let mut added: Vec<String> = members
+        .iter()
+        .filter(|&&m| m as usize >= f)
+        .map(|&m| id(m))
+        .collect();
     added.sort();
     let mut sorted_ids: Vec<String> = members.iter().map(|&m| id(m)).collect();
     sorted_ids.sort();

@@ -802,7 +802,9 @@ impl Teams {
     /// True when team `t` covers its requirement in `state`.
     pub fn team_covered(&self, t: usize, state: &TeamState) -> bool {
         let m = self.width();
-        state.balance[t * m..(t + 1) * m].iter().all(|&b| b <= CAP_TOL)
+        state.balance[t * m..(t + 1) * m]
+            .iter()
+            .all(|&b| b <= CAP_TOL)
     }
 
     /// True when every team covers its requirement in `state`.

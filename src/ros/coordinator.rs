@@ -684,7 +684,12 @@ impl Coordinator {
         let kept_teams: Vec<Option<usize>> = match self.answered.get(&task_id) {
             Some(e) => kept_ids
                 .iter()
-                .map(|id| e.answer.subtasks.iter().position(|s| s.robot_ids.contains(id)))
+                .map(|id| {
+                    e.answer
+                        .subtasks
+                        .iter()
+                        .position(|s| s.robot_ids.contains(id))
+                })
                 .collect(),
             None => Vec::new(),
         };

@@ -1,5 +1,7 @@
 //! The single integration-test binary (one binary links faster than many).
 mod cli;
+mod coverage;
 mod eval;
+mod extremes;
 mod fuzz;
 mod golden;

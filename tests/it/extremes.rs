@@ -1,0 +1,74 @@
+//! The selected coalition under time weight 1 is the fastest feasible coalition:
+//! checked against the nearest-first rule computed here from the scenario (in
+//! coverage `task` feasibility is the capability sums plus the carriers' sums of
+//! the `same` constraints, so the shortest feasible prefix in arrival order gives
+//! the least possible time), on generated fleets of 1,000, 5,000 and 10,000 robots.
+use coalition::core::generate::generate;
+use coalition::core::model::{Coverage, Relation, Scenario};
+use coalition::core::solve::{solve, SolverConfig};
+
+/// The arrival time of the last member of the shortest feasible prefix.
+fn nearest_first_time(sc: &Scenario) -> Option<f64> {
+    let t = &sc.task;
+    let (s_req, a_req) = t.requirement();
+    let mut cands: Vec<(f64, usize)> = sc
+        .robots
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.battery >= t.min_battery)
+        .map(|(i, r)| {
+            let d: f64 = (0..3)
+                .map(|k| (r.position[k] - t.target[k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            (d / r.speed, i)
+        })
+        .collect();
+    cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let (mut s, mut a) = (vec![0.0; s_req.len()], vec![0.0; a_req.len()]);
+    let mut carried = vec![(0.0, 0.0); t.locational_constraints.len()];
+    for (time, i) in cands {
+        let r = &sc.robots[i];
+        s.iter_mut().zip(&r.sensing).for_each(|(x, y)| *x += y);
+        a.iter_mut().zip(&r.actuating).for_each(|(x, y)| *x += y);
+        for (c, lc) in carried.iter_mut().zip(&t.locational_constraints) {
+            assert_eq!(lc.relation, Relation::Same);
+            if r.sensing[lc.sensor] > 0.0 && r.actuating[lc.actuator] > 0.0 {
+                c.0 += r.sensing[lc.sensor];
+                c.1 += r.actuating[lc.actuator];
+            }
+        }
+        let sums = s
+            .iter()
+            .zip(&s_req)
+            .chain(a.iter().zip(&a_req))
+            .all(|(x, q)| *x >= q - 1e-9);
+        let same = carried
+            .iter()
+            .zip(&t.locational_constraints)
+            .all(|(c, lc)| c.0 >= s_req[lc.sensor] - 1e-9 && c.1 >= a_req[lc.actuator] - 1e-9);
+        if sums && same {
+            return Some(time);
+        }
+    }
+    None
+}
+
+#[test]
+fn time_weight_selects_the_fastest_feasible_coalition() {
+    for (robots, demand) in [(1000, 4), (5000, 10), (10_000, 20)] {
+        for seed in 1..=3 {
+            let mut sc = generate(robots, seed, demand);
+            sc.task.coverage = Coverage::Task;
+            let best = nearest_first_time(&sc).expect("feasible");
+            let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
+            let sel = out.selected.expect("selected");
+            assert!(sel.robot_count <= sc.task.max_robots);
+            assert!(
+                (sel.time - best).abs() <= 1e-9 * best.max(1.0),
+                "{robots} robots, seed {seed}: selected time {} vs fastest {best}",
+                sel.time
+            );
+        }
+    }
+}
