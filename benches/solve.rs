@@ -4,8 +4,11 @@
 //! `cargo bench --bench solve` runs all; `cargo bench --bench solve -- 10000` only
 //! the 10,000-robot cases. Every case runs on one thread; the QMOPSO cases also
 //! on the machine's cores (`-Nthreads`). Demand grows with the fleet as in the spec
-//! (10: D 1, 100: D 2, 1000: D 4, 5000: D 10, 10000: D 20).
+//! (10: D 1, 100: D 2, 1000: D 4, 5000: D 10, 10000: D 20). Every case is in the
+//! default coverage `subtasks` (every sub-task staffed by its own team) but
+//! `qmopso-scaled-task`, the same solve in the paper's coverage `task`.
 use coalition::core::generate::generate;
+use coalition::core::model::{Coverage, Scenario};
 use coalition::core::solve::{default_threads, solve, Algorithm, Profile, SolverConfig};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
@@ -27,8 +30,11 @@ fn bench_solve(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(3));
     for &n in &[10usize, 100, 1000, 5000, 10000] {
         let sc = generate(n, 1, demand(n));
+        let mut task_mode: Scenario = sc.clone();
+        task_mode.task.coverage = Coverage::Task;
         let cases = [
             ("qmopso-scaled", Algorithm::Qmopso, Profile::Scaled, true),
+            ("qmopso-scaled-task", Algorithm::Qmopso, Profile::Scaled, true),
             (
                 "qmopso-scaled-nofilter",
                 Algorithm::Qmopso,
@@ -68,7 +74,8 @@ fn bench_solve(c: &mut Criterion) {
                 } else {
                     format!("{name}-{t}threads")
                 };
-                group.bench_with_input(BenchmarkId::new(id, n), &sc, |b, sc| {
+                let sc = if name.ends_with("-task") { &task_mode } else { &sc };
+                group.bench_with_input(BenchmarkId::new(id, n), sc, |b, sc| {
                     b.iter(|| solve(&sc.robots, &sc.task, &cfg))
                 });
             }
