@@ -6,7 +6,7 @@ use super::raw::{
     SeedRecord, SnapshotRecord,
 };
 use crate::core::enumerate::true_front;
-use crate::core::exact::exact_front;
+use crate::core::exact::{exact_front, ExactLimits};
 use crate::core::generate;
 use crate::core::metrics::{hypervolume, reference_set, MetricsReport, Point};
 use crate::core::model::{Coverage, Scenario};
@@ -290,8 +290,8 @@ pub fn small(plan: &Plan, raw: &mut RawData, progress: &Progress) {
                 continue;
             }
         };
-        let exact_matches =
-            exact_front(&problem, None).is_ok_and(|f| same_front(&f.points(), &truth));
+        let exact_matches = exact_front(&problem, &ExactLimits::none())
+            .is_ok_and(|f| same_front(&f.points(), &truth));
         let use_it = !truth.is_empty();
         raw.seed_scan.push(SeedRecord {
             robots: sp.size.robots,
@@ -462,10 +462,16 @@ pub fn exact(plan: &Plan, raw: &mut RawData, progress: &Progress, quality: &Scen
                 size.robots,
                 problem.len()
             ));
-            let result = exact_front(
-                &problem,
-                Some(Duration::from_secs_f64(plan.exact.limit_seconds)),
-            );
+            let limits = ExactLimits::time(Duration::from_secs_f64(plan.exact.limit_seconds));
+            // A front cut short by the limit is no reference.
+            let result = match exact_front(&problem, &limits) {
+                Ok(f) if f.optimal => Ok(f),
+                Ok(f) => Err(format!(
+                    "time limit of {:.0} s reached after {} integer programs",
+                    plan.exact.limit_seconds, f.subproblems
+                )),
+                Err(e) => Err(e.to_string()),
+            };
             let fronts = match quality.get(&(size.robots, seed)) {
                 Some(items) if reuse => Fronts {
                     items: items.clone(),
@@ -518,8 +524,10 @@ pub fn exact(plan: &Plan, raw: &mut RawData, progress: &Progress, quality: &Scen
                         .iter()
                         .filter(|u| pts.iter().any(|p| same_point(p, u)))
                         .count();
+                    // The exact front is the one within the thresholds.
                     rec.union_violations = union
                         .iter()
+                        .filter(|u| problem.thresholds.violated(u).is_none())
                         .filter(|u| !pts.iter().any(|p| weakly_dominates(p, u)))
                         .count();
                     if problem.len() <= crate::core::enumerate::MAX_CANDIDATES {
@@ -538,7 +546,7 @@ pub fn exact(plan: &Plan, raw: &mut RawData, progress: &Progress, quality: &Scen
                         "exact: {} robots, seed {seed}: failed: {e}",
                         size.robots
                     ));
-                    rec.error = Some(e.to_string());
+                    rec.error = Some(e);
                 }
             }
             raw.exact.push(rec);

@@ -1,0 +1,355 @@
+//! The exact Pareto front within the task's thresholds, by an epsilon-constraint
+//! sweep over integer programs; and the exact single-objective extremes
+//! ([`extremes`]).
+//!
+//! # Method
+//!
+//! Candidates are ordered by arrival time (ties by index). Every coalition `S` has a
+//! unique *last* member `h(S)` in that order (its *level*), and `time(S) = time(h)`.
+//! For every level `h` with `time(h) <= max_time` and bound `K` the subproblem
+//!
+//! ```text
+//! P(h, K): minimize  sum_i cost_i x_i + cost_h
+//!          s.t.      sum_i min(e_ik, N_k) x_i >= N_k = R_k - e_hk   for every column k with N_k > 0
+//!                    sum_i x_i      <= K - 1
+//!                    sum_i cost_i x_i <= max_cost - cost_h          (when max_cost is finite)
+//!                    x_i in {0, 1}, i ranging over the candidates before h
+//! ```
+//!
+//! is solved exactly, where `e_ik` are the extended rows of [`Problem::ext_row`]
+//! (capabilities, then the carriers' amounts of every `same` constraint) and `R_k`
+//! [`Problem::ext_requirement`]: for problems without `different` constraints these
+//! linear covering constraints are exactly feasibility (capping a coefficient at the
+//! need changes no 0/1 solution and tightens the relaxation).
+//!
+//! The sweep keeps a *staircase*: `stair[k]`, the lowest cost of the points found so
+//! far (at earlier or equal times) with at most `k` members. A point of level `h`
+//! with `k` members and cost `c` is new exactly when `c < stair[k]`; otherwise a
+//! known point weakly dominates it. For each level `h`, `K` starts at `max_robots`
+//! and only decreases:
+//!
+//! 1. *Bounds.* The linear relaxation of `P(h, K)` gives a lower bound `L` on every
+//!    cost at this level; no point with `k >= s` members can be new, where `s` is the
+//!    fewest members with `stair[s] <= cost_h + L`. `K` drops to `s - 1`, and the
+//!    relaxation is solved again until `K` settles; a level whose `K` falls below 2
+//!    (no room for another member) is settled without any integer program.
+//! 2. *Sweep.* `P(h, K)` is solved (warm-started from the cheapest known coalition
+//!    with at most `K - 1` members, which covers the task and lies in the prefix);
+//!    its solution `(c, k)` is offered to the front, and `K` drops to one less than
+//!    `min(k, s(c))`, `s(c)` the fewest members with `stair <= c`, until the program
+//!    is infeasible.
+//!
+//! This is complete: a Pareto-optimal `(t, c, k)` with last member `h` has
+//! `c < stair[k]` before its level is reached (else it would be dominated), so no
+//! bound step removes `k`; the sweep's `K` first drops to `k` or below from a
+//! solution with `>= k` members or a cost `< c` (a solution with fewer than `k`
+//! members and cost `<= c` would dominate it), and the solution of `P(h, K)` for that
+//! `K` weakly dominates it, hence has the same objective vector.
+//!
+//! Work that cannot change the front is left out: candidates that add nothing to any
+//! needed column (removing them lowers cost and count), candidates that at least
+//! `K - 1` others dominate ([`prune`]), and levels whose whole prefix cannot cover the
+//! task.
+//!
+//! # Solver, exactness and limits
+//!
+//! The subproblems are solved by [`microlp`] (pure Rust, branch and bound on a
+//! simplex) with a zero MIP gap. Each solution is rounded to 0/1, re-evaluated by
+//! [`Problem::evaluate`] (exact feasibility) and rejected as an error when that check
+//! fails. Optimality is as exact as the solver's tolerances (relative 1e-9 on the
+//! objective), far below the 0.01 resolution of generated costs; the unit tests
+//! compare the result with [`super::enumerate::true_front`] on small problems.
+//!
+//! [`ExactLimits`] bounds the work: a wall time (checked between programs and handed
+//! to the solver as the remaining time) and a number of programs (deterministic, for
+//! tests). When a limit is reached the answer is the front found so far with
+//! [`ExactFront::optimal`] false, never an error: every point in it is feasible and
+//! within the thresholds, but points with later last members are missing and a point
+//! found by an interrupted program may be dominated by one not found.
+//!
+//! `different` constraints are not linear in the membership bits; problems that
+//! have them are refused ([`ExactError::DifferentConstraints`]).
+//!
+//! # References
+//!
+//! - Y. Haimes, L. Lasdon, D. Wismer, "On a bicriterion formulation of the problems
+//!   of integrated system identification and system optimization", IEEE Trans.
+//!   Systems, Man, and Cybernetics 1(3), 1971 (the epsilon-constraint method).
+//! - G. Mavrotas, "Effective implementation of the epsilon-constraint method in
+//!   multi-objective mathematical programming problems", Applied Mathematics and
+//!   Computation 213(2), 2009 (skipping redundant steps with bounds, AUGMECON).
+//! - A. H. Land, A. G. Doig, "An automatic method of solving discrete programming
+//!   problems", Econometrica 28(3), 1960 (branch and bound).
+
+mod program;
+mod prune;
+mod sweep;
+
+use super::pareto::Point;
+use super::problem::{Archive, Problem};
+use std::time::Duration;
+
+/// Why the exact front could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ExactError {
+    /// The problem has a `different` constraint, which is not linear.
+    #[error("the exact method handles only `same` locational constraints (this problem has a `different` one)")]
+    DifferentConstraints,
+    /// The solver failed or returned a solution that is not feasible.
+    #[error("integer-programming solver: {0}")]
+    Solver(String),
+}
+
+/// How much work the exact methods may do. The default is unlimited.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ExactLimits {
+    /// Wall time.
+    pub time: Option<Duration>,
+    /// Programs (integer programs and relaxations) solved; deterministic.
+    pub programs: Option<u64>,
+}
+
+impl ExactLimits {
+    /// No limit.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// A wall-time limit only.
+    pub fn time(limit: Duration) -> Self {
+        ExactLimits {
+            time: Some(limit),
+            programs: None,
+        }
+    }
+}
+
+/// The result of [`exact_front`].
+#[derive(Debug, Clone)]
+pub struct ExactFront {
+    /// The front: every non-dominated feasible objective vector within the
+    /// thresholds once, with one coalition (sorted candidate indices) that attains
+    /// it. Complete when `optimal`.
+    pub archive: Archive,
+    /// True when the sweep finished with every program proven optimal (false when
+    /// a limit stopped it).
+    pub optimal: bool,
+    /// Integer programs solved.
+    pub subproblems: u64,
+    /// Linear relaxations solved.
+    pub relaxations: u64,
+    /// Levels (last members) whose prefix could cover the task.
+    pub levels: usize,
+    /// Levels settled by relaxation bounds alone.
+    pub settled_by_bound: u64,
+    /// Wall time, seconds.
+    pub seconds: f64,
+}
+
+impl ExactFront {
+    fn empty() -> Self {
+        ExactFront {
+            archive: Archive::new(),
+            optimal: true,
+            subproblems: 0,
+            relaxations: 0,
+            levels: 0,
+            settled_by_bound: 0,
+            seconds: 0.0,
+        }
+    }
+
+    /// The front's objective vectors.
+    pub fn points(&self) -> Vec<Point> {
+        self.archive.points()
+    }
+}
+
+/// Computes the exact feasible Pareto front of `problem` within its thresholds
+/// (`max_robots`, `max_time`, `max_cost`; see the module docs), within `limits`.
+///
+/// Errors: [`ExactError::DifferentConstraints`], [`ExactError::Solver`].
+pub fn exact_front(problem: &Problem, limits: &ExactLimits) -> Result<ExactFront, ExactError> {
+    if problem.has_different() {
+        return Err(ExactError::DifferentConstraints);
+    }
+    sweep::run(problem, limits)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::enumerate::true_front;
+    use crate::core::generate::generate;
+    use crate::core::model::{
+        CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task,
+    };
+    use crate::core::pareto::same_point;
+    use crate::core::problem::{filter_robots, FeasibilityWeights};
+    use rand::{Rng, SeedableRng};
+
+    fn assert_same_front(a: &[Point], b: &[Point], what: &str) {
+        assert_eq!(a.len(), b.len(), "{what}: {a:?} vs {b:?}");
+        for p in a {
+            assert!(b.iter().any(|q| same_point(p, q)), "{what}: {p:?} missing");
+        }
+    }
+
+    fn generated_problem(robots: usize, seed: u64, demand: u32) -> Problem {
+        let mut s = generate(robots, seed, demand);
+        s.task.coverage = crate::core::model::Coverage::Task;
+        let c = filter_robots(&s.robots, s.task.min_battery);
+        Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default())
+    }
+
+    #[test]
+    fn matches_enumeration_on_generated_scenarios() {
+        let mut nonempty = 0;
+        for seed in 1..=12 {
+            for (robots, demand) in [(10, 1), (20, 1), (30, 2)] {
+                let p = generated_problem(robots, seed, demand);
+                if p.len() > 20 {
+                    continue;
+                }
+                let want = true_front(&p).unwrap().archive.points();
+                let got = exact_front(&p, &ExactLimits::none()).unwrap();
+                assert_same_front(
+                    &got.points(),
+                    &want,
+                    &format!("seed {seed}, {robots} robots"),
+                );
+                for e in got.archive.entries() {
+                    assert!(e.eval.feasible);
+                    assert!(same_point(&e.eval.point, &p.objectives(&e.members)));
+                }
+                nonempty += usize::from(!want.is_empty());
+            }
+        }
+        assert!(nonempty >= 10, "only {nonempty} instances had a front");
+    }
+
+    /// Random problems with `same` constraints, non-integral capabilities and equal
+    /// times and costs (so that ties occur).
+    #[test]
+    fn matches_enumeration_on_random_problems() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(99);
+        let mut nonempty = 0;
+        for case in 0..60 {
+            let n = rng.gen_range(1..=16);
+            let integral = case % 3 != 0;
+            let cap = |rng: &mut rand_pcg::Pcg64| -> f64 {
+                if rng.gen_bool(0.35) {
+                    0.0
+                } else if integral {
+                    f64::from(rng.gen_range(1..=3))
+                } else {
+                    (rng.gen_range(0.1..3.0f64) * 10.0).round() / 10.0
+                }
+            };
+            let robots: Vec<Robot> = (0..n)
+                .map(|i| Robot {
+                    id: format!("r{i}"),
+                    sensing: (0..2).map(|_| cap(&mut rng)).collect(),
+                    actuating: (0..2).map(|_| cap(&mut rng)).collect(),
+                    battery: 1.0,
+                    speed: 1.0,
+                    cost: f64::from(rng.gen_range(1..=4)) * 0.5,
+                    position: [f64::from(rng.gen_range(1..5)) * 10.0, 0.0, 0.0],
+                })
+                .collect();
+            let mut task = Task {
+                id: "t".into(),
+                target: [0.0; 3],
+                subtasks: vec![SubTask {
+                    name: "a".into(),
+                    sensing: vec![
+                        f64::from(rng.gen_range(0..=4)),
+                        f64::from(rng.gen_range(1..=4)),
+                    ],
+                    actuating: vec![f64::from(rng.gen_range(0..=4)), 0.0],
+                }],
+                locational_constraints: (0..rng.gen_range(0..=2))
+                    .map(|k| LocationalConstraint {
+                        sensor: k,
+                        actuator: k,
+                        relation: Relation::Same,
+                    })
+                    .collect(),
+                max_robots: 50,
+                max_time: 1e9,
+                max_cost: 1e9,
+                min_battery: 0.0,
+                criteria_weights: CriteriaWeights::default(),
+                coverage: crate::core::model::Coverage::Task,
+            };
+            // Every other case with binding thresholds: the front within them is
+            // the enumerated front's points within them (a point dominating one
+            // within the thresholds is within them too).
+            if case % 2 == 1 {
+                task.max_robots = rng.gen_range(1..=4);
+                task.max_time = f64::from(rng.gen_range(20..=50));
+                task.max_cost = f64::from(rng.gen_range(2..=12)) * 0.5;
+            }
+            let idx: Vec<usize> = (0..n).collect();
+            let p = Problem::new(&robots, &idx, &task, FeasibilityWeights::default());
+            let want: Vec<Point> = true_front(&p)
+                .unwrap()
+                .archive
+                .points()
+                .into_iter()
+                .filter(|q| p.thresholds.violated(q).is_none())
+                .collect();
+            let got = exact_front(&p, &ExactLimits::none()).unwrap().points();
+            assert_same_front(&got, &want, &format!("case {case}"));
+            nonempty += usize::from(!want.is_empty());
+        }
+        assert!(nonempty >= 25, "only {nonempty} cases had a front");
+    }
+
+    #[test]
+    fn refuses_different_constraints() {
+        let s = generate(10, 1, 1);
+        let mut task = s.task.clone();
+        task.locational_constraints[0].relation = Relation::Different;
+        let idx: Vec<usize> = (0..s.robots.len()).collect();
+        let p = Problem::new(&s.robots, &idx, &task, FeasibilityWeights::default());
+        assert_eq!(
+            exact_front(&p, &ExactLimits::none()).unwrap_err(),
+            ExactError::DifferentConstraints
+        );
+    }
+
+    #[test]
+    fn a_program_budget_gives_a_partial_front_marked_not_optimal() {
+        let p = generated_problem(200, 3, 2);
+        let full = exact_front(&p, &ExactLimits::none()).unwrap();
+        assert!(full.optimal);
+        let programs = full.subproblems + full.relaxations;
+        assert!(programs > 4, "{programs} programs");
+        let limits = ExactLimits {
+            time: None,
+            programs: Some(programs / 2),
+        };
+        let part = exact_front(&p, &limits).unwrap();
+        assert!(!part.optimal);
+        assert!(part.subproblems + part.relaxations <= programs / 2);
+        // What it found is feasible and no point of it is dominated by the full front
+        // unless the full front has a point with an equal or better vector.
+        for e in part.archive.entries() {
+            assert!(e.eval.feasible);
+            assert!(full
+                .points()
+                .iter()
+                .any(|q| crate::core::pareto::weakly_dominates(q, &e.eval.point)));
+        }
+        assert!(part.archive.len() < full.archive.len());
+    }
+
+    #[test]
+    fn empty_problem_has_empty_front() {
+        let p = generated_problem(0, 1, 1);
+        let f = exact_front(&p, &ExactLimits::none()).unwrap();
+        assert!(f.archive.is_empty());
+        assert_eq!(f.subproblems, 0);
+    }
+}

@@ -1,0 +1,277 @@
+//! The epsilon-constraint sweep over the levels (last members) of the arrival
+//! order; see the module docs of [`super`].
+use super::program::{Answer, Program};
+use super::prune::Dominance;
+use super::{ExactError, ExactFront, ExactLimits};
+use crate::core::problem::{Archive, Problem, Scratch, CAP_TOL};
+use std::time::Instant;
+
+/// `stair[k]`: the lowest cost of a front point found so far with at most `k`
+/// members (infinite when none).
+struct Staircase(Vec<f64>);
+
+impl Staircase {
+    fn new(most: usize) -> Self {
+        Staircase(vec![f64::INFINITY; most + 1])
+    }
+
+    fn add(&mut self, cost: f64, count: usize) {
+        for s in self.0.iter_mut().skip(count) {
+            if cost < *s {
+                *s = cost;
+            }
+        }
+    }
+
+    /// The fewest members `k` whose best cost is `<= cost` (`len` when none):
+    /// a point of a later level with `k` or more members and cost `>= cost`
+    /// is weakly dominated.
+    fn first_at_most(&self, cost: f64) -> usize {
+        self.0
+            .iter()
+            .position(|&s| s <= cost)
+            .unwrap_or(self.0.len())
+    }
+}
+
+/// The state of one sweep.
+struct Sweep<'a> {
+    problem: &'a Problem,
+    limits: &'a ExactLimits,
+    start: Instant,
+    columns: Vec<usize>,
+    archive: Archive,
+    stair: Staircase,
+    scratch: Scratch,
+    result: ExactFront,
+    /// Largest coalition considered (`max_robots`, at most the candidates).
+    most: usize,
+}
+
+/// Why a sweep step stopped early.
+enum Halt {
+    Limit,
+    Error(ExactError),
+}
+
+impl From<ExactError> for Halt {
+    fn from(e: ExactError) -> Self {
+        Halt::Error(e)
+    }
+}
+
+pub(super) fn run(problem: &Problem, limits: &ExactLimits) -> Result<ExactFront, ExactError> {
+    let start = Instant::now();
+    let most = problem.thresholds.max_robots.min(problem.len());
+    let mut sweep = Sweep {
+        problem,
+        limits,
+        start,
+        columns: problem.ext_positive().to_vec(),
+        archive: Archive::new(),
+        stair: Staircase::new(most),
+        scratch: Scratch::default(),
+        result: ExactFront::empty(),
+        most,
+    };
+    let order = problem.by_arrival();
+    let mut dominance = Dominance::new(problem, &sweep.columns);
+    let mut prefix_sum = vec![0.0; sweep.columns.len()];
+    let mut proven = true;
+    for pos in 0..order.len() {
+        let h = order[pos];
+        if problem.time_of(h) > problem.thresholds.max_time {
+            break;
+        }
+        match sweep.level(h, &order[..pos], &prefix_sum, &dominance) {
+            Ok(()) => {}
+            Err(Halt::Limit) => {
+                proven = false;
+                break;
+            }
+            Err(Halt::Error(e)) => return Err(e),
+        }
+        let row = problem.ext_row(h);
+        for (s, &k) in prefix_sum.iter_mut().zip(&sweep.columns) {
+            *s += row[k];
+        }
+        dominance.add(problem, &sweep.columns, h);
+    }
+    let mut result = sweep.result;
+    result.optimal = proven && result.optimal;
+    result.archive = sweep.archive;
+    result.seconds = start.elapsed().as_secs_f64();
+    Ok(result)
+}
+
+impl Sweep<'_> {
+    /// Whether the budget allows one more program.
+    fn budget_left(&self) -> bool {
+        let programs = self.result.subproblems + self.result.relaxations;
+        self.limits.programs.is_none_or(|m| programs < m)
+            && self.limits.time.is_none_or(|t| self.start.elapsed() < t)
+    }
+
+    fn remaining(&self) -> Option<std::time::Duration> {
+        self.limits
+            .time
+            .map(|t| t.saturating_sub(self.start.elapsed()))
+    }
+
+    /// Every front point whose last member is `h`, `prefix` the candidates
+    /// before it (their column sums `prefix_sum`, their dominators `dominance`).
+    fn level(
+        &mut self,
+        h: usize,
+        prefix: &[usize],
+        prefix_sum: &[f64],
+        dominance: &Dominance,
+    ) -> Result<(), Halt> {
+        let p = self.problem;
+        let row_h = p.ext_row(h);
+        let req = p.ext_requirement();
+        let mut columns = Vec::new();
+        let mut need = Vec::new();
+        for (c, &k) in self.columns.iter().enumerate() {
+            let d = req[k] - row_h[k];
+            if d > CAP_TOL {
+                if prefix_sum[c] < d - CAP_TOL {
+                    return Ok(()); // the whole prefix cannot cover the task
+                }
+                columns.push(k);
+                need.push(d);
+            }
+        }
+        self.result.levels += 1;
+        let cost_h = p.cost_of(h);
+        let cost_cap = Some(p.thresholds.max_cost - cost_h);
+        if columns.is_empty() {
+            // The last member alone covers the task: nothing at this level beats it.
+            self.record(h, Vec::new())?;
+            return Ok(());
+        }
+        let useful: Vec<usize> = prefix
+            .iter()
+            .copied()
+            .filter(|&i| {
+                let row = p.ext_row(i);
+                columns.iter().any(|&k| row[k] > 0.0)
+            })
+            .collect();
+        // Members besides h: at most `most - 1`, and (by the staircase) fewer than
+        // the count from which a cheaper-or-equal point is already known.
+        // cost_h alone is a first lower bound (see the relaxation step below).
+        let mut others = self
+            .most
+            .saturating_sub(1)
+            .min(self.stair.first_at_most(cost_h).saturating_sub(2));
+        let candidates = |others: usize| -> Vec<usize> {
+            useful
+                .iter()
+                .copied()
+                .filter(|&i| (dominance.count(i) as usize) < others)
+                .collect()
+        };
+        // Lower bounds from relaxations shrink the count until they settle.
+        loop {
+            if others == 0 {
+                self.result.settled_by_bound += 1;
+                return Ok(());
+            }
+            if !self.budget_left() {
+                return Err(Halt::Limit);
+            }
+            let vars = candidates(others);
+            let program = Program {
+                problem: p,
+                vars: &vars,
+                columns: &columns,
+                need: &need,
+                most: others,
+                cost_cap,
+            };
+            self.result.relaxations += 1;
+            let Some(lb) = program.relaxation()? else {
+                self.result.settled_by_bound += 1;
+                return Ok(());
+            };
+            // A safety margin for the relaxation's rounding.
+            let bound = cost_h + lb - 1e-7 * (1.0 + lb.abs());
+            // A point of this level with k members costs >= bound; it is new only
+            // when stair[k] > bound, i.e. k < first_at_most(bound).
+            let next = self
+                .stair
+                .first_at_most(bound)
+                .saturating_sub(2)
+                .min(others);
+            if next == others {
+                break;
+            }
+            others = next;
+        }
+        loop {
+            if others == 0 {
+                return Ok(());
+            }
+            if !self.budget_left() {
+                return Err(Halt::Limit);
+            }
+            let vars = candidates(others);
+            let warm = self.warm_start(others, &vars);
+            let program = Program {
+                problem: p,
+                vars: &vars,
+                columns: &columns,
+                need: &need,
+                most: others,
+                cost_cap,
+            };
+            self.result.subproblems += 1;
+            let (chosen, proven) = match program.solve(warm.as_deref(), self.remaining())? {
+                Answer::Infeasible => return Ok(()),
+                Answer::Stopped => return Err(Halt::Limit),
+                Answer::Found { chosen, proven } => (chosen, proven),
+            };
+            let (cost, count) = self.record(h, chosen)?;
+            if !proven {
+                self.result.optimal = false;
+                return Err(Halt::Limit);
+            }
+            // Later programs need fewer members than this one and than any
+            // count whose best known cost is already <= this cost.
+            let below = count.min(self.stair.first_at_most(cost));
+            others = below.saturating_sub(2).min(others);
+        }
+    }
+
+    /// The cheapest coalition found so far with at most `others` members, all of
+    /// them in `vars` (a feasible start for the next program).
+    fn warm_start(&self, others: usize, vars: &[usize]) -> Option<Vec<u32>> {
+        self.archive
+            .entries()
+            .iter()
+            .filter(|e| e.members.len() <= others)
+            .filter(|e| e.members.iter().all(|m| vars.contains(&(*m as usize))))
+            .min_by(|a, b| a.eval.point[1].total_cmp(&b.eval.point[1]))
+            .map(|e| e.members.clone())
+    }
+
+    /// Checks and offers the coalition `chosen + h`; returns its cost and count.
+    fn record(&mut self, h: usize, mut members: Vec<u32>) -> Result<(f64, usize), ExactError> {
+        members.push(h as u32);
+        members.sort_unstable();
+        let eval = self.problem.evaluate(&members, &mut self.scratch);
+        if !eval.feasible {
+            return Err(ExactError::Solver(format!(
+                "a solution of {} members is not feasible",
+                members.len()
+            )));
+        }
+        let (cost, count) = (eval.point[1], members.len());
+        if self.problem.thresholds.violated(&eval.point).is_none() {
+            self.archive.offer(&members, &eval);
+            self.stair.add(cost, count);
+        }
+        Ok((cost, count))
+    }
+}
