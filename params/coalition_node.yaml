@@ -5,7 +5,8 @@
 # (except capabilities_depth), and the new value applies to later requests.
 coalition_node:
   ros__parameters:
-    # Search algorithm: qmopso (the paper's), nsga2 or spea2.
+    # Search algorithm: qmopso (the paper's), nsga2, spea2 or exact (the exact
+    # front within the thresholds, see exact_time_limit_s).
     algorithm: qmopso
     # QMOPSO profile: scaled (made for 10,000+ candidates) or paper (Table I only).
     profile: scaled
@@ -47,6 +48,9 @@ coalition_node:
     # and locational constraints) or task (the paper's model: the whole coalition
     # covers the sum of the sub-tasks; a sub-task may be left uncovered).
     coverage: subtasks
+    # Time limit of algorithm exact (s, >= 0; 0: none). When it is reached the
+    # answer is the best front found so far (not proven optimal), never an error.
+    exact_time_limit_s: 10.0
     # Directory of the crash-safe state journal (created if missing; read-only
     # once running). "" keeps no state: a restart forgets tasks and coalitions.
     # With a directory, accepted requests, answers, coalitions and repairs are

@@ -4,9 +4,11 @@
 //! Commands:
 //! - `generate --robots N --seed S [--demand D] [--out F]`: a scenario file
 //!   ([`crate::core::generate`]); JSON on stdout without `--out`.
-//! - `solve SCENARIO [--algorithm qmopso|nsga2|spea2] [--profile paper|scaled]
-//!   [--population P] [--iterations I] [--seed S] [--no-filter] [--out FRONT]
-//!   [--json]`: runs [`crate::core::solve::solve`].
+//! - `solve SCENARIO [--algorithm qmopso|nsga2|spea2|exact] [--profile paper|scaled]
+//!   [--population P] [--iterations I] [--seed S] [--no-filter] [--time-limit SECONDS]
+//!   [--out FRONT] [--json]`: runs [`crate::core::solve::solve`] (`exact`: the exact
+//!   front within the thresholds, [`crate::core::exact`]; with `--time-limit` the
+//!   front found so far when it runs out, marked `"optimal": false`).
 //! - `enumerate SCENARIO [--out FRONT] [--json]`: the true front by exhaustive
 //!   enumeration ([`crate::core::enumerate`], at most 22 candidates), selected with
 //!   the same rule as `solve` ([`crate::core::solve::finish`]).
@@ -27,6 +29,7 @@ pub mod files;
 pub mod report;
 
 use crate::core::enumerate::true_front;
+use crate::core::exact::ExactLimits;
 use crate::core::generate::{generate, DEFAULT_DEMAND};
 use crate::core::metrics::{MetricsReport, Point};
 use crate::core::model::{Coverage, Scenario};
@@ -110,7 +113,7 @@ pub struct GenerateArgs {
 pub struct SolveArgs {
     /// The scenario file.
     pub scenario: PathBuf,
-    /// qmopso, nsga2 or spea2 [default: qmopso].
+    /// qmopso, nsga2, spea2 or exact [default: qmopso].
     #[arg(long)]
     pub algorithm: Option<Algorithm>,
     /// paper or scaled [default: scaled].
@@ -128,6 +131,10 @@ pub struct SolveArgs {
     /// Do not apply the battery filter (every robot is a candidate).
     #[arg(long)]
     pub no_filter: bool,
+    /// With `--algorithm exact`: stop after this many seconds and answer with the
+    /// front found so far, marked not proven optimal [default: no limit].
+    #[arg(long, value_parser = parse_seconds)]
+    pub time_limit: Option<Duration>,
     /// Threads of the search; the front is the same for any number [default: the
     /// machine's cores].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
@@ -222,6 +229,20 @@ fn with_progress<T>(
     })
 }
 
+/// A positive, finite number of seconds.
+fn parse_seconds(s: &str) -> Result<Duration, String> {
+    let x: f64 = s
+        .parse()
+        .map_err(|_| format!("not a number of seconds: {s:?}"))?;
+    if x.is_finite() && x > 0.0 && x < 1e9 {
+        Ok(Duration::from_secs_f64(x))
+    } else {
+        Err(format!(
+            "must be a positive number of seconds below 1e9, got {s}"
+        ))
+    }
+}
+
 fn generate_cmd(args: &GenerateArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
     let scenario = with_progress(
         &format!("generating {} robots...", args.robots),
@@ -305,16 +326,25 @@ fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
         seed: args.seed.unwrap_or(defaults.seed),
         filter: !args.no_filter,
         threads: args.threads.map_or(defaults.threads, |t| t as usize),
+        exact: ExactLimits {
+            time: args.time_limit,
+            programs: None,
+        },
         ..defaults
+    };
+    let what = if cfg.algorithm == Algorithm::Exact {
+        "exact: epsilon-constraint sweep of integer programs".to_string()
+    } else {
+        format!(
+            "{} profile, population {}, {} iterations",
+            cfg.profile, cfg.population, cfg.iterations
+        )
     };
     let outcome = with_progress(
         &format!(
-            "solving {} robots with {} ({} profile, population {}, {} iterations)...",
+            "solving {} robots with {} ({what})...",
             scenario.robots.len(),
             cfg.algorithm,
-            cfg.profile,
-            cfg.population,
-            cfg.iterations
         ),
         |o: &Outcome, secs| {
             format!(
@@ -534,6 +564,27 @@ mod tests {
         assert!(
             Cli::try_parse_from(["coalition", "solve", "s.json", "--algorithm", "pso"]).is_err()
         );
+        let cli = Cli::try_parse_from([
+            "coalition",
+            "solve",
+            "s.json",
+            "--algorithm",
+            "exact",
+            "--time-limit",
+            "2.5",
+        ])
+        .unwrap();
+        let Command::Solve(a) = cli.command else {
+            panic!("not solve")
+        };
+        assert_eq!(a.algorithm, Some(Algorithm::Exact));
+        assert_eq!(a.time_limit, Some(Duration::from_millis(2500)));
+        for bad in ["0", "-3", "inf", "x"] {
+            assert!(
+                Cli::try_parse_from(["coalition", "solve", "s.json", "--time-limit", bad]).is_err(),
+                "{bad}"
+            );
+        }
         assert!(Cli::try_parse_from([
             "coalition",
             "generate",

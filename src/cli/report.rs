@@ -43,6 +43,17 @@ pub fn outcome(o: &Outcome, fleet: usize) -> String {
     let _ = writeln!(s, "candidates   {} of {} robots", o.candidates, fleet);
     if o.algorithm == "enumerate" {
         let _ = writeln!(s, "evaluations  {} subsets (exhaustive)", o.evaluations);
+    } else if let Some(optimal) = o.optimal {
+        let _ = writeln!(
+            s,
+            "programs     {} integer programs and relaxations; front {}",
+            o.evaluations,
+            if optimal {
+                "proven optimal"
+            } else {
+                "NOT proven optimal (limit reached: the best found so far)"
+            }
+        );
     } else {
         let _ = writeln!(
             s,

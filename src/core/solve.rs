@@ -1,5 +1,6 @@
 //! The facade every front end uses (the CLI, the node, the evaluation): filter,
 //! search, select, split. Algorithm 1 of the paper.
+use super::exact::{exact_front, ExactLimits};
 use super::genetic::Genetic;
 use super::model::{Coverage, Robot, Task};
 use super::optimizer::{self, scaled_init, Init, NoObserver, Observer, Optimizer, Stop};
@@ -25,6 +26,9 @@ pub enum Algorithm {
     Nsga2,
     /// SPEA-II baseline.
     Spea2,
+    /// The exact front within the thresholds ([`super::exact`]), within
+    /// [`SolverConfig::exact`].
+    Exact,
 }
 
 /// The QMOPSO profile (and the initialization the baselines share with it).
@@ -53,10 +57,11 @@ impl FromStr for Algorithm {
             "qmopso" => Ok(Algorithm::Qmopso),
             "nsga2" => Ok(Algorithm::Nsga2),
             "spea2" => Ok(Algorithm::Spea2),
+            "exact" => Ok(Algorithm::Exact),
             _ => Err(UnknownName {
                 kind: "algorithm",
                 name: s.to_string(),
-                expected: "qmopso, nsga2, spea2",
+                expected: "qmopso, nsga2, spea2, exact",
             }),
         }
     }
@@ -68,6 +73,7 @@ impl fmt::Display for Algorithm {
             Algorithm::Qmopso => "qmopso",
             Algorithm::Nsga2 => "nsga2",
             Algorithm::Spea2 => "spea2",
+            Algorithm::Exact => "exact",
         })
     }
 }
@@ -123,6 +129,9 @@ pub struct SolverConfig {
     /// Threads the search may use (QMOPSO's particle updates and evaluations);
     /// the front does not depend on it. Default: the machine's cores.
     pub threads: usize,
+    /// Limits of [`Algorithm::Exact`] (default: none); when one is reached the
+    /// front found so far is the answer, with [`Outcome::optimal`] false.
+    pub exact: ExactLimits,
 }
 
 /// The machine's cores (1 when unknown): the default of [`SolverConfig::threads`].
@@ -144,6 +153,7 @@ impl Default for SolverConfig {
             filter: true,
             deadline: None,
             threads: default_threads(),
+            exact: ExactLimits::none(),
         }
     }
 }
@@ -216,6 +226,11 @@ pub struct Outcome {
     /// The coverage mode the front was computed in (`task` or `subtasks`).
     #[serde(default)]
     pub coverage: Coverage,
+    /// For `exact`: whether the front is proven to be the exact front within the
+    /// thresholds (false when a time or work limit cut the sweep short); absent
+    /// for the other algorithms.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimal: Option<bool>,
 }
 
 /// Solves `task` over `robots` (idle, known robots; the battery filter is applied
@@ -261,6 +276,12 @@ pub fn solve_observed(
         }
         Algorithm::Nsga2 => Box::new(Genetic::nsga2(cfg.population, init)),
         Algorithm::Spea2 => Box::new(Genetic::spea2(cfg.population, init)),
+        Algorithm::Exact => {
+            let mut outcome = solve_exact(&problem, task, cfg, robots.len());
+            outcome.timings.filter = filter_secs;
+            outcome.seconds = start.elapsed().as_secs_f64();
+            return outcome;
+        }
     };
     let stop = Stop {
         iterations: cfg.iterations,
@@ -353,7 +374,36 @@ pub fn finish(problem: &Problem, archive: &Archive, task: &Task, fleet: usize) -
         selection_note,
         subtasks,
         coverage: problem.coverage(),
+        optimal: None,
     }
+}
+
+/// [`Algorithm::Exact`]: the exact front, selected and split like any other.
+/// `evaluations` counts the programs solved (each integer program's solution is
+/// one evaluated coalition); a problem the exact method refuses gives an empty
+/// front whose note says why.
+fn solve_exact(problem: &Problem, task: &Task, cfg: &SolverConfig, fleet: usize) -> Outcome {
+    let (archive, optimal, programs, error) = match exact_front(problem, &cfg.exact) {
+        Ok(f) => (f.archive, f.optimal, f.subproblems + f.relaxations, None),
+        Err(e) => (Archive::new(), false, 0, Some(e)),
+    };
+    let t = Instant::now();
+    let mut outcome = finish(problem, &archive, task, fleet);
+    outcome.timings.ranking = t.elapsed().as_secs_f64();
+    if let Some(e) = error {
+        outcome.selection_note = format!("the exact algorithm cannot solve this task: {e}");
+    } else if !optimal {
+        outcome.selection_note = format!(
+            "{} (the exact sweep reached its limit: the front is the best found so far, not proven optimal)",
+            outcome.selection_note
+        );
+    }
+    outcome.algorithm = cfg.algorithm.to_string();
+    outcome.profile = cfg.profile.to_string();
+    outcome.seed = cfg.seed;
+    outcome.evaluations = programs;
+    outcome.optimal = Some(optimal);
+    outcome
 }
 
 /// The teams of a feasible coalition in coverage `subtasks` (every one covered).
@@ -757,7 +807,12 @@ mod tests {
 
     #[test]
     fn names_round_trip() {
-        for a in [Algorithm::Qmopso, Algorithm::Nsga2, Algorithm::Spea2] {
+        for a in [
+            Algorithm::Qmopso,
+            Algorithm::Nsga2,
+            Algorithm::Spea2,
+            Algorithm::Exact,
+        ] {
             assert_eq!(a.to_string().parse::<Algorithm>(), Ok(a));
         }
         for p in [Profile::Paper, Profile::Scaled] {

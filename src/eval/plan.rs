@@ -25,9 +25,11 @@ impl Config {
             Algorithm::Qmopso => "QMOPSO",
             Algorithm::Nsga2 => "NSGA-II",
             Algorithm::Spea2 => "SPEA-II",
+            Algorithm::Exact => "exact",
         };
         let label = match (algorithm, profile) {
             (Algorithm::Qmopso, p) => format!("{name} ({p})"),
+            (Algorithm::Exact, _) => name.to_string(),
             (_, p) => format!("{name} ({p} init)"),
         };
         Config {

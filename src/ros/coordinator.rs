@@ -74,6 +74,7 @@ use std::collections::{BTreeSet, HashMap, HashSet, VecDeque};
 
 use log::{debug, info, warn};
 
+use crate::core::exact::ExactLimits;
 use crate::core::fleet::{Capabilities, Fleet, RobotState, Transition};
 use crate::core::model::{Robot, Task};
 use crate::core::problem::FeasibilityWeights;
@@ -238,6 +239,11 @@ pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
         threads: match usize::try_from(p.solver_threads) {
             Ok(t) if t > 0 => t,
             _ => default_threads(),
+        },
+        exact: ExactLimits {
+            time: (p.exact_time_limit_s > 0.0)
+                .then(|| std::time::Duration::from_secs_f64(p.exact_time_limit_s)),
+            programs: None,
         },
         ..SolverConfig::default()
     }
@@ -1875,5 +1881,18 @@ mod tests {
             ..p
         };
         assert_eq!(solver_config(&p3, "t").threads, 3);
+        assert_eq!(
+            cfg.exact.time,
+            Some(std::time::Duration::from_secs(10)),
+            "default"
+        );
+        let p4 = Params {
+            algorithm: "exact".into(),
+            exact_time_limit_s: 0.0,
+            ..p3
+        };
+        let cfg = solver_config(&p4, "t");
+        assert_eq!(cfg.algorithm, Algorithm::Exact);
+        assert_eq!(cfg.exact.time, None, "0: no limit");
     }
 }

@@ -61,7 +61,7 @@ const fn read_only(name: &'static str, range: Range, constraints: &'static str) 
 
 /// Every parameter's descriptor (the order of [`SPECS`]).
 pub const DESCRIPTORS: &[Descriptor] = &[
-    d("algorithm", Range::None, "one of: qmopso, nsga2, spea2"),
+    d("algorithm", Range::None, "one of: qmopso, nsga2, spea2, exact"),
     d("profile", Range::None, "one of: scaled, paper"),
     d("population", Range::Int(2, MAX_I), ""),
     d("iterations", Range::Int(0, MAX_I), ""),
@@ -124,6 +124,11 @@ pub const DESCRIPTORS: &[Descriptor] = &[
         "solver_threads",
         Range::Int(0, 1024),
         "0: every core; the answer does not depend on it",
+    ),
+    d(
+        "exact_time_limit_s",
+        Range::Float(0.0, 1e9),
+        "0: no limit; algorithm exact answers with the best front found so far when it is reached",
     ),
     d(
         "coverage",

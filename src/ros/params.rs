@@ -101,7 +101,7 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
     (
         "algorithm",
         Kind::Str,
-        "search algorithm: qmopso, nsga2 or spea2",
+        "search algorithm: qmopso, nsga2, spea2 or exact",
     ),
     ("profile", Kind::Str, "QMOPSO profile: scaled or paper"),
     ("population", Kind::Int, "population (swarm) size, >= 2"),
@@ -184,6 +184,11 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
         "coverage mode of requests that leave it to the node: subtasks (every sub-task staffed by its own team) or task (the paper's model)",
     ),
     (
+        "exact_time_limit_s",
+        Kind::Double,
+        "time limit of algorithm exact in seconds, >= 0 (0: none); when reached the answer is the best front found so far",
+    ),
+    (
         "state_dir",
         Kind::Str,
         "directory of the crash-safe journal (\"\": no persistence; read-only)",
@@ -206,7 +211,7 @@ pub const BUILTIN: &[&str] = &["use_sim_time"];
 /// The node's parameter values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
-    /// `qmopso`, `nsga2` or `spea2`.
+    /// `qmopso`, `nsga2`, `spea2` or `exact`.
     pub algorithm: String,
     /// `scaled` or `paper`.
     pub profile: String,
@@ -246,6 +251,8 @@ pub struct Params {
     pub seed: i64,
     /// Threads of a solve (0: every core).
     pub solver_threads: i64,
+    /// Time limit of the exact algorithm, seconds (0: none).
+    pub exact_time_limit_s: f64,
     /// Directory of the crash-safe journal (empty: no persistence). See
     /// [`super::journal`].
     pub state_dir: String,
@@ -280,6 +287,7 @@ impl Default for Params {
             status_period_s: 1.0,
             seed: 1,
             solver_threads: 0,
+            exact_time_limit_s: 10.0,
             state_dir: String::new(),
             coverage: "subtasks".into(),
             markers_rate_hz: 1.0,
@@ -346,6 +354,7 @@ impl Params {
             "status_period_s" => D(self.status_period_s),
             "seed" => I(self.seed),
             "solver_threads" => I(self.solver_threads),
+            "exact_time_limit_s" => D(self.exact_time_limit_s),
             "state_dir" => S(self.state_dir.clone()),
             "coverage" => S(self.coverage.clone()),
             "markers_rate_hz" => D(self.markers_rate_hz),
@@ -432,6 +441,7 @@ impl Params {
                     "weight_robots" => self.weight_robots = x,
                     "stale_after_s" => self.stale_after_s = x,
                     "markers_rate_hz" => self.markers_rate_hz = x,
+                    "exact_time_limit_s" => self.exact_time_limit_s = x,
                     _ => self.status_period_s = x,
                 }
             }
@@ -442,10 +452,16 @@ impl Params {
 
     /// Checks every rule; the error names the first parameter that breaks one.
     pub fn check(&self) -> Result<(), ParamError> {
-        if !matches!(self.algorithm.as_str(), "qmopso" | "nsga2" | "spea2") {
+        if !matches!(
+            self.algorithm.as_str(),
+            "qmopso" | "nsga2" | "spea2" | "exact"
+        ) {
             return Err(ParamError::new(
                 "algorithm",
-                format!("must be qmopso, nsga2 or spea2, got {:?}", self.algorithm),
+                format!(
+                    "must be qmopso, nsga2, spea2 or exact, got {:?}",
+                    self.algorithm
+                ),
             ));
         }
         if !matches!(self.profile.as_str(), "scaled" | "paper") {
@@ -507,6 +523,15 @@ impl Params {
             ));
         }
         positive("stale_after_s", self.stale_after_s)?;
+        if !(0.0..1e9).contains(&self.exact_time_limit_s) {
+            return Err(ParamError::new(
+                "exact_time_limit_s",
+                format!(
+                    "must be in [0, 1e9) seconds (0: no limit), got {}",
+                    self.exact_time_limit_s
+                ),
+            ));
+        }
         if !(0..=1024).contains(&self.solver_threads) {
             return Err(ParamError::new(
                 "solver_threads",
@@ -863,6 +888,15 @@ mod tests {
         assert_eq!(bad("population", V::Integer(1)), "population");
         assert_eq!(bad("solver_threads", V::Integer(-1)), "solver_threads");
         assert_eq!(bad("solver_threads", V::Integer(1025)), "solver_threads");
+        assert_eq!(
+            bad("exact_time_limit_s", V::Double(-1.0)),
+            "exact_time_limit_s"
+        );
+        assert_eq!(
+            bad("exact_time_limit_s", V::Double(f64::NAN)),
+            "exact_time_limit_s"
+        );
+
         assert_eq!(bad("iterations", V::Integer(-1)), "iterations");
         assert_eq!(bad("w", V::Double(-0.1)), "w");
         assert_eq!(bad("c2", V::Double(f64::NAN)), "c2");

@@ -334,6 +334,65 @@ fn solve_enumerate_and_metrics_on_ten_robots() {
 }
 
 #[test]
+fn exact_solve_gives_the_enumerated_front_proven_optimal() {
+    let dir = scratch("exact");
+    for seed in ["1", "2", "4"] {
+        let scenario = dir.join(format!("s{seed}.json"));
+        let sc = scenario.to_str().expect("utf-8");
+        assert_ok(&run(&[
+            "generate", "--robots", "16", "--seed", seed, "--demand", "1", "--out", sc,
+        ]));
+        let truth = dir.join(format!("true{seed}.json"));
+        assert_ok(&run(&[
+            "enumerate",
+            sc,
+            "--out",
+            truth.to_str().expect("utf-8"),
+        ]));
+        let exact = dir.join(format!("exact{seed}.json"));
+        let o = run(&[
+            "solve",
+            sc,
+            "--algorithm",
+            "exact",
+            "--time-limit",
+            "600",
+            "--out",
+            exact.to_str().expect("utf-8"),
+        ]);
+        assert_ok(&o);
+        assert!(stdout(&o).contains("proven optimal"), "{}", stdout(&o));
+        let (t, e) = (read_json(&truth), read_json(&exact));
+        assert_eq!(e["algorithm"], "exact");
+        assert_eq!(e["optimal"], true);
+        let (mut tp, mut ep) = (check_front(&t), check_front(&e));
+        let key = |p: &[f64; 3]| (p[0].to_bits(), p[1].to_bits(), p[2].to_bits());
+        tp.sort_by_key(key);
+        ep.sort_by_key(key);
+        assert_eq!(tp.len(), ep.len(), "seed {seed}");
+        for (a, b) in tp.iter().zip(&ep) {
+            assert!(
+                (0..3).all(|k| (a[k] - b[k]).abs() <= 1e-9),
+                "seed {seed}: {a:?} {b:?}"
+            );
+        }
+        assert_eq!(t["selected"], e["selected"], "seed {seed}");
+    }
+    // A limit that is not a positive number of seconds is a usage error.
+    let sc = dir.join("s1.json");
+    let sc = sc.to_str().expect("utf-8");
+    for bad in ["0", "-1", "nan", "soon"] {
+        let o = run(&["solve", sc, "--algorithm", "exact", "--time-limit", bad]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "--time-limit {bad}: {}",
+            stderr(&o)
+        );
+    }
+}
+
+#[test]
 fn solve_json_output_is_the_front_file() {
     let dir = scratch("json");
     let scenario = ten_robots(&dir);
