@@ -82,8 +82,10 @@
 //!   problems", Econometrica 28(3), 1960 (branch and bound).
 
 mod program;
-mod prune;
+pub(crate) mod prune;
 mod sweep;
+
+pub mod extremes;
 
 use super::pareto::Point;
 use super::problem::{Archive, Problem};

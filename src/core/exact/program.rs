@@ -20,6 +20,8 @@ pub(super) struct Program<'a> {
     /// The chosen candidates' total cost may not exceed this (a constraint only
     /// when it binds at all).
     pub cost_cap: Option<f64>,
+    /// Minimize the number of chosen candidates instead of their cost.
+    pub by_count: bool,
 }
 
 /// The answer of the integer program.
@@ -28,8 +30,13 @@ pub(super) enum Answer {
     /// No subset meets the constraints.
     Infeasible,
     /// The chosen candidates; `proven` when the solver proved them optimal (else
-    /// the best found before the time limit).
-    Found { chosen: Vec<u32>, proven: bool },
+    /// the best found before the time limit, `bound` the solver's proven lower
+    /// bound on the objective then).
+    Found {
+        chosen: Vec<u32>,
+        proven: bool,
+        bound: Option<f64>,
+    },
     /// The time limit passed before any solution was found.
     Stopped,
 }
@@ -42,7 +49,11 @@ impl Program<'_> {
             .vars
             .iter()
             .map(|&i| {
-                let c = self.problem.cost_of(i);
+                let c = if self.by_count {
+                    1.0
+                } else {
+                    self.problem.cost_of(i)
+                };
                 if integral {
                     lp.add_binary_var(c)
                 } else {
@@ -108,6 +119,7 @@ impl Program<'_> {
             return Ok(Answer::Found {
                 chosen: Vec::new(),
                 proven: true,
+                bound: Some(0.0),
             });
         }
         if self.most == 0 || self.vars.is_empty() {
@@ -141,6 +153,7 @@ impl Program<'_> {
         Ok(Answer::Found {
             chosen,
             proven: solution.status() == SolutionStatus::Optimal,
+            bound: solution.stats().best_bound,
         })
     }
 }

@@ -74,7 +74,8 @@ impl Dominance {
     }
 }
 
-/// Whether `(a, ca, ia)` dominates `(b, cb, ib)` in the sense of the module docs.
+/// Whether `(a, ca, ia)` dominates `(b, cb, ib)` in the sense of the module docs
+/// (times aside).
 fn beats(a: &[f64], ca: f64, ia: usize, b: &[f64], cb: f64, ib: usize) -> bool {
     if ca > cb {
         return false;
@@ -87,4 +88,79 @@ fn beats(a: &[f64], ca: f64, ia: usize, b: &[f64], cb: f64, ib: usize) -> bool {
         equal &= x == y;
     }
     !equal || ca < cb || ia < ib
+}
+
+/// The candidates of `pool` that fewer than `m` others of `pool` dominate, for one
+/// program with the needs `need` on `columns` (rows capped there). With `by_time`
+/// a dominator must also arrive no later (for programs whose time is not fixed).
+///
+/// Candidates are taken in an order that extends the dominance relation (cost,
+/// then time, then capped row sum descending, then index), and each is compared
+/// with the survivors so far only, stopping at `m`: a candidate with `m` or more
+/// dominators has at least `m` surviving ones (the first `m` of its dominators in
+/// that order have fewer than `m` dominators each, all among its own), so the
+/// answer is the same as counting every dominator.
+pub(super) fn survivors(
+    problem: &Problem,
+    pool: &[usize],
+    columns: &[usize],
+    need: &[f64],
+    m: usize,
+    by_time: bool,
+) -> Vec<usize> {
+    let w = columns.len();
+    let capped = |i: usize| -> Vec<f64> {
+        let row = problem.ext_row(i);
+        columns
+            .iter()
+            .zip(need)
+            .map(|(&k, &d)| row[k].min(d))
+            .collect()
+    };
+    let mut order: Vec<(usize, Vec<f64>, f64)> = pool
+        .iter()
+        .map(|&i| {
+            let r = capped(i);
+            let sum: f64 = r.iter().sum();
+            (i, r, sum)
+        })
+        .filter(|(_, _, sum)| *sum > 0.0)
+        .collect();
+    let time = |i: usize| if by_time { problem.time_of(i) } else { 0.0 };
+    order.sort_by(|a, b| {
+        problem
+            .cost_of(a.0)
+            .total_cmp(&problem.cost_of(b.0))
+            .then(time(a.0).total_cmp(&time(b.0)))
+            .then(b.2.total_cmp(&a.2))
+            .then(a.0.cmp(&b.0))
+    });
+    let mut kept: Vec<usize> = Vec::new();
+    let mut rows: Vec<f64> = Vec::new();
+    for (i, row, _) in order {
+        let (ci, ti) = (problem.cost_of(i), time(i));
+        let mut dominators = 0;
+        for (s, &j) in kept.iter().enumerate() {
+            if time(j) <= ti
+                && beats(
+                    &rows[s * w..(s + 1) * w],
+                    problem.cost_of(j),
+                    j,
+                    &row,
+                    ci,
+                    i,
+                )
+            {
+                dominators += 1;
+                if dominators >= m {
+                    break;
+                }
+            }
+        }
+        if dominators < m {
+            kept.push(i);
+            rows.extend_from_slice(&row);
+        }
+    }
+    kept
 }

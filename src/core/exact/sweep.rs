@@ -189,6 +189,7 @@ impl Sweep<'_> {
                 need: &need,
                 most: others,
                 cost_cap,
+                by_count: false,
             };
             self.result.relaxations += 1;
             let Some(lb) = program.relaxation()? else {
@@ -225,12 +226,13 @@ impl Sweep<'_> {
                 need: &need,
                 most: others,
                 cost_cap,
+                by_count: false,
             };
             self.result.subproblems += 1;
             let (chosen, proven) = match program.solve(warm.as_deref(), self.remaining())? {
                 Answer::Infeasible => return Ok(()),
                 Answer::Stopped => return Err(Halt::Limit),
-                Answer::Found { chosen, proven } => (chosen, proven),
+                Answer::Found { chosen, proven, .. } => (chosen, proven),
             };
             let (cost, count) = self.record(h, chosen)?;
             if !proven {
