@@ -24,11 +24,16 @@
 //! at least `most - 1` others dominate with arrival time included
 //! ([`super::prune::survivors`]: capped row `>=`, cost `<=`, time `<=`; swapping a
 //! pruned member for a dominator left out keeps feasibility and worsens no
-//! objective, so the lexicographic optimum survives). Then up to three integer
-//! programs ([`super::program`]): the primary objective; the secondary one with
-//! the primary held at its optimum (cost within a relative 1e-9); and, for the
-//! time tie, the same program over the candidates arriving strictly before the
-//! latest member, repeated until infeasible.
+//! objective, so the lexicographic optimum survives). Then a short series of
+//! integer programs ([`super::program`]), every one minimizing cost under a cap
+//! on the member count (branch and bound settles these far faster than a count
+//! objective under a cost constraint): the cheapest with at most `most` members;
+//! then the cap lowered to one less than the best's count, until infeasible, with
+//! the cost held at the optimum for `min cost` (within a relative 1e-9), free
+//! for `min count` (whose series stops early when the count relaxation, rounded
+//! up, proves the count minimal); last, for the time tie, the same count and cost
+//! over the candidates arriving strictly before the latest member, until
+//! infeasible. Each program is warm-started from the best so far.
 //!
 //! # References
 //!
@@ -115,7 +120,84 @@ pub fn min_in_prefix(
     search(problem, &pool, Some(forced), most, objective, limits)
 }
 
+/// The state of one extreme search: the program's fixed parts and the best
+/// coalition so far.
+struct Search<'a> {
+    problem: &'a Problem,
+    limits: &'a ExactLimits,
+    start: Instant,
+    columns: Vec<usize>,
+    need: Vec<f64>,
+    forced: Option<usize>,
+    scratch: Scratch,
+    result: ExtremeResult,
+    /// The best so far: chosen members besides `forced`, their cost.
+    best: Option<(Vec<u32>, f64)>,
+}
+
+/// What one program gave.
+enum Step {
+    /// A solution (now the best).
+    Better,
+    /// Proven: nothing meets the constraints.
+    Infeasible,
+    /// A limit stopped the search.
+    Halted,
+}
+
+impl Search<'_> {
+    /// The cheapest set of `vars` with at most `most` members and cost at most
+    /// `cap` (besides the forced member); a solution becomes the best.
+    fn cheapest(&mut self, vars: &[usize], most: usize, cap: f64) -> Result<Step, ExactError> {
+        let l = self.limits;
+        if !(l.programs.is_none_or(|m| self.result.programs < m)
+            && l.time.is_none_or(|t| self.start.elapsed() < t))
+        {
+            return Ok(Step::Halted);
+        }
+        let program = Program {
+            problem: self.problem,
+            vars,
+            columns: &self.columns,
+            need: &self.need,
+            most,
+            cost_cap: Some(cap),
+            by_count: false,
+        };
+        self.result.programs += 1;
+        let remaining = l.time.map(|t| t.saturating_sub(self.start.elapsed()));
+        let warm = self.best.as_ref().map(|b| b.0.clone());
+        let (chosen, proven) = match program.solve(warm.as_deref(), remaining)? {
+            Answer::Infeasible => return Ok(Step::Infeasible),
+            Answer::Stopped => return Ok(Step::Halted),
+            Answer::Found { chosen, proven, .. } => (chosen, proven),
+        };
+        let members = with_forced(&chosen, self.forced);
+        let eval = self.problem.evaluate(&members, &mut self.scratch);
+        if !eval.feasible {
+            return Err(ExactError::Solver(format!(
+                "an extreme of {} members is not feasible",
+                members.len()
+            )));
+        }
+        let cost = chosen
+            .iter()
+            .map(|&m| self.problem.cost_of(m as usize))
+            .sum();
+        self.result.best = Some(Extreme { members, eval });
+        self.best = Some((chosen, cost));
+        Ok(if proven { Step::Better } else { Step::Halted })
+    }
+
+    /// The best's member count besides the forced one, and its cost.
+    fn best_count_cost(&self) -> (usize, f64) {
+        self.best.as_ref().map_or((0, 0.0), |b| (b.0.len(), b.1))
+    }
+}
+
 /// The lexicographic search of the module docs over `pool` (plus `forced`).
+/// Every program minimizes cost (which branch and bound settles far faster than
+/// a count objective under a cost constraint); counts are lowered by caps.
 fn search(
     problem: &Problem,
     pool: &[usize],
@@ -127,14 +209,6 @@ fn search(
     if problem.has_different() {
         return Err(ExactError::DifferentConstraints);
     }
-    let start = Instant::now();
-    let mut result = ExtremeResult {
-        best: None,
-        proven: true,
-        bound: 0.0,
-        programs: 0,
-        candidates: 0,
-    };
     let req = problem.ext_requirement();
     let (mut columns, mut need) = (Vec::new(), Vec::new());
     let base = forced.map(|f| problem.ext_row(f));
@@ -145,124 +219,204 @@ fn search(
             need.push(d);
         }
     }
-    let forced_cost = forced.map_or(0.0, |f| problem.cost_of(f));
-    let others = most.saturating_sub(usize::from(forced.is_some()));
-    if forced.is_none() && (most == 0 || columns.is_empty()) {
+    let mut s = Search {
+        problem,
+        limits,
+        start: Instant::now(),
+        columns,
+        need,
+        forced,
+        scratch: Scratch::default(),
+        result: ExtremeResult {
+            best: None,
+            proven: true,
+            bound: 0.0,
+            programs: 0,
+            candidates: 0,
+        },
+        best: None,
+    };
+    if forced.is_none() && (most == 0 || s.columns.is_empty()) {
         // Nothing fits (or the task needs nothing, which a valid task never does).
-        return Ok(result);
+        return Ok(s.result);
     }
-    let mut vars = survivors(problem, pool, &columns, &need, others.max(1), true);
-    result.candidates = vars.len();
-    let cost_cap = Some(problem.thresholds.max_cost - forced_cost);
-    let mut scratch = Scratch::default();
-    let mut best: Option<Vec<u32>> = None;
-    // Primary, then secondary objective, then earlier and earlier arrivals.
-    let mut caps = (others, cost_cap);
-    for step in 0.. {
-        let budget_left = limits.programs.is_none_or(|m| result.programs < m)
-            && limits.time.is_none_or(|t| start.elapsed() < t);
-        if !budget_left {
-            result.proven = false;
-            break;
+    let others = most.saturating_sub(usize::from(forced.is_some()));
+    let forced_cost = forced.map_or(0.0, |f| problem.cost_of(f));
+    if s.columns.is_empty() {
+        // The forced member alone covers the task: nothing is cheaper or smaller.
+        let members = with_forced(&[], forced);
+        let eval = problem.evaluate(&members, &mut s.scratch);
+        if eval.point[1] <= problem.thresholds.max_cost {
+            s.result.bound = primary(&eval, objective);
+            s.result.best = Some(Extreme { members, eval });
         }
-        let by_count = match (step, objective) {
-            (0, Objective::Count) | (1, Objective::Cost) => true,
-            (0, Objective::Cost) | (1, Objective::Count) => false,
-            _ => objective == Objective::Count,
-        };
-        let program = Program {
-            problem,
-            vars: &vars,
-            columns: &columns,
-            need: &need,
-            most: caps.0,
-            cost_cap: caps.1,
-            by_count,
-        };
-        result.programs += 1;
-        let remaining = limits.time.map(|t| t.saturating_sub(start.elapsed()));
-        let answer = if columns.is_empty() {
-            // The forced member alone covers the task (or nothing is needed).
-            Answer::Found {
-                chosen: Vec::new(),
-                proven: true,
-                bound: Some(0.0),
-            }
-        } else {
-            program.solve(best.as_deref(), remaining)?
-        };
-        let (chosen, proven, bound) = match answer {
-            Answer::Infeasible => break,
-            Answer::Stopped => {
-                result.proven = false;
-                break;
-            }
-            Answer::Found {
-                chosen,
-                proven,
-                bound,
-            } => (chosen, proven, bound),
-        };
-        if step == 0 {
-            result.bound = if proven {
-                primary(problem, &chosen, forced_cost, forced.is_some(), objective)
-            } else {
-                bound.unwrap_or(0.0).max(0.0)
-            };
-        }
-        let members = with_forced(&chosen, forced);
-        let eval = problem.evaluate(&members, &mut scratch);
-        if !eval.feasible || members.is_empty() {
-            return Err(ExactError::Solver(format!(
-                "an extreme of {} members is not feasible",
-                members.len()
-            )));
-        }
-        result.best = Some(Extreme {
-            members: members.clone(),
-            eval,
-        });
-        best = Some(chosen.clone());
-        if !proven {
-            result.proven = false;
-            break;
-        }
-        if columns.is_empty() {
-            break;
-        }
-        // Hold what is optimal so far: the count and the cost (within 1e-9).
-        let cost = chosen
-            .iter()
-            .map(|&m| problem.cost_of(m as usize))
-            .sum::<f64>();
-        caps = (chosen.len(), Some(cost + 1e-9 * (1.0 + cost.abs())));
-        if step >= 1 {
-            // Time tie: only candidates arriving strictly before the latest one.
-            let latest = chosen
+        return Ok(s.result);
+    }
+    let max_cost = problem.thresholds.max_cost - forced_cost;
+    // A greedy cover bounds the optimum's size: for min cost, no more members
+    // than the cheapest ones whose costs fit in the greedy cost; for min count,
+    // no more than the greedy count. Pruning then needs only that many
+    // dominators.
+    let greedy = greedy_cover(problem, pool, &s.columns, &s.need, objective)
+        .filter(|(g, c)| g.len() <= others && *c <= max_cost);
+    let room = match (&greedy, objective) {
+        (None, _) => others,
+        (Some((g, _)), Objective::Count) => g.len(),
+        (Some((_, c)), Objective::Cost) => {
+            let mut costs: Vec<f64> = pool.iter().map(|&i| problem.cost_of(i)).collect();
+            costs.sort_by(f64::total_cmp);
+            let mut total = 0.0;
+            costs
                 .iter()
-                .map(|&m| problem.time_of(m as usize))
-                .fold(0.0, f64::max);
-            if forced.is_some_and(|f| problem.time_of(f) >= latest) {
-                break; // the forced member sets the time
-            }
-            vars.retain(|&i| problem.time_of(i) < latest);
-            best = None;
+                .take_while(|&&x| {
+                    total += x;
+                    total <= c + 1e-9 * (1.0 + c.abs())
+                })
+                .count()
         }
     }
-    Ok(result)
+    .min(others);
+    let mut vars = survivors(problem, pool, &s.columns, &s.need, room.max(1), true);
+    s.result.candidates = vars.len();
+    if let Some((g, c)) = greedy {
+        if g.iter().all(|m| vars.contains(&(*m as usize))) {
+            s.best = Some((g, c));
+        }
+    }
+    let others = room;
+    let halted = |s: &mut Search| {
+        s.result.proven = false;
+        Ok(s.result.clone())
+    };
+    // Primary objective (cost, or count by lowering the cap), then the other one.
+    match s.cheapest(&vars, others, max_cost)? {
+        Step::Infeasible => return Ok(s.result),
+        Step::Halted => return halted(&mut s),
+        Step::Better => {}
+    }
+    let tol = |c: f64| c + 1e-9 * (1.0 + c.abs());
+    let (_, c0) = s.best_count_cost();
+    let fewest = match objective {
+        Objective::Cost => 0,
+        Objective::Count => count_bound(&s, &vars, others, max_cost)?,
+    };
+    let cap = match objective {
+        Objective::Cost => tol(c0),
+        Objective::Count => max_cost,
+    };
+    s.result.bound = match objective {
+        Objective::Cost => forced_cost + c0,
+        Objective::Count => (fewest + usize::from(forced.is_some())) as f64,
+    };
+    loop {
+        let (k, _) = s.best_count_cost();
+        if k <= fewest {
+            break;
+        }
+        match s.cheapest(&vars, k - 1, cap)? {
+            Step::Infeasible => break,
+            Step::Halted => return halted(&mut s),
+            Step::Better => {}
+        }
+    }
+    // Time: the same count and cost with every member arriving earlier.
+    let (k, c) = s.best_count_cost();
+    let cap = tol(c);
+    loop {
+        let latest = s.best.as_ref().map_or(0.0, |b| {
+            b.0.iter()
+                .map(|&m| problem.time_of(m as usize))
+                .fold(0.0, f64::max)
+        });
+        if forced.is_some_and(|f| problem.time_of(f) >= latest) {
+            break; // the forced member sets the time
+        }
+        vars.retain(|&i| problem.time_of(i) < latest);
+        match s.cheapest(&vars, k, cap)? {
+            Step::Infeasible => break,
+            Step::Halted => return halted(&mut s),
+            Step::Better => {}
+        }
+    }
+    if let Some(b) = &s.result.best {
+        s.result.bound = primary(&b.eval, objective);
+    }
+    Ok(s.result)
 }
 
-/// The primary objective of the chosen members plus the forced one.
-fn primary(problem: &Problem, chosen: &[u32], forced_cost: f64, forced: bool, o: Objective) -> f64 {
-    match o {
-        Objective::Count => (chosen.len() + usize::from(forced)) as f64,
-        Objective::Cost => {
-            forced_cost
-                + chosen
-                    .iter()
-                    .map(|&m| problem.cost_of(m as usize))
-                    .sum::<f64>()
+/// A greedy cover of `need` from `pool`: repeatedly the candidate with the most
+/// still-needed capped capability (relative to each column's need) per unit of
+/// cost (`Cost`) or in all (`Count`), until covered. Returns the members (sorted)
+/// and their cost, or `None` when the pool cannot cover the need.
+fn greedy_cover(
+    problem: &Problem,
+    pool: &[usize],
+    columns: &[usize],
+    need: &[f64],
+    objective: Objective,
+) -> Option<(Vec<u32>, f64)> {
+    let mut left = need.to_vec();
+    let mut taken = vec![false; pool.len()];
+    let mut chosen = Vec::new();
+    let mut cost = 0.0;
+    while left.iter().any(|&d| d > CAP_TOL) {
+        let mut best: Option<(usize, f64)> = None;
+        for (p, &i) in pool.iter().enumerate() {
+            if taken[p] {
+                continue;
+            }
+            let row = problem.ext_row(i);
+            let gain: f64 = columns
+                .iter()
+                .zip(need)
+                .zip(&left)
+                .filter(|(_, &d)| d > CAP_TOL)
+                .map(|((&k, &n), &d)| row[k].min(d) / n)
+                .sum();
+            let score = match objective {
+                Objective::Cost => gain / problem.cost_of(i).max(1e-12),
+                Objective::Count => gain,
+            };
+            if gain > 0.0 && best.is_none_or(|b| score > b.1) {
+                best = Some((p, score));
+            }
         }
+        let (p, _) = best?;
+        taken[p] = true;
+        let i = pool[p];
+        let row = problem.ext_row(i);
+        for (d, &k) in left.iter_mut().zip(columns) {
+            *d -= row[k];
+        }
+        chosen.push(i as u32);
+        cost += problem.cost_of(i);
+    }
+    chosen.sort_unstable();
+    Some((chosen, cost))
+}
+
+/// A lower bound on the members besides the forced one (the count relaxation,
+/// rounded up).
+fn count_bound(s: &Search, vars: &[usize], most: usize, cap: f64) -> Result<usize, ExactError> {
+    let program = Program {
+        problem: s.problem,
+        vars,
+        columns: &s.columns,
+        need: &s.need,
+        most,
+        cost_cap: Some(cap),
+        by_count: true,
+    };
+    Ok(program
+        .relaxation()?
+        .map_or(0, |lb| (lb - 1e-6).ceil().max(0.0) as usize))
+}
+
+/// The primary objective of an evaluated coalition.
+fn primary(e: &Evaluation, o: Objective) -> f64 {
+    match o {
+        Objective::Cost => e.point[1],
+        Objective::Count => e.point[2],
     }
 }
 
