@@ -340,7 +340,17 @@ fn exact_solve_gives_the_enumerated_front_proven_optimal() {
         let scenario = dir.join(format!("s{seed}.json"));
         let sc = scenario.to_str().expect("utf-8");
         assert_ok(&run(&[
-            "generate", "--robots", "16", "--seed", seed, "--demand", "1", "--out", sc,
+            "generate",
+            "--robots",
+            "16",
+            "--seed",
+            seed,
+            "--demand",
+            "1",
+            "--coverage",
+            "task",
+            "--out",
+            sc,
         ]));
         let truth = dir.join(format!("true{seed}.json"));
         assert_ok(&run(&[
@@ -381,6 +391,22 @@ fn exact_solve_gives_the_enumerated_front_proven_optimal() {
     // A limit that is not a positive number of seconds is a usage error.
     let sc = dir.join("s1.json");
     let sc = sc.to_str().expect("utf-8");
+    // Coverage subtasks is refused with a note, not a crash.
+    let o = run(&[
+        "solve",
+        sc,
+        "--algorithm",
+        "exact",
+        "--coverage",
+        "subtasks",
+        "--json",
+    ]);
+    assert_ok(&o);
+    let v: Value = serde_json::from_str(&stdout(&o)).expect("front file");
+    assert_eq!(v["optimal"], false);
+    assert!(v["front"].as_array().is_some_and(|f| f.is_empty()));
+    let note = v["selection_note"].as_str().unwrap_or("");
+    assert!(note.contains("coverage"), "{note}");
     for bad in ["0", "-1", "nan", "soon"] {
         let o = run(&["solve", sc, "--algorithm", "exact", "--time-limit", bad]);
         assert_eq!(

@@ -206,9 +206,7 @@ fn search(
     objective: Objective,
     limits: &ExactLimits,
 ) -> Result<ExtremeResult, ExactError> {
-    if problem.has_different() {
-        return Err(ExactError::DifferentConstraints);
-    }
+    super::check_model(problem)?;
     let req = problem.ext_requirement();
     let (mut columns, mut need) = (Vec::new(), Vec::new());
     let base = forced.map(|f| problem.ext_row(f));
@@ -478,6 +476,7 @@ mod tests {
             max_cost: 1e9,
             min_battery: 0.0,
             criteria_weights: CriteriaWeights::default(),
+            coverage: crate::core::model::Coverage::Task,
         };
         if case % 2 == 1 {
             task.max_robots = rng.gen_range(1..=4);
@@ -612,7 +611,8 @@ mod tests {
 
     #[test]
     fn a_program_budget_gives_the_best_found_marked_not_proven() {
-        let s = generate(300, 2, 3);
+        let mut s = generate(300, 2, 3);
+        s.task.coverage = crate::core::model::Coverage::Task;
         let c = filter_robots(&s.robots, s.task.min_battery);
         let p = Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default());
         let full = min_cost(&p, &ExactLimits::none()).unwrap();

@@ -68,7 +68,10 @@
 //! found by an interrupted program may be dominated by one not found.
 //!
 //! `different` constraints are not linear in the membership bits; problems that
-//! have them are refused ([`ExactError::DifferentConstraints`]).
+//! have them are refused ([`ExactError::DifferentConstraints`]). So are tasks in
+//! `subtasks` coverage ([`ExactError::SubtasksCoverage`]): these programs cover the
+//! whole task's requirement, which is what `task` coverage means; `subtasks`
+//! needs robot-by-sub-task variables, not built yet.
 //!
 //! # References
 //!
@@ -87,6 +90,7 @@ mod sweep;
 
 pub mod extremes;
 
+use super::model::Coverage;
 use super::pareto::Point;
 use super::problem::{Archive, Problem};
 use std::time::Duration;
@@ -97,6 +101,10 @@ pub enum ExactError {
     /// The problem has a `different` constraint, which is not linear.
     #[error("the exact method handles only `same` locational constraints (this problem has a `different` one)")]
     DifferentConstraints,
+    /// The task's coverage is `subtasks`: the programs here model `task` coverage
+    /// only (a coalition's sums against the whole task's requirement).
+    #[error("the exact method handles coverage \"task\" only (this task has coverage \"subtasks\"; set \"coverage\": \"task\" or use another algorithm)")]
+    SubtasksCoverage,
     /// The solver failed or returned a solution that is not feasible.
     #[error("integer-programming solver: {0}")]
     Solver(String),
@@ -167,14 +175,25 @@ impl ExactFront {
     }
 }
 
-/// Computes the exact feasible Pareto front of `problem` within its thresholds
-/// (`max_robots`, `max_time`, `max_cost`; see the module docs), within `limits`.
-///
-/// Errors: [`ExactError::DifferentConstraints`], [`ExactError::Solver`].
-pub fn exact_front(problem: &Problem, limits: &ExactLimits) -> Result<ExactFront, ExactError> {
+/// The model the programs represent exactly: `task` coverage and no `different`
+/// constraint.
+fn check_model(problem: &Problem) -> Result<(), ExactError> {
+    if problem.coverage() != Coverage::Task {
+        return Err(ExactError::SubtasksCoverage);
+    }
     if problem.has_different() {
         return Err(ExactError::DifferentConstraints);
     }
+    Ok(())
+}
+
+/// Computes the exact feasible Pareto front of `problem` within its thresholds
+/// (`max_robots`, `max_time`, `max_cost`; see the module docs), within `limits`.
+///
+/// Errors: [`ExactError::DifferentConstraints`], [`ExactError::SubtasksCoverage`],
+/// [`ExactError::Solver`].
+pub fn exact_front(problem: &Problem, limits: &ExactLimits) -> Result<ExactFront, ExactError> {
+    check_model(problem)?;
     sweep::run(problem, limits)
 }
 
@@ -309,8 +328,26 @@ mod tests {
     }
 
     #[test]
-    fn refuses_different_constraints() {
+    fn refuses_subtasks_coverage() {
         let s = generate(10, 1, 1);
+        let idx: Vec<usize> = (0..s.robots.len()).collect();
+        let mut task = s.task.clone();
+        task.coverage = crate::core::model::Coverage::Subtasks;
+        let p = Problem::new(&s.robots, &idx, &task, FeasibilityWeights::default());
+        assert_eq!(
+            exact_front(&p, &ExactLimits::none()).unwrap_err(),
+            ExactError::SubtasksCoverage
+        );
+        assert_eq!(
+            extremes::min_cost(&p, &ExactLimits::none()).unwrap_err(),
+            ExactError::SubtasksCoverage
+        );
+    }
+
+    #[test]
+    fn refuses_different_constraints() {
+        let mut s = generate(10, 1, 1);
+        s.task.coverage = crate::core::model::Coverage::Task;
         let mut task = s.task.clone();
         task.locational_constraints[0].relation = Relation::Different;
         let idx: Vec<usize> = (0..s.robots.len()).collect();
