@@ -176,11 +176,13 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
     let failed = raw.exact.iter().filter(|e| e.front_size.is_none()).count();
     let _ = writeln!(
         out,
-        "The exact front of a scenario is computed by an epsilon-constraint sweep (`src/core/exact.rs`): for every candidate h \
-         (in arrival-time order) and robot bound K, an integer program finds the cheapest coalition whose last member is h with \
-         at most K members, subject to the linear covering constraints of the capability sums and the `same` constraints; K \
-         starts unbounded and drops below each solution's size until infeasible. The solver is `microlp` (pure Rust, branch \
-         and bound); only proven-optimal solutions are accepted and each is re-checked by `Problem::evaluate`. The method is \
+        "The exact front of a scenario, within its thresholds, is computed by the exact algorithm (`src/core/exact/`, \
+         `coalition solve --algorithm exact`): an epsilon-constraint sweep where, for every candidate h (in arrival-time \
+         order) and robot bound K, an integer program finds the cheapest coalition whose last member is h with at most K \
+         members, subject to the linear covering constraints of the capability sums and the `same` constraints; a staircase \
+         of the best cost known per member count, with linear-relaxation bounds, lowers K or settles the level without an \
+         integer program. The solver is `microlp` (pure Rust, branch and bound); every solution is re-checked by \
+         `Problem::evaluate`, and a front cut short by the time limit counts as failed. The method is \
          exact for problems without `different` constraints (the generator has none), was checked against exhaustive \
          enumeration on every scanned {}-robot seed above and in the unit tests, and is limited to {:.0} s per instance. \
          Sizes in quick mode are small; in full mode the 1,000-robot instances are the quality benchmark's own scenarios. \
