@@ -1,0 +1,640 @@
+//! Exact single-objective extremes, for seeding the optimizers: the cheapest and
+//! the smallest coalition within the thresholds, and the cheapest or smallest
+//! within a prefix of the arrival order with a given member forced in.
+//!
+//! # API
+//!
+//! - [`min_cost`]: min cost s.t. feasible, `robots <= max_robots`,
+//!   `time <= max_time`; ties: fewer robots, then lower time.
+//! - [`min_count`]: min robot count s.t. feasible, `time <= max_time`,
+//!   `cost <= max_cost` (and `<= max_robots`); ties: lower cost, then lower time.
+//! - [`min_in_prefix`]: min cost or count over the coalitions made of `forced`
+//!   and members of `prefix`, at most `most` in all, with the same ties (the rule
+//!   for the fastest coalition when the trimmed shortest feasible prefix is too
+//!   large: `prefix` the candidates before `forced` in arrival order).
+//!
+//! Each answers an [`ExtremeResult`]: the best coalition found, whether it is
+//! proven optimal (`proven`; with `best: None` and `proven` true no coalition
+//! meets the constraints), and the programs solved. [`ExactLimits`] bounds the
+//! work (a wall time, or a number of programs); a limit is never an error.
+//!
+//! # Method
+//!
+//! Candidates that add nothing to a needed column are dropped, then those that
+//! at least `most - 1` others dominate with arrival time included
+//! ([`super::prune::survivors`]: capped row `>=`, cost `<=`, time `<=`; swapping a
+//! pruned member for a dominator left out keeps feasibility and worsens no
+//! objective, so the lexicographic optimum survives). Then a short series of
+//! integer programs ([`super::program`]), every one minimizing cost under a cap
+//! on the member count (branch and bound settles these far faster than a count
+//! objective under a cost constraint): the cheapest with at most `most` members;
+//! then the cap lowered to one less than the best's count, until infeasible, with
+//! the cost held at the optimum for `min cost` (within a relative 1e-9), free
+//! for `min count` (whose series stops early when the count relaxation, rounded
+//! up, proves the count minimal); last, for the time tie, the same count and cost
+//! over the candidates arriving strictly before the latest member, until
+//! infeasible. Each program is warm-started from the best so far.
+//!
+//! # References
+//!
+//! - A. H. Land, A. G. Doig, "An automatic method of solving discrete programming
+//!   problems", Econometrica 28(3), 1960 (branch and bound).
+//! - M. Ehrgott, "Multicriteria Optimization", 2nd ed., Springer 2005, ch. 5
+//!   (lexicographic optimization).
+use super::program::{Answer, Program};
+use super::prune::survivors;
+use super::{ExactError, ExactLimits};
+use crate::core::problem::{Evaluation, Problem, Scratch, CAP_TOL};
+use std::time::Instant;
+
+/// The objective an extreme minimizes first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Objective {
+    /// Total cost (ties: fewer robots, then lower time).
+    Cost,
+    /// Robot count (ties: lower cost, then lower time).
+    Count,
+}
+
+/// A coalition found by an extreme search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Extreme {
+    /// Sorted candidate indices.
+    pub members: Vec<u32>,
+    /// Its evaluation (feasible).
+    pub eval: Evaluation,
+}
+
+/// The answer of an extreme search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExtremeResult {
+    /// The best coalition found (`None`: none found).
+    pub best: Option<Extreme>,
+    /// True when `best` is proven optimal, or when `best` is `None` and no
+    /// coalition meets the constraints.
+    pub proven: bool,
+    /// A proven lower bound on the primary objective (the optimum when `proven`
+    /// and `best` is some; 0 when nothing better is known).
+    pub bound: f64,
+    /// Programs (integer programs) solved.
+    pub programs: u64,
+    /// Candidates left after pruning.
+    pub candidates: usize,
+}
+
+/// The cheapest feasible coalition with at most `max_robots` members arriving by
+/// `max_time` (see the module docs).
+pub fn min_cost(problem: &Problem, limits: &ExactLimits) -> Result<ExtremeResult, ExactError> {
+    whole(problem, Objective::Cost, limits)
+}
+
+/// The smallest feasible coalition arriving by `max_time` and costing at most
+/// `max_cost` (see the module docs).
+pub fn min_count(problem: &Problem, limits: &ExactLimits) -> Result<ExtremeResult, ExactError> {
+    whole(problem, Objective::Count, limits)
+}
+
+fn whole(
+    problem: &Problem,
+    objective: Objective,
+    limits: &ExactLimits,
+) -> Result<ExtremeResult, ExactError> {
+    let pool: Vec<usize> = (0..problem.len())
+        .filter(|&i| problem.time_of(i) <= problem.thresholds.max_time)
+        .collect();
+    let most = problem.thresholds.max_robots;
+    search(problem, &pool, None, most, objective, limits)
+}
+
+/// The best coalition of `forced` and members of `prefix` (candidate indices)
+/// with at most `most` members, cost within `max_cost` (see the module docs).
+pub fn min_in_prefix(
+    problem: &Problem,
+    prefix: &[usize],
+    forced: usize,
+    most: usize,
+    objective: Objective,
+    limits: &ExactLimits,
+) -> Result<ExtremeResult, ExactError> {
+    let pool: Vec<usize> = prefix.iter().copied().filter(|&i| i != forced).collect();
+    search(problem, &pool, Some(forced), most, objective, limits)
+}
+
+/// The state of one extreme search: the program's fixed parts and the best
+/// coalition so far.
+struct Search<'a> {
+    problem: &'a Problem,
+    limits: &'a ExactLimits,
+    start: Instant,
+    columns: Vec<usize>,
+    need: Vec<f64>,
+    forced: Option<usize>,
+    scratch: Scratch,
+    result: ExtremeResult,
+    /// The best so far: chosen members besides `forced`, their cost.
+    best: Option<(Vec<u32>, f64)>,
+}
+
+/// What one program gave.
+enum Step {
+    /// A solution (now the best).
+    Better,
+    /// Proven: nothing meets the constraints.
+    Infeasible,
+    /// A limit stopped the search.
+    Halted,
+}
+
+impl Search<'_> {
+    /// The cheapest set of `vars` with at most `most` members and cost at most
+    /// `cap` (besides the forced member); a solution becomes the best.
+    fn cheapest(&mut self, vars: &[usize], most: usize, cap: f64) -> Result<Step, ExactError> {
+        let l = self.limits;
+        if !(l.programs.is_none_or(|m| self.result.programs < m)
+            && l.time.is_none_or(|t| self.start.elapsed() < t))
+        {
+            return Ok(Step::Halted);
+        }
+        let program = Program {
+            problem: self.problem,
+            vars,
+            columns: &self.columns,
+            need: &self.need,
+            most,
+            cost_cap: Some(cap),
+            by_count: false,
+        };
+        self.result.programs += 1;
+        let remaining = l.time.map(|t| t.saturating_sub(self.start.elapsed()));
+        let warm = self.best.as_ref().map(|b| b.0.clone());
+        let (chosen, proven) = match program.solve(warm.as_deref(), remaining)? {
+            Answer::Infeasible => return Ok(Step::Infeasible),
+            Answer::Stopped => return Ok(Step::Halted),
+            Answer::Found { chosen, proven, .. } => (chosen, proven),
+        };
+        let members = with_forced(&chosen, self.forced);
+        let eval = self.problem.evaluate(&members, &mut self.scratch);
+        if !eval.feasible {
+            return Err(ExactError::Solver(format!(
+                "an extreme of {} members is not feasible",
+                members.len()
+            )));
+        }
+        let cost = chosen
+            .iter()
+            .map(|&m| self.problem.cost_of(m as usize))
+            .sum();
+        self.result.best = Some(Extreme { members, eval });
+        self.best = Some((chosen, cost));
+        Ok(if proven { Step::Better } else { Step::Halted })
+    }
+
+    /// The best's member count besides the forced one, and its cost.
+    fn best_count_cost(&self) -> (usize, f64) {
+        self.best.as_ref().map_or((0, 0.0), |b| (b.0.len(), b.1))
+    }
+}
+
+/// The lexicographic search of the module docs over `pool` (plus `forced`).
+/// Every program minimizes cost (which branch and bound settles far faster than
+/// a count objective under a cost constraint); counts are lowered by caps.
+fn search(
+    problem: &Problem,
+    pool: &[usize],
+    forced: Option<usize>,
+    most: usize,
+    objective: Objective,
+    limits: &ExactLimits,
+) -> Result<ExtremeResult, ExactError> {
+    super::check_model(problem)?;
+    let req = problem.ext_requirement();
+    let (mut columns, mut need) = (Vec::new(), Vec::new());
+    let base = forced.map(|f| problem.ext_row(f));
+    for &k in problem.ext_positive() {
+        let d = req[k] - base.map_or(0.0, |r| r[k]);
+        if d > CAP_TOL {
+            columns.push(k);
+            need.push(d);
+        }
+    }
+    let mut s = Search {
+        problem,
+        limits,
+        start: Instant::now(),
+        columns,
+        need,
+        forced,
+        scratch: Scratch::default(),
+        result: ExtremeResult {
+            best: None,
+            proven: true,
+            bound: 0.0,
+            programs: 0,
+            candidates: 0,
+        },
+        best: None,
+    };
+    if forced.is_none() && (most == 0 || s.columns.is_empty()) {
+        // Nothing fits (or the task needs nothing, which a valid task never does).
+        return Ok(s.result);
+    }
+    let others = most.saturating_sub(usize::from(forced.is_some()));
+    let forced_cost = forced.map_or(0.0, |f| problem.cost_of(f));
+    if s.columns.is_empty() {
+        // The forced member alone covers the task: nothing is cheaper or smaller.
+        let members = with_forced(&[], forced);
+        let eval = problem.evaluate(&members, &mut s.scratch);
+        if eval.point[1] <= problem.thresholds.max_cost {
+            s.result.bound = primary(&eval, objective);
+            s.result.best = Some(Extreme { members, eval });
+        }
+        return Ok(s.result);
+    }
+    let max_cost = problem.thresholds.max_cost - forced_cost;
+    // A greedy cover bounds the optimum's size: for min cost, no more members
+    // than the cheapest ones whose costs fit in the greedy cost; for min count,
+    // no more than the greedy count. Pruning then needs only that many
+    // dominators.
+    let greedy = greedy_cover(problem, pool, &s.columns, &s.need, objective)
+        .filter(|(g, c)| g.len() <= others && *c <= max_cost);
+    let room = match (&greedy, objective) {
+        (None, _) => others,
+        (Some((g, _)), Objective::Count) => g.len(),
+        (Some((_, c)), Objective::Cost) => {
+            let mut costs: Vec<f64> = pool.iter().map(|&i| problem.cost_of(i)).collect();
+            costs.sort_by(f64::total_cmp);
+            let mut total = 0.0;
+            costs
+                .iter()
+                .take_while(|&&x| {
+                    total += x;
+                    total <= c + 1e-9 * (1.0 + c.abs())
+                })
+                .count()
+        }
+    }
+    .min(others);
+    let mut vars = survivors(problem, pool, &s.columns, &s.need, room.max(1), true);
+    s.result.candidates = vars.len();
+    if let Some((g, c)) = greedy {
+        if g.iter().all(|m| vars.contains(&(*m as usize))) {
+            s.best = Some((g, c));
+        }
+    }
+    let others = room;
+    let halted = |s: &mut Search| {
+        s.result.proven = false;
+        Ok(s.result.clone())
+    };
+    // Primary objective (cost, or count by lowering the cap), then the other one.
+    match s.cheapest(&vars, others, max_cost)? {
+        Step::Infeasible => return Ok(s.result),
+        Step::Halted => return halted(&mut s),
+        Step::Better => {}
+    }
+    let tol = |c: f64| c + 1e-9 * (1.0 + c.abs());
+    let (_, c0) = s.best_count_cost();
+    let fewest = match objective {
+        Objective::Cost => 0,
+        Objective::Count => count_bound(&s, &vars, others, max_cost)?,
+    };
+    let cap = match objective {
+        Objective::Cost => tol(c0),
+        Objective::Count => max_cost,
+    };
+    s.result.bound = match objective {
+        Objective::Cost => forced_cost + c0,
+        Objective::Count => (fewest + usize::from(forced.is_some())) as f64,
+    };
+    loop {
+        let (k, _) = s.best_count_cost();
+        if k <= fewest {
+            break;
+        }
+        match s.cheapest(&vars, k - 1, cap)? {
+            Step::Infeasible => break,
+            Step::Halted => return halted(&mut s),
+            Step::Better => {}
+        }
+    }
+    // Time: the same count and cost with every member arriving earlier.
+    let (k, c) = s.best_count_cost();
+    let cap = tol(c);
+    loop {
+        let latest = s.best.as_ref().map_or(0.0, |b| {
+            b.0.iter()
+                .map(|&m| problem.time_of(m as usize))
+                .fold(0.0, f64::max)
+        });
+        if forced.is_some_and(|f| problem.time_of(f) >= latest) {
+            break; // the forced member sets the time
+        }
+        vars.retain(|&i| problem.time_of(i) < latest);
+        match s.cheapest(&vars, k, cap)? {
+            Step::Infeasible => break,
+            Step::Halted => return halted(&mut s),
+            Step::Better => {}
+        }
+    }
+    if let Some(b) = &s.result.best {
+        s.result.bound = primary(&b.eval, objective);
+    }
+    Ok(s.result)
+}
+
+/// A greedy cover of `need` from `pool`: repeatedly the candidate with the most
+/// still-needed capped capability (relative to each column's need) per unit of
+/// cost (`Cost`) or in all (`Count`), until covered. Returns the members (sorted)
+/// and their cost, or `None` when the pool cannot cover the need.
+fn greedy_cover(
+    problem: &Problem,
+    pool: &[usize],
+    columns: &[usize],
+    need: &[f64],
+    objective: Objective,
+) -> Option<(Vec<u32>, f64)> {
+    let mut left = need.to_vec();
+    let mut taken = vec![false; pool.len()];
+    let mut chosen = Vec::new();
+    let mut cost = 0.0;
+    while left.iter().any(|&d| d > CAP_TOL) {
+        let mut best: Option<(usize, f64)> = None;
+        for (p, &i) in pool.iter().enumerate() {
+            if taken[p] {
+                continue;
+            }
+            let row = problem.ext_row(i);
+            let gain: f64 = columns
+                .iter()
+                .zip(need)
+                .zip(&left)
+                .filter(|(_, &d)| d > CAP_TOL)
+                .map(|((&k, &n), &d)| row[k].min(d) / n)
+                .sum();
+            let score = match objective {
+                Objective::Cost => gain / problem.cost_of(i).max(1e-12),
+                Objective::Count => gain,
+            };
+            if gain > 0.0 && best.is_none_or(|b| score > b.1) {
+                best = Some((p, score));
+            }
+        }
+        let (p, _) = best?;
+        taken[p] = true;
+        let i = pool[p];
+        let row = problem.ext_row(i);
+        for (d, &k) in left.iter_mut().zip(columns) {
+            *d -= row[k];
+        }
+        chosen.push(i as u32);
+        cost += problem.cost_of(i);
+    }
+    chosen.sort_unstable();
+    Some((chosen, cost))
+}
+
+/// A lower bound on the members besides the forced one (the count relaxation,
+/// rounded up).
+fn count_bound(s: &Search, vars: &[usize], most: usize, cap: f64) -> Result<usize, ExactError> {
+    let program = Program {
+        problem: s.problem,
+        vars,
+        columns: &s.columns,
+        need: &s.need,
+        most,
+        cost_cap: Some(cap),
+        by_count: true,
+    };
+    Ok(program
+        .relaxation()?
+        .map_or(0, |lb| (lb - 1e-6).ceil().max(0.0) as usize))
+}
+
+/// The primary objective of an evaluated coalition.
+fn primary(e: &Evaluation, o: Objective) -> f64 {
+    match o {
+        Objective::Cost => e.point[1],
+        Objective::Count => e.point[2],
+    }
+}
+
+fn with_forced(chosen: &[u32], forced: Option<usize>) -> Vec<u32> {
+    let mut members = chosen.to_vec();
+    if let Some(f) = forced {
+        members.push(f as u32);
+    }
+    members.sort_unstable();
+    members.dedup();
+    members
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::generate::generate;
+    use crate::core::model::{
+        CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task,
+    };
+    use crate::core::pareto::Point;
+    use crate::core::problem::{filter_robots, FeasibilityWeights};
+    use rand::{Rng, SeedableRng};
+
+    fn random_problem(rng: &mut rand_pcg::Pcg64, case: usize) -> Problem {
+        let n = rng.gen_range(1..=13);
+        let robots: Vec<Robot> = (0..n)
+            .map(|i| Robot {
+                id: format!("r{i}"),
+                sensing: (0..2).map(|_| f64::from(rng.gen_range(0..=3))).collect(),
+                actuating: (0..2).map(|_| f64::from(rng.gen_range(0..=2))).collect(),
+                battery: 1.0,
+                speed: 1.0,
+                // Few distinct costs and times, so that ties occur.
+                cost: f64::from(rng.gen_range(1..=3)),
+                position: [f64::from(rng.gen_range(1..4)) * 10.0, 0.0, 0.0],
+            })
+            .collect();
+        let mut task = Task {
+            id: "t".into(),
+            target: [0.0; 3],
+            subtasks: vec![SubTask {
+                name: "a".into(),
+                sensing: vec![
+                    f64::from(rng.gen_range(0..=4)),
+                    f64::from(rng.gen_range(1..=4)),
+                ],
+                actuating: vec![f64::from(rng.gen_range(0..=3)), 0.0],
+            }],
+            locational_constraints: (0..rng.gen_range(0..=1))
+                .map(|_| LocationalConstraint {
+                    sensor: 0,
+                    actuator: 0,
+                    relation: Relation::Same,
+                })
+                .collect(),
+            max_robots: 50,
+            max_time: 1e9,
+            max_cost: 1e9,
+            min_battery: 0.0,
+            criteria_weights: CriteriaWeights::default(),
+            coverage: crate::core::model::Coverage::Task,
+        };
+        if case % 2 == 1 {
+            task.max_robots = rng.gen_range(1..=4);
+            task.max_time = f64::from(rng.gen_range(10..=30));
+            task.max_cost = f64::from(rng.gen_range(2..=9));
+        }
+        let idx: Vec<usize> = (0..n).collect();
+        Problem::new(&robots, &idx, &task, FeasibilityWeights::default())
+    }
+
+    /// Lexicographic best of the feasible subsets of `pool` (bit masks) plus
+    /// `forced`, with at most `most` members and the problem's cost threshold
+    /// (and, without `forced`, its time threshold).
+    fn brute(
+        p: &Problem,
+        pool: &[usize],
+        forced: Option<usize>,
+        most: usize,
+        o: Objective,
+    ) -> Option<Point> {
+        let mut sc = Scratch::default();
+        let mut best: Option<Point> = None;
+        for mask in 0u32..(1 << pool.len()) {
+            let mut m: Vec<u32> = (0..pool.len())
+                .filter(|&b| mask & (1 << b) != 0)
+                .map(|b| pool[b] as u32)
+                .collect();
+            m.extend(forced.map(|f| f as u32));
+            m.sort_unstable();
+            if m.is_empty() || m.len() > most {
+                continue;
+            }
+            let e = p.evaluate(&m, &mut sc);
+            let th = &p.thresholds;
+            if !e.feasible
+                || e.point[1] > th.max_cost
+                || (forced.is_none() && e.point[0] > th.max_time)
+            {
+                continue;
+            }
+            let key = |q: &Point| match o {
+                Objective::Cost => [q[1], q[2], q[0]],
+                Objective::Count => [q[2], q[1], q[0]],
+            };
+            let better = best.is_none_or(|b| {
+                let (x, y) = (key(&e.point), key(&b));
+                x.partial_cmp(&y) == Some(std::cmp::Ordering::Less)
+            });
+            if better {
+                best = Some(e.point);
+            }
+        }
+        best
+    }
+
+    fn same(a: Option<Point>, b: Option<Point>) -> bool {
+        match (a, b) {
+            (None, None) => true,
+            (Some(a), Some(b)) => (0..3).all(|k| (a[k] - b[k]).abs() <= 1e-9),
+            _ => false,
+        }
+    }
+
+    #[test]
+    fn whole_extremes_match_brute_force() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let mut found = 0;
+        for case in 0..80 {
+            let p = random_problem(&mut rng, case);
+            let all: Vec<usize> = (0..p.len()).collect();
+            let most = p.thresholds.max_robots;
+            for (o, r) in [
+                (Objective::Cost, min_cost(&p, &ExactLimits::none()).unwrap()),
+                (
+                    Objective::Count,
+                    min_count(&p, &ExactLimits::none()).unwrap(),
+                ),
+            ] {
+                assert!(r.proven, "case {case}");
+                let got = r.best.as_ref().map(|b| b.eval.point);
+                let want = brute(&p, &all, None, most, o);
+                assert!(same(got, want), "case {case} {o:?}: {got:?} vs {want:?}");
+                if let Some(b) = &r.best {
+                    assert!(b.eval.feasible);
+                    let primary = if o == Objective::Cost {
+                        b.eval.point[1]
+                    } else {
+                        b.eval.point[2]
+                    };
+                    assert!(
+                        (r.bound - primary).abs() <= 1e-9,
+                        "bound {} vs {primary}",
+                        r.bound
+                    );
+                    found += 1;
+                }
+            }
+        }
+        assert!(found >= 60, "only {found} extremes existed");
+    }
+
+    #[test]
+    fn prefix_extremes_match_brute_force() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let mut found = 0;
+        for case in 0..80 {
+            let p = random_problem(&mut rng, case);
+            if p.is_empty() {
+                continue;
+            }
+            let order = p.by_arrival();
+            let pos = rng.gen_range(0..order.len());
+            let most = rng.gen_range(1..=5);
+            let o = if case % 3 == 0 {
+                Objective::Count
+            } else {
+                Objective::Cost
+            };
+            let r = min_in_prefix(&p, &order[..pos], order[pos], most, o, &ExactLimits::none())
+                .unwrap();
+            assert!(r.proven);
+            let got = r.best.as_ref().map(|b| b.eval.point);
+            let want = brute(&p, &order[..pos], Some(order[pos]), most, o);
+            assert!(same(got, want), "case {case} {o:?}: {got:?} vs {want:?}");
+            if let Some(b) = &r.best {
+                assert!(b.members.contains(&(order[pos] as u32)));
+                found += 1;
+            }
+        }
+        assert!(found >= 30, "only {found} prefix extremes existed");
+    }
+
+    #[test]
+    fn a_program_budget_gives_the_best_found_marked_not_proven() {
+        let mut s = generate(300, 2, 3);
+        s.task.coverage = crate::core::model::Coverage::Task;
+        let c = filter_robots(&s.robots, s.task.min_battery);
+        let p = Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default());
+        let full = min_cost(&p, &ExactLimits::none()).unwrap();
+        assert!(full.proven && full.best.is_some());
+        assert!(full.programs >= 2, "primary and secondary programs");
+        let one = ExactLimits {
+            time: None,
+            programs: Some(1),
+        };
+        let part = min_cost(&p, &one).unwrap();
+        assert_eq!(part.programs, 1);
+        assert!(!part.proven, "the tie-breaking programs were not run");
+        let (a, b) = (part.best.unwrap().eval.point, full.best.unwrap().eval.point);
+        assert!(
+            (a[1] - b[1]).abs() <= 1e-9,
+            "the primary optimum is known after one program"
+        );
+        let none = ExactLimits {
+            time: None,
+            programs: Some(0),
+        };
+        let r = min_count(&p, &none).unwrap();
+        assert!(r.best.is_none() && !r.proven && r.programs == 0);
+    }
+}
