@@ -29,8 +29,10 @@
 //!   Allocation in Large-Scale Natural Disasters", IWCMC 2017 (the model).
 //! - V. Chvátal, "A greedy heuristic for the set-covering problem", Mathematics of
 //!   Operations Research 4(3), 1979 (the greedy cover by gain per unit of cost).
+use super::exact::{extremes as exact, ExactLimits};
 use super::problem::{Problem, Scratch, CAP_TOL};
 use super::teams::TeamState;
+use std::time::Duration;
 
 /// A coalition to seed a search with.
 #[derive(Debug, Clone, PartialEq)]
@@ -327,7 +329,18 @@ fn reduce(
     (current, teams)
 }
 
-/// Every extreme of the problem that exists: fastest, cheapest, smallest.
+/// Candidates up to which the cheapest and smallest coalitions are also solved
+/// exactly ([`super::exact::extremes`], each within [`EXACT_EXTREME_LIMIT`]); above
+/// it the exact programs cost more than the whole search (hundreds of ms at 5,000
+/// candidates), so the greedy covers stand alone.
+pub const EXACT_EXTREMES_UP_TO: usize = 2_500;
+
+/// Wall-time limit of each exact extreme (the best found so far is used when it
+/// runs out).
+pub const EXACT_EXTREME_LIMIT: Duration = Duration::from_millis(25);
+
+/// Every extreme of the problem that exists: fastest, cheapest, smallest (the
+/// greedy ones, and the exact ones where the problem is small enough).
 pub fn extremes(problem: &Problem) -> Vec<Seeded> {
     let mut scratch = Scratch::default();
     let mut out = Vec::new();
@@ -338,5 +351,31 @@ pub fn extremes(problem: &Problem) -> Vec<Seeded> {
     }
     out.extend(greedy_cover(problem, true, &mut scratch));
     out.extend(greedy_cover(problem, false, &mut scratch));
+    if problem.len() <= EXACT_EXTREMES_UP_TO {
+        let limits = ExactLimits::time(EXACT_EXTREME_LIMIT);
+        for (what, result) in [
+            ("cheapest", exact::min_cost(problem, &limits)),
+            ("smallest", exact::min_count(problem, &limits)),
+        ] {
+            // Coverage `subtasks` and `different` constraints are refused: the
+            // greedy covers stand alone there.
+            let Ok(r) = result else { continue };
+            if let Some(best) = r.best.filter(|b| b.eval.feasible) {
+                let teams = match problem.team_rules() {
+                    Some(_) => match problem.assign(&best.members, &mut scratch) {
+                        Some(t) => t,
+                        None => continue,
+                    },
+                    None => Vec::new(),
+                };
+                out.push(Seeded {
+                    members: best.members,
+                    teams,
+                    what,
+                    proven: r.proven,
+                });
+            }
+        }
+    }
     out
 }
