@@ -47,6 +47,13 @@ coalition_node:
     # and locational constraints) or task (the paper's model: the whole coalition
     # covers the sum of the sub-tasks; a sub-task may be left uncovered).
     coverage: subtasks
+    # Requests solved at once, each on a snapshot of the idle fleet, committed in
+    # arrival order (0..=1024; 0: as many as solver_threads; 1: one at a time, each
+    # solve on all solver_threads). See docs/concurrency.md.
+    concurrent_solves: 0
+    # Requests received and not answered yet (1..=1000000); a request beyond it is
+    # answered REJECTED naming max_queued_requests and changes nothing.
+    max_queued_requests: 10000
     # Directory of the crash-safe state journal (created if missing; read-only
     # once running). "" keeps no state: a restart forgets tasks and coalitions.
     # With a directory, accepted requests, answers, coalitions and repairs are

@@ -1,123 +1,205 @@
-//! A bounded first-in first-out queue that drops its oldest items when full:
-//! the node's `robot_states` transitions wait in one for the DDS writer.
+//! The `robot_states` transitions waiting for the DDS writer, conflated per
+//! robot: nothing is dropped, and the queue never holds more than one
+//! transition per robot.
 //!
-//! `coalition/robot_states` is reliable, volatile, keep last 1000: DDS itself
-//! lets a slow reader miss old samples. RustDDS's reliable writer, though,
-//! blocks once its send window (8192 unacknowledged samples) is full, so with
-//! a slow subscriber the transitions the event loop makes (about 12,000 per
-//! request at 10,000 robots) would pile up in front of it without bound.
-//! This queue bounds that pile: when it is full, the oldest pending
-//! transition gives way to the new one (as keep last does), and the drops are
-//! counted. Answers and fleet status do not go through it.
-use std::collections::VecDeque;
+//! `coalition/robot_states` is reliable; RustDDS's reliable writer blocks
+//! once its send window (8192 unacknowledged samples) is full, so with a slow
+//! subscriber the transitions the node makes pile up in front of it. Instead
+//! of dropping the oldest (which could be any robot's, a member's `BUSY`
+//! among them), a robot's pending transition absorbs the robot's next one:
+//! it keeps its `from_state` and takes the newer one's `to_state`, task id,
+//! reason and stamp. What a reader knows about every robot once the queue
+//! has drained therefore equals the node's state. A pending transition that
+//! comes back to `IDLE` from `IDLE` (a net-zero run such as
+//! `IDLE -> ALLOCATED -> IDLE`) disappears; other conflated runs are kept,
+//! even when their ends are equal (`BUSY -> ... -> BUSY` for another task,
+//! `OFFLINE -> ... -> OFFLINE`), because the task or the reason changed.
+//!
+//! Order: robots leave in the order their oldest pending transition came;
+//! one robot's transitions are never reordered (there is only one pending).
+use std::collections::{HashMap, VecDeque};
 
-/// A FIFO of at most `capacity` items; pushing onto a full one drops the
-/// oldest item.
-#[derive(Debug)]
-pub struct DropOldest<T> {
-    items: VecDeque<T>,
-    capacity: usize,
-    dropped: u64,
+use super::msgs::RobotStateTransition;
+
+/// Per-robot conflating FIFO of state transitions.
+#[derive(Debug, Default)]
+pub struct Conflating {
+    /// Robots with a pending entry, each once, oldest first.
+    order: VecDeque<String>,
+    /// Pending transition per robot (`None`: conflated away, still in `order`).
+    pending: HashMap<String, Option<RobotStateTransition>>,
+    /// Transitions merged into a pending one of the same robot.
+    conflated: u64,
+    /// Pending runs that came back to where they started and disappeared.
+    cancelled: u64,
 }
 
-impl<T> DropOldest<T> {
-    /// An empty queue for at most `capacity` items (at least one).
-    pub fn new(capacity: usize) -> DropOldest<T> {
-        DropOldest {
-            items: VecDeque::new(),
-            capacity: capacity.max(1),
-            dropped: 0,
-        }
+impl Conflating {
+    /// An empty queue.
+    pub fn new() -> Conflating {
+        Conflating::default()
     }
 
-    /// The most items it holds.
-    pub fn capacity(&self) -> usize {
-        self.capacity
-    }
-
-    /// Items waiting.
+    /// Robots with a transition waiting.
     pub fn len(&self) -> usize {
-        self.items.len()
+        self.pending.values().filter(|p| p.is_some()).count()
     }
 
-    /// No item waiting.
+    /// No transition waiting.
     pub fn is_empty(&self) -> bool {
-        self.items.is_empty()
+        self.pending.values().all(Option::is_none)
     }
 
-    /// Items dropped since the queue was made.
-    pub fn dropped(&self) -> u64 {
-        self.dropped
+    /// Transitions merged into a pending one so far.
+    pub fn conflated(&self) -> u64 {
+        self.conflated
     }
 
-    /// Appends `item`; when the queue is full, the oldest item is dropped
-    /// first (and counted).
-    pub fn push(&mut self, item: T) {
-        if self.items.len() >= self.capacity {
-            self.items.pop_front();
-            self.dropped += 1;
+    /// Net-zero runs that disappeared so far.
+    pub fn cancelled(&self) -> u64 {
+        self.cancelled
+    }
+
+    /// Appends `t`, or merges it into its robot's pending transition.
+    pub fn push(&mut self, t: RobotStateTransition) {
+        match self.pending.get_mut(&t.robot_id) {
+            Some(slot @ Some(_)) => {
+                self.conflated += 1;
+                let from = slot.as_ref().map_or(t.from_state, |p| p.from_state);
+                let idle = RobotStateTransition::IDLE;
+                if from == idle && t.to_state == idle {
+                    self.cancelled += 1;
+                    *slot = None;
+                } else {
+                    *slot = Some(RobotStateTransition {
+                        from_state: from,
+                        ..t
+                    });
+                }
+            }
+            Some(slot @ None) => *slot = Some(t),
+            None => {
+                self.order.push_back(t.robot_id.clone());
+                self.pending.insert(t.robot_id.clone(), Some(t));
+            }
         }
-        self.items.push_back(item);
     }
 
-    /// Appends every item of `items` in order (see [`DropOldest::push`]).
-    pub fn extend(&mut self, items: impl IntoIterator<Item = T>) {
-        for item in items {
-            self.push(item);
+    /// Appends every transition of `ts` in order (see [`Conflating::push`]).
+    pub fn extend(&mut self, ts: impl IntoIterator<Item = RobotStateTransition>) {
+        for t in ts {
+            self.push(t);
         }
     }
 
-    /// Takes up to `max` of the oldest items, oldest first.
-    pub fn take(&mut self, max: usize) -> Vec<T> {
-        let n = max.min(self.items.len());
-        self.items.drain(..n).collect()
+    /// Takes up to `max` pending transitions, oldest robot first.
+    pub fn take(&mut self, max: usize) -> Vec<RobotStateTransition> {
+        let mut out = Vec::new();
+        while out.len() < max {
+            let Some(id) = self.order.pop_front() else {
+                break;
+            };
+            if let Some(Some(t)) = self.pending.remove(&id) {
+                out.push(t);
+            }
+        }
+        out
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use RobotStateTransition as S;
+
+    fn t(robot: &str, from: u8, to: u8, task: &str) -> S {
+        S {
+            robot_id: robot.into(),
+            from_state: from,
+            to_state: to,
+            task_id: task.into(),
+            reason: format!("{from}->{to}"),
+            ..S::default()
+        }
+    }
+
+    fn moves(v: &[S]) -> Vec<(&str, u8, u8, &str)> {
+        v.iter()
+            .map(|t| (t.robot_id.as_str(), t.from_state, t.to_state, t.task_id.as_str()))
+            .collect()
+    }
 
     #[test]
-    fn fifo_below_capacity_drops_nothing() {
-        let mut q = DropOldest::new(4);
-        q.extend([1, 2, 3]);
-        assert_eq!((q.len(), q.dropped()), (3, 0));
-        assert_eq!(q.take(2), vec![1, 2]);
-        q.push(4);
-        q.push(5);
-        assert_eq!(q.take(10), vec![3, 4, 5]);
+    fn distinct_robots_pass_in_order_untouched() {
+        let mut q = Conflating::new();
+        q.extend([t("a", S::IDLE, S::BUSY, "t"), t("b", S::BUSY, S::IDLE, "u")]);
+        assert_eq!(q.len(), 2);
+        assert_eq!(
+            moves(&q.take(10)),
+            vec![("a", S::IDLE, S::BUSY, "t"), ("b", S::BUSY, S::IDLE, "u")]
+        );
         assert!(q.is_empty());
-        assert_eq!(q.take(10), Vec::<i32>::new());
-        assert_eq!(q.dropped(), 0);
+        assert_eq!((q.conflated(), q.cancelled()), (0, 0));
     }
 
     #[test]
-    fn full_queue_drops_the_oldest_and_counts() {
-        let mut q = DropOldest::new(3);
-        q.extend(1..=3);
-        q.push(4);
-        assert_eq!(q.dropped(), 1);
-        assert_eq!(q.len(), 3);
-        q.extend(5..=9);
-        // 1..=6 dropped, the newest three kept in order.
-        assert_eq!(q.dropped(), 6);
-        assert_eq!(q.take(1), vec![7]);
-        // Room for one again: no drop.
-        q.push(10);
-        assert_eq!(q.dropped(), 6);
-        assert_eq!(q.take(usize::MAX), vec![8, 9, 10]);
-        // The counter is cumulative.
-        q.extend(11..=15);
-        assert_eq!(q.dropped(), 8);
-        assert_eq!(q.take(usize::MAX), vec![13, 14, 15]);
+    fn a_robots_pending_transitions_conflate_to_the_latest() {
+        let mut q = Conflating::new();
+        q.push(t("a", S::IDLE, S::ALLOCATED, "t"));
+        q.push(t("b", S::IDLE, S::OFFLINE, ""));
+        q.push(t("a", S::ALLOCATED, S::BUSY, "t"));
+        let got = q.take(10);
+        assert_eq!(
+            moves(&got),
+            vec![("a", S::IDLE, S::BUSY, "t"), ("b", S::IDLE, S::OFFLINE, "")]
+        );
+        assert_eq!(got[0].reason, "1->2", "the latest reason");
+        assert_eq!(q.conflated(), 1);
     }
 
     #[test]
-    fn capacity_is_at_least_one() {
-        let mut q = DropOldest::new(0);
-        assert_eq!(q.capacity(), 1);
-        q.extend(["a", "b"]);
-        assert_eq!((q.take(5), q.dropped()), (vec!["b"], 1));
+    fn a_net_zero_run_disappears_and_the_robot_keeps_its_place() {
+        let mut q = Conflating::new();
+        q.push(t("a", S::IDLE, S::ALLOCATED, "t"));
+        q.push(t("b", S::IDLE, S::ALLOCATED, "t"));
+        q.push(t("a", S::ALLOCATED, S::IDLE, "t"));
+        assert_eq!((q.len(), q.cancelled()), (1, 1));
+        q.push(t("a", S::IDLE, S::BUSY, "u"));
+        assert_eq!(
+            moves(&q.take(10)),
+            vec![("a", S::IDLE, S::BUSY, "u"), ("b", S::IDLE, S::ALLOCATED, "t")]
+        );
+    }
+
+    #[test]
+    fn equal_ends_with_another_task_are_kept() {
+        let mut q = Conflating::new();
+        q.push(t("a", S::BUSY, S::IDLE, "t"));
+        q.push(t("a", S::IDLE, S::ALLOCATED, "u"));
+        q.push(t("a", S::ALLOCATED, S::BUSY, "u"));
+        q.push(t("b", S::BUSY, S::OFFLINE, "t"));
+        q.push(t("b", S::OFFLINE, S::OFFLINE, "t"));
+        assert_eq!(
+            moves(&q.take(10)),
+            vec![("a", S::BUSY, S::BUSY, "u"), ("b", S::BUSY, S::OFFLINE, "t")]
+        );
+    }
+
+    #[test]
+    fn take_is_bounded_and_the_queue_holds_one_entry_per_robot() {
+        let mut q = Conflating::new();
+        for k in 0..1000 {
+            let (from, to) = if k % 2 == 0 {
+                (S::IDLE, S::ALLOCATED)
+            } else {
+                (S::ALLOCATED, S::IDLE)
+            };
+            q.push(t("a", from, to, "t"));
+            q.push(t(&format!("r{}", k % 3), S::IDLE, S::OFFLINE, ""));
+        }
+        assert_eq!(q.order.len(), 4, "one entry per robot, whatever the churn");
+        assert_eq!(q.take(2).len(), 2);
+        assert_eq!(q.take(usize::MAX).len(), 1, "a's run was net zero");
+        assert!(q.is_empty());
     }
 }

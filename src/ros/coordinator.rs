@@ -78,7 +78,7 @@ use crate::core::fleet::{Capabilities, Fleet, RobotState, Transition};
 use crate::core::model::{Robot, Task};
 use crate::core::problem::FeasibilityWeights;
 use crate::core::repair::repair;
-use crate::core::solve::{default_threads, Algorithm, Outcome, Profile, PsoParams, SolverConfig};
+use crate::core::solve::{Algorithm, Profile, PsoParams, SolverConfig};
 
 use super::journal::Record;
 use super::msgs::{
@@ -86,10 +86,23 @@ use super::msgs::{
     RobotStateTransition, SubTaskAssignment, TaskEvent, TaskRequest,
 };
 use super::params::Params;
-use super::request::{outcome_answer, same_request, task_seed, to_task, verdict_answer, Verdict};
+use super::request::task_seed;
+
+mod solving;
+pub use solving::{concurrency, pool_threads};
 
 /// Seconds between two retries of the repair of unrepaired tasks.
 pub const REPAIR_RETRY_S: f64 = 1.0;
+
+/// Most robots the fleet holds: a message from a robot not known yet is
+/// dropped (counted, logged sparingly) once this many are, so robots
+/// announced without end cannot grow the node's memory without bound. Ten
+/// times the largest fleet the node is measured with.
+pub const MAX_ROBOTS: usize = 100_000;
+
+/// Most `TaskEvent`s kept for tasks still queued or being solved (applied
+/// once the task is answered); one more is dropped with a warning.
+pub const MAX_PENDING_EVENTS: usize = 10_000;
 
 /// Something to publish.
 #[derive(Debug, Clone, PartialEq)]
@@ -103,9 +116,15 @@ pub enum Output {
 /// A solve to run off the event loop.
 #[derive(Debug, Clone)]
 pub struct Job {
+    /// Which request in the window it is for (give it back to
+    /// [`Coordinator::on_solved`]).
+    pub ticket: u64,
     /// The task id.
     pub task_id: String,
-    /// The candidates (locked).
+    /// Solve of this request: 0 first, one more for each re-solve after a
+    /// conflict.
+    pub attempt: u32,
+    /// The candidates: a snapshot of the idle fleet (not locked).
     pub robots: Vec<Robot>,
     /// The task.
     pub task: Task,
@@ -139,12 +158,6 @@ struct Answered {
     answer: CoalitionAssignment,
     /// The task the solve used (defaults filled in), for repairs.
     task: Option<Task>,
-}
-
-struct Solving {
-    request: TaskRequest,
-    task_id: String,
-    task: Task,
 }
 
 /// A repair waiting to run.
@@ -235,10 +248,7 @@ pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
         seed: task_seed(p.seed, task_id),
         filter: true,
         deadline: None,
-        threads: match usize::try_from(p.solver_threads) {
-            Ok(t) if t > 0 => t,
-            _ => default_threads(),
-        },
+        threads: pool_threads(p),
         ..SolverConfig::default()
     }
 }
@@ -246,9 +256,23 @@ pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
 /// The node's state.
 pub struct Coordinator {
     fleet: Fleet,
+    /// Requests received, not taken into the window yet, in arrival order.
     queue: VecDeque<TaskRequest>,
+    /// Requests taken (solving, solved, to decide), in arrival order.
+    window: VecDeque<solving::Flight>,
+    /// Solves running (requests in the window at `Stage::Solving`).
+    running: usize,
+    next_ticket: u64,
+    /// Requests answered `REJECTED` for the queue bound.
+    over_bound: u64,
+    /// Selections found taken at their commit (each solved again).
+    resolves: u64,
+    /// Messages from robots not known yet, dropped because the fleet holds
+    /// [`MAX_ROBOTS`] robots.
+    robots_refused: u64,
+    /// Events dropped because [`MAX_PENDING_EVENTS`] wait already.
+    events_refused: u64,
     answered: HashMap<String, Answered>,
-    solving: Option<Solving>,
     pending_events: Vec<TaskEvent>,
     params: Params,
     /// Records not yet taken (`None`: no journal).
@@ -277,8 +301,14 @@ impl Coordinator {
         Coordinator {
             fleet: Fleet::new(p.stale_after_s),
             queue: VecDeque::new(),
+            window: VecDeque::new(),
+            running: 0,
+            next_ticket: 1,
+            over_bound: 0,
+            resolves: 0,
+            robots_refused: 0,
+            events_refused: 0,
             answered: HashMap::new(),
-            solving: None,
             pending_events: Vec::new(),
             params: p.clone(),
             journal: None,
@@ -308,16 +338,6 @@ impl Coordinator {
     pub fn set_params(&mut self, p: &Params) {
         self.params = p.clone();
         self.fleet.set_stale_after(p.stale_after_s);
-    }
-
-    /// True while a solve runs.
-    pub fn is_solving(&self) -> bool {
-        self.solving.is_some()
-    }
-
-    /// Requests waiting.
-    pub fn queued(&self) -> usize {
-        self.queue.len()
     }
 
     /// True while requests and repairs wait after a restore (see
@@ -374,7 +394,23 @@ impl Coordinator {
         }
     }
 
-    fn robot_update(r: Result<Option<Transition>, crate::core::fleet::Dropped>) -> Option<Output> {
+    /// False for a robot not known yet when the fleet is full
+    /// ([`MAX_ROBOTS`]): its message is dropped.
+    fn admits(&mut self, robot_id: &str) -> bool {
+        if self.fleet.len() < MAX_ROBOTS || self.fleet.state(robot_id).is_some() {
+            return true;
+        }
+        self.robots_refused += 1;
+        if self.robots_refused == 1 || self.robots_refused.is_multiple_of(10_000) {
+            warn!(
+                "robot {robot_id:?}: message dropped, the fleet already holds {MAX_ROBOTS} robots (new robots refused so far: {} message(s))",
+                self.robots_refused
+            );
+        }
+        false
+    }
+
+        fn robot_update(r: Result<Option<Transition>, crate::core::fleet::Dropped>) -> Option<Output> {
         match r {
             Ok(t) => t.map(|t| Output::Transition(transition_msg(t))),
             Err(d) => {
@@ -388,6 +424,9 @@ impl Coordinator {
 
     /// A `RobotCapabilities` message at time `now` (s, monotonic).
     pub fn on_capabilities(&mut self, m: RobotCapabilities, now: f64) -> Option<Output> {
+        if !self.admits(&m.robot_id) {
+            return None;
+        }
         Self::robot_update(self.fleet.update_capabilities(
             Capabilities {
                 robot_id: m.robot_id,
@@ -402,6 +441,9 @@ impl Coordinator {
 
     /// A `RobotBattery` message.
     pub fn on_battery(&mut self, m: RobotBattery, now: f64) -> Option<Output> {
+        if !self.admits(&m.robot_id) {
+            return None;
+        }
         Self::robot_update(
             self.fleet
                 .update_battery(m.robot_id, f64::from(m.percentage), now),
@@ -410,25 +452,13 @@ impl Coordinator {
 
     /// A `RobotPose` message.
     pub fn on_pose(&mut self, m: RobotPose, now: f64) -> Option<Output> {
+        if !self.admits(&m.robot_id) {
+            return None;
+        }
         Self::robot_update(
             self.fleet
                 .update_pose(m.robot_id, m.position.to_array(), now),
         )
-    }
-
-    /// A `TaskRequest`: journaled, then queued in arrival order.
-    pub fn on_request(&mut self, m: TaskRequest) {
-        debug!(
-            "task request {:?} queued ({} waiting)",
-            m.task_id,
-            self.queue.len()
-        );
-        self.record(|seq| Record::Request {
-            seq,
-            task_id: m.task_id.clone(),
-            msg: m.clone(),
-        });
-        self.queue.push_back(m);
     }
 
     /// A `TaskEvent`: releases the named members (or all) of its task; a
@@ -441,6 +471,27 @@ impl Coordinator {
             );
             return;
         };
+        let pending = self.is_pending(&m.task_id);
+        let known = pending
+            || self.fleet.is_active(&m.task_id)
+            || self.unrepaired.contains(&m.task_id)
+            || self.repairs.iter().any(|r| r.task_id == m.task_id);
+        if !known {
+            // Nothing to change: not journaled, so events for unknown tasks
+            // cannot grow the journal.
+            debug!("task {:?} {what}: unknown or finished task, ignored", m.task_id);
+            return;
+        }
+        if pending && self.pending_events.len() >= MAX_PENDING_EVENTS {
+            self.events_refused += 1;
+            if self.events_refused == 1 || self.events_refused.is_multiple_of(1000) {
+                warn!(
+                    "task {:?} {what} dropped: {MAX_PENDING_EVENTS} events already wait for their tasks to be answered ({} dropped so far)",
+                    m.task_id, self.events_refused
+                );
+            }
+            return;
+        }
         self.record(|seq| Record::Event {
             seq,
             task_id: m.task_id.clone(),
@@ -448,11 +499,6 @@ impl Coordinator {
             robot_ids: m.robot_ids.clone(),
             msg: m.clone(),
         });
-        let pending = self
-            .solving
-            .as_ref()
-            .is_some_and(|s| s.task_id == m.task_id)
-            || self.queue.iter().any(|r| r.task_id == m.task_id);
         if pending {
             info!(
                 "task {:?} {what} before it was answered: applied once it is",
@@ -563,7 +609,7 @@ impl Coordinator {
     }
 
     fn run_repairs(&mut self, now: f64, out: &mut Vec<Output>) {
-        if self.solving.is_some() || self.is_holding(now) || self.replaying {
+        if self.is_holding(now) || self.replaying {
             return;
         }
         let done: HashSet<String> = self.repairs.iter().map(|r| r.task_id.clone()).collect();
@@ -851,172 +897,11 @@ impl Coordinator {
         out.push(Output::Assignment(a));
     }
 
-    /// Answers queued requests that need no solve, and hands out the next
-    /// solve (locking its candidates) unless one is running or a restore
-    /// holds. `params` is the current parameter set, `now` the monotonic
-    /// time in seconds.
-    pub fn next_job(&mut self, params: &Params, now: f64, out: &mut Vec<Output>) -> Option<Job> {
-        let mut job = None;
-        self.start_next(params, now, out, |j| job = Some(j));
-        job
-    }
-
-    /// [`Coordinator::next_job`] that hands the job to `start` (true when it
-    /// did) before it locks the candidates: the solve can then begin while
-    /// the lock and its transitions are made, thousands on a large fleet.
-    /// The state and the outputs are the same as `next_job`'s once it
-    /// returns; nothing else can use the fleet in between.
-    pub fn start_next(
-        &mut self,
-        params: &Params,
-        now: f64,
-        out: &mut Vec<Output>,
-        start: impl FnOnce(Job),
-    ) -> bool {
-        if self.solving.is_some() || self.is_holding(now) {
-            return false;
-        }
-        while let Some(req) = self.queue.pop_front() {
-            if let Some(prev) = self.answered.get(&req.task_id) {
-                let again = same_request(&prev.request, &req);
-                let prev_answer = prev.answer.clone();
-                if again {
-                    debug!(
-                        "task {:?}: same request again, stored answer ({}, revision {}) published again",
-                        req.task_id,
-                        status_name(prev_answer.status),
-                        prev_answer.revision
-                    );
-                    self.answer(&req, prev_answer, false, None, Vec::new(), out);
-                } else {
-                    let v = Verdict::Rejected {
-                        field: "task_id".into(),
-                        message: format!(
-                            "task id {:?} was already answered ({}) for a different request; use a new task id",
-                            req.task_id,
-                            status_name(prev_answer.status)
-                        ),
-                    };
-                    let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
-                    self.answer(&req, a, false, None, Vec::new(), out);
-                }
-                self.apply_pending(&req.task_id, out);
-                continue;
-            }
-            let task = match to_task(&req, self.fleet.dims(), params) {
-                Ok(t) => t,
-                Err(v) => {
-                    let store = matches!(v, Verdict::Infeasible(_));
-                    let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
-                    self.answer(&req, a, store, None, Vec::new(), out);
-                    self.apply_pending(&req.task_id, out);
-                    continue;
-                }
-            };
-            let robots = self.fleet.candidates(task.min_battery, now);
-            if robots.is_empty() {
-                let c = self.fleet.counts();
-                let v = Verdict::Infeasible(format!(
-                    "no candidate robot: of {} robots known ({} idle, {} allocated, {} busy, {} offline), none is idle, fresh, fully known (capabilities, battery, pose) and has battery >= {}",
-                    c.robots_known, c.idle, c.allocated, c.busy, c.offline, task.min_battery
-                ));
-                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
-                self.answer(&req, a, true, None, Vec::new(), out);
-                self.apply_pending(&req.task_id, out);
-                continue;
-            }
-            let ids: Vec<String> = robots.iter().map(|r| r.id.clone()).collect();
-            let cfg = solver_config(params, &req.task_id);
-            let task_id = req.task_id.clone();
-            self.solving = Some(Solving {
-                request: req,
-                task_id: task_id.clone(),
-                task: task.clone(),
-            });
-            start(Job {
-                task_id: task_id.clone(),
-                robots,
-                task,
-                cfg,
-            });
-            let locked = self.fleet.lock(&ids, &task_id);
-            debug!("task {task_id:?}: {} candidates locked", locked.len());
-            out.extend(
-                locked
-                    .into_iter()
-                    .map(|t| Output::Transition(transition_msg(t))),
-            );
-            return true;
-        }
-        false
-    }
-
-    /// The end of the running solve: `Err` carries a solver failure.
-    pub fn on_solved(&mut self, result: Result<Outcome, String>, out: &mut Vec<Output>) {
-        let Some(Solving {
-            request,
-            task_id,
-            task,
-        }) = self.solving.take()
-        else {
-            warn!("a solve ended while none was running (ignored)");
-            return;
-        };
-        match result {
-            Ok(outcome) => {
-                let a = outcome_answer(&task_id, &outcome);
-                let assigned = a.status == CoalitionAssignment::ASSIGNED;
-                let members: &[String] = if assigned { &a.robot_ids } else { &[] };
-                let transitions = self.fleet.assign(&task_id, members);
-                let busy = self.fleet.members(&task_id);
-                if busy.len() != members.len() {
-                    warn!(
-                        "task {task_id:?}: {} of the {} selected robots could be made BUSY",
-                        busy.len(),
-                        members.len()
-                    );
-                }
-                let offline: Vec<String> = busy
-                    .iter()
-                    .filter(|id| !self.fleet.is_online(id))
-                    .cloned()
-                    .collect();
-                let task = assigned.then_some(task);
-                // The answer first (the fleet has settled already), then the
-                // members' BUSY, then the others' IDLE.
-                self.answer(&request, a, true, task, busy, out);
-                out.extend(
-                    transitions
-                        .into_iter()
-                        .map(|t| Output::Transition(transition_msg(t))),
-                );
-                for id in offline {
-                    let cause = format!("{id} went OFFLINE while the task was being solved");
-                    self.queue_repair(&task_id, vec![id], Vec::new(), cause);
-                }
-            }
-            Err(e) => {
-                let released = self.fleet.unlock(&task_id);
-                let n = released.len();
-                let v = Verdict::Infeasible(format!("solver failed: {e}"));
-                let a = verdict_answer(&task_id, &v, n, "");
-                self.answer(&request, a, false, None, Vec::new(), out);
-                out.extend(
-                    released
-                        .into_iter()
-                        .map(|t| Output::Transition(transition_msg(t))),
-                );
-            }
-        }
-        self.apply_pending(&task_id, out);
-    }
-
     fn apply_pending(&mut self, task_id: &str, out: &mut Vec<Output>) {
         if self.pending_events.is_empty() {
             return;
         }
-        let still_queued = self.queue.iter().any(|r| r.task_id == task_id);
-        if still_queued {
+        if self.is_pending(task_id) {
             return;
         }
         let (now, later): (Vec<TaskEvent>, Vec<TaskEvent>) =

@@ -2,23 +2,21 @@
 //!
 //! One smol thread runs the ros2-client spinner (discovery, parameter
 //! services) and the event loop, which selects over the five subscriptions,
-//! the status and staleness timers, the solver's results, the journal's
+//! the status and staleness timers, the solvers' results, the journal's
 //! durability reports, parameter changes and the shutdown signal. A
 //! publishing thread writes the event loop's outputs (a full reliable send
-//! window, or the thousands of lock and release transitions of a request on a
-//! large fleet, then delays outputs, never inputs; see `Outs::run`). Answers
-//! and fleet status go out ahead of state transitions: an answer is handed to
-//! DDS before the transitions of the fleet update it made (the coordinator
-//! gives it first), and transitions wait in a queue of their own, bounded by
-//! [`TRANSITION_BACKLOG`] (the oldest are dropped, counted and logged, when
-//! a slow `robot_states` subscriber holds the writer back). The
-//! behaviour itself is in [`Coordinator`]; this module only moves messages.
-//! A request that arrives makes the event loop take every request already
-//! received, so a burst is read before the reader's history overflows. A
-//! solve runs on the solver thread (started once; the solve begins before
-//! the candidates' lock transitions are made), so the subscriptions keep being
-//! served meanwhile; one solve runs at a time (its candidates are locked, and
-//! the machine has few cores), the other requests wait in arrival order.
+//! window then delays outputs, never inputs; see `Outs::run`). Answers and
+//! fleet status go out ahead of state transitions: an answer is handed to DDS
+//! before the transitions of the fleet update it made (the coordinator gives
+//! it first), and transitions wait in a queue of their own that conflates a
+//! robot's pending transitions ([`super::backlog`]): a slow `robot_states`
+//! subscriber delays them but loses none that matters. The behaviour itself
+//! is in [`Coordinator`]; this module only moves messages. A request that
+//! arrives makes the event loop take every request already received, so a
+//! burst is read before the reader's history overflows. Solves run on a pool
+//! of solver threads (see `Solver`; as many as `concurrent_solves` allows),
+//! so the subscriptions keep being served meanwhile; the coordinator commits
+//! their results in arrival order.
 //!
 //! Parameters live in an `Arc<Mutex<Params>>` shared with ros2-client's
 //! parameter validator and set action: every set through the parameter
@@ -54,8 +52,8 @@ use serde::Serialize;
 use crate::core::solve::{solve, Outcome};
 
 use super::args::RosEnv;
-use super::backlog::DropOldest;
-use super::coordinator::{Coordinator, Job, Output};
+use super::backlog::Conflating;
+use super::coordinator::{concurrency, Coordinator, Job, Output};
 use super::journal::{self, Journal, Record};
 use super::marker_msgs::MarkerArray;
 use super::markers::{Scene, MAX_MESSAGE_BYTES};
@@ -174,21 +172,6 @@ pub const CHECK_PERIOD_S: f64 = 0.1;
 /// The publishing thread turns to the answers after this many transitions.
 const TRANSITIONS_PER_YIELD: usize = 128;
 
-/// Most state transitions waiting for the `robot_states` writer; beyond it
-/// the oldest pending ones are dropped (counted, and logged at most every
-/// [`DROP_WARN_PERIOD_S`]). Two requests' worth at 10,000 robots in the worst
-/// case (every robot a candidate: 10,000 locks and 10,000 releases each),
-/// about three typical ones (6,000 candidates: 12,000 transitions): a
-/// subscriber that keeps up on average loses nothing to a burst, and a slow
-/// one costs at most about 10 MB (a pending transition is about 250 bytes
-/// with its strings) on top of RustDDS's send window of 8192 samples. The
-/// topic is keep last 1000 and volatile, so DDS already lets such a reader
-/// miss old samples.
-pub const TRANSITION_BACKLOG: usize = 40_000;
-
-/// Shortest time between two warnings about dropped transitions, seconds.
-const DROP_WARN_PERIOD_S: f64 = 10.0;
-
 /// Most requests (or events) taken from the reader in one go once one came:
 /// a burst is absorbed before the reader's keep-last history overflows.
 const DRAIN_MAX: usize = 1000;
@@ -263,14 +246,13 @@ impl Outs {
     /// returns). Answers and statuses go first: they are polled before the
     /// transitions, which are published in batches of
     /// [`TRANSITIONS_PER_YIELD`] between which the answers get their turn.
-    /// So the thousands of transitions of a request on a large fleet never
-    /// hold an answer back, and a slow `robot_states` reader (once RustDDS's
-    /// reliable send window of 8192 unacknowledged samples is full, its
-    /// writer blocks) delays only the transitions, whose queue is bounded
-    /// ([`TRANSITION_BACKLOG`], dropping the oldest).
+    /// So transitions never hold an answer back, and a slow `robot_states`
+    /// reader (once RustDDS's reliable send window of 8192 unacknowledged
+    /// samples is full, its writer blocks) delays only the transitions, whose
+    /// queue holds at most one per robot (conflated, see [`Conflating`]).
     async fn run(
         self,
-        transitions: Arc<Mutex<DropOldest<RobotStateTransition>>>,
+        transitions: Arc<Mutex<Conflating>>,
         wake: smol::channel::Receiver<()>,
         answers: smol::channel::Receiver<Publish>,
         published: smol::channel::Sender<u64>,
@@ -321,43 +303,26 @@ impl Outs {
 
 /// The event loop's ends of the publishing queues.
 struct Queues {
-    /// Transitions, bounded (shared with the publishing thread).
-    transitions: Arc<Mutex<DropOldest<RobotStateTransition>>>,
+    /// Transitions, one pending per robot (shared with the publishing thread).
+    transitions: Arc<Mutex<Conflating>>,
     /// Tells the publishing thread that transitions are waiting (one signal
     /// is enough, so a full channel is fine).
     wake: smol::channel::Sender<()>,
     answers: smol::channel::Sender<Publish>,
-    /// The `robot_states` topic, for the warning about drops.
-    states_topic: String,
-    /// Drops already reported, and when.
-    reported: std::cell::Cell<(u64, Option<Instant>)>,
     /// Marker pictures for [`publish_markers`] (bounded: one waits at most).
     markers: smol::channel::Sender<Vec<MarkerArray>>,
 }
 
 impl Queues {
-    /// Queues `ts` for the publishing thread (dropping the oldest pending
-    /// ones beyond [`TRANSITION_BACKLOG`]) and wakes it.
+    /// Queues `ts` for the publishing thread (conflated per robot) and
+    /// wakes it.
     fn transitions(&self, ts: Vec<RobotStateTransition>) {
         if ts.is_empty() {
             return;
         }
-        let (dropped, pending) = {
-            let mut q = lock(&self.transitions);
-            q.extend(ts);
-            (q.dropped(), q.len())
-        };
+        lock(&self.transitions).extend(ts);
         // Full: the publishing thread has a signal to take already.
         let _ = self.wake.try_send(());
-        let (reported, at) = self.reported.get();
-        let due = at.is_none_or(|t| t.elapsed().as_secs_f64() >= DROP_WARN_PERIOD_S);
-        if dropped > reported && due {
-            warn!(
-                "{}: a subscriber is slow, the oldest pending state transitions are dropped: {dropped} so far ({pending} waiting, at most {TRANSITION_BACKLOG})",
-                self.states_topic
-            );
-            self.reported.set((dropped, Some(Instant::now())));
-        }
     }
 }
 
@@ -372,72 +337,98 @@ fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
     }
 }
 
-type Solved = (String, Result<Outcome, String>);
+/// A solve's result: the job's ticket and task id, and the outcome.
+type Solved = (u64, String, Result<Outcome, String>);
 
 /// Solves `job`, catching a panic as an error.
 fn run_job(job: Job) -> Solved {
     let Job {
+        ticket,
         task_id,
+        attempt,
         robots,
         task,
         cfg,
     } = job;
     debug!(
-        "task {task_id:?}: solving over {} candidates ({} population {} iterations {})",
+        "task {task_id:?}: solve {} over {} candidates ({} population {} iterations {}, {} thread(s))",
+        attempt + 1,
         robots.len(),
         cfg.algorithm,
         cfg.population,
-        cfg.iterations
+        cfg.iterations,
+        cfg.threads
     );
     let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solve(&robots, &task, &cfg)))
         .map_err(panic_message);
-    (task_id, r)
+    (ticket, task_id, r)
 }
 
-/// The solver thread, started once (a thread per request cost a
-/// millisecond or more of each answer's latency): it runs the jobs it
-/// receives one after the other and sends each result back on the event
-/// loop's channel. It ends when the event loop drops its end of `jobs`.
+/// The pool of solver threads, each started once (a thread per request cost
+/// a millisecond or more of each answer's latency) and taking jobs from one
+/// shared channel: as many run at once as there are threads, and the
+/// coordinator hands out at most `concurrent_solves` at a time. Results go
+/// back on the event loop's channel in the order they end. The threads end
+/// when the event loop drops its end of `jobs`.
 struct Solver {
     jobs: smol::channel::Sender<Job>,
-    /// For a job that cannot be handed over.
-    failed: smol::channel::Sender<Solved>,
-    /// The results, in order.
+    /// The workers' end of `jobs`, for the threads added later.
+    queue: smol::channel::Receiver<Job>,
+    /// The workers' end of `results`, and for a job that cannot be handed over.
+    done: smol::channel::Sender<Solved>,
+    /// The results, in the order the solves end.
     results: smol::channel::Receiver<Solved>,
+    threads: std::cell::Cell<usize>,
 }
 
 impl Solver {
-    fn start() -> Result<Solver, String> {
-        let (jobs, rx) = smol::channel::unbounded::<Job>();
-        let (tx, results) = smol::channel::unbounded::<Solved>();
-        let failed = tx.clone();
-        std::thread::Builder::new()
-            .name("solver".into())
-            .stack_size(64 << 20)
-            .spawn(move || {
-                while let Ok(job) = rx.recv_blocking() {
-                    // The receiver is gone only when the node shuts down.
-                    if tx.send_blocking(run_job(job)).is_err() {
-                        break;
-                    }
-                }
-            })
-            .map_err(|e| format!("cannot start the solver thread: {e}"))?;
-        Ok(Solver {
+    fn start(threads: usize) -> Result<Solver, String> {
+        let (jobs, queue) = smol::channel::unbounded::<Job>();
+        let (done, results) = smol::channel::unbounded::<Solved>();
+        let s = Solver {
             jobs,
-            failed,
+            queue,
+            done,
             results,
-        })
+            threads: std::cell::Cell::new(0),
+        };
+        s.grow(threads)?;
+        Ok(s)
     }
 
-    /// Hands `job` to the solver thread (its result comes back as usual,
-    /// a failure too).
+    /// Starts threads until there are `n` (`concurrent_solves` may grow at
+    /// run time; extra threads then wait idle).
+    fn grow(&self, n: usize) -> Result<(), String> {
+        while self.threads.get() < n {
+            let k = self.threads.get();
+            let (rx, tx) = (self.queue.clone(), self.done.clone());
+            std::thread::Builder::new()
+                .name(format!("solver-{k}"))
+                .stack_size(64 << 20)
+                .spawn(move || {
+                    while let Ok(job) = rx.recv_blocking() {
+                        // The receiver is gone only when the node shuts down.
+                        if tx.send_blocking(run_job(job)).is_err() {
+                            break;
+                        }
+                    }
+                })
+                .map_err(|e| format!("cannot start solver thread {k}: {e}"))?;
+            self.threads.set(k + 1);
+        }
+        Ok(())
+    }
+
+    /// Hands `job` to the pool (its result comes back as usual, a failure
+    /// too).
     fn solve(&self, job: Job) {
         if let Err(e) = self.jobs.try_send(job) {
-            let task_id = e.into_inner().task_id;
-            let _ = self
-                .failed
-                .try_send((task_id, Err("the solver thread is gone".to_string())));
+            let job = e.into_inner();
+            let _ = self.done.try_send((
+                job.ticket,
+                job.task_id,
+                Err("the solver threads are gone".to_string()),
+            ));
         }
     }
 }
@@ -566,10 +557,9 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
 
     let Endpoints { subs, outs } = endpoints;
     let states_topic = outs.states.topic.clone();
-    let transitions = Arc::new(Mutex::new(DropOldest::new(TRANSITION_BACKLOG)));
+    let transitions = Arc::new(Mutex::new(Conflating::new()));
     let transitions_out = Arc::clone(&transitions);
     let transitions_left = Arc::clone(&transitions);
-    let states_topic_left = states_topic.clone();
     let (wake_tx, wake_rx) = smol::channel::bounded::<()>(1);
     let (answers_tx, answers_rx) = smol::channel::unbounded::<Publish>();
     let (published_tx, published_rx) = smol::channel::unbounded::<u64>();
@@ -577,7 +567,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
         Some((j, records)) => (Some(journal::spawn_writer(j)?), Some(records)),
         None => (None, None),
     };
-    let solver = Solver::start()?;
+    let solver = Solver::start(concurrency(&lock(&shared)))?;
     let executor = smol::LocalExecutor::new();
     executor
         .spawn(async move {
@@ -609,8 +599,6 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
             transitions,
             wake: wake_tx,
             answers: answers_tx,
-            states_topic,
-            reported: std::cell::Cell::new((0, None)),
             markers: markers_tx,
         },
         &shared,
@@ -654,10 +642,13 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
     } else {
         warn!("outputs still queued after 1 s are dropped");
     }
-    let dropped = lock(&transitions_left).dropped();
-    if dropped > 0 {
+    let (conflated, cancelled) = {
+        let q = lock(&transitions_left);
+        (q.conflated(), q.cancelled())
+    };
+    if conflated > 0 {
         info!(
-            "{states_topic_left}: {dropped} state transition(s) dropped in all (a slow subscriber; at most {TRANSITION_BACKLOG} wait for the writer)"
+            "{states_topic}: {conflated} state transition(s) merged into a pending one of the same robot while the writer waited ({cancelled} net-zero run(s) gone)"
         );
     }
     // Nothing runs now (the executor is only driven inside block_on). The node
@@ -833,7 +824,7 @@ async fn event_loop(
             r = requests.select_next_some() => match r {
                 Ok((m, _)) => {
                     scene.on_request(&m);
-                    coord.on_request(m);
+                    out.extend(coord.on_request(m));
                     drain_requests = true;
                 }
                 Err(e) => read_error = Some((names::TASK_REQUESTS, e.to_string())),
@@ -850,9 +841,9 @@ async fn event_loop(
             _ = markers_tick.select_next_some() => draw = true,
             upto = durable_rx.select_next_some() => held.durable(upto, &queues),
             seq = published_rx.select_next_some() => coord.mark_published(seq),
-            (task_id, result) = solved_rx.select_next_some() => {
+            (ticket, task_id, result) = solved_rx.select_next_some() => {
                 debug!("task {task_id:?}: solve finished");
-                coord.on_solved(result, &mut out);
+                coord.on_solved(ticket, result, &mut out);
                 status_out.push(coord.status());
             },
             name = param_rx.select_next_some() => param_changed = Some(name),
@@ -868,7 +859,7 @@ async fn event_loop(
                 match futures::FutureExt::now_or_never(requests.next()) {
                     Some(Some(Ok((m, _)))) => {
                         scene.on_request(&m);
-                        coord.on_request(m)
+                        out.extend(coord.on_request(m));
                     }
                     Some(Some(Err(e))) => read_error = Some((names::TASK_REQUESTS, e.to_string())),
                     _ => break,
@@ -931,12 +922,16 @@ async fn event_loop(
             }
             current = lock(shared).clone();
         }
-        if !coord.is_solving() && coord.queued() > 0 && !coord.is_holding(now()) {
+        if coord.queued() > coord.solving() && !coord.is_holding(now()) {
             let snapshot = lock(shared).clone();
-            // The solver starts before the candidates are locked (thousands
-            // of transitions on a large fleet), in this same turn.
-            coord.start_next(&snapshot, now(), &mut out, |job| solver.solve(job));
-            status_out.push(coord.status());
+            if let Err(e) = solver.grow(concurrency(&snapshot)) {
+                warn!("{e}");
+            }
+            let n = out.len();
+            let started = coord.start_next(&snapshot, now(), &mut out, |job| solver.solve(job));
+            if started > 0 || out.len() != n {
+                status_out.push(coord.status());
+            }
         }
         for o in &out {
             if let Output::Assignment(a) = o {

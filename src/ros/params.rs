@@ -184,6 +184,16 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
         "coverage mode of requests that leave it to the node: subtasks (every sub-task staffed by its own team) or task (the paper's model)",
     ),
     (
+        "concurrent_solves",
+        Kind::Int,
+        "requests solved at once, 0..=1024 (0: as many as solver_threads; 1: one at a time)",
+    ),
+    (
+        "max_queued_requests",
+        Kind::Int,
+        "requests received and not answered yet, 1..=1000000; one more is REJECTED",
+    ),
+    (
         "state_dir",
         Kind::Str,
         "directory of the crash-safe journal (\"\": no persistence; read-only)",
@@ -246,6 +256,11 @@ pub struct Params {
     pub seed: i64,
     /// Threads of a solve (0: every core).
     pub solver_threads: i64,
+    /// Requests solved at once (0: as many as `solver_threads`).
+    pub concurrent_solves: i64,
+    /// Most requests received and not answered; beyond it a request is
+    /// answered `REJECTED`.
+    pub max_queued_requests: i64,
     /// Directory of the crash-safe journal (empty: no persistence). See
     /// [`super::journal`].
     pub state_dir: String,
@@ -280,6 +295,8 @@ impl Default for Params {
             status_period_s: 1.0,
             seed: 1,
             solver_threads: 0,
+            concurrent_solves: 0,
+            max_queued_requests: 10_000,
             state_dir: String::new(),
             coverage: "subtasks".into(),
             markers_rate_hz: 1.0,
@@ -346,6 +363,8 @@ impl Params {
             "status_period_s" => D(self.status_period_s),
             "seed" => I(self.seed),
             "solver_threads" => I(self.solver_threads),
+            "concurrent_solves" => I(self.concurrent_solves),
+            "max_queued_requests" => I(self.max_queued_requests),
             "state_dir" => S(self.state_dir.clone()),
             "coverage" => S(self.coverage.clone()),
             "markers_rate_hz" => D(self.markers_rate_hz),
@@ -408,6 +427,8 @@ impl Params {
                     "iterations" => self.iterations = i,
                     "capabilities_depth" => self.capabilities_depth = i,
                     "solver_threads" => self.solver_threads = i,
+                    "concurrent_solves" => self.concurrent_solves = i,
+                    "max_queued_requests" => self.max_queued_requests = i,
                     _ => self.seed = i,
                 }
             }
@@ -511,6 +532,18 @@ impl Params {
             return Err(ParamError::new(
                 "solver_threads",
                 format!("must be in 0..=1024, got {}", self.solver_threads),
+            ));
+        }
+        if !(0..=1024).contains(&self.concurrent_solves) {
+            return Err(ParamError::new(
+                "concurrent_solves",
+                format!("must be in 0..=1024, got {}", self.concurrent_solves),
+            ));
+        }
+        if !(1..=1_000_000).contains(&self.max_queued_requests) {
+            return Err(ParamError::new(
+                "max_queued_requests",
+                format!("must be in 1..=1000000, got {}", self.max_queued_requests),
             ));
         }
         if !(1..=i64::from(i32::MAX)).contains(&self.capabilities_depth) {
@@ -863,6 +896,8 @@ mod tests {
         assert_eq!(bad("population", V::Integer(1)), "population");
         assert_eq!(bad("solver_threads", V::Integer(-1)), "solver_threads");
         assert_eq!(bad("solver_threads", V::Integer(1025)), "solver_threads");
+        assert_eq!(bad("concurrent_solves", V::Integer(-1)), "concurrent_solves");
+        assert_eq!(bad("max_queued_requests", V::Integer(0)), "max_queued_requests");
         assert_eq!(bad("iterations", V::Integer(-1)), "iterations");
         assert_eq!(bad("w", V::Double(-0.1)), "w");
         assert_eq!(bad("c2", V::Double(f64::NAN)), "c2");

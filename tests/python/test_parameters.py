@@ -16,7 +16,7 @@ PARAMETERS = [
     "algorithm", "profile", "population", "iterations", "w", "c1", "c2", "alpha", "beta",
     "min_battery", "feasibility_weight_t", "feasibility_weight_c", "weight_time", "weight_cost",
     "weight_robots", "stale_after_s", "capabilities_depth", "status_period_s", "seed", "state_dir",
-    "solver_threads",
+    "solver_threads", "concurrent_solves", "max_queued_requests",
 ]
 
 # Defaults fixed by the spec and problem.md.

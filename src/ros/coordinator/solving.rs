@@ -1,0 +1,490 @@
+//! Requests from receipt to commit: the bounded queue, the window of
+//! requests being solved at once, and the commit in arrival order.
+//!
+//! A request that arrives is journaled and queued, unless the queue (waiting
+//! and in the window) already holds `max_queued_requests`: it is then
+//! answered `REJECTED` naming that bound, and nothing else changes (no
+//! record, no state). [`Coordinator::start_next`] moves requests from the
+//! queue into the window, in arrival order, while fewer than
+//! `concurrent_solves` solves run: each gets a [`Job`] over a snapshot of the
+//! idle fleet at that moment (the candidates are copied, not locked). Results
+//! come back in any order ([`Coordinator::on_solved`]); they are committed
+//! from the front of the window only, so answers and fleet changes happen in
+//! arrival order. At its commit a selection is checked against the fleet:
+//! when every selected member is still idle and online the coalition is
+//! committed (the answer, then each member's `IDLE -> ALLOCATED ->
+//! BUSY`); when an earlier commit (or a repair, or the staleness check) took
+//! one of them, the request is solved again on a fresh snapshot while it
+//! stays at the front (optimistic concurrency). So a robot is never in two
+//! coalitions, and an earlier request never loses a robot to a later one:
+//! the later one's snapshot may hold robots the earlier one takes, never the
+//! other way round.
+//!
+//! A request that needs no solve (a task id already answered, an invalid
+//! request, no candidate) also waits for its turn at the front, and is
+//! decided there with the rules of the serial node, so idempotence does not
+//! depend on timing. A request whose task id is already in the window waits
+//! in the queue until that one is committed.
+//!
+//! Threads: with one solve at a time a solve uses every `solver_threads`
+//! thread; with several, a solve started while others run or wait uses one
+//! thread (a lone request still gets them all). The answer does not depend on
+//! the threads; it can depend on the snapshot (which earlier commits it saw).
+use log::{debug, info, warn};
+
+use crate::core::model::{Robot, Task};
+use crate::core::solve::{default_threads, Outcome};
+
+use super::{solver_config, status_name, transition_msg, Coordinator, Job, Output, Record};
+use crate::ros::msgs::{CoalitionAssignment, TaskRequest};
+use crate::ros::params::Params;
+use crate::ros::request::{outcome_answer, same_request, to_task, verdict_answer, Verdict};
+
+/// A request taken from the queue, until its commit.
+pub(super) struct Flight {
+    pub(super) ticket: u64,
+    pub(super) request: TaskRequest,
+    pub(super) stage: Stage,
+}
+
+/// Where a request in the window stands.
+pub(super) enum Stage {
+    /// Decided at the front (no solve was needed when it was taken).
+    Decide,
+    /// Its solve runs (`attempt` 0 first, one more per re-solve).
+    Solving { task: Task, attempt: u32 },
+    /// Its solve ended; committed once it is at the front.
+    Solved {
+        task: Task,
+        attempt: u32,
+        result: Result<Outcome, String>,
+    },
+    /// At the front, its selection lost a member: to be solved again.
+    Conflict { task: Task, attempt: u32 },
+}
+
+/// The pool of solver threads for `p` (`solver_threads`, 0: every core).
+pub fn pool_threads(p: &Params) -> usize {
+    match usize::try_from(p.solver_threads) {
+        Ok(t) if t > 0 => t,
+        _ => default_threads(),
+    }
+}
+
+/// Requests solved at once under `p` (`concurrent_solves`, 0: the pool).
+pub fn concurrency(p: &Params) -> usize {
+    match usize::try_from(p.concurrent_solves) {
+        Ok(c) if c > 0 => c,
+        _ => pool_threads(p),
+    }
+}
+
+impl Coordinator {
+    /// A `TaskRequest`: journaled, then queued in arrival order; beyond
+    /// `max_queued_requests` it is answered `REJECTED` at once instead (the
+    /// returned output), and nothing else changes.
+    pub fn on_request(&mut self, m: TaskRequest) -> Option<Output> {
+        let bound = usize::try_from(self.params.max_queued_requests).unwrap_or(usize::MAX);
+        if self.queued() >= bound {
+            self.over_bound += 1;
+            if self.over_bound == 1 || self.over_bound.is_multiple_of(1000) {
+                warn!(
+                    "task request {:?} REJECTED: {} requests wait (max_queued_requests {bound}); {} rejected so far",
+                    m.task_id,
+                    self.queued(),
+                    self.over_bound
+                );
+            }
+            let v = Verdict::Rejected {
+                field: "max_queued_requests".into(),
+                message: format!(
+                    "the node already holds {} requests not answered yet (parameter max_queued_requests = {bound}); send it again later",
+                    self.queued()
+                ),
+            };
+            let a = verdict_answer(&m.task_id, &v, 0, &self.params.algorithm);
+            return Some(Output::Assignment(a));
+        }
+        debug!(
+            "task request {:?} queued ({} waiting)",
+            m.task_id,
+            self.queue.len()
+        );
+        self.record(|seq| Record::Request {
+            seq,
+            task_id: m.task_id.clone(),
+            msg: m.clone(),
+        });
+        self.queue.push_back(m);
+        None
+    }
+
+    /// Requests received and not answered yet (waiting or being solved).
+    pub fn queued(&self) -> usize {
+        self.queue.len() + self.window.len()
+    }
+
+    /// True while a solve runs.
+    pub fn is_solving(&self) -> bool {
+        self.running > 0
+    }
+
+    /// Solves running.
+    pub fn solving(&self) -> usize {
+        self.running
+    }
+
+    /// True when `task_id` waits in the queue or the window.
+    pub(super) fn is_pending(&self, task_id: &str) -> bool {
+        self.window.iter().any(|f| f.request.task_id == task_id)
+            || self.queue.iter().any(|r| r.task_id == task_id)
+    }
+
+    /// Answers queued requests that need no solve, and hands out the next
+    /// solve unless `concurrent_solves` run or a restore holds. `params` is
+    /// the current parameter set, `now` the monotonic time in seconds.
+    pub fn next_job(&mut self, params: &Params, now: f64, out: &mut Vec<Output>) -> Option<Job> {
+        let mut job = None;
+        self.start(params, now, out, 1, &mut |j| job = Some(j));
+        job
+    }
+
+    /// Commits what is ready at the front of the window, and starts solves
+    /// (handing each to `start`) until `concurrent_solves` run; returns how
+    /// many it started. A re-solve of the front after a conflict comes first.
+    pub fn start_next(
+        &mut self,
+        params: &Params,
+        now: f64,
+        out: &mut Vec<Output>,
+        mut start: impl FnMut(Job),
+    ) -> usize {
+        self.start(params, now, out, usize::MAX, &mut start)
+    }
+
+    fn start(
+        &mut self,
+        params: &Params,
+        now: f64,
+        out: &mut Vec<Output>,
+        max: usize,
+        start: &mut dyn FnMut(Job),
+    ) -> usize {
+        if self.is_holding(now) {
+            return 0;
+        }
+        let mut started = 0;
+        loop {
+            if started < max && self.settle_front(params, now, out, start) {
+                started += 1;
+            }
+            self.commit(out);
+            if matches!(
+                self.window.front().map(|f| &f.stage),
+                Some(Stage::Decide | Stage::Conflict { .. })
+            ) {
+                if started >= max {
+                    break;
+                }
+                continue;
+            }
+            if started >= max || self.running >= concurrency(params) {
+                break;
+            }
+            let Some(req) = self.queue.front() else {
+                break;
+            };
+            if self.window.iter().any(|f| f.request.task_id == req.task_id) {
+                break;
+            }
+            let Some(req) = self.queue.pop_front() else {
+                break;
+            };
+            let ticket = self.next_ticket;
+            self.next_ticket += 1;
+            match self.prepare(&req, params, now) {
+                Some((task, robots)) => {
+                    let job = self.job(ticket, &req, task.clone(), robots, params, 0);
+                    self.window.push_back(Flight {
+                        ticket,
+                        request: req,
+                        stage: Stage::Solving { task, attempt: 0 },
+                    });
+                    self.running += 1;
+                    started += 1;
+                    start(job);
+                }
+                None => self.window.push_back(Flight {
+                    ticket,
+                    request: req,
+                    stage: Stage::Decide,
+                }),
+            }
+        }
+        started
+    }
+
+    /// The task of `req` and its candidates (the idle fleet now) when it
+    /// needs a solve now (not answered, valid, with candidates); `None` when
+    /// it is decided at its commit.
+    fn prepare(
+        &mut self,
+        req: &TaskRequest,
+        params: &Params,
+        now: f64,
+    ) -> Option<(Task, Vec<Robot>)> {
+        if self.answered.contains_key(&req.task_id) {
+            return None;
+        }
+        let task = to_task(req, self.fleet.dims(), params).ok()?;
+        let robots = self.fleet.candidates(task.min_battery, now);
+        (!robots.is_empty()).then_some((task, robots))
+    }
+
+    /// The job of `ticket` over the snapshot `robots`.
+    fn job(
+        &self,
+        ticket: u64,
+        req: &TaskRequest,
+        task: Task,
+        robots: Vec<Robot>,
+        params: &Params,
+        attempt: u32,
+    ) -> Job {
+        let mut cfg = solver_config(params, &req.task_id);
+        let alone = self.running == 0 && self.queue.is_empty();
+        if concurrency(params) > 1 && !alone {
+            cfg.threads = 1;
+        }
+        debug!(
+            "task {:?}: solve {} over {} candidates ({} thread(s))",
+            req.task_id,
+            attempt + 1,
+            robots.len(),
+            cfg.threads
+        );
+        Job {
+            ticket,
+            task_id: req.task_id.clone(),
+            robots,
+            task,
+            cfg,
+            attempt,
+        }
+    }
+
+    /// Handles a front that is decided now or solved again; true when it
+    /// started a solve.
+    fn settle_front(
+        &mut self,
+        params: &Params,
+        now: f64,
+        out: &mut Vec<Output>,
+        start: &mut dyn FnMut(Job),
+    ) -> bool {
+        let Some(front) = self.window.front_mut() else {
+            return false;
+        };
+        if !matches!(front.stage, Stage::Decide | Stage::Conflict { .. }) {
+            return false;
+        }
+        let ticket = front.ticket;
+        let request = front.request.clone();
+        let (task, robots, attempt) = match std::mem::replace(&mut front.stage, Stage::Decide) {
+            Stage::Conflict { task, attempt } => {
+                let robots = self.fleet.candidates(task.min_battery, now);
+                (task, robots, attempt + 1)
+            }
+            Stage::Decide => match self.decide(&request, params, now, out) {
+                Some((task, robots)) => (task, robots, 0),
+                None => {
+                    self.window.pop_front();
+                    self.apply_pending(&request.task_id, out);
+                    return false;
+                }
+            },
+            other => {
+                front.stage = other;
+                return false;
+            }
+        };
+        let job = self.job(ticket, &request, task.clone(), robots, params, attempt);
+        if let Some(f) = self.window.front_mut() {
+            f.stage = Stage::Solving { task, attempt };
+        }
+        self.running += 1;
+        start(job);
+        true
+    }
+
+    /// The serial node's decision for a request at the front: answered now
+    /// (stored answer again, `REJECTED`, `INFEASIBLE` without candidates),
+    /// or its task and candidates when it must be solved.
+    fn decide(
+        &mut self,
+        req: &TaskRequest,
+        params: &Params,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) -> Option<(Task, Vec<Robot>)> {
+        if let Some(prev) = self.answered.get(&req.task_id) {
+            let again = same_request(&prev.request, req);
+            let prev_answer = prev.answer.clone();
+            if again {
+                debug!(
+                    "task {:?}: same request again, stored answer ({}, revision {}) published again",
+                    req.task_id,
+                    status_name(prev_answer.status),
+                    prev_answer.revision
+                );
+                self.answer(req, prev_answer, false, None, Vec::new(), out);
+            } else {
+                let v = Verdict::Rejected {
+                    field: "task_id".into(),
+                    message: format!(
+                        "task id {:?} was already answered ({}) for a different request; use a new task id",
+                        req.task_id,
+                        status_name(prev_answer.status)
+                    ),
+                };
+                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
+                self.answer(req, a, false, None, Vec::new(), out);
+            }
+            return None;
+        }
+        let task = match to_task(req, self.fleet.dims(), params) {
+            Ok(t) => t,
+            Err(v) => {
+                let store = matches!(v, Verdict::Infeasible(_));
+                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
+                self.answer(req, a, store, None, Vec::new(), out);
+                return None;
+            }
+        };
+        let robots = self.fleet.candidates(task.min_battery, now);
+        if !robots.is_empty() {
+            return Some((task, robots));
+        }
+        let c = self.fleet.counts();
+        let v = Verdict::Infeasible(format!(
+            "no candidate robot: of {} robots known ({} idle, {} allocated, {} busy, {} offline), none is idle, fresh, fully known (capabilities, battery, pose) and has battery >= {}",
+            c.robots_known, c.idle, c.allocated, c.busy, c.offline, task.min_battery
+        ));
+        let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
+        self.answer(req, a, true, None, Vec::new(), out);
+        None
+    }
+
+    /// The end of the solve of `ticket` (`Err`: a solver failure); what is
+    /// ready at the front of the window is committed.
+    pub fn on_solved(&mut self, ticket: u64, result: Result<Outcome, String>, out: &mut Vec<Output>) {
+        let Some(f) = self.window.iter_mut().find(|f| f.ticket == ticket) else {
+            warn!("a solve ended for no request in the window (ticket {ticket}, ignored)");
+            return;
+        };
+        let (task, attempt) = match std::mem::replace(&mut f.stage, Stage::Decide) {
+            Stage::Solving { task, attempt } => (task, attempt),
+            other => {
+                f.stage = other;
+                warn!("a solve ended for a request not being solved (ticket {ticket}, ignored)");
+                return;
+            }
+        };
+        f.stage = Stage::Solved {
+            task,
+            attempt,
+            result,
+        };
+        self.running = self.running.saturating_sub(1);
+        self.commit(out);
+    }
+
+    /// Commits the solved requests at the front of the window, in order,
+    /// until one is still solving, must be decided, or lost a member.
+    fn commit(&mut self, out: &mut Vec<Output>) {
+        while let Some(front) = self.window.front_mut() {
+            let Stage::Solved { .. } = front.stage else {
+                return;
+            };
+            let Stage::Solved {
+                task,
+                attempt,
+                result,
+            } = std::mem::replace(&mut front.stage, Stage::Decide)
+            else {
+                return;
+            };
+            let request = front.request.clone();
+            let task_id = request.task_id.clone();
+            match result {
+                Ok(outcome) => {
+                    let a = outcome_answer(&task_id, &outcome);
+                    if a.status == CoalitionAssignment::ASSIGNED {
+                        let taken = self.taken(&a.robot_ids);
+                        if !taken.is_empty() {
+                            info!(
+                                "task {task_id:?}: {} of its selected robots were taken since its snapshot ({}); solved again",
+                                taken.len(),
+                                super::list(&taken)
+                            );
+                            self.resolves += 1;
+                            if let Some(f) = self.window.front_mut() {
+                                f.stage = Stage::Conflict { task, attempt };
+                            }
+                            return;
+                        }
+                        self.commit_members(&request, a, task, out);
+                    } else {
+                        self.answer(&request, a, true, None, Vec::new(), out);
+                    }
+                }
+                Err(e) => {
+                    let v = Verdict::Infeasible(format!("solver failed: {e}"));
+                    let a = verdict_answer(&task_id, &v, 0, "");
+                    self.answer(&request, a, false, None, Vec::new(), out);
+                }
+            }
+            self.window.pop_front();
+            self.apply_pending(&task_id, out);
+        }
+    }
+
+    /// The selected robots that are no longer idle and online.
+    fn taken(&self, ids: &[String]) -> Vec<String> {
+        ids.iter()
+            .filter(|id| self.fleet.state(id) != Some(crate::core::fleet::RobotState::Idle))
+            .cloned()
+            .collect()
+    }
+
+    /// Commits an `ASSIGNED` answer whose members are all idle: the answer,
+    /// then each member's `IDLE -> ALLOCATED` and `ALLOCATED -> BUSY`.
+    fn commit_members(
+        &mut self,
+        request: &TaskRequest,
+        a: CoalitionAssignment,
+        task: Task,
+        out: &mut Vec<Output>,
+    ) {
+        let task_id = request.task_id.clone();
+        let mut transitions = self.fleet.lock(&a.robot_ids, &task_id);
+        for t in &mut transitions {
+            t.reason = format!("selected for task {task_id}: committing the coalition");
+        }
+        transitions.extend(self.fleet.assign(&task_id, &a.robot_ids));
+        let busy = self.fleet.members(&task_id);
+        if busy.len() != a.robot_ids.len() {
+            warn!(
+                "task {task_id:?}: {} of the {} selected robots could be made BUSY",
+                busy.len(),
+                a.robot_ids.len()
+            );
+        }
+        self.answer(request, a, true, Some(task), busy, out);
+        out.extend(
+            transitions
+                .into_iter()
+                .map(|t| Output::Transition(transition_msg(t))),
+        );
+    }
+}
