@@ -410,7 +410,7 @@ impl Coordinator {
         false
     }
 
-        fn robot_update(r: Result<Option<Transition>, crate::core::fleet::Dropped>) -> Option<Output> {
+    fn robot_update(r: Result<Option<Transition>, crate::core::fleet::Dropped>) -> Option<Output> {
         match r {
             Ok(t) => t.map(|t| Output::Transition(transition_msg(t))),
             Err(d) => {
@@ -479,7 +479,10 @@ impl Coordinator {
         if !known {
             // Nothing to change: not journaled, so events for unknown tasks
             // cannot grow the journal.
-            debug!("task {:?} {what}: unknown or finished task, ignored", m.task_id);
+            debug!(
+                "task {:?} {what}: unknown or finished task, ignored",
+                m.task_id
+            );
             return;
         }
         if pending && self.pending_events.len() >= MAX_PENDING_EVENTS {
@@ -845,7 +848,7 @@ impl Coordinator {
             allocated: u(c.allocated),
             busy: u(c.busy),
             offline: u(c.offline),
-            tasks_queued: u(self.queue.len()),
+            tasks_queued: u(self.queued()),
             tasks_active: u(c.tasks_active),
         }
     }
@@ -1046,6 +1049,7 @@ impl Coordinator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::solve::{default_threads, Outcome};
     use crate::ros::msgs::{LocationalConstraint, Point, SubTask};
 
     /// `n` robots, each with one unit of every kind, battery 0.9, at x = i.
@@ -1107,6 +1111,7 @@ mod tests {
         Params {
             population: 20,
             iterations: 10,
+            concurrent_solves: 1,
             ..Params::default()
         }
     }
@@ -1132,7 +1137,7 @@ mod tests {
     fn run(c: &mut Coordinator, out: &mut Vec<Output>) {
         while let Some(job) = c.next_job(&params(), 0.0, out) {
             let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-            c.on_solved(Ok(o), out);
+            c.on_solved(job.ticket, Ok(o), out);
         }
     }
 
@@ -1151,40 +1156,38 @@ mod tests {
     }
 
     #[test]
-    fn lock_solve_assign_and_release() {
+    fn solve_then_commit_moves_only_the_members() {
         let mut c = coord(6);
         let mut out = Vec::new();
         c.on_request(request("t1", 2.0));
         assert_eq!(c.status().tasks_queued, 1);
         let job = c.next_job(&params(), 0.0, &mut out).unwrap();
         assert_eq!(job.robots.len(), 6);
-        assert_eq!(transitions(&out).len(), 6);
-        assert!(transitions(&out)
-            .iter()
-            .all(|t| t.to_state == RobotStateTransition::ALLOCATED));
-        assert_eq!(c.status().allocated, 6);
-        // a second request waits while a solve runs
+        assert!(out.is_empty(), "candidates are not locked: no transition");
+        assert_eq!((c.status().allocated, c.status().idle), (0, 6));
+        // one solve at a time with concurrent_solves 1
         c.on_request(request("t2", 1.0));
         assert!(c.next_job(&params(), 0.0, &mut out).is_none());
-        out.clear();
         let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-        c.on_solved(Ok(o), &mut out);
+        c.on_solved(job.ticket, Ok(o), &mut out);
         let a = assignments(&out)[0].clone();
         assert_eq!(a.status, CoalitionAssignment::ASSIGNED, "{}", a.reason);
         assert!(a.robot_count >= 2);
         let mut sorted = a.robot_ids.clone();
         sorted.sort();
         assert_eq!(a.robot_ids, sorted);
-        // order: the assignment, then the BUSY transitions, then the IDLE ones
-        assert_eq!(out.len(), 7);
-        assert!(matches!(&out[0], Output::Assignment(x) if *x == a));
+        // order: the assignment, then each member's IDLE -> ALLOCATED, then
+        // ALLOCATED -> BUSY; nobody else moves
         let n = a.robot_count as usize;
-        assert!(out[1..=n].iter().all(
-            |o| matches!(o, Output::Transition(t) if t.to_state == RobotStateTransition::BUSY)
-        ));
-        assert!(out[n + 1..].iter().all(
-            |o| matches!(o, Output::Transition(t) if t.to_state == RobotStateTransition::IDLE)
-        ));
+        assert_eq!(out.len(), 1 + 2 * n);
+        assert!(matches!(&out[0], Output::Assignment(x) if *x == a));
+        for id in &a.robot_ids {
+            assert_eq!(
+                moves(&out, id),
+                vec![(S::IDLE, S::ALLOCATED), (S::ALLOCATED, S::BUSY)]
+            );
+        }
+        assert!(transitions(&out).iter().all(|t| t.task_id == "t1"));
         let s = c.status();
         assert_eq!(
             (s.busy, s.idle, s.allocated, s.tasks_active, s.tasks_queued),
@@ -1211,52 +1214,193 @@ mod tests {
             .all(|t| t.to_state == RobotStateTransition::IDLE && t.task_id == "t1"));
     }
 
-    #[test]
-    fn start_next_is_next_job_with_the_solve_started_before_the_lock() {
-        let (mut a, mut b) = (coord(6), coord(6));
-        let (mut out_a, mut out_b) = (Vec::new(), Vec::new());
-        for c in [&mut a, &mut b] {
-            c.on_request(request("bad", f64::NAN));
-            c.on_request(request("t", 2.0));
+    fn concurrent(n: i64) -> Params {
+        Params {
+            concurrent_solves: n,
+            ..params()
         }
-        let job_a = a.next_job(&params(), 0.0, &mut out_a).unwrap();
-        let mut job_b = None;
-        assert!(b.start_next(&params(), 0.0, &mut out_b, |j| job_b = Some(j)));
-        let job_b = job_b.unwrap();
-        // The same outputs, stamps aside.
-        let unstamped = |out: &[Output]| -> Vec<Output> {
-            out.iter()
-                .cloned()
-                .map(|o| match o {
-                    Output::Assignment(mut x) => {
-                        x.header = Header::default();
-                        Output::Assignment(x)
-                    }
-                    Output::Transition(mut t) => {
-                        t.header = Header::default();
-                        Output::Transition(t)
-                    }
-                })
-                .collect()
+    }
+
+    /// Starts what `p` allows, returning the jobs.
+    fn start_all(c: &mut Coordinator, p: &Params, out: &mut Vec<Output>) -> Vec<Job> {
+        let mut jobs = Vec::new();
+        c.start_next(p, 0.0, out, |j| jobs.push(j));
+        jobs
+    }
+
+    fn solve_job(j: &Job) -> Outcome {
+        crate::core::solve::solve(&j.robots, &j.task, &j.cfg)
+    }
+
+    #[test]
+    fn several_solves_at_once_commit_in_arrival_order() {
+        let mut c = coord(12);
+        let mut out = Vec::new();
+        for k in 0..3 {
+            let mut r = request(&format!("t{k}"), 1.0);
+            r.target.x = 4.0 * k as f64;
+            c.on_request(r);
+        }
+        c.on_request(request("bad", f64::NAN));
+        let p = concurrent(2);
+        let jobs = start_all(&mut c, &p, &mut out);
+        assert_eq!(jobs.len(), 2, "concurrent_solves 2");
+        assert!(jobs
+            .iter()
+            .all(|j| j.robots.len() == 12 && j.cfg.threads == 1));
+        assert_eq!((c.solving(), c.status().tasks_queued), (2, 4));
+        assert!(out.is_empty());
+        // The second ends first: held until the first is committed.
+        c.on_solved(jobs[1].ticket, Ok(solve_job(&jobs[1])), &mut out);
+        assert!(out.is_empty(), "t1 waits for t0");
+        let more = start_all(&mut c, &p, &mut out);
+        assert_eq!(more.len(), 1, "t2 starts in the freed slot");
+        c.on_solved(jobs[0].ticket, Ok(solve_job(&jobs[0])), &mut out);
+        let ids: Vec<&str> = assignments(&out)
+            .iter()
+            .map(|a| a.task_id.as_str())
+            .collect();
+        assert_eq!(ids, vec!["t0", "t1"]);
+        c.on_solved(more[0].ticket, Ok(solve_job(&more[0])), &mut out);
+        assert!(start_all(&mut c, &p, &mut out).is_empty());
+        let a = assignments(&out);
+        let ids: Vec<&str> = a.iter().map(|a| a.task_id.as_str()).collect();
+        assert_eq!(ids, vec!["t0", "t1", "t2", "bad"], "arrival order");
+        assert_eq!(a[3].status, CoalitionAssignment::REJECTED);
+        let mut owner = HashSet::new();
+        for x in &a[..3] {
+            assert_eq!(x.status, CoalitionAssignment::ASSIGNED, "{}", x.reason);
+            for id in &x.robot_ids {
+                assert!(owner.insert(id.clone()), "{id} in two coalitions");
+            }
+        }
+        assert_eq!(c.status().tasks_queued, 0);
+        assert_eq!(c.status().busy as usize, owner.len());
+    }
+
+    #[test]
+    fn a_selection_taken_by_an_earlier_commit_is_solved_again() {
+        let mut c = coord(6);
+        let mut out = Vec::new();
+        // The same task twice under two ids: the same best coalition.
+        c.on_request(request("first", 2.0));
+        c.on_request(request("second", 2.0));
+        let p = concurrent(2);
+        let jobs = start_all(&mut c, &p, &mut out);
+        assert_eq!(jobs.len(), 2);
+        let second = solve_job(&jobs[1]);
+        let first = solve_job(&jobs[0]);
+        assert_eq!(
+            first.selected, second.selected,
+            "both picked the same robots"
+        );
+        c.on_solved(jobs[1].ticket, Ok(second), &mut out);
+        c.on_solved(jobs[0].ticket, Ok(first), &mut out);
+        let a = assignments(&out);
+        assert_eq!(a.len(), 1, "only the first is committed");
+        let taken = a[0].robot_ids.clone();
+        // The second is solved again on the fleet left, at the front.
+        let again = start_all(&mut c, &p, &mut out);
+        assert_eq!(again.len(), 1);
+        assert_eq!((again[0].task_id.as_str(), again[0].attempt), ("second", 1));
+        assert_eq!(again[0].robots.len(), 6 - taken.len());
+        assert!(again[0].robots.iter().all(|r| !taken.contains(&r.id)));
+        c.on_solved(again[0].ticket, Ok(solve_job(&again[0])), &mut out);
+        let a = assignments(&out);
+        assert_eq!(a.len(), 2);
+        assert_eq!(
+            a[1].status,
+            CoalitionAssignment::ASSIGNED,
+            "{}",
+            a[1].reason
+        );
+        assert!(a[1].robot_ids.iter().all(|id| !taken.contains(id)));
+        assert_eq!(c.fleet().members("first"), taken);
+    }
+
+    #[test]
+    fn a_request_beyond_the_bound_is_rejected_and_changes_nothing() {
+        let mut c = coord(4);
+        c.enable_journal();
+        let p = Params {
+            max_queued_requests: 2,
+            ..params()
         };
-        assert_eq!(unstamped(&out_a), unstamped(&out_b));
-        // The REJECTED answer, then the six locks.
-        assert_eq!(assignments(&out_b).len(), 1);
-        assert_eq!(transitions(&out_b).len(), 6);
-        assert_eq!(job_a.task_id, job_b.task_id);
-        assert_eq!(job_a.robots, job_b.robots);
-        let counts = |c: &Coordinator| FleetStatus {
-            header: Header::default(),
-            ..c.status()
+        c.set_params(&p);
+        assert!(c.on_request(request("a", 1.0)).is_none());
+        assert!(c.on_request(request("b", 1.0)).is_none());
+        let records = c.take_records().len();
+        let before = c.status();
+        let Some(Output::Assignment(r)) = c.on_request(request("c", 1.0)) else {
+            panic!("no answer beyond the bound");
         };
-        assert_eq!(counts(&b), counts(&a));
-        assert_eq!(b.status().allocated, 6);
-        assert!(b.is_solving());
-        // Nothing to start while a solve runs.
-        b.on_request(request("t2", 1.0));
-        let mut called = false;
-        assert!(!b.start_next(&params(), 0.0, &mut out_b, |_| called = true));
-        assert!(!called);
+        assert_eq!(r.status, CoalitionAssignment::REJECTED);
+        assert!(r.reason.starts_with("max_queued_requests"), "{}", r.reason);
+        assert!(r.reason.contains("= 2"), "{}", r.reason);
+        assert_eq!(records, 2);
+        assert!(c.take_records().is_empty(), "not journaled");
+        let after = c.status();
+        assert_eq!(
+            (after.tasks_queued, after.idle),
+            (before.tasks_queued, before.idle)
+        );
+        // Room again once one is answered: the same id is accepted then.
+        let mut out = Vec::new();
+        run(&mut c, &mut out);
+        assert_eq!(assignments(&out).len(), 2);
+        assert!(c.on_request(request("c", 1.0)).is_none());
+    }
+
+    #[test]
+    fn robots_beyond_the_bound_and_events_for_unknown_tasks_leave_no_trace() {
+        let mut c = Coordinator::new(5.0);
+        c.enable_journal();
+        for i in 0..MAX_ROBOTS {
+            c.on_battery(
+                RobotBattery {
+                    robot_id: format!("r{i}"),
+                    percentage: 0.5,
+                    ..RobotBattery::default()
+                },
+                0.0,
+            );
+        }
+        assert_eq!(c.fleet().len(), MAX_ROBOTS);
+        let one_more = RobotBattery {
+            robot_id: "new".into(),
+            percentage: 0.5,
+            ..RobotBattery::default()
+        };
+        assert!(c.on_battery(one_more, 0.0).is_none());
+        assert_eq!(c.fleet().len(), MAX_ROBOTS);
+        assert!(c.fleet().state("new").is_none());
+        // A known robot is still heard.
+        let back = c.on_battery(
+            RobotBattery {
+                robot_id: "r7".into(),
+                percentage: 0.6,
+                ..RobotBattery::default()
+            },
+            0.0,
+        );
+        assert!(back.is_none());
+        assert_eq!(c.fleet().robot("r7"), None, "no capabilities yet");
+        let mut out = Vec::new();
+        for k in 0..100 {
+            c.on_event(
+                TaskEvent {
+                    task_id: format!("nobody-{k}"),
+                    event: TaskEvent::COMPLETED,
+                    ..TaskEvent::default()
+                },
+                &mut out,
+            );
+        }
+        assert!(out.is_empty());
+        assert!(
+            c.take_records().is_empty(),
+            "unknown tasks: nothing journaled"
+        );
     }
 
     #[test]
@@ -1303,18 +1447,14 @@ mod tests {
         assert!(a.reason.contains("no candidate"), "{}", a.reason);
         out.clear();
         c.on_request(request("boom", 1.0));
-        let _job = c.next_job(&params(), 0.0, &mut out).unwrap();
+        let job = c.next_job(&params(), 0.0, &mut out).unwrap();
         out.clear();
-        c.on_solved(Err("panicked".into()), &mut out);
+        c.on_solved(job.ticket, Err("panicked".into()), &mut out);
         let a = assignments(&out)[0];
         assert_eq!(a.status, CoalitionAssignment::INFEASIBLE);
         assert!(a.reason.contains("solver failed"));
-        assert_eq!(c.status().idle, 2, "candidates released");
-        // the answer first, then the releases
-        assert_eq!(out.len(), 3);
-        assert!(matches!(out[0], Output::Assignment(_)));
-        assert!(out[1..].iter().all(|o| matches!(o, Output::Transition(t)
-            if (t.from_state, t.to_state) == (RobotStateTransition::ALLOCATED, RobotStateTransition::IDLE))));
+        assert_eq!(c.status().idle, 2, "nothing was locked");
+        assert_eq!(out.len(), 1, "the answer alone: no transition");
         // not stored: the same id can be tried again
         out.clear();
         c.on_request(request("boom", 1.0));
@@ -1338,7 +1478,7 @@ mod tests {
         );
         out.clear();
         let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-        c.on_solved(Ok(o), &mut out);
+        c.on_solved(job.ticket, Ok(o), &mut out);
         assert_eq!(assignments(&out)[0].status, CoalitionAssignment::ASSIGNED);
         let s = c.status();
         assert_eq!(
@@ -1393,7 +1533,7 @@ mod tests {
     fn run_at(c: &mut Coordinator, now: f64, out: &mut Vec<Output>) {
         while let Some(job) = c.next_job(&params(), now, out) {
             let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-            c.on_solved(Ok(o), out);
+            c.on_solved(job.ticket, Ok(o), out);
         }
     }
 
@@ -1604,37 +1744,47 @@ mod tests {
     }
 
     #[test]
-    fn a_repair_waits_for_the_running_solve() {
+    fn a_repair_runs_while_a_solve_runs_and_wins_its_robots() {
         let mut c = coord(6);
         let mut out = Vec::new();
         c.on_request(request("t1", 2.0));
         run(&mut c, &mut out);
         let a = assignments(&out)[0].clone();
-        c.on_request(request("t2", 1.0));
+        c.on_request(request("t2", 2.0));
         let job = c.next_job(&params(), 3.0, &mut out).unwrap();
-        let others: Vec<String> = ids(6)
-            .into_iter()
-            .filter(|id| *id != a.robot_ids[0])
-            .collect();
+        let lost = a.robot_ids[0].clone();
+        let others: Vec<String> = ids(6).into_iter().filter(|id| *id != lost).collect();
         heard(&mut c, &others, 4.0);
         out.clear();
         c.tick(6.0, &mut out);
-        assert_eq!(moves(&out, &a.robot_ids[0]), vec![(S::BUSY, S::OFFLINE)]);
-        assert!(assignments(&out).is_empty(), "no repair while a solve runs");
-        let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-        c.on_solved(Ok(o), &mut out);
-        c.tick(6.1, &mut out);
-        let a = assignments(&out);
-        assert_eq!(a.len(), 2);
-        assert_eq!((a[0].task_id.as_str(), a[0].revision), ("t2", 0));
-        assert_eq!((a[1].task_id.as_str(), a[1].revision), ("t1", 1));
         assert_eq!(
-            a[1].status,
-            CoalitionAssignment::ASSIGNED,
-            "{}",
-            a[1].reason
+            moves(&out, &lost),
+            vec![(S::BUSY, S::OFFLINE), (S::OFFLINE, S::OFFLINE)]
         );
-        assert!(a[1].robot_ids.iter().all(|id| !a[0].robot_ids.contains(id)));
+        let r = assignments(&out)[0].clone();
+        assert_eq!((r.task_id.as_str(), r.revision), ("t1", 1));
+        assert_eq!(r.status, CoalitionAssignment::ASSIGNED, "{}", r.reason);
+        // t2's snapshot had the robot the repair took: t2 is solved again.
+        let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
+        let picked_taken = o
+            .selected
+            .as_ref()
+            .is_some_and(|s| s.robots.iter().any(|id| r.robot_ids.contains(id)));
+        out.clear();
+        c.on_solved(job.ticket, Ok(o), &mut out);
+        if picked_taken {
+            assert!(
+                assignments(&out).is_empty(),
+                "not committed over the repair"
+            );
+            let again = c.next_job(&params(), 6.1, &mut out).unwrap();
+            assert_eq!(again.attempt, 1);
+            let o = crate::core::solve::solve(&again.robots, &again.task, &again.cfg);
+            c.on_solved(again.ticket, Ok(o), &mut out);
+        }
+        let b = assignments(&out)[0].clone();
+        assert_eq!(b.task_id, "t2");
+        assert!(b.robot_ids.iter().all(|id| !r.robot_ids.contains(id)));
     }
 
     #[test]

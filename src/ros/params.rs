@@ -896,8 +896,14 @@ mod tests {
         assert_eq!(bad("population", V::Integer(1)), "population");
         assert_eq!(bad("solver_threads", V::Integer(-1)), "solver_threads");
         assert_eq!(bad("solver_threads", V::Integer(1025)), "solver_threads");
-        assert_eq!(bad("concurrent_solves", V::Integer(-1)), "concurrent_solves");
-        assert_eq!(bad("max_queued_requests", V::Integer(0)), "max_queued_requests");
+        assert_eq!(
+            bad("concurrent_solves", V::Integer(-1)),
+            "concurrent_solves"
+        );
+        assert_eq!(
+            bad("max_queued_requests", V::Integer(0)),
+            "max_queued_requests"
+        );
         assert_eq!(bad("iterations", V::Integer(-1)), "iterations");
         assert_eq!(bad("w", V::Double(-0.1)), "w");
         assert_eq!(bad("c2", V::Double(f64::NAN)), "c2");

@@ -511,7 +511,7 @@ fn apply(co: &mut Coordinator, op: &Op, now: f64, out: &mut Vec<Output>) {
 fn settle(co: &mut Coordinator, params: &Params, now: f64, out: &mut Vec<Output>) {
     while let Some(job) = co.next_job(params, now, out) {
         let outcome = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
-        co.on_solved(Ok(outcome), out);
+        co.on_solved(job.ticket, Ok(outcome), out);
     }
 }
 
@@ -834,7 +834,7 @@ fn a_known_session_assigns_and_repeats_the_answer() {
         );
         while let Some(job) = co.next_job(&params, 0.0, &mut out) {
             let outcome = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
-            co.on_solved(Ok(outcome), &mut out);
+            co.on_solved(job.ticket, Ok(outcome), &mut out);
         }
     }
     let answers: Vec<&CoalitionAssignment> = out

@@ -57,7 +57,7 @@ pub(super) enum Stage {
     Solved {
         task: Task,
         attempt: u32,
-        result: Result<Outcome, String>,
+        result: Box<Result<Outcome, String>>,
     },
     /// At the front, its selection lost a member: to be solved again.
     Conflict { task: Task, attempt: u32 },
@@ -377,7 +377,12 @@ impl Coordinator {
 
     /// The end of the solve of `ticket` (`Err`: a solver failure); what is
     /// ready at the front of the window is committed.
-    pub fn on_solved(&mut self, ticket: u64, result: Result<Outcome, String>, out: &mut Vec<Output>) {
+    pub fn on_solved(
+        &mut self,
+        ticket: u64,
+        result: Result<Outcome, String>,
+        out: &mut Vec<Output>,
+    ) {
         let Some(f) = self.window.iter_mut().find(|f| f.ticket == ticket) else {
             warn!("a solve ended for no request in the window (ticket {ticket}, ignored)");
             return;
@@ -393,7 +398,7 @@ impl Coordinator {
         f.stage = Stage::Solved {
             task,
             attempt,
-            result,
+            result: Box::new(result),
         };
         self.running = self.running.saturating_sub(1);
         self.commit(out);
@@ -416,7 +421,7 @@ impl Coordinator {
             };
             let request = front.request.clone();
             let task_id = request.task_id.clone();
-            match result {
+            match *result {
                 Ok(outcome) => {
                     let a = outcome_answer(&task_id, &outcome);
                     if a.status == CoalitionAssignment::ASSIGNED {
