@@ -1,56 +1,68 @@
-//! The `robot_states` transitions waiting for the DDS writer, conflated per
-//! robot: nothing is dropped, and the queue never holds more than one
-//! transition per robot.
+//! The `robot_states` transitions waiting for the DDS writer: first in, first
+//! out while the writer keeps up, conflated per robot once it falls behind.
+//! Nothing is dropped, and the queue's length stays bounded by about twice
+//! the number of robots.
 //!
 //! `coalition/robot_states` is reliable; RustDDS's reliable writer blocks
 //! once its send window (8192 unacknowledged samples) is full, so with a slow
 //! subscriber the transitions the node makes pile up in front of it. Instead
 //! of dropping the oldest (which could be any robot's, a member's `BUSY`
-//! among them), a robot's pending transition absorbs the robot's next one:
-//! it keeps its `from_state` and takes the newer one's `to_state`, task id,
-//! reason and stamp. What a reader knows about every robot once the queue
-//! has drained therefore equals the node's state. A pending transition that
-//! comes back to `IDLE` from `IDLE` (a net-zero run such as
-//! `IDLE -> ALLOCATED -> IDLE`) disappears; other conflated runs are kept,
-//! even when their ends are equal (`BUSY -> ... -> BUSY` for another task,
-//! `OFFLINE -> ... -> OFFLINE`), because the task or the reason changed.
+//! among them), a queue longer than its threshold is compacted: each robot's
+//! pending transitions become one, which keeps the first one's `from_state`
+//! and takes the last one's `to_state`, task id, reason and stamp. What a
+//! reader knows about every robot once the queue has drained therefore equals
+//! the node's state. A robot whose pending run goes from `IDLE` back to
+//! `IDLE` (such as `IDLE -> ALLOCATED -> BUSY -> IDLE`) has nothing left to
+//! say and disappears; other runs are kept, even with equal ends
+//! (`BUSY -> ... -> BUSY` for another task, `OFFLINE -> ... -> OFFLINE`),
+//! because the task or the reason changed.
 //!
-//! Order: robots leave in the order their oldest pending transition came;
-//! one robot's transitions are never reordered (there is only one pending).
+//! A reader that keeps up sees every transition: the queue is only compacted
+//! when it is longer than the threshold (the node uses the writer's send
+//! window, so a queue that long means the writer is blocked), and then again
+//! only once it has doubled since the last compaction, so a push costs O(1)
+//! amortized. Order: a compacted robot takes the place of its oldest pending
+//! transition; one robot's transitions are never reordered.
 use std::collections::{HashMap, VecDeque};
 
 use super::msgs::RobotStateTransition;
 
-/// Per-robot conflating FIFO of state transitions.
-#[derive(Debug, Default)]
+/// A FIFO of state transitions, compacted per robot when it grows long.
+#[derive(Debug)]
 pub struct Conflating {
-    /// Robots with a pending entry, each once, oldest first.
-    order: VecDeque<String>,
-    /// Pending transition per robot (`None`: conflated away, still in `order`).
-    pending: HashMap<String, Option<RobotStateTransition>>,
-    /// Transitions merged into a pending one of the same robot.
+    items: VecDeque<RobotStateTransition>,
+    threshold: usize,
+    /// Length after the last compaction (the next one waits for twice it).
+    compacted_len: usize,
+    /// Transitions merged into an earlier one of the same robot.
     conflated: u64,
-    /// Pending runs that came back to where they started and disappeared.
+    /// Robots whose pending run came back to `IDLE` and disappeared.
     cancelled: u64,
 }
 
 impl Conflating {
-    /// An empty queue.
-    pub fn new() -> Conflating {
-        Conflating::default()
+    /// An empty queue compacted beyond `threshold` transitions (at least 1).
+    pub fn new(threshold: usize) -> Conflating {
+        Conflating {
+            items: VecDeque::new(),
+            threshold: threshold.max(1),
+            compacted_len: 0,
+            conflated: 0,
+            cancelled: 0,
+        }
     }
 
-    /// Robots with a transition waiting.
+    /// Transitions waiting.
     pub fn len(&self) -> usize {
-        self.pending.values().filter(|p| p.is_some()).count()
+        self.items.len()
     }
 
     /// No transition waiting.
     pub fn is_empty(&self) -> bool {
-        self.pending.values().all(Option::is_none)
+        self.items.is_empty()
     }
 
-    /// Transitions merged into a pending one so far.
+    /// Transitions merged into an earlier one so far.
     pub fn conflated(&self) -> u64 {
         self.conflated
     }
@@ -60,28 +72,11 @@ impl Conflating {
         self.cancelled
     }
 
-    /// Appends `t`, or merges it into its robot's pending transition.
+    /// Appends `t`, compacting the queue when it has grown too long.
     pub fn push(&mut self, t: RobotStateTransition) {
-        match self.pending.get_mut(&t.robot_id) {
-            Some(slot @ Some(_)) => {
-                self.conflated += 1;
-                let from = slot.as_ref().map_or(t.from_state, |p| p.from_state);
-                let idle = RobotStateTransition::IDLE;
-                if from == idle && t.to_state == idle {
-                    self.cancelled += 1;
-                    *slot = None;
-                } else {
-                    *slot = Some(RobotStateTransition {
-                        from_state: from,
-                        ..t
-                    });
-                }
-            }
-            Some(slot @ None) => *slot = Some(t),
-            None => {
-                self.order.push_back(t.robot_id.clone());
-                self.pending.insert(t.robot_id.clone(), Some(t));
-            }
+        self.items.push_back(t);
+        if self.items.len() > self.threshold.max(2 * self.compacted_len) {
+            self.compact();
         }
     }
 
@@ -92,18 +87,46 @@ impl Conflating {
         }
     }
 
-    /// Takes up to `max` pending transitions, oldest robot first.
+    /// Takes up to `max` of the oldest transitions, oldest first.
     pub fn take(&mut self, max: usize) -> Vec<RobotStateTransition> {
-        let mut out = Vec::new();
-        while out.len() < max {
-            let Some(id) = self.order.pop_front() else {
-                break;
-            };
-            if let Some(Some(t)) = self.pending.remove(&id) {
-                out.push(t);
+        let n = max.min(self.items.len());
+        let out: Vec<RobotStateTransition> = self.items.drain(..n).collect();
+        self.compacted_len = self.compacted_len.saturating_sub(n);
+        out
+    }
+
+    /// One transition per robot, at the place of its oldest.
+    fn compact(&mut self) {
+        let mut out: Vec<Option<RobotStateTransition>> = Vec::with_capacity(self.items.len());
+        let mut at: HashMap<String, usize> = HashMap::new();
+        for t in self.items.drain(..) {
+            match at.get(&t.robot_id) {
+                Some(&i) => {
+                    self.conflated += 1;
+                    let from = out[i].as_ref().map_or(t.from_state, |p| p.from_state);
+                    out[i] = Some(RobotStateTransition {
+                        from_state: from,
+                        ..t
+                    });
+                }
+                None => {
+                    at.insert(t.robot_id.clone(), out.len());
+                    out.push(Some(t));
+                }
             }
         }
-        out
+        let idle = RobotStateTransition::IDLE;
+        for slot in &mut out {
+            let net_zero = slot
+                .as_ref()
+                .is_some_and(|t| t.from_state == idle && t.to_state == idle);
+            if net_zero {
+                self.cancelled += 1;
+                *slot = None;
+            }
+        }
+        self.items = out.into_iter().flatten().collect();
+        self.compacted_len = self.items.len();
     }
 }
 
@@ -125,65 +148,64 @@ mod tests {
 
     fn moves(v: &[S]) -> Vec<(&str, u8, u8, &str)> {
         v.iter()
-            .map(|t| {
-                (
-                    t.robot_id.as_str(),
-                    t.from_state,
-                    t.to_state,
-                    t.task_id.as_str(),
-                )
-            })
+            .map(|t| (t.robot_id.as_str(), t.from_state, t.to_state, t.task_id.as_str()))
             .collect()
     }
 
     #[test]
-    fn distinct_robots_pass_in_order_untouched() {
-        let mut q = Conflating::new();
-        q.extend([t("a", S::IDLE, S::BUSY, "t"), t("b", S::BUSY, S::IDLE, "u")]);
-        assert_eq!(q.len(), 2);
+    fn below_the_threshold_every_transition_passes_in_order() {
+        let mut q = Conflating::new(8);
+        q.extend([
+            t("a", S::IDLE, S::ALLOCATED, "t"),
+            t("b", S::BUSY, S::IDLE, "u"),
+            t("a", S::ALLOCATED, S::BUSY, "t"),
+        ]);
+        assert_eq!(q.len(), 3);
         assert_eq!(
             moves(&q.take(10)),
-            vec![("a", S::IDLE, S::BUSY, "t"), ("b", S::BUSY, S::IDLE, "u")]
+            vec![
+                ("a", S::IDLE, S::ALLOCATED, "t"),
+                ("b", S::BUSY, S::IDLE, "u"),
+                ("a", S::ALLOCATED, S::BUSY, "t")
+            ]
         );
         assert!(q.is_empty());
         assert_eq!((q.conflated(), q.cancelled()), (0, 0));
     }
 
     #[test]
-    fn a_robots_pending_transitions_conflate_to_the_latest() {
-        let mut q = Conflating::new();
+    fn beyond_it_a_robots_transitions_conflate_to_the_latest() {
+        let mut q = Conflating::new(3);
         q.push(t("a", S::IDLE, S::ALLOCATED, "t"));
         q.push(t("b", S::IDLE, S::OFFLINE, ""));
         q.push(t("a", S::ALLOCATED, S::BUSY, "t"));
+        q.push(t("c", S::IDLE, S::ALLOCATED, "t"));
         let got = q.take(10);
         assert_eq!(
             moves(&got),
-            vec![("a", S::IDLE, S::BUSY, "t"), ("b", S::IDLE, S::OFFLINE, "")]
+            vec![
+                ("a", S::IDLE, S::BUSY, "t"),
+                ("b", S::IDLE, S::OFFLINE, ""),
+                ("c", S::IDLE, S::ALLOCATED, "t")
+            ]
         );
         assert_eq!(got[0].reason, "1->2", "the latest reason");
         assert_eq!(q.conflated(), 1);
     }
 
     #[test]
-    fn a_net_zero_run_disappears_and_the_robot_keeps_its_place() {
-        let mut q = Conflating::new();
+    fn a_net_zero_run_disappears() {
+        let mut q = Conflating::new(2);
         q.push(t("a", S::IDLE, S::ALLOCATED, "t"));
         q.push(t("b", S::IDLE, S::ALLOCATED, "t"));
         q.push(t("a", S::ALLOCATED, S::IDLE, "t"));
         assert_eq!((q.len(), q.cancelled()), (1, 1));
-        q.push(t("a", S::IDLE, S::BUSY, "u"));
-        assert_eq!(
-            moves(&q.take(10)),
-            vec![
-                ("a", S::IDLE, S::BUSY, "u"),
-                ("b", S::IDLE, S::ALLOCATED, "t")
-            ]
-        );
+        assert_eq!(moves(&q.take(10)), vec![("b", S::IDLE, S::ALLOCATED, "t")]);
     }
 
     #[test]
     fn equal_ends_with_another_task_are_kept() {
-        let mut q = Conflating::new();
+        let mut q = Conflating::new(4);
         q.push(t("a", S::BUSY, S::IDLE, "t"));
         q.push(t("a", S::IDLE, S::ALLOCATED, "u"));
         q.push(t("a", S::ALLOCATED, S::BUSY, "u"));
@@ -191,28 +213,36 @@ mod tests {
         q.push(t("b", S::OFFLINE, S::OFFLINE, "t"));
         assert_eq!(
             moves(&q.take(10)),
-            vec![
-                ("a", S::BUSY, S::BUSY, "u"),
-                ("b", S::BUSY, S::OFFLINE, "t")
-            ]
+            vec![("a", S::BUSY, S::BUSY, "u"), ("b", S::BUSY, S::OFFLINE, "t")]
         );
     }
 
     #[test]
-    fn take_is_bounded_and_the_queue_holds_one_entry_per_robot() {
-        let mut q = Conflating::new();
-        for k in 0..1000 {
+    fn the_queue_stays_within_twice_the_robots_whatever_the_churn() {
+        let mut q = Conflating::new(4);
+        let mut longest = 0;
+        let mut known: HashMap<String, u8> = HashMap::new();
+        for k in 0..10_000 {
             let (from, to) = if k % 2 == 0 {
                 (S::IDLE, S::ALLOCATED)
             } else {
                 (S::ALLOCATED, S::IDLE)
             };
-            q.push(t("a", from, to, "t"));
-            q.push(t(&format!("r{}", k % 3), S::IDLE, S::OFFLINE, ""));
+            q.push(t(&format!("r{}", (k / 2) % 10), from, to, "t"));
+            longest = longest.max(q.len());
+            // A slow reader takes one now and then.
+            if k % 7 == 0 {
+                for m in q.take(1) {
+                    known.insert(m.robot_id, m.to_state);
+                }
+            }
         }
-        assert_eq!(q.order.len(), 4, "one entry per robot, whatever the churn");
-        assert_eq!(q.take(2).len(), 2);
-        assert_eq!(q.take(usize::MAX).len(), 1, "a's run was net zero");
-        assert!(q.is_empty());
+        assert!(longest <= 21, "{longest} waiting for 10 robots");
+        for m in q.take(usize::MAX) {
+            known.insert(m.robot_id, m.to_state);
+        }
+        // Every robot ended IDLE, and so does what the reader knows.
+        assert!(known.values().all(|&s| s == S::IDLE), "{known:?}");
+        assert!(q.conflated() > 0 && q.cancelled() > 0);
     }
 }

@@ -1,20 +1,21 @@
-//! The node's behaviour without the middleware: the fleet, the request queue,
-//! idempotence, locking, coalition repair, the journal's records and their
-//! replay, and what to publish. The event loop ([`super::node`]) feeds it
-//! messages and timer ticks, runs the [`Job`]s it hands out on a solver
-//! thread, writes the [`Record`]s it hands out to the journal, and publishes
-//! the [`Output`]s in the order given once their records are durable.
+//! The node's behaviour without the middleware: the fleet, the request queue
+//! and the window of concurrent solves ([`solving`]), idempotence, coalition
+//! repair, the journal's records and their replay, and what to publish. The
+//! event loop ([`super::node`]) feeds it messages and timer ticks, runs the
+//! [`Job`]s it hands out on its solver threads, writes the [`Record`]s it
+//! hands out to the journal, and publishes the [`Output`]s in the order given
+//! once their records are durable.
 //!
-//! Order of an answer's messages: the candidates' `ALLOCATED` transitions when
-//! the solve starts; when it ends, the `CoalitionAssignment` first, then the
-//! members' `BUSY` transitions, then the `IDLE` transitions of the candidates
-//! not selected (a revision likewise: the revised assignment, then the
-//! transitions it made). The fleet state has settled before any of these is
-//! handed out (a request that comes next already sees the members `BUSY` and
-//! the others idle), so the answer does not wait behind the thousands of
-//! release transitions of a large fleet; a subscriber to both topics must
-//! not count on the transitions arriving before the answer (nor after: they
-//! are separate topics).
+//! Order of an answer's messages: nothing while the request is solved (the
+//! candidates are a snapshot, not locked); at its commit the
+//! `CoalitionAssignment` first, then every member's `IDLE -> ALLOCATED` and
+//! `ALLOCATED -> BUSY` (`ALLOCATED`: selected, the coalition being
+//! committed); candidates not selected do not move. A revision likewise: the
+//! revised assignment, then the transitions it made. The fleet state has
+//! settled before any of these is handed out (a request that comes next
+//! already sees the members `BUSY`); a subscriber to both topics must not
+//! count on the transitions arriving before the answer (nor after: they are
+//! separate topics).
 //!
 //! Idempotence: `ASSIGNED` and `INFEASIBLE` answers are stored by task id; a
 //! later request with that id gets the stored answer again (its latest
@@ -50,9 +51,19 @@
 //!   unrepaired and publishes the next revision only when a retry succeeds.
 //!
 //! A FAILED event without robot ids (the whole task failed) releases every
-//! member and repairs nothing. Repairs wait while a solve runs (its candidates
-//! are locked) and run at the next tick after it. A member that comes back
-//! before its repair runs stays in the coalition.
+//! member and repairs nothing. Repairs run at the next tick, solves running
+//! or not (nothing is locked; a solve whose selection a repair took is solved
+//! again at its commit). A member that comes back before its repair runs
+//! stays in the coalition.
+//!
+//! # Bounds
+//!
+//! Nothing a message brings grows without bound: requests beyond
+//! `max_queued_requests` (waiting or being solved) are answered `REJECTED`
+//! naming it; events for tasks still queued are kept up to
+//! [`MAX_PENDING_EVENTS`]; events for unknown or finished tasks change
+//! nothing and are not journaled; robots beyond [`MAX_ROBOTS`] are not
+//! admitted; stored answers grow only with answered task ids (idempotence).
 //!
 //! # Journal and restart
 //!
@@ -62,7 +73,7 @@
 //! each event with a known code, each revision, and marks of what has been
 //! published. [`Coordinator::restore`] replays them through the same rules, so
 //! after a restart the stored answers, the queue (requests received but not
-//! answered, the one being solved included), the pending events, the
+//! answered, the ones being solved included), the pending events, the
 //! coalitions and the unrepaired tasks are as they were. Telemetry is not
 //! journaled: restored members are created as first seen at the restart, so
 //! they show `BUSY` and, if they are not heard within `stale_after_s`, go

@@ -169,6 +169,11 @@ impl<M: Serialize> Out<M> {
 /// Longest time between two staleness checks (and repair passes), seconds.
 pub const CHECK_PERIOD_S: f64 = 0.1;
 
+/// Transitions waiting beyond which the queue in front of the `robot_states`
+/// writer is conflated per robot ([`Conflating`]): RustDDS's reliable send
+/// window, so that only a writer blocked by a slow reader conflates.
+const CONFLATE_AFTER: usize = 8192;
+
 /// The publishing thread turns to the answers after this many transitions.
 const TRANSITIONS_PER_YIELD: usize = 128;
 
@@ -557,7 +562,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
 
     let Endpoints { subs, outs } = endpoints;
     let states_topic = outs.states.topic.clone();
-    let transitions = Arc::new(Mutex::new(Conflating::new()));
+    let transitions = Arc::new(Mutex::new(Conflating::new(CONFLATE_AFTER)));
     let transitions_out = Arc::clone(&transitions);
     let transitions_left = Arc::clone(&transitions);
     let (wake_tx, wake_rx) = smol::channel::bounded::<()>(1);

@@ -84,9 +84,10 @@ def test_min_battery_filters_candidates(rig, min_battery, threshold):
     assert not low, f"members below min_battery {threshold}: {low}"
 
 
-def test_transitions_lock_then_release(rig):
-    """Candidates go IDLE->ALLOCATED; members then ALLOCATED->BUSY, the rest
-    ALLOCATED->IDLE, all with the task id; non-candidates do not move."""
+def test_transitions_move_only_the_members(rig):
+    """Members go IDLE->ALLOCATED->BUSY with the task id when the coalition is
+    committed; candidates not selected and non-candidates do not move (the
+    node solves on a snapshot of the idle fleet and locks nobody)."""
     rig.start_node()
     rig.start_fleet(graded_batteries(generate_robots(N, seed=13)))
     rig.wait_ready()
@@ -96,14 +97,14 @@ def test_transitions_lock_then_release(rig):
     assert_status(a, CoalitionAssignment.ASSIGNED)
     candidates = {i for i, r in rig.robots.items() if f32(r.battery) >= 0.5}
     assert a.candidates == len(candidates)
-    # Two transitions per candidate.
-    rig.outputs.wait_transitions(lambda t: True, 2 * len(candidates), since=mark,
-                                 what="lock and release transitions")
+    # Two transitions per member.
+    rig.outputs.wait_transitions(lambda t: True, 2 * len(a.robot_ids), since=mark,
+                                 what="member transitions")
     rig.outputs.wait_status_counts(allocated=0, busy=len(a.robot_ids))
     seqs = rig.outputs.sequences(since=mark)
-    assert set(seqs) == candidates, f"robots with transitions {sorted(seqs)} != candidates {sorted(candidates)}"
+    assert set(seqs) == set(a.robot_ids), f"robots with transitions {sorted(seqs)} != members {sorted(a.robot_ids)}"
     for rid, seq in seqs.items():
-        want = [(IDLE, ALLOCATED), (ALLOCATED, BUSY if rid in a.robot_ids else IDLE)]
+        want = [(IDLE, ALLOCATED), (ALLOCATED, BUSY)]
         assert seq == want, f"{rid}: transitions {seq}, expected {want}"
     wrong = [describe_transition(t) for t in rig.outputs.transitions(since=mark) if t.task_id != "t-trans"]
     assert not wrong, f"transitions without the task id: {wrong}"

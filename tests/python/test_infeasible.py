@@ -1,11 +1,11 @@
 """A valid request that no coalition can satisfy is answered INFEASIBLE with a
-reason, and every robot it locked goes back to IDLE."""
+reason, and no robot moves for it."""
 
 import pytest
 
 from coalition_msgs.msg import CoalitionAssignment
 
-from harness import ALLOCATED, IDLE, describe_transition, generate_robots, make_request
+from harness import describe_transition, generate_robots, make_request
 from harness.checks import assert_status
 
 N = 20
@@ -23,18 +23,11 @@ def ready(rig):
 
 
 def assert_all_released(rig, mark, answer):
-    """Every candidate locked for the task went back (IDLE->ALLOCATED->IDLE,
-    with the task id), and the fleet is all idle again."""
-    task_id = answer.task_id
-    rig.outputs.wait_transitions(lambda t: True, 2 * answer.candidates, since=mark,
-                                 what="lock and release transitions")
+    """Nobody moved for the task (the node locks no candidate while it
+    solves), and the fleet is all idle."""
     rig.outputs.wait_status_counts(idle=N, allocated=0, busy=0, tasks_active=0)
-    assert len(rig.outputs.sequences(since=mark)) == answer.candidates
-    seqs = rig.outputs.sequences(since=mark)
-    for rid, seq in seqs.items():
-        assert seq == [(IDLE, ALLOCATED), (ALLOCATED, IDLE)], f"{rid}: {seq}"
-    wrong = [describe_transition(t) for t in rig.outputs.transitions(since=mark) if t.task_id != task_id]
-    assert not wrong, f"transitions without the task id: {wrong}"
+    moved = [describe_transition(t) for t in rig.outputs.transitions(since=mark)]
+    assert not moved, f"transitions for an INFEASIBLE answer: {moved}"
 
 
 def test_requirement_beyond_fleet_is_infeasible(ready):

@@ -82,15 +82,16 @@ class Rig:
 
     def solve_settled(self, request: TaskRequest, timeout: float = 30.0) -> CoalitionAssignment:
         """`solve()`, then wait until every transition of the answer has
-        arrived: each candidate's lock (IDLE->ALLOCATED) and its move to BUSY
-        or back to IDLE, two per candidate (none for a REJECTED answer). The
-        transitions come on another topic than the answer and may arrive
-        after it; a test that then takes marks must not see them late."""
+        arrived: each member's IDLE->ALLOCATED and ALLOCATED->BUSY, two per
+        member (candidates not selected do not move; none for an answer that
+        is not ASSIGNED). The transitions come on another topic than the
+        answer and may arrive after it; a test that then takes marks must not
+        see them late."""
         mark = self.outputs.states.mark()
         answer = self.solve(request, timeout)
-        expected = 0 if answer.status == CoalitionAssignment.REJECTED else 2 * answer.candidates
+        expected = 2 * len(answer.robot_ids) if answer.status == CoalitionAssignment.ASSIGNED else 0
         self.outputs.wait_transitions(lambda t: t.task_id == request.task_id, expected, timeout, since=mark,
-                                      what=f"lock and release transitions of {request.task_id!r}")
+                                      what=f"member transitions of {request.task_id!r}")
         return answer
 
     def close(self) -> None:
