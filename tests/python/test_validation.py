@@ -124,10 +124,10 @@ def test_unbroken_request_is_valid(ready):
     a = ready.solve(req)
     assert a.status == CoalitionAssignment.INFEASIBLE, \
         f"the unbroken request must be valid (INFEASIBLE here), got status {a.status}: {a.reason!r}"
-    # Its candidates were locked and released: wait for those transitions so
-    # that they are not taken for a later case's.
-    ready.outputs.wait_transitions(lambda t: t.task_id == "v-baseline", 2 * a.candidates, since=mark)
+    # No robot moved for it (the node locks no candidate while it solves).
     ready.outputs.wait_status_counts(idle=N, allocated=0, busy=0)
+    moved = [t for t in ready.outputs.transitions(since=mark) if t.task_id == "v-baseline"]
+    assert not moved, f"{len(moved)} transitions for an INFEASIBLE answer"
 
 
 @pytest.mark.parametrize("mutate, field", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
