@@ -148,7 +148,14 @@ mod tests {
 
     fn moves(v: &[S]) -> Vec<(&str, u8, u8, &str)> {
         v.iter()
-            .map(|t| (t.robot_id.as_str(), t.from_state, t.to_state, t.task_id.as_str()))
+            .map(|t| {
+                (
+                    t.robot_id.as_str(),
+                    t.from_state,
+                    t.to_state,
+                    t.task_id.as_str(),
+                )
+            })
             .collect()
     }
 
@@ -213,7 +220,10 @@ mod tests {
         q.push(t("b", S::OFFLINE, S::OFFLINE, "t"));
         assert_eq!(
             moves(&q.take(10)),
-            vec![("a", S::BUSY, S::BUSY, "u"), ("b", S::BUSY, S::OFFLINE, "t")]
+            vec![
+                ("a", S::BUSY, S::BUSY, "u"),
+                ("b", S::BUSY, S::OFFLINE, "t")
+            ]
         );
     }
 

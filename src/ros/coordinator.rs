@@ -94,7 +94,7 @@ use crate::core::solve::{Algorithm, Profile, PsoParams, SolverConfig};
 use super::journal::Record;
 use super::msgs::{
     CoalitionAssignment, FleetStatus, Header, RobotBattery, RobotCapabilities, RobotPose,
-    RobotStateTransition, SubTaskAssignment, TaskEvent, TaskRequest,
+    RobotStateSnapshot, RobotStateTransition, SubTaskAssignment, TaskEvent, TaskRequest,
 };
 use super::params::Params;
 use super::request::task_seed;
@@ -283,6 +283,8 @@ pub struct Coordinator {
     robots_refused: u64,
     /// Events dropped because [`MAX_PENDING_EVENTS`] wait already.
     events_refused: u64,
+    /// Every robot the fleet knows, in the order first heard of.
+    ids: Vec<String>,
     answered: HashMap<String, Answered>,
     pending_events: Vec<TaskEvent>,
     params: Params,
@@ -319,6 +321,7 @@ impl Coordinator {
             resolves: 0,
             robots_refused: 0,
             events_refused: 0,
+            ids: Vec::new(),
             answered: HashMap::new(),
             pending_events: Vec::new(),
             params: p.clone(),
@@ -405,11 +408,15 @@ impl Coordinator {
         }
     }
 
-    /// False for a robot not known yet when the fleet is full
-    /// ([`MAX_ROBOTS`]): its message is dropped.
-    fn admits(&mut self, robot_id: &str) -> bool {
-        if self.fleet.len() < MAX_ROBOTS || self.fleet.state(robot_id).is_some() {
-            return true;
+    /// `None` for a robot not known yet when the fleet is full
+    /// ([`MAX_ROBOTS`]): its message is dropped. Otherwise `Some`, with the
+    /// id when the robot is not known yet.
+    fn admits(&mut self, robot_id: &str) -> Option<Option<String>> {
+        if self.fleet.state(robot_id).is_some() {
+            return Some(None);
+        }
+        if self.fleet.len() < MAX_ROBOTS {
+            return Some(Some(robot_id.to_string()));
         }
         self.robots_refused += 1;
         if self.robots_refused == 1 || self.robots_refused.is_multiple_of(10_000) {
@@ -418,7 +425,7 @@ impl Coordinator {
                 self.robots_refused
             );
         }
-        false
+        None
     }
 
     fn robot_update(r: Result<Option<Transition>, crate::core::fleet::Dropped>) -> Option<Output> {
@@ -435,10 +442,8 @@ impl Coordinator {
 
     /// A `RobotCapabilities` message at time `now` (s, monotonic).
     pub fn on_capabilities(&mut self, m: RobotCapabilities, now: f64) -> Option<Output> {
-        if !self.admits(&m.robot_id) {
-            return None;
-        }
-        Self::robot_update(self.fleet.update_capabilities(
+        let new = self.admits(&m.robot_id)?;
+        let r = self.fleet.update_capabilities(
             Capabilities {
                 robot_id: m.robot_id,
                 sensing: m.sensing,
@@ -447,29 +452,77 @@ impl Coordinator {
                 cost: m.deployment_cost,
             },
             now,
-        ))
+        );
+        self.note(new);
+        Self::robot_update(r)
     }
 
     /// A `RobotBattery` message.
     pub fn on_battery(&mut self, m: RobotBattery, now: f64) -> Option<Output> {
-        if !self.admits(&m.robot_id) {
-            return None;
-        }
-        Self::robot_update(
-            self.fleet
-                .update_battery(m.robot_id, f64::from(m.percentage), now),
-        )
+        let new = self.admits(&m.robot_id)?;
+        let r = self
+            .fleet
+            .update_battery(m.robot_id, f64::from(m.percentage), now);
+        self.note(new);
+        Self::robot_update(r)
     }
 
     /// A `RobotPose` message.
     pub fn on_pose(&mut self, m: RobotPose, now: f64) -> Option<Output> {
-        if !self.admits(&m.robot_id) {
-            return None;
+        let new = self.admits(&m.robot_id)?;
+        let r = self
+            .fleet
+            .update_pose(m.robot_id, m.position.to_array(), now);
+        self.note(new);
+        Self::robot_update(r)
+    }
+
+    /// Remembers a robot the fleet did not know before this message, if the
+    /// message made it known.
+    fn note(&mut self, new: Option<String>) {
+        if let Some(id) = new {
+            if self.fleet.len() > self.ids.len() {
+                self.ids.push(id);
+            }
         }
-        Self::robot_update(
-            self.fleet
-                .update_pose(m.robot_id, m.position.to_array(), now),
-        )
+    }
+
+    /// Every known robot's current state, sorted by id, in chunks of at most
+    /// `chunk` robots (at least one chunk), numbered `number`.
+    pub fn snapshot(&self, number: u32, chunk: usize) -> Vec<RobotStateSnapshot> {
+        let mut ids: Vec<&String> = self.ids.iter().collect();
+        ids.sort();
+        let u = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        let parts: Vec<&[&String]> = if ids.is_empty() {
+            vec![&[]]
+        } else {
+            ids.chunks(chunk.max(1)).collect()
+        };
+        let header = Header::now();
+        parts
+            .iter()
+            .enumerate()
+            .map(|(k, part)| RobotStateSnapshot {
+                header: header.clone(),
+                snapshot: number,
+                chunk: u(k),
+                chunks: u(parts.len()),
+                robots: u(ids.len()),
+                robot_ids: part.iter().map(|id| (*id).clone()).collect(),
+                states: part
+                    .iter()
+                    .map(|id| {
+                        self.fleet
+                            .state(id)
+                            .map_or(RobotStateTransition::IDLE, state_code)
+                    })
+                    .collect(),
+                task_ids: part
+                    .iter()
+                    .map(|id| self.fleet.task_of(id).unwrap_or("").to_string())
+                    .collect(),
+            })
+            .collect()
     }
 
     /// A `TaskEvent`: releases the named members (or all) of its task; a
@@ -1010,6 +1063,10 @@ impl Coordinator {
         // known without any data, which the live fleet must not count.
         let memberships = self.fleet.memberships();
         self.fleet = Fleet::new(self.params.stale_after_s);
+        self.ids = memberships
+            .iter()
+            .flat_map(|(_, ids)| ids.iter().cloned())
+            .collect();
         let mut members = 0;
         for (task, ids) in &memberships {
             for id in ids {

@@ -438,6 +438,43 @@ impl RosType for RobotStateTransition {
     ];
 }
 
+/// `coalition_msgs/RobotStateSnapshot`: one chunk of every robot's state.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct RobotStateSnapshot {
+    /// Header (the snapshot's time, the same in all its chunks).
+    pub header: Header,
+    /// Snapshot number.
+    pub snapshot: u32,
+    /// This chunk, `0..chunks`.
+    pub chunk: u32,
+    /// Chunks of the snapshot.
+    pub chunks: u32,
+    /// Robots in the whole snapshot.
+    pub robots: u32,
+    /// Robot ids of this chunk.
+    pub robot_ids: Vec<String>,
+    /// Their states (`RobotStateTransition` codes).
+    pub states: Vec<u8>,
+    /// Their task ids (empty when none).
+    pub task_ids: Vec<String>,
+}
+
+impl RosType for RobotStateSnapshot {
+    const PACKAGE: &'static str = PACKAGE;
+    const NAME: &'static str = "RobotStateSnapshot";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("header", "std_msgs/Header"),
+        ("snapshot", "uint32"),
+        ("chunk", "uint32"),
+        ("chunks", "uint32"),
+        ("robots", "uint32"),
+        ("robot_ids", "string[]"),
+        ("states", "uint8[]"),
+        ("task_ids", "string[]"),
+    ];
+    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[];
+}
+
 /// `coalition_msgs/TaskEvent`.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct TaskEvent {
@@ -524,6 +561,7 @@ impl Message for TaskRequest {}
 impl Message for SubTaskAssignment {}
 impl Message for CoalitionAssignment {}
 impl Message for RobotStateTransition {}
+impl Message for RobotStateSnapshot {}
 impl Message for TaskEvent {}
 impl Message for FleetStatus {}
 
@@ -585,6 +623,7 @@ mod tests {
             e::<SubTaskAssignment>(),
             e::<CoalitionAssignment>(),
             e::<RobotStateTransition>(),
+            e::<RobotStateSnapshot>(),
             e::<TaskEvent>(),
             e::<FleetStatus>(),
         ]
@@ -928,6 +967,13 @@ mod tests {
             rec(&RobotStateTransition {
                 header: header(),
                 ..RobotStateTransition::default()
+            }),
+            rec(&RobotStateSnapshot {
+                header: header(),
+                robot_ids: vec!["r".into()],
+                states: vec![RobotStateTransition::BUSY],
+                task_ids: vec!["t".into()],
+                ..RobotStateSnapshot::default()
             }),
             rec(&TaskEvent {
                 header: header(),

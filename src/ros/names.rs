@@ -23,6 +23,8 @@ pub const ROBOT_STATES: &str = "coalition/robot_states";
 pub const FLEET_STATUS: &str = "coalition/fleet_status";
 /// RViz markers of the fleet and the tasks (`visualization_msgs/MarkerArray`).
 pub const MARKERS: &str = "coalition/markers";
+/// Every robot's state in chunks, for late or lagging clients (out).
+pub const ROBOT_STATES_SNAPSHOT: &str = "coalition/robot_states_snapshot";
 
 /// The node's default name.
 pub const DEFAULT_NODE_NAME: &str = "coalition_node";
@@ -146,6 +148,7 @@ mod tests {
             ASSIGNMENTS,
             ROBOT_STATES,
             FLEET_STATUS,
+            ROBOT_STATES_SNAPSHOT,
         ] {
             let n = ros2_client::Name::parse(&absolute("/ns", t)).expect("valid");
             assert!(n.is_absolute());

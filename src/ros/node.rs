@@ -53,13 +53,13 @@ use crate::core::solve::{solve, Outcome};
 
 use super::args::RosEnv;
 use super::backlog::Conflating;
-use super::coordinator::{concurrency, Coordinator, Job, Output};
+use super::coordinator::{concurrency, Coordinator, Job, Output, MAX_ROBOTS};
 use super::journal::{self, Journal, Record};
 use super::marker_msgs::MarkerArray;
 use super::markers::{Scene, MAX_MESSAGE_BYTES};
 use super::msgs::{
     CoalitionAssignment, FleetStatus, RobotBattery, RobotCapabilities, RobotPose,
-    RobotStateTransition, RosType, TaskEvent, TaskRequest,
+    RobotStateSnapshot, RobotStateTransition, RosType, TaskEvent, TaskRequest,
 };
 use super::names;
 use super::param_services::ParamServices;
@@ -174,6 +174,15 @@ pub const CHECK_PERIOD_S: f64 = 0.1;
 /// window, so that only a writer blocked by a slow reader conflates.
 const CONFLATE_AFTER: usize = 8192;
 
+/// Robots per chunk of `coalition/robot_states_snapshot` (about 30 KB with
+/// ids and task ids of a dozen characters: far below the 200 KB beyond which
+/// Fast DDS's default socket buffer loses messages).
+pub const SNAPSHOT_CHUNK: usize = 1000;
+
+/// Shortest time between two snapshots, seconds (one is published only when
+/// the fleet state changed since the last).
+pub const SNAPSHOT_PERIOD_S: f64 = 2.0;
+
 /// The publishing thread turns to the answers after this many transitions.
 const TRANSITIONS_PER_YIELD: usize = 128;
 
@@ -186,6 +195,7 @@ const DRAIN_MAX: usize = 1000;
 enum Publish {
     Assignment(CoalitionAssignment, Option<u64>),
     Status(FleetStatus),
+    Snapshot(RobotStateSnapshot),
 }
 
 struct Subs {
@@ -200,6 +210,7 @@ struct Outs {
     assignments: Out<CoalitionAssignment>,
     states: Out<RobotStateTransition>,
     status: Out<FleetStatus>,
+    snapshot: Out<RobotStateSnapshot>,
 }
 
 struct Endpoints {
@@ -239,6 +250,14 @@ impl Endpoints {
                     t(names::FLEET_STATUS),
                     advertise(node, &t(names::FLEET_STATUS), qos::fleet_status())?,
                 ),
+                snapshot: out(
+                    t(names::ROBOT_STATES_SNAPSHOT),
+                    advertise(
+                        node,
+                        &t(names::ROBOT_STATES_SNAPSHOT),
+                        qos::robot_states_snapshot(MAX_ROBOTS.div_ceil(SNAPSHOT_CHUNK)),
+                    )?,
+                ),
             },
         })
     }
@@ -266,6 +285,7 @@ impl Outs {
             mut assignments,
             mut states,
             mut status,
+            mut snapshot,
         } = self;
         let t = async {
             loop {
@@ -299,6 +319,7 @@ impl Outs {
                         }
                     }
                     Publish::Status(m) => status.publish(m).await,
+                    Publish::Snapshot(m) => snapshot.publish(m).await,
                 }
             }
         };
@@ -308,8 +329,10 @@ impl Outs {
 
 /// The event loop's ends of the publishing queues.
 struct Queues {
-    /// Transitions, one pending per robot (shared with the publishing thread).
+    /// Transitions (shared with the publishing thread).
     transitions: Arc<Mutex<Conflating>>,
+    /// Transitions queued so far (what changed, for the snapshots).
+    queued: std::cell::Cell<u64>,
     /// Tells the publishing thread that transitions are waiting (one signal
     /// is enough, so a full channel is fine).
     wake: smol::channel::Sender<()>,
@@ -325,6 +348,7 @@ impl Queues {
         if ts.is_empty() {
             return;
         }
+        self.queued.set(self.queued.get() + ts.len() as u64);
         lock(&self.transitions).extend(ts);
         // Full: the publishing thread has a signal to take already.
         let _ = self.wake.try_send(());
@@ -605,6 +629,7 @@ pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<
             wake: wake_tx,
             answers: answers_tx,
             markers: markers_tx,
+            queued: std::cell::Cell::new(0),
         },
         &shared,
         &solver,
@@ -798,6 +823,10 @@ async fn event_loop(
     let mut pictures_skipped: u64 = 0;
 
     let mut status_out = Vec::new();
+    // The last snapshot: its number, when, and what the fleet had then.
+    let mut snapshot_no: u32 = 0;
+    let mut snapshot_at = f64::NEG_INFINITY;
+    let mut snapshot_of: Option<(u64, usize)> = None;
     let mut read_errors: u64 = 0;
     let mut last_dropped: u64 = 0;
     let mut last_drop_report = 0.0;
@@ -887,6 +916,18 @@ async fn event_loop(
         if ticked {
             let t = now();
             status_out.push(coord.status());
+            let state = (queues.queued.get(), coord.fleet().len());
+            let due = t - snapshot_at >= SNAPSHOT_PERIOD_S && snapshot_of != Some(state);
+            // Not while outputs wait for the journal: a snapshot never shows
+            // what is not durable yet.
+            if due && held.items.is_empty() {
+                snapshot_no = snapshot_no.wrapping_add(1);
+                for m in coord.snapshot(snapshot_no, SNAPSHOT_CHUNK) {
+                    let _ = queues.answers.try_send(Publish::Snapshot(m));
+                }
+                snapshot_at = t;
+                snapshot_of = Some(state);
+            }
             let dropped = coord.fleet().dropped_total();
             if dropped != last_dropped && t - last_drop_report >= 10.0 {
                 let by: Vec<String> = coord

@@ -81,6 +81,13 @@ pub fn robot_states() -> QosProfile {
     writer(false, ROBOT_STATES_DEPTH)
 }
 
+/// `coalition/robot_states_snapshot` writer: reliable, transient local, keep
+/// last `depth` (the chunks of the largest snapshot), so a late joiner gets
+/// the latest snapshot whole.
+pub fn robot_states_snapshot(depth: usize) -> QosProfile {
+    writer(true, depth.max(1))
+}
+
 /// `coalition/fleet_status` writer: reliable, transient local, keep last 1.
 pub fn fleet_status() -> QosProfile {
     writer(true, 1)

@@ -39,3 +39,50 @@ def test_concurrent_requests_get_disjoint_coalitions(rig):
         assert t.task_id == task_id, f"{rid} BUSY for {t.task_id!r}, assigned to {task_id!r}"
     rig.outputs.wait_status_counts(busy=len(owner), idle=N - len(owner), allocated=0,
                                    tasks_active=TASKS, tasks_queued=0)
+
+
+def latest_snapshot(chunks):
+    """The robots of the highest complete snapshot among `chunks`:
+    robot id -> (state, task id), with that snapshot's stamp."""
+    by_no = {}
+    for c in chunks:
+        by_no.setdefault(c.snapshot, {})[c.chunk] = c
+    for no in sorted(by_no, reverse=True):
+        parts = by_no[no]
+        first = next(iter(parts.values()))
+        if len(parts) == first.chunks:
+            robots = {}
+            for c in parts.values():
+                assert len(c.robot_ids) == len(c.states) == len(c.task_ids)
+                robots.update({r: (s, t) for r, s, t in zip(c.robot_ids, c.states, c.task_ids)})
+            assert len(robots) == first.robots
+            return robots
+    return None
+
+
+def test_a_late_client_gets_every_robots_state_from_the_snapshot(rig, session):
+    """A client that joins after the coalitions were formed reads the latest
+    transient-local snapshot: every robot, members BUSY in their task, the
+    others IDLE, in chunks of at most 1000 robots."""
+    from coalition_msgs.msg import RobotStateSnapshot
+    from harness import names as nm
+
+    rig.start_node()
+    rig.start_fleet(generate_robots(N, seed=62))
+    rig.wait_ready()
+    owner = {}
+    for k in range(3):
+        a = rig.solve(make_request(f"t-snap-{k}", [("s", [1, 0, 0], [0, 1, 0])], max_robots=3, min_battery=0.0,
+                                   target=(100.0 * k, 0.0, 0.0)))
+        assert_status(a, CoalitionAssignment.ASSIGNED)
+        owner.update({rid: a.task_id for rid in a.robot_ids})
+    rig.outputs.wait_status_counts(busy=len(owner), tasks_queued=0)
+    late = session.subscribe(RobotStateSnapshot, nm.topic("/", nm.ROBOT_STATES_SNAPSHOT),
+                             nm.qos(100, transient_local=True))
+
+    def matches():
+        robots = latest_snapshot(late.messages())
+        if robots is None or len(robots) != N:
+            return False
+        return all(robots[r] == ((BUSY, owner[r]) if r in owner else (0, "")) for r in rig.robots)
+    session.wait_until(matches, 15.0, "a snapshot with every robot's current state")

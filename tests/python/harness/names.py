@@ -16,6 +16,7 @@ TASK_EVENTS = "coalition/task_events"
 ASSIGNMENTS = "coalition/assignments"
 ROBOT_STATES = "coalition/robot_states"
 FLEET_STATUS = "coalition/fleet_status"
+ROBOT_STATES_SNAPSHOT = "coalition/robot_states_snapshot"
 
 # The node's default name.
 NODE_NAME = "coalition_node"
@@ -74,4 +75,6 @@ EXPECTED_ENDPOINTS = {
     ASSIGNMENTS: ("out", "CoalitionAssignment", ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
     ROBOT_STATES: ("out", "RobotStateTransition", ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE),
     FLEET_STATUS: ("out", "FleetStatus", ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
+    ROBOT_STATES_SNAPSHOT: ("out", "RobotStateSnapshot", ReliabilityPolicy.RELIABLE,
+                            DurabilityPolicy.TRANSIENT_LOCAL),
 }
