@@ -130,6 +130,16 @@ pub const DESCRIPTORS: &[Descriptor] = &[
         Range::None,
         "one of: subtasks, task; applies to requests whose coverage field is COVERAGE_DEFAULT (0)",
     ),
+    d(
+        "concurrent_solves",
+        Range::Int(0, 1024),
+        "requests solved at once (0: as many as solver_threads; 1: one at a time)",
+    ),
+    d(
+        "max_queued_requests",
+        Range::Int(1, 1_000_000),
+        "requests received and not answered yet; one more is answered REJECTED",
+    ),
     read_only(
         "state_dir",
         Range::None,
