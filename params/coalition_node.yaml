@@ -56,6 +56,13 @@ coalition_node:
     # Time limit of algorithm exact (s, >= 0; 0: none). When it is reached the
     # answer is the best front found so far (not proven optimal), never an error.
     exact_time_limit_s: 10.0
+    # Requests solved at once, each on a snapshot of the idle fleet, committed in
+    # arrival order (0..=1024; 0: as many as solver_threads; 1: one at a time, each
+    # solve on all solver_threads). See docs/concurrency.md.
+    concurrent_solves: 0
+    # Requests received and not answered yet (1..=1000000); a request beyond it is
+    # answered REJECTED naming max_queued_requests and changes nothing.
+    max_queued_requests: 10000
     # Directory of the crash-safe state journal (created if missing; read-only
     # once running). "" keeps no state: a restart forgets tasks and coalitions.
     # With a directory, accepted requests, answers, coalitions and repairs are

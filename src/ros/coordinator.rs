@@ -1,20 +1,21 @@
-//! The node's behaviour without the middleware: the fleet, the request queue,
-//! idempotence, locking, coalition repair, the journal's records and their
-//! replay, and what to publish. The event loop ([`super::node`]) feeds it
-//! messages and timer ticks, runs the [`Job`]s it hands out on a solver
-//! thread, writes the [`Record`]s it hands out to the journal, and publishes
-//! the [`Output`]s in the order given once their records are durable.
+//! The node's behaviour without the middleware: the fleet, the request queue
+//! and the window of concurrent solves ([`solving`]), idempotence, coalition
+//! repair, the journal's records and their replay, and what to publish. The
+//! event loop ([`super::node`]) feeds it messages and timer ticks, runs the
+//! [`Job`]s it hands out on its solver threads, writes the [`Record`]s it
+//! hands out to the journal, and publishes the [`Output`]s in the order given
+//! once their records are durable.
 //!
-//! Order of an answer's messages: the candidates' `ALLOCATED` transitions when
-//! the solve starts; when it ends, the `CoalitionAssignment` first, then the
-//! members' `BUSY` transitions, then the `IDLE` transitions of the candidates
-//! not selected (a revision likewise: the revised assignment, then the
-//! transitions it made). The fleet state has settled before any of these is
-//! handed out (a request that comes next already sees the members `BUSY` and
-//! the others idle), so the answer does not wait behind the thousands of
-//! release transitions of a large fleet; a subscriber to both topics must
-//! not count on the transitions arriving before the answer (nor after: they
-//! are separate topics).
+//! Order of an answer's messages: nothing while the request is solved (the
+//! candidates are a snapshot, not locked); at its commit the
+//! `CoalitionAssignment` first, then every member's `IDLE -> ALLOCATED` and
+//! `ALLOCATED -> BUSY` (`ALLOCATED`: selected, the coalition being
+//! committed); candidates not selected do not move. A revision likewise: the
+//! revised assignment, then the transitions it made. The fleet state has
+//! settled before any of these is handed out (a request that comes next
+//! already sees the members `BUSY`); a subscriber to both topics must not
+//! count on the transitions arriving before the answer (nor after: they are
+//! separate topics).
 //!
 //! Idempotence: `ASSIGNED` and `INFEASIBLE` answers are stored by task id; a
 //! later request with that id gets the stored answer again (its latest
@@ -50,9 +51,19 @@
 //!   unrepaired and publishes the next revision only when a retry succeeds.
 //!
 //! A FAILED event without robot ids (the whole task failed) releases every
-//! member and repairs nothing. Repairs wait while a solve runs (its candidates
-//! are locked) and run at the next tick after it. A member that comes back
-//! before its repair runs stays in the coalition.
+//! member and repairs nothing. Repairs run at the next tick, solves running
+//! or not (nothing is locked; a solve whose selection a repair took is solved
+//! again at its commit). A member that comes back before its repair runs
+//! stays in the coalition.
+//!
+//! # Bounds
+//!
+//! Nothing a message brings grows without bound: requests beyond
+//! `max_queued_requests` (waiting or being solved) are answered `REJECTED`
+//! naming it; events for tasks still queued are kept up to
+//! [`MAX_PENDING_EVENTS`]; events for unknown or finished tasks change
+//! nothing and are not journaled; robots beyond [`MAX_ROBOTS`] are not
+//! admitted; stored answers grow only with answered task ids (idempotence).
 //!
 //! # Journal and restart
 //!
@@ -62,7 +73,7 @@
 //! each event with a known code, each revision, and marks of what has been
 //! published. [`Coordinator::restore`] replays them through the same rules, so
 //! after a restart the stored answers, the queue (requests received but not
-//! answered, the one being solved included), the pending events, the
+//! answered, the ones being solved included), the pending events, the
 //! coalitions and the unrepaired tasks are as they were. Telemetry is not
 //! journaled: restored members are created as first seen at the restart, so
 //! they show `BUSY` and, if they are not heard within `stale_after_s`, go
@@ -79,18 +90,31 @@ use crate::core::fleet::{Capabilities, Fleet, RobotState, Transition};
 use crate::core::model::{Robot, Task};
 use crate::core::problem::FeasibilityWeights;
 use crate::core::repair::repair;
-use crate::core::solve::{default_threads, Algorithm, Outcome, Profile, PsoParams, SolverConfig};
+use crate::core::solve::{Algorithm, Profile, PsoParams, SolverConfig};
 
 use super::journal::Record;
 use super::msgs::{
     CoalitionAssignment, FleetStatus, Header, RobotBattery, RobotCapabilities, RobotPose,
-    RobotStateTransition, SubTaskAssignment, TaskEvent, TaskRequest,
+    RobotStateSnapshot, RobotStateTransition, SubTaskAssignment, TaskEvent, TaskRequest,
 };
 use super::params::Params;
-use super::request::{outcome_answer, same_request, task_seed, to_task, verdict_answer, Verdict};
+use super::request::task_seed;
+
+mod solving;
+pub use solving::{concurrency, pool_threads};
 
 /// Seconds between two retries of the repair of unrepaired tasks.
 pub const REPAIR_RETRY_S: f64 = 1.0;
+
+/// Most robots the fleet holds: a message from a robot not known yet is
+/// dropped (counted, logged sparingly) once this many are, so robots
+/// announced without end cannot grow the node's memory without bound. Ten
+/// times the largest fleet the node is measured with.
+pub const MAX_ROBOTS: usize = 100_000;
+
+/// Most `TaskEvent`s kept for tasks still queued or being solved (applied
+/// once the task is answered); one more is dropped with a warning.
+pub const MAX_PENDING_EVENTS: usize = 10_000;
 
 /// Something to publish.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,9 +128,15 @@ pub enum Output {
 /// A solve to run off the event loop.
 #[derive(Debug, Clone)]
 pub struct Job {
+    /// Which request in the window it is for (give it back to
+    /// [`Coordinator::on_solved`]).
+    pub ticket: u64,
     /// The task id.
     pub task_id: String,
-    /// The candidates (locked).
+    /// Solve of this request: 0 first, one more for each re-solve after a
+    /// conflict.
+    pub attempt: u32,
+    /// The candidates: a snapshot of the idle fleet (not locked).
     pub robots: Vec<Robot>,
     /// The task.
     pub task: Task,
@@ -140,12 +170,6 @@ struct Answered {
     answer: CoalitionAssignment,
     /// The task the solve used (defaults filled in), for repairs.
     task: Option<Task>,
-}
-
-struct Solving {
-    request: TaskRequest,
-    task_id: String,
-    task: Task,
 }
 
 /// A repair waiting to run.
@@ -239,10 +263,7 @@ pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
             Ok(ms) if ms > 0 => Some(std::time::Duration::from_millis(ms)),
             _ => None,
         },
-        threads: match usize::try_from(p.solver_threads) {
-            Ok(t) if t > 0 => t,
-            _ => default_threads(),
-        },
+        threads: pool_threads(p),
         exact: ExactLimits {
             time: (p.exact_time_limit_s > 0.0)
                 .then(|| std::time::Duration::from_secs_f64(p.exact_time_limit_s)),
@@ -255,9 +276,25 @@ pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
 /// The node's state.
 pub struct Coordinator {
     fleet: Fleet,
+    /// Requests received, not taken into the window yet, in arrival order.
     queue: VecDeque<TaskRequest>,
+    /// Requests taken (solving, solved, to decide), in arrival order.
+    window: VecDeque<solving::Flight>,
+    /// Solves running (requests in the window at `Stage::Solving`).
+    running: usize,
+    next_ticket: u64,
+    /// Requests answered `REJECTED` for the queue bound.
+    over_bound: u64,
+    /// Selections found taken at their commit (each solved again).
+    resolves: u64,
+    /// Messages from robots not known yet, dropped because the fleet holds
+    /// [`MAX_ROBOTS`] robots.
+    robots_refused: u64,
+    /// Events dropped because [`MAX_PENDING_EVENTS`] wait already.
+    events_refused: u64,
+    /// Every robot the fleet knows, in the order first heard of.
+    ids: Vec<String>,
     answered: HashMap<String, Answered>,
-    solving: Option<Solving>,
     pending_events: Vec<TaskEvent>,
     params: Params,
     /// Records not yet taken (`None`: no journal).
@@ -286,8 +323,15 @@ impl Coordinator {
         Coordinator {
             fleet: Fleet::new(p.stale_after_s),
             queue: VecDeque::new(),
+            window: VecDeque::new(),
+            running: 0,
+            next_ticket: 1,
+            over_bound: 0,
+            resolves: 0,
+            robots_refused: 0,
+            events_refused: 0,
+            ids: Vec::new(),
             answered: HashMap::new(),
-            solving: None,
             pending_events: Vec::new(),
             params: p.clone(),
             journal: None,
@@ -317,16 +361,6 @@ impl Coordinator {
     pub fn set_params(&mut self, p: &Params) {
         self.params = p.clone();
         self.fleet.set_stale_after(p.stale_after_s);
-    }
-
-    /// True while a solve runs.
-    pub fn is_solving(&self) -> bool {
-        self.solving.is_some()
-    }
-
-    /// Requests waiting.
-    pub fn queued(&self) -> usize {
-        self.queue.len()
     }
 
     /// True while requests and repairs wait after a restore (see
@@ -383,6 +417,26 @@ impl Coordinator {
         }
     }
 
+    /// `None` for a robot not known yet when the fleet is full
+    /// ([`MAX_ROBOTS`]): its message is dropped. Otherwise `Some`, with the
+    /// id when the robot is not known yet.
+    fn admits(&mut self, robot_id: &str) -> Option<Option<String>> {
+        if self.fleet.state(robot_id).is_some() {
+            return Some(None);
+        }
+        if self.fleet.len() < MAX_ROBOTS {
+            return Some(Some(robot_id.to_string()));
+        }
+        self.robots_refused += 1;
+        if self.robots_refused == 1 || self.robots_refused.is_multiple_of(10_000) {
+            warn!(
+                "robot {robot_id:?}: message dropped, the fleet already holds {MAX_ROBOTS} robots (new robots refused so far: {} message(s))",
+                self.robots_refused
+            );
+        }
+        None
+    }
+
     fn robot_update(r: Result<Option<Transition>, crate::core::fleet::Dropped>) -> Option<Output> {
         match r {
             Ok(t) => t.map(|t| Output::Transition(transition_msg(t))),
@@ -397,7 +451,8 @@ impl Coordinator {
 
     /// A `RobotCapabilities` message at time `now` (s, monotonic).
     pub fn on_capabilities(&mut self, m: RobotCapabilities, now: f64) -> Option<Output> {
-        Self::robot_update(self.fleet.update_capabilities(
+        let new = self.admits(&m.robot_id)?;
+        let r = self.fleet.update_capabilities(
             Capabilities {
                 robot_id: m.robot_id,
                 sensing: m.sensing,
@@ -406,38 +461,77 @@ impl Coordinator {
                 cost: m.deployment_cost,
             },
             now,
-        ))
+        );
+        self.note(new);
+        Self::robot_update(r)
     }
 
     /// A `RobotBattery` message.
     pub fn on_battery(&mut self, m: RobotBattery, now: f64) -> Option<Output> {
-        Self::robot_update(
-            self.fleet
-                .update_battery(m.robot_id, f64::from(m.percentage), now),
-        )
+        let new = self.admits(&m.robot_id)?;
+        let r = self
+            .fleet
+            .update_battery(m.robot_id, f64::from(m.percentage), now);
+        self.note(new);
+        Self::robot_update(r)
     }
 
     /// A `RobotPose` message.
     pub fn on_pose(&mut self, m: RobotPose, now: f64) -> Option<Output> {
-        Self::robot_update(
-            self.fleet
-                .update_pose(m.robot_id, m.position.to_array(), now),
-        )
+        let new = self.admits(&m.robot_id)?;
+        let r = self
+            .fleet
+            .update_pose(m.robot_id, m.position.to_array(), now);
+        self.note(new);
+        Self::robot_update(r)
     }
 
-    /// A `TaskRequest`: journaled, then queued in arrival order.
-    pub fn on_request(&mut self, m: TaskRequest) {
-        debug!(
-            "task request {:?} queued ({} waiting)",
-            m.task_id,
-            self.queue.len()
-        );
-        self.record(|seq| Record::Request {
-            seq,
-            task_id: m.task_id.clone(),
-            msg: m.clone(),
-        });
-        self.queue.push_back(m);
+    /// Remembers a robot the fleet did not know before this message, if the
+    /// message made it known.
+    fn note(&mut self, new: Option<String>) {
+        if let Some(id) = new {
+            if self.fleet.len() > self.ids.len() {
+                self.ids.push(id);
+            }
+        }
+    }
+
+    /// Every known robot's current state, sorted by id, in chunks of at most
+    /// `chunk` robots (at least one chunk), numbered `number`.
+    pub fn snapshot(&self, number: u32, chunk: usize) -> Vec<RobotStateSnapshot> {
+        let mut ids: Vec<&String> = self.ids.iter().collect();
+        ids.sort();
+        let u = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        let parts: Vec<&[&String]> = if ids.is_empty() {
+            vec![&[]]
+        } else {
+            ids.chunks(chunk.max(1)).collect()
+        };
+        let header = Header::now();
+        parts
+            .iter()
+            .enumerate()
+            .map(|(k, part)| RobotStateSnapshot {
+                header: header.clone(),
+                snapshot: number,
+                chunk: u(k),
+                chunks: u(parts.len()),
+                robots: u(ids.len()),
+                robot_ids: part.iter().map(|id| (*id).clone()).collect(),
+                states: part
+                    .iter()
+                    .map(|id| {
+                        self.fleet
+                            .state(id)
+                            .map_or(RobotStateTransition::IDLE, state_code)
+                    })
+                    .collect(),
+                task_ids: part
+                    .iter()
+                    .map(|id| self.fleet.task_of(id).unwrap_or("").to_string())
+                    .collect(),
+            })
+            .collect()
     }
 
     /// A `TaskEvent`: releases the named members (or all) of its task; a
@@ -450,6 +544,30 @@ impl Coordinator {
             );
             return;
         };
+        let pending = self.is_pending(&m.task_id);
+        let known = pending
+            || self.fleet.is_active(&m.task_id)
+            || self.unrepaired.contains(&m.task_id)
+            || self.repairs.iter().any(|r| r.task_id == m.task_id);
+        if !known {
+            // Nothing to change: not journaled, so events for unknown tasks
+            // cannot grow the journal.
+            debug!(
+                "task {:?} {what}: unknown or finished task, ignored",
+                m.task_id
+            );
+            return;
+        }
+        if pending && self.pending_events.len() >= MAX_PENDING_EVENTS {
+            self.events_refused += 1;
+            if self.events_refused == 1 || self.events_refused.is_multiple_of(1000) {
+                warn!(
+                    "task {:?} {what} dropped: {MAX_PENDING_EVENTS} events already wait for their tasks to be answered ({} dropped so far)",
+                    m.task_id, self.events_refused
+                );
+            }
+            return;
+        }
         self.record(|seq| Record::Event {
             seq,
             task_id: m.task_id.clone(),
@@ -457,11 +575,6 @@ impl Coordinator {
             robot_ids: m.robot_ids.clone(),
             msg: m.clone(),
         });
-        let pending = self
-            .solving
-            .as_ref()
-            .is_some_and(|s| s.task_id == m.task_id)
-            || self.queue.iter().any(|r| r.task_id == m.task_id);
         if pending {
             info!(
                 "task {:?} {what} before it was answered: applied once it is",
@@ -572,7 +685,7 @@ impl Coordinator {
     }
 
     fn run_repairs(&mut self, now: f64, out: &mut Vec<Output>) {
-        if self.solving.is_some() || self.is_holding(now) || self.replaying {
+        if self.is_holding(now) || self.replaying {
             return;
         }
         let done: HashSet<String> = self.repairs.iter().map(|r| r.task_id.clone()).collect();
@@ -821,7 +934,7 @@ impl Coordinator {
             allocated: u(c.allocated),
             busy: u(c.busy),
             offline: u(c.offline),
-            tasks_queued: u(self.queue.len()),
+            tasks_queued: u(self.queued()),
             tasks_active: u(c.tasks_active),
         }
     }
@@ -873,172 +986,11 @@ impl Coordinator {
         out.push(Output::Assignment(a));
     }
 
-    /// Answers queued requests that need no solve, and hands out the next
-    /// solve (locking its candidates) unless one is running or a restore
-    /// holds. `params` is the current parameter set, `now` the monotonic
-    /// time in seconds.
-    pub fn next_job(&mut self, params: &Params, now: f64, out: &mut Vec<Output>) -> Option<Job> {
-        let mut job = None;
-        self.start_next(params, now, out, |j| job = Some(j));
-        job
-    }
-
-    /// [`Coordinator::next_job`] that hands the job to `start` (true when it
-    /// did) before it locks the candidates: the solve can then begin while
-    /// the lock and its transitions are made, thousands on a large fleet.
-    /// The state and the outputs are the same as `next_job`'s once it
-    /// returns; nothing else can use the fleet in between.
-    pub fn start_next(
-        &mut self,
-        params: &Params,
-        now: f64,
-        out: &mut Vec<Output>,
-        start: impl FnOnce(Job),
-    ) -> bool {
-        if self.solving.is_some() || self.is_holding(now) {
-            return false;
-        }
-        while let Some(req) = self.queue.pop_front() {
-            if let Some(prev) = self.answered.get(&req.task_id) {
-                let again = same_request(&prev.request, &req);
-                let prev_answer = prev.answer.clone();
-                if again {
-                    debug!(
-                        "task {:?}: same request again, stored answer ({}, revision {}) published again",
-                        req.task_id,
-                        status_name(prev_answer.status),
-                        prev_answer.revision
-                    );
-                    self.answer(&req, prev_answer, false, None, Vec::new(), out);
-                } else {
-                    let v = Verdict::Rejected {
-                        field: "task_id".into(),
-                        message: format!(
-                            "task id {:?} was already answered ({}) for a different request; use a new task id",
-                            req.task_id,
-                            status_name(prev_answer.status)
-                        ),
-                    };
-                    let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
-                    self.answer(&req, a, false, None, Vec::new(), out);
-                }
-                self.apply_pending(&req.task_id, out);
-                continue;
-            }
-            let task = match to_task(&req, self.fleet.dims(), params) {
-                Ok(t) => t,
-                Err(v) => {
-                    let store = matches!(v, Verdict::Infeasible(_));
-                    let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
-                    self.answer(&req, a, store, None, Vec::new(), out);
-                    self.apply_pending(&req.task_id, out);
-                    continue;
-                }
-            };
-            let robots = self.fleet.candidates(task.min_battery, now);
-            if robots.is_empty() {
-                let c = self.fleet.counts();
-                let v = Verdict::Infeasible(format!(
-                    "no candidate robot: of {} robots known ({} idle, {} allocated, {} busy, {} offline), none is idle, fresh, fully known (capabilities, battery, pose) and has battery >= {}",
-                    c.robots_known, c.idle, c.allocated, c.busy, c.offline, task.min_battery
-                ));
-                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
-                self.answer(&req, a, true, None, Vec::new(), out);
-                self.apply_pending(&req.task_id, out);
-                continue;
-            }
-            let ids: Vec<String> = robots.iter().map(|r| r.id.clone()).collect();
-            let cfg = solver_config(params, &req.task_id);
-            let task_id = req.task_id.clone();
-            self.solving = Some(Solving {
-                request: req,
-                task_id: task_id.clone(),
-                task: task.clone(),
-            });
-            start(Job {
-                task_id: task_id.clone(),
-                robots,
-                task,
-                cfg,
-            });
-            let locked = self.fleet.lock(&ids, &task_id);
-            debug!("task {task_id:?}: {} candidates locked", locked.len());
-            out.extend(
-                locked
-                    .into_iter()
-                    .map(|t| Output::Transition(transition_msg(t))),
-            );
-            return true;
-        }
-        false
-    }
-
-    /// The end of the running solve: `Err` carries a solver failure.
-    pub fn on_solved(&mut self, result: Result<Outcome, String>, out: &mut Vec<Output>) {
-        let Some(Solving {
-            request,
-            task_id,
-            task,
-        }) = self.solving.take()
-        else {
-            warn!("a solve ended while none was running (ignored)");
-            return;
-        };
-        match result {
-            Ok(outcome) => {
-                let a = outcome_answer(&task_id, &outcome);
-                let assigned = a.status == CoalitionAssignment::ASSIGNED;
-                let members: &[String] = if assigned { &a.robot_ids } else { &[] };
-                let transitions = self.fleet.assign(&task_id, members);
-                let busy = self.fleet.members(&task_id);
-                if busy.len() != members.len() {
-                    warn!(
-                        "task {task_id:?}: {} of the {} selected robots could be made BUSY",
-                        busy.len(),
-                        members.len()
-                    );
-                }
-                let offline: Vec<String> = busy
-                    .iter()
-                    .filter(|id| !self.fleet.is_online(id))
-                    .cloned()
-                    .collect();
-                let task = assigned.then_some(task);
-                // The answer first (the fleet has settled already), then the
-                // members' BUSY, then the others' IDLE.
-                self.answer(&request, a, true, task, busy, out);
-                out.extend(
-                    transitions
-                        .into_iter()
-                        .map(|t| Output::Transition(transition_msg(t))),
-                );
-                for id in offline {
-                    let cause = format!("{id} went OFFLINE while the task was being solved");
-                    self.queue_repair(&task_id, vec![id], Vec::new(), cause);
-                }
-            }
-            Err(e) => {
-                let released = self.fleet.unlock(&task_id);
-                let n = released.len();
-                let v = Verdict::Infeasible(format!("solver failed: {e}"));
-                let a = verdict_answer(&task_id, &v, n, "");
-                self.answer(&request, a, false, None, Vec::new(), out);
-                out.extend(
-                    released
-                        .into_iter()
-                        .map(|t| Output::Transition(transition_msg(t))),
-                );
-            }
-        }
-        self.apply_pending(&task_id, out);
-    }
-
     fn apply_pending(&mut self, task_id: &str, out: &mut Vec<Output>) {
         if self.pending_events.is_empty() {
             return;
         }
-        let still_queued = self.queue.iter().any(|r| r.task_id == task_id);
-        if still_queued {
+        if self.is_pending(task_id) {
             return;
         }
         let (now, later): (Vec<TaskEvent>, Vec<TaskEvent>) =
@@ -1133,6 +1085,10 @@ impl Coordinator {
         // known without any data, which the live fleet must not count.
         let memberships = self.fleet.memberships();
         self.fleet = Fleet::new(self.params.stale_after_s);
+        self.ids = memberships
+            .iter()
+            .flat_map(|(_, ids)| ids.iter().cloned())
+            .collect();
         let mut members = 0;
         for (task, ids) in &memberships {
             for id in ids {
@@ -1183,6 +1139,7 @@ impl Coordinator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::solve::{default_threads, Outcome};
     use crate::ros::msgs::{LocationalConstraint, Point, SubTask};
 
     /// `n` robots, each with one unit of every kind, battery 0.9, at x = i.
@@ -1244,6 +1201,7 @@ mod tests {
         Params {
             population: 20,
             iterations: 10,
+            concurrent_solves: 1,
             ..Params::default()
         }
     }
@@ -1269,7 +1227,7 @@ mod tests {
     fn run(c: &mut Coordinator, out: &mut Vec<Output>) {
         while let Some(job) = c.next_job(&params(), 0.0, out) {
             let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-            c.on_solved(Ok(o), out);
+            c.on_solved(job.ticket, Ok(o), out);
         }
     }
 
@@ -1288,40 +1246,38 @@ mod tests {
     }
 
     #[test]
-    fn lock_solve_assign_and_release() {
+    fn solve_then_commit_moves_only_the_members() {
         let mut c = coord(6);
         let mut out = Vec::new();
         c.on_request(request("t1", 2.0));
         assert_eq!(c.status().tasks_queued, 1);
         let job = c.next_job(&params(), 0.0, &mut out).unwrap();
         assert_eq!(job.robots.len(), 6);
-        assert_eq!(transitions(&out).len(), 6);
-        assert!(transitions(&out)
-            .iter()
-            .all(|t| t.to_state == RobotStateTransition::ALLOCATED));
-        assert_eq!(c.status().allocated, 6);
-        // a second request waits while a solve runs
+        assert!(out.is_empty(), "candidates are not locked: no transition");
+        assert_eq!((c.status().allocated, c.status().idle), (0, 6));
+        // one solve at a time with concurrent_solves 1
         c.on_request(request("t2", 1.0));
         assert!(c.next_job(&params(), 0.0, &mut out).is_none());
-        out.clear();
         let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-        c.on_solved(Ok(o), &mut out);
+        c.on_solved(job.ticket, Ok(o), &mut out);
         let a = assignments(&out)[0].clone();
         assert_eq!(a.status, CoalitionAssignment::ASSIGNED, "{}", a.reason);
         assert!(a.robot_count >= 2);
         let mut sorted = a.robot_ids.clone();
         sorted.sort();
         assert_eq!(a.robot_ids, sorted);
-        // order: the assignment, then the BUSY transitions, then the IDLE ones
-        assert_eq!(out.len(), 7);
-        assert!(matches!(&out[0], Output::Assignment(x) if *x == a));
+        // order: the assignment, then each member's IDLE -> ALLOCATED, then
+        // ALLOCATED -> BUSY; nobody else moves
         let n = a.robot_count as usize;
-        assert!(out[1..=n].iter().all(
-            |o| matches!(o, Output::Transition(t) if t.to_state == RobotStateTransition::BUSY)
-        ));
-        assert!(out[n + 1..].iter().all(
-            |o| matches!(o, Output::Transition(t) if t.to_state == RobotStateTransition::IDLE)
-        ));
+        assert_eq!(out.len(), 1 + 2 * n);
+        assert!(matches!(&out[0], Output::Assignment(x) if *x == a));
+        for id in &a.robot_ids {
+            assert_eq!(
+                moves(&out, id),
+                vec![(S::IDLE, S::ALLOCATED), (S::ALLOCATED, S::BUSY)]
+            );
+        }
+        assert!(transitions(&out).iter().all(|t| t.task_id == "t1"));
         let s = c.status();
         assert_eq!(
             (s.busy, s.idle, s.allocated, s.tasks_active, s.tasks_queued),
@@ -1348,52 +1304,193 @@ mod tests {
             .all(|t| t.to_state == RobotStateTransition::IDLE && t.task_id == "t1"));
     }
 
-    #[test]
-    fn start_next_is_next_job_with_the_solve_started_before_the_lock() {
-        let (mut a, mut b) = (coord(6), coord(6));
-        let (mut out_a, mut out_b) = (Vec::new(), Vec::new());
-        for c in [&mut a, &mut b] {
-            c.on_request(request("bad", f64::NAN));
-            c.on_request(request("t", 2.0));
+    fn concurrent(n: i64) -> Params {
+        Params {
+            concurrent_solves: n,
+            ..params()
         }
-        let job_a = a.next_job(&params(), 0.0, &mut out_a).unwrap();
-        let mut job_b = None;
-        assert!(b.start_next(&params(), 0.0, &mut out_b, |j| job_b = Some(j)));
-        let job_b = job_b.unwrap();
-        // The same outputs, stamps aside.
-        let unstamped = |out: &[Output]| -> Vec<Output> {
-            out.iter()
-                .cloned()
-                .map(|o| match o {
-                    Output::Assignment(mut x) => {
-                        x.header = Header::default();
-                        Output::Assignment(x)
-                    }
-                    Output::Transition(mut t) => {
-                        t.header = Header::default();
-                        Output::Transition(t)
-                    }
-                })
-                .collect()
+    }
+
+    /// Starts what `p` allows, returning the jobs.
+    fn start_all(c: &mut Coordinator, p: &Params, out: &mut Vec<Output>) -> Vec<Job> {
+        let mut jobs = Vec::new();
+        c.start_next(p, 0.0, out, |j| jobs.push(j));
+        jobs
+    }
+
+    fn solve_job(j: &Job) -> Outcome {
+        crate::core::solve::solve(&j.robots, &j.task, &j.cfg)
+    }
+
+    #[test]
+    fn several_solves_at_once_commit_in_arrival_order() {
+        let mut c = coord(12);
+        let mut out = Vec::new();
+        for k in 0..3 {
+            let mut r = request(&format!("t{k}"), 1.0);
+            r.target.x = 4.0 * k as f64;
+            c.on_request(r);
+        }
+        c.on_request(request("bad", f64::NAN));
+        let p = concurrent(2);
+        let jobs = start_all(&mut c, &p, &mut out);
+        assert_eq!(jobs.len(), 2, "concurrent_solves 2");
+        assert!(jobs
+            .iter()
+            .all(|j| j.robots.len() == 12 && j.cfg.threads == 1));
+        assert_eq!((c.solving(), c.status().tasks_queued), (2, 4));
+        assert!(out.is_empty());
+        // The second ends first: held until the first is committed.
+        c.on_solved(jobs[1].ticket, Ok(solve_job(&jobs[1])), &mut out);
+        assert!(out.is_empty(), "t1 waits for t0");
+        let more = start_all(&mut c, &p, &mut out);
+        assert_eq!(more.len(), 1, "t2 starts in the freed slot");
+        c.on_solved(jobs[0].ticket, Ok(solve_job(&jobs[0])), &mut out);
+        let ids: Vec<&str> = assignments(&out)
+            .iter()
+            .map(|a| a.task_id.as_str())
+            .collect();
+        assert_eq!(ids, vec!["t0", "t1"]);
+        c.on_solved(more[0].ticket, Ok(solve_job(&more[0])), &mut out);
+        assert!(start_all(&mut c, &p, &mut out).is_empty());
+        let a = assignments(&out);
+        let ids: Vec<&str> = a.iter().map(|a| a.task_id.as_str()).collect();
+        assert_eq!(ids, vec!["t0", "t1", "t2", "bad"], "arrival order");
+        assert_eq!(a[3].status, CoalitionAssignment::REJECTED);
+        let mut owner = HashSet::new();
+        for x in &a[..3] {
+            assert_eq!(x.status, CoalitionAssignment::ASSIGNED, "{}", x.reason);
+            for id in &x.robot_ids {
+                assert!(owner.insert(id.clone()), "{id} in two coalitions");
+            }
+        }
+        assert_eq!(c.status().tasks_queued, 0);
+        assert_eq!(c.status().busy as usize, owner.len());
+    }
+
+    #[test]
+    fn a_selection_taken_by_an_earlier_commit_is_solved_again() {
+        let mut c = coord(6);
+        let mut out = Vec::new();
+        // The same task twice under two ids: the same best coalition.
+        c.on_request(request("first", 2.0));
+        c.on_request(request("second", 2.0));
+        let p = concurrent(2);
+        let jobs = start_all(&mut c, &p, &mut out);
+        assert_eq!(jobs.len(), 2);
+        let second = solve_job(&jobs[1]);
+        let first = solve_job(&jobs[0]);
+        assert_eq!(
+            first.selected, second.selected,
+            "both picked the same robots"
+        );
+        c.on_solved(jobs[1].ticket, Ok(second), &mut out);
+        c.on_solved(jobs[0].ticket, Ok(first), &mut out);
+        let a = assignments(&out);
+        assert_eq!(a.len(), 1, "only the first is committed");
+        let taken = a[0].robot_ids.clone();
+        // The second is solved again on the fleet left, at the front.
+        let again = start_all(&mut c, &p, &mut out);
+        assert_eq!(again.len(), 1);
+        assert_eq!((again[0].task_id.as_str(), again[0].attempt), ("second", 1));
+        assert_eq!(again[0].robots.len(), 6 - taken.len());
+        assert!(again[0].robots.iter().all(|r| !taken.contains(&r.id)));
+        c.on_solved(again[0].ticket, Ok(solve_job(&again[0])), &mut out);
+        let a = assignments(&out);
+        assert_eq!(a.len(), 2);
+        assert_eq!(
+            a[1].status,
+            CoalitionAssignment::ASSIGNED,
+            "{}",
+            a[1].reason
+        );
+        assert!(a[1].robot_ids.iter().all(|id| !taken.contains(id)));
+        assert_eq!(c.fleet().members("first"), taken);
+    }
+
+    #[test]
+    fn a_request_beyond_the_bound_is_rejected_and_changes_nothing() {
+        let mut c = coord(4);
+        c.enable_journal();
+        let p = Params {
+            max_queued_requests: 2,
+            ..params()
         };
-        assert_eq!(unstamped(&out_a), unstamped(&out_b));
-        // The REJECTED answer, then the six locks.
-        assert_eq!(assignments(&out_b).len(), 1);
-        assert_eq!(transitions(&out_b).len(), 6);
-        assert_eq!(job_a.task_id, job_b.task_id);
-        assert_eq!(job_a.robots, job_b.robots);
-        let counts = |c: &Coordinator| FleetStatus {
-            header: Header::default(),
-            ..c.status()
+        c.set_params(&p);
+        assert!(c.on_request(request("a", 1.0)).is_none());
+        assert!(c.on_request(request("b", 1.0)).is_none());
+        let records = c.take_records().len();
+        let before = c.status();
+        let Some(Output::Assignment(r)) = c.on_request(request("c", 1.0)) else {
+            panic!("no answer beyond the bound");
         };
-        assert_eq!(counts(&b), counts(&a));
-        assert_eq!(b.status().allocated, 6);
-        assert!(b.is_solving());
-        // Nothing to start while a solve runs.
-        b.on_request(request("t2", 1.0));
-        let mut called = false;
-        assert!(!b.start_next(&params(), 0.0, &mut out_b, |_| called = true));
-        assert!(!called);
+        assert_eq!(r.status, CoalitionAssignment::REJECTED);
+        assert!(r.reason.starts_with("max_queued_requests"), "{}", r.reason);
+        assert!(r.reason.contains("= 2"), "{}", r.reason);
+        assert_eq!(records, 2);
+        assert!(c.take_records().is_empty(), "not journaled");
+        let after = c.status();
+        assert_eq!(
+            (after.tasks_queued, after.idle),
+            (before.tasks_queued, before.idle)
+        );
+        // Room again once one is answered: the same id is accepted then.
+        let mut out = Vec::new();
+        run(&mut c, &mut out);
+        assert_eq!(assignments(&out).len(), 2);
+        assert!(c.on_request(request("c", 1.0)).is_none());
+    }
+
+    #[test]
+    fn robots_beyond_the_bound_and_events_for_unknown_tasks_leave_no_trace() {
+        let mut c = Coordinator::new(5.0);
+        c.enable_journal();
+        for i in 0..MAX_ROBOTS {
+            c.on_battery(
+                RobotBattery {
+                    robot_id: format!("r{i}"),
+                    percentage: 0.5,
+                    ..RobotBattery::default()
+                },
+                0.0,
+            );
+        }
+        assert_eq!(c.fleet().len(), MAX_ROBOTS);
+        let one_more = RobotBattery {
+            robot_id: "new".into(),
+            percentage: 0.5,
+            ..RobotBattery::default()
+        };
+        assert!(c.on_battery(one_more, 0.0).is_none());
+        assert_eq!(c.fleet().len(), MAX_ROBOTS);
+        assert!(c.fleet().state("new").is_none());
+        // A known robot is still heard.
+        let back = c.on_battery(
+            RobotBattery {
+                robot_id: "r7".into(),
+                percentage: 0.6,
+                ..RobotBattery::default()
+            },
+            0.0,
+        );
+        assert!(back.is_none());
+        assert_eq!(c.fleet().robot("r7"), None, "no capabilities yet");
+        let mut out = Vec::new();
+        for k in 0..100 {
+            c.on_event(
+                TaskEvent {
+                    task_id: format!("nobody-{k}"),
+                    event: TaskEvent::COMPLETED,
+                    ..TaskEvent::default()
+                },
+                &mut out,
+            );
+        }
+        assert!(out.is_empty());
+        assert!(
+            c.take_records().is_empty(),
+            "unknown tasks: nothing journaled"
+        );
     }
 
     #[test]
@@ -1440,18 +1537,14 @@ mod tests {
         assert!(a.reason.contains("no candidate"), "{}", a.reason);
         out.clear();
         c.on_request(request("boom", 1.0));
-        let _job = c.next_job(&params(), 0.0, &mut out).unwrap();
+        let job = c.next_job(&params(), 0.0, &mut out).unwrap();
         out.clear();
-        c.on_solved(Err("panicked".into()), &mut out);
+        c.on_solved(job.ticket, Err("panicked".into()), &mut out);
         let a = assignments(&out)[0];
         assert_eq!(a.status, CoalitionAssignment::INFEASIBLE);
         assert!(a.reason.contains("solver failed"));
-        assert_eq!(c.status().idle, 2, "candidates released");
-        // the answer first, then the releases
-        assert_eq!(out.len(), 3);
-        assert!(matches!(out[0], Output::Assignment(_)));
-        assert!(out[1..].iter().all(|o| matches!(o, Output::Transition(t)
-            if (t.from_state, t.to_state) == (RobotStateTransition::ALLOCATED, RobotStateTransition::IDLE))));
+        assert_eq!(c.status().idle, 2, "nothing was locked");
+        assert_eq!(out.len(), 1, "the answer alone: no transition");
         // not stored: the same id can be tried again
         out.clear();
         c.on_request(request("boom", 1.0));
@@ -1475,7 +1568,7 @@ mod tests {
         );
         out.clear();
         let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-        c.on_solved(Ok(o), &mut out);
+        c.on_solved(job.ticket, Ok(o), &mut out);
         assert_eq!(assignments(&out)[0].status, CoalitionAssignment::ASSIGNED);
         let s = c.status();
         assert_eq!(
@@ -1530,7 +1623,7 @@ mod tests {
     fn run_at(c: &mut Coordinator, now: f64, out: &mut Vec<Output>) {
         while let Some(job) = c.next_job(&params(), now, out) {
             let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-            c.on_solved(Ok(o), out);
+            c.on_solved(job.ticket, Ok(o), out);
         }
     }
 
@@ -1741,37 +1834,47 @@ mod tests {
     }
 
     #[test]
-    fn a_repair_waits_for_the_running_solve() {
+    fn a_repair_runs_while_a_solve_runs_and_wins_its_robots() {
         let mut c = coord(6);
         let mut out = Vec::new();
         c.on_request(request("t1", 2.0));
         run(&mut c, &mut out);
         let a = assignments(&out)[0].clone();
-        c.on_request(request("t2", 1.0));
+        c.on_request(request("t2", 2.0));
         let job = c.next_job(&params(), 3.0, &mut out).unwrap();
-        let others: Vec<String> = ids(6)
-            .into_iter()
-            .filter(|id| *id != a.robot_ids[0])
-            .collect();
+        let lost = a.robot_ids[0].clone();
+        let others: Vec<String> = ids(6).into_iter().filter(|id| *id != lost).collect();
         heard(&mut c, &others, 4.0);
         out.clear();
         c.tick(6.0, &mut out);
-        assert_eq!(moves(&out, &a.robot_ids[0]), vec![(S::BUSY, S::OFFLINE)]);
-        assert!(assignments(&out).is_empty(), "no repair while a solve runs");
-        let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
-        c.on_solved(Ok(o), &mut out);
-        c.tick(6.1, &mut out);
-        let a = assignments(&out);
-        assert_eq!(a.len(), 2);
-        assert_eq!((a[0].task_id.as_str(), a[0].revision), ("t2", 0));
-        assert_eq!((a[1].task_id.as_str(), a[1].revision), ("t1", 1));
         assert_eq!(
-            a[1].status,
-            CoalitionAssignment::ASSIGNED,
-            "{}",
-            a[1].reason
+            moves(&out, &lost),
+            vec![(S::BUSY, S::OFFLINE), (S::OFFLINE, S::OFFLINE)]
         );
-        assert!(a[1].robot_ids.iter().all(|id| !a[0].robot_ids.contains(id)));
+        let r = assignments(&out)[0].clone();
+        assert_eq!((r.task_id.as_str(), r.revision), ("t1", 1));
+        assert_eq!(r.status, CoalitionAssignment::ASSIGNED, "{}", r.reason);
+        // t2's snapshot had the robot the repair took: t2 is solved again.
+        let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
+        let picked_taken = o
+            .selected
+            .as_ref()
+            .is_some_and(|s| s.robots.iter().any(|id| r.robot_ids.contains(id)));
+        out.clear();
+        c.on_solved(job.ticket, Ok(o), &mut out);
+        if picked_taken {
+            assert!(
+                assignments(&out).is_empty(),
+                "not committed over the repair"
+            );
+            let again = c.next_job(&params(), 6.1, &mut out).unwrap();
+            assert_eq!(again.attempt, 1);
+            let o = crate::core::solve::solve(&again.robots, &again.task, &again.cfg);
+            c.on_solved(again.ticket, Ok(o), &mut out);
+        }
+        let b = assignments(&out)[0].clone();
+        assert_eq!(b.task_id, "t2");
+        assert!(b.robot_ids.iter().all(|id| !r.robot_ids.contains(id)));
     }
 
     #[test]

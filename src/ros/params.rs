@@ -194,6 +194,16 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
         "time limit of algorithm exact in seconds, >= 0 (0: none); when reached the answer is the best front found so far",
     ),
     (
+        "concurrent_solves",
+        Kind::Int,
+        "requests solved at once, 0..=1024 (0: as many as solver_threads; 1: one at a time)",
+    ),
+    (
+        "max_queued_requests",
+        Kind::Int,
+        "requests received and not answered yet, 1..=1000000; one more is REJECTED",
+    ),
+    (
         "state_dir",
         Kind::Str,
         "directory of the crash-safe journal (\"\": no persistence; read-only)",
@@ -260,6 +270,11 @@ pub struct Params {
     pub solve_budget_ms: i64,
     /// Time limit of the exact algorithm, seconds (0: none).
     pub exact_time_limit_s: f64,
+    /// Requests solved at once (0: as many as `solver_threads`).
+    pub concurrent_solves: i64,
+    /// Most requests received and not answered; beyond it a request is
+    /// answered `REJECTED`.
+    pub max_queued_requests: i64,
     /// Directory of the crash-safe journal (empty: no persistence). See
     /// [`super::journal`].
     pub state_dir: String,
@@ -296,6 +311,8 @@ impl Default for Params {
             solver_threads: 0,
             solve_budget_ms: 0,
             exact_time_limit_s: 10.0,
+            concurrent_solves: 0,
+            max_queued_requests: 10_000,
             state_dir: String::new(),
             coverage: "subtasks".into(),
             markers_rate_hz: 1.0,
@@ -364,6 +381,8 @@ impl Params {
             "solver_threads" => I(self.solver_threads),
             "solve_budget_ms" => I(self.solve_budget_ms),
             "exact_time_limit_s" => D(self.exact_time_limit_s),
+            "concurrent_solves" => I(self.concurrent_solves),
+            "max_queued_requests" => I(self.max_queued_requests),
             "state_dir" => S(self.state_dir.clone()),
             "coverage" => S(self.coverage.clone()),
             "markers_rate_hz" => D(self.markers_rate_hz),
@@ -427,6 +446,8 @@ impl Params {
                     "capabilities_depth" => self.capabilities_depth = i,
                     "solver_threads" => self.solver_threads = i,
                     "solve_budget_ms" => self.solve_budget_ms = i,
+                    "concurrent_solves" => self.concurrent_solves = i,
+                    "max_queued_requests" => self.max_queued_requests = i,
                     _ => self.seed = i,
                 }
             }
@@ -552,6 +573,18 @@ impl Params {
             return Err(ParamError::new(
                 "solver_threads",
                 format!("must be in 0..=1024, got {}", self.solver_threads),
+            ));
+        }
+        if !(0..=1024).contains(&self.concurrent_solves) {
+            return Err(ParamError::new(
+                "concurrent_solves",
+                format!("must be in 0..=1024, got {}", self.concurrent_solves),
+            ));
+        }
+        if !(1..=1_000_000).contains(&self.max_queued_requests) {
+            return Err(ParamError::new(
+                "max_queued_requests",
+                format!("must be in 1..=1000000, got {}", self.max_queued_requests),
             ));
         }
         if !(1..=i64::from(i32::MAX)).contains(&self.capabilities_depth) {
@@ -912,7 +945,14 @@ mod tests {
             bad("exact_time_limit_s", V::Double(f64::NAN)),
             "exact_time_limit_s"
         );
-
+        assert_eq!(
+            bad("concurrent_solves", V::Integer(-1)),
+            "concurrent_solves"
+        );
+        assert_eq!(
+            bad("max_queued_requests", V::Integer(0)),
+            "max_queued_requests"
+        );
         assert_eq!(bad("iterations", V::Integer(-1)), "iterations");
         assert_eq!(bad("w", V::Double(-0.1)), "w");
         assert_eq!(bad("c2", V::Double(f64::NAN)), "c2");
