@@ -32,7 +32,6 @@
 use super::exact::{extremes as exact, ExactLimits};
 use super::problem::{Problem, Scratch, CAP_TOL};
 use super::teams::TeamState;
-use std::time::Duration;
 
 /// A coalition to seed a search with.
 #[derive(Debug, Clone, PartialEq)]
@@ -330,14 +329,15 @@ fn reduce(
 }
 
 /// Candidates up to which the cheapest and smallest coalitions are also solved
-/// exactly ([`super::exact::extremes`], each within [`EXACT_EXTREME_LIMIT`]); above
+/// exactly ([`super::exact::extremes`], each within [`EXACT_EXTREME_PROGRAMS`]); above
 /// it the exact programs cost more than the whole search (hundreds of ms at 5,000
 /// candidates), so the greedy covers stand alone.
 pub const EXACT_EXTREMES_UP_TO: usize = 2_500;
 
-/// Wall-time limit of each exact extreme (the best found so far is used when it
-/// runs out).
-pub const EXACT_EXTREME_LIMIT: Duration = Duration::from_millis(25);
+/// Work limit of each exact extreme, in programs solved (the best found so far is
+/// used when it runs out). A count, not a wall time, so that a solve's front does
+/// not depend on the machine's speed or load.
+pub const EXACT_EXTREME_PROGRAMS: u64 = 40;
 
 /// Every extreme of the problem that exists: fastest, cheapest, smallest (the
 /// greedy ones, and the exact ones where the problem is small enough).
@@ -352,7 +352,10 @@ pub fn extremes(problem: &Problem) -> Vec<Seeded> {
     out.extend(greedy_cover(problem, true, &mut scratch));
     out.extend(greedy_cover(problem, false, &mut scratch));
     if problem.len() <= EXACT_EXTREMES_UP_TO {
-        let limits = ExactLimits::time(EXACT_EXTREME_LIMIT);
+        let limits = ExactLimits {
+            time: None,
+            programs: Some(EXACT_EXTREME_PROGRAMS),
+        };
         for (what, result) in [
             ("cheapest", exact::min_cost(problem, &limits)),
             ("smallest", exact::min_count(problem, &limits)),
