@@ -20,8 +20,13 @@ use std::time::{Duration, Instant};
 /// A generated scenario in the paper's coverage mode (`task`): the evaluation
 /// reproduces the paper's model.
 fn generate(robots: usize, seed: u64, demand: u32) -> Scenario {
+    generate_in(Coverage::Task, robots, seed, demand)
+}
+
+/// A generated scenario in coverage mode `coverage`.
+pub(super) fn generate_in(coverage: Coverage, robots: usize, seed: u64, demand: u32) -> Scenario {
     let mut s = generate::generate(robots, seed, demand);
-    s.task.coverage = Coverage::Task;
+    s.task.coverage = coverage;
     s
 }
 
@@ -67,7 +72,7 @@ pub fn long_config(profile: Profile) -> Config {
 }
 
 /// Runs one optimizer on a scenario.
-fn run(
+pub(super) fn run(
     scenario: &Scenario,
     cfg: &Config,
     population: usize,
@@ -87,11 +92,11 @@ fn run(
     solve_observed(&scenario.robots, &scenario.task, &solver, observer)
 }
 
-fn run_id(experiment: &str, robots: usize, seed: u64, config: &str) -> String {
+pub(super) fn run_id(experiment: &str, robots: usize, seed: u64, config: &str) -> String {
     format!("{experiment}/{robots}/{seed}/{config}")
 }
 
-fn record(
+pub(super) fn record(
     id: String,
     experiment: &str,
     size: Size,
@@ -134,11 +139,11 @@ fn repeated(id: String, repeat: usize) -> String {
     }
 }
 
-fn points(o: &Outcome) -> Vec<Point> {
+pub(super) fn points(o: &Outcome) -> Vec<Point> {
     o.front.iter().map(|c| c.point()).collect()
 }
 
-fn problem_of(scenario: &Scenario) -> Problem {
+pub(super) fn problem_of(scenario: &Scenario) -> Problem {
     let c = filter_robots(&scenario.robots, scenario.task.min_battery);
     Problem::new(
         &scenario.robots,
@@ -154,15 +159,15 @@ fn same_front(a: &[Point], b: &[Point]) -> bool {
 }
 
 /// The runs of one scenario: `(run id, configuration, front)`.
-struct Fronts {
-    items: Vec<(String, Config, Vec<Point>)>,
+pub(super) struct Fronts {
+    pub(super) items: Vec<(String, Config, Vec<Point>)>,
 }
 
 impl Fronts {
     /// Metric records of every front against `reference` (`None`: the union), and
     /// the coverage pairs when `coverage` is set.
     #[allow(clippy::too_many_arguments)]
-    fn metrics(
+    pub(super) fn metrics(
         &self,
         raw: &mut RawData,
         experiment: &str,
@@ -220,7 +225,7 @@ impl Fronts {
 
 /// Runs the six configurations on one scenario, recording runs and fronts.
 #[allow(clippy::too_many_arguments)]
-fn run_all(
+pub(super) fn run_all(
     raw: &mut RawData,
     progress: &Progress,
     experiment: &str,

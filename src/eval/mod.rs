@@ -19,8 +19,11 @@ pub mod map;
 pub mod plan;
 pub mod plots;
 pub mod raw;
+pub mod regret;
+pub mod regret_tables;
 pub mod report;
 pub mod stats;
+pub mod subtasks;
 pub mod tables;
 
 use experiments::Progress;
@@ -133,6 +136,21 @@ pub fn evaluate(opts: &EvalOptions) -> Result<Summary, EvalError> {
     let fronts = experiments::quality(&plan, &mut raw, &progress);
     progress.say("exact reference fronts");
     experiments::exact(&plan, &mut raw, &progress, &fronts);
+    progress.say("quality benchmark in coverage subtasks");
+    subtasks::quality(&plan, &mut raw, &progress);
+    progress.say("regret of the selected coalitions, coverage task and subtasks");
+    regret::regret(
+        &plan,
+        &mut raw,
+        &progress,
+        crate::core::model::Coverage::Task,
+    );
+    regret::regret(
+        &plan,
+        &mut raw,
+        &progress,
+        crate::core::model::Coverage::Subtasks,
+    );
     progress.say("Fig. 1 snapshots");
     experiments::fig1(&plan, &mut raw, &progress);
     progress.say("Figs. 2 and 4: processing time against fleet size");

@@ -142,6 +142,20 @@ pub struct ExactPlan {
     pub limit_seconds: f64,
 }
 
+/// The regret of the selected coalitions (both coverage modes).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RegretPlan {
+    /// Sizes against the exact front's PROMETHEE II choice (against the exact
+    /// extremes where the exact front does not finish within `front_limit_seconds`).
+    pub front_sizes: Vec<Size>,
+    /// Sizes against the exact extremes only.
+    pub extreme_sizes: Vec<Size>,
+    /// Time limit of one exact front, seconds.
+    pub front_limit_seconds: f64,
+    /// Time limit of one exact extreme (cheapest, smallest), seconds.
+    pub extreme_limit_seconds: f64,
+}
+
 /// Everything the evaluation runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
@@ -176,6 +190,12 @@ pub struct Plan {
     pub populations: Vec<usize>,
     /// Exact reference fronts.
     pub exact: ExactPlan,
+    /// The regret tables.
+    #[serde(default)]
+    pub regret: RegretPlan,
+    /// Sizes of the quality benchmark in coverage `subtasks`.
+    #[serde(default)]
+    pub subtasks_sizes: Vec<Size>,
 }
 
 fn one() -> usize {
@@ -255,6 +275,16 @@ impl Plan {
                 seeds_new: 3,
                 limit_seconds: 120.0,
             },
+            regret: RegretPlan {
+                front_sizes: vec![Size::scaled(1000), Size::scaled(2000)],
+                extreme_sizes: vec![Size::scaled(5000), Size::scaled(10000)],
+                front_limit_seconds: 60.0,
+                extreme_limit_seconds: 30.0,
+            },
+            subtasks_sizes: [1000, 2000, 5000, 10000]
+                .into_iter()
+                .map(Size::scaled)
+                .collect(),
         }
     }
 
@@ -324,6 +354,28 @@ impl Plan {
                 seeds_new: 1,
                 limit_seconds: 60.0,
             },
+            regret: RegretPlan {
+                front_sizes: vec![
+                    Size {
+                        robots: 200,
+                        demand: 2,
+                    },
+                    Size {
+                        robots: 300,
+                        demand: 3,
+                    },
+                ],
+                extreme_sizes: vec![Size::scaled(1000)],
+                front_limit_seconds: 30.0,
+                extreme_limit_seconds: 10.0,
+            },
+            subtasks_sizes: vec![
+                Size {
+                    robots: 200,
+                    demand: 2,
+                },
+                Size::scaled(1000),
+            ],
         }
     }
 

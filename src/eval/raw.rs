@@ -241,6 +241,63 @@ pub struct RawData {
     pub fronts: Vec<FrontRecord>,
     /// The figures.
     pub figures: Vec<FigureRecord>,
+    /// The regret of every selected coalition.
+    #[serde(default)]
+    pub regret: Vec<RegretRecord>,
+    /// Whether each selected coalition of the regret runs staffs every sub-task.
+    #[serde(default)]
+    pub staffing: Vec<StaffingRecord>,
+}
+
+/// The selected coalition of one algorithm under one weight vector against the
+/// reference choice under the same weights.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RegretRecord {
+    /// Coverage mode (`task` or `subtasks`).
+    pub coverage: String,
+    /// Robots.
+    pub robots: usize,
+    /// Demand.
+    pub demand: u32,
+    /// Scenario seed.
+    pub seed: u64,
+    /// Configuration id, or `nearest-first`.
+    pub config: String,
+    /// Weight vector (time, cost, robots) as `1-0-0`.
+    pub weights: String,
+    /// `exact front` (the exact front's PROMETHEE II choice), `exact extremes`
+    /// (the proven single-objective optima) or `best found` (some extreme not
+    /// proven: the best value known, from the extremes and every front of the
+    /// scenario).
+    pub reference: String,
+    /// Selected time, cost and robot count (`None`: nothing selected).
+    pub selected: Option<Point>,
+    /// Reference value of each objective the weight vector puts first.
+    pub optimal: [Option<f64>; 3],
+    /// `selected / optimal` of each objective the weight vector puts first.
+    pub ratio: [Option<f64>; 3],
+}
+
+/// Whether a selected coalition staffs every sub-task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StaffingRecord {
+    /// Coverage mode the coalition was selected in.
+    pub coverage: String,
+    /// Robots.
+    pub robots: usize,
+    /// Demand.
+    pub demand: u32,
+    /// Scenario seed.
+    pub seed: u64,
+    /// Configuration id, or `nearest-first`.
+    pub config: String,
+    /// Weight vector as `1-0-0`.
+    pub weights: String,
+    /// The answer's sub-task split has every sub-task `covered`.
+    pub split_covered: bool,
+    /// An assignment of the members to the sub-tasks covers every sub-task,
+    /// locational constraints included (decided exactly, coverage `subtasks`).
+    pub staffable: bool,
 }
 
 /// A value as a CSV field: `None` is empty, floats in Rust's shortest round-trip
@@ -301,6 +358,70 @@ fn csv(header: &[&str], rows: impl Iterator<Item = Vec<String>>) -> String {
 }
 
 impl RawData {
+    /// `regret.csv` and `staffing.csv`.
+    fn regret_csv(&self) -> [String; 2] {
+        let regret = csv(
+            &[
+                "coverage",
+                "robots",
+                "demand",
+                "seed",
+                "config",
+                "weights",
+                "reference",
+                "selected_time",
+                "selected_cost",
+                "selected_robots",
+                "optimal_time",
+                "optimal_cost",
+                "optimal_robots",
+                "ratio_time",
+                "ratio_cost",
+                "ratio_robots",
+            ],
+            self.regret.iter().map(|r| {
+                let mut row = vec![
+                    r.coverage.field(),
+                    r.robots.field(),
+                    r.demand.field(),
+                    r.seed.field(),
+                    r.config.field(),
+                    r.weights.field(),
+                    r.reference.field(),
+                ];
+                row.extend((0..3).map(|k| r.selected.map(|p| p[k]).field()));
+                row.extend(r.optimal.iter().map(CsvField::field));
+                row.extend(r.ratio.iter().map(CsvField::field));
+                row
+            }),
+        );
+        let staffing = csv(
+            &[
+                "coverage",
+                "robots",
+                "demand",
+                "seed",
+                "config",
+                "weights",
+                "split_covered",
+                "staffable",
+            ],
+            self.staffing.iter().map(|s| {
+                vec![
+                    s.coverage.field(),
+                    s.robots.field(),
+                    s.demand.field(),
+                    s.seed.field(),
+                    s.config.field(),
+                    s.weights.field(),
+                    s.split_covered.field(),
+                    s.staffable.field(),
+                ]
+            }),
+        );
+        [regret, staffing]
+    }
+
     /// The CSV files of the raw data: `(file name, contents)`.
     pub fn csv_files(&self) -> Vec<(&'static str, String)> {
         let runs = csv(
@@ -504,7 +625,10 @@ impl RawData {
                 ]
             }),
         );
+        let [regret, staffing] = self.regret_csv();
         vec![
+            ("regret.csv", regret),
+            ("staffing.csv", staffing),
             ("runs.csv", runs),
             ("metrics.csv", metrics),
             ("coverage.csv", coverage),

@@ -52,7 +52,33 @@ pub fn quality(tables: &[Table]) -> String {
     );
     put(&mut out, tables, "quality");
     put(&mut out, tables, "long");
+    regret_sections(&mut out, tables);
     out
+}
+
+fn regret_sections(out: &mut String, tables: &[Table]) {
+    out.push_str("## Regret of the selected coalition\n\n");
+    out.push_str(
+        "For each size and seed, every algorithm runs once per weight vector (time, cost, robots) with the task's \
+         `criteria_weights` set to it, and its PROMETHEE II selection is compared with the reference choice under the \
+         same weights: the exact front's choice where the exact front finished within its limit, else the exact \
+         single-objective optima (the fastest coalition by the nearest-first rule, the cheapest and the smallest by \
+         the exact extreme searches), else, where an optimum is not proven (coverage subtasks, which the exact \
+         programs do not model, or a limit reached), the best value known (that bound and every front of the \
+         scenario). A ratio of 1 is the optimum; the worst seed is the bracket's upper end. The nearest-first rule \
+         (candidates in arrival order until the prefix is feasible, then redundant members dropped, never the \
+         prefix's last) gives one coalition for every weight vector.\n\n",
+    );
+    put(out, tables, "regret_task");
+    put(out, tables, "regret_subtasks");
+    out.push_str("## Coverage subtasks\n\n");
+    out.push_str(
+        "In coverage subtasks a feasible coalition staffs every sub-task with its own team (the assignment is part \
+         of feasibility). The quality benchmark in this mode, and how often the coverage task selection (the paper's \
+         model) staffs every sub-task, decided by an exact assignment check on the same scenario.\n\n",
+    );
+    put(out, tables, "quality_subtasks");
+    put(out, tables, "staffing");
 }
 
 /// The whole report.
@@ -68,7 +94,7 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
         "Produced by `{}` in {:.1} s of wall time on a machine with {cores} cores (other work may have run on it at \
          the same time, so the timings carry that noise). Every number below comes from the files in `raw/`: \
          `raw.json` holds all records, the CSV files the same records by kind (`runs.csv`, `metrics.csv`, \
-         `coverage.csv`, `convergence.csv`, `snapshots.csv`, `exact.csv`, `seeds.csv`), and `tables.json` the tables \
+         `coverage.csv`, `convergence.csv`, `snapshots.csv`, `exact.csv`, `seeds.csv`, `regret.csv`, `staffing.csv`), and `tables.json` the tables \
          of this page, which are recomputed from `raw.json` by `coalition::eval::tables::build` (the quick mode's \
          integration test checks that they agree).\n",
         raw.command, raw.wall_seconds
@@ -200,6 +226,7 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
     );
     put(&mut out, tables, "quality");
     put(&mut out, tables, "long");
+    regret_sections(&mut out, tables);
 
     out.push_str("## Fig. 1: fronts at several iterations\n\n");
     for c in super::plan::configs() {
@@ -239,7 +266,7 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
          scan, the final fronts (objective vectors) and the figure list.\n\
          - `raw/runs.csv`: one row per optimizer run (times in seconds: `seconds` is the processing time, `t_*` its parts).\n\
          - `raw/metrics.csv`: one row per run and reference set. `raw/coverage.csv`: SC(a, b) per scenario.\n\
-         - `raw/convergence.csv`, `raw/snapshots.csv`, `raw/exact.csv`, `raw/seeds.csv`, `raw/tables.json`.\n",
+         - `raw/convergence.csv`, `raw/snapshots.csv`, `raw/exact.csv`, `raw/seeds.csv`, `raw/regret.csv` (one row per selection of the regret runs), `raw/staffing.csv`, `raw/tables.json`.\n",
     );
     out
 }

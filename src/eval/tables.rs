@@ -37,7 +37,7 @@ pub struct Table {
 }
 
 impl Table {
-    fn new(id: &str, title: &str, header: &[&str]) -> Table {
+    pub(super) fn new(id: &str, title: &str, header: &[&str]) -> Table {
         Table {
             id: id.into(),
             title: title.into(),
@@ -697,6 +697,7 @@ pub fn build(raw: &RawData) -> Vec<Table> {
     }
     tables.push(t);
 
+    tables.extend(super::regret_tables::build(raw));
     tables.push(claims::table(raw));
     tables
 }
