@@ -393,8 +393,8 @@ mod tests {
                 .find(|w| weights_id(**w) == r.weights)
                 .copied();
             let w = w.unwrap_or([0.0; 3]);
-            for k in 0..3 {
-                if w[k] == 0.0 {
+            for (k, wk) in w.iter().enumerate() {
+                if *wk == 0.0 {
                     assert!(r.ratio[k].is_none() && r.optimal[k].is_none(), "{r:?}");
                 }
             }

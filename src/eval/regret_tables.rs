@@ -63,7 +63,7 @@ fn regret_table(raw: &RawData, coverage: &str) -> Option<Table> {
     let mut t = Table::new(
         &format!("regret_{coverage}"),
         &format!(
-            "Regret in coverage {coverage}: selected / reference of the objective the weight vector (time, cost, robots) puts first, median [best, worst] over the seeds (k/n: seeds with a selection and a reference); the reference is the exact front's PROMETHEE II choice under the same weights where it finished, else the exact single-objective optima, else (not proven) the best value known"
+            "Regret in coverage {coverage}: selected / reference of the objective the weight vector (time, cost, robots) puts first, median [best, worst] over the seeds (k/n: seeds with a selection and a reference); the Reference column counts the (seed, weight vector) pairs of each kind: the reference is the exact front's PROMETHEE II choice under the same weights where it finished, else the exact single-objective optima, else (not proven) the best value known"
         ),
         &[
             "Robots (D)",

@@ -201,6 +201,10 @@ fn quick_evaluation_writes_a_consistent_report() {
         "fig3",
         "fig4",
         "claims",
+        "regret_task",
+        "regret_subtasks",
+        "staffing",
+        "quality_subtasks",
     ] {
         assert!(md.contains_key(id), "table {id} missing");
     }
@@ -213,6 +217,9 @@ fn quick_evaluation_writes_a_consistent_report() {
             .unwrap()
             .markdown()
     ));
+
+    assert!(quality_md.contains("<!-- table: regret_task -->"));
+    check_regret(&out, &md);
 
     // Independently of the library's aggregation: the cells against the CSV files.
     let metrics = read_csv(&out.join("raw/metrics.csv"));
@@ -357,5 +364,56 @@ fn quick_evaluation_writes_a_consistent_report() {
                 );
             }
         }
+    }
+}
+
+/// The regret files: a ratio against an exact reference is at least 1 (single
+/// objectives, or each objective against the exact extremes), every selection
+/// of coverage `subtasks` staffs every sub-task, and the table's cells are the
+/// CSV's ratios.
+fn check_regret(out: &Path, md: &HashMap<String, (Vec<String>, Vec<Vec<String>>)>) {
+    let regret = read_csv(&out.join("raw/regret.csv"));
+    assert!(!regret.is_empty());
+    let mut exact = 0;
+    for r in &regret {
+        let proven = r["reference"] == "exact extremes"
+            || (r["reference"] == "exact front" && r["weights"] != "1-1-1");
+        for k in ["ratio_time", "ratio_cost", "ratio_robots"] {
+            if let (true, Some(v)) = (proven, opt(&r[k])) {
+                assert!(v >= 1.0 - 1e-9, "{k} {v} in {r:?}");
+                exact += 1;
+            }
+        }
+    }
+    assert!(exact > 0);
+    let staffing = read_csv(&out.join("raw/staffing.csv"));
+    assert!(staffing.iter().any(|s| s["coverage"] == "task"));
+    for s in staffing.iter().filter(|s| s["coverage"] == "subtasks") {
+        assert_eq!(s["staffable"], "true", "{s:?}");
+    }
+    let t = &md["regret_task"];
+    for row in &t.1 {
+        let robots = row[0].split(' ').next().unwrap().to_string();
+        let cfg = if row[2] == "nearest-first rule" {
+            "nearest-first".to_string()
+        } else {
+            config_id(&row[2])
+        };
+        let v: Vec<Option<f64>> = regret
+            .iter()
+            .filter(|r| {
+                r["coverage"] == "task"
+                    && r["robots"] == robots
+                    && r["config"] == cfg
+                    && r["weights"] == "1-0-0"
+            })
+            .map(|r| opt(&r["ratio_time"]))
+            .collect();
+        assert!(!v.is_empty(), "{row:?}");
+        check_cell(
+            &format!("regret {robots} {cfg}"),
+            &row[column(t, "Time, (1,0,0)")],
+            &v,
+        );
     }
 }
