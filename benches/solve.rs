@@ -34,7 +34,12 @@ fn bench_solve(c: &mut Criterion) {
         task_mode.task.coverage = Coverage::Task;
         let cases = [
             ("qmopso-scaled", Algorithm::Qmopso, Profile::Scaled, true),
-            ("qmopso-scaled-task", Algorithm::Qmopso, Profile::Scaled, true),
+            (
+                "qmopso-scaled-task",
+                Algorithm::Qmopso,
+                Profile::Scaled,
+                true,
+            ),
             (
                 "qmopso-scaled-nofilter",
                 Algorithm::Qmopso,
@@ -74,7 +79,11 @@ fn bench_solve(c: &mut Criterion) {
                 } else {
                     format!("{name}-{t}threads")
                 };
-                let sc = if name.ends_with("-task") { &task_mode } else { &sc };
+                let sc = if name.ends_with("-task") {
+                    &task_mode
+                } else {
+                    &sc
+                };
                 group.bench_with_input(BenchmarkId::new(id, n), sc, |b, sc| {
                     b.iter(|| solve(&sc.robots, &sc.task, &cfg))
                 });

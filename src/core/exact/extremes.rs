@@ -41,7 +41,7 @@
 //!   problems", Econometrica 28(3), 1960 (branch and bound).
 //! - M. Ehrgott, "Multicriteria Optimization", 2nd ed., Springer 2005, ch. 5
 //!   (lexicographic optimization).
-use super::program::{Answer, Program};
+use super::program::{Answer, Cover, Program};
 use super::prune::survivors;
 use super::{ExactError, ExactLimits};
 use crate::core::problem::{Evaluation, Problem, Scratch, CAP_TOL};
@@ -126,13 +126,17 @@ struct Search<'a> {
     problem: &'a Problem,
     limits: &'a ExactLimits,
     start: Instant,
+    /// The aggregate needs (for pruning and the greedy cover).
     columns: Vec<usize>,
     need: Vec<f64>,
+    /// The programs' needs (per team in coverage `subtasks`).
+    cover: Cover,
     forced: Option<usize>,
     scratch: Scratch,
     result: ExtremeResult,
-    /// The best so far: chosen members besides `forced`, their cost.
-    best: Option<(Vec<u32>, f64)>,
+    /// The best so far: chosen members besides `forced` with their teams, their
+    /// cost.
+    best: Option<(Vec<(u32, u16)>, f64)>,
 }
 
 /// What one program gave.
@@ -158,8 +162,7 @@ impl Search<'_> {
         let program = Program {
             problem: self.problem,
             vars,
-            columns: &self.columns,
-            need: &self.need,
+            cover: &self.cover,
             most,
             cost_cap: Some(cap),
             by_count: false,
@@ -167,25 +170,28 @@ impl Search<'_> {
         self.result.programs += 1;
         let remaining = l.time.map(|t| t.saturating_sub(self.start.elapsed()));
         let warm = self.best.as_ref().map(|b| b.0.clone());
-        let (chosen, proven) = match program.solve(warm.as_deref(), remaining)? {
-            Answer::Infeasible => return Ok(Step::Infeasible),
-            Answer::Stopped => return Ok(Step::Halted),
-            Answer::Found { chosen, proven, .. } => (chosen, proven),
-        };
-        let members = with_forced(&chosen, self.forced);
-        let eval = self.problem.evaluate(&members, &mut self.scratch);
-        if !eval.feasible {
-            return Err(ExactError::Solver(format!(
-                "an extreme of {} members is not feasible",
-                members.len()
-            )));
-        }
+        let (chosen, teams, forced_team, proven) =
+            match program.solve(warm.as_deref(), remaining)? {
+                Answer::Infeasible => return Ok(Step::Infeasible),
+                Answer::Stopped => return Ok(Step::Halted),
+                Answer::Found {
+                    chosen,
+                    teams,
+                    forced_team,
+                    proven,
+                    ..
+                } => (chosen, teams, forced_team, proven),
+            };
         let cost = chosen
             .iter()
             .map(|&m| self.problem.cost_of(m as usize))
             .sum();
+        let pairs: Vec<(u32, u16)> = chosen.into_iter().zip(teams).collect();
+        let mut all = pairs.clone();
+        all.extend(self.forced.map(|f| (f as u32, forced_team)));
+        let (members, _, eval) = super::checked(self.problem, all, &mut self.scratch)?;
         self.result.best = Some(Extreme { members, eval });
-        self.best = Some((chosen, cost));
+        self.best = Some((pairs, cost));
         Ok(if proven { Step::Better } else { Step::Halted })
     }
 
@@ -207,9 +213,12 @@ fn search(
     limits: &ExactLimits,
 ) -> Result<ExtremeResult, ExactError> {
     super::check_model(problem)?;
+    let subtasks = problem.team_rules().is_some();
     let req = problem.ext_requirement();
     let (mut columns, mut need) = (Vec::new(), Vec::new());
-    let base = forced.map(|f| problem.ext_row(f));
+    // Coverage `task`: the needs left after the forced member. Coverage
+    // `subtasks`: the whole requirement (the forced member serves one team).
+    let base = forced.filter(|_| !subtasks).map(|f| problem.ext_row(f));
     for &k in problem.ext_positive() {
         let d = req[k] - base.map_or(0.0, |r| r[k]);
         if d > CAP_TOL {
@@ -217,12 +226,17 @@ fn search(
             need.push(d);
         }
     }
+    let cover = match subtasks {
+        true => Cover::subtasks(problem, forced),
+        false => Cover::single(columns.clone(), need.clone()),
+    };
     let mut s = Search {
         problem,
         limits,
         start: Instant::now(),
         columns,
         need,
+        cover,
         forced,
         scratch: Scratch::default(),
         result: ExtremeResult {
@@ -240,10 +254,10 @@ fn search(
     }
     let others = most.saturating_sub(usize::from(forced.is_some()));
     let forced_cost = forced.map_or(0.0, |f| problem.cost_of(f));
-    if s.columns.is_empty() {
-        // The forced member alone covers the task: nothing is cheaper or smaller.
+    let alone = forced.map(|f| problem.evaluate(&[f as u32], &mut s.scratch));
+    if let Some(eval) = alone.filter(|e| e.feasible) {
+        // The forced member alone is feasible: nothing is cheaper or smaller.
         let members = with_forced(&[], forced);
-        let eval = problem.evaluate(&members, &mut s.scratch);
         if eval.point[1] <= problem.thresholds.max_cost {
             s.result.bound = primary(&eval, objective);
             s.result.best = Some(Extreme { members, eval });
@@ -256,7 +270,8 @@ fn search(
     // no more than the greedy count. Pruning then needs only that many
     // dominators.
     let greedy = greedy_cover(problem, pool, &s.columns, &s.need, objective)
-        .filter(|(g, c)| g.len() <= others && *c <= max_cost);
+        .filter(|(g, c)| g.len() <= others && *c <= max_cost)
+        .and_then(|(g, c)| with_teams(problem, g, forced, &mut s.scratch).map(|g| (g, c)));
     let room = match (&greedy, objective) {
         (None, _) => others,
         (Some((g, _)), Objective::Count) => g.len(),
@@ -277,7 +292,7 @@ fn search(
     let mut vars = survivors(problem, pool, &s.columns, &s.need, room.max(1), true);
     s.result.candidates = vars.len();
     if let Some((g, c)) = greedy {
-        if g.iter().all(|m| vars.contains(&(*m as usize))) {
+        if g.iter().all(|m| vars.contains(&(m.0 as usize))) {
             s.best = Some((g, c));
         }
     }
@@ -323,7 +338,7 @@ fn search(
     loop {
         let latest = s.best.as_ref().map_or(0.0, |b| {
             b.0.iter()
-                .map(|&m| problem.time_of(m as usize))
+                .map(|&(m, _)| problem.time_of(m as usize))
                 .fold(0.0, f64::max)
         });
         if forced.is_some_and(|f| problem.time_of(f) >= latest) {
@@ -399,8 +414,7 @@ fn count_bound(s: &Search, vars: &[usize], most: usize, cap: f64) -> Result<usiz
     let program = Program {
         problem: s.problem,
         vars,
-        columns: &s.columns,
-        need: &s.need,
+        cover: &s.cover,
         most,
         cost_cap: Some(cap),
         by_count: true,
@@ -416,6 +430,21 @@ fn primary(e: &Evaluation, o: Objective) -> f64 {
         Objective::Cost => e.point[1],
         Objective::Count => e.point[2],
     }
+}
+
+/// `chosen` (a cover of the aggregate needs) with the teams that make it,
+/// together with `forced`, feasible; `None` when it is not (a greedy cover of
+/// the sums may leave a sub-task unstaffed in coverage `subtasks`).
+fn with_teams(
+    problem: &Problem,
+    chosen: Vec<u32>,
+    forced: Option<usize>,
+    scratch: &mut Scratch,
+) -> Option<Vec<(u32, u16)>> {
+    let members = with_forced(&chosen, forced);
+    let teams = problem.assign(&members, scratch)?;
+    let team = |m: u32| members.binary_search(&m).map_or(0, |j| teams[j]);
+    Some(chosen.iter().map(|&m| (m, team(m))).collect())
 }
 
 fn with_forced(chosen: &[u32], forced: Option<usize>) -> Vec<u32> {
@@ -607,6 +636,39 @@ mod tests {
             }
         }
         assert!(found >= 30, "only {found} prefix extremes existed");
+    }
+
+    #[test]
+    fn extremes_match_brute_force_in_subtasks_coverage() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(23);
+        let mut found = 0;
+        for case in 0..60 {
+            let p = super::super::cases::random_subtasks_problem(&mut rng, case, 12);
+            let all: Vec<usize> = (0..p.len()).collect();
+            let most = p.thresholds.max_robots;
+            for (o, r) in [
+                (Objective::Cost, min_cost(&p, &ExactLimits::none()).unwrap()),
+                (
+                    Objective::Count,
+                    min_count(&p, &ExactLimits::none()).unwrap(),
+                ),
+            ] {
+                assert!(r.proven, "case {case}");
+                let got = r.best.as_ref().map(|b| b.eval.point);
+                let want = brute(&p, &all, None, most, o);
+                assert!(same(got, want), "case {case} {o:?}: {got:?} vs {want:?}");
+                found += usize::from(r.best.is_some());
+            }
+            let order = p.by_arrival();
+            let pos = rng.gen_range(0..order.len());
+            let (most, o) = (rng.gen_range(1..=5), Objective::Cost);
+            let r = min_in_prefix(&p, &order[..pos], order[pos], most, o, &ExactLimits::none())
+                .unwrap();
+            let got = r.best.as_ref().map(|b| b.eval.point);
+            let want = brute(&p, &order[..pos], Some(order[pos]), most, o);
+            assert!(same(got, want), "case {case} prefix: {got:?} vs {want:?}");
+        }
+        assert!(found >= 25, "only {found} extremes existed");
     }
 
     #[test]

@@ -68,11 +68,28 @@
 //! found by an interrupted program may be dominated by one not found.
 //!
 //! `different` constraints are not linear in the membership bits; problems that
-//! have them are refused ([`ExactError::DifferentConstraints`]). So are tasks in
-//! `subtasks` coverage ([`ExactError::SubtasksCoverage`]): these programs cover the
-//! whole task's requirement, which is what `task` coverage means; `subtasks`
-//! needs robot-by-sub-task variables, not built yet.
+//! have them are refused ([`ExactError::DifferentConstraints`]).
 //!
+//! # Coverage `subtasks`
+//!
+//! With two or more sub-tasks ([`Problem::team_rules`]) feasibility assigns every
+//! member to one sub-task's team, and each team covers its own requirement
+//! `R_kc` ([`Problem::team_requirement`]). Each program then has variables
+//! `x_ik` (candidate `i` in team `k`, created only where `i` adds to a column team
+//! `k` needs; a member adding nothing there can leave it without harm),
+//! `y_i = sum_k x_ik <= 1`, the covering constraints
+//! `sum_i min(e_ic, R_kc) x_ik >= R_kc` per team and positive column, and cost and
+//! count on the `y_i`. The level's last member `h` is not subtracted from the
+//! needs (it serves one team, not all): it gets its own `x_hk` with
+//! `sum_k x_hk = 1`, outside cost and count. The sweep, the staircase and the
+//! bounds are the same in both modes. The pruning stays exact: rows capped at the
+//! whole task's requirement `T_c >= R_kc` keep the order of rows capped at any
+//! team's `R_kc`, so a dominator left out of a solution can take the pruned
+//! member's place in its team. Every solution's teams, read from the `x_ik`, are
+//! verified as a witness, the coalition re-evaluated, and both kept on the front
+//! ([`Archive::offer_with_teams`]). The programs grow with the sub-task count
+//! (three sub-tasks: about three times the variables and covering rows).
+
 //! # References
 //!
 //! - Y. Haimes, L. Lasdon, D. Wismer, "On a bicriterion formulation of the problems
@@ -84,15 +101,16 @@
 //! - A. H. Land, A. G. Doig, "An automatic method of solving discrete programming
 //!   problems", Econometrica 28(3), 1960 (branch and bound).
 
+#[cfg(test)]
+mod cases;
 mod program;
 pub(crate) mod prune;
 mod sweep;
 
 pub mod extremes;
 
-use super::model::Coverage;
 use super::pareto::Point;
-use super::problem::{Archive, Problem};
+use super::problem::{Archive, Evaluation, Problem, Scratch};
 use std::time::Duration;
 
 /// Why the exact front could not be computed.
@@ -101,10 +119,6 @@ pub enum ExactError {
     /// The problem has a `different` constraint, which is not linear.
     #[error("the exact method handles only `same` locational constraints (this problem has a `different` one)")]
     DifferentConstraints,
-    /// The task's coverage is `subtasks`: the programs here model `task` coverage
-    /// only (a coalition's sums against the whole task's requirement).
-    #[error("the exact method handles coverage \"task\" only (this task has coverage \"subtasks\"; set \"coverage\": \"task\" or use another algorithm)")]
-    SubtasksCoverage,
     /// The solver failed or returned a solution that is not feasible.
     #[error("integer-programming solver: {0}")]
     Solver(String),
@@ -175,23 +189,54 @@ impl ExactFront {
     }
 }
 
-/// The model the programs represent exactly: `task` coverage and no `different`
-/// constraint.
+/// The model the programs represent exactly: no `different` constraint (both
+/// coverage modes).
 fn check_model(problem: &Problem) -> Result<(), ExactError> {
-    if problem.coverage() != Coverage::Task {
-        return Err(ExactError::SubtasksCoverage);
-    }
     if problem.has_different() {
         return Err(ExactError::DifferentConstraints);
     }
     Ok(())
 }
 
+/// Re-checks a program's solution: `pairs` (candidate, team) sorted by candidate,
+/// the teams verified as a witness in coverage `subtasks`, the coalition
+/// evaluated by [`Problem::evaluate`]. Returns the members, their teams (empty in
+/// coverage `task`) and the evaluation; a solution that fails either check is a
+/// solver error.
+fn checked(
+    problem: &Problem,
+    mut pairs: Vec<(u32, u16)>,
+    scratch: &mut Scratch,
+) -> Result<(Vec<u32>, Vec<u16>, Evaluation), ExactError> {
+    pairs.sort_unstable();
+    let members: Vec<u32> = pairs.iter().map(|p| p.0).collect();
+    let teams: Vec<u16> = match problem.team_rules() {
+        Some(rules) => {
+            let teams: Vec<u16> = pairs.iter().map(|p| p.1).collect();
+            if !rules.verify(problem, &members, &teams, scratch.teams_mut()) {
+                return Err(ExactError::Solver(format!(
+                    "the teams of a solution of {} members do not staff every sub-task",
+                    members.len()
+                )));
+            }
+            teams
+        }
+        None => Vec::new(),
+    };
+    let eval = problem.evaluate(&members, scratch);
+    if !eval.feasible {
+        return Err(ExactError::Solver(format!(
+            "a solution of {} members is not feasible",
+            members.len()
+        )));
+    }
+    Ok((members, teams, eval))
+}
+
 /// Computes the exact feasible Pareto front of `problem` within its thresholds
 /// (`max_robots`, `max_time`, `max_cost`; see the module docs), within `limits`.
 ///
-/// Errors: [`ExactError::DifferentConstraints`], [`ExactError::SubtasksCoverage`],
-/// [`ExactError::Solver`].
+/// Errors: [`ExactError::DifferentConstraints`], [`ExactError::Solver`].
 pub fn exact_front(problem: &Problem, limits: &ExactLimits) -> Result<ExactFront, ExactError> {
     check_model(problem)?;
     sweep::run(problem, limits)
@@ -203,7 +248,7 @@ mod tests {
     use crate::core::enumerate::true_front;
     use crate::core::generate::generate;
     use crate::core::model::{
-        CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task,
+        Coverage, CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task,
     };
     use crate::core::pareto::same_point;
     use crate::core::problem::{filter_robots, FeasibilityWeights};
@@ -327,20 +372,87 @@ mod tests {
         assert!(nonempty >= 25, "only {nonempty} cases had a front");
     }
 
+    /// The exact front's coalitions in coverage `subtasks` carry teams that
+    /// staff every sub-task (sums recomputed from the rows).
+    fn assert_staffed(p: &Problem, got: &ExactFront, what: &str) {
+        for e in got.archive.entries() {
+            assert!(e.eval.feasible, "{what}");
+            assert!(same_point(&e.eval.point, &p.objectives(&e.members)));
+            assert!(cases::teams_cover(p, &e.members, &e.teams), "{what}: {e:?}");
+        }
+    }
+
     #[test]
-    fn refuses_subtasks_coverage() {
+    fn matches_enumeration_in_subtasks_coverage_on_generated_scenarios() {
+        let (mut nonempty, mut differs) = (0, 0);
+        for seed in 1..=10 {
+            for robots in [8, 11, 14] {
+                let s = generate(robots, seed, 1);
+                let c = filter_robots(&s.robots, s.task.min_battery);
+                let mut task = s.task.clone();
+                task.coverage = Coverage::Subtasks;
+                let p = Problem::new(&s.robots, &c, &task, FeasibilityWeights::default());
+                let want = true_front(&p).unwrap().archive.points();
+                let got = exact_front(&p, &ExactLimits::none()).unwrap();
+                let what = format!("seed {seed}, {robots} robots");
+                assert!(got.optimal, "{what}");
+                assert_same_front(&got.points(), &want, &what);
+                assert_staffed(&p, &got, &what);
+                task.coverage = Coverage::Task;
+                let q = Problem::new(&s.robots, &c, &task, FeasibilityWeights::default());
+                let task_front = exact_front(&q, &ExactLimits::none()).unwrap().points();
+                nonempty += usize::from(!want.is_empty());
+                differs += usize::from(
+                    task_front.len() != want.len()
+                        || want
+                            .iter()
+                            .any(|w| !task_front.iter().any(|t| same_point(w, t))),
+                );
+            }
+        }
+        assert!(nonempty >= 5, "only {nonempty} instances had a front");
+        assert!(
+            differs >= 5,
+            "only {differs} instances told the modes apart"
+        );
+    }
+
+    #[test]
+    fn matches_enumeration_in_subtasks_coverage_on_random_problems() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(17);
+        let mut nonempty = 0;
+        for case in 0..60 {
+            let p = cases::random_subtasks_problem(&mut rng, case, 13);
+            let want: Vec<Point> = true_front(&p)
+                .unwrap()
+                .archive
+                .points()
+                .into_iter()
+                .filter(|q| p.thresholds.violated(q).is_none())
+                .collect();
+            let got = exact_front(&p, &ExactLimits::none()).unwrap();
+            assert_same_front(&got.points(), &want, &format!("case {case}"));
+            assert_staffed(&p, &got, &format!("case {case}"));
+            nonempty += usize::from(!want.is_empty());
+        }
+        assert!(nonempty >= 25, "only {nonempty} cases had a front");
+    }
+
+    #[test]
+    fn refuses_different_constraints_in_subtasks_coverage() {
         let s = generate(10, 1, 1);
         let idx: Vec<usize> = (0..s.robots.len()).collect();
         let mut task = s.task.clone();
-        task.coverage = crate::core::model::Coverage::Subtasks;
+        task.coverage = Coverage::Subtasks;
+        task.locational_constraints[0].relation = Relation::Different;
         let p = Problem::new(&s.robots, &idx, &task, FeasibilityWeights::default());
         assert_eq!(
             exact_front(&p, &ExactLimits::none()).unwrap_err(),
-            ExactError::SubtasksCoverage
+            ExactError::DifferentConstraints
         );
         assert_eq!(
             extremes::min_cost(&p, &ExactLimits::none()).unwrap_err(),
-            ExactError::SubtasksCoverage
+            ExactError::DifferentConstraints
         );
     }
 

@@ -1,20 +1,81 @@
-//! One subproblem of the sweep as a (mixed) integer program for [`microlp`]: the
-//! cheapest set of candidates covering the needs left after the level's last
-//! member, with at most a given number of members and an optional cost cap, and
-//! its linear relaxation (a lower bound on that cost).
+//! One subproblem of the sweep (or of an extreme search) as an integer program
+//! for [`microlp`]: the cheapest set of candidates covering the needs (the task's,
+//! or every sub-task team's in coverage `subtasks`, see [`Cover`]), with at most
+//! a given number of members and an optional cost cap, and its linear relaxation
+//! (a lower bound on that cost).
 use super::ExactError;
 use crate::core::problem::{Problem, CAP_TOL};
 use microlp::{ComparisonOp, OptimizationDirection, SolutionStatus, SolveOptions};
 use std::time::Duration;
+
+/// What a program's chosen members must cover: one need per team.
+///
+/// Coverage `task` has one team, the task's requirement less the level's last
+/// member's row, and one variable `x_i` per candidate. Coverage `subtasks` has a
+/// team per sub-task with its full requirement `R_kc`, and variables `x_ik`
+/// (candidate `i` in team `k`, only where `i` adds to a column team `k` needs),
+/// `sum_k x_ik <= 1`, cost and count on `y_i = sum_k x_ik`; a `forced` candidate
+/// (the level's last member) is in exactly one team at no cost or count.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Cover {
+    /// Per team: the extended columns with a positive need, and the needs.
+    pub teams: Vec<(Vec<usize>, Vec<f64>)>,
+    /// A candidate every solution holds in some team (not among the variables;
+    /// its cost and count are outside the program).
+    pub forced: Option<usize>,
+}
+
+impl Cover {
+    /// One team needing `need` on `columns`, nobody forced (coverage `task`).
+    pub(super) fn single(columns: Vec<usize>, need: Vec<f64>) -> Self {
+        Cover {
+            teams: vec![(columns, need)],
+            forced: None,
+        }
+    }
+
+    /// The sub-task teams of `problem` at their full requirements (over the
+    /// columns with a positive task requirement), `forced` in one of them.
+    pub(super) fn subtasks(problem: &Problem, forced: Option<usize>) -> Self {
+        let teams = (0..problem.teams())
+            .map(|t| {
+                let req = problem.team_requirement(t);
+                problem
+                    .ext_positive()
+                    .iter()
+                    .filter(|&&c| req[c] > CAP_TOL)
+                    .map(|&c| (c, req[c]))
+                    .unzip()
+            })
+            .collect();
+        Cover { teams, forced }
+    }
+
+    /// True when nothing needs covering.
+    fn is_empty(&self) -> bool {
+        self.teams.iter().all(|(c, _)| c.is_empty())
+    }
+
+    /// The teams candidate `i` can add to (every team when there is one).
+    fn slots(&self, problem: &Problem, i: usize) -> Vec<u16> {
+        if self.teams.len() == 1 {
+            return vec![0];
+        }
+        let row = problem.ext_row(i);
+        (0..self.teams.len())
+            .filter(|&t| self.teams[t].0.iter().any(|&c| row[c] > 0.0))
+            .map(|t| t as u16)
+            .collect()
+    }
+}
 
 /// A subproblem over the candidates `vars`.
 pub(super) struct Program<'a> {
     pub problem: &'a Problem,
     /// Candidates that may join (indices into the problem).
     pub vars: &'a [usize],
-    /// Extended columns that still need something, with their needs.
-    pub columns: &'a [usize],
-    pub need: &'a [f64],
+    /// What the chosen members (and the forced one) must cover.
+    pub cover: &'a Cover,
     /// At most this many of `vars` may be chosen.
     pub most: usize,
     /// The chosen candidates' total cost may not exceed this (a constraint only
@@ -29,11 +90,14 @@ pub(super) struct Program<'a> {
 pub(super) enum Answer {
     /// No subset meets the constraints.
     Infeasible,
-    /// The chosen candidates; `proven` when the solver proved them optimal (else
-    /// the best found before the time limit, `bound` the solver's proven lower
-    /// bound on the objective then).
+    /// The chosen candidates and their teams (`teams[j]` of `chosen[j]`;
+    /// `forced_team` the forced candidate's); `proven` when the solver proved
+    /// them optimal (else the best found before the time limit, `bound` the
+    /// solver's proven lower bound on the objective then).
     Found {
         chosen: Vec<u32>,
+        teams: Vec<u16>,
+        forced_team: u16,
         proven: bool,
         bound: Option<f64>,
     },
@@ -41,57 +105,90 @@ pub(super) enum Answer {
     Stopped,
 }
 
+/// The program's variables: per candidate of `vars` (then the forced one, last),
+/// its `(team, variable)` pairs.
+type Slots = Vec<Vec<(u16, microlp::Variable)>>;
+
 impl Program<'_> {
     /// Builds the program; `integral` chooses binary or `[0, 1]` variables.
-    fn build(&self, integral: bool) -> (microlp::Problem, Vec<microlp::Variable>) {
+    fn build(&self, integral: bool) -> (microlp::Problem, Slots) {
         let mut lp = microlp::Problem::new(OptimizationDirection::Minimize);
-        let vars: Vec<microlp::Variable> = self
-            .vars
-            .iter()
-            .map(|&i| {
-                let c = if self.by_count {
-                    1.0
-                } else {
-                    self.problem.cost_of(i)
-                };
-                if integral {
-                    lp.add_binary_var(c)
-                } else {
-                    lp.add_var(c, (0.0, 1.0))
-                }
-            })
-            .collect();
-        for (&k, &need) in self.columns.iter().zip(self.need) {
-            let terms: Vec<(microlp::Variable, f64)> = self
-                .vars
-                .iter()
-                .zip(&vars)
-                .filter_map(|(&i, &v)| {
-                    // Capping at the need keeps the integer program and
-                    // tightens its relaxation.
-                    let a = self.problem.ext_row(i)[k].min(need);
-                    (a > 0.0).then_some((v, a))
-                })
+        let p = self.problem;
+        let add = |lp: &mut microlp::Problem, c: f64| {
+            if integral {
+                lp.add_binary_var(c)
+            } else {
+                lp.add_var(c, (0.0, 1.0))
+            }
+        };
+        let mut slots: Slots = Vec::with_capacity(self.vars.len() + 1);
+        for &i in self.vars {
+            let c = if self.by_count { 1.0 } else { p.cost_of(i) };
+            let mine: Vec<(u16, microlp::Variable)> = self
+                .cover
+                .slots(p, i)
+                .into_iter()
+                .map(|t| (t, add(&mut lp, c)))
                 .collect();
-            // The solver's feasibility tolerance is tighter than CAP_TOL; asking
-            // for need - CAP_TOL matches the problem's acceptance rule.
-            lp.add_constraint(terms.as_slice(), ComparisonOp::Ge, need - CAP_TOL);
+            if mine.len() > 1 {
+                let terms: Vec<_> = mine.iter().map(|&(_, v)| (v, 1.0)).collect();
+                lp.add_constraint(terms.as_slice(), ComparisonOp::Le, 1.0);
+            }
+            slots.push(mine);
         }
+        if let Some(f) = self.cover.forced {
+            let mine: Vec<(u16, microlp::Variable)> = self
+                .cover
+                .slots(p, f)
+                .into_iter()
+                .map(|t| (t, add(&mut lp, 0.0)))
+                .collect();
+            if !mine.is_empty() {
+                let terms: Vec<_> = mine.iter().map(|&(_, v)| (v, 1.0)).collect();
+                lp.add_constraint(terms.as_slice(), ComparisonOp::Eq, 1.0);
+            }
+            slots.push(mine);
+        }
+        let everyone: Vec<usize> = self.vars.iter().copied().chain(self.cover.forced).collect();
+        for (t, (columns, need)) in self.cover.teams.iter().enumerate() {
+            for (&k, &need) in columns.iter().zip(need) {
+                let terms: Vec<(microlp::Variable, f64)> = everyone
+                    .iter()
+                    .zip(&slots)
+                    .filter_map(|(&i, mine)| {
+                        // Capping at the need keeps the integer program and
+                        // tightens its relaxation.
+                        let a = p.ext_row(i)[k].min(need);
+                        let v = mine.iter().find(|s| s.0 as usize == t)?.1;
+                        (a > 0.0).then_some((v, a))
+                    })
+                    .collect();
+                // The solver's feasibility tolerance is tighter than CAP_TOL;
+                // asking for need - CAP_TOL matches the problem's acceptance rule.
+                lp.add_constraint(terms.as_slice(), ComparisonOp::Ge, need - CAP_TOL);
+            }
+        }
+        let chosen = &slots[..self.vars.len()];
+        let per_var = |w: &dyn Fn(usize) -> f64| -> Vec<(microlp::Variable, f64)> {
+            self.vars
+                .iter()
+                .zip(chosen)
+                .flat_map(|(&i, mine)| mine.iter().map(move |&(_, v)| (v, w(i))))
+                .collect()
+        };
         if self.most < self.vars.len() {
-            let terms: Vec<(microlp::Variable, f64)> = vars.iter().map(|&v| (v, 1.0)).collect();
-            lp.add_constraint(terms.as_slice(), ComparisonOp::Le, self.most as f64);
+            lp.add_constraint(
+                per_var(&|_| 1.0).as_slice(),
+                ComparisonOp::Le,
+                self.most as f64,
+            );
         }
-        let total: f64 = self.vars.iter().map(|&i| self.problem.cost_of(i)).sum();
+        let total: f64 = self.vars.iter().map(|&i| p.cost_of(i)).sum();
         if let Some(cap) = self.cost_cap.filter(|&cap| cap < total) {
-            let terms: Vec<(microlp::Variable, f64)> = self
-                .vars
-                .iter()
-                .zip(&vars)
-                .map(|(&i, &v)| (v, self.problem.cost_of(i)))
-                .collect();
+            let terms = per_var(&|i| p.cost_of(i));
             lp.add_constraint(terms.as_slice(), ComparisonOp::Le, cap);
         }
-        (lp, vars)
+        (lp, slots)
     }
 
     /// A lower bound on the program's optimal cost (its linear relaxation), or
@@ -108,33 +205,30 @@ impl Program<'_> {
         }
     }
 
-    /// Solves the integer program, starting from `warm` (candidates of `vars`)
+    /// Solves the integer program, starting from `warm` (candidates of `vars`
+    /// with their teams; a hint the solver ignores when it is not feasible)
     /// when given, within `limit`.
     pub(super) fn solve(
         &self,
-        warm: Option<&[u32]>,
+        warm: Option<&[(u32, u16)]>,
         limit: Option<Duration>,
     ) -> Result<Answer, ExactError> {
-        if self.columns.is_empty() {
+        if self.cover.is_empty() {
             return Ok(Answer::Found {
                 chosen: Vec::new(),
+                teams: Vec::new(),
+                forced_team: 0,
                 proven: true,
                 bound: Some(0.0),
             });
         }
-        if self.most == 0 || self.vars.is_empty() {
+        if self.cover.forced.is_none() && (self.most == 0 || self.vars.is_empty()) {
             return Ok(Answer::Infeasible);
         }
-        let (lp, vars) = self.build(true);
+        let (lp, slots) = self.build(true);
         let mut options = SolveOptions::default();
         options.time_limit = limit.map(|t| t.max(Duration::from_millis(1)));
-        options.warm_start = warm.map(|w| {
-            self.vars
-                .iter()
-                .zip(&vars)
-                .map(|(&i, &v)| (v, f64::from(u8::from(w.contains(&(i as u32))))))
-                .collect()
-        });
+        options.warm_start = warm.map(|w| self.hint(w, &slots));
         let outcome = match lp.solve_with(options) {
             Ok(o) => o,
             Err(microlp::Error::Infeasible) => return Ok(Answer::Infeasible),
@@ -143,17 +237,50 @@ impl Program<'_> {
         let Some(solution) = outcome.solution() else {
             return Ok(Answer::Stopped);
         };
-        let chosen = self
-            .vars
-            .iter()
-            .zip(&vars)
-            .filter(|(_, &v)| solution.var_value_raw(v) > 0.5)
-            .map(|(&i, _)| i as u32)
-            .collect();
+        let team_of = |mine: &[(u16, microlp::Variable)]| {
+            mine.iter()
+                .find(|&&(_, v)| solution.var_value_raw(v) > 0.5)
+                .map(|&(t, _)| t)
+        };
+        let (mut chosen, mut teams) = (Vec::new(), Vec::new());
+        for (&i, mine) in self.vars.iter().zip(&slots) {
+            if let Some(t) = team_of(mine) {
+                chosen.push(i as u32);
+                teams.push(t);
+            }
+        }
+        let forced_team = match self.cover.forced {
+            Some(_) => slots.last().and_then(|m| team_of(m)).unwrap_or(0),
+            None => 0,
+        };
         Ok(Answer::Found {
             chosen,
+            teams,
+            forced_team,
             proven: solution.status() == SolutionStatus::Optimal,
             bound: solution.stats().best_bound,
         })
+    }
+
+    /// The solver's start values for the members `warm` in their teams (a
+    /// member whose team has no variable adds nothing there and is left out;
+    /// the forced candidate goes into its first team).
+    fn hint(&self, warm: &[(u32, u16)], slots: &Slots) -> Vec<(microlp::Variable, f64)> {
+        let mut values = Vec::new();
+        for (&i, mine) in self.vars.iter().zip(slots) {
+            let team = warm.iter().find(|w| w.0 as usize == i).map(|w| w.1);
+            for &(t, v) in mine {
+                let on = team.is_some_and(|w| w == t || self.cover.teams.len() == 1);
+                values.push((v, f64::from(u8::from(on))));
+            }
+        }
+        if self.cover.forced.is_some() {
+            if let Some(mine) = slots.last() {
+                for (j, &(_, v)) in mine.iter().enumerate() {
+                    values.push((v, f64::from(u8::from(j == 0))));
+                }
+            }
+        }
+        values
     }
 }

@@ -1,6 +1,6 @@
 //! The epsilon-constraint sweep over the levels (last members) of the arrival
 //! order; see the module docs of [`super`].
-use super::program::{Answer, Program};
+use super::program::{Answer, Cover, Program};
 use super::prune::Dominance;
 use super::{ExactError, ExactFront, ExactLimits};
 use crate::core::problem::{Archive, Problem, Scratch, CAP_TOL};
@@ -130,8 +130,7 @@ impl Sweep<'_> {
         let p = self.problem;
         let row_h = p.ext_row(h);
         let req = p.ext_requirement();
-        let mut columns = Vec::new();
-        let mut need = Vec::new();
+        let (mut columns, mut need) = (Vec::new(), Vec::new());
         for (c, &k) in self.columns.iter().enumerate() {
             let d = req[k] - row_h[k];
             if d > CAP_TOL {
@@ -145,11 +144,19 @@ impl Sweep<'_> {
         self.result.levels += 1;
         let cost_h = p.cost_of(h);
         let cost_cap = Some(p.thresholds.max_cost - cost_h);
-        if columns.is_empty() {
-            // The last member alone covers the task: nothing at this level beats it.
-            self.record(h, Vec::new())?;
+        if self.alone_feasible(h, columns.is_empty()) {
+            // The last member alone is feasible: nothing at this level beats it.
+            self.record(h, Vec::new(), Vec::new(), 0)?;
             return Ok(());
         }
+        // Coverage `task`: the needs left after h. Coverage `subtasks`: every
+        // team's full requirement, h in one of the teams.
+        let cover = if p.team_rules().is_some() {
+            columns = self.columns.clone();
+            Cover::subtasks(p, Some(h))
+        } else {
+            Cover::single(columns.clone(), need)
+        };
         let useful: Vec<usize> = prefix
             .iter()
             .copied()
@@ -185,8 +192,7 @@ impl Sweep<'_> {
             let program = Program {
                 problem: p,
                 vars: &vars,
-                columns: &columns,
-                need: &need,
+                cover: &cover,
                 most: others,
                 cost_cap,
                 by_count: false,
@@ -222,19 +228,25 @@ impl Sweep<'_> {
             let program = Program {
                 problem: p,
                 vars: &vars,
-                columns: &columns,
-                need: &need,
+                cover: &cover,
                 most: others,
                 cost_cap,
                 by_count: false,
             };
             self.result.subproblems += 1;
-            let (chosen, proven) = match program.solve(warm.as_deref(), self.remaining())? {
-                Answer::Infeasible => return Ok(()),
-                Answer::Stopped => return Err(Halt::Limit),
-                Answer::Found { chosen, proven, .. } => (chosen, proven),
-            };
-            let (cost, count) = self.record(h, chosen)?;
+            let (chosen, teams, forced_team, proven) =
+                match program.solve(warm.as_deref(), self.remaining())? {
+                    Answer::Infeasible => return Ok(()),
+                    Answer::Stopped => return Err(Halt::Limit),
+                    Answer::Found {
+                        chosen,
+                        teams,
+                        forced_team,
+                        proven,
+                        ..
+                    } => (chosen, teams, forced_team, proven),
+                };
+            let (cost, count) = self.record(h, chosen, teams, forced_team)?;
             if !proven {
                 self.result.optimal = false;
                 return Err(Halt::Limit);
@@ -246,32 +258,53 @@ impl Sweep<'_> {
         }
     }
 
+    /// Whether the last member `h` alone is feasible (`covers`: its row covers
+    /// the task's requirement, which decides it in coverage `task`).
+    fn alone_feasible(&mut self, h: usize, covers: bool) -> bool {
+        if self.problem.team_rules().is_none() {
+            return covers;
+        }
+        covers
+            && self
+                .problem
+                .evaluate(&[h as u32], &mut self.scratch)
+                .feasible
+    }
+
     /// The cheapest coalition found so far with at most `others` members, all of
-    /// them in `vars` (a feasible start for the next program).
-    fn warm_start(&self, others: usize, vars: &[usize]) -> Option<Vec<u32>> {
+    /// them in `vars`, with its teams (a feasible start for the next program).
+    fn warm_start(&self, others: usize, vars: &[usize]) -> Option<Vec<(u32, u16)>> {
         self.archive
             .entries()
             .iter()
             .filter(|e| e.members.len() <= others)
             .filter(|e| e.members.iter().all(|m| vars.contains(&(*m as usize))))
             .min_by(|a, b| a.eval.point[1].total_cmp(&b.eval.point[1]))
-            .map(|e| e.members.clone())
+            .map(|e| {
+                let team = |j: usize| e.teams.get(j).copied().unwrap_or(0);
+                e.members
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &m)| (m, team(j)))
+                    .collect()
+            })
     }
 
-    /// Checks and offers the coalition `chosen + h`; returns its cost and count.
-    fn record(&mut self, h: usize, mut members: Vec<u32>) -> Result<(f64, usize), ExactError> {
-        members.push(h as u32);
-        members.sort_unstable();
-        let eval = self.problem.evaluate(&members, &mut self.scratch);
-        if !eval.feasible {
-            return Err(ExactError::Solver(format!(
-                "a solution of {} members is not feasible",
-                members.len()
-            )));
-        }
+    /// Checks and offers the coalition `chosen + h` (`teams` of `chosen`,
+    /// `team_h` of `h`); returns its cost and count.
+    fn record(
+        &mut self,
+        h: usize,
+        chosen: Vec<u32>,
+        teams: Vec<u16>,
+        team_h: u16,
+    ) -> Result<(f64, usize), ExactError> {
+        let mut pairs: Vec<(u32, u16)> = chosen.into_iter().zip(teams).collect();
+        pairs.push((h as u32, team_h));
+        let (members, teams, eval) = super::checked(self.problem, pairs, &mut self.scratch)?;
         let (cost, count) = (eval.point[1], members.len());
         if self.problem.thresholds.violated(&eval.point).is_none() {
-            self.archive.offer(&members, &eval);
+            self.archive.offer_with_teams(&members, &eval, &teams);
             self.stair.add(cost, count);
         }
         Ok((cost, count))

@@ -1,0 +1,85 @@
+//! Random small problems in coverage `subtasks` for the exact methods' tests
+//! (checked against enumeration and brute force).
+use crate::core::model::{
+    Coverage, CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task,
+};
+use crate::core::problem::{FeasibilityWeights, Problem};
+use rand::Rng;
+
+/// Up to `n_max` robots with 2 sensing and 2 actuating kinds, few distinct costs
+/// and times (so that ties occur), 2 or 3 sub-tasks with small requirements, 0 to
+/// 2 `same` constraints, coverage `subtasks`; odd cases get binding thresholds.
+pub(super) fn random_subtasks_problem(
+    rng: &mut rand_pcg::Pcg64,
+    case: usize,
+    n_max: usize,
+) -> Problem {
+    let n = rng.gen_range(1..=n_max);
+    let robots: Vec<Robot> = (0..n)
+        .map(|i| Robot {
+            id: format!("r{i}"),
+            sensing: (0..2).map(|_| f64::from(rng.gen_range(0..=2))).collect(),
+            actuating: (0..2).map(|_| f64::from(rng.gen_range(0..=2))).collect(),
+            battery: 1.0,
+            speed: 1.0,
+            cost: f64::from(rng.gen_range(1..=4)) * 0.5,
+            position: [f64::from(rng.gen_range(1..5)) * 10.0, 0.0, 0.0],
+        })
+        .collect();
+    let subtasks = (0..rng.gen_range(2..=3))
+        .map(|k| SubTask {
+            name: format!("s{k}"),
+            sensing: vec![
+                f64::from(rng.gen_range(0..=2)),
+                f64::from(rng.gen_range(1..=2)),
+            ],
+            actuating: vec![
+                f64::from(rng.gen_range(0..=2)),
+                f64::from(rng.gen_range(0..=1)),
+            ],
+        })
+        .collect();
+    let mut task = Task {
+        id: "t".into(),
+        target: [0.0; 3],
+        subtasks,
+        locational_constraints: (0..rng.gen_range(0..=2))
+            .map(|k| LocationalConstraint {
+                sensor: k,
+                actuator: k,
+                relation: Relation::Same,
+            })
+            .collect(),
+        max_robots: 50,
+        max_time: 1e9,
+        max_cost: 1e9,
+        min_battery: 0.0,
+        criteria_weights: CriteriaWeights::default(),
+        coverage: Coverage::Subtasks,
+    };
+    if case % 2 == 1 {
+        task.max_robots = rng.gen_range(2..=6);
+        task.max_time = f64::from(rng.gen_range(20..=50));
+        task.max_cost = f64::from(rng.gen_range(4..=16)) * 0.5;
+    }
+    let idx: Vec<usize> = (0..n).collect();
+    Problem::new(&robots, &idx, &task, FeasibilityWeights::default())
+}
+
+/// True when every team of a coalition (`teams[j]` of `members[j]`) covers its
+/// sub-task's requirement on every extended column, recomputed from the rows.
+pub(super) fn teams_cover(p: &Problem, members: &[u32], teams: &[u16]) -> bool {
+    members.len() == teams.len()
+        && (0..p.teams()).all(|t| {
+            let req = p.team_requirement(t);
+            (0..p.ext_width()).all(|c| {
+                let sum: f64 = members
+                    .iter()
+                    .zip(teams)
+                    .filter(|(_, &k)| k as usize == t)
+                    .map(|(&m, _)| p.ext_row(m as usize)[c])
+                    .sum();
+                sum >= req[c] - 1e-9
+            })
+        })
+}
