@@ -351,7 +351,10 @@ pub fn extremes(problem: &Problem) -> Vec<Seeded> {
     }
     out.extend(greedy_cover(problem, true, &mut scratch));
     out.extend(greedy_cover(problem, false, &mut scratch));
-    if problem.len() <= EXACT_EXTREMES_UP_TO {
+    // In coverage `subtasks` with several sub-tasks the exact programs carry a
+    // variable per robot and sub-task, and a single one can take seconds: the
+    // greedy covers (team-wise) stand alone there.
+    if problem.len() <= EXACT_EXTREMES_UP_TO && problem.team_rules().is_none() {
         let limits = ExactLimits {
             time: None,
             programs: Some(EXACT_EXTREME_PROGRAMS),
@@ -360,8 +363,8 @@ pub fn extremes(problem: &Problem) -> Vec<Seeded> {
             ("cheapest", exact::min_cost(problem, &limits)),
             ("smallest", exact::min_count(problem, &limits)),
         ] {
-            // Coverage `subtasks` and `different` constraints are refused: the
-            // greedy covers stand alone there.
+            // `different` constraints are refused: the greedy covers stand
+            // alone there.
             let Ok(r) = result else { continue };
             if let Some(best) = r.best.filter(|b| b.eval.feasible) {
                 let teams = match problem.team_rules() {

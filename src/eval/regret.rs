@@ -7,8 +7,9 @@
 //! under the same weights where the exact front finishes within its limit; else
 //! the exact single-objective optima (the fastest coalition by the nearest-first
 //! rule, the cheapest and the smallest by [`min_cost`] and [`min_count`]). Where
-//! an optimum is not proven (a limit reached, or coverage `subtasks`, which the
-//! exact programs do not model), the reference is the best value known: that
+//! an optimum is not proven (a limit reached: in coverage `subtasks` the
+//! programs carry a variable per robot and sub-task and often do), the
+//! reference is the best value known: that
 //! bound and every front of the scenario, so a ratio is never below 1 for a
 //! single objective but is then not a proven regret.
 //!

@@ -169,7 +169,7 @@ fn quality_table(raw: &RawData) -> Option<Table> {
     let mut t = Table::new(
         "quality_subtasks",
         &format!(
-            "Quality benchmark in coverage subtasks: population {}, {} iterations, seeds {}; hypervolume and error ratio against the union of the six fronts and against the exact front where it exists (n/a: the exact method does not model this mode); selected coalition (time weight 1) as medians over the seeds that selected one",
+            "Quality benchmark in coverage subtasks: population {}, {} iterations, seeds {}; hypervolume and error ratio against the union of the six fronts and against the exact front where it finished within its limit (tried up to the exact experiment's sizes; n/a elsewhere); selected coalition (time weight 1) as medians over the seeds that selected one",
             plan.population,
             plan.iterations,
             plan.seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")

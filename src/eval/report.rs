@@ -63,8 +63,8 @@ fn regret_sections(out: &mut String, tables: &[Table]) {
          `criteria_weights` set to it, and its PROMETHEE II selection is compared with the reference choice under the \
          same weights: the exact front's choice where the exact front finished within its limit, else the exact \
          single-objective optima (the fastest coalition by the nearest-first rule, the cheapest and the smallest by \
-         the exact extreme searches), else, where an optimum is not proven (coverage subtasks, which the exact \
-         programs do not model, or a limit reached), the best value known (that bound and every front of the \
+         the exact extreme searches), else, where an optimum is not proven (a limit reached, as it often is in \
+         coverage subtasks, where the programs carry a variable per robot and sub-task), the best value known (that bound and every front of the \
          scenario). A ratio of 1 is the optimum; the worst seed is the bracket's upper end. The nearest-first rule \
          (candidates in arrival order until the prefix is feasible, then redundant members dropped, never the \
          prefix's last) gives one coalition for every weight vector.\n\n",

@@ -1,7 +1,8 @@
 //! The quality benchmark in coverage `subtasks`: the six configurations on
 //! scenarios whose feasibility includes staffing every sub-task with its own
 //! team, with hypervolume and error ratio against the union of the six fronts
-//! and, where the exact method gives a finished front in this mode, against it.
+//! and, where the exact method finishes within its limit (tried up to the
+//! exact experiment's sizes), against the exact front.
 use super::experiments::{generate_in, problem_of, run_all, Progress};
 use super::plan::Plan;
 use super::raw::RawData;
@@ -14,6 +15,7 @@ pub const EXPERIMENT: &str = "quality-subtasks";
 
 /// Runs the benchmark over `plan.subtasks_sizes` and the plan's seeds.
 pub fn quality(plan: &Plan, raw: &mut RawData, progress: &Progress) {
+    let exact_up_to = plan.exact.sizes.iter().map(|s| s.robots).max().unwrap_or(0);
     for &size in &plan.subtasks_sizes {
         for &seed in &plan.seeds {
             let scenario = generate_in(Coverage::Subtasks, size.robots, seed, size.demand);
@@ -29,10 +31,14 @@ pub fn quality(plan: &Plan, raw: &mut RawData, progress: &Progress) {
                 None,
             );
             fronts.metrics(raw, EXPERIMENT, size, seed, "union", None, false);
+            // The exact reference only up to the exact experiment's sizes: in
+            // this mode the programs carry a variable per robot and sub-task,
+            // and larger fleets would only run into the limit.
+            if size.robots > exact_up_to {
+                continue;
+            }
             let problem = problem_of(&scenario);
             let limits = ExactLimits::time(Duration::from_secs_f64(plan.exact.limit_seconds));
-            // The exact programs model coverage `task` only today: they refuse
-            // this mode, and then the union is the only reference.
             if let Ok(f) = exact_front(&problem, &limits) {
                 if f.optimal {
                     let pts = f.points();

@@ -336,8 +336,11 @@ fn solve_enumerate_and_metrics_on_ten_robots() {
 #[test]
 fn exact_solve_gives_the_enumerated_front_proven_optimal() {
     let dir = scratch("exact");
-    for seed in ["1", "2", "4"] {
-        let scenario = dir.join(format!("s{seed}.json"));
+    let cases = ["task", "subtasks"]
+        .into_iter()
+        .flat_map(|c| ["1", "2", "4"].map(move |s| (c, s)));
+    for (coverage, seed) in cases {
+        let scenario = dir.join(format!("s{seed}-{coverage}.json"));
         let sc = scenario.to_str().expect("utf-8");
         assert_ok(&run(&[
             "generate",
@@ -348,18 +351,18 @@ fn exact_solve_gives_the_enumerated_front_proven_optimal() {
             "--demand",
             "1",
             "--coverage",
-            "task",
+            coverage,
             "--out",
             sc,
         ]));
-        let truth = dir.join(format!("true{seed}.json"));
+        let truth = dir.join(format!("true{seed}-{coverage}.json"));
         assert_ok(&run(&[
             "enumerate",
             sc,
             "--out",
             truth.to_str().expect("utf-8"),
         ]));
-        let exact = dir.join(format!("exact{seed}.json"));
+        let exact = dir.join(format!("exact{seed}-{coverage}.json"));
         let o = run(&[
             "solve",
             sc,
@@ -379,34 +382,24 @@ fn exact_solve_gives_the_enumerated_front_proven_optimal() {
         let key = |p: &[f64; 3]| (p[0].to_bits(), p[1].to_bits(), p[2].to_bits());
         tp.sort_by_key(key);
         ep.sort_by_key(key);
-        assert_eq!(tp.len(), ep.len(), "seed {seed}");
+        assert_eq!(tp.len(), ep.len(), "{coverage} seed {seed}");
         for (a, b) in tp.iter().zip(&ep) {
             assert!(
                 (0..3).all(|k| (a[k] - b[k]).abs() <= 1e-9),
-                "seed {seed}: {a:?} {b:?}"
+                "{coverage} seed {seed}: {a:?} {b:?}"
             );
         }
-        assert_eq!(t["selected"], e["selected"], "seed {seed}");
+        // The same coalition; its teams may differ where several staff it.
+        for field in ["robots", "cost", "time", "robot_count"] {
+            assert_eq!(
+                t["selected"][field], e["selected"][field],
+                "{coverage} seed {seed}: selected {field}"
+            );
+        }
     }
     // A limit that is not a positive number of seconds is a usage error.
-    let sc = dir.join("s1.json");
+    let sc = dir.join("s1-task.json");
     let sc = sc.to_str().expect("utf-8");
-    // Coverage subtasks is refused with a note, not a crash.
-    let o = run(&[
-        "solve",
-        sc,
-        "--algorithm",
-        "exact",
-        "--coverage",
-        "subtasks",
-        "--json",
-    ]);
-    assert_ok(&o);
-    let v: Value = serde_json::from_str(&stdout(&o)).expect("front file");
-    assert_eq!(v["optimal"], false);
-    assert!(v["front"].as_array().is_some_and(|f| f.is_empty()));
-    let note = v["selection_note"].as_str().unwrap_or("");
-    assert!(note.contains("coverage"), "{note}");
     for bad in ["0", "-1", "nan", "soon"] {
         let o = run(&["solve", sc, "--algorithm", "exact", "--time-limit", bad]);
         assert_eq!(

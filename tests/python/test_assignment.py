@@ -110,8 +110,9 @@ def test_transitions_move_only_the_members(rig):
     assert not wrong, f"transitions without the task id: {wrong}"
 
 
-# A hand-made scenario whose feasible front is exactly {a} and {c, d}:
-# {c, d} arrives first (6 s), {a} is cheaper (2.0) and smaller (1 robot).
+# A hand-made scenario whose feasible front in coverage `task` is exactly {a}
+# and {c, d}: {c, d} arrives first (6 s), {a} is cheaper (2.0) and smaller
+# (1 robot). In coverage `subtasks` {a} cannot staff both sub-tasks alone.
 SCENARIO_ROBOTS = [
     Robot("a", [1, 0, 0], [1, 0, 0], 0.9, 1.0, 2.0, [10.0, 0.0, 0.0]),
     Robot("b", [1, 0, 0], [1, 0, 0], 0.9, 2.0, 3.0, [1000.0, 0.0, 0.0]),
@@ -126,7 +127,7 @@ def scenario_task(weights):
         "subtasks": [{"name": "search", "sensing": [1, 0, 0], "actuating": [0, 0, 0]},
                      {"name": "lift", "sensing": [0, 0, 0], "actuating": [1, 0, 0]}],
         "locational_constraints": [], "max_robots": 50, "max_time": 1e9, "max_cost": 1e9,
-        "min_battery": 0.4, "criteria_weights": weights,
+        "min_battery": 0.4, "criteria_weights": weights, "coverage": "task",
     }
 
 
@@ -201,3 +202,25 @@ def test_other_request_same_id_rejected(ready):
     ready.outputs.wait_status_counts(since=status, busy=k, idle=N - k, allocated=0)
     moved = [describe_transition(t) for t in ready.outputs.transitions(since=states)]
     assert not moved, f"the rejected request moved robots: {moved}"
+
+
+def test_scenario_file_in_subtasks_coverage_staffs_each_sub_task(rig, tmp_path):
+    """The same fleet in coverage `subtasks`: {a} alone cannot serve both
+    sub-tasks, {a, d} and {a, c} are dominated by {c, d}, so the front is {c, d}
+    even under the cost weight, each sub-task with its own member."""
+    task = scenario_task({"time": 0.0, "cost": 1.0, "robots": 0.0})
+    task["coverage"] = "subtasks"
+    path = tmp_path / "scenario.json"
+    write_scenario(path, SCENARIO_ROBOTS, task)
+    robots, task = load_scenario(path)
+    rig.start_node()
+    rig.start_fleet(robots)
+    rig.wait_ready()
+    req = request_from_scenario(task)
+    a = rig.solve(req)
+    assert_status(a, CoalitionAssignment.ASSIGNED)
+    assert list(a.robot_ids) == ["c", "d"]
+    assert a.front_size == 1, f"the feasible front is {{c, d}}, got front_size {a.front_size}"
+    assert_subtask_split(a, req, rig.robots)
+    split = {s.name: list(s.robot_ids) for s in a.subtasks}
+    assert split == {"search": ["c"], "lift": ["d"]}, split

@@ -12,6 +12,8 @@ from .session import RosSession, wait_subscribers
 SAME = LocationalConstraint.SAME
 DIFFERENT = LocationalConstraint.DIFFERENT
 _RELATIONS = {"same": SAME, "different": DIFFERENT}
+_COVERAGES = {"default": TaskRequest.COVERAGE_DEFAULT, "task": TaskRequest.COVERAGE_TASK,
+              "subtasks": TaskRequest.COVERAGE_SUBTASKS}
 
 
 def make_request(task_id: str,
@@ -20,9 +22,11 @@ def make_request(task_id: str,
                  target: Sequence[float] = (500.0, 500.0, 0.0),
                  max_robots: int = 0, max_time: float = 0.0, max_cost: float = 0.0,
                  min_battery: float = -1.0,
-                 weights: Tuple[float, float, float] = (0.0, 0.0, 0.0)) -> TaskRequest:
+                 weights: Tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 coverage: str = "default") -> TaskRequest:
     """A TaskRequest. `subtasks` are (name, sensing, actuating); `constraints`
-    are (sensor, actuator, relation); `weights` are (time, cost, robots).
+    are (sensor, actuator, relation); `weights` are (time, cost, robots);
+    `coverage` is "default" (the node's parameter), "task" or "subtasks".
     Defaults mean "no limit" / "the node's default" as in TaskRequest.msg."""
     msg = TaskRequest()
     msg.task_id = task_id
@@ -44,6 +48,7 @@ def make_request(task_id: str,
     msg.max_cost = float(max_cost)
     msg.min_battery = float(min_battery)
     msg.weight_time, msg.weight_cost, msg.weight_robots = (float(w) for w in weights)
+    msg.coverage = _COVERAGES[coverage]
     return msg
 
 
@@ -62,6 +67,7 @@ def request_from_scenario(task: dict) -> TaskRequest:
         max_cost=task.get("max_cost", 0.0),
         min_battery=task.get("min_battery", -1.0),
         weights=(weights.get("time", 0.0), weights.get("cost", 0.0), weights.get("robots", 0.0)),
+        coverage=task.get("coverage", "default"),
     )
 
 
