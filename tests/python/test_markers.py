@@ -99,9 +99,12 @@ def test_markers_1000_robots_at_the_configured_rate_with_every_robot(rig):
     seconds = [sec + ns * 1e-9 for sec, ns in complete]
     gaps = [b - a for a, b in zip(seconds, seconds[1:])]
     assert 0.2 <= statistics.median(gaps) <= 0.3, gaps
-    # Once the fleet is known, every picture arrived whole (the last one may
-    # still be arriving).
-    partial = [s for s in pictures.stamps()[:-1] if s > complete[0] and s not in complete]
+    # Once the fleet is known, every picture arrived whole. One writer sends
+    # the pictures in order, reliably: every picture older than the newest
+    # complete one must be whole (newer ones may still be arriving on a loaded
+    # machine).
+    complete = pictures.complete(1000)
+    partial = [s for s in pictures.stamps() if complete[0] < s < complete[-1] and s not in complete]
     assert not partial, f"{len(partial)} partial picture(s)"
     assert max(pictures.sizes) <= MAX_MESSAGE_BYTES, max(pictures.sizes)
 
@@ -141,10 +144,13 @@ def test_markers_10000_robots_without_a_lost_message(rig):
     pictures = start(rig, robots, rate_hz=1.0, period_s=2.0)
     rig.session.wait_until(lambda: len(pictures.complete(10_000)) >= 6, 120.0, "6 complete pictures")
     stamps = pictures.stamps()
-    first_complete = pictures.complete(10_000)[0]
-    after = [s for s in stamps if s >= first_complete]
-    # Every picture after the first whole one is whole: every message of it arrived.
-    lost = [s for s in after[:-1] if len(pictures.robot_points(s)) != 10_000]
+    whole = pictures.complete(10_000)
+    first_complete = whole[0]
+    # Every picture between the first and the newest whole one is whole: every
+    # message of it arrived (one writer, in order, reliable; newer pictures may
+    # still be arriving).
+    lost = [s for s in stamps if first_complete < s < whole[-1]
+            and len(pictures.robot_points(s)) != 10_000]
     assert not lost, f"{len(lost)} picture(s) missing robots: a message was lost"
     want = positions(robots)
     for s in pictures.complete(10_000)[:3]:
