@@ -569,40 +569,49 @@ mod tests {
         }
     }
 
+    /// Checks `min_cost` and `min_count` of `p` against brute force (proven,
+    /// the same point, feasible, the bound equal to the optimum); returns how
+    /// many extremes existed.
+    fn check_whole_extremes(p: &Problem, case: usize) -> usize {
+        let all: Vec<usize> = (0..p.len()).collect();
+        let most = p.thresholds.max_robots;
+        let mut found = 0;
+        for (o, r) in [
+            (Objective::Cost, min_cost(p, &ExactLimits::none()).unwrap()),
+            (
+                Objective::Count,
+                min_count(p, &ExactLimits::none()).unwrap(),
+            ),
+        ] {
+            assert!(r.proven, "case {case}");
+            let got = r.best.as_ref().map(|b| b.eval.point);
+            let want = brute(p, &all, None, most, o);
+            assert!(same(got, want), "case {case} {o:?}: {got:?} vs {want:?}");
+            if let Some(b) = &r.best {
+                assert!(b.eval.feasible);
+                let primary = if o == Objective::Cost {
+                    b.eval.point[1]
+                } else {
+                    b.eval.point[2]
+                };
+                assert!(
+                    (r.bound - primary).abs() <= 1e-9,
+                    "bound {} vs {primary}",
+                    r.bound
+                );
+                found += 1;
+            }
+        }
+        found
+    }
+
     #[test]
     fn whole_extremes_match_brute_force() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
         let mut found = 0;
         for case in 0..80 {
             let p = random_problem(&mut rng, case);
-            let all: Vec<usize> = (0..p.len()).collect();
-            let most = p.thresholds.max_robots;
-            for (o, r) in [
-                (Objective::Cost, min_cost(&p, &ExactLimits::none()).unwrap()),
-                (
-                    Objective::Count,
-                    min_count(&p, &ExactLimits::none()).unwrap(),
-                ),
-            ] {
-                assert!(r.proven, "case {case}");
-                let got = r.best.as_ref().map(|b| b.eval.point);
-                let want = brute(&p, &all, None, most, o);
-                assert!(same(got, want), "case {case} {o:?}: {got:?} vs {want:?}");
-                if let Some(b) = &r.best {
-                    assert!(b.eval.feasible);
-                    let primary = if o == Objective::Cost {
-                        b.eval.point[1]
-                    } else {
-                        b.eval.point[2]
-                    };
-                    assert!(
-                        (r.bound - primary).abs() <= 1e-9,
-                        "bound {} vs {primary}",
-                        r.bound
-                    );
-                    found += 1;
-                }
-            }
+            found += check_whole_extremes(&p, case);
         }
         assert!(found >= 60, "only {found} extremes existed");
     }
@@ -644,21 +653,7 @@ mod tests {
         let mut found = 0;
         for case in 0..60 {
             let p = super::super::cases::random_subtasks_problem(&mut rng, case, 12);
-            let all: Vec<usize> = (0..p.len()).collect();
-            let most = p.thresholds.max_robots;
-            for (o, r) in [
-                (Objective::Cost, min_cost(&p, &ExactLimits::none()).unwrap()),
-                (
-                    Objective::Count,
-                    min_count(&p, &ExactLimits::none()).unwrap(),
-                ),
-            ] {
-                assert!(r.proven, "case {case}");
-                let got = r.best.as_ref().map(|b| b.eval.point);
-                let want = brute(&p, &all, None, most, o);
-                assert!(same(got, want), "case {case} {o:?}: {got:?} vs {want:?}");
-                found += usize::from(r.best.is_some());
-            }
+            found += check_whole_extremes(&p, case);
             let order = p.by_arrival();
             let pos = rng.gen_range(0..order.len());
             let (most, o) = (rng.gen_range(1..=5), Objective::Cost);
