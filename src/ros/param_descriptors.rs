@@ -128,7 +128,7 @@ pub const DESCRIPTORS: &[Descriptor] = &[
     d(
         "solve_budget_ms",
         Range::Int(0, 3_600_000),
-        "0: the configured iterations; otherwise the search stops at the budget and answers with its best front (the exact extremes are always in it)",
+        "0: the configured iterations; otherwise the search stops at the budget and answers with its best front (the single-objective extremes seeded first are always in it)",
     ),
     d(
         "exact_time_limit_s",

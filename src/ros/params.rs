@@ -181,7 +181,7 @@ pub const SPECS: &[(&str, Kind, &str)] = &[
     (
         "solve_budget_ms",
         Kind::Int,
-        "wall-time budget of a solve's search in ms, 0..=3600000 (0: the configured iterations); the answer is the best front found by then, the exact extremes included",
+        "wall-time budget of a solve's search in ms, 0..=3600000 (0: the configured iterations); the answer is the best front found by then, the single-objective extremes included",
     ),
     (
         "coverage",
