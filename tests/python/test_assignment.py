@@ -131,6 +131,19 @@ def scenario_task(weights):
     }
 
 
+def solve_scenario(rig, tmp_path, task):
+    """Writes the hand-made fleet and `task` to a scenario file, starts the node
+    and that fleet, and sends the file's task: (request, answer)."""
+    path = tmp_path / "scenario.json"
+    write_scenario(path, SCENARIO_ROBOTS, task)
+    robots, task = load_scenario(path)
+    rig.start_node()
+    rig.start_fleet(robots)
+    rig.wait_ready()
+    req = request_from_scenario(task)
+    return req, rig.solve(req)
+
+
 @pytest.mark.parametrize("weights, selected", [
     ({"time": 1.0, "cost": 0.0, "robots": 0.0}, ["c", "d"]),
     ({"time": 0.0, "cost": 1.0, "robots": 0.0}, ["a"]),
@@ -139,14 +152,7 @@ def scenario_task(weights):
 def test_scenario_file_selection_follows_weights(rig, tmp_path, weights, selected):
     """A fleet and task from a scenario file: PROMETHEE II with the request's
     weights picks the expected member of the two-point front."""
-    path = tmp_path / "scenario.json"
-    write_scenario(path, SCENARIO_ROBOTS, scenario_task(weights))
-    robots, task = load_scenario(path)
-    rig.start_node()
-    rig.start_fleet(robots)
-    rig.wait_ready()
-    req = request_from_scenario(task)
-    a = rig.solve(req)
+    req, a = solve_scenario(rig, tmp_path, scenario_task(weights))
     assert_status(a, CoalitionAssignment.ASSIGNED)
     assert list(a.robot_ids) == selected
     assert a.front_size == 2, f"the feasible front is {{a}} and {{c, d}}, got front_size {a.front_size}"
@@ -210,14 +216,7 @@ def test_scenario_file_in_subtasks_coverage_staffs_each_sub_task(rig, tmp_path):
     even under the cost weight, each sub-task with its own member."""
     task = scenario_task({"time": 0.0, "cost": 1.0, "robots": 0.0})
     task["coverage"] = "subtasks"
-    path = tmp_path / "scenario.json"
-    write_scenario(path, SCENARIO_ROBOTS, task)
-    robots, task = load_scenario(path)
-    rig.start_node()
-    rig.start_fleet(robots)
-    rig.wait_ready()
-    req = request_from_scenario(task)
-    a = rig.solve(req)
+    req, a = solve_scenario(rig, tmp_path, task)
     assert_status(a, CoalitionAssignment.ASSIGNED)
     assert list(a.robot_ids) == ["c", "d"]
     assert a.front_size == 1, f"the feasible front is {{c, d}}, got front_size {a.front_size}"
