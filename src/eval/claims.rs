@@ -3,12 +3,19 @@
 //! `scaled` and the `paper` profile (each QMOPSO compared with the baselines that
 //! use the same initialization).
 //!
-//! Timing claims (Figs. 2-4) are judged against the run-to-run spread: every
+//! Timing claims (Figs. 2-4) are judged against the run-to-run noise: every
 //! timing case runs several times on the same scenario and seed
-//! ([`super::plan::Plan::timing_repeats`]), and one time is called lower than
-//! another only when, on every timing scenario, its median is lower by more than
-//! the larger of the two ranges of the runs (max - min); otherwise the verdict is
-//! "within noise". The numbers are shown as `median [min, max]` over all runs.
+//! ([`super::plan::Plan::timing_repeats`]), each configuration once per repeat
+//! cycle, every algorithm on one thread. Two times are compared run by run: one
+//! is called lower than the other only when the median ratio of the paired runs
+//! is beyond [`MARGIN`] and at least [`AGREE`] of the pairs agree on the order;
+//! otherwise the verdict is "within noise". The numbers are shown as
+//! `median [min, max]` over all runs.
+//!
+//! An earlier rule (medians apart by more than the larger range, max - min, on
+//! every seed) let one slow run decide and flipped 4 of 24 verdicts between two
+//! runs at the same commit; so did timing QMOPSO on both cores against one-thread
+//! baselines, which made its times depend on what else held the second core.
 use std::collections::BTreeMap;
 
 use super::experiments::scaling_configs;
@@ -162,42 +169,65 @@ fn range(v: &[f64]) -> (f64, f64) {
         })
 }
 
-/// `a` is below `b` beyond the run-to-run spread: on every seed both have, the
-/// median of `a`'s runs is below the median of `b`'s by more than the larger of
-/// the two ranges (max - min of the repeated runs) (`Yes`), or above by more
-/// (`No`), or every run of both has the same value (`Tie`); anything else is
-/// `Noise`.
-fn separated_below(a: &BySeed, b: &BySeed) -> Option<Tri> {
-    let per: Vec<Tri> = a
-        .iter()
+/// Median ratio `b / a` beyond which (or below whose inverse) two times can be
+/// called different. Two quick evaluations at the same commit on this 2-core
+/// machine moved one configuration's median time by 5-9% (so a ratio of two
+/// medians by up to about 15%); a smaller difference is not a finding.
+pub const MARGIN: f64 = 0.15;
+
+/// Share of the paired runs that must agree on the order for a verdict.
+pub const AGREE: f64 = 0.8;
+
+/// The paired runs of `a` and `b`: the k-th run of each seed both have. The
+/// timing experiments run every configuration once per repeat cycle, so a pair
+/// was measured minutes apart at most and a slow change of the machine's speed
+/// hits both of its sides alike.
+fn pairs(a: &BySeed, b: &BySeed) -> Vec<(f64, f64)> {
+    a.iter()
         .filter_map(|(seed, x)| b.get(seed).map(|y| (x, y)))
-        .map(|(x, y)| {
-            let ((xl, xh), (yl, yh)) = (range(x), range(y));
-            let (mx, my) = (median(x).unwrap_or(xl), median(y).unwrap_or(yl));
-            let noise = (xh - xl).max(yh - yl);
-            if xl == xh && yl == yh && xl == yl {
-                Tri::Tie
-            } else if my - mx > noise {
-                Tri::Yes
-            } else if mx - my > noise {
-                Tri::No
-            } else {
-                Tri::Noise
-            }
+        .flat_map(|(x, y)| x.iter().copied().zip(y.iter().copied()))
+        .collect()
+}
+
+/// `a` is below `b` beyond the run-to-run noise, judged on the paired runs
+/// ([`pairs`]): `Yes` when the median of the ratios `b / a` is above
+/// `1 + MARGIN` and at least `AGREE` of the pairs have `a` below `b`; `No` the
+/// other way round; `Tie` when every pair holds equal values; anything else is
+/// `Noise`. A single slow run (another job on the machine) moves a median of
+/// ratios little and a pair count by one, so the verdict does not hang on it.
+fn separated_below(a: &BySeed, b: &BySeed) -> Option<Tri> {
+    let p = pairs(a, b);
+    if p.is_empty() {
+        return None;
+    }
+    if p.iter().all(|(x, y)| x == y) {
+        return Some(Tri::Tie);
+    }
+    let mut ratios: Vec<f64> = p
+        .iter()
+        .map(|&(x, y)| match (x > 0.0, y > 0.0) {
+            (true, _) => y / x,
+            (false, true) => f64::INFINITY,
+            (false, false) => 1.0,
         })
         .collect();
-    let all = |t: Tri| per.iter().all(|&p| p == t);
-    if per.is_empty() {
-        None
-    } else if all(Tri::Yes) {
-        Some(Tri::Yes)
-    } else if all(Tri::No) {
-        Some(Tri::No)
-    } else if all(Tri::Tie) {
-        Some(Tri::Tie)
+    ratios.sort_by(f64::total_cmp);
+    let n = ratios.len();
+    let mid = if n % 2 == 1 {
+        ratios[n / 2]
     } else {
-        Some(Tri::Noise)
-    }
+        0.5 * (ratios[n / 2 - 1] + ratios[n / 2])
+    };
+    let need = (AGREE * n as f64).ceil() as usize;
+    let below = p.iter().filter(|(x, y)| x < y).count();
+    let above = p.iter().filter(|(x, y)| x > y).count();
+    Some(if mid > 1.0 + MARGIN && below >= need {
+        Tri::Yes
+    } else if mid < 1.0 / (1.0 + MARGIN) && above >= need {
+        Tri::No
+    } else {
+        Tri::Noise
+    })
 }
 
 /// `a` is below both `b` and `c` beyond the spread (`No` as soon as one of them
@@ -258,8 +288,10 @@ pub fn table(raw: &RawData) -> Table {
     let mut t = Table {
         id: "claims".into(),
         title: format!(
-            "The paper's claims against our numbers (medians over the seeds; times and time shares as median [min, max] over {} runs of each of the timing seeds; one is called lower only when, on every seed, its median is lower by more than the larger range of the runs: otherwise \"within noise\"; \"negligible\" means below {:.0}% of the compared time)",
+            "The paper's claims against our numbers (medians over the seeds; times and time shares as median [min, max] over {} runs of each of the timing seeds, every algorithm on one thread; one time is called lower only when the median ratio of the paired runs is beyond {:.0}% and at least {:.0}% of the pairs agree: otherwise \"within noise\"; \"negligible\" means below {:.0}% of the compared time)",
             plan_repeats(raw),
+            MARGIN * 100.0,
+            AGREE * 100.0,
             NEGLIGIBLE * 100.0
         ),
         header: ["Claim (paper)", "Profile", "Paper's numbers", "Our numbers", "Verdict"].iter().map(|s| s.to_string()).collect(),
@@ -623,13 +655,27 @@ mod tests {
     #[test]
     fn timing_verdicts_against_the_spread() {
         let fast = runs(&[(1, &[1.0, 1.1, 1.2]), (2, &[2.0, 2.1])]);
+        // Paired ratios 1.5, 1.45, 1.15, 1.14 (the third run of seed 1 has no pair).
         let slow = runs(&[(1, &[1.5, 1.6]), (2, &[2.3, 2.4])]);
-        // Medians 2.05 and 2.2 on seed 2, ranges 0.1 and 0.3: within noise.
-        let close = runs(&[(1, &[1.5, 1.6]), (2, &[2.05, 2.35])]);
+        // Ratios 1.05, 0.95, 1.05, 0.95: no order.
+        let close = runs(&[(1, &[1.05, 1.045]), (2, &[2.1, 1.995])]);
+        // Ratios 1.3, 1.27, 1.05, 0.95: the median ratio (1.16) is beyond the
+        // margin, but only 3 of 4 pairs (under 80%) have `fast` below.
+        let split = runs(&[(1, &[1.3, 1.4]), (2, &[2.1, 1.995])]);
         assert_eq!(separated_below(&fast, &slow), Some(Tri::Yes));
         assert_eq!(separated_below(&slow, &fast), Some(Tri::No));
         assert_eq!(separated_below(&fast, &close), Some(Tri::Noise));
-        assert_eq!(separated_below(&fast, &fast), Some(Tri::Noise));
+        assert_eq!(separated_below(&fast, &split), Some(Tri::Noise));
+        assert_eq!(separated_below(&fast, &fast), Some(Tri::Tie));
+        // One slow run of `fast` among five (another job on the machine): the
+        // others decide. Under the rule "medians apart by more than the larger
+        // range" this was within noise.
+        let steady = runs(&[(1, &[1.0, 1.0, 3.0, 1.0, 1.0])]);
+        let slower = runs(&[(1, &[1.5, 1.5, 1.5, 1.5, 1.5])]);
+        assert_eq!(separated_below(&steady, &slower), Some(Tri::Yes));
+        // Two of five pairs the other way: within noise, whatever the median.
+        let mixed = runs(&[(1, &[3.0, 3.0, 1.0, 1.0, 1.0])]);
+        assert_eq!(separated_below(&mixed, &slower), Some(Tri::Noise));
         let one = runs(&[(1, &[0.5, 0.5])]);
         assert_eq!(separated_below(&one, &one), Some(Tri::Tie));
         assert_eq!(separated_below(&fast, &BySeed::new()), None);

@@ -87,6 +87,10 @@ pub(super) fn run(
         iterations,
         seed,
         filter: cfg.filter,
+        // One thread for every algorithm: the times compare the algorithms'
+        // work, not whether the machine's other cores were free (QMOPSO's front
+        // is the same for any number of threads).
+        threads: 1,
         ..SolverConfig::default()
     };
     solve_observed(&scenario.robots, &scenario.task, &solver, observer)

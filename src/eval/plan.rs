@@ -296,7 +296,9 @@ impl Plan {
         Plan {
             mode: "quick".into(),
             timing_seeds: list.iter().copied().take(1).collect(),
-            timing_repeats: 5,
+            // One timing seed: 15 runs of each case give the claims' paired
+            // verdicts 15 pairs (runs of at most 1,000 robots: seconds in all).
+            timing_repeats: 15,
             seeds: list,
             small: SmallPlan {
                 size: Size {
