@@ -113,6 +113,10 @@ pub struct TeamScratch {
     pub assignment: Vec<u16>,
     vals: Vec<f64>,
     order: Vec<usize>,
+    /// Sort keys of `order` (usefulness bits, position).
+    keys: Vec<(u64, u32)>,
+    /// Members the greedy gave no team.
+    idle: Vec<usize>,
     deficit: Vec<f64>,
     suffix: Vec<f64>,
     failed: HashSet<Vec<u64>>,
@@ -381,18 +385,22 @@ impl Teams {
     fn order_members(&self, scratch: &mut TeamScratch) {
         let m = self.cols.len();
         let n = scratch.vals.len().checked_div(m).unwrap_or(0);
-        let useful: Vec<f64> = (0..n)
-            .map(|i| {
-                (0..m)
-                    .map(|j| scratch.vals[i * m + j].min(self.total[j]) / self.total[j])
-                    .sum()
-            })
-            .collect();
+        // Sort keys: a usefulness is a sum of non-negative terms (`+ 0.0` turns an
+        // empty sum's -0.0 into 0.0), so its bits order like its value; the
+        // complement sorts the most useful first, ties by position.
+        scratch.keys.clear();
+        scratch.keys.extend((0..n).map(|i| {
+            let mut useful = 0.0;
+            for j in 0..m {
+                useful += scratch.vals[i * m + j].min(self.total[j]) / self.total[j];
+            }
+            (u64::MAX - (useful + 0.0f64).to_bits(), i as u32)
+        }));
+        scratch.keys.sort_unstable();
         scratch.order.clear();
-        scratch.order.extend(0..n);
         scratch
             .order
-            .sort_by(|&a, &b| useful[b].total_cmp(&useful[a]).then(a.cmp(&b)));
+            .extend(scratch.keys.iter().map(|&(_, i)| i as usize));
     }
 
     /// The greedy assignment into `scratch.assignment` (and its deficits).
@@ -401,7 +409,8 @@ impl Teams {
         self.reset_deficit(scratch);
         let m = self.cols.len();
         let order = std::mem::take(&mut scratch.order);
-        let mut idle = Vec::new();
+        let mut idle = std::mem::take(&mut scratch.idle);
+        idle.clear();
         for &i in &order {
             match self.best_team(i, scratch) {
                 Some(t) => {
@@ -413,7 +422,7 @@ impl Teams {
         }
         // Members that help no team go to the team with the largest relative
         // deficit (they help there if anywhere, e.g. for `different` constraints).
-        for i in idle {
+        for &i in &idle {
             let t = (0..self.k)
                 .max_by(|&a, &b| {
                     let rel = |t: usize| -> f64 {
@@ -427,6 +436,7 @@ impl Teams {
             scratch.assignment[i] = t as u16;
         }
         scratch.order = order;
+        scratch.idle = idle;
     }
 
     fn has_different(&self) -> bool {
