@@ -666,6 +666,10 @@ mod tests {
         assert_eq!(separated_below(&slow, &fast), Some(Tri::No));
         assert_eq!(separated_below(&fast, &close), Some(Tri::Noise));
         assert_eq!(separated_below(&fast, &split), Some(Tri::Noise));
+        // Every pair agrees, but by 10% only: under the margin.
+        let near = runs(&[(1, &[1.1, 1.21, 1.32]), (2, &[2.2, 2.31])]);
+        assert_eq!(separated_below(&fast, &near), Some(Tri::Noise));
+        assert_eq!(separated_below(&near, &fast), Some(Tri::Noise));
         assert_eq!(separated_below(&fast, &fast), Some(Tri::Tie));
         // One slow run of `fast` among five (another job on the machine): the
         // others decide. Under the rule "medians apart by more than the larger
