@@ -203,7 +203,7 @@ fn separated_below(a: &BySeed, b: &BySeed) -> Option<Tri> {
     if p.iter().all(|(x, y)| x == y) {
         return Some(Tri::Tie);
     }
-    let mut ratios: Vec<f64> = p
+    let ratios: Vec<f64> = p
         .iter()
         .map(|&(x, y)| match (x > 0.0, y > 0.0) {
             (true, _) => y / x,
@@ -211,14 +211,8 @@ fn separated_below(a: &BySeed, b: &BySeed) -> Option<Tri> {
             (false, false) => 1.0,
         })
         .collect();
-    ratios.sort_by(f64::total_cmp);
-    let n = ratios.len();
-    let mid = if n % 2 == 1 {
-        ratios[n / 2]
-    } else {
-        0.5 * (ratios[n / 2 - 1] + ratios[n / 2])
-    };
-    let need = (AGREE * n as f64).ceil() as usize;
+    let mid = median(&ratios).unwrap_or(1.0);
+    let need = (AGREE * p.len() as f64).ceil() as usize;
     let below = p.iter().filter(|(x, y)| x < y).count();
     let above = p.iter().filter(|(x, y)| x > y).count();
     Some(if mid > 1.0 + MARGIN && below >= need {
