@@ -494,7 +494,9 @@ pub fn table(raw: &RawData) -> Table {
             by_seed(
                 raw,
                 |r| r.experiment == "scaling" && r.robots == robots && r.config == id,
-                |r| Some(r.seconds),
+                // The solving thread's CPU time where it was measured (wall time
+                // in raw data from before): see `super::cpu`.
+                |r| Some(r.cpu_seconds.unwrap_or(r.seconds)),
             )
         };
         let nofilter = scaling_configs()
@@ -540,21 +542,21 @@ pub fn table(raw: &RawData) -> Table {
             c_nf_fast.push((name, lowest_runs(&nf, &n, &sp2)));
         }
         t.rows.push(vec![
-            "Fig. 2: QMOPSO's processing time is lower than NSGA-II's and SPEA-II's (seconds, by robots)".into(),
+            "Fig. 2: QMOPSO's processing time is lower than NSGA-II's and SPEA-II's (CPU seconds of the solving thread, by robots)".into(),
             p.clone(),
             "qualitative (plot; \"significantly short processing time\")".into(),
             ours.join("; "),
             verdict(&c_fast),
         ]);
         t.rows.push(vec![
-            "Fig. 2: filtering lowers QMOPSO's processing time (seconds, by robots)".into(),
+            "Fig. 2: filtering lowers QMOPSO's processing time (CPU seconds of the solving thread, by robots)".into(),
             p.clone(),
             "qualitative (plot)".into(),
             ours_f.join("; "),
             verdict(&c_filter),
         ]);
         t.rows.push(vec![
-            "Fig. 2: even without filtering QMOPSO is faster than NSGA-II and SPEA-II (seconds, by robots)".into(),
+            "Fig. 2: even without filtering QMOPSO is faster than NSGA-II and SPEA-II (CPU seconds of the solving thread, by robots)".into(),
             p.clone(),
             "qualitative (plot)".into(),
             ours_nf.join("; "),

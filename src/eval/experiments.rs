@@ -1,5 +1,6 @@
 //! The experiments: they generate the scenarios, run the optimizers and fill a
 //! [`RawData`] with runs, metrics, coverage pairs, snapshots and exact fronts.
+use super::cpu::timed;
 use super::plan::{configs, Config, Plan, Size};
 use super::raw::{
     ConvergenceRecord, CoverageRecord, ExactRecord, FrontRecord, MetricRecord, RawData, RunRecord,
@@ -120,6 +121,7 @@ pub(super) fn record(
         candidates: o.candidates,
         evaluations: o.evaluations,
         seconds: o.seconds,
+        cpu_seconds: None,
         t_filter: o.timings.filter,
         t_evaluate: o.timings.evaluate,
         t_feasibility: o.timings.feasibility,
@@ -629,15 +631,23 @@ pub fn scaling(plan: &Plan, raw: &mut RawData, progress: &Progress) {
         for &seed in &plan.timing_seeds {
             let scenario = generate(size.robots, seed, size.demand);
             for repeat in 0..plan.timing_repeats.max(1) {
-                for cfg in scaling_configs() {
-                    let outcome = run(
-                        &scenario,
-                        &cfg,
-                        plan.population,
-                        plan.iterations,
-                        seed,
-                        &mut crate::core::optimizer::NoObserver,
-                    );
+                // Each cycle starts at another configuration, so no configuration
+                // always runs right after the same one (warm caches, a core that
+                // has just sped up).
+                let mut cycle = scaling_configs();
+                let n = cycle.len();
+                cycle.rotate_left(repeat % n.max(1));
+                for cfg in cycle {
+                    let (outcome, cpu) = timed(|| {
+                        run(
+                            &scenario,
+                            &cfg,
+                            plan.population,
+                            plan.iterations,
+                            seed,
+                            &mut crate::core::optimizer::NoObserver,
+                        )
+                    });
                     progress.say(&format!(
                         "scaling: {} robots, seed {seed}, run {}, {}: {:.3} s",
                         size.robots,
@@ -648,6 +658,7 @@ pub fn scaling(plan: &Plan, raw: &mut RawData, progress: &Progress) {
                     let id = repeated(run_id("scaling", size.robots, seed, &cfg.id), repeat);
                     let mut r = record(id, "scaling", size, seed, &cfg, &outcome);
                     r.repeat = repeat;
+                    r.cpu_seconds = cpu;
                     raw.runs.push(r);
                 }
             }

@@ -13,6 +13,7 @@
 //! The experiments are in [`experiments`], the plan (sizes, seeds, populations) in
 //! [`plan`]; `--quick` runs the same experiments on a smaller [`plan::Plan::quick`].
 pub mod claims;
+pub mod cpu;
 pub mod experiments;
 pub mod figures;
 pub mod map;

@@ -35,6 +35,10 @@ pub struct RunRecord {
     pub evaluations: u64,
     /// Processing time (filtering, search, ranking), seconds.
     pub seconds: f64,
+    /// CPU time of the solving thread, seconds (the timing experiments only;
+    /// see [`super::cpu`]).
+    #[serde(default)]
+    pub cpu_seconds: Option<f64>,
     /// Filtering, seconds.
     pub t_filter: f64,
     /// Evaluation (objectives and feasibility), seconds.
@@ -437,6 +441,7 @@ impl RawData {
                 "candidates",
                 "evaluations",
                 "seconds",
+                "cpu_seconds",
                 "t_filter",
                 "t_evaluate",
                 "t_feasibility",
@@ -461,6 +466,7 @@ impl RawData {
                     r.candidates.field(),
                     r.evaluations.field(),
                     r.seconds.field(),
+                    r.cpu_seconds.field(),
                     r.t_filter.field(),
                     r.t_evaluate.field(),
                     r.t_feasibility.field(),
