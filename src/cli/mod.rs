@@ -328,7 +328,7 @@ fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
         threads: args.threads.map_or(defaults.threads, |t| t as usize),
         exact: ExactLimits {
             time: args.time_limit,
-            programs: None,
+            ..ExactLimits::default()
         },
         ..defaults
     };

@@ -328,11 +328,14 @@ fn reduce(
     (current, teams)
 }
 
-/// Candidates up to which the cheapest and smallest coalitions are also solved
-/// exactly ([`super::exact::extremes`], each within [`EXACT_EXTREME_PROGRAMS`]); above
-/// it the exact programs cost more than the whole search (hundreds of ms at 5,000
-/// candidates), so the greedy covers stand alone.
-pub const EXACT_EXTREMES_UP_TO: usize = 2_500;
+/// Candidates left after the exact pruning (reduced-cost fixing and dominance)
+/// up to which the cheapest and smallest coalitions are also solved exactly
+/// ([`super::exact::extremes`], each within [`EXACT_EXTREME_PROGRAMS`]); above it
+/// the programs cost more than the whole search, and the better of the greedy
+/// and the Lagrangian cover is seeded instead. At 10,000 robots (coverage
+/// `task`, seeds 1-5) the cheapest coalition's programs see 20-500 candidates
+/// and are proven; the smallest one's see several thousand and are not run.
+pub const EXACT_EXTREMES_UP_TO: usize = 1_000;
 
 /// Work limit of each exact extreme, in programs solved (the best found so far is
 /// used when it runs out). A count, not a wall time, so that a solve's front does
@@ -354,10 +357,11 @@ pub fn extremes(problem: &Problem) -> Vec<Seeded> {
     // In coverage `subtasks` with several sub-tasks the exact programs carry a
     // variable per robot and sub-task, and a single one can take seconds: the
     // greedy covers (team-wise) stand alone there.
-    if problem.len() <= EXACT_EXTREMES_UP_TO && problem.team_rules().is_none() {
+    if problem.team_rules().is_none() {
         let limits = ExactLimits {
             time: None,
             programs: Some(EXACT_EXTREME_PROGRAMS),
+            candidates: Some(EXACT_EXTREMES_UP_TO),
         };
         for (what, result) in [
             ("cheapest", exact::min_cost(problem, &limits)),

@@ -267,7 +267,7 @@ pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
         exact: ExactLimits {
             time: (p.exact_time_limit_s > 0.0)
                 .then(|| std::time::Duration::from_secs_f64(p.exact_time_limit_s)),
-            programs: None,
+            ..ExactLimits::default()
         },
         ..SolverConfig::default()
     }

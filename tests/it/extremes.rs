@@ -3,8 +3,14 @@
 //! coverage `task` feasibility is the capability sums plus the carriers' sums of
 //! the `same` constraints, so the shortest feasible prefix in arrival order gives
 //! the least possible time), on generated fleets of 1,000, 5,000 and 10,000 robots.
+//! Under cost weight 1 and robot-count weight 1 the selected coalition is the
+//! exact cheapest and smallest one (proven by the exact extremes without any
+//! limit, which agree with enumeration on small cases in the library's tests).
+use coalition::core::exact::extremes::{min_cost, min_count};
+use coalition::core::exact::ExactLimits;
 use coalition::core::generate::generate;
-use coalition::core::model::{Coverage, Relation, Scenario};
+use coalition::core::model::{Coverage, CriteriaWeights, Relation, Scenario};
+use coalition::core::problem::{filter_robots, FeasibilityWeights, Problem};
 use coalition::core::solve::{solve, SolverConfig};
 
 /// The arrival time of the last member of the shortest feasible prefix.
@@ -69,6 +75,47 @@ fn time_weight_selects_the_fastest_feasible_coalition() {
                 "{robots} robots, seed {seed}: selected time {} vs fastest {best}",
                 sel.time
             );
+        }
+    }
+}
+
+#[test]
+fn cost_and_count_weights_select_the_exact_cheapest_and_smallest() {
+    for (robots, demand) in [(1000, 4), (5000, 10), (10_000, 20)] {
+        for seed in 1..=3 {
+            let mut sc = generate(robots, seed, demand);
+            sc.task.coverage = Coverage::Task;
+            let c = filter_robots(&sc.robots, sc.task.min_battery);
+            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
+            let (cheapest, smallest) = (
+                min_cost(&p, &ExactLimits::none()).expect("exact cheapest"),
+                min_count(&p, &ExactLimits::none()).expect("exact smallest"),
+            );
+            assert!(cheapest.proven && smallest.proven);
+            let cost = cheapest.best.expect("a cheapest coalition").eval.point[1];
+            let count = smallest.best.expect("a smallest coalition").eval.point[2];
+            for (w_cost, w_count) in [(1.0, 0.0), (0.0, 1.0)] {
+                let mut task = sc.task.clone();
+                task.criteria_weights = CriteriaWeights {
+                    time: 0.0,
+                    cost: w_cost,
+                    robots: w_count,
+                };
+                let out = solve(&sc.robots, &task, &SolverConfig::default());
+                let sel = out.selected.expect("selected");
+                if w_cost > 0.0 {
+                    assert!(
+                        sel.cost <= cost * (1.0 + 1e-9),
+                        "{robots} robots, seed {seed}: selected cost {} vs cheapest {cost}",
+                        sel.cost
+                    );
+                } else {
+                    assert_eq!(
+                        sel.robot_count as f64, count,
+                        "{robots} robots, seed {seed}: selected count vs smallest"
+                    );
+                }
+            }
         }
     }
 }

@@ -20,8 +20,12 @@
 //!
 //! # Method
 //!
-//! Candidates that add nothing to a needed column are dropped, then those that
-//! at least `most - 1` others dominate with arrival time included
+//! A greedy cover gives a first solution; reduced-cost fixing against its weight
+//! ([`super::lagrange`], which may also find a lighter cover from its
+//! multipliers) drops every candidate that is in no cover as light as that one.
+//! When more candidates than [`ExactLimits::candidates`] are left, the search
+//! stops there with that cover, not proven. Candidates that add nothing to a
+//! needed column are dropped, then those that at least `most - 1` others dominate with arrival time included
 //! ([`super::prune::survivors`]: capped row `>=`, cost `<=`, time `<=`; swapping a
 //! pruned member for a dominator left out keeps feasibility and worsens no
 //! objective, so the lexicographic optimum survives). Then a short series of
@@ -41,6 +45,7 @@
 //!   problems", Econometrica 28(3), 1960 (branch and bound).
 //! - M. Ehrgott, "Multicriteria Optimization", 2nd ed., Springer 2005, ch. 5
 //!   (lexicographic optimization).
+use super::lagrange;
 use super::program::{Answer, Cover, Program};
 use super::prune::survivors;
 use super::{ExactError, ExactLimits};
@@ -272,6 +277,54 @@ fn search(
     let greedy = greedy_cover(problem, pool, &s.columns, &s.need, objective)
         .filter(|(g, c)| g.len() <= others && *c <= max_cost)
         .and_then(|(g, c)| with_teams(problem, g, forced, &mut s.scratch).map(|g| (g, c)));
+    // Exact reduced-cost fixing against the greedy cover's weight
+    // ([`super::lagrange`]): no candidate it drops is in a cover as good.
+    let fixed;
+    let mut greedy = greedy;
+    let pool = match greedy.as_ref().map(|(g, c)| (g.len(), *c)) {
+        Some((count, cost)) => {
+            let upper = match objective {
+                Objective::Cost => cost,
+                Objective::Count => count as f64,
+            };
+            let weight = |i: usize| match objective {
+                Objective::Cost => problem.cost_of(i),
+                Objective::Count => 1.0,
+            };
+            let mut scratch = Scratch::default();
+            let mut accepted = None;
+            let accept = |m: &[usize]| {
+                let chosen: Vec<u32> = m.iter().map(|&i| i as u32).collect();
+                let c: f64 = m.iter().map(|&i| problem.cost_of(i)).sum();
+                if m.len() > others || c > max_cost {
+                    return false;
+                }
+                accepted = with_teams(problem, chosen, forced, &mut scratch).map(|t| (t, c));
+                accepted.is_some()
+            };
+            let f = lagrange::fix(problem, pool, &s.columns, &s.need, weight, upper, accept);
+            if f.cover.is_some() {
+                greedy = accepted;
+            }
+            fixed = f.kept;
+            &fixed[..]
+        }
+        None => pool,
+    };
+    if limits.candidates.is_some_and(|m| pool.len() > m) {
+        // Too many candidates left for the programs: the best cover known, not
+        // proven.
+        s.result.proven = false;
+        if let Some((g, _)) = greedy {
+            let chosen: Vec<u32> = g.iter().map(|p| p.0).collect();
+            let members = with_forced(&chosen, forced);
+            let eval = problem.evaluate(&members, &mut s.scratch);
+            if eval.feasible {
+                s.result.best = Some(Extreme { members, eval });
+            }
+        }
+        return Ok(s.result);
+    }
     let room = match (&greedy, objective) {
         (None, _) => others,
         (Some((g, _)), Objective::Count) => g.len(),
@@ -676,8 +729,8 @@ mod tests {
         assert!(full.proven && full.best.is_some());
         assert!(full.programs >= 2, "primary and secondary programs");
         let one = ExactLimits {
-            time: None,
             programs: Some(1),
+            ..ExactLimits::default()
         };
         let part = min_cost(&p, &one).unwrap();
         assert_eq!(part.programs, 1);
@@ -688,8 +741,8 @@ mod tests {
             "the primary optimum is known after one program"
         );
         let none = ExactLimits {
-            time: None,
             programs: Some(0),
+            ..ExactLimits::default()
         };
         let r = min_count(&p, &none).unwrap();
         assert!(r.best.is_none() && !r.proven && r.programs == 0);

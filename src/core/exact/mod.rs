@@ -103,6 +103,7 @@
 
 #[cfg(test)]
 mod cases;
+mod lagrange;
 mod program;
 pub(crate) mod prune;
 mod sweep;
@@ -131,6 +132,10 @@ pub struct ExactLimits {
     pub time: Option<Duration>,
     /// Programs (integer programs and relaxations) solved; deterministic.
     pub programs: Option<u64>,
+    /// An extreme search ([`extremes`]) stops before its first program, with no
+    /// coalition and not proven, when more candidates than this are left after
+    /// its exact pruning; deterministic. The exact front ignores it.
+    pub candidates: Option<usize>,
 }
 
 impl ExactLimits {
@@ -143,7 +148,7 @@ impl ExactLimits {
     pub fn time(limit: Duration) -> Self {
         ExactLimits {
             time: Some(limit),
-            programs: None,
+            ..ExactLimits::default()
         }
     }
 }
@@ -478,8 +483,8 @@ mod tests {
         let programs = full.subproblems + full.relaxations;
         assert!(programs > 4, "{programs} programs");
         let limits = ExactLimits {
-            time: None,
             programs: Some(programs / 2),
+            ..ExactLimits::default()
         };
         let part = exact_front(&p, &limits).unwrap();
         assert!(!part.optimal);
