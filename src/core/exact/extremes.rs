@@ -279,37 +279,44 @@ fn search(
         .and_then(|(g, c)| with_teams(problem, g, forced, &mut s.scratch).map(|g| (g, c)));
     // Exact reduced-cost fixing against the greedy cover's weight
     // ([`super::lagrange`]): no candidate it drops is in a cover as good.
+    // In coverage `subtasks` a forced member serves one team the programs
+    // choose, so the teams' full needs are no relaxation there: no fixing.
     let fixed;
     let mut greedy = greedy;
-    let pool = match greedy.as_ref().map(|(g, c)| (g.len(), *c)) {
-        Some((count, cost)) => {
-            let upper = match objective {
-                Objective::Cost => cost,
-                Objective::Count => count as f64,
-            };
-            let weight = |i: usize| match objective {
-                Objective::Cost => problem.cost_of(i),
-                Objective::Count => 1.0,
-            };
-            let mut scratch = Scratch::default();
-            let mut accepted = None;
-            let accept = |m: &[usize]| {
-                let chosen: Vec<u32> = m.iter().map(|&i| i as u32).collect();
-                let c: f64 = m.iter().map(|&i| problem.cost_of(i)).sum();
-                if m.len() > others || c > max_cost {
-                    return false;
-                }
-                accepted = with_teams(problem, chosen, forced, &mut scratch).map(|t| (t, c));
-                accepted.is_some()
-            };
-            let f = lagrange::fix(problem, pool, &s.columns, &s.need, weight, upper, accept);
-            if f.cover.is_some() {
-                greedy = accepted;
+    let fixable = !(subtasks && forced.is_some());
+    let pool = if fixable {
+        let upper = greedy.as_ref().map(|(g, c)| match objective {
+            Objective::Cost => *c,
+            Objective::Count => g.len() as f64,
+        });
+        let weight = |i: usize| match objective {
+            Objective::Cost => problem.cost_of(i),
+            Objective::Count => 1.0,
+        };
+        let mut scratch = Scratch::default();
+        let mut accepted = None;
+        let accept = |m: &[usize]| {
+            let chosen: Vec<u32> = m.iter().map(|&i| i as u32).collect();
+            let c: f64 = m.iter().map(|&i| problem.cost_of(i)).sum();
+            if m.len() > others || c > max_cost {
+                return false;
             }
-            fixed = f.kept;
-            &fixed[..]
+            match with_teams(problem, chosen, forced, &mut scratch) {
+                Some(t) => {
+                    accepted = Some((t, c));
+                    true
+                }
+                None => false,
+            }
+        };
+        let f = lagrange::fix(problem, pool, &s.cover.teams, weight, upper, accept);
+        if f.cover.is_some() {
+            greedy = accepted;
         }
-        None => pool,
+        fixed = f.kept;
+        &fixed[..]
+    } else {
+        pool
     };
     if limits.candidates.is_some_and(|m| pool.len() > m) {
         // Too many candidates left for the programs: the best cover known, not

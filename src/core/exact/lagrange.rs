@@ -16,6 +16,13 @@
 //! every optimal solution, ties included. Dropping more candidates needs only a
 //! better `y`, found by subgradient ascent with Polyak's step towards `U`.
 //!
+//! In coverage `subtasks` each team `k` has its own needs and multipliers `y_k`,
+//! and a candidate, which serves one team, has the reduced cost
+//! `w_i - max_k y_k.a_ik`; the same argument holds. There the bound is weaker
+//! (at 1,000 robots 5.7-6.7 against optima of 7.2-7.8), yet it leaves 90-190 of
+//! about 600 candidates for the cheapest coalition, and proving it took 1.4 s
+//! instead of 3.2-4.9 s (seeds 1-3, 40 programs).
+//!
 //! What it gives: at 5,000-10,000 candidates the greedy cover is within a few
 //! percent of the optimum and the cover built from the multipliers closer still
 //! (cost 1.6%, 4.9% and 0% above the optimum on 10,000-robot scenarios, seeds
@@ -50,43 +57,84 @@ pub(super) struct Fixed {
     pub cover: Option<(Vec<usize>, f64)>,
 }
 
-/// The candidates of `pool` that can be in a cover of `need` on `columns` of
-/// weight at most `upper` (`weight(i)` the weight of candidate `i`: its cost, or
-/// 1 for a count), and the Lagrangian lower bound (module docs). `upper` must be
-/// the weight of a solution the caller knows; a cover built from the multipliers
-/// (the negative reduced costs first, then the lightest per unit of need, then
-/// redundant members out, heaviest first) lowers it when `accept` takes it as a
-/// solution of the caller's program.
+/// The teams' needs side by side: team `k` owns `need[spans[k].0..spans[k].1]`,
+/// and a candidate's row holds its capped values for every team in that layout.
+struct Layout {
+    need: Vec<f64>,
+    spans: Vec<(usize, usize)>,
+}
+
+impl Layout {
+    fn new(teams: &[(Vec<usize>, Vec<f64>)]) -> Self {
+        let mut need = Vec::new();
+        let mut spans = Vec::new();
+        for (_, n) in teams {
+            spans.push((need.len(), need.len() + n.len()));
+            need.extend_from_slice(n);
+        }
+        Layout { need, spans }
+    }
+
+    fn width(&self) -> usize {
+        self.need.len()
+    }
+}
+
+/// The candidates of `pool` that can be in a solution of weight at most `upper`
+/// in which every team `(columns, need)` of `teams` is covered by its own members
+/// (one team: a plain cover), `weight(i)` the weight of candidate `i` (its cost,
+/// or 1 for a count), and the Lagrangian lower bound (module docs; with several
+/// teams a candidate's reduced cost is taken at its best team, since it serves
+/// one). `upper` must be the weight of a solution the caller knows; a cover built
+/// from the multipliers (the negative reduced costs first, each in its best team,
+/// then the lightest per unit of a team's need, then redundant members out,
+/// heaviest first) lowers it when `accept` takes it as a solution of the caller's
+/// program. Without an `upper` that cover at zero multipliers (a greedy one)
+/// is the first known solution; when `accept` refuses it too, nothing is fixed.
 pub(super) fn fix(
     problem: &Problem,
     pool: &[usize],
-    columns: &[usize],
-    need: &[f64],
+    teams: &[(Vec<usize>, Vec<f64>)],
     weight: impl Fn(usize) -> f64,
-    upper: f64,
+    upper: Option<f64>,
     mut accept: impl FnMut(&[usize]) -> bool,
 ) -> Fixed {
-    let rows = capped_rows(problem, pool, columns, need);
+    let layout = Layout::new(teams);
+    let rows = capped_rows(problem, pool, teams);
     let weights: Vec<f64> = pool.iter().map(|&i| weight(i)).collect();
-    let mut upper = upper;
-    let mut y = ascend(&rows, &weights, need, upper);
-    let (_, reduced) = evaluate(&rows, &weights, need, &y);
     let mut found = None;
-    if let Some((picked, wt)) = cover(&rows, &weights, need, &reduced) {
+    let mut try_cover = |y: &[f64], upper: f64, found: &mut Option<(Vec<usize>, f64)>| {
+        let (_, reduced) = evaluate(&rows, &weights, &layout, y);
+        let (picked, wt) = cover(&rows, &weights, &layout, &reduced)?;
         let mut members: Vec<usize> = picked.iter().map(|&p| pool[p]).collect();
         members.sort_unstable();
         if wt < upper && accept(&members) {
-            upper = wt;
-            found = Some((members, wt));
-            y = ascend(&rows, &weights, need, upper);
+            *found = Some((members, wt));
+            return Some(wt);
         }
+        None
+    };
+    // Without a known solution, the cover at y = 0 (a greedy one, team by team)
+    // is the first.
+    let zero = vec![0.0; layout.width()];
+    let Some(mut upper) = upper.or_else(|| try_cover(&zero, f64::INFINITY, &mut found)) else {
+        return Fixed {
+            kept: pool.to_vec(),
+            bound: 0.0,
+            cover: None,
+        };
+    };
+    let mut y = ascend(&rows, &weights, &layout, upper);
+    if let Some(wt) = try_cover(&y, upper, &mut found) {
+        upper = wt;
+        y = ascend(&rows, &weights, &layout, upper);
     }
-    let (bound, reduced) = evaluate(&rows, &weights, need, &y);
+    let (bound, reduced) = evaluate(&rows, &weights, &layout, &y);
     let tol = 1e-9 * (1.0 + upper.abs());
     let kept = pool
         .iter()
         .zip(&reduced)
-        .filter(|(_, &r)| bound + r.max(0.0) <= upper + tol)
+        .filter(|(_, r)| bound + r.0.max(0.0) <= upper + tol)
         .map(|(&i, _)| i)
         .collect();
     Fixed {
@@ -96,111 +144,67 @@ pub(super) fn fix(
     }
 }
 
-/// A cover from reduced costs (see [`fix`]): pool positions and weight, or
-/// `None` when the pool cannot cover the need.
-fn cover(
-    rows: &[f64],
-    weights: &[f64],
-    need: &[f64],
-    reduced: &[f64],
-) -> Option<(Vec<usize>, f64)> {
-    let w = need.len();
-    let row = |p: usize| &rows[p * w..(p + 1) * w];
-    let mut sums = vec![0.0; w];
-    let mut taken = vec![false; weights.len()];
-    let mut picked = Vec::new();
-    let take = |p: usize, sums: &mut [f64], picked: &mut Vec<usize>, taken: &mut [bool]| {
-        taken[p] = true;
-        picked.push(p);
-        sums.iter_mut().zip(row(p)).for_each(|(s, a)| *s += a);
-    };
-    for p in (0..weights.len()).filter(|&p| reduced[p] < 0.0) {
-        take(p, &mut sums, &mut picked, &mut taken);
-    }
-    let short = |sums: &[f64]| sums.iter().zip(need).any(|(s, d)| *s < d - CAP_TOL);
-    while short(&sums) {
-        let mut best: Option<(usize, f64)> = None;
-        for p in (0..weights.len()).filter(|&p| !taken[p]) {
-            let gain: f64 = row(p)
-                .iter()
-                .zip(&sums)
-                .zip(need)
-                .map(|((a, s), d)| a.min((d - s).max(0.0)) / d)
-                .sum();
-            if gain > 0.0 {
-                let score = gain / weights[p].max(1e-12);
-                if best.is_none_or(|b| score > b.1) {
-                    best = Some((p, score));
-                }
-            }
-        }
-        let (p, _) = best?;
-        take(p, &mut sums, &mut picked, &mut taken);
-    }
-    // Redundant members out, heaviest first.
-    picked.sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)));
-    let mut kept = Vec::new();
-    for p in picked {
-        let spare = row(p)
-            .iter()
-            .zip(&sums)
-            .zip(need)
-            .all(|((a, s), d)| s - a >= d - CAP_TOL);
-        if spare {
-            sums.iter_mut().zip(row(p)).for_each(|(s, a)| *s -= a);
-        } else {
-            kept.push(p);
-        }
-    }
-    let wt = kept.iter().map(|&p| weights[p]).sum();
-    Some((kept, wt))
-}
-
-/// The rows of `pool` over `columns`, capped at `need`, one after another.
-fn capped_rows(problem: &Problem, pool: &[usize], columns: &[usize], need: &[f64]) -> Vec<f64> {
-    let mut rows = Vec::with_capacity(pool.len() * columns.len());
+/// The rows of `pool`, each over every team's columns capped at its needs.
+fn capped_rows(problem: &Problem, pool: &[usize], teams: &[(Vec<usize>, Vec<f64>)]) -> Vec<f64> {
+    let width: usize = teams.iter().map(|t| t.1.len()).sum();
+    let mut rows = Vec::with_capacity(pool.len() * width);
     for &i in pool {
         let row = problem.ext_row(i);
-        rows.extend(columns.iter().zip(need).map(|(&k, &d)| row[k].min(d)));
+        for (columns, need) in teams {
+            rows.extend(columns.iter().zip(need).map(|(&k, &d)| row[k].min(d)));
+        }
     }
     rows
 }
 
-/// `L(y)` and the reduced costs `r_i` (module docs).
-fn evaluate(rows: &[f64], weights: &[f64], need: &[f64], y: &[f64]) -> (f64, Vec<f64>) {
-    let w = need.len();
-    let mut bound: f64 = y.iter().zip(need).map(|(a, b)| a * b).sum();
-    let reduced: Vec<f64> = weights
+/// A candidate's reduced cost at its best team, and that team.
+fn reduced_cost(row: &[f64], weight: f64, layout: &Layout, y: &[f64]) -> (f64, usize) {
+    let mut best = (0.0, 0);
+    for (k, &(a, b)) in layout.spans.iter().enumerate() {
+        let v: f64 = row[a..b].iter().zip(&y[a..b]).map(|(x, m)| x * m).sum();
+        if k == 0 || v > best.0 {
+            best = (v, k);
+        }
+    }
+    (weight - best.0, best.1)
+}
+
+/// `L(y)` and every candidate's reduced cost with its best team (module docs).
+fn evaluate(rows: &[f64], weights: &[f64], layout: &Layout, y: &[f64]) -> (f64, Vec<(f64, usize)>) {
+    let w = layout.width();
+    let reduced: Vec<(f64, usize)> = weights
         .iter()
         .enumerate()
-        .map(|(p, &c)| {
-            let row = &rows[p * w..(p + 1) * w];
-            c - row.iter().zip(y).map(|(a, b)| a * b).sum::<f64>()
-        })
+        .map(|(p, &c)| reduced_cost(&rows[p * w..(p + 1) * w], c, layout, y))
         .collect();
-    bound += reduced.iter().filter(|&&r| r < 0.0).sum::<f64>();
+    let bound = y.iter().zip(&layout.need).map(|(a, b)| a * b).sum::<f64>()
+        + reduced.iter().map(|r| r.0.min(0.0)).sum::<f64>();
     (bound, reduced)
 }
 
 /// Subgradient ascent on `L(y)` from `y = 0`, step `lambda (upper - L) / |g|^2`
 /// with `lambda` halved after every few iterations without a better bound; the
 /// best `y` seen.
-fn ascend(rows: &[f64], weights: &[f64], need: &[f64], upper: f64) -> Vec<f64> {
-    let w = need.len();
+fn ascend(rows: &[f64], weights: &[f64], layout: &Layout, upper: f64) -> Vec<f64> {
+    let w = layout.width();
     let mut y = vec![0.0; w];
     let mut best = (f64::NEG_INFINITY, y.clone());
     let mut lambda = 2.0;
     let mut stale = 0;
     let mut g = vec![0.0; w];
     for _ in 0..ITERATIONS {
-        let mut bound: f64 = y.iter().zip(need).map(|(a, b)| a * b).sum();
-        g.copy_from_slice(need);
+        let mut bound: f64 = y.iter().zip(&layout.need).map(|(a, b)| a * b).sum();
+        g.copy_from_slice(&layout.need);
         for (p, &c) in weights.iter().enumerate() {
             let row = &rows[p * w..(p + 1) * w];
-            let r = c - row.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>();
+            let (r, k) = reduced_cost(row, c, layout, &y);
             if r < 0.0 {
                 bound += r;
-                g.iter_mut().zip(row).for_each(|(gc, a)| *gc -= a);
+                let (a, b) = layout.spans[k];
+                g[a..b]
+                    .iter_mut()
+                    .zip(&row[a..b])
+                    .for_each(|(gc, x)| *gc -= x);
             }
         }
         if bound > best.0 {
@@ -232,78 +236,195 @@ fn ascend(rows: &[f64], weights: &[f64], need: &[f64], upper: f64) -> Vec<f64> {
     best.1
 }
 
+/// A cover from reduced costs (see [`fix`]): pool positions and weight, or
+/// `None` when the pool cannot cover the needs.
+fn cover(
+    rows: &[f64],
+    weights: &[f64],
+    layout: &Layout,
+    reduced: &[(f64, usize)],
+) -> Option<(Vec<usize>, f64)> {
+    let w = layout.width();
+    let need = &layout.need;
+    let mut sums = vec![0.0; w];
+    let mut taken = vec![false; weights.len()];
+    // (position, team)
+    let mut picked: Vec<(usize, usize)> = Vec::new();
+    let take = |p: usize, k: usize, sums: &mut [f64], picked: &mut Vec<(usize, usize)>| {
+        let (a, b) = layout.spans[k];
+        picked.push((p, k));
+        sums[a..b]
+            .iter_mut()
+            .zip(&rows[p * w + a..p * w + b])
+            .for_each(|(s, x)| *s += x);
+    };
+    for (p, &(r, k)) in reduced.iter().enumerate() {
+        if r < 0.0 {
+            taken[p] = true;
+            take(p, k, &mut sums, &mut picked);
+        }
+    }
+    let short = |sums: &[f64]| sums.iter().zip(need).any(|(s, d)| *s < d - CAP_TOL);
+    while short(&sums) {
+        let mut best: Option<(usize, usize, f64)> = None;
+        for p in (0..weights.len()).filter(|&p| !taken[p]) {
+            for (k, &(a, b)) in layout.spans.iter().enumerate() {
+                let gain: f64 = rows[p * w + a..p * w + b]
+                    .iter()
+                    .zip(&sums[a..b])
+                    .zip(&need[a..b])
+                    .map(|((x, s), d)| x.min((d - s).max(0.0)) / d)
+                    .sum();
+                if gain > 0.0 {
+                    let score = gain / weights[p].max(1e-12);
+                    if best.is_none_or(|b| score > b.2) {
+                        best = Some((p, k, score));
+                    }
+                }
+            }
+        }
+        let (p, k, _) = best?;
+        taken[p] = true;
+        take(p, k, &mut sums, &mut picked);
+    }
+    // Redundant members out, heaviest first.
+    picked.sort_by(|a, b| weights[b.0].total_cmp(&weights[a.0]).then(a.0.cmp(&b.0)));
+    let mut kept = Vec::new();
+    for (p, k) in picked {
+        let (a, b) = layout.spans[k];
+        let row = &rows[p * w + a..p * w + b];
+        let spare = row
+            .iter()
+            .zip(&sums[a..b])
+            .zip(&need[a..b])
+            .all(|((x, s), d)| s - x >= d - CAP_TOL);
+        if spare {
+            sums[a..b].iter_mut().zip(row).for_each(|(s, x)| *s -= x);
+        } else {
+            kept.push(p);
+        }
+    }
+    let wt = kept.iter().map(|&p| weights[p]).sum();
+    Some((kept, wt))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
 
-    /// Brute force over every subset of a small weighted cover: the lightest
-    /// cover's weight, and every candidate in some cover of weight <= upper.
-    fn brute(rows: &[Vec<f64>], weights: &[f64], need: &[f64], upper: f64) -> (f64, Vec<bool>) {
-        let n = rows.len();
+    /// Brute force over every assignment of the candidates to no team or one of
+    /// `teams` teams (rows[i][k]: candidate i's capped row for team k): the
+    /// lightest solution's weight, and every candidate in a solution of weight
+    /// at most `upper`.
+    fn brute(
+        rows: &[Vec<Vec<f64>>],
+        weights: &[f64],
+        need: &[Vec<f64>],
+        upper: f64,
+    ) -> (f64, Vec<bool>) {
+        let (n, t) = (rows.len(), need.len());
         let mut best = f64::INFINITY;
         let mut usable = vec![false; n];
-        for mask in 0u32..(1 << n) {
-            let covers = (0..need.len()).all(|c| {
-                (0..n)
-                    .filter(|i| mask >> i & 1 == 1)
-                    .map(|i| rows[i][c].min(need[c]))
-                    .sum::<f64>()
-                    >= need[c] - 1e-9
+        let total = (t + 1).pow(n as u32);
+        for code in 0..total {
+            let mut c = code;
+            let mut team = vec![0usize; n]; // 0: out, k + 1: team k
+            for x in team.iter_mut() {
+                *x = c % (t + 1);
+                c /= t + 1;
+            }
+            let covers = (0..t).all(|k| {
+                (0..need[k].len()).all(|col| {
+                    (0..n)
+                        .filter(|&i| team[i] == k + 1)
+                        .map(|i| rows[i][k][col])
+                        .sum::<f64>()
+                        >= need[k][col] - 1e-9
+                })
             });
             if !covers {
                 continue;
             }
-            let wt: f64 = (0..n)
-                .filter(|i| mask >> i & 1 == 1)
-                .map(|i| weights[i])
-                .sum();
+            let wt: f64 = (0..n).filter(|&i| team[i] > 0).map(|i| weights[i]).sum();
             best = best.min(wt);
             if wt <= upper + 1e-9 {
                 (0..n)
-                    .filter(|i| mask >> i & 1 == 1)
+                    .filter(|&i| team[i] > 0)
                     .for_each(|i| usable[i] = true);
             }
         }
         (best, usable)
     }
 
-    #[test]
-    fn keeps_every_candidate_of_a_cover_within_the_upper_bound() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-        let mut pruned_some = 0;
-        for _ in 0..200 {
-            let n = rng.gen_range(3..12);
+    /// Random cases with `teams` teams: the bound never exceeds the optimum and
+    /// no candidate of a solution within the upper bound is dropped.
+    fn check(teams: usize, cases: usize, seed: u64) -> usize {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let mut dropped = 0;
+        for _ in 0..cases {
+            let n = rng.gen_range(3..if teams == 1 { 12 } else { 8 });
             let w = rng.gen_range(1..4);
-            let rows: Vec<Vec<f64>> = (0..n)
+            let need: Vec<Vec<f64>> = (0..teams)
+                .map(|_| (0..w).map(|_| f64::from(rng.gen_range(1..6))).collect())
+                .collect();
+            let raw: Vec<Vec<f64>> = (0..n)
                 .map(|_| (0..w).map(|_| f64::from(rng.gen_range(0..4))).collect())
                 .collect();
+            let rows: Vec<Vec<Vec<f64>>> = raw
+                .iter()
+                .map(|r| {
+                    need.iter()
+                        .map(|nk| r.iter().zip(nk).map(|(a, d)| a.min(*d)).collect())
+                        .collect()
+                })
+                .collect();
             let weights: Vec<f64> = (0..n).map(|_| rng.gen_range(1.0..5.0)).collect();
-            let need: Vec<f64> = (0..w).map(|_| f64::from(rng.gen_range(1..6))).collect();
             let (opt, _) = brute(&rows, &weights, &need, f64::INFINITY);
             if !opt.is_finite() {
                 continue;
             }
             let upper = opt * rng.gen_range(1.0..1.3);
             let (_, usable) = brute(&rows, &weights, &need, upper);
+            let spec: Vec<(Vec<usize>, Vec<f64>)> = need
+                .iter()
+                .map(|nk| ((0..w).collect(), nk.clone()))
+                .collect();
+            let layout = Layout::new(&spec);
             let flat: Vec<f64> = rows
                 .iter()
-                .flat_map(|r| r.iter().zip(&need).map(|(a, d)| a.min(*d)))
+                .flat_map(|r| r.iter().flatten().copied())
                 .collect();
-            let y = ascend(&flat, &weights, &need, upper);
-            let (bound, reduced) = evaluate(&flat, &weights, &need, &y);
+            let y = ascend(&flat, &weights, &layout, upper);
+            let (bound, reduced) = evaluate(&flat, &weights, &layout, &y);
             assert!(bound <= opt + 1e-9, "bound {bound} above the optimum {opt}");
             let tol = 1e-9 * (1.0 + upper);
             for i in 0..n {
-                let kept = bound + reduced[i].max(0.0) <= upper + tol;
+                let kept = bound + reduced[i].0.max(0.0) <= upper + tol;
                 assert!(
                     kept || !usable[i],
-                    "candidate {i} of a cover within {upper} dropped"
+                    "candidate {i} of a solution within {upper} dropped"
                 );
-                pruned_some += usize::from(!kept);
+                dropped += usize::from(!kept);
+            }
+            if let Some((picked, wt)) = cover(&flat, &weights, &layout, &reduced) {
+                assert!(wt >= opt - 1e-9, "a cover lighter than the optimum");
+                assert!(!picked.is_empty());
             }
         }
-        // The test is not vacuous: the fixing drops candidates on these cases.
-        assert!(pruned_some > 50, "only {pruned_some} candidates dropped");
+        dropped
+    }
+
+    #[test]
+    fn keeps_every_candidate_of_a_cover_within_the_upper_bound() {
+        // Not vacuous: the fixing drops candidates on these cases.
+        let dropped = check(1, 200, 7);
+        assert!(dropped > 50, "only {dropped} candidates dropped");
+    }
+
+    #[test]
+    fn keeps_every_candidate_of_a_team_solution_within_the_upper_bound() {
+        let dropped = check(2, 150, 11);
+        assert!(dropped > 20, "only {dropped} candidates dropped");
     }
 }
