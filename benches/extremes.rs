@@ -1,0 +1,81 @@
+//! Quality benchmark of the default solve's single-objective answers: with the
+//! weights (0, 1, 0) and (0, 0, 1), the selected coalition's cost and robot count
+//! against the exact cheapest and smallest coalitions (the exact extremes without
+//! any limit, proven), in coverage `task`, on `coalition generate` scenarios at
+//! 1,000, 5,000 and 10,000 robots (demand 4, 10, 20), seeds 1-5. Prints a
+//! Markdown table (ratios to the optimum; the solve's wall time, both cores).
+//!
+//!   cargo bench --bench extremes            # every size
+//!   cargo bench --bench extremes -- 10000   # one size
+use coalition::core::exact::extremes::{min_cost, min_count};
+use coalition::core::exact::ExactLimits;
+use coalition::core::generate::generate;
+use coalition::core::model::{Coverage, CriteriaWeights};
+use coalition::core::problem::{filter_robots, FeasibilityWeights, Problem};
+use coalition::core::solve::{solve, SolverConfig};
+use std::process::ExitCode;
+
+const SIZES: [(usize, u32); 3] = [(1000, 4), (5000, 10), (10_000, 20)];
+const SEEDS: std::ops::RangeInclusive<u64> = 1..=5;
+
+fn main() -> ExitCode {
+    // `cargo bench` passes `--bench`; any other argument filters the sizes.
+    let only: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    println!("| robots | seed | cheapest | selected cost (0,1,0) | ratio | smallest | selected count (0,0,1) | solve s (0,1,0) | solve s (0,0,1) |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    let mut misses = 0;
+    for (robots, demand) in SIZES {
+        if !only.is_empty() && !only.contains(&robots) {
+            continue;
+        }
+        for seed in SEEDS {
+            let mut sc = generate(robots, seed, demand);
+            sc.task.coverage = Coverage::Task;
+            let c = filter_robots(&sc.robots, sc.task.min_battery);
+            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
+            let (Ok(cheapest), Ok(smallest)) = (
+                min_cost(&p, &ExactLimits::none()),
+                min_count(&p, &ExactLimits::none()),
+            ) else {
+                eprintln!("{robots} robots, seed {seed}: the exact extremes failed");
+                return ExitCode::FAILURE;
+            };
+            let (Some(a), Some(b)) = (cheapest.best, smallest.best) else {
+                eprintln!("{robots} robots, seed {seed}: no feasible coalition");
+                continue;
+            };
+            let (cost, count) = (a.eval.point[1], b.eval.point[2]);
+            let mut picks = Vec::new();
+            for (w_cost, w_count) in [(1.0, 0.0), (0.0, 1.0)] {
+                let mut task = sc.task.clone();
+                task.criteria_weights = CriteriaWeights {
+                    time: 0.0,
+                    cost: w_cost,
+                    robots: w_count,
+                };
+                let out = solve(&sc.robots, &task, &SolverConfig::default());
+                let Some(sel) = out.selected else {
+                    eprintln!("{robots} robots, seed {seed}: nothing selected");
+                    return ExitCode::FAILURE;
+                };
+                picks.push((sel.cost, sel.robot_count, out.seconds));
+            }
+            let ratio = picks[0].0 / cost;
+            misses += usize::from(ratio > 1.01) + usize::from(picks[1].1 as f64 != count);
+            println!(
+                "| {robots} | {seed} | {cost:.2}{} | {:.2} | {ratio:.4} | {count}{} | {} | {:.3} | {:.3} |",
+                if cheapest.proven { "" } else { " (not proven)" },
+                picks[0].0,
+                if smallest.proven { "" } else { " (not proven)" },
+                picks[1].1,
+                picks[0].2,
+                picks[1].2,
+            );
+        }
+    }
+    println!("\nCases off target (cost above 1.01 of the cheapest, or a count other than the smallest): {misses}");
+    ExitCode::SUCCESS
+}
