@@ -156,8 +156,11 @@ def test_ros2_topic_pub_once_request_is_answered(live):
     request = ("{task_id: cli-pub-1, target: {x: 100.0, y: 200.0, z: 0.0}, "
                "subtasks: [{name: s1, sensing: [1.0, 0.0, 0.0], actuating: [0.0, 1.0, 0.0]}], "
                "max_robots: 10, max_time: 1.0e9, max_cost: 1.0e9, min_battery: 0.0}")
-    ros2_ok(live.session.domain_id, "topic", "pub", "--once", "-w", "1", "/coalition/task_requests",
-            "coalition_msgs/msg/TaskRequest", request, timeout=60)
+    # `--keep-alive 3`: the publisher stays up 3 s after its one sample (the
+    # default is 0.1 s), so the reliable writer can still resend it if the first
+    # try was lost on a loaded machine.
+    ros2_ok(live.session.domain_id, "topic", "pub", "--once", "-w", "1", "--keep-alive", "3",
+            "/coalition/task_requests", "coalition_msgs/msg/TaskRequest", request, timeout=60)
     answer = live.outputs.wait_assignment("cli-pub-1", 30.0, since=mark)
     assert answer.status == CoalitionAssignment.ASSIGNED, answer.reason
     assert 1 <= len(answer.robot_ids) <= 10
