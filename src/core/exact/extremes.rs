@@ -25,8 +25,8 @@
 //! multipliers) drops every candidate that is in no cover as light as that one.
 //! When more candidates than [`ExactLimits::candidates`] are left, the search
 //! stops there with that cover, not proven. Candidates that add nothing to a
-//! needed column are dropped, then those that at least `most - 1` others dominate with arrival time included
-//! ([`super::prune::survivors`]: capped row `>=`, cost `<=`, time `<=`; swapping a
+//! needed column are dropped, then those that at least `most - 1` others
+//! dominate with arrival time included ([`super::prune::survivors`]: capped row `>=`, cost `<=`, time `<=`; swapping a
 //! pruned member for a dominator left out keeps feasibility and worsens no
 //! objective, so the lexicographic optimum survives). Then a short series of
 //! integer programs ([`super::program`]), every one minimizing cost under a cap
@@ -274,17 +274,23 @@ fn search(
     // than the cheapest ones whose costs fit in the greedy cost; for min count,
     // no more than the greedy count. Pruning then needs only that many
     // dominators.
-    let greedy = greedy_cover(problem, pool, &s.columns, &s.need, objective)
-        .filter(|(g, c)| g.len() <= others && *c <= max_cost)
-        .and_then(|(g, c)| with_teams(problem, g, forced, &mut s.scratch).map(|g| (g, c)));
+    // A cover of the programs' constraints, with its teams and cost.
+    let admit = |g: Vec<u32>, c: f64, scratch: &mut Scratch| {
+        if g.len() > others || c > max_cost {
+            return None;
+        }
+        with_teams(problem, g, forced, scratch).map(|g| (g, c))
+    };
+    let mut greedy = greedy_cover(problem, pool, &s.columns, &s.need, objective)
+        .and_then(|(g, c)| admit(g, c, &mut s.scratch));
     // Exact reduced-cost fixing against the greedy cover's weight
     // ([`super::lagrange`]): no candidate it drops is in a cover as good.
     // In coverage `subtasks` a forced member serves one team the programs
     // choose, so the teams' full needs are no relaxation there: no fixing.
     let fixed;
-    let mut greedy = greedy;
-    let fixable = !(subtasks && forced.is_some());
-    let pool = if fixable {
+    let pool = if subtasks && forced.is_some() {
+        pool
+    } else {
         let upper = greedy.as_ref().map(|(g, c)| match objective {
             Objective::Cost => *c,
             Objective::Count => g.len() as f64,
@@ -293,30 +299,16 @@ fn search(
             Objective::Cost => problem.cost_of(i),
             Objective::Count => 1.0,
         };
-        let mut scratch = Scratch::default();
-        let mut accepted = None;
+        let scratch = &mut s.scratch;
         let accept = |m: &[usize]| {
-            let chosen: Vec<u32> = m.iter().map(|&i| i as u32).collect();
-            let c: f64 = m.iter().map(|&i| problem.cost_of(i)).sum();
-            if m.len() > others || c > max_cost {
-                return false;
-            }
-            match with_teams(problem, chosen, forced, &mut scratch) {
-                Some(t) => {
-                    accepted = Some((t, c));
-                    true
-                }
-                None => false,
-            }
+            let c = m.iter().map(|&i| problem.cost_of(i)).sum();
+            let chosen = m.iter().map(|&i| i as u32).collect();
+            admit(chosen, c, scratch)
+                .map(|a| greedy = Some(a))
+                .is_some()
         };
-        let f = lagrange::fix(problem, pool, &s.cover.teams, weight, upper, accept);
-        if f.cover.is_some() {
-            greedy = accepted;
-        }
-        fixed = f.kept;
+        fixed = lagrange::fix(problem, pool, &s.cover.teams, weight, upper, accept);
         &fixed[..]
-    } else {
-        pool
     };
     if limits.candidates.is_some_and(|m| pool.len() > m) {
         // Too many candidates left for the programs: the best cover known, not

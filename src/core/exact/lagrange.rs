@@ -41,21 +41,7 @@
 use crate::core::problem::{Problem, CAP_TOL};
 
 /// Subgradient iterations.
-pub(super) const ITERATIONS: usize = 60;
-
-/// What the fixing kept.
-#[derive(Debug, Clone, PartialEq)]
-pub(super) struct Fixed {
-    /// The candidates of the pool that may be in a solution of weight at most
-    /// the upper bound used, in the pool's order.
-    pub kept: Vec<usize>,
-    /// The best Lagrangian bound found (a proven lower bound on the weight).
-    pub bound: f64,
-    /// A cover built from the multipliers that `accept` took and that is lighter
-    /// than the given upper bound (sorted candidates, weight), if one was found:
-    /// the fixing then used its weight.
-    pub cover: Option<(Vec<usize>, f64)>,
-}
+const ITERATIONS: usize = 60;
 
 /// The teams' needs side by side: team `k` owns `need[spans[k].0..spans[k].1]`,
 /// and a candidate's row holds its capped values for every team in that layout.
@@ -80,17 +66,20 @@ impl Layout {
     }
 }
 
-/// The candidates of `pool` that can be in a solution of weight at most `upper`
+/// The candidates of `pool` (in its order) that can be in a solution of weight
+/// at most `upper`
 /// in which every team `(columns, need)` of `teams` is covered by its own members
 /// (one team: a plain cover), `weight(i)` the weight of candidate `i` (its cost,
-/// or 1 for a count), and the Lagrangian lower bound (module docs; with several
+/// or 1 for a count), by the Lagrangian bound (module docs; with several
 /// teams a candidate's reduced cost is taken at its best team, since it serves
 /// one). `upper` must be the weight of a solution the caller knows; a cover built
 /// from the multipliers (the negative reduced costs first, each in its best team,
 /// then the lightest per unit of a team's need, then redundant members out,
 /// heaviest first) lowers it when `accept` takes it as a solution of the caller's
-/// program. Without an `upper` that cover at zero multipliers (a greedy one)
-/// is the first known solution; when `accept` refuses it too, nothing is fixed.
+/// program (the caller keeps what it accepted: a cover is offered only when
+/// lighter than the best so far, and the last one accepted is the lightest).
+/// Without an `upper` that cover at zero multipliers (a greedy one) is the first
+/// known solution; when `accept` refuses it too, nothing is fixed.
 pub(super) fn fix(
     problem: &Problem,
     pool: &[usize],
@@ -98,50 +87,37 @@ pub(super) fn fix(
     weight: impl Fn(usize) -> f64,
     upper: Option<f64>,
     mut accept: impl FnMut(&[usize]) -> bool,
-) -> Fixed {
+) -> Vec<usize> {
     let layout = Layout::new(teams);
     let rows = capped_rows(problem, pool, teams);
     let weights: Vec<f64> = pool.iter().map(|&i| weight(i)).collect();
-    let mut found = None;
-    let mut try_cover = |y: &[f64], upper: f64, found: &mut Option<(Vec<usize>, f64)>| {
+    // The weight of the multipliers' cover when it is lighter than `upper` and
+    // accepted.
+    let mut try_cover = |y: &[f64], upper: f64| {
         let (_, reduced) = evaluate(&rows, &weights, &layout, y);
         let (picked, wt) = cover(&rows, &weights, &layout, &reduced)?;
         let mut members: Vec<usize> = picked.iter().map(|&p| pool[p]).collect();
         members.sort_unstable();
-        if wt < upper && accept(&members) {
-            *found = Some((members, wt));
-            return Some(wt);
-        }
-        None
+        (wt < upper && accept(&members)).then_some(wt)
     };
     // Without a known solution, the cover at y = 0 (a greedy one, team by team)
     // is the first.
     let zero = vec![0.0; layout.width()];
-    let Some(mut upper) = upper.or_else(|| try_cover(&zero, f64::INFINITY, &mut found)) else {
-        return Fixed {
-            kept: pool.to_vec(),
-            bound: 0.0,
-            cover: None,
-        };
+    let Some(mut upper) = upper.or_else(|| try_cover(&zero, f64::INFINITY)) else {
+        return pool.to_vec();
     };
     let mut y = ascend(&rows, &weights, &layout, upper);
-    if let Some(wt) = try_cover(&y, upper, &mut found) {
+    if let Some(wt) = try_cover(&y, upper) {
         upper = wt;
         y = ascend(&rows, &weights, &layout, upper);
     }
     let (bound, reduced) = evaluate(&rows, &weights, &layout, &y);
     let tol = 1e-9 * (1.0 + upper.abs());
-    let kept = pool
-        .iter()
+    pool.iter()
         .zip(&reduced)
         .filter(|(_, r)| bound + r.0.max(0.0) <= upper + tol)
         .map(|(&i, _)| i)
-        .collect();
-    Fixed {
-        kept,
-        bound,
-        cover: found,
-    }
+        .collect()
 }
 
 /// The rows of `pool`, each over every team's columns capped at its needs.
