@@ -20,7 +20,13 @@
 //!
 //! # Method
 //!
-//! A greedy cover gives a first solution; reduced-cost fixing against its weight
+//! A greedy cover gives a first solution. For `min count` the fewest members are
+//! then found over capability types ([`super::types`]: interchangeable robots
+//! are one general-integer variable, which branch and bound settles where a
+//! 0/1 program per robot could not); when that coalition keeps within the cost
+//! cap its count is proven minimal ([`ExtremeResult::bound`]) and what follows
+//! is the cheapest coalition of that many members (the cost tie), the count
+//! coalition its first solution. Reduced-cost fixing against the first solution's weight
 //! ([`super::lagrange`], which may also find a lighter cover from its
 //! multipliers) drops every candidate that is in no cover as light as that one.
 //! When more candidates than [`ExactLimits::candidates`] are left, the search
@@ -48,6 +54,7 @@
 use super::lagrange;
 use super::program::{Answer, Cover, Program};
 use super::prune::survivors;
+use super::types::{self, Fewest};
 use super::{ExactError, ExactLimits};
 use crate::core::problem::{Evaluation, Problem, Scratch, CAP_TOL};
 use std::time::Instant;
@@ -275,14 +282,53 @@ fn search(
     // no more than the greedy count. Pruning then needs only that many
     // dominators.
     // A cover of the programs' constraints, with its teams and cost.
-    let admit = |g: Vec<u32>, c: f64, scratch: &mut Scratch| {
-        if g.len() > others || c > max_cost {
+    let admit = |g: Vec<u32>, c: f64, most: usize, scratch: &mut Scratch| {
+        if g.len() > most || c > max_cost {
             return None;
         }
         with_teams(problem, g, forced, scratch).map(|g| (g, c))
     };
     let mut greedy = greedy_cover(problem, pool, &s.columns, &s.need, objective)
-        .and_then(|(g, c)| admit(g, c, &mut s.scratch));
+        .and_then(|(g, c)| admit(g, c, others, &mut s.scratch));
+    // The smallest count first, over capability types ([`super::types`]);
+    // once known (and within the cost cap), only the cheapest coalition of
+    // that many members is left to find, a cost program.
+    let mut count = None;
+    if objective == Objective::Count {
+        let most = greedy.as_ref().map_or(others, |(g, _)| g.len());
+        let l = *limits;
+        let programs = &mut s.result.programs;
+        let start = s.start;
+        let mut allow = || {
+            let open = l.programs.is_none_or(|m| *programs < m)
+                && l.time.is_none_or(|t| start.elapsed() < t);
+            *programs += u64::from(open);
+            open.then(|| l.time.map(|t| t.saturating_sub(start.elapsed())))
+        };
+        match types::fewest(problem, pool, &s.cover, most, &mut allow)? {
+            Fewest::Infeasible if greedy.is_none() => return Ok(s.result),
+            Fewest::Found { pairs, forced_team } => {
+                let c: f64 = pairs.iter().map(|p| problem.cost_of(p.0 as usize)).sum();
+                let k = pairs.len();
+                s.result.bound = (k + usize::from(forced.is_some())) as f64;
+                if c <= max_cost {
+                    let mut all = pairs.clone();
+                    all.extend(forced.map(|f| (f as u32, forced_team)));
+                    let (members, _, eval) = super::checked(problem, all, &mut s.scratch)?;
+                    s.result.best = Some(Extreme { members, eval });
+                    greedy = Some((pairs, c));
+                    count = Some(k);
+                }
+            }
+            Fewest::Infeasible | Fewest::Halted => {}
+        }
+    }
+    // With the count known, ties are broken by cost: what follows is the
+    // cheapest coalition of that many members.
+    let (by, others) = match count {
+        Some(k) => (Objective::Cost, k),
+        None => (objective, others),
+    };
     // Exact reduced-cost fixing against the greedy cover's weight
     // ([`super::lagrange`]): no candidate it drops is in a cover as good.
     // In coverage `subtasks` a forced member serves one team the programs
@@ -291,11 +337,11 @@ fn search(
     let pool = if subtasks && forced.is_some() {
         pool
     } else {
-        let upper = greedy.as_ref().map(|(g, c)| match objective {
+        let upper = greedy.as_ref().map(|(g, c)| match by {
             Objective::Cost => *c,
             Objective::Count => g.len() as f64,
         });
-        let weight = |i: usize| match objective {
+        let weight = |i: usize| match by {
             Objective::Cost => problem.cost_of(i),
             Objective::Count => 1.0,
         };
@@ -303,7 +349,7 @@ fn search(
         let accept = |m: &[usize]| {
             let c = m.iter().map(|&i| problem.cost_of(i)).sum();
             let chosen = m.iter().map(|&i| i as u32).collect();
-            admit(chosen, c, scratch)
+            admit(chosen, c, others, scratch)
                 .map(|a| greedy = Some(a))
                 .is_some()
         };
@@ -324,7 +370,7 @@ fn search(
         }
         return Ok(s.result);
     }
-    let room = match (&greedy, objective) {
+    let room = match (&greedy, by) {
         (None, _) => others,
         (Some((g, _)), Objective::Count) => g.len(),
         (Some((_, c)), Objective::Cost) => {
@@ -361,9 +407,10 @@ fn search(
     }
     let tol = |c: f64| c + 1e-9 * (1.0 + c.abs());
     let (_, c0) = s.best_count_cost();
-    let fewest = match objective {
-        Objective::Cost => 0,
-        Objective::Count => count_bound(&s, &vars, others, max_cost)?,
+    let fewest = match (objective, count) {
+        (Objective::Cost, _) => 0,
+        (Objective::Count, Some(k)) => k,
+        (Objective::Count, None) => count_bound(&s, &vars, others, max_cost)?,
     };
     let cap = match objective {
         Objective::Cost => tol(c0),

@@ -107,6 +107,7 @@ mod lagrange;
 mod program;
 pub(crate) mod prune;
 mod sweep;
+mod types;
 
 pub mod extremes;
 

@@ -1,0 +1,373 @@
+//! The fewest members that can cover the needs, over capability *types*.
+//!
+//! Under a count objective robots with the same capped row are interchangeable,
+//! so a 0/1 program over robots has a great many equivalent solutions, and a
+//! count objective gives branch and bound ties it cannot close (per robot, the
+//! smallest coalition at 10,000 robots was out of reach). Here a variable counts
+//! the robots of one type in one team.
+//!
+//! # Method
+//!
+//! 1. *Types.* Candidates whose extended rows, capped at the largest need of
+//!    each column over the teams, are equal form one type (capping at the need
+//!    never changes whether a sum reaches it, in any team). A type's members are
+//!    ordered by cost, then arrival time, then index; at most `most` of them
+//!    can be used.
+//! 2. *Dominance.* A type whose row is componentwise `<=` that of other types
+//!    holding together at least `most` usable robots is dropped: a coalition of
+//!    at most `most` members holding one of its robots leaves a robot of a
+//!    dominating type out, and swapping the two keeps every team's cover and
+//!    the count; the relation is a strict partial order, so repeated swaps end.
+//!    Types are visited by decreasing row sum (every dominator first) and
+//!    compared with the kept ones only: a type with dominators weighing `most`
+//!    has kept dominators weighing as much (the argument of
+//!    [`super::prune::survivors`]).
+//! 3. *Bound.* The linear relaxation of the count program, rounded up: no
+//!    coalition has fewer members.
+//! 4. *Feasibility.* For `k` from the bound up to `most`, the integer program
+//!    "the type counts cover every team's needs with at most `k` members", with
+//!    a zero objective (the first integer point ends the search; a count
+//!    objective would make branch and bound prove optimality over every tie).
+//!    The first `k` with a solution is the minimum, since `k - 1` was proven
+//!    infeasible. The solution takes the first members of each type (the
+//!    cheapest), in the teams the program chose.
+//!
+//! Costs play no part: ties in the count are broken by the caller. Each integer
+//! program and the relaxation count as one program against the limits.
+//!
+//! # References
+//!
+//! - F. Margot, "Symmetry in integer linear programming", in 50 Years of
+//!   Integer Programming 1958-2008, Springer 2010 (aggregating interchangeable
+//!   variables into general integers).
+//! - A. H. Land, A. G. Doig, "An automatic method of solving discrete programming
+//!   problems", Econometrica 28(3), 1960 (branch and bound).
+use super::program::Cover;
+use super::ExactError;
+use crate::core::problem::{Problem, CAP_TOL};
+use microlp::{ComparisonOp, OptimizationDirection, SolveOptions, Variable};
+use std::cmp::Ordering;
+use std::time::Duration;
+
+/// Robots with equal capped rows.
+#[derive(Debug, Clone)]
+struct Type {
+    /// The capped row over [`Types::columns`].
+    row: Vec<f64>,
+    /// Members by cost, then arrival time, then index (at most `most`).
+    members: Vec<usize>,
+}
+
+/// What [`fewest`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum Fewest {
+    /// A coalition with the fewest members: `(candidate, team)` pairs besides
+    /// the forced candidate, and the forced candidate's team.
+    Found {
+        pairs: Vec<(u32, u16)>,
+        forced_team: u16,
+    },
+    /// No coalition of at most `most` members (besides the forced one) covers
+    /// the needs.
+    Infeasible,
+    /// A limit stopped the search first.
+    Halted,
+}
+
+/// The limits left to [`fewest`]: `allow()` answers `None` when no program may
+/// be solved any more, else the time left for the next one; every call is
+/// counted as one program.
+pub(super) type Allow<'a> = &'a mut dyn FnMut() -> Option<Option<Duration>>;
+
+/// The coalition with the fewest members of `pool` (at most `most`, besides
+/// `cover.forced`) covering `cover` (see the module docs).
+pub(super) fn fewest(
+    problem: &Problem,
+    pool: &[usize],
+    cover: &Cover,
+    most: usize,
+    allow: Allow,
+) -> Result<Fewest, ExactError> {
+    let (columns, caps) = key_columns(cover);
+    let types = dominant(group(problem, pool, &columns, &caps, most), most);
+    let program = TypeProgram {
+        problem,
+        types: &types,
+        columns: &columns,
+        cover,
+    };
+    if allow().is_none() {
+        return Ok(Fewest::Halted);
+    }
+    let Some(lower) = program.relaxation()? else {
+        return Ok(Fewest::Infeasible);
+    };
+    let first = ((lower - 1e-6).ceil().max(0.0) as usize).max(1);
+    for k in first..=most {
+        let Some(limit) = allow() else {
+            return Ok(Fewest::Halted);
+        };
+        match program.feasible(k, limit)? {
+            Outcome::Found(found) => return Ok(found),
+            Outcome::Infeasible => {}
+            Outcome::Stopped => return Ok(Fewest::Halted),
+        }
+    }
+    Ok(Fewest::Infeasible)
+}
+
+/// The union of the teams' columns, each with its largest need.
+fn key_columns(cover: &Cover) -> (Vec<usize>, Vec<f64>) {
+    let mut pairs: Vec<(usize, f64)> = Vec::new();
+    for (columns, need) in &cover.teams {
+        for (&k, &d) in columns.iter().zip(need) {
+            match pairs.iter_mut().find(|p| p.0 == k) {
+                Some(p) => p.1 = p.1.max(d),
+                None => pairs.push((k, d)),
+            }
+        }
+    }
+    pairs.sort_by_key(|p| p.0);
+    pairs.into_iter().unzip()
+}
+
+/// The candidates of `pool` that add to some column, grouped by capped row.
+fn group(
+    problem: &Problem,
+    pool: &[usize],
+    columns: &[usize],
+    caps: &[f64],
+    most: usize,
+) -> Vec<Type> {
+    let capped = |i: usize| -> Vec<f64> {
+        let row = problem.ext_row(i);
+        columns
+            .iter()
+            .zip(caps)
+            .map(|(&k, &d)| row[k].min(d))
+            .collect()
+    };
+    let mut rows: Vec<(Vec<f64>, usize)> = pool
+        .iter()
+        .map(|&i| (capped(i), i))
+        .filter(|(r, _)| r.iter().any(|&x| x > 0.0))
+        .collect();
+    let by_row = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| x.total_cmp(y))
+            .find(|o| o.is_ne())
+            .unwrap_or(Ordering::Equal)
+    };
+    rows.sort_by(|a, b| {
+        by_row(&a.0, &b.0)
+            .then(problem.cost_of(a.1).total_cmp(&problem.cost_of(b.1)))
+            .then(problem.time_of(a.1).total_cmp(&problem.time_of(b.1)))
+            .then(a.1.cmp(&b.1))
+    });
+    let mut types: Vec<Type> = Vec::new();
+    for (row, i) in rows {
+        match types.last_mut() {
+            Some(t) if t.row == row => {
+                if t.members.len() < most {
+                    t.members.push(i);
+                }
+            }
+            _ => types.push(Type {
+                row,
+                members: vec![i],
+            }),
+        }
+    }
+    types
+}
+
+/// The types that fewer than `most` usable robots of other types dominate
+/// (step 2 of the module docs).
+fn dominant(mut types: Vec<Type>, most: usize) -> Vec<Type> {
+    let sum = |t: &Type| t.row.iter().sum::<f64>();
+    types.sort_by(|a, b| sum(b).total_cmp(&sum(a)));
+    let mut kept: Vec<Type> = Vec::new();
+    for t in types {
+        let mut weight = 0;
+        for k in &kept {
+            if k.row.iter().zip(&t.row).all(|(x, y)| x >= y) {
+                weight += k.members.len();
+                if weight >= most {
+                    break;
+                }
+            }
+        }
+        if weight < most {
+            kept.push(t);
+        }
+    }
+    kept
+}
+
+/// What one feasibility program gave.
+enum Outcome {
+    Found(Fewest),
+    Infeasible,
+    Stopped,
+}
+
+/// The count program over types (step 3 and 4 of the module docs).
+struct TypeProgram<'a> {
+    problem: &'a Problem,
+    types: &'a [Type],
+    columns: &'a [usize],
+    cover: &'a Cover,
+}
+
+/// Per type (then the forced candidate, last): its `(team, variable)` pairs.
+type Slots = Vec<Vec<(u16, Variable)>>;
+
+impl TypeProgram<'_> {
+    /// The teams a row adds to (every team when there is one).
+    fn slots(&self, row: impl Fn(usize) -> f64) -> Vec<u16> {
+        if self.cover.teams.len() == 1 {
+            return vec![0];
+        }
+        let teams = self.cover.teams.iter().enumerate();
+        teams
+            .filter(|(_, (columns, _))| columns.iter().any(|&c| row(c) > 0.0))
+            .map(|(t, _)| t as u16)
+            .collect()
+    }
+
+    /// The program with at most `most` members (none: no count constraint);
+    /// `integral` chooses integer or continuous type counts. The objective is
+    /// the member count when continuous, zero when integral.
+    fn build(&self, most: Option<usize>, integral: bool) -> (microlp::Problem, Slots) {
+        let mut lp = microlp::Problem::new(OptimizationDirection::Minimize);
+        let weight = if integral { 0.0 } else { 1.0 };
+        let mut slots: Slots = Vec::with_capacity(self.types.len() + 1);
+        for t in self.types {
+            let n = t.members.len();
+            let at = |c: usize| self.columns.binary_search(&c).map_or(0.0, |j| t.row[j]);
+            let mine: Vec<(u16, Variable)> = self
+                .slots(at)
+                .into_iter()
+                .map(|team| {
+                    let v = match integral {
+                        true => lp.add_integer_var(weight, (0, n as i32)),
+                        false => lp.add_var(weight, (0.0, n as f64)),
+                    };
+                    (team, v)
+                })
+                .collect();
+            if mine.len() > 1 {
+                let terms: Vec<_> = mine.iter().map(|&(_, v)| (v, 1.0)).collect();
+                lp.add_constraint(terms.as_slice(), ComparisonOp::Le, n as f64);
+            }
+            slots.push(mine);
+        }
+        if let Some(f) = self.cover.forced {
+            let row = self.problem.ext_row(f);
+            let mine: Vec<(u16, Variable)> = self
+                .slots(|c| row[c])
+                .into_iter()
+                .map(|team| {
+                    let v = match integral {
+                        true => lp.add_binary_var(0.0),
+                        false => lp.add_var(0.0, (0.0, 1.0)),
+                    };
+                    (team, v)
+                })
+                .collect();
+            if !mine.is_empty() {
+                let terms: Vec<_> = mine.iter().map(|&(_, v)| (v, 1.0)).collect();
+                lp.add_constraint(terms.as_slice(), ComparisonOp::Eq, 1.0);
+            }
+            slots.push(mine);
+        }
+        self.cover_constraints(&mut lp, &slots);
+        if let Some(k) = most {
+            let terms: Vec<_> = slots[..self.types.len()]
+                .iter()
+                .flatten()
+                .map(|&(_, v)| (v, 1.0))
+                .collect();
+            lp.add_constraint(terms.as_slice(), ComparisonOp::Le, k as f64);
+        }
+        (lp, slots)
+    }
+
+    /// Every team's need on every column, the rows capped at that need.
+    fn cover_constraints(&self, lp: &mut microlp::Problem, slots: &Slots) {
+        let forced = self.cover.forced.map(|f| self.problem.ext_row(f));
+        for (team, (columns, need)) in self.cover.teams.iter().enumerate() {
+            let in_team = |mine: &Vec<(u16, Variable)>| {
+                mine.iter().find(|s| s.0 as usize == team).map(|s| s.1)
+            };
+            for (&k, &d) in columns.iter().zip(need) {
+                let Ok(j) = self.columns.binary_search(&k) else {
+                    continue;
+                };
+                let mut terms: Vec<(Variable, f64)> = self
+                    .types
+                    .iter()
+                    .zip(slots)
+                    .filter_map(|(t, mine)| {
+                        let a = t.row[j].min(d);
+                        (a > 0.0).then_some((in_team(mine)?, a))
+                    })
+                    .collect();
+                if let (Some(row), Some(mine)) = (forced, slots.get(self.types.len())) {
+                    let a = row[k].min(d);
+                    terms.extend(in_team(mine).filter(|_| a > 0.0).map(|v| (v, a)));
+                }
+                // As in the per-robot programs: need - CAP_TOL is the
+                // problem's own acceptance rule.
+                lp.add_constraint(terms.as_slice(), ComparisonOp::Ge, d - CAP_TOL);
+            }
+        }
+    }
+
+    /// The relaxation's member count (`None`: even it is infeasible).
+    fn relaxation(&self) -> Result<Option<f64>, ExactError> {
+        let (lp, _) = self.build(None, false);
+        match lp.solve() {
+            Ok(outcome) => match outcome.solution() {
+                Some(s) => Ok(Some(s.objective())),
+                None => Err(ExactError::Solver("relaxation interrupted".into())),
+            },
+            Err(microlp::Error::Infeasible) => Ok(None),
+            Err(e) => Err(ExactError::Solver(e.to_string())),
+        }
+    }
+
+    /// Whether some type counts with at most `k` members cover the needs, and
+    /// the coalition when they do.
+    fn feasible(&self, k: usize, limit: Option<Duration>) -> Result<Outcome, ExactError> {
+        let (lp, slots) = self.build(Some(k), true);
+        let mut options = SolveOptions::default();
+        options.time_limit = limit.map(|t| t.max(Duration::from_millis(1)));
+        let outcome = match lp.solve_with(options) {
+            Ok(o) => o,
+            Err(microlp::Error::Infeasible) => return Ok(Outcome::Infeasible),
+            Err(e) => return Err(ExactError::Solver(e.to_string())),
+        };
+        let Some(solution) = outcome.solution() else {
+            return Ok(Outcome::Stopped);
+        };
+        let mut pairs = Vec::new();
+        for (t, mine) in self.types.iter().zip(&slots) {
+            let mut members = t.members.iter();
+            for &(team, v) in mine {
+                let n = solution.var_value_raw(v).round().max(0.0) as usize;
+                pairs.extend(members.by_ref().take(n).map(|&i| (i as u32, team)));
+            }
+        }
+        let forced_team = slots
+            .get(self.types.len())
+            .filter(|_| self.cover.forced.is_some())
+            .and_then(|mine| {
+                let on = |v: Variable| solution.var_value_raw(v) > 0.5;
+                mine.iter().find(|&&(_, v)| on(v)).map(|&(t, _)| t)
+            })
+            .unwrap_or(0);
+        Ok(Outcome::Found(Fewest::Found { pairs, forced_team }))
+    }
+}
