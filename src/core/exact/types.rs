@@ -31,6 +31,14 @@
 //!    The first `k` with a solution is the minimum, since `k - 1` was proven
 //!    infeasible. The solution takes the first members of each type (the
 //!    cheapest), in the teams the program chose.
+//! 5. *Teams one at a time* (coverage `subtasks`, nobody forced). The teams are
+//!    disjoint, so the sum of every team's fewest members, each found alone by
+//!    steps 1-4 over the whole pool, is a lower bound. The teams are then
+//!    staffed one after the other, the largest first, each from what the
+//!    earlier ones left, within its own fewest: when that succeeds for every
+//!    team the coalition meets the bound and is the minimum. Otherwise step 4
+//!    runs on the joint program from the better of the two bounds (with every
+//!    team's variables: one general integer per type and team).
 //!
 //! Costs play no part: ties in the count are broken by the caller. Each integer
 //! program and the relaxation count as one program against the limits.
@@ -88,6 +96,14 @@ pub(super) fn fewest(
     most: usize,
     allow: Allow,
 ) -> Result<Fewest, ExactError> {
+    let mut first = 1;
+    let joint = cover.teams.len() > 1 && cover.forced.is_none();
+    if joint {
+        match team_by_team(problem, pool, cover, most, allow)? {
+            Split::Done(found) => return Ok(found),
+            Split::Bound(sum) => first = sum,
+        }
+    }
     let (columns, caps) = key_columns(cover);
     let types = dominant(group(problem, pool, &columns, &caps, most), most);
     let program = TypeProgram {
@@ -102,10 +118,22 @@ pub(super) fn fewest(
     let Some(lower) = program.relaxation()? else {
         return Ok(Fewest::Infeasible);
     };
-    let first = ((lower - 1e-6).ceil().max(0.0) as usize).max(1);
+    let first = first.max(((lower - 1e-6).ceil().max(0.0) as usize).max(1));
     for k in first..=most {
-        let Some(limit) = allow() else {
+        let limit = match allow() {
+            // The joint program of several teams only runs under a wall
+            // time: its branch and bound can take minutes.
+            Some(None) if joint => None,
+            other => other,
+        };
+        let Some(limit) = limit else {
             return Ok(Fewest::Halted);
+        };
+        // Only coalitions of at most k members matter now: prune for k.
+        let fewer = dominant(types.clone(), k);
+        let program = TypeProgram {
+            types: &fewer,
+            ..program
         };
         match program.feasible(k, limit)? {
             Outcome::Found(found) => return Ok(found),
@@ -114,6 +142,58 @@ pub(super) fn fewest(
         }
     }
     Ok(Fewest::Infeasible)
+}
+
+/// What [`team_by_team`] gave.
+enum Split {
+    /// An answer (the teams' fewest members, each found alone, fit together;
+    /// or a team alone cannot be covered; or a limit stopped the search).
+    Done(Fewest),
+    /// The teams' fewest members add up to this lower bound, but their
+    /// coalitions found one after the other need more.
+    Bound(usize),
+}
+
+/// Step 5 of the module docs: the teams one at a time. Teams are disjoint, so
+/// the sum of each team's fewest members (found alone, over the whole pool) is
+/// a lower bound; the teams are then staffed one after the other, largest
+/// first, each from the candidates the earlier ones left, and when every team
+/// still gets its own fewest the coalition meets the bound.
+fn team_by_team(
+    problem: &Problem,
+    pool: &[usize],
+    cover: &Cover,
+    most: usize,
+    allow: Allow,
+) -> Result<Split, ExactError> {
+    let alone = |t: usize| Cover::single(cover.teams[t].0.clone(), cover.teams[t].1.clone());
+    let mut fewest_of = Vec::with_capacity(cover.teams.len());
+    for t in 0..cover.teams.len() {
+        match fewest(problem, pool, &alone(t), most, allow)? {
+            Fewest::Found { pairs, .. } => fewest_of.push(pairs.len()),
+            other => return Ok(Split::Done(other)),
+        }
+    }
+    let bound: usize = fewest_of.iter().sum();
+    if bound > most {
+        return Ok(Split::Done(Fewest::Infeasible));
+    }
+    let mut order: Vec<usize> = (0..cover.teams.len()).collect();
+    order.sort_by_key(|&t| std::cmp::Reverse(fewest_of[t]));
+    let mut left = pool.to_vec();
+    let mut all = Vec::new();
+    for t in order {
+        let Fewest::Found { pairs, .. } = fewest(problem, &left, &alone(t), fewest_of[t], allow)?
+        else {
+            return Ok(Split::Bound(bound));
+        };
+        left.retain(|i| !pairs.iter().any(|p| p.0 as usize == *i));
+        all.extend(pairs.into_iter().map(|(i, _)| (i, t as u16)));
+    }
+    Ok(Split::Done(Fewest::Found {
+        pairs: all,
+        forced_team: 0,
+    }))
 }
 
 /// The union of the teams' columns, each with its largest need.
@@ -139,19 +219,20 @@ fn group(
     caps: &[f64],
     most: usize,
 ) -> Vec<Type> {
-    let capped = |i: usize| -> Vec<f64> {
+    let w = columns.len();
+    let mut flat = Vec::with_capacity(pool.len() * w);
+    let mut ids = Vec::with_capacity(pool.len());
+    for &i in pool {
         let row = problem.ext_row(i);
-        columns
-            .iter()
-            .zip(caps)
-            .map(|(&k, &d)| row[k].min(d))
-            .collect()
-    };
-    let mut rows: Vec<(Vec<f64>, usize)> = pool
-        .iter()
-        .map(|&i| (capped(i), i))
-        .filter(|(r, _)| r.iter().any(|&x| x > 0.0))
-        .collect();
+        let at = flat.len();
+        flat.extend(columns.iter().zip(caps).map(|(&k, &d)| row[k].min(d)));
+        if flat[at..].iter().any(|&x| x > 0.0) {
+            ids.push(i);
+        } else {
+            flat.truncate(at);
+        }
+    }
+    let row_of = |j: usize| &flat[j * w..(j + 1) * w];
     let by_row = |a: &[f64], b: &[f64]| {
         a.iter()
             .zip(b)
@@ -159,14 +240,17 @@ fn group(
             .find(|o| o.is_ne())
             .unwrap_or(Ordering::Equal)
     };
-    rows.sort_by(|a, b| {
-        by_row(&a.0, &b.0)
-            .then(problem.cost_of(a.1).total_cmp(&problem.cost_of(b.1)))
-            .then(problem.time_of(a.1).total_cmp(&problem.time_of(b.1)))
-            .then(a.1.cmp(&b.1))
+    let mut order: Vec<usize> = (0..ids.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (i, j) = (ids[a], ids[b]);
+        by_row(row_of(a), row_of(b))
+            .then(problem.cost_of(i).total_cmp(&problem.cost_of(j)))
+            .then(problem.time_of(i).total_cmp(&problem.time_of(j)))
+            .then(i.cmp(&j))
     });
     let mut types: Vec<Type> = Vec::new();
-    for (row, i) in rows {
+    for j in order {
+        let (row, i) = (row_of(j), ids[j]);
         match types.last_mut() {
             Some(t) if t.row == row => {
                 if t.members.len() < most {
@@ -174,7 +258,7 @@ fn group(
                 }
             }
             _ => types.push(Type {
-                row,
+                row: row.to_vec(),
                 members: vec![i],
             }),
         }
@@ -369,5 +453,74 @@ impl TypeProgram<'_> {
             })
             .unwrap_or(0);
         Ok(Outcome::Found(Fewest::Found { pairs, forced_team }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::exact::cases::{random_subtasks_problem, teams_cover};
+    use crate::core::problem::Scratch;
+    use rand::SeedableRng;
+
+    /// The fewest members of `pool` forming a feasible coalition, by trying
+    /// every subset.
+    fn brute(p: &Problem, pool: &[usize], most: usize) -> Option<usize> {
+        let mut scratch = Scratch::default();
+        let mut best: Option<usize> = None;
+        for mask in 1u32..(1 << pool.len()) {
+            let n = mask.count_ones() as usize;
+            if n > most || best.is_some_and(|b| n >= b) {
+                continue;
+            }
+            let members: Vec<u32> = (0..pool.len())
+                .filter(|&j| mask >> j & 1 == 1)
+                .map(|j| pool[j] as u32)
+                .collect();
+            if p.evaluate(&members, &mut scratch).feasible {
+                best = Some(n);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn fewest_members_match_brute_force_in_subtasks_coverage() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(41);
+        let (mut found, mut split) = (0, 0);
+        for case in 0..120 {
+            let p = random_subtasks_problem(&mut rng, case, 12);
+            let pool: Vec<usize> = (0..p.len())
+                .filter(|&i| p.time_of(i) <= p.thresholds.max_time)
+                .collect();
+            let most = p.thresholds.max_robots;
+            let want = brute(&p, &pool, most);
+            let cover = Cover::subtasks(&p, None);
+            // Without a wall time the joint program is not run: the answer is
+            // then either the teams-one-at-a-time minimum or a halt.
+            let mut untimed = || Some(None);
+            let quick = fewest(&p, &pool, &cover, most, &mut untimed).unwrap();
+            let mut timed = || Some(Some(Duration::from_secs(10)));
+            let full = fewest(&p, &pool, &cover, most, &mut timed).unwrap();
+            for (got, what) in [(&quick, "untimed"), (&full, "timed")] {
+                match got {
+                    Fewest::Found { pairs, .. } => {
+                        let members: Vec<u32> = pairs.iter().map(|q| q.0).collect();
+                        let teams: Vec<u16> = pairs.iter().map(|q| q.1).collect();
+                        assert!(teams_cover(&p, &members, &teams), "case {case} {what}");
+                        assert_eq!(Some(pairs.len()), want, "case {case} {what}");
+                    }
+                    Fewest::Infeasible => assert_eq!(want, None, "case {case} {what}"),
+                    Fewest::Halted => assert_eq!(what, "untimed", "case {case}"),
+                }
+            }
+            found += usize::from(want.is_some());
+            split += usize::from(matches!(quick, Fewest::Found { .. }));
+        }
+        assert!(found >= 40, "only {found} cases had a feasible coalition");
+        assert!(
+            split >= 20,
+            "teams one at a time decided only {split} cases"
+        );
     }
 }
