@@ -5,6 +5,9 @@
 //! 1,000, 5,000 and 10,000 robots (demand 4, 10, 20), seeds 1-5. Prints a
 //! Markdown table (ratios to the optimum; the solve's wall time, both cores).
 //!
+//! Then the same for the robot count in coverage `subtasks` (the smallest count
+//! proven by the type programs' bound).
+//!
 //!   cargo bench --bench extremes            # every size
 //!   cargo bench --bench extremes -- 10000   # one size
 use coalition::core::exact::extremes::{min_cost, min_count};
@@ -77,5 +80,58 @@ fn main() -> ExitCode {
         }
     }
     println!("\nCases off target (cost above 1.01 of the cheapest, or a count other than the smallest): {misses}");
+    match subtasks_counts(&only) {
+        Some(off) => println!("\nCases off target (a count other than the smallest): {off}"),
+        None => return ExitCode::FAILURE,
+    }
     ExitCode::SUCCESS
+}
+
+/// Coverage `subtasks`, weights (0, 0, 1): the selected count against the
+/// smallest count, whose proof is the type programs' bound (teams one at a
+/// time meeting the sum of every team's own fewest members). Returns the
+/// cases off target, `None` when a case failed.
+fn subtasks_counts(only: &[usize]) -> Option<usize> {
+    println!("\nCoverage subtasks, weights (0, 0, 1):\n");
+    println!("| robots | seed | smallest | selected count | solve s |");
+    println!("| --- | --- | --- | --- | --- |");
+    let limits = ExactLimits {
+        candidates: Some(0),
+        ..ExactLimits::default()
+    };
+    let mut misses = 0;
+    for (robots, demand) in SIZES {
+        if !only.is_empty() && !only.contains(&robots) {
+            continue;
+        }
+        for seed in SEEDS {
+            let mut sc = generate(robots, seed, demand);
+            sc.task.coverage = Coverage::Subtasks;
+            let c = filter_robots(&sc.robots, sc.task.min_battery);
+            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
+            let Some(best) = min_count(&p, &limits).ok()?.best.map(|b| b.eval.point[2]) else {
+                eprintln!("{robots} robots, seed {seed}: no feasible coalition");
+                continue;
+            };
+            let proven = min_count(&p, &limits).ok()?.bound == best;
+            sc.task.criteria_weights = CriteriaWeights {
+                time: 0.0,
+                cost: 0.0,
+                robots: 1.0,
+            };
+            let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
+            let Some(sel) = out.selected else {
+                eprintln!("{robots} robots, seed {seed}: nothing selected");
+                return None;
+            };
+            misses += usize::from(sel.robot_count as f64 != best);
+            println!(
+                "| {robots} | {seed} | {best}{} | {} | {:.3} |",
+                if proven { "" } else { " (not proven)" },
+                sel.robot_count,
+                out.seconds
+            );
+        }
+    }
+    Some(misses)
 }

@@ -29,7 +29,8 @@
 //!   Allocation in Large-Scale Natural Disasters", IWCMC 2017 (the model).
 //! - V. Chvátal, "A greedy heuristic for the set-covering problem", Mathematics of
 //!   Operations Research 4(3), 1979 (the greedy cover by gain per unit of cost).
-use super::exact::{extremes as exact, ExactLimits};
+use super::exact::extremes::{self as exact, ExtremeResult};
+use super::exact::{ExactError, ExactLimits};
 use super::problem::{Problem, Scratch, CAP_TOL};
 use super::teams::TeamState;
 
@@ -330,11 +331,13 @@ fn reduce(
 
 /// Candidates left after the exact pruning (reduced-cost fixing and dominance)
 /// up to which the cheapest and smallest coalitions are also solved exactly
-/// ([`super::exact::extremes`], each within [`EXACT_EXTREME_PROGRAMS`]); above it
-/// the programs cost more than the whole search, and the better of the greedy
-/// and the Lagrangian cover is seeded instead. At 10,000 robots (coverage
-/// `task`, seeds 1-5) the cheapest coalition's programs see 20-500 candidates
-/// and are proven; the smallest one's see several thousand and are not run.
+/// by per-robot programs ([`super::exact::extremes`], each within
+/// [`EXACT_EXTREME_PROGRAMS`]); above it the programs cost more than the whole
+/// search, and the best coalition known is seeded instead. At 10,000 robots
+/// (coverage `task`, seeds 1-5) the cheapest coalition's programs see 20-500
+/// candidates and are proven. The smallest count is settled before that, by
+/// the type programs ([`super::exact::extremes`]'s `min count`), proven at
+/// every size measured; only its cost tie is left to the per-robot programs.
 pub const EXACT_EXTREMES_UP_TO: usize = 1_000;
 
 /// Work limit of each exact extreme, in programs solved (the best found so far is
@@ -342,9 +345,15 @@ pub const EXACT_EXTREMES_UP_TO: usize = 1_000;
 /// not depend on the machine's speed or load.
 pub const EXACT_EXTREME_PROGRAMS: u64 = 40;
 
+/// An exact extreme search ([`exact::min_cost`] or [`exact::min_count`]).
+type ExtremeFn = fn(&Problem, &ExactLimits) -> Result<ExtremeResult, ExactError>;
+
 /// Every extreme of the problem that exists: fastest, cheapest, smallest (the
-/// greedy ones, and the exact ones where the problem is small enough).
-pub fn extremes(problem: &Problem) -> Vec<Seeded> {
+/// greedy ones, and the exact ones where the problem is small enough). In
+/// coverage `subtasks` the exact smallest is added when `count_weighted` (the
+/// task ranks by robot count at all): its type programs take 25-45 ms at 1,000
+/// robots and 120-850 ms at 10,000, too much for every request.
+pub fn extremes(problem: &Problem, count_weighted: bool) -> Vec<Seeded> {
     let mut scratch = Scratch::default();
     let mut out = Vec::new();
     if let Some(f) = fastest(problem, &mut scratch) {
@@ -354,24 +363,33 @@ pub fn extremes(problem: &Problem) -> Vec<Seeded> {
     }
     out.extend(greedy_cover(problem, true, &mut scratch));
     out.extend(greedy_cover(problem, false, &mut scratch));
-    // In coverage `subtasks` with several sub-tasks the exact programs carry a
-    // variable per robot and sub-task, and a single one can take seconds: the
-    // greedy covers (team-wise) stand alone there.
-    if problem.team_rules().is_none() {
+    // In coverage `subtasks` with several sub-tasks the exact cost programs
+    // carry a variable per robot and sub-task, and a single one can take
+    // seconds: the greedy covers (team-wise) stand in for the cheapest, and
+    // the smallest comes from the type programs alone (no candidate is left
+    // for the per-robot programs of its cost tie).
+    let teams = problem.team_rules().is_some();
+    if !teams || count_weighted {
         let limits = ExactLimits {
             time: None,
             programs: Some(EXACT_EXTREME_PROGRAMS),
-            candidates: Some(EXACT_EXTREMES_UP_TO),
+            candidates: Some(if teams { 0 } else { EXACT_EXTREMES_UP_TO }),
         };
-        for (what, result) in [
-            ("cheapest", exact::min_cost(problem, &limits)),
-            ("smallest", exact::min_count(problem, &limits)),
-        ] {
+        let wanted: &[(&str, ExtremeFn)] = match teams {
+            true => &[("smallest", exact::min_count)],
+            false => &[
+                ("cheapest", exact::min_cost),
+                ("smallest", exact::min_count),
+            ],
+        };
+        for &(what, extreme) in wanted {
+            let result = extreme(problem, &limits);
             // `different` constraints are refused: the greedy covers stand
             // alone there.
             let Ok(r) = result else { continue };
             if let Some(best) = r.best.filter(|b| b.eval.feasible) {
                 let teams = match problem.team_rules() {
+                    Some(_) if !best.teams.is_empty() => best.teams,
                     Some(_) => match problem.assign(&best.members, &mut scratch) {
                         Some(t) => t,
                         None => continue,

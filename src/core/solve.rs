@@ -292,7 +292,7 @@ pub fn solve_observed(
     // profile stays as the paper has it.
     let t = Instant::now();
     let seeds = match cfg.profile {
-        Profile::Scaled => super::extremes::extremes(&problem),
+        Profile::Scaled => super::extremes::extremes(&problem, task.criteria_weights.robots > 0.0),
         Profile::Paper => Vec::new(),
     };
     let extremes_secs = t.elapsed().as_secs_f64();

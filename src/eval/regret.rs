@@ -76,7 +76,13 @@ fn exact_extremes(problem: &Problem, limit: f64) -> Extremes {
         (Some(problem.objectives(&s.members)[0]), s.proven)
     });
     let from = |r: Result<crate::core::exact::extremes::ExtremeResult, _>, k: usize| match r {
-        Ok(r) => (r.best.map(|b| b.eval.point[k]), r.proven),
+        // The optimum is known when proven, or when the value meets the
+        // proven bound (the type programs' count, its cost tie open).
+        Ok(r) => {
+            let value = r.best.map(|b| b.eval.point[k]);
+            let met = value.is_some_and(|v| v <= r.bound + 1e-9 * (1.0 + v.abs()));
+            (value, r.proven || met)
+        }
         Err(_) => (None, false),
     };
     [

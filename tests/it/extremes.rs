@@ -5,7 +5,9 @@
 //! the least possible time), on generated fleets of 1,000, 5,000 and 10,000 robots.
 //! Under cost weight 1 and robot-count weight 1 the selected coalition is the
 //! exact cheapest and smallest one (proven by the exact extremes without any
-//! limit, which agree with enumeration on small cases in the library's tests).
+//! limit, which agree with enumeration on small cases in the library's tests);
+//! in coverage `subtasks` the selected count is the smallest, proven by the
+//! type programs' bound.
 use coalition::core::exact::extremes::{min_cost, min_count};
 use coalition::core::exact::ExactLimits;
 use coalition::core::generate::generate;
@@ -116,6 +118,42 @@ fn cost_and_count_weights_select_the_exact_cheapest_and_smallest() {
                     );
                 }
             }
+        }
+    }
+}
+
+/// Coverage `subtasks`: under robot-count weight 1 the selected coalition has
+/// the fewest members possible, the minimum proven by the type programs' bound
+/// (every team's own fewest members, summed, met by a coalition).
+#[test]
+fn count_weight_selects_the_smallest_in_subtasks_coverage() {
+    let types_only = ExactLimits {
+        candidates: Some(0),
+        ..ExactLimits::default()
+    };
+    for (robots, demand) in [(1000, 4), (5000, 10), (10_000, 20)] {
+        for seed in 1..=3 {
+            let mut sc = generate(robots, seed, demand);
+            sc.task.coverage = Coverage::Subtasks;
+            let c = filter_robots(&sc.robots, sc.task.min_battery);
+            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
+            let smallest = min_count(&p, &types_only).expect("smallest");
+            let count = smallest.best.expect("a smallest coalition").eval.point[2];
+            assert_eq!(
+                count, smallest.bound,
+                "{robots} robots, seed {seed}: not proven"
+            );
+            sc.task.criteria_weights = CriteriaWeights {
+                time: 0.0,
+                cost: 0.0,
+                robots: 1.0,
+            };
+            let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
+            let sel = out.selected.expect("selected");
+            assert_eq!(
+                sel.robot_count as f64, count,
+                "{robots} robots, seed {seed}: selected count vs smallest"
+            );
         }
     }
 }

@@ -75,6 +75,9 @@ pub struct Extreme {
     pub members: Vec<u32>,
     /// Its evaluation (feasible).
     pub eval: Evaluation,
+    /// In coverage `subtasks`, the team of each member (empty when not known,
+    /// and always in coverage `task`).
+    pub teams: Vec<u16>,
 }
 
 /// The answer of an extreme search.
@@ -201,8 +204,12 @@ impl Search<'_> {
         let pairs: Vec<(u32, u16)> = chosen.into_iter().zip(teams).collect();
         let mut all = pairs.clone();
         all.extend(self.forced.map(|f| (f as u32, forced_team)));
-        let (members, _, eval) = super::checked(self.problem, all, &mut self.scratch)?;
-        self.result.best = Some(Extreme { members, eval });
+        let (members, teams, eval) = super::checked(self.problem, all, &mut self.scratch)?;
+        self.result.best = Some(Extreme {
+            members,
+            eval,
+            teams,
+        });
         self.best = Some((pairs, cost));
         Ok(if proven { Step::Better } else { Step::Halted })
     }
@@ -272,7 +279,12 @@ fn search(
         let members = with_forced(&[], forced);
         if eval.point[1] <= problem.thresholds.max_cost {
             s.result.bound = primary(&eval, objective);
-            s.result.best = Some(Extreme { members, eval });
+            let teams = Vec::new();
+            s.result.best = Some(Extreme {
+                members,
+                eval,
+                teams,
+            });
         }
         return Ok(s.result);
     }
@@ -314,8 +326,12 @@ fn search(
                 if c <= max_cost {
                     let mut all = pairs.clone();
                     all.extend(forced.map(|f| (f as u32, forced_team)));
-                    let (members, _, eval) = super::checked(problem, all, &mut s.scratch)?;
-                    s.result.best = Some(Extreme { members, eval });
+                    let (members, teams, eval) = super::checked(problem, all, &mut s.scratch)?;
+                    s.result.best = Some(Extreme {
+                        members,
+                        eval,
+                        teams,
+                    });
                     greedy = Some((pairs, c));
                     count = Some(k);
                 }
@@ -334,7 +350,8 @@ fn search(
     // In coverage `subtasks` a forced member serves one team the programs
     // choose, so the teams' full needs are no relaxation there: no fixing.
     let fixed;
-    let pool = if subtasks && forced.is_some() {
+    // With no candidate allowed for the programs the fixing is of no use.
+    let pool = if (subtasks && forced.is_some()) || limits.candidates == Some(0) {
         pool
     } else {
         let upper = greedy.as_ref().map(|(g, c)| match by {
@@ -364,8 +381,20 @@ fn search(
             let chosen: Vec<u32> = g.iter().map(|p| p.0).collect();
             let members = with_forced(&chosen, forced);
             let eval = problem.evaluate(&members, &mut s.scratch);
+            // The teams are those of the cover (the forced member's is not
+            // known here: the caller assigns them).
+            let teams = match (forced, problem.team_rules()) {
+                (None, Some(_)) => super::checked(problem, g, &mut s.scratch)
+                    .map(|c| c.1)
+                    .unwrap_or_default(),
+                _ => Vec::new(),
+            };
             if eval.feasible {
-                s.result.best = Some(Extreme { members, eval });
+                s.result.best = Some(Extreme {
+                    members,
+                    eval,
+                    teams,
+                });
             }
         }
         return Ok(s.result);

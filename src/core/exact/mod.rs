@@ -133,9 +133,12 @@ pub struct ExactLimits {
     pub time: Option<Duration>,
     /// Programs (integer programs and relaxations) solved; deterministic.
     pub programs: Option<u64>,
-    /// An extreme search ([`extremes`]) stops before its first program, with no
-    /// coalition and not proven, when more candidates than this are left after
-    /// its exact pruning; deterministic. The exact front ignores it.
+    /// An extreme search ([`extremes`]) stops before its per-robot programs,
+    /// not proven, when more candidates than this are left after its exact
+    /// pruning: its coalition is then the best known (for the smallest, the
+    /// type programs' coalition, whose count is proven when it meets
+    /// [`extremes::ExtremeResult::bound`]); `Some(0)` skips the fixing too.
+    /// Deterministic. The exact front ignores it.
     pub candidates: Option<usize>,
 }
 
@@ -229,7 +232,19 @@ fn checked(
         }
         None => Vec::new(),
     };
-    let eval = problem.evaluate(&members, scratch);
+    // Verified teams are a proof of feasibility in coverage `subtasks` (the
+    // problem's own search may run out of its node budget on tight
+    // coalitions); in coverage `task` the evaluation decides.
+    let eval = match teams.is_empty() {
+        true => problem.evaluate(&members, scratch),
+        false => Evaluation {
+            point: problem.objectives(&members),
+            sat_t: 1.0,
+            sat_c: 1.0,
+            p_feas: 1.0,
+            feasible: true,
+        },
+    };
     if !eval.feasible {
         return Err(ExactError::Solver(format!(
             "a solution of {} members is not feasible",
