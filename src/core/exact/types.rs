@@ -38,7 +38,9 @@
 //!    earlier ones left, within its own fewest: when that succeeds for every
 //!    team the coalition meets the bound and is the minimum. Otherwise step 4
 //!    runs on the joint program from the better of the two bounds (with every
-//!    team's variables: one general integer per type and team).
+//!    team's variables: one general integer per type and team), and only under
+//!    a wall time (at 1,000 robots one such program took 5-54 s); without one
+//!    the answer is a halt.
 //!
 //! Costs play no part: ties in the count are broken by the caller. Each integer
 //! program and the relaxation count as one program against the limits.
