@@ -13,7 +13,7 @@
 use coalition::core::exact::extremes::{min_cost, min_count};
 use coalition::core::exact::ExactLimits;
 use coalition::core::generate::generate;
-use coalition::core::model::{Coverage, CriteriaWeights};
+use coalition::core::model::{Coverage, CriteriaWeights, Scenario};
 use coalition::core::problem::{filter_robots, FeasibilityWeights, Problem};
 use coalition::core::solve::{solve, SolverConfig};
 use std::process::ExitCode;
@@ -30,45 +30,38 @@ fn main() -> ExitCode {
     println!("| robots | seed | cheapest | selected cost (0,1,0) | ratio | smallest | selected count (0,0,1) | solve s (0,1,0) | solve s (0,0,1) |");
     println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     let mut misses = 0;
-    for (robots, demand) in SIZES {
-        if !only.is_empty() && !only.contains(&robots) {
+    for (robots, seed, demand) in cases(&only) {
+        let (sc, p) = scenario(robots, seed, demand, Coverage::Task);
+        let (Ok(cheapest), Ok(smallest)) = (
+            min_cost(&p, &ExactLimits::none()),
+            min_count(&p, &ExactLimits::none()),
+        ) else {
+            eprintln!("{robots} robots, seed {seed}: the exact extremes failed");
+            return ExitCode::FAILURE;
+        };
+        let (Some(a), Some(b)) = (cheapest.best, smallest.best) else {
+            eprintln!("{robots} robots, seed {seed}: no feasible coalition");
             continue;
-        }
-        for seed in SEEDS {
-            let mut sc = generate(robots, seed, demand);
-            sc.task.coverage = Coverage::Task;
-            let c = filter_robots(&sc.robots, sc.task.min_battery);
-            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
-            let (Ok(cheapest), Ok(smallest)) = (
-                min_cost(&p, &ExactLimits::none()),
-                min_count(&p, &ExactLimits::none()),
-            ) else {
-                eprintln!("{robots} robots, seed {seed}: the exact extremes failed");
+        };
+        let (cost, count) = (a.eval.point[1], b.eval.point[2]);
+        let mut picks = Vec::new();
+        for (w_cost, w_count) in [(1.0, 0.0), (0.0, 1.0)] {
+            let mut task = sc.task.clone();
+            task.criteria_weights = CriteriaWeights {
+                time: 0.0,
+                cost: w_cost,
+                robots: w_count,
+            };
+            let out = solve(&sc.robots, &task, &SolverConfig::default());
+            let Some(sel) = out.selected else {
+                eprintln!("{robots} robots, seed {seed}: nothing selected");
                 return ExitCode::FAILURE;
             };
-            let (Some(a), Some(b)) = (cheapest.best, smallest.best) else {
-                eprintln!("{robots} robots, seed {seed}: no feasible coalition");
-                continue;
-            };
-            let (cost, count) = (a.eval.point[1], b.eval.point[2]);
-            let mut picks = Vec::new();
-            for (w_cost, w_count) in [(1.0, 0.0), (0.0, 1.0)] {
-                let mut task = sc.task.clone();
-                task.criteria_weights = CriteriaWeights {
-                    time: 0.0,
-                    cost: w_cost,
-                    robots: w_count,
-                };
-                let out = solve(&sc.robots, &task, &SolverConfig::default());
-                let Some(sel) = out.selected else {
-                    eprintln!("{robots} robots, seed {seed}: nothing selected");
-                    return ExitCode::FAILURE;
-                };
-                picks.push((sel.cost, sel.robot_count, out.seconds));
-            }
-            let ratio = picks[0].0 / cost;
-            misses += usize::from(ratio > 1.01) + usize::from(picks[1].1 as f64 != count);
-            println!(
+            picks.push((sel.cost, sel.robot_count, out.seconds));
+        }
+        let ratio = picks[0].0 / cost;
+        misses += usize::from(ratio > 1.01) + usize::from(picks[1].1 as f64 != count);
+        println!(
                 "| {robots} | {seed} | {cost:.2}{} | {:.2} | {ratio:.4} | {count}{} | {} | {:.3} | {:.3} |",
                 if cheapest.proven { "" } else { " (not proven)" },
                 picks[0].0,
@@ -77,7 +70,6 @@ fn main() -> ExitCode {
                 picks[0].2,
                 picks[1].2,
             );
-        }
     }
     println!("\nCases off target (cost above 1.01 of the cheapest, or a count other than the smallest): {misses}");
     match subtasks_counts(&only) {
@@ -85,6 +77,23 @@ fn main() -> ExitCode {
         None => return ExitCode::FAILURE,
     }
     ExitCode::SUCCESS
+}
+
+/// The (robots, seed, demand) cases, of the sizes in `only` (all when empty).
+fn cases(only: &[usize]) -> impl Iterator<Item = (usize, u64, u32)> + '_ {
+    SIZES
+        .into_iter()
+        .filter(|(robots, _)| only.is_empty() || only.contains(robots))
+        .flat_map(|(robots, demand)| SEEDS.map(move |seed| (robots, seed, demand)))
+}
+
+/// The generated scenario of a case in `coverage`, and its problem.
+fn scenario(robots: usize, seed: u64, demand: u32, coverage: Coverage) -> (Scenario, Problem) {
+    let mut sc = generate(robots, seed, demand);
+    sc.task.coverage = coverage;
+    let c = filter_robots(&sc.robots, sc.task.min_battery);
+    let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
+    (sc, p)
 }
 
 /// Coverage `subtasks`, weights (0, 0, 1): the selected count against the
@@ -100,38 +109,31 @@ fn subtasks_counts(only: &[usize]) -> Option<usize> {
         ..ExactLimits::default()
     };
     let mut misses = 0;
-    for (robots, demand) in SIZES {
-        if !only.is_empty() && !only.contains(&robots) {
+    for (robots, seed, demand) in cases(only) {
+        let (mut sc, p) = scenario(robots, seed, demand, Coverage::Subtasks);
+        let smallest = min_count(&p, &limits).ok()?;
+        let Some(best) = smallest.best.map(|b| b.eval.point[2]) else {
+            eprintln!("{robots} robots, seed {seed}: no feasible coalition");
             continue;
-        }
-        for seed in SEEDS {
-            let mut sc = generate(robots, seed, demand);
-            sc.task.coverage = Coverage::Subtasks;
-            let c = filter_robots(&sc.robots, sc.task.min_battery);
-            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
-            let Some(best) = min_count(&p, &limits).ok()?.best.map(|b| b.eval.point[2]) else {
-                eprintln!("{robots} robots, seed {seed}: no feasible coalition");
-                continue;
-            };
-            let proven = min_count(&p, &limits).ok()?.bound == best;
-            sc.task.criteria_weights = CriteriaWeights {
-                time: 0.0,
-                cost: 0.0,
-                robots: 1.0,
-            };
-            let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
-            let Some(sel) = out.selected else {
-                eprintln!("{robots} robots, seed {seed}: nothing selected");
-                return None;
-            };
-            misses += usize::from(sel.robot_count as f64 != best);
-            println!(
-                "| {robots} | {seed} | {best}{} | {} | {:.3} |",
-                if proven { "" } else { " (not proven)" },
-                sel.robot_count,
-                out.seconds
-            );
-        }
+        };
+        let proven = smallest.bound == best;
+        sc.task.criteria_weights = CriteriaWeights {
+            time: 0.0,
+            cost: 0.0,
+            robots: 1.0,
+        };
+        let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
+        let Some(sel) = out.selected else {
+            eprintln!("{robots} robots, seed {seed}: nothing selected");
+            return None;
+        };
+        misses += usize::from(sel.robot_count as f64 != best);
+        println!(
+            "| {robots} | {seed} | {best}{} | {} | {:.3} |",
+            if proven { "" } else { " (not proven)" },
+            sel.robot_count,
+            out.seconds
+        );
     }
     Some(misses)
 }

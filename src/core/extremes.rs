@@ -351,8 +351,8 @@ type ExtremeFn = fn(&Problem, &ExactLimits) -> Result<ExtremeResult, ExactError>
 /// Every extreme of the problem that exists: fastest, cheapest, smallest (the
 /// greedy ones, and the exact ones where the problem is small enough). In
 /// coverage `subtasks` the exact smallest is added when `count_weighted` (the
-/// task ranks by robot count at all): its type programs take 25-45 ms at 1,000
-/// robots and 120-850 ms at 10,000, too much for every request.
+/// task ranks by robot count at all): its type programs take 7-17 ms at 1,000
+/// robots and 53-113 ms at 10,000 (one case 714 ms), too much for every request.
 pub fn extremes(problem: &Problem, count_weighted: bool) -> Vec<Seeded> {
     let mut scratch = Scratch::default();
     let mut out = Vec::new();

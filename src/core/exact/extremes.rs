@@ -57,7 +57,7 @@ use super::prune::survivors;
 use super::types::{self, Fewest};
 use super::{ExactError, ExactLimits};
 use crate::core::problem::{Evaluation, Problem, Scratch, CAP_TOL};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The objective an extreme minimizes first.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -168,12 +168,10 @@ impl Search<'_> {
     /// The cheapest set of `vars` with at most `most` members and cost at most
     /// `cap` (besides the forced member); a solution becomes the best.
     fn cheapest(&mut self, vars: &[usize], most: usize, cap: f64) -> Result<Step, ExactError> {
-        let l = self.limits;
-        if !(l.programs.is_none_or(|m| self.result.programs < m)
-            && l.time.is_none_or(|t| self.start.elapsed() < t))
-        {
+        let Some(remaining) = take_program(self.limits, self.start, &mut self.result.programs)
+        else {
             return Ok(Step::Halted);
-        }
+        };
         let program = Program {
             problem: self.problem,
             vars,
@@ -182,8 +180,6 @@ impl Search<'_> {
             cost_cap: Some(cap),
             by_count: false,
         };
-        self.result.programs += 1;
-        let remaining = l.time.map(|t| t.saturating_sub(self.start.elapsed()));
         let warm = self.best.as_ref().map(|b| b.0.clone());
         let (chosen, teams, forced_team, proven) =
             match program.solve(warm.as_deref(), remaining)? {
@@ -204,12 +200,7 @@ impl Search<'_> {
         let pairs: Vec<(u32, u16)> = chosen.into_iter().zip(teams).collect();
         let mut all = pairs.clone();
         all.extend(self.forced.map(|f| (f as u32, forced_team)));
-        let (members, teams, eval) = super::checked(self.problem, all, &mut self.scratch)?;
-        self.result.best = Some(Extreme {
-            members,
-            eval,
-            teams,
-        });
+        self.result.best = Some(verified(self.problem, all, &mut self.scratch)?);
         self.best = Some((pairs, cost));
         Ok(if proven { Step::Better } else { Step::Halted })
     }
@@ -308,15 +299,8 @@ fn search(
     let mut count = None;
     if objective == Objective::Count {
         let most = greedy.as_ref().map_or(others, |(g, _)| g.len());
-        let l = *limits;
-        let programs = &mut s.result.programs;
-        let start = s.start;
-        let mut allow = || {
-            let open = l.programs.is_none_or(|m| *programs < m)
-                && l.time.is_none_or(|t| start.elapsed() < t);
-            *programs += u64::from(open);
-            open.then(|| l.time.map(|t| t.saturating_sub(start.elapsed())))
-        };
+        let (programs, start) = (&mut s.result.programs, s.start);
+        let mut allow = || take_program(limits, start, programs);
         match types::fewest(problem, pool, &s.cover, most, &mut allow)? {
             Fewest::Infeasible if greedy.is_none() => return Ok(s.result),
             Fewest::Found { pairs, forced_team } => {
@@ -326,12 +310,7 @@ fn search(
                 if c <= max_cost {
                     let mut all = pairs.clone();
                     all.extend(forced.map(|f| (f as u32, forced_team)));
-                    let (members, teams, eval) = super::checked(problem, all, &mut s.scratch)?;
-                    s.result.best = Some(Extreme {
-                        members,
-                        eval,
-                        teams,
-                    });
+                    s.result.best = Some(verified(problem, all, &mut s.scratch)?);
                     greedy = Some((pairs, c));
                     count = Some(k);
                 }
@@ -378,23 +357,28 @@ fn search(
         // proven.
         s.result.proven = false;
         if let Some((g, _)) = greedy {
-            let chosen: Vec<u32> = g.iter().map(|p| p.0).collect();
-            let members = with_forced(&chosen, forced);
-            let eval = problem.evaluate(&members, &mut s.scratch);
-            // The teams are those of the cover (the forced member's is not
-            // known here: the caller assigns them).
-            let teams = match (forced, problem.team_rules()) {
-                (None, Some(_)) => super::checked(problem, g, &mut s.scratch)
-                    .map(|c| c.1)
-                    .unwrap_or_default(),
-                _ => Vec::new(),
-            };
-            if eval.feasible {
-                s.result.best = Some(Extreme {
-                    members,
-                    eval,
-                    teams,
-                });
+            match forced {
+                // The cover's own teams (verified).
+                None => {
+                    if let Ok(best) = verified(problem, g, &mut s.scratch) {
+                        s.result.best = Some(best);
+                    }
+                }
+                // The forced member's team is not known here: the caller
+                // assigns the teams.
+                Some(_) => {
+                    let chosen: Vec<u32> = g.iter().map(|p| p.0).collect();
+                    let members = with_forced(&chosen, forced);
+                    let eval = problem.evaluate(&members, &mut s.scratch);
+                    if eval.feasible {
+                        let teams = Vec::new();
+                        s.result.best = Some(Extreme {
+                            members,
+                            eval,
+                            teams,
+                        });
+                    }
+                }
             }
         }
         return Ok(s.result);
@@ -483,6 +467,33 @@ fn search(
         s.result.bound = primary(&b.eval, objective);
     }
     Ok(s.result)
+}
+
+/// Counts one more program when `limits` allow it (`None`: they do not), and
+/// gives the wall time left for it.
+fn take_program(
+    limits: &ExactLimits,
+    start: Instant,
+    programs: &mut u64,
+) -> Option<Option<Duration>> {
+    let open = limits.programs.is_none_or(|m| *programs < m)
+        && limits.time.is_none_or(|t| start.elapsed() < t);
+    *programs += u64::from(open);
+    open.then(|| limits.time.map(|t| t.saturating_sub(start.elapsed())))
+}
+
+/// A coalition of `(candidate, team)` pairs checked by [`super::checked`].
+fn verified(
+    problem: &Problem,
+    pairs: Vec<(u32, u16)>,
+    scratch: &mut Scratch,
+) -> Result<Extreme, ExactError> {
+    let (members, teams, eval) = super::checked(problem, pairs, scratch)?;
+    Ok(Extreme {
+        members,
+        eval,
+        teams,
+    })
 }
 
 /// A greedy cover of `need` from `pool`: repeatedly the candidate with the most

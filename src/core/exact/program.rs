@@ -105,6 +105,18 @@ pub(super) enum Answer {
     Stopped,
 }
 
+/// The optimal objective of a linear program (`None`: infeasible).
+pub(super) fn relaxed_objective(lp: microlp::Problem) -> Result<Option<f64>, ExactError> {
+    match lp.solve() {
+        Ok(outcome) => match outcome.solution() {
+            Some(s) => Ok(Some(s.objective())),
+            None => Err(ExactError::Solver("relaxation interrupted".into())),
+        },
+        Err(microlp::Error::Infeasible) => Ok(None),
+        Err(e) => Err(ExactError::Solver(e.to_string())),
+    }
+}
+
 /// The program's variables: per candidate of `vars` (then the forced one, last),
 /// its `(team, variable)` pairs.
 type Slots = Vec<Vec<(u16, microlp::Variable)>>;
@@ -194,15 +206,7 @@ impl Program<'_> {
     /// A lower bound on the program's optimal cost (its linear relaxation), or
     /// `None` when even the relaxation is infeasible.
     pub(super) fn relaxation(&self) -> Result<Option<f64>, ExactError> {
-        let (lp, _) = self.build(false);
-        match lp.solve() {
-            Ok(outcome) => match outcome.solution() {
-                Some(s) => Ok(Some(s.objective())),
-                None => Err(ExactError::Solver("relaxation interrupted".into())),
-            },
-            Err(microlp::Error::Infeasible) => Ok(None),
-            Err(e) => Err(ExactError::Solver(e.to_string())),
-        }
+        relaxed_objective(self.build(false).0)
     }
 
     /// Solves the integer program, starting from `warm` (candidates of `vars`

@@ -52,7 +52,7 @@
 //!   variables into general integers).
 //! - A. H. Land, A. G. Doig, "An automatic method of solving discrete programming
 //!   problems", Econometrica 28(3), 1960 (branch and bound).
-use super::program::Cover;
+use super::program::{relaxed_objective, Cover};
 use super::ExactError;
 use crate::core::problem::{Problem, CAP_TOL};
 use microlp::{ComparisonOp, OptimizationDirection, SolveOptions, Variable};
@@ -413,15 +413,7 @@ impl TypeProgram<'_> {
 
     /// The relaxation's member count (`None`: even it is infeasible).
     fn relaxation(&self) -> Result<Option<f64>, ExactError> {
-        let (lp, _) = self.build(None, false);
-        match lp.solve() {
-            Ok(outcome) => match outcome.solution() {
-                Some(s) => Ok(Some(s.objective())),
-                None => Err(ExactError::Solver("relaxation interrupted".into())),
-            },
-            Err(microlp::Error::Infeasible) => Ok(None),
-            Err(e) => Err(ExactError::Solver(e.to_string())),
-        }
+        relaxed_objective(self.build(None, false).0)
     }
 
     /// Whether some type counts with at most `k` members cover the needs, and
