@@ -6,11 +6,13 @@
 //! Markdown table (ratios to the optimum; the solve's wall time, both cores).
 //!
 //! Then the same for the robot count in coverage `subtasks` (the smallest count
-//! proven by the type programs' bound).
+//! proven by the type programs' bound), and for the cost there (the cheapest
+//! coalition found team by team, `core::exact::teamwise`, without a limit).
 //!
 //!   cargo bench --bench extremes            # every size
 //!   cargo bench --bench extremes -- 10000   # one size
 use coalition::core::exact::extremes::{min_cost, min_count};
+use coalition::core::exact::teamwise::min_cost_by_teams;
 use coalition::core::exact::ExactLimits;
 use coalition::core::generate::generate;
 use coalition::core::model::{Coverage, CriteriaWeights, Scenario};
@@ -76,6 +78,10 @@ fn main() -> ExitCode {
         Some(off) => println!("\nCases off target (a count other than the smallest): {off}"),
         None => return ExitCode::FAILURE,
     }
+    match subtasks_costs(&only) {
+        Some(off) => println!("\nCases off target (cost above 1.01 of the cheapest): {off}"),
+        None => return ExitCode::FAILURE,
+    }
     ExitCode::SUCCESS
 }
 
@@ -133,6 +139,48 @@ fn subtasks_counts(only: &[usize]) -> Option<usize> {
             if proven { "" } else { " (not proven)" },
             sel.robot_count,
             out.seconds
+        );
+    }
+    Some(misses)
+}
+
+/// Coverage `subtasks`, weights (0, 1, 0): the selected cost against the
+/// cheapest coalition found team by team without a limit (proven, or the best
+/// found with its bound when the search expanded its most nodes). Returns the
+/// cases off target (above 1.01 of the cheapest), `None` when a case failed.
+fn subtasks_costs(only: &[usize]) -> Option<usize> {
+    println!("\nCoverage subtasks, weights (0, 1, 0):\n");
+    println!("| robots | seed | cheapest (bound) | s | selected cost | ratio | solve s |");
+    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    let mut misses = 0;
+    for (robots, seed, demand) in cases(only) {
+        let (mut sc, p) = scenario(robots, seed, demand, Coverage::Subtasks);
+        let t = std::time::Instant::now();
+        let r = min_cost_by_teams(&p, &ExactLimits::none())?.ok()?;
+        let secs = t.elapsed().as_secs_f64();
+        let Some(best) = r.best.map(|b| b.eval.point[1]) else {
+            eprintln!("{robots} robots, seed {seed}: no feasible coalition");
+            continue;
+        };
+        sc.task.criteria_weights = CriteriaWeights {
+            time: 0.0,
+            cost: 1.0,
+            robots: 0.0,
+        };
+        let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
+        let Some(sel) = out.selected else {
+            eprintln!("{robots} robots, seed {seed}: nothing selected");
+            return None;
+        };
+        let ratio = sel.cost / best;
+        misses += usize::from(ratio > 1.01);
+        let proof = match r.proven {
+            true => String::new(),
+            false => format!(" (not proven, bound {:.2})", r.bound),
+        };
+        println!(
+            "| {robots} | {seed} | {best:.2}{proof} | {secs:.2} | {:.2} | {ratio:.4} | {:.3} |",
+            sel.cost, out.seconds
         );
     }
     Some(misses)

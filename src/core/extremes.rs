@@ -30,7 +30,7 @@
 //! - V. Chvátal, "A greedy heuristic for the set-covering problem", Mathematics of
 //!   Operations Research 4(3), 1979 (the greedy cover by gain per unit of cost).
 use super::exact::extremes::{self as exact, ExtremeResult};
-use super::exact::{ExactError, ExactLimits};
+use super::exact::{teamwise, ExactError, ExactLimits};
 use super::problem::{Problem, Scratch, CAP_TOL};
 use super::teams::TeamState;
 
@@ -345,15 +345,52 @@ pub const EXACT_EXTREMES_UP_TO: usize = 1_000;
 /// not depend on the machine's speed or load.
 pub const EXACT_EXTREME_PROGRAMS: u64 = 40;
 
+/// Candidates up to which coverage `subtasks` seeds the cheapest coalition
+/// found team by team ([`crate::core::exact::teamwise`], within
+/// [`EXACT_EXTREME_PROGRAMS`]): 24-89 ms at 1,000 robots, 0.2-0.4 s at 5,000
+/// (about 3,000 candidates), 1.3-14 s at 10,000 (seeds 1-5), where the greedy
+/// covers stand alone.
+pub const EXACT_TEAMWISE_UP_TO: usize = 3_500;
+
+/// Which objectives the task ranks by at all (a positive weight): the exact
+/// extremes that cost solve time in coverage `subtasks` are added only for
+/// those.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Weighted {
+    /// The cost weight is positive.
+    pub cost: bool,
+    /// The robot-count weight is positive.
+    pub count: bool,
+}
+
+/// The cheapest coalition of coverage `subtasks`, team by team, within
+/// [`EXACT_EXTREME_PROGRAMS`] (the best found when not proven).
+fn cheapest_by_teams(problem: &Problem) -> Option<Seeded> {
+    let limits = ExactLimits {
+        programs: Some(EXACT_EXTREME_PROGRAMS),
+        ..ExactLimits::default()
+    };
+    let r = teamwise::min_cost_by_teams(problem, &limits)?.ok()?;
+    let best = r.best.filter(|b| b.eval.feasible)?;
+    Some(Seeded {
+        members: best.members,
+        teams: best.teams,
+        what: "cheapest",
+        proven: r.proven,
+    })
+}
+
 /// An exact extreme search ([`exact::min_cost`] or [`exact::min_count`]).
 type ExtremeFn = fn(&Problem, &ExactLimits) -> Result<ExtremeResult, ExactError>;
 
 /// Every extreme of the problem that exists: fastest, cheapest, smallest (the
 /// greedy ones, and the exact ones where the problem is small enough). In
-/// coverage `subtasks` the exact smallest is added when `count_weighted` (the
-/// task ranks by robot count at all): its type programs take 7-17 ms at 1,000
-/// robots and 53-113 ms at 10,000 (one case 714 ms), too much for every request.
-pub fn extremes(problem: &Problem, count_weighted: bool) -> Vec<Seeded> {
+/// coverage `subtasks` the exact cheapest (team by team, up to
+/// [`EXACT_TEAMWISE_UP_TO`] candidates) is added when `weighted.cost`, and the
+/// exact smallest when `weighted.count`: the smallest's type programs take
+/// 7-17 ms at 1,000 robots and 53-113 ms at 10,000 (one case 714 ms), too much
+/// for every request.
+pub fn extremes(problem: &Problem, weighted: Weighted) -> Vec<Seeded> {
     let mut scratch = Scratch::default();
     let mut out = Vec::new();
     if let Some(f) = fastest(problem, &mut scratch) {
@@ -365,11 +402,14 @@ pub fn extremes(problem: &Problem, count_weighted: bool) -> Vec<Seeded> {
     out.extend(greedy_cover(problem, false, &mut scratch));
     // In coverage `subtasks` with several sub-tasks the exact cost programs
     // carry a variable per robot and sub-task, and a single one can take
-    // seconds: the greedy covers (team-wise) stand in for the cheapest, and
-    // the smallest comes from the type programs alone (no candidate is left
-    // for the per-robot programs of its cost tie).
+    // seconds: the cheapest comes team by team instead, and the smallest from
+    // the type programs alone (no candidate is left for the per-robot
+    // programs of its cost tie).
     let teams = problem.team_rules().is_some();
-    if !teams || count_weighted {
+    if teams && weighted.cost && problem.len() <= EXACT_TEAMWISE_UP_TO {
+        out.extend(cheapest_by_teams(problem));
+    }
+    if !teams || weighted.count {
         let limits = ExactLimits {
             time: None,
             programs: Some(EXACT_EXTREME_PROGRAMS),

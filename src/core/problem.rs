@@ -437,6 +437,28 @@ impl Problem {
         }
     }
 
+    /// Team `t`'s sub-task as a problem of its own in coverage `task`: the same
+    /// candidates, rows and thresholds, team `t`'s requirement (its capabilities
+    /// and its `same` constraints' columns). A coalition feasible here is a
+    /// staffing of that team alone; the sum over the teams of such a problem's
+    /// optimum bounds the whole problem's (the teams are disjoint). `None` when
+    /// there are no teams.
+    pub fn team_alone(&self, t: usize) -> Option<Problem> {
+        let teams = self.teams.as_ref()?;
+        let ext_req = teams.requirement(t).to_vec();
+        let req = ext_req[..self.dims].to_vec();
+        Some(Problem {
+            planes: std::sync::OnceLock::new(),
+            ext_positive: (0..self.ew).filter(|&k| ext_req[k] > 0.0).collect(),
+            positive: (0..self.dims).filter(|&k| req[k] > 0.0).collect(),
+            ext_req,
+            req,
+            coverage: Coverage::Task,
+            teams: None,
+            ..self.clone()
+        })
+    }
+
     /// The teams of coverage `subtasks`, when there are several.
     pub fn team_rules(&self) -> Option<&Teams> {
         self.teams.as_ref()

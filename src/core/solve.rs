@@ -292,7 +292,14 @@ pub fn solve_observed(
     // profile stays as the paper has it.
     let t = Instant::now();
     let seeds = match cfg.profile {
-        Profile::Scaled => super::extremes::extremes(&problem, task.criteria_weights.robots > 0.0),
+        Profile::Scaled => {
+            let w = &task.criteria_weights;
+            let weighted = super::extremes::Weighted {
+                cost: w.cost > 0.0,
+                count: w.robots > 0.0,
+            };
+            super::extremes::extremes(&problem, weighted)
+        }
         Profile::Paper => Vec::new(),
     };
     let extremes_secs = t.elapsed().as_secs_f64();

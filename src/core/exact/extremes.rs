@@ -121,6 +121,17 @@ fn whole(
     search(problem, &pool, None, most, objective, limits)
 }
 
+/// [`min_cost`] over the candidates of `pool` only (each arriving by
+/// `max_time`).
+pub(super) fn min_cost_in(
+    problem: &Problem,
+    pool: &[usize],
+    limits: &ExactLimits,
+) -> Result<ExtremeResult, ExactError> {
+    let most = problem.thresholds.max_robots;
+    search(problem, pool, None, most, Objective::Cost, limits)
+}
+
 /// The best coalition of `forced` and members of `prefix` (candidate indices)
 /// with at most `most` members, cost within `max_cost` (see the module docs).
 pub fn min_in_prefix(
@@ -179,6 +190,7 @@ impl Search<'_> {
             most,
             cost_cap: Some(cap),
             by_count: false,
+            branch_first: true,
         };
         let warm = self.best.as_ref().map(|b| b.0.clone());
         let (chosen, teams, forced_team, proven) =
@@ -557,6 +569,7 @@ fn count_bound(s: &Search, vars: &[usize], most: usize, cap: f64) -> Result<usiz
         most,
         cost_cap: Some(cap),
         by_count: true,
+        branch_first: false,
     };
     Ok(program
         .relaxation()?

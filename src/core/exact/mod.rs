@@ -101,12 +101,14 @@
 //! - A. H. Land, A. G. Doig, "An automatic method of solving discrete programming
 //!   problems", Econometrica 28(3), 1960 (branch and bound).
 
+mod branch;
 #[cfg(test)]
 mod cases;
 mod lagrange;
 mod program;
 pub(crate) mod prune;
 mod sweep;
+pub mod teamwise;
 mod types;
 
 pub mod extremes;

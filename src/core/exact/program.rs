@@ -3,6 +3,7 @@
 //! or every sub-task team's in coverage `subtasks`, see [`Cover`]), with at most
 //! a given number of members and an optional cost cap, and its linear relaxation
 //! (a lower bound on that cost).
+use super::branch::{self, Found};
 use super::ExactError;
 use crate::core::problem::{Problem, CAP_TOL};
 use microlp::{ComparisonOp, OptimizationDirection, SolutionStatus, SolveOptions};
@@ -83,6 +84,11 @@ pub(super) struct Program<'a> {
     pub cost_cap: Option<f64>,
     /// Minimize the number of chosen candidates instead of their cost.
     pub by_count: bool,
+    /// Try [`branch::lightest`] first where it applies (one cover, nobody
+    /// forced, by cost, at most [`branch::MOST`] members). The extremes do;
+    /// the sweep's programs, which microlp settles in about a millisecond
+    /// each, do not (the exact front at 1,000 robots took 8-11% longer with it).
+    pub branch_first: bool,
 }
 
 /// The answer of the integer program.
@@ -229,10 +235,27 @@ impl Program<'_> {
         if self.cover.forced.is_none() && (self.most == 0 || self.vars.is_empty()) {
             return Ok(Answer::Infeasible);
         }
+        let mut warm = warm.map(<[(u32, u16)]>::to_vec);
+        if self.branch_first
+            && self.cover.teams.len() == 1
+            && self.cover.forced.is_none()
+            && !self.by_count
+            && self.most.min(self.vars.len()) <= branch::MOST
+        {
+            match self.branch_and_bound(warm.as_deref()) {
+                Found::Optimal(chosen) => return Ok(self.found(chosen)),
+                Found::Infeasible => return Ok(Answer::Infeasible),
+                Found::Stopped(best) => {
+                    if let Some(best) = best {
+                        warm = Some(best.iter().map(|&j| (self.vars[j] as u32, 0)).collect());
+                    }
+                }
+            }
+        }
         let (lp, slots) = self.build(true);
         let mut options = SolveOptions::default();
         options.time_limit = limit.map(|t| t.max(Duration::from_millis(1)));
-        options.warm_start = warm.map(|w| self.hint(w, &slots));
+        options.warm_start = warm.map(|w| self.hint(&w, &slots));
         let outcome = match lp.solve_with(options) {
             Ok(o) => o,
             Err(microlp::Error::Infeasible) => return Ok(Answer::Infeasible),
@@ -264,6 +287,47 @@ impl Program<'_> {
             proven: solution.status() == SolutionStatus::Optimal,
             bound: solution.stats().best_bound,
         })
+    }
+
+    /// [`branch::lightest`] on this program (one cover, nobody forced, by
+    /// cost), from the members of `warm` when given.
+    fn branch_and_bound(&self, warm: Option<&[(u32, u16)]>) -> Found {
+        let p = self.problem;
+        let (columns, need) = &self.cover.teams[0];
+        let mut rows = Vec::with_capacity(self.vars.len() * columns.len());
+        for &i in self.vars {
+            let row = p.ext_row(i);
+            rows.extend(columns.iter().zip(need).map(|(&k, &d)| row[k].min(d)));
+        }
+        let weights: Vec<f64> = self.vars.iter().map(|&i| p.cost_of(i)).collect();
+        let start: Option<Vec<usize>> = warm.and_then(|w| {
+            w.iter()
+                .map(|&(m, _)| self.vars.iter().position(|&i| i == m as usize))
+                .collect()
+        });
+        let cover = branch::Cover {
+            rows: &rows,
+            weights: &weights,
+            need,
+            most: self.most,
+            cap: self.cost_cap,
+        };
+        branch::lightest(&cover, start.as_deref(), branch::NODE_LIMIT)
+    }
+
+    /// The answer of a proven cover: positions into `vars`, all in team 0.
+    fn found(&self, chosen: Vec<usize>) -> Answer {
+        let cost = chosen
+            .iter()
+            .map(|&j| self.problem.cost_of(self.vars[j]))
+            .sum();
+        Answer::Found {
+            teams: vec![0; chosen.len()],
+            chosen: chosen.into_iter().map(|j| self.vars[j] as u32).collect(),
+            forced_team: 0,
+            proven: true,
+            bound: Some(cost),
+        }
     }
 
     /// The solver's start values for the members `warm` in their teams (a

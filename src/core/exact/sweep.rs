@@ -196,6 +196,7 @@ impl Sweep<'_> {
                 most: others,
                 cost_cap,
                 by_count: false,
+                branch_first: false,
             };
             self.result.relaxations += 1;
             let Some(lb) = program.relaxation()? else {
@@ -232,6 +233,7 @@ impl Sweep<'_> {
                 most: others,
                 cost_cap,
                 by_count: false,
+                branch_first: false,
             };
             self.result.subproblems += 1;
             let (chosen, teams, forced_team, proven) =

@@ -1,0 +1,368 @@
+//! The cheapest coalition in coverage `subtasks`, team by team.
+//!
+//! A program with a variable per robot and sub-task took seconds at 1,000
+//! robots; each team alone is a plain cover ([`Problem::team_alone`]), which
+//! the single-cover machinery of [`super::extremes`] solves in milliseconds.
+//!
+//! # Method
+//!
+//! The teams of a feasible coalition are disjoint, and team `t`'s members
+//! cover team `t`'s requirement (its `same` constraints included). So the sum
+//! over the teams of each team's cheapest cover, each found alone over the
+//! candidates, bounds the cost of every feasible coalition from below; and
+//! when those covers share no robot their union is a feasible coalition (its
+//! teams the witness) of exactly that cost: the cheapest.
+//!
+//! When they share a robot `r` (in teams `T`), the search branches: in child
+//! `j`, `r` may serve team `T_j` only (the other teams of `T` re-solved
+//! without it). Every coalition keeps `r` in at most one team, so the children
+//! together hold every coalition, and each child's sum of team optima bounds
+//! its coalitions. Nodes are taken best bound first; the first one whose
+//! covers are disjoint is the cheapest coalition. A coalition found on the way
+//! by staffing the teams one after the other (the dearest first, each without
+//! the robots the earlier ones took) is an upper bound: a node bounded at or
+//! above it is cut, and when every open node is, that coalition is the
+//! cheapest.
+//!
+//! What it gives up: ties in cost are not broken by count or time (the first
+//! cheapest found is kept), and a union breaking `max_robots` ends the proof
+//! (the best coalition known is returned, not proven). Every team program
+//! counts against [`ExactLimits`]; at most [`NODES`] nodes are expanded.
+//!
+//! # References
+//!
+//! - A. H. Land, A. G. Doig, "An automatic method of solving discrete programming
+//!   problems", Econometrica 28(3), 1960 (best-bound branch and bound).
+//! - M. Guignard, S. Kim, "Lagrangean decomposition: a model yielding stronger
+//!   Lagrangean bounds", Mathematical Programming 39, 1987 (splitting a
+//!   program into blocks whose optima add up to a bound, copies of a variable
+//!   made to agree by branching).
+use super::extremes::{min_cost_in, Extreme, ExtremeResult};
+use super::{ExactError, ExactLimits};
+use crate::core::problem::{Problem, Scratch};
+use std::time::Instant;
+
+/// Most nodes the search expands.
+pub const NODES: usize = 64;
+
+/// Every team's cheapest cover given its excluded candidates.
+#[derive(Debug, Clone)]
+struct Node {
+    /// Per team: candidates it may not use (sorted).
+    excluded: Vec<Vec<usize>>,
+    /// Per team: its cheapest cover (sorted members) and cost.
+    covers: Vec<(Vec<u32>, f64)>,
+}
+
+impl Node {
+    fn bound(&self) -> f64 {
+        self.covers.iter().map(|c| c.1).sum()
+    }
+
+    /// A robot in two or more teams' covers, with those teams.
+    fn conflict(&self) -> Option<(u32, Vec<usize>)> {
+        for (t, (members, _)) in self.covers.iter().enumerate() {
+            for &m in members {
+                let teams: Vec<usize> = (0..self.covers.len())
+                    .filter(|&u| u == t || self.covers[u].0.binary_search(&m).is_ok())
+                    .collect();
+                if teams.len() > 1 {
+                    return Some((m, teams));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// What solving one team gave.
+enum Team {
+    Cover(Vec<u32>, f64),
+    /// No cover of that team exists (proven).
+    None,
+    /// A limit stopped it, or its cover is not proven cheapest.
+    Halted,
+}
+
+/// The search's fixed parts and its work so far.
+struct Search<'a> {
+    problem: &'a Problem,
+    alone: Vec<Problem>,
+    pool: Vec<usize>,
+    limits: &'a ExactLimits,
+    start: Instant,
+    programs: u64,
+    scratch: Scratch,
+}
+
+impl Search<'_> {
+    /// Team `t`'s cheapest cover without the candidates of `excluded`.
+    fn team(&mut self, t: usize, excluded: &[usize]) -> Result<Team, ExactError> {
+        let limits = ExactLimits {
+            time: self
+                .limits
+                .time
+                .map(|l| l.saturating_sub(self.start.elapsed())),
+            programs: self
+                .limits
+                .programs
+                .map(|m| m.saturating_sub(self.programs)),
+            candidates: None,
+        };
+        if limits.programs == Some(0) || limits.time.is_some_and(|l| l.is_zero()) {
+            return Ok(Team::Halted);
+        }
+        let pool: Vec<usize> = self
+            .pool
+            .iter()
+            .copied()
+            .filter(|i| excluded.binary_search(i).is_err())
+            .collect();
+        let r = min_cost_in(&self.alone[t], &pool, &limits)?;
+        self.programs += r.programs;
+        Ok(match (r.proven, r.best) {
+            (true, Some(b)) => Team::Cover(b.members, b.eval.point[1]),
+            (true, None) => Team::None,
+            (false, _) => Team::Halted,
+        })
+    }
+
+    /// The coalition of the node's disjoint covers, checked (`None` when it
+    /// breaks `max_robots`).
+    fn union(&mut self, node: &Node) -> Result<Option<Extreme>, ExactError> {
+        let pairs: Vec<(u32, u16)> = node
+            .covers
+            .iter()
+            .enumerate()
+            .flat_map(|(t, c)| c.0.iter().map(move |&m| (m, t as u16)))
+            .collect();
+        if pairs.len() > self.problem.thresholds.max_robots {
+            return Ok(None);
+        }
+        let (members, teams, eval) = super::checked(self.problem, pairs, &mut self.scratch)?;
+        Ok(Some(Extreme {
+            members,
+            eval,
+            teams,
+        }))
+    }
+
+    /// The teams staffed one after the other, the dearest cover first, each
+    /// without the robots the earlier ones took: a feasible coalition when
+    /// every team still finds a cover (and the union fits `max_robots`).
+    fn one_after_another(&mut self, root: &Node) -> Result<Option<Extreme>, ExactError> {
+        let mut order: Vec<usize> = (0..root.covers.len()).collect();
+        order.sort_by(|&a, &b| root.covers[b].1.total_cmp(&root.covers[a].1));
+        let mut node = root.clone();
+        let mut taken: Vec<usize> = Vec::new();
+        for t in order {
+            let mut excluded = node.excluded[t].clone();
+            excluded.extend(&taken);
+            excluded.sort_unstable();
+            excluded.dedup();
+            let clash = node.covers[t]
+                .0
+                .iter()
+                .any(|m| taken.binary_search(&(*m as usize)).is_ok());
+            if clash {
+                match self.team(t, &excluded)? {
+                    Team::Cover(m, c) => node.covers[t] = (m, c),
+                    Team::None | Team::Halted => return Ok(None),
+                }
+            }
+            taken.extend(node.covers[t].0.iter().map(|&m| m as usize));
+            taken.sort_unstable();
+        }
+        self.union(&node)
+    }
+}
+
+/// The cheapest feasible coalition of a problem in coverage `subtasks` with
+/// two or more teams (see the module docs); `None` for any other problem.
+pub fn min_cost_by_teams(
+    problem: &Problem,
+    limits: &ExactLimits,
+) -> Option<Result<ExtremeResult, ExactError>> {
+    let alone: Vec<Problem> = (0..problem.teams())
+        .map(|t| problem.team_alone(t))
+        .collect::<Option<_>>()?;
+    if alone.is_empty() {
+        return None;
+    }
+    let pool = (0..problem.len())
+        .filter(|&i| problem.time_of(i) <= problem.thresholds.max_time)
+        .collect();
+    let mut s = Search {
+        problem,
+        alone,
+        pool,
+        limits,
+        start: Instant::now(),
+        programs: 0,
+        scratch: Scratch::default(),
+    };
+    Some(search(&mut s))
+}
+
+fn search(s: &mut Search) -> Result<ExtremeResult, ExactError> {
+    super::check_model(s.problem)?;
+    let mut result = ExtremeResult {
+        best: None,
+        proven: true,
+        bound: 0.0,
+        programs: 0,
+        candidates: s.pool.len(),
+    };
+    let teams = s.alone.len();
+    let mut root = Node {
+        excluded: vec![Vec::new(); teams],
+        covers: Vec::with_capacity(teams),
+    };
+    for t in 0..teams {
+        match s.team(t, &[])? {
+            Team::Cover(m, c) => root.covers.push((m, c)),
+            Team::None => return Ok(finish(result, s)),
+            Team::Halted => {
+                result.proven = false;
+                return Ok(finish(result, s));
+            }
+        }
+    }
+    result.bound = root.bound();
+    let max_cost = s.problem.thresholds.max_cost;
+    let tol = |c: f64| 1e-9 * (1.0 + c.abs());
+    if root.conflict().is_some() {
+        result.best = s
+            .one_after_another(&root)?
+            .filter(|b| b.eval.point[1] <= max_cost + tol(max_cost));
+    }
+    let mut open = vec![root];
+    let mut expanded = 0;
+    loop {
+        // The open node of the least bound.
+        let Some(at) = (0..open.len()).min_by(|&a, &b| open[a].bound().total_cmp(&open[b].bound()))
+        else {
+            return Ok(finish(result, s)); // every node cut or dead: proven
+        };
+        let lower = open[at].bound();
+        let upper = result.best.as_ref().map(|b| b.eval.point[1]);
+        if upper.is_some_and(|u| lower >= u - tol(u)) || lower > max_cost + tol(max_cost) {
+            // Nothing open beats the best known (or fits the cost cap).
+            if result.best.is_some() {
+                result.bound = result.best.as_ref().map_or(lower, |b| b.eval.point[1]);
+            }
+            return Ok(finish(result, s));
+        }
+        result.bound = result.bound.max(lower);
+        let node = open.swap_remove(at);
+        let Some((robot, shared)) = node.conflict() else {
+            match s.union(&node)? {
+                Some(best) => {
+                    result.bound = best.eval.point[1];
+                    result.best = Some(best);
+                }
+                None => result.proven = false,
+            }
+            return Ok(finish(result, s));
+        };
+        expanded += 1;
+        if expanded > NODES {
+            result.proven = false;
+            return Ok(finish(result, s));
+        }
+        for &keep in &shared {
+            let mut child = node.clone();
+            let mut alive = true;
+            for &t in shared.iter().filter(|&&t| t != keep) {
+                let excluded = &mut child.excluded[t];
+                if let Err(at) = excluded.binary_search(&(robot as usize)) {
+                    excluded.insert(at, robot as usize);
+                }
+                let excluded = child.excluded[t].clone();
+                match s.team(t, &excluded)? {
+                    Team::Cover(m, c) => child.covers[t] = (m, c),
+                    Team::None => {
+                        alive = false;
+                        break;
+                    }
+                    Team::Halted => {
+                        result.proven = false;
+                        return Ok(finish(result, s));
+                    }
+                }
+            }
+            if alive {
+                open.push(child);
+            }
+        }
+    }
+}
+
+fn finish(mut result: ExtremeResult, s: &Search) -> ExtremeResult {
+    result.programs = s.programs;
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The least cost of a feasible coalition within the thresholds, by
+    /// trying every subset.
+    fn brute(p: &Problem) -> Option<f64> {
+        let n = p.len();
+        let mut scratch = Scratch::default();
+        let mut best: Option<f64> = None;
+        for mask in 1u32..(1 << n) {
+            let members: Vec<u32> = (0..n as u32).filter(|&i| mask >> i & 1 == 1).collect();
+            let e = p.evaluate(&members, &mut scratch);
+            if e.feasible
+                && p.thresholds.violated(&e.point).is_none()
+                && best.is_none_or(|b| e.point[1] < b)
+            {
+                best = Some(e.point[1]);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn cheapest_cost_matches_brute_force_in_subtasks_coverage() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(31);
+        let (mut found, mut branched) = (0, 0);
+        for case in 0..120 {
+            let p = super::super::cases::random_subtasks_problem(&mut rng, case, 12);
+            let Some(r) = min_cost_by_teams(&p, &ExactLimits::none()) else {
+                continue;
+            };
+            let r = r.unwrap();
+            let want = brute(&p);
+            if !r.proven {
+                // Only a union above max_robots ends the proof.
+                assert!(
+                    r.best.is_none_or(|b| Some(b.eval.point[1]) >= want),
+                    "case {case}"
+                );
+                continue;
+            }
+            let got = r.best.as_ref().map(|b| b.eval.point[1]);
+            match (got, want) {
+                (Some(g), Some(w)) => {
+                    assert!((g - w).abs() <= 1e-9, "case {case}: {g} vs {w}");
+                    assert!(
+                        (r.bound - w).abs() <= 1e-9,
+                        "case {case}: bound {}",
+                        r.bound
+                    );
+                    found += 1;
+                }
+                (None, None) => {}
+                other => panic!("case {case}: {other:?}"),
+            }
+            branched += usize::from(r.programs > 3 * p.teams() as u64);
+        }
+        assert!(found >= 40, "only {found} cases had a coalition");
+        assert!(branched >= 5, "only {branched} cases branched");
+    }
+}
