@@ -347,9 +347,9 @@ pub const EXACT_EXTREME_PROGRAMS: u64 = 40;
 
 /// Candidates up to which coverage `subtasks` seeds the cheapest coalition
 /// found team by team ([`crate::core::exact::teamwise`], within
-/// [`EXACT_EXTREME_PROGRAMS`]): 24-89 ms at 1,000 robots, 0.2-0.4 s at 5,000
-/// (about 3,000 candidates), 1.3-14 s at 10,000 (seeds 1-5), where the greedy
-/// covers stand alone.
+/// [`EXACT_EXTREME_PROGRAMS`]): 10-49 ms at 1,000 robots, 0.15-0.67 s at 5,000
+/// (about 3,000 candidates), 2.0-21 s at 10,000 (seeds 1-5, on a loaded
+/// machine), where the greedy covers stand alone.
 pub const EXACT_TEAMWISE_UP_TO: usize = 3_500;
 
 /// Which objectives the task ranks by at all (a positive weight): the exact

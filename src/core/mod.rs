@@ -5,7 +5,9 @@
 //! - a *solver* ([`optimizer::Optimizer`]) does one iteration at a time,
 //! - the *executor* ([`optimizer::run`]) owns the loop, the stopping rule, the
 //!   repository and the instrumentation.
+pub mod archive;
 pub mod enumerate;
+pub mod evaluator;
 pub mod exact;
 pub mod extremes;
 pub mod fleet;

@@ -1,13 +1,16 @@
 //! The coalition problem over the filtered candidates: objectives, the feasibility
-//! degree (paper eqs. 24-27), constraint domination and the repository.
+//! degree (paper eqs. 24-27) and constraint domination. The repository
+//! ([`super::archive`]) and the evaluator with its timings ([`super::evaluator`])
+//! have modules of their own, re-exported here.
 //!
 //! A coalition is handed around as a sorted list of candidate indices (`&[u32]`): at
 //! thousands of candidates and coalitions of a few dozen members this is what keeps
 //! one evaluation at about a microsecond, whatever the optimizer's own representation.
+pub use super::archive::{Archive, Entry};
+pub use super::evaluator::{Evaluator, Timings};
 use super::model::{Coverage, Relation, Robot, Task};
-use super::pareto::{dominates, same_point, weakly_dominates, Point};
+use super::pareto::{dominates, Point};
 use super::teams::{TeamScratch, TeamStats, Teams, SEARCH_BUDGET};
-use std::time::Instant;
 
 /// Tolerance of "the coalition's sum is >= the requirement".
 pub const CAP_TOL: f64 = 1e-9;
@@ -680,7 +683,7 @@ impl Problem {
     }
 
     /// `P_feas` and the feasible flag from the two satisfaction degrees.
-    fn finish(&self, point: Point, sat_t: f64, sat_c: f64, empty: bool) -> Evaluation {
+    pub(super) fn finish(&self, point: Point, sat_t: f64, sat_c: f64, empty: bool) -> Evaluation {
         let feasible = !empty && sat_t >= 1.0 && sat_c >= 1.0;
         let p_feas = if feasible {
             1.0
@@ -897,221 +900,6 @@ impl Scratch {
     /// The sub-task team check's buffers.
     pub fn teams_mut(&mut self) -> &mut TeamScratch {
         &mut self.teams
-    }
-}
-
-/// Seconds spent in the paper's measured parts of a run.
-#[derive(Debug, Default, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Timings {
-    /// Filtering the robots (Algorithm 1 line 3).
-    pub filter: f64,
-    /// Evaluating coalitions (objectives and feasibility).
-    pub evaluate: f64,
-    /// The feasibility check inside the evaluation.
-    pub feasibility: f64,
-    /// Repository / archive updates.
-    pub repository: f64,
-    /// PROMETHEE II ranking (final selection and global-best selection).
-    pub ranking: f64,
-    /// Repair and trim steps of the scaled QMOPSO profile (0 elsewhere): the
-    /// single-member feasibility checks they make are not counted as evaluations.
-    #[serde(default)]
-    pub repair: f64,
-    /// The single-objective extremes the scaled profile starts from
-    /// ([`super::extremes`]).
-    #[serde(default)]
-    pub extremes: f64,
-}
-
-/// Evaluates coalitions, counts them and times the evaluation and the feasibility
-/// check inside it. Timing costs three clock reads per batch (a step's
-/// coalitions), cheap enough to leave on.
-#[derive(Debug, Default, Clone)]
-pub struct Evaluator {
-    scratch: Scratch,
-    /// Coalitions evaluated so far.
-    pub evaluations: u64,
-    /// Accumulated timings.
-    pub timings: Timings,
-}
-
-impl Evaluator {
-    /// Evaluates a batch of coalitions into `out` (cleared first), in order,
-    /// counting each and timing the whole batch with three clock reads: the
-    /// objectives of all, then the feasibility of all. Results are those of
-    /// [`Problem::evaluate`] one by one.
-    pub fn evaluate_batch<'m, I>(&mut self, problem: &Problem, batch: I, out: &mut Vec<Evaluation>)
-    where
-        I: Iterator<Item = &'m [u32]> + Clone,
-    {
-        self.evaluate_batch_with(problem, batch.map(|m| (m, false)), out)
-    }
-
-    /// [`Evaluator::evaluate_batch`] where a coalition flagged `true` is known to be
-    /// feasible (an optimizer built it with a witness, e.g. its sub-task teams):
-    /// its feasibility is not checked again.
-    pub fn evaluate_batch_with<'m, I>(
-        &mut self,
-        problem: &Problem,
-        batch: I,
-        out: &mut Vec<Evaluation>,
-    ) where
-        I: Iterator<Item = (&'m [u32], bool)> + Clone,
-    {
-        out.clear();
-        let t0 = Instant::now();
-        out.extend(batch.clone().map(|(m, _)| Evaluation {
-            point: problem.objectives(m),
-            sat_t: 0.0,
-            sat_c: 0.0,
-            p_feas: 0.0,
-            feasible: false,
-        }));
-        let t1 = Instant::now();
-        for (e, (m, known)) in out.iter_mut().zip(batch) {
-            let (sat_t, sat_c) = if known {
-                (1.0, 1.0)
-            } else {
-                problem.satisfaction(m, &mut self.scratch)
-            };
-            *e = problem.finish(e.point, sat_t, sat_c, m.is_empty());
-            self.evaluations += 1;
-        }
-        let t2 = Instant::now();
-        self.timings.feasibility += (t2 - t1).as_secs_f64();
-        self.timings.evaluate += (t2 - t0).as_secs_f64();
-    }
-
-    /// Adds evaluations made elsewhere (an optimizer's worker threads) and their
-    /// timings.
-    pub fn add_counted(&mut self, evaluations: u64, timings: &Timings) {
-        self.evaluations += evaluations;
-        let t = &mut self.timings;
-        t.filter += timings.filter;
-        t.evaluate += timings.evaluate;
-        t.feasibility += timings.feasibility;
-        t.repository += timings.repository;
-        t.ranking += timings.ranking;
-        t.repair += timings.repair;
-        t.extremes += timings.extremes;
-    }
-
-    /// Its scratch space, for keeping across evaluators.
-    pub fn into_scratch(self) -> Scratch {
-        self.scratch
-    }
-
-    /// Evaluates without counting or timing (for repair steps that report their own
-    /// work separately).
-    pub fn scratch(&mut self) -> &mut Scratch {
-        &mut self.scratch
-    }
-}
-
-/// A coalition with its evaluation.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Entry {
-    /// Sorted candidate indices.
-    pub members: Vec<u32>,
-    /// Its evaluation.
-    pub eval: Evaluation,
-    /// Coverage `subtasks`: the team of every member (in `members` order) that an
-    /// optimizer found feasible, when it kept them; empty otherwise (then
-    /// [`Problem::assign`] finds teams).
-    pub teams: Vec<u16>,
-}
-
-/// The repository (REP): the non-dominated feasible coalitions found so far, each
-/// objective vector once, plus the best infeasible coalition seen (by `P_feas`, then
-/// fewer robots) that guides the search while nothing feasible is known.
-#[derive(Debug, Default, Clone)]
-pub struct Archive {
-    entries: Vec<Entry>,
-    best_infeasible: Option<Entry>,
-    version: u64,
-}
-
-impl Archive {
-    /// An empty archive.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Offers a coalition; returns true when it entered the front.
-    pub fn offer(&mut self, members: &[u32], eval: &Evaluation) -> bool {
-        self.offer_with_teams(members, eval, &[])
-    }
-
-    /// [`Archive::offer`] with the coalition's sub-task teams (see [`Entry::teams`];
-    /// empty when unknown).
-    pub fn offer_with_teams(&mut self, members: &[u32], eval: &Evaluation, teams: &[u16]) -> bool {
-        if !eval.feasible {
-            let better = match &self.best_infeasible {
-                None => true,
-                Some(b) => {
-                    eval.p_feas > b.eval.p_feas + 1e-12
-                        || ((eval.p_feas - b.eval.p_feas).abs() <= 1e-12
-                            && eval.point[2] < b.eval.point[2])
-                }
-            };
-            if better && self.entries.is_empty() {
-                self.best_infeasible = Some(Entry {
-                    members: members.to_vec(),
-                    eval: *eval,
-                    teams: Vec::new(),
-                });
-                self.version += 1;
-            }
-            return false;
-        }
-        if self
-            .entries
-            .iter()
-            .any(|e| weakly_dominates(&e.eval.point, &eval.point))
-        {
-            return false;
-        }
-        self.entries.retain(|e| {
-            !dominates(&eval.point, &e.eval.point) && !same_point(&eval.point, &e.eval.point)
-        });
-        self.entries.push(Entry {
-            members: members.to_vec(),
-            eval: *eval,
-            teams: teams.to_vec(),
-        });
-        self.best_infeasible = None;
-        self.version += 1;
-        true
-    }
-
-    /// The feasible non-dominated coalitions.
-    pub fn entries(&self) -> &[Entry] {
-        &self.entries
-    }
-
-    /// The best infeasible coalition, while the front is empty.
-    pub fn best_infeasible(&self) -> Option<&Entry> {
-        self.best_infeasible.as_ref()
-    }
-
-    /// Changes whenever the content changes (for caching a ranking).
-    pub fn version(&self) -> u64 {
-        self.version
-    }
-
-    /// The objective vectors of the front.
-    pub fn points(&self) -> Vec<Point> {
-        self.entries.iter().map(|e| e.eval.point).collect()
-    }
-
-    /// Number of feasible coalitions on the front.
-    pub fn len(&self) -> usize {
-        self.entries.len()
-    }
-
-    /// True when no feasible coalition is known.
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
     }
 }
 

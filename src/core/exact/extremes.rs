@@ -118,18 +118,21 @@ fn whole(
         .filter(|&i| problem.time_of(i) <= problem.thresholds.max_time)
         .collect();
     let most = problem.thresholds.max_robots;
-    search(problem, &pool, None, most, objective, limits)
+    search(problem, &pool, None, most, objective, limits, true)
 }
 
-/// [`min_cost`] over the candidates of `pool` only (each arriving by
-/// `max_time`).
+/// The least cost of a feasible coalition of candidates of `pool` (each
+/// arriving by `max_time`), with at most `max_robots` members: [`min_cost`]
+/// without its ties (a cheapest coalition, not the one of fewest members and
+/// earliest arrival among the cheapest; the programs that settle the ties are
+/// the hardest ones, one took microlp 7 s at 5,000 robots).
 pub(super) fn min_cost_in(
     problem: &Problem,
     pool: &[usize],
     limits: &ExactLimits,
 ) -> Result<ExtremeResult, ExactError> {
     let most = problem.thresholds.max_robots;
-    search(problem, pool, None, most, Objective::Cost, limits)
+    search(problem, pool, None, most, Objective::Cost, limits, false)
 }
 
 /// The best coalition of `forced` and members of `prefix` (candidate indices)
@@ -143,7 +146,7 @@ pub fn min_in_prefix(
     limits: &ExactLimits,
 ) -> Result<ExtremeResult, ExactError> {
     let pool: Vec<usize> = prefix.iter().copied().filter(|&i| i != forced).collect();
-    search(problem, &pool, Some(forced), most, objective, limits)
+    search(problem, &pool, Some(forced), most, objective, limits, true)
 }
 
 /// The state of one extreme search: the program's fixed parts and the best
@@ -226,6 +229,7 @@ impl Search<'_> {
 /// The lexicographic search of the module docs over `pool` (plus `forced`).
 /// Every program minimizes cost (which branch and bound settles far faster than
 /// a count objective under a cost constraint); counts are lowered by caps.
+/// Without `ties` a cost search stops at its first optimum.
 fn search(
     problem: &Problem,
     pool: &[usize],
@@ -233,6 +237,7 @@ fn search(
     most: usize,
     objective: Objective,
     limits: &ExactLimits,
+    ties: bool,
 ) -> Result<ExtremeResult, ExactError> {
     super::check_model(problem)?;
     let subtasks = problem.team_rules().is_some();
@@ -429,6 +434,10 @@ fn search(
         Step::Infeasible => return Ok(s.result),
         Step::Halted => return halted(&mut s),
         Step::Better => {}
+    }
+    if !ties && objective == Objective::Cost {
+        s.result.bound = forced_cost + s.best_count_cost().1;
+        return Ok(s.result);
     }
     let tol = |c: f64| c + 1e-9 * (1.0 + c.abs());
     let (_, c0) = s.best_count_cost();
