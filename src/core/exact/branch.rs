@@ -52,6 +52,7 @@
 //!   5(2), 1957 (the fractional knapsack bound).
 //! - J. E. Beasley, "A Lagrangian heuristic for set-covering problems", Naval
 //!   Research Logistics 37(1), 1990 (the Lagrangian bound, subgradient steps).
+use super::lagrange::Ascent;
 use crate::core::problem::CAP_TOL;
 
 /// What the search found.
@@ -236,11 +237,10 @@ impl Search<'_> {
         if self.chosen.len() >= self.p.most {
             return true;
         }
-        let contributors = self.by_ratio[column].clone();
         let mut excluded = Vec::new();
         let mut complete = true;
-        for &j in &contributors {
-            let j = j as usize;
+        for k in 0..self.by_ratio[column].len() {
+            let j = self.by_ratio[column][k] as usize;
             if !self.available[j] {
                 continue;
             }
@@ -334,8 +334,7 @@ impl Search<'_> {
         let m = self.m;
         let room = self.p.most.saturating_sub(self.chosen.len());
         let mut y = self.y.clone();
-        let mut best = (f64::NEG_INFINITY, y.clone());
-        let (mut lambda, mut stale) = (2.0, 0);
+        let mut ascent = Ascent::new(&y);
         let mut g = vec![0.0; m];
         let mut reduced: Vec<(f64, usize)> = Vec::with_capacity(self.p.weights.len());
         let short: Vec<f64> = self.short.iter().map(|&x| (x - CAP_TOL).max(0.0)).collect();
@@ -368,32 +367,11 @@ impl Search<'_> {
                     g[c] -= row[c].min(short[c]);
                 }
             }
-            if bound > best.0 {
-                best = (bound, y.clone());
-                stale = 0;
-            } else {
-                stale += 1;
-                if stale >= 5 {
-                    lambda *= 0.5;
-                    stale = 0;
-                }
-            }
-            for c in 0..m {
-                if y[c] <= 0.0 && g[c] < 0.0 {
-                    g[c] = 0.0;
-                }
-            }
-            let norm: f64 = g.iter().map(|x| x * x).sum();
-            let gap = upper - bound;
-            if norm <= 0.0 || gap <= 0.0 {
+            if !ascent.step(&mut y, &mut g, bound, upper) {
                 break;
             }
-            let step = lambda * gap / norm;
-            for c in 0..m {
-                y[c] = (y[c] + step * g[c]).max(0.0);
-            }
         }
-        best.1
+        ascent.best()
     }
 
     /// A greedy cover (the candidate of the least weight per unit of what is

@@ -164,9 +164,7 @@ fn evaluate(rows: &[f64], weights: &[f64], layout: &Layout, y: &[f64]) -> (f64, 
 fn ascend(rows: &[f64], weights: &[f64], layout: &Layout, upper: f64) -> Vec<f64> {
     let w = layout.width();
     let mut y = vec![0.0; w];
-    let mut best = (f64::NEG_INFINITY, y.clone());
-    let mut lambda = 2.0;
-    let mut stale = 0;
+    let mut ascent = Ascent::new(&y);
     let mut g = vec![0.0; w];
     for _ in 0..ITERATIONS {
         let mut bound: f64 = y.iter().zip(&layout.need).map(|(a, b)| a * b).sum();
@@ -183,18 +181,47 @@ fn ascend(rows: &[f64], weights: &[f64], layout: &Layout, upper: f64) -> Vec<f64
                     .for_each(|(gc, x)| *gc -= x);
             }
         }
-        if bound > best.0 {
-            best = (bound, y.clone());
-            stale = 0;
+        if !ascent.step(&mut y, &mut g, bound, upper) {
+            break;
+        }
+    }
+    ascent.best()
+}
+
+/// The step rule of a subgradient ascent (here and in [`super::branch`]):
+/// Polyak's step `lambda (upper - L) / |g|^2`, `lambda` halved after five
+/// iterations without a better bound, the best multipliers kept.
+pub(super) struct Ascent {
+    lambda: f64,
+    stale: usize,
+    best: (f64, Vec<f64>),
+}
+
+impl Ascent {
+    /// An ascent from `y`.
+    pub(super) fn new(y: &[f64]) -> Self {
+        Ascent {
+            lambda: 2.0,
+            stale: 0,
+            best: (f64::NEG_INFINITY, y.to_vec()),
+        }
+    }
+
+    /// Records the bound `bound` of `y` and moves `y` along the subgradient
+    /// `g` (multipliers at zero with a negative component cannot move);
+    /// false when the ascent is over (no gap to `upper`, or no direction).
+    pub(super) fn step(&mut self, y: &mut [f64], g: &mut [f64], bound: f64, upper: f64) -> bool {
+        if bound > self.best.0 {
+            self.best = (bound, y.to_vec());
+            self.stale = 0;
         } else {
-            stale += 1;
-            if stale >= 5 {
-                lambda *= 0.5;
-                stale = 0;
+            self.stale += 1;
+            if self.stale >= 5 {
+                self.lambda *= 0.5;
+                self.stale = 0;
             }
         }
-        // Multipliers at zero with a negative subgradient cannot move.
-        for (gc, &yc) in g.iter_mut().zip(&y) {
+        for (gc, &yc) in g.iter_mut().zip(y.iter()) {
             if yc <= 0.0 && *gc < 0.0 {
                 *gc = 0.0;
             }
@@ -202,14 +229,19 @@ fn ascend(rows: &[f64], weights: &[f64], layout: &Layout, upper: f64) -> Vec<f64
         let norm: f64 = g.iter().map(|x| x * x).sum();
         let gap = upper - bound;
         if norm <= 0.0 || gap <= 0.0 {
-            break;
+            return false;
         }
-        let step = lambda * gap / norm;
+        let step = self.lambda * gap / norm;
         y.iter_mut()
-            .zip(&g)
+            .zip(g.iter())
             .for_each(|(yc, gc)| *yc = (*yc + step * gc).max(0.0));
+        true
     }
-    best.1
+
+    /// The multipliers of the best bound seen.
+    pub(super) fn best(self) -> Vec<f64> {
+        self.best.1
+    }
 }
 
 /// A cover from reduced costs (see [`fix`]): pool positions and weight, or
