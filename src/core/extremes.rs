@@ -57,10 +57,18 @@ const EXTENSIONS: usize = 64;
 pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
     let order = problem.by_arrival();
     let n = order.len();
-    let feasible = |len: usize, scratch: &mut Scratch| {
+    // The feasible prefixes checked, by length (each checked once: in coverage
+    // `subtasks` a check can take milliseconds).
+    let mut known: Vec<(usize, Vec<u32>, Vec<u16>)> = Vec::new();
+    let mut feasible = |len: usize, scratch: &mut Scratch| {
+        if let Some((_, p, t)) = known.iter().find(|k| k.0 == len) {
+            return Some((p.clone(), t.clone()));
+        }
         let mut prefix: Vec<u32> = order[..len].iter().map(|&i| i as u32).collect();
         prefix.sort_unstable();
-        problem.assign(&prefix, scratch).map(|t| (prefix, t))
+        let teams = problem.assign(&prefix, scratch)?;
+        known.push((len, prefix.clone(), teams.clone()));
+        Some((prefix, teams))
     };
     // The shortest prefix whose sums cover the requirement (a lower bound, exact
     // when sums decide feasibility), from running sums in arrival order.

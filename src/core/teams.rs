@@ -20,7 +20,16 @@
 //! 2. **Greedy** (sufficient): members by decreasing relative usefulness, each to
 //!    the team it helps most (relative to that team's requirement). O(members x
 //!    teams x columns).
-//! 3. **Exact search** (decides): depth-first over the members (most useful first),
+//! 3. **Local search** (sufficient, no `different` constraint): from the greedy
+//!    assignment, the move of one member to another team or the swap of two
+//!    members that lowers the teams' total relative deficit most, while one
+//!    does (at most 64 moves). At 10,000 robots (seed 4) it staffed in 0.1 ms a
+//!    45-member prefix the exact search took 140 ms for.
+//! 4. **Exact search** (decides): a short search first (2,000 nodes: most
+//!    feasible coalitions are found there), then relaxations that refute most
+//!    infeasible cases (the same teams on one group of columns each: a `same`
+//!    constraint's carrier pair, or one column), the tightest group first, then
+//!    the whole search: depth-first over the members (most useful first),
 //!    each member tried in the teams it helps (a member that helps no team cannot
 //!    matter for the sums, and a state whose deficits are all at most another's is
 //!    no worse); teams with equal deficits are tried once; a branch is cut when for
@@ -48,6 +57,13 @@ use std::collections::HashSet;
 /// Nodes the exact search may visit before it gives up and calls the coalition
 /// infeasible (never a false "feasible"). Counted in [`TeamStats::gave_up`].
 pub const SEARCH_BUDGET: u64 = 1_000_000;
+
+/// Most moves (or swaps) of the local search between the greedy assignment and
+/// the exact search.
+const IMPROVE_MOVES: usize = 64;
+
+/// Nodes of the short search [`Teams::check`] makes before the relaxations.
+const QUICK_NODES: u64 = 2_000;
 
 /// The exact search's budget inside an optimizer's evaluations, repairs and trims.
 pub const SEARCH_BUDGET_INNER: u64 = 400;
@@ -78,6 +94,12 @@ pub struct Teams {
     cols: Vec<usize>,
     /// Sum over the teams of `req`, per column of `cols`.
     total: Vec<f64>,
+    /// `1 / total` per column of `cols`.
+    inv_total: Vec<f64>,
+    /// Requirement of team `t` in checked column `j`: `need[t * cols.len() + j]`.
+    need: Vec<f64>,
+    /// `1 / need` (0 where the need is 0), same layout.
+    inv_need: Vec<f64>,
     /// Capability columns (sensing then actuating), for `sat_T`.
     dims: usize,
     same: Vec<Same>,
@@ -98,6 +120,8 @@ pub struct TeamStats {
     pub aggregate: u64,
     /// Decided feasible by the hint or the greedy assignment.
     pub greedy: u64,
+    /// Decided feasible by the local search from the greedy assignment.
+    pub improved: u64,
     /// Decided by the exact search.
     pub searched: u64,
     /// Nodes the exact search visited.
@@ -191,24 +215,44 @@ impl Teams {
         let cols: Vec<usize> = (0..ew)
             .filter(|&c| !implied[c] && (0..k).any(|t| req[t * ew + c] > 0.0))
             .collect();
-        let total = cols
-            .iter()
-            .map(|&c| (0..k).map(|t| req[t * ew + c]).sum())
-            .collect();
         let mut teams = Teams {
             k,
             ew,
             req,
             cols,
-            total,
+            total: Vec::new(),
+            inv_total: Vec::new(),
+            need: Vec::new(),
+            inv_need: Vec::new(),
             dims,
             same,
             different,
             names: task.subtasks.iter().map(|s| s.name.clone()).collect(),
             relaxed: Vec::new(),
         };
+        teams.lay_out();
         teams.relaxed = teams.relaxations();
         Some(teams)
+    }
+
+    /// The per-column tables of the checked columns `cols`.
+    fn lay_out(&mut self) {
+        let (k, ew) = (self.k, self.ew);
+        self.total = self
+            .cols
+            .iter()
+            .map(|&c| (0..k).map(|t| self.req[t * ew + c]).sum())
+            .collect();
+        self.inv_total = self.total.iter().map(|&x| 1.0 / x).collect();
+        self.need = (0..k)
+            .flat_map(|t| self.cols.iter().map(move |&c| t * ew + c))
+            .map(|at| self.req[at])
+            .collect();
+        self.inv_need = self
+            .need
+            .iter()
+            .map(|&x| if x > 0.0 { 1.0 / x } else { 0.0 })
+            .collect();
     }
 
     /// The column groups' relaxations (none when there is a single group).
@@ -232,17 +276,14 @@ impl Teams {
         groups
             .into_iter()
             .map(|cols| {
-                let total = cols
-                    .iter()
-                    .map(|&c| (0..self.k).map(|t| self.req[t * self.ew + c]).sum())
-                    .collect();
-                Teams {
+                let mut relaxed = Teams {
                     cols,
-                    total,
                     different: Vec::new(),
                     relaxed: Vec::new(),
                     ..self.clone()
-                }
+                };
+                relaxed.lay_out();
+                relaxed
             })
             .collect()
     }
@@ -295,20 +336,17 @@ impl Teams {
             scratch.stats.greedy += 1;
             return FEASIBLE;
         }
+        if aggregate && !self.has_different() && self.improve(scratch) {
+            scratch.stats.improved += 1;
+            return FEASIBLE;
+        }
         if !aggregate {
             scratch.stats.aggregate += 1;
         } else {
             scratch.stats.searched += 1;
             let greedy = scratch.assignment.clone();
-            let refuted = self.relaxed.iter().any(|r| {
-                r.gather(problem, members, scratch);
-                r.search(problem, members, scratch, budget) == Some(false)
-            });
-            if !refuted {
-                self.gather(problem, members, scratch);
-                if self.search(problem, members, scratch, budget) == Some(true) {
-                    return FEASIBLE;
-                }
+            if self.decide(problem, members, scratch, budget) {
+                return FEASIBLE;
             }
             scratch.assignment = greedy;
         }
@@ -318,6 +356,64 @@ impl Teams {
             sat_t,
             sat_c,
         }
+    }
+
+    /// The exact part of [`Teams::check`], for a coalition whose aggregate
+    /// sums cover the teams and whose greedy assignment does not: a short
+    /// search first (most feasible coalitions are found within
+    /// [`QUICK_NODES`]), then the relaxations, tightest group first (the one
+    /// whose members' capped total leaves the least over the teams' total
+    /// need), then the search with the whole budget. True when an assignment
+    /// was found (it is in the scratch). The same answers as the relaxations
+    /// and the whole search alone (the search is deterministic: the short one
+    /// is its beginning), sooner.
+    fn decide(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        scratch: &mut TeamScratch,
+        budget: u64,
+    ) -> bool {
+        let quick = budget.min(QUICK_NODES);
+        match self.search(problem, members, scratch, quick) {
+            Some(found) => return found,
+            None if quick == budget => return false,
+            None => {}
+        }
+        let mut order: Vec<(f64, usize)> = self
+            .relaxed
+            .iter()
+            .enumerate()
+            .map(|(g, r)| (r.slack(problem, members), g))
+            .collect();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let refuted = order.iter().any(|&(_, g)| {
+            let r = &self.relaxed[g];
+            r.gather(problem, members, scratch);
+            r.search(problem, members, scratch, budget) == Some(false)
+        });
+        if refuted {
+            return false;
+        }
+        self.gather(problem, members, scratch);
+        self.search(problem, members, scratch, budget) == Some(true)
+    }
+
+    /// The least ratio over the checked columns of the members' total, each
+    /// value capped at the largest team need, to the teams' total need.
+    fn slack(&self, problem: &Problem, members: &[u32]) -> f64 {
+        let mut least = f64::INFINITY;
+        for (j, &c) in self.cols.iter().enumerate() {
+            let cap = (0..self.k)
+                .map(|t| self.req[t * self.ew + c])
+                .fold(0.0, f64::max);
+            let total: f64 = members
+                .iter()
+                .map(|&m| problem.ext_row(m as usize)[c].min(cap))
+                .sum();
+            least = least.min(total / self.total[j].max(1e-300));
+        }
+        least
     }
 
     /// The members' values in the checked columns, row after row.
@@ -334,11 +430,13 @@ impl Teams {
     /// Relative gain of a member's values `v` for a team with deficits `def`.
     #[inline]
     fn gain(&self, t: usize, v: &[f64], def: &[f64]) -> f64 {
+        let m = self.cols.len();
+        let inv = &self.inv_need[t * m..(t + 1) * m];
         let mut g = 0.0;
-        for (j, &c) in self.cols.iter().enumerate() {
+        for j in 0..m {
             let d = def[j];
             if d > CAP_TOL {
-                g += v[j].min(d) / self.req[t * self.ew + c];
+                g += v[j].min(d) * inv[j];
             }
         }
         g
@@ -346,14 +444,8 @@ impl Teams {
 
     /// Starts the deficits at the teams' requirements.
     fn reset_deficit(&self, scratch: &mut TeamScratch) {
-        let m = self.cols.len();
         scratch.deficit.clear();
-        for t in 0..self.k {
-            scratch
-                .deficit
-                .extend(self.cols.iter().map(|&c| self.req[t * self.ew + c]));
-        }
-        debug_assert_eq!(scratch.deficit.len(), self.k * m);
+        scratch.deficit.extend_from_slice(&self.need);
     }
 
     /// Adds member `i`'s values to team `t` (deficits only fall).
@@ -392,7 +484,7 @@ impl Teams {
         scratch.keys.extend((0..n).map(|i| {
             let mut useful = 0.0;
             for j in 0..m {
-                useful += scratch.vals[i * m + j].min(self.total[j]) / self.total[j];
+                useful += scratch.vals[i * m + j].min(self.total[j]) * self.inv_total[j];
             }
             (u64::MAX - (useful + 0.0f64).to_bits(), i as u32)
         }));
@@ -437,6 +529,104 @@ impl Teams {
         }
         scratch.order = order;
         scratch.idle = idle;
+    }
+
+    /// Local search from the scratch's assignment (sums only, no `different`
+    /// constraint): while some team is short, the move of one member to another
+    /// team, or else the swap of two members of different teams, that lowers the
+    /// total relative deficit most (`sum_t sum_j max(0, req_tj - sum_tj) /
+    /// total_j`), at most [`IMPROVE_MOVES`] of them. True when every team is
+    /// covered (the assignment and the deficits in the scratch then say so);
+    /// false says nothing (the exact search decides). O(members x teams x
+    /// columns) a move, O(members^2 x columns) a swap round.
+    fn improve(&self, scratch: &mut TeamScratch) -> bool {
+        let (m, k) = (self.cols.len(), self.k);
+        let n = scratch.assignment.len();
+        let mut sums = vec![0.0; k * m];
+        for i in 0..n {
+            let t = scratch.assignment[i] as usize;
+            for j in 0..m {
+                sums[t * m + j] += scratch.vals[i * m + j];
+            }
+        }
+        let req = |t: usize, j: usize| self.req[t * self.ew + self.cols[j]];
+        // Team t's relative deficit with `delta(j)` added to its sums.
+        let short = |sums: &[f64], t: usize, delta: &dyn Fn(usize) -> f64| -> f64 {
+            (0..m)
+                .map(|j| (req(t, j) - sums[t * m + j] - delta(j)).max(0.0) / self.total[j])
+                .sum()
+        };
+        let covered =
+            |sums: &[f64]| (0..k).all(|t| (0..m).all(|j| sums[t * m + j] >= req(t, j) - CAP_TOL));
+        let zero = |_: usize| 0.0;
+        for _ in 0..IMPROVE_MOVES {
+            if covered(&sums) {
+                break;
+            }
+            let now: Vec<f64> = (0..k).map(|t| short(&sums, t, &zero)).collect();
+            let v = |i: usize, j: usize| scratch.vals[i * m + j];
+            // (change, member, team, partner)
+            let mut best: Option<(f64, usize, usize, Option<usize>)> = None;
+            let consider = |best: &mut Option<_>, d: f64, i, t, o| {
+                if d < -1e-12 && best.is_none_or(|b: (f64, usize, usize, Option<usize>)| d < b.0) {
+                    *best = Some((d, i, t, o));
+                }
+            };
+            for i in 0..n {
+                let u = scratch.assignment[i] as usize;
+                let out = short(&sums, u, &|j| -v(i, j)) - now[u];
+                for t in (0..k).filter(|&t| t != u && now[t] > 0.0) {
+                    consider(
+                        &mut best,
+                        out + short(&sums, t, &|j| v(i, j)) - now[t],
+                        i,
+                        t,
+                        None,
+                    );
+                }
+            }
+            if best.is_none() {
+                for i in 0..n {
+                    let u = scratch.assignment[i] as usize;
+                    for o in (i + 1)..n {
+                        let t = scratch.assignment[o] as usize;
+                        if t == u || (now[u] <= 0.0 && now[t] <= 0.0) {
+                            continue;
+                        }
+                        let du = short(&sums, u, &|j| v(o, j) - v(i, j)) - now[u];
+                        let dt = short(&sums, t, &|j| v(i, j) - v(o, j)) - now[t];
+                        consider(&mut best, du + dt, i, t, Some(o));
+                    }
+                }
+            }
+            let Some((_, i, t, partner)) = best else {
+                return false;
+            };
+            let u = scratch.assignment[i] as usize;
+            for j in 0..m {
+                let x = scratch.vals[i * m + j];
+                sums[u * m + j] -= x;
+                sums[t * m + j] += x;
+            }
+            scratch.assignment[i] = t as u16;
+            if let Some(o) = partner {
+                for j in 0..m {
+                    let x = scratch.vals[o * m + j];
+                    sums[t * m + j] -= x;
+                    sums[u * m + j] += x;
+                }
+                scratch.assignment[o] = u as u16;
+            }
+        }
+        if !covered(&sums) {
+            return false;
+        }
+        for t in 0..k {
+            for j in 0..m {
+                scratch.deficit[t * m + j] = (req(t, j) - sums[t * m + j]).max(0.0);
+            }
+        }
+        true
     }
 
     fn has_different(&self) -> bool {
@@ -757,11 +947,7 @@ impl Teams {
         let m = self.width();
         state.members.clear();
         state.balance.clear();
-        for t in 0..self.k {
-            state
-                .balance
-                .extend(self.cols.iter().map(|&c| self.req[t * self.ew + c]));
-        }
+        state.balance.extend_from_slice(&self.need);
         for (i, &mb) in members.iter().enumerate() {
             let t = scratch.assignment[i];
             state.members.push((mb, t));
@@ -783,11 +969,7 @@ impl Teams {
         let m = self.width();
         state.members.clear();
         state.balance.clear();
-        for t in 0..self.k {
-            state
-                .balance
-                .extend(self.cols.iter().map(|&c| self.req[t * self.ew + c]));
-        }
+        state.balance.extend_from_slice(&self.need);
         for (&mb, &t) in members.iter().zip(teams) {
             state.members.push((mb, t));
             let row = problem.ext_row(mb as usize);
@@ -832,7 +1014,7 @@ impl Teams {
             for (j, &c) in self.cols.iter().enumerate() {
                 let d = state.balance[t * m + j];
                 if d > CAP_TOL {
-                    g += row[c].min(d) / self.req[t * self.ew + c];
+                    g += row[c].min(d) * self.inv_need[t * m + j];
                 }
             }
             if g > best.1 {
@@ -1072,6 +1254,7 @@ mod tests {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
         let mut feasible = 0;
         let mut searched = 0;
+        let mut improved = 0;
         for case in 0..600 {
             let n = rng.gen_range(1..7);
             let robots: Vec<Robot> = (0..n)
@@ -1117,8 +1300,11 @@ mod tests {
             );
             feasible += usize::from(got);
             searched += sc.team_stats().searched;
+            improved += sc.team_stats().improved;
         }
         assert!(feasible > 50, "only {feasible} feasible cases");
         assert!(searched > 0, "the exact search never ran");
+        // The local search decided some cases the greedy assignment missed.
+        assert!(improved > 0, "the local search never decided a case");
     }
 }

@@ -45,6 +45,16 @@
 //! over the candidates arriving strictly before the latest member, until
 //! infeasible. Each program is warm-started from the best so far.
 //!
+//! For the cheapest with more than [`GUESS_ABOVE`] candidates left, the first
+//! program is preceded by up to two at guessed caps `u` (a quarter and half of
+//! the way from the Lagrangian bound to the best cover known, [`GUESSES`]):
+//! the fixing at `u` keeps only the candidates that can be in a cover of
+//! weight at most `u`, so a program over those with its cost capped at `u`
+//! that finds a cover has found the optimum, and one that proves none exists
+//! moves on to the next guess; a guess's program stops after [`GUESS_NODES`]
+//! nodes (then the program over every candidate left decides, from the best
+//! cover found). What it gives is measured in `results/extremes.md`.
+//!
 //! # References
 //!
 //! - A. H. Land, A. G. Doig, "An automatic method of solving discrete programming
@@ -118,7 +128,7 @@ fn whole(
         .filter(|&i| problem.time_of(i) <= problem.thresholds.max_time)
         .collect();
     let most = problem.thresholds.max_robots;
-    search(problem, &pool, None, most, objective, limits, true)
+    search(problem, &pool, None, most, objective, limits, Tuning::TIES)
 }
 
 /// The least cost of a feasible coalition of candidates of `pool` (each
@@ -132,7 +142,11 @@ pub(super) fn min_cost_in(
     limits: &ExactLimits,
 ) -> Result<ExtremeResult, ExactError> {
     let most = problem.thresholds.max_robots;
-    search(problem, pool, None, most, Objective::Cost, limits, false)
+    let tuning = Tuning {
+        ties: false,
+        ..Tuning::TIES
+    };
+    search(problem, pool, None, most, Objective::Cost, limits, tuning)
 }
 
 /// The best coalition of `forced` and members of `prefix` (candidate indices)
@@ -146,7 +160,34 @@ pub fn min_in_prefix(
     limits: &ExactLimits,
 ) -> Result<ExtremeResult, ExactError> {
     let pool: Vec<usize> = prefix.iter().copied().filter(|&i| i != forced).collect();
-    search(problem, &pool, Some(forced), most, objective, limits, true)
+    search(
+        problem,
+        &pool,
+        Some(forced),
+        most,
+        objective,
+        limits,
+        Tuning::TIES,
+    )
+}
+
+/// How a search goes about its programs (the answer is the same either way,
+/// bar ties without `ties`).
+#[derive(Debug, Clone, Copy)]
+struct Tuning {
+    /// Settle the ties (fewer members, then earlier arrival, among the
+    /// cheapest); without, a cost search stops at its first optimum.
+    ties: bool,
+    /// Try guessed caps when more candidates than this are left ([`GUESS_ABOVE`]).
+    guess_above: usize,
+}
+
+impl Tuning {
+    /// The ties settled, the guesses above [`GUESS_ABOVE`] candidates.
+    const TIES: Tuning = Tuning {
+        ties: true,
+        guess_above: GUESS_ABOVE,
+    };
 }
 
 /// The state of one extreme search: the program's fixed parts and the best
@@ -176,12 +217,27 @@ enum Step {
     Infeasible,
     /// A limit stopped the search.
     Halted,
+    /// The node limit of the program stopped it (the search goes on).
+    Unsettled,
 }
 
 impl Search<'_> {
     /// The cheapest set of `vars` with at most `most` members and cost at most
     /// `cap` (besides the forced member); a solution becomes the best.
     fn cheapest(&mut self, vars: &[usize], most: usize, cap: f64) -> Result<Step, ExactError> {
+        self.cheapest_within(vars, most, cap, None)
+    }
+
+    /// [`Search::cheapest`] within `nodes` branch-and-bound nodes (`None`: no
+    /// limit): past them the answer is [`Step::Unsettled`], a cover found
+    /// becoming the best.
+    fn cheapest_within(
+        &mut self,
+        vars: &[usize],
+        most: usize,
+        cap: f64,
+        nodes: Option<u64>,
+    ) -> Result<Step, ExactError> {
         let Some(remaining) = take_program(self.limits, self.start, &mut self.result.programs)
         else {
             return Ok(Step::Halted);
@@ -194,11 +250,13 @@ impl Search<'_> {
             cost_cap: Some(cap),
             by_count: false,
             branch_first: true,
+            nodes,
         };
         let warm = self.best.as_ref().map(|b| b.0.clone());
         let (chosen, teams, forced_team, proven) =
             match program.solve(warm.as_deref(), remaining)? {
                 Answer::Infeasible => return Ok(Step::Infeasible),
+                Answer::Stopped if nodes.is_some() => return Ok(Step::Unsettled),
                 Answer::Stopped => return Ok(Step::Halted),
                 Answer::Found {
                     chosen,
@@ -217,7 +275,11 @@ impl Search<'_> {
         all.extend(self.forced.map(|f| (f as u32, forced_team)));
         self.result.best = Some(verified(self.problem, all, &mut self.scratch)?);
         self.best = Some((pairs, cost));
-        Ok(if proven { Step::Better } else { Step::Halted })
+        Ok(match (proven, nodes) {
+            (true, _) => Step::Better,
+            (false, Some(_)) => Step::Unsettled,
+            (false, None) => Step::Halted,
+        })
     }
 
     /// The best's member count besides the forced one, and its cost.
@@ -229,7 +291,7 @@ impl Search<'_> {
 /// The lexicographic search of the module docs over `pool` (plus `forced`).
 /// Every program minimizes cost (which branch and bound settles far faster than
 /// a count objective under a cost constraint); counts are lowered by caps.
-/// Without `ties` a cost search stops at its first optimum.
+/// Without `tuning.ties` a cost search stops at its first optimum.
 fn search(
     problem: &Problem,
     pool: &[usize],
@@ -237,7 +299,7 @@ fn search(
     most: usize,
     objective: Objective,
     limits: &ExactLimits,
-    ties: bool,
+    tuning: Tuning,
 ) -> Result<ExtremeResult, ExactError> {
     super::check_model(problem)?;
     let subtasks = problem.team_rules().is_some();
@@ -345,9 +407,10 @@ fn search(
     // ([`super::lagrange`]): no candidate it drops is in a cover as good.
     // In coverage `subtasks` a forced member serves one team the programs
     // choose, so the teams' full needs are no relaxation there: no fixing.
-    let fixed;
+    let (fixed, fixing);
     // With no candidate allowed for the programs the fixing is of no use.
     let pool = if (subtasks && forced.is_some()) || limits.candidates == Some(0) {
+        fixing = None;
         pool
     } else {
         let upper = greedy.as_ref().map(|(g, c)| match by {
@@ -366,7 +429,9 @@ fn search(
                 .map(|a| greedy = Some(a))
                 .is_some()
         };
-        fixed = lagrange::fix(problem, pool, &s.cover.teams, weight, upper, accept);
+        let f = lagrange::fix(problem, pool, &s.cover.teams, weight, upper, accept);
+        fixed = f.all();
+        fixing = Some(f);
         &fixed[..]
     };
     if limits.candidates.is_some_and(|m| pool.len() > m) {
@@ -430,12 +495,53 @@ fn search(
         Ok(s.result.clone())
     };
     // Primary objective (cost, or count by lowering the cap), then the other one.
-    match s.cheapest(&vars, others, max_cost)? {
-        Step::Infeasible => return Ok(s.result),
-        Step::Halted => return halted(&mut s),
-        Step::Better => {}
+    // For cost, first at guessed caps between the Lagrangian bound and the best
+    // known ([`GUESSES`]): the fixing at such a cap leaves far fewer
+    // candidates, and a program over those that finds a cover within the cap
+    // has found the optimum (every cover of weight up to the cap is among
+    // them); one that proves no such cover exists moves to the next guess.
+    let mut settled = false;
+    let big = vars.len() > tuning.guess_above;
+    if let Some(f) = fixing.as_ref().filter(|_| by == Objective::Cost && big) {
+        for frac in GUESSES {
+            let u = f.bound + frac * (f.upper - f.bound);
+            if !u.is_finite() || u >= max_cost {
+                break;
+            }
+            let guess = survivors(
+                problem,
+                &f.within(u),
+                &s.columns,
+                &s.need,
+                room.max(1),
+                true,
+            );
+            let known = s.best.take();
+            match s.cheapest_within(&guess, others, u, Some(GUESS_NODES))? {
+                Step::Infeasible => s.best = known,
+                Step::Halted => return halted(&mut s),
+                Step::Better => {
+                    vars = guess;
+                    settled = true;
+                    break;
+                }
+                // A lighter cover may have been found (now the best, a warm
+                // start): the full program settles it.
+                Step::Unsettled => {
+                    s.best = s.best.take().or(known);
+                    break;
+                }
+            }
+        }
     }
-    if !ties && objective == Objective::Cost {
+    if !settled {
+        match s.cheapest(&vars, others, max_cost)? {
+            Step::Infeasible => return Ok(s.result),
+            Step::Halted | Step::Unsettled => return halted(&mut s),
+            Step::Better => {}
+        }
+    }
+    if !tuning.ties && objective == Objective::Cost {
         s.result.bound = forced_cost + s.best_count_cost().1;
         return Ok(s.result);
     }
@@ -461,7 +567,7 @@ fn search(
         }
         match s.cheapest(&vars, k - 1, cap)? {
             Step::Infeasible => break,
-            Step::Halted => return halted(&mut s),
+            Step::Halted | Step::Unsettled => return halted(&mut s),
             Step::Better => {}
         }
     }
@@ -480,7 +586,7 @@ fn search(
         vars.retain(|&i| problem.time_of(i) < latest);
         match s.cheapest(&vars, k, cap)? {
             Step::Infeasible => break,
-            Step::Halted => return halted(&mut s),
+            Step::Halted | Step::Unsettled => return halted(&mut s),
             Step::Better => {}
         }
     }
@@ -489,6 +595,20 @@ fn search(
     }
     Ok(s.result)
 }
+
+/// The caps the cheapest coalition's first programs try, as shares of the gap
+/// from the Lagrangian bound to the best cover known (see [`search`]).
+const GUESSES: [f64; 2] = [0.25, 0.5];
+
+/// Candidates left after the pruning above which the guessed caps are tried
+/// (below, the program over every candidate left is fast by itself, and a
+/// guess only spends one of the programs a limit allows).
+const GUESS_ABOVE: usize = 60;
+
+/// Branch-and-bound nodes of a guessed cap's program; past them the guesses
+/// stop and the program over every candidate left decides. A count, not a
+/// wall time, so that the answer does not depend on the machine.
+const GUESS_NODES: u64 = 2_000;
 
 /// Counts one more program when `limits` allow it (`None`: they do not), and
 /// gives the wall time left for it.
@@ -579,6 +699,7 @@ fn count_bound(s: &Search, vars: &[usize], most: usize, cap: f64) -> Result<usiz
         cost_cap: Some(cap),
         by_count: true,
         branch_first: false,
+        nodes: None,
     };
     Ok(program
         .relaxation()?
@@ -764,6 +885,55 @@ mod tests {
             }
         }
         found
+    }
+
+    /// The guessed caps (tried here on every program, whatever the number of
+    /// candidates) give the brute-force optimum, and the same cost as the
+    /// search without them on generated scenarios.
+    #[test]
+    fn guessed_caps_keep_the_optimum() {
+        let always = Tuning {
+            ties: true,
+            guess_above: 0,
+        };
+        let never = Tuning {
+            ties: true,
+            guess_above: usize::MAX,
+        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(17);
+        let mut found = 0;
+        for case in 0..80 {
+            let p = random_problem(&mut rng, case);
+            let all: Vec<usize> = (0..p.len()).collect();
+            let pool: Vec<usize> = (0..p.len())
+                .filter(|&i| p.time_of(i) <= p.thresholds.max_time)
+                .collect();
+            let most = p.thresholds.max_robots;
+            let limits = ExactLimits::none();
+            let r = search(&p, &pool, None, most, Objective::Cost, &limits, always).unwrap();
+            assert!(r.proven, "case {case}");
+            let got = r.best.as_ref().map(|b| b.eval.point);
+            let want = brute(&p, &all, None, most, Objective::Cost);
+            assert!(same(got, want), "case {case}: {got:?} vs {want:?}");
+            found += usize::from(got.is_some());
+        }
+        assert!(found >= 30, "only {found} cheapest coalitions existed");
+        for seed in 1..=3 {
+            let mut sc = generate(600, seed, 3);
+            sc.task.coverage = crate::core::model::Coverage::Task;
+            let c = filter_robots(&sc.robots, sc.task.min_battery);
+            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
+            let pool: Vec<usize> = (0..p.len()).collect();
+            let most = p.thresholds.max_robots;
+            let limits = ExactLimits::none();
+            let cost = |t: Tuning| {
+                let r = search(&p, &pool, None, most, Objective::Cost, &limits, t).unwrap();
+                assert!(r.proven, "seed {seed}");
+                r.best.map(|b| b.eval.point)
+            };
+            let (a, b) = (cost(always), cost(never));
+            assert!(a.is_some() && same(a, b), "seed {seed}: {a:?} vs {b:?}");
+        }
     }
 
     #[test]

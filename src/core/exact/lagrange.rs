@@ -32,6 +32,14 @@
 //! [`ITERATIONS`] passes over the pool's capped rows and one greedy cover, about
 //! 10 ms at 6,000 candidates and 20 columns on this machine.
 //!
+//! The local search of one team's cover (a member swapped for a lighter
+//! candidate, or two members for one, among the candidates the first fixing
+//! left, then the ascent again over those) lowers the known weight where the
+//! multipliers' cover was off: at 10,000 robots (coverage `task`, seed 2) the
+//! candidates left fell from 519 to 142; with the optimum's own weight they
+//! would be 34-65 (seeds 1, 2, 4), which is what the guessed caps of
+//! [`super::extremes`] exploit.
+//!
 //! # References
 //!
 //! - M. L. Fisher, "The Lagrangian relaxation method for solving integer
@@ -79,7 +87,14 @@ impl Layout {
 /// program (the caller keeps what it accepted: a cover is offered only when
 /// lighter than the best so far, and the last one accepted is the lightest).
 /// Without an `upper` that cover at zero multipliers (a greedy one) is the first
-/// known solution; when `accept` refuses it too, nothing is fixed.
+/// known solution; when `accept` refuses it too, nothing is fixed. With one
+/// team the multipliers' cover is then improved by local search among the
+/// candidates left ([`improve`]); when that gives a lighter cover the caller
+/// accepts, the ascent is run again over those candidates alone (a solution
+/// within the lighter weight uses none of the others) and fixes more. The
+/// answer keeps, per candidate, its bound on the weight of any solution
+/// holding it, so the caller can also ask which candidates fit a smaller
+/// weight ([`Fixed::within`]).
 pub(super) fn fix(
     problem: &Problem,
     pool: &[usize],
@@ -87,7 +102,7 @@ pub(super) fn fix(
     weight: impl Fn(usize) -> f64,
     upper: Option<f64>,
     mut accept: impl FnMut(&[usize]) -> bool,
-) -> Vec<usize> {
+) -> Fixed {
     let layout = Layout::new(teams);
     let rows = capped_rows(problem, pool, teams);
     let weights: Vec<f64> = pool.iter().map(|&i| weight(i)).collect();
@@ -104,20 +119,190 @@ pub(super) fn fix(
     // is the first.
     let zero = vec![0.0; layout.width()];
     let Some(mut upper) = upper.or_else(|| try_cover(&zero, f64::INFINITY)) else {
-        return pool.to_vec();
+        return Fixed {
+            kept: pool.iter().map(|&i| (i, f64::NEG_INFINITY)).collect(),
+            bound: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+        };
     };
-    let mut y = ascend(&rows, &weights, &layout, upper);
+    let mut y = ascend(&rows, &weights, &layout, upper, &zero);
     if let Some(wt) = try_cover(&y, upper) {
         upper = wt;
-        y = ascend(&rows, &weights, &layout, upper);
+        y = ascend(&rows, &weights, &layout, upper, &zero);
     }
-    let (bound, reduced) = evaluate(&rows, &weights, &layout, &y);
+    let (mut bound, reduced) = evaluate(&rows, &weights, &layout, &y);
+    let mut kept: Vec<(usize, f64)> = within(bound, &reduced, upper)
+        .into_iter()
+        .map(|p| (p, bound + reduced[p].0.max(0.0)))
+        .collect();
+    if layout.spans.len() == 1 {
+        // One team: lighter covers by swaps among the candidates left, then
+        // the fixing again over those alone with the lighter weight.
+        if let Some((picked, _)) = cover(&rows, &weights, &layout, &reduced) {
+            let among: Vec<usize> = kept.iter().map(|k| k.0).collect();
+            let (better, wt) = improve(&rows, &weights, &layout.need, picked, &among);
+            let mut members: Vec<usize> = better.iter().map(|&p| pool[p]).collect();
+            members.sort_unstable();
+            if wt < upper - 1e-9 * (1.0 + upper.abs()) && accept(&members) {
+                upper = wt;
+                let w = layout.width();
+                let sub: Vec<f64> = among
+                    .iter()
+                    .flat_map(|&p| rows[p * w..(p + 1) * w].iter().copied())
+                    .collect();
+                let sub_weights: Vec<f64> = among.iter().map(|&p| weights[p]).collect();
+                let y = ascend(&sub, &sub_weights, &layout, upper, &y);
+                let (b, reduced) = evaluate(&sub, &sub_weights, &layout, &y);
+                // Both bounds hold: each candidate keeps the larger.
+                bound = bound.max(b);
+                kept = within(b, &reduced, upper)
+                    .into_iter()
+                    .map(|q| {
+                        let least = kept[q].1.max(b + reduced[q].0.max(0.0));
+                        (among[q], least)
+                    })
+                    .filter(|k| k.1 <= upper + 1e-9 * (1.0 + upper.abs()))
+                    .collect();
+            }
+        }
+    }
+    Fixed {
+        kept: kept.into_iter().map(|(p, w)| (pool[p], w)).collect(),
+        bound,
+        upper,
+    }
+}
+
+/// What the fixing leaves: the candidates that can be in a solution of weight
+/// at most [`Fixed::upper`] (the lightest solution known), each with a lower
+/// bound on the weight of any solution holding it.
+#[derive(Debug, Clone)]
+pub(super) struct Fixed {
+    /// `(candidate, least weight of a solution holding it)`, in the pool's order.
+    kept: Vec<(usize, f64)>,
+    /// A lower bound on every solution's weight (minus infinity: none known).
+    pub bound: f64,
+    /// The weight of the lightest solution known (infinity: none known).
+    pub upper: f64,
+}
+
+impl Fixed {
+    /// The candidates that can be in a solution of weight at most `weight`
+    /// (every one kept for `weight >= upper`).
+    pub(super) fn within(&self, weight: f64) -> Vec<usize> {
+        let tol = 1e-9 * (1.0 + weight.abs());
+        self.kept
+            .iter()
+            .filter(|k| k.1 <= weight + tol)
+            .map(|k| k.0)
+            .collect()
+    }
+
+    /// Every candidate left.
+    pub(super) fn all(&self) -> Vec<usize> {
+        self.kept.iter().map(|k| k.0).collect()
+    }
+}
+
+/// The positions whose reduced cost added to `bound` stays within `upper`.
+fn within(bound: f64, reduced: &[(f64, usize)], upper: f64) -> Vec<usize> {
     let tol = 1e-9 * (1.0 + upper.abs());
-    pool.iter()
-        .zip(&reduced)
-        .filter(|(_, r)| bound + r.0.max(0.0) <= upper + tol)
-        .map(|(&i, _)| i)
+    (0..reduced.len())
+        .filter(|&p| bound + reduced[p].0.max(0.0) <= upper + tol)
         .collect()
+}
+
+/// Most improvements a local search makes.
+const MOVES: usize = 64;
+
+/// A lighter cover of `need` (one team) than `picked` by local search among
+/// the positions `among`: a member swapped for a lighter candidate, or two
+/// members for one lighter than both, whenever the cover stays whole, the
+/// redundant members then dropped, heaviest first; the first such move each
+/// time (members heaviest first, candidates lightest first), at most
+/// [`MOVES`] moves. Gives the cover and its weight.
+fn improve(
+    rows: &[f64],
+    weights: &[f64],
+    need: &[f64],
+    mut picked: Vec<usize>,
+    among: &[usize],
+) -> (Vec<usize>, f64) {
+    let w = need.len();
+    let row = |p: usize| &rows[p * w..(p + 1) * w];
+    let mut order = among.to_vec();
+    order.sort_by(|&a, &b| weights[a].total_cmp(&weights[b]).then(a.cmp(&b)));
+    let mut sums = vec![0.0; w];
+    for &p in &picked {
+        sums.iter_mut().zip(row(p)).for_each(|(s, x)| *s += x);
+    }
+    let mut inside = vec![false; weights.len()];
+    picked.iter().for_each(|&p| inside[p] = true);
+    // The first lighter candidate than `limit` that covers `base` up to `need`.
+    let find = |base: &[f64], limit: f64, inside: &[bool]| {
+        order
+            .iter()
+            .copied()
+            .take_while(|&j| weights[j] < limit - 1e-12)
+            .find(|&j| {
+                !inside[j]
+                    && row(j)
+                        .iter()
+                        .zip(base)
+                        .zip(need)
+                        .all(|((x, b), d)| b + x >= d - CAP_TOL)
+            })
+    };
+    let mut base = vec![0.0; w];
+    for _ in 0..MOVES {
+        picked.sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)));
+        let mut moved = None;
+        'search: for (u, &m) in picked.iter().enumerate() {
+            base.iter_mut()
+                .zip(&sums)
+                .zip(row(m))
+                .for_each(|((b, s), x)| *b = s - x);
+            if let Some(j) = find(&base, weights[m], &inside) {
+                moved = Some((vec![u], j));
+                break;
+            }
+            for (v, &m2) in picked.iter().enumerate().skip(u + 1) {
+                let pair: Vec<f64> = base.iter().zip(row(m2)).map(|(b, x)| b - x).collect();
+                if let Some(j) = find(&pair, weights[m] + weights[m2], &inside) {
+                    moved = Some((vec![u, v], j));
+                    break 'search;
+                }
+            }
+        }
+        let Some((out, j)) = moved else { break };
+        for &u in out.iter().rev() {
+            let m = picked.remove(u);
+            inside[m] = false;
+            sums.iter_mut().zip(row(m)).for_each(|(s, x)| *s -= x);
+        }
+        inside[j] = true;
+        picked.push(j);
+        sums.iter_mut().zip(row(j)).for_each(|(s, x)| *s += x);
+        // Redundant members out, heaviest first.
+        picked.sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)));
+        let mut u = 0;
+        while u < picked.len() {
+            let r = row(picked[u]);
+            if r.iter()
+                .zip(&sums)
+                .zip(need)
+                .all(|((x, s), d)| s - x >= d - CAP_TOL)
+            {
+                sums.iter_mut().zip(r).for_each(|(s, x)| *s -= x);
+                inside[picked[u]] = false;
+                picked.remove(u);
+            } else {
+                u += 1;
+            }
+        }
+    }
+    let wt = picked.iter().map(|&p| weights[p]).sum();
+    (picked, wt)
 }
 
 /// The rows of `pool`, each over every team's columns capped at its needs.
@@ -158,12 +343,12 @@ fn evaluate(rows: &[f64], weights: &[f64], layout: &Layout, y: &[f64]) -> (f64, 
     (bound, reduced)
 }
 
-/// Subgradient ascent on `L(y)` from `y = 0`, step `lambda (upper - L) / |g|^2`
+/// Subgradient ascent on `L(y)` from `from`, step `lambda (upper - L) / |g|^2`
 /// with `lambda` halved after every few iterations without a better bound; the
 /// best `y` seen.
-fn ascend(rows: &[f64], weights: &[f64], layout: &Layout, upper: f64) -> Vec<f64> {
+fn ascend(rows: &[f64], weights: &[f64], layout: &Layout, upper: f64, from: &[f64]) -> Vec<f64> {
     let w = layout.width();
-    let mut y = vec![0.0; w];
+    let mut y = from.to_vec();
     let mut ascent = Ascent::new(&y);
     let mut g = vec![0.0; w];
     for _ in 0..ITERATIONS {
@@ -367,9 +552,10 @@ mod tests {
 
     /// Random cases with `teams` teams: the bound never exceeds the optimum and
     /// no candidate of a solution within the upper bound is dropped.
-    fn check(teams: usize, cases: usize, seed: u64) -> usize {
+    fn check(teams: usize, cases: usize, seed: u64) -> (usize, usize) {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         let mut dropped = 0;
+        let mut improved = 0;
         for _ in 0..cases {
             let n = rng.gen_range(3..if teams == 1 { 12 } else { 8 });
             let w = rng.gen_range(1..4);
@@ -403,7 +589,7 @@ mod tests {
                 .iter()
                 .flat_map(|r| r.iter().flatten().copied())
                 .collect();
-            let y = ascend(&flat, &weights, &layout, upper);
+            let y = ascend(&flat, &weights, &layout, upper, &vec![0.0; layout.width()]);
             let (bound, reduced) = evaluate(&flat, &weights, &layout, &y);
             assert!(bound <= opt + 1e-9, "bound {bound} above the optimum {opt}");
             let tol = 1e-9 * (1.0 + upper);
@@ -418,21 +604,34 @@ mod tests {
             if let Some((picked, wt)) = cover(&flat, &weights, &layout, &reduced) {
                 assert!(wt >= opt - 1e-9, "a cover lighter than the optimum");
                 assert!(!picked.is_empty());
+                if teams == 1 {
+                    // The local search keeps a cover and never adds weight.
+                    let among: Vec<usize> = (0..n).collect();
+                    let (better, lighter) = improve(&flat, &weights, &layout.need, picked, &among);
+                    assert!(lighter <= wt + 1e-9 && lighter >= opt - 1e-9);
+                    let covered = (0..w).all(|c| {
+                        better.iter().map(|&p| flat[p * w + c]).sum::<f64>()
+                            >= layout.need[c] - 1e-9
+                    });
+                    assert!(covered, "the local search broke the cover");
+                    improved += usize::from(lighter < wt - 1e-9);
+                }
             }
         }
-        dropped
+        (dropped, improved)
     }
 
     #[test]
     fn keeps_every_candidate_of_a_cover_within_the_upper_bound() {
         // Not vacuous: the fixing drops candidates on these cases.
-        let dropped = check(1, 200, 7);
+        let (dropped, improved) = check(1, 200, 7);
         assert!(dropped > 50, "only {dropped} candidates dropped");
+        assert!(improved > 0, "the local search never found a lighter cover");
     }
 
     #[test]
     fn keeps_every_candidate_of_a_team_solution_within_the_upper_bound() {
-        let dropped = check(2, 150, 11);
+        let (dropped, _) = check(2, 150, 11);
         assert!(dropped > 20, "only {dropped} candidates dropped");
     }
 }

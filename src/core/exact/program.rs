@@ -89,6 +89,10 @@ pub(super) struct Program<'a> {
     /// the sweep's programs, which microlp settles in about a millisecond
     /// each, do not (the exact front at 1,000 robots took 8-11% longer with it).
     pub branch_first: bool,
+    /// At most this many branch-and-bound nodes (the dedicated search's and
+    /// the general solver's each); past them the answer is the best found, not
+    /// proven. `None`: no limit but the dedicated search's own.
+    pub nodes: Option<u64>,
 }
 
 /// The answer of the integer program.
@@ -256,6 +260,7 @@ impl Program<'_> {
         let mut options = SolveOptions::default();
         options.time_limit = limit.map(|t| t.max(Duration::from_millis(1)));
         options.warm_start = warm.map(|w| self.hint(&w, &slots));
+        options.node_limit = self.nodes;
         let outcome = match lp.solve_with(options) {
             Ok(o) => o,
             Err(microlp::Error::Infeasible) => return Ok(Answer::Infeasible),
@@ -312,7 +317,10 @@ impl Program<'_> {
             most: self.most,
             cap: self.cost_cap,
         };
-        branch::lightest(&cover, start.as_deref(), branch::NODE_LIMIT)
+        let limit = self
+            .nodes
+            .map_or(branch::NODE_LIMIT, |n| n.min(branch::NODE_LIMIT));
+        branch::lightest(&cover, start.as_deref(), limit)
     }
 
     /// The answer of a proven cover: positions into `vars`, all in team 0.

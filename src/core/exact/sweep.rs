@@ -197,6 +197,7 @@ impl Sweep<'_> {
                 cost_cap,
                 by_count: false,
                 branch_first: false,
+                nodes: None,
             };
             self.result.relaxations += 1;
             let Some(lb) = program.relaxation()? else {
@@ -234,6 +235,7 @@ impl Sweep<'_> {
                 cost_cap,
                 by_count: false,
                 branch_first: false,
+                nodes: None,
             };
             self.result.subproblems += 1;
             let (chosen, teams, forced_team, proven) =
