@@ -355,10 +355,16 @@ pub const EXACT_EXTREME_PROGRAMS: u64 = 40;
 
 /// Candidates up to which coverage `subtasks` seeds the cheapest coalition
 /// found team by team ([`crate::core::exact::teamwise`], within
-/// [`EXACT_EXTREME_PROGRAMS`]): 10-49 ms at 1,000 robots, 0.15-0.67 s at 5,000
-/// (about 3,000 candidates), 2.0-21 s at 10,000 (seeds 1-5, on a loaded
-/// machine), where the greedy covers stand alone.
-pub const EXACT_TEAMWISE_UP_TO: usize = 3_500;
+/// [`TEAMWISE_PROGRAMS`]), the best found where the programs run out. Above
+/// it the greedy covers stand alone. Measured in `results/extremes.md`.
+pub const EXACT_TEAMWISE_UP_TO: usize = 7_000;
+
+/// Work limit of the team-by-team cheapest, in programs: each branch of its
+/// search re-solves teams, and a team's program over many candidates may first
+/// try guessed caps (programs too), so it needs more than
+/// [`EXACT_EXTREME_PROGRAMS`]: at 40, 10,000 robots seed 3 stopped 2% above the
+/// optimum it proves in 66.
+pub const TEAMWISE_PROGRAMS: u64 = 80;
 
 /// Which objectives the task ranks by at all (a positive weight): the exact
 /// extremes that cost solve time in coverage `subtasks` are added only for
@@ -372,10 +378,10 @@ pub struct Weighted {
 }
 
 /// The cheapest coalition of coverage `subtasks`, team by team, within
-/// [`EXACT_EXTREME_PROGRAMS`] (the best found when not proven).
+/// [`TEAMWISE_PROGRAMS`] (the best found when not proven).
 fn cheapest_by_teams(problem: &Problem) -> Option<Seeded> {
     let limits = ExactLimits {
-        programs: Some(EXACT_EXTREME_PROGRAMS),
+        programs: Some(TEAMWISE_PROGRAMS),
         ..ExactLimits::default()
     };
     let r = teamwise::min_cost_by_teams(problem, &limits)?.ok()?;
