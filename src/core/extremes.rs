@@ -33,6 +33,7 @@ use super::exact::extremes::{self as exact, ExtremeResult};
 use super::exact::{teamwise, ExactError, ExactLimits};
 use super::problem::{Problem, Scratch, CAP_TOL};
 use super::teams::TeamState;
+use std::time::{Duration, Instant};
 
 /// A coalition to seed a search with.
 #[derive(Debug, Clone, PartialEq)]
@@ -379,8 +380,9 @@ pub struct Weighted {
 
 /// The cheapest coalition of coverage `subtasks`, team by team, within
 /// [`TEAMWISE_PROGRAMS`] (the best found when not proven).
-fn cheapest_by_teams(problem: &Problem) -> Option<Seeded> {
+fn cheapest_by_teams(problem: &Problem, time: Option<Duration>) -> Option<Seeded> {
     let limits = ExactLimits {
+        time,
         programs: Some(TEAMWISE_PROGRAMS),
         ..ExactLimits::default()
     };
@@ -403,8 +405,13 @@ type ExtremeFn = fn(&Problem, &ExactLimits) -> Result<ExtremeResult, ExactError>
 /// [`EXACT_TEAMWISE_UP_TO`] candidates) is added when `weighted.cost`, and the
 /// exact smallest when `weighted.count`: the smallest's type programs take
 /// 7-17 ms at 1,000 robots and 53-113 ms at 10,000 (one case 714 ms), too much
-/// for every request.
-pub fn extremes(problem: &Problem, weighted: Weighted) -> Vec<Seeded> {
+/// for every request. With a wall-time `budget` (a solve's `solve_budget_ms`)
+/// the exact searches stop there too, with the best found so far (then not
+/// proven); without one they are bounded by programs and nodes only, so the
+/// seeds do not depend on the machine.
+pub fn extremes(problem: &Problem, weighted: Weighted, budget: Option<Duration>) -> Vec<Seeded> {
+    let start = Instant::now();
+    let left = || budget.map(|b| b.saturating_sub(start.elapsed()));
     let mut scratch = Scratch::default();
     let mut out = Vec::new();
     if let Some(f) = fastest(problem, &mut scratch) {
@@ -421,11 +428,11 @@ pub fn extremes(problem: &Problem, weighted: Weighted) -> Vec<Seeded> {
     // programs of its cost tie).
     let teams = problem.team_rules().is_some();
     if teams && weighted.cost && problem.len() <= EXACT_TEAMWISE_UP_TO {
-        out.extend(cheapest_by_teams(problem));
+        out.extend(cheapest_by_teams(problem, left()));
     }
     if !teams || weighted.count {
-        let limits = ExactLimits {
-            time: None,
+        let limits = |time| ExactLimits {
+            time,
             programs: Some(EXACT_EXTREME_PROGRAMS),
             candidates: Some(if teams { 0 } else { EXACT_EXTREMES_UP_TO }),
         };
@@ -437,7 +444,7 @@ pub fn extremes(problem: &Problem, weighted: Weighted) -> Vec<Seeded> {
             ],
         };
         for &(what, extreme) in wanted {
-            let result = extreme(problem, &limits);
+            let result = extreme(problem, &limits(left()));
             // `different` constraints are refused: the greedy covers stand
             // alone there.
             let Ok(r) = result else { continue };

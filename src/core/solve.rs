@@ -124,7 +124,9 @@ pub struct SolverConfig {
     pub seed: u64,
     /// Apply the battery filter (Algorithm 1 line 3); off only for measurements.
     pub filter: bool,
-    /// Stop the search after this wall time (checked between iterations).
+    /// The solve's wall-time budget: the exact extremes stop at it with the
+    /// best found so far, and the search when it is spent (checked between
+    /// iterations; the initial population is always evaluated).
     pub deadline: Option<Duration>,
     /// Threads the search may use (QMOPSO's particle updates and evaluations);
     /// the front does not depend on it. Default: the machine's cores.
@@ -283,11 +285,6 @@ pub fn solve_observed(
             return outcome;
         }
     };
-    let stop = Stop {
-        iterations: cfg.iterations,
-        max_evaluations: None,
-        deadline: cfg.deadline,
-    };
     // The scaled profile starts from the exact and greedy extremes; the paper
     // profile stays as the paper has it.
     let t = Instant::now();
@@ -298,11 +295,17 @@ pub fn solve_observed(
                 cost: w.cost > 0.0,
                 count: w.robots > 0.0,
             };
-            super::extremes::extremes(&problem, weighted)
+            super::extremes::extremes(&problem, weighted, cfg.deadline)
         }
         Profile::Paper => Vec::new(),
     };
     let extremes_secs = t.elapsed().as_secs_f64();
+    // A wall-time budget covers the extremes and the search together.
+    let stop = Stop {
+        iterations: cfg.iterations,
+        max_evaluations: None,
+        deadline: cfg.deadline.map(|d| d.saturating_sub(start.elapsed())),
+    };
     let run = optimizer::run_seeded(
         &problem,
         opt.as_mut(),
@@ -846,5 +849,29 @@ mod tests {
             assert_eq!(p.to_string().parse::<Profile>(), Ok(p));
         }
         assert!("pso".parse::<Algorithm>().is_err());
+    }
+
+    /// A spent wall-time budget stops the exact extremes and the search at
+    /// once: no iteration runs, and the answer still selects a feasible
+    /// coalition from the seeds (the fastest and the greedy covers).
+    #[test]
+    fn a_spent_budget_answers_from_the_seeds() {
+        let mut sc = crate::core::generate::generate(1000, 2, 4);
+        sc.task.criteria_weights = CriteriaWeights {
+            time: 0.0,
+            cost: 1.0,
+            robots: 0.0,
+        };
+        let budgeted = SolverConfig {
+            deadline: Some(Duration::ZERO),
+            ..SolverConfig::default()
+        };
+        let out = solve(&sc.robots, &sc.task, &budgeted);
+        assert_eq!(out.iterations, 0);
+        assert!(out.selected.is_some(), "{}", out.selection_note);
+        let full = solve(&sc.robots, &sc.task, &SolverConfig::default());
+        assert_eq!(full.iterations, 100);
+        let cost = |o: &Outcome| o.selected.as_ref().map_or(f64::NAN, |c| c.cost);
+        assert!(cost(&out) >= cost(&full) - 1e-9);
     }
 }
