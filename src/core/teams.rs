@@ -403,9 +403,10 @@ impl Teams {
     /// value capped at the largest team need, to the teams' total need.
     fn slack(&self, problem: &Problem, members: &[u32]) -> f64 {
         let mut least = f64::INFINITY;
+        let m = self.cols.len();
         for (j, &c) in self.cols.iter().enumerate() {
             let cap = (0..self.k)
-                .map(|t| self.req[t * self.ew + c])
+                .map(|t| self.need[t * m + j])
                 .fold(0.0, f64::max);
             let total: f64 = members
                 .iter()
@@ -549,7 +550,7 @@ impl Teams {
                 sums[t * m + j] += scratch.vals[i * m + j];
             }
         }
-        let req = |t: usize, j: usize| self.req[t * self.ew + self.cols[j]];
+        let req = |t: usize, j: usize| self.need[t * m + j];
         // Team t's relative deficit with `delta(j)` added to its sums.
         let short = |sums: &[f64], t: usize, delta: &dyn Fn(usize) -> f64| -> f64 {
             (0..m)

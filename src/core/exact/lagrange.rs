@@ -253,9 +253,13 @@ fn improve(
                         .all(|((x, b), d)| b + x >= d - CAP_TOL)
             })
     };
-    let mut base = vec![0.0; w];
+    let heaviest_first = |picked: &mut Vec<usize>| {
+        picked.sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)))
+    };
+    let (mut base, mut pair) = (vec![0.0; w], vec![0.0; w]);
+    // Kept heaviest first throughout (the drop below keeps the order).
+    heaviest_first(&mut picked);
     for _ in 0..MOVES {
-        picked.sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)));
         let mut moved = None;
         'search: for (u, &m) in picked.iter().enumerate() {
             base.iter_mut()
@@ -267,7 +271,10 @@ fn improve(
                 break;
             }
             for (v, &m2) in picked.iter().enumerate().skip(u + 1) {
-                let pair: Vec<f64> = base.iter().zip(row(m2)).map(|(b, x)| b - x).collect();
+                pair.iter_mut()
+                    .zip(&base)
+                    .zip(row(m2))
+                    .for_each(|((p, b), x)| *p = b - x);
                 if let Some(j) = find(&pair, weights[m] + weights[m2], &inside) {
                     moved = Some((vec![u, v], j));
                     break 'search;
@@ -284,7 +291,7 @@ fn improve(
         picked.push(j);
         sums.iter_mut().zip(row(j)).for_each(|(s, x)| *s += x);
         // Redundant members out, heaviest first.
-        picked.sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)));
+        heaviest_first(&mut picked);
         let mut u = 0;
         while u < picked.len() {
             let r = row(picked[u]);
