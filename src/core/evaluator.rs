@@ -24,6 +24,10 @@ pub struct Timings {
     /// ([`super::extremes`]).
     #[serde(default)]
     pub extremes: f64,
+    /// The exact count staircases among the scaled profile's seeds
+    /// ([`super::interior`]).
+    #[serde(default)]
+    pub interior: f64,
 }
 
 /// Evaluates coalitions, counts them and times the evaluation and the feasibility

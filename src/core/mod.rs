@@ -13,6 +13,7 @@ pub mod extremes;
 pub mod fleet;
 pub mod generate;
 pub mod genetic;
+pub mod interior;
 pub mod metrics;
 pub mod model;
 pub mod optimizer;

@@ -300,6 +300,16 @@ pub fn solve_observed(
         Profile::Paper => Vec::new(),
     };
     let extremes_secs = t.elapsed().as_secs_f64();
+    // The front's interior: the exact count staircases where they are small
+    // enough (scaled profile only, like the extremes).
+    let t = Instant::now();
+    let mut seeds = seeds;
+    if cfg.profile == Profile::Scaled {
+        let left = cfg.deadline.map(|d| d.saturating_sub(start.elapsed()));
+        let stairs = super::interior::staircase_seeds(&problem, &seeds, left);
+        seeds.extend(stairs);
+    }
+    let interior_secs = t.elapsed().as_secs_f64();
     // A wall-time budget covers the extremes and the search together.
     let stop = Stop {
         iterations: cfg.iterations,
@@ -318,6 +328,7 @@ pub fn solve_observed(
     let mut timings = run.timings;
     timings.filter = filter_secs;
     timings.extremes = extremes_secs;
+    timings.interior = interior_secs;
     let t = Instant::now();
     let mut outcome = finish(&problem, &run.archive, task, robots.len());
     timings.ranking += t.elapsed().as_secs_f64();

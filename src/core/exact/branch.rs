@@ -163,12 +163,46 @@ pub(super) fn lightest(p: &Cover, start: Option<&[usize]>, limit: u64) -> Found 
     let upper = s.best.as_ref().map(|b| b.0).or(p.cap);
     if let Some(upper) = upper.filter(|u| u.is_finite()) {
         s.y = s.ascend(upper, ASCENT);
+        let kept = s.fixed(upper);
+        if kept.len() * 4 < n * 3 {
+            return on_kept(p, &kept, s.best.map(|b| b.1), limit);
+        }
     }
     let complete = s.node(0.0);
     match (complete, s.best) {
         (true, Some((_, b))) => Found::Optimal(sorted(b)),
         (true, None) => Found::Infeasible,
         (false, b) => Found::Stopped(b.map(|(_, b)| sorted(b))),
+    }
+}
+
+/// [`lightest`] over the candidates `kept` alone (positions into `p`'s), from
+/// `best` (positions into `p`'s, all of them kept); the answer in `p`'s
+/// positions.
+fn on_kept(p: &Cover, kept: &[usize], best: Option<Vec<usize>>, limit: u64) -> Found {
+    let m = p.need.len();
+    let rows: Vec<f64> = kept
+        .iter()
+        .flat_map(|&i| p.rows[i * m..(i + 1) * m].iter().copied())
+        .collect();
+    let weights: Vec<f64> = kept.iter().map(|&i| p.weights[i]).collect();
+    let sub = Cover {
+        rows: &rows,
+        weights: &weights,
+        need: p.need,
+        most: p.most,
+        cap: p.cap,
+    };
+    let start: Option<Vec<usize>> = best.and_then(|b| {
+        b.iter()
+            .map(|&i| kept.iter().position(|&k| k == i))
+            .collect()
+    });
+    let back = |v: Vec<usize>| sorted(v.into_iter().map(|j| kept[j]).collect());
+    match lightest(&sub, start.as_deref(), limit) {
+        Found::Optimal(v) => Found::Optimal(back(v)),
+        Found::Infeasible => Found::Infeasible,
+        Found::Stopped(v) => Found::Stopped(v.map(back)),
     }
 }
 
@@ -324,6 +358,41 @@ impl Search<'_> {
             self.negative.truncate(room);
         }
         bound + self.negative.iter().sum::<f64>()
+    }
+
+    /// The candidates that can be in a cover of weight at most `upper` by
+    /// the root's Lagrangian bound with the count kept: with `T` the `most`
+    /// most negative reduced costs (`L` the bound), a cover holding `j` outside
+    /// `T` weighs at least `L + r_j - r_last`, `r_last` the largest in `T`
+    /// (`L + max(0, r_j)` when `T` has fewer than `most`); the best cover
+    /// found so far is always kept.
+    fn fixed(&self, upper: f64) -> Vec<usize> {
+        let n = self.p.weights.len();
+        let most = self.p.most;
+        let reduced: Vec<f64> = (0..n)
+            .map(|i| {
+                let row = self.row(i);
+                let taken: f64 = (0..self.m).map(|c| self.y[c] * row[c]).sum();
+                self.p.weights[i] - taken
+            })
+            .collect();
+        let mut negative: Vec<f64> = reduced.iter().copied().filter(|&r| r < 0.0).collect();
+        negative.sort_by(f64::total_cmp);
+        negative.truncate(most);
+        let base: f64 = (0..self.m).map(|c| self.y[c] * self.p.need[c]).sum::<f64>()
+            + negative.iter().sum::<f64>();
+        let last = match negative.len() == most {
+            true => negative.last().copied().unwrap_or(0.0),
+            false => 0.0,
+        };
+        let tol = 1e-9 * (1.0 + upper.abs());
+        let best = self.best.as_ref().map(|b| b.1.as_slice()).unwrap_or(&[]);
+        (0..n)
+            .filter(|&i| {
+                let least = base + (reduced[i] - last).max(0.0);
+                least <= upper + tol || best.contains(&i)
+            })
+            .collect()
     }
 
     /// Multipliers for [`Search::lagrangian`] at the root by subgradient ascent

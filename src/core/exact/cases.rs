@@ -83,3 +83,67 @@ pub(super) fn teams_cover(p: &Problem, members: &[u32], teams: &[u16]) -> bool {
             })
         })
 }
+
+/// Up to 16 robots with 2 sensing and 2 actuating kinds (integral capabilities
+/// in two cases of three, tenths in the third), few distinct costs and times,
+/// one sub-task, 0 to 2 `same` constraints, coverage `task`; odd cases get
+/// binding thresholds.
+pub(super) fn random_task_problem(rng: &mut rand_pcg::Pcg64, case: usize) -> Problem {
+    let n = rng.gen_range(1..=16);
+    let integral = !case.is_multiple_of(3);
+    let cap = |rng: &mut rand_pcg::Pcg64| -> f64 {
+        if rng.gen_bool(0.35) {
+            0.0
+        } else if integral {
+            f64::from(rng.gen_range(1..=3))
+        } else {
+            (rng.gen_range(0.1..3.0f64) * 10.0).round() / 10.0
+        }
+    };
+    let robots: Vec<Robot> = (0..n)
+        .map(|i| Robot {
+            id: format!("r{i}"),
+            sensing: (0..2).map(|_| cap(rng)).collect(),
+            actuating: (0..2).map(|_| cap(rng)).collect(),
+            battery: 1.0,
+            speed: 1.0,
+            cost: f64::from(rng.gen_range(1..=4)) * 0.5,
+            position: [f64::from(rng.gen_range(1..5)) * 10.0, 0.0, 0.0],
+        })
+        .collect();
+    let mut task = Task {
+        id: "t".into(),
+        target: [0.0; 3],
+        subtasks: vec![SubTask {
+            name: "a".into(),
+            sensing: vec![
+                f64::from(rng.gen_range(0..=4)),
+                f64::from(rng.gen_range(1..=4)),
+            ],
+            actuating: vec![f64::from(rng.gen_range(0..=4)), 0.0],
+        }],
+        locational_constraints: (0..rng.gen_range(0..=2))
+            .map(|k| LocationalConstraint {
+                sensor: k,
+                actuator: k,
+                relation: Relation::Same,
+            })
+            .collect(),
+        max_robots: 50,
+        max_time: 1e9,
+        max_cost: 1e9,
+        min_battery: 0.0,
+        criteria_weights: CriteriaWeights::default(),
+        coverage: crate::core::model::Coverage::Task,
+    };
+    // Every other case with binding thresholds: the front within them is
+    // the enumerated front's points within them (a point dominating one
+    // within the thresholds is within them too).
+    if case % 2 == 1 {
+        task.max_robots = rng.gen_range(1..=4);
+        task.max_time = f64::from(rng.gen_range(20..=50));
+        task.max_cost = f64::from(rng.gen_range(2..=12)) * 0.5;
+    }
+    let idx: Vec<usize> = (0..n).collect();
+    Problem::new(&robots, &idx, &task, FeasibilityWeights::default())
+}

@@ -1,0 +1,146 @@
+//! The front's interior from exact programs: the count-by-count staircases of
+//! [`super::exact::stairs`], added to the scaled profile's seeds next to the
+//! extremes.
+//!
+//! The search alone leaves most of the exact front out (at 1,000 robots,
+//! coverage `task`, its front held 16 points against 52 exact ones and 0.94-0.96
+//! of their hypervolume), while each step of a staircase is one exact program
+//! (about 1 ms there). So where those programs are small enough, the seeds
+//! hold the steps the [`STAIRS_PROGRAMS`] budget reaches, count by count from
+//! the smallest coalition's, and the search runs from them.
+//!
+//! What it gives up: beyond [`STAIRS_UP_TO`] candidates, above
+//! [`STAIRS_MOST`] members, in coverage `subtasks` and with `different`
+//! constraints it does not run (the programs are too large for the solve or
+//! not the single cover it solves); within the budget the passes of larger
+//! counts (the faster coalitions) are the ones cut; and a pass that adds no
+//! point ends the sweep, so points with still more members can be missed.
+//!
+//! # References
+//!
+//! - M. Laumanns, L. Thiele, E. Zitzler, "An efficient, adaptive parameter
+//!   variation scheme for metaheuristics based on the epsilon-constraint method",
+//!   European Journal of Operational Research 169(3), 2006.
+use super::exact::{stairs::stairs, ExactLimits};
+use super::extremes::Seeded;
+use super::problem::Problem;
+use std::time::Duration;
+
+/// Programs the staircases may solve in one solve (deterministic).
+pub const STAIRS_PROGRAMS: u64 = 80;
+
+/// The staircases run up to this many candidates.
+pub const STAIRS_UP_TO: usize = 2_500;
+
+/// Passes of at most this many members (the range of the dedicated branch
+/// and bound); none when the smallest seeded coalition is larger.
+pub const STAIRS_MOST: usize = 12;
+
+/// The staircases' coalitions as seeds (empty where they do not run; see
+/// the module docs): passes from the count of the smallest coalition among
+/// `seeds` through that of the fastest and on while they add points, up to
+/// [`STAIRS_MOST`] members, within `budget` (wall time) and
+/// [`STAIRS_PROGRAMS`].
+pub fn staircase_seeds(
+    problem: &Problem,
+    seeds: &[Seeded],
+    budget: Option<Duration>,
+) -> Vec<Seeded> {
+    let fewest = seeds.iter().map(|s| s.members.len()).min();
+    let Some(fewest) = fewest.filter(|k| (1..=STAIRS_MOST).contains(k)) else {
+        return Vec::new();
+    };
+    if problem.len() > STAIRS_UP_TO || problem.team_rules().is_some() {
+        return Vec::new();
+    }
+    let limits = ExactLimits {
+        time: budget,
+        programs: Some(STAIRS_PROGRAMS),
+        ..ExactLimits::default()
+    };
+    let fastest = seeds
+        .iter()
+        .find(|s| s.what == "fastest")
+        .map_or(0, |s| s.members.len());
+    let Ok(found) = stairs(problem, fewest..=STAIRS_MOST, fastest, &limits) else {
+        return Vec::new();
+    };
+    found
+        .archive
+        .entries()
+        .iter()
+        .map(|e| Seeded {
+            members: e.members.clone(),
+            teams: Vec::new(),
+            what: "staircase",
+            proven: false,
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::exact::{exact_front, ExactLimits};
+    use crate::core::generate::generate;
+    use crate::core::model::Coverage;
+    use crate::core::pareto::same_point;
+    use crate::core::problem::{filter_robots, FeasibilityWeights};
+    use crate::core::solve::{solve, SolverConfig};
+
+    fn problem(
+        robots: usize,
+        seed: u64,
+        coverage: Coverage,
+    ) -> (Problem, crate::core::model::Scenario) {
+        let mut s = generate(robots, seed, 3);
+        s.task.coverage = coverage;
+        let c = filter_robots(&s.robots, s.task.min_battery);
+        (
+            Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default()),
+            s,
+        )
+    }
+
+    #[test]
+    fn the_scaled_solve_holds_the_exact_front() {
+        for seed in 1..=3 {
+            let (p, s) = problem(400, seed, Coverage::Task);
+            let exact = exact_front(&p, &ExactLimits::none()).unwrap().points();
+            let out = solve(&s.robots, &s.task, &SolverConfig::default());
+            let front: Vec<_> = out.front.iter().map(|c| c.point()).collect();
+            assert!(exact.len() >= 10, "seed {seed}: {} points", exact.len());
+            for q in &exact {
+                assert!(
+                    front.iter().any(|f| same_point(f, q)),
+                    "seed {seed}: {q:?} missing"
+                );
+            }
+            assert!(out.timings.interior > 0.0);
+        }
+    }
+
+    #[test]
+    fn seeds_come_only_where_the_staircases_run() {
+        let (p, _) = problem(400, 1, Coverage::Task);
+        let seed = |n: usize, what| Seeded {
+            members: (0..n as u32).collect(),
+            teams: Vec::new(),
+            what,
+            proven: false,
+        };
+        let small = [seed(4, "smallest"), seed(6, "fastest")];
+        let got = staircase_seeds(&p, &small, None);
+        assert!(!got.is_empty());
+        for g in &got {
+            assert!(p.evaluate(&g.members, &mut Default::default()).feasible);
+        }
+        // Smallest coalition beyond the branch and bound's range: none.
+        assert!(staircase_seeds(&p, &[seed(STAIRS_MOST + 1, "smallest")], None).is_empty());
+        // Coverage subtasks: none.
+        let (teams, _) = problem(400, 1, Coverage::Subtasks);
+        assert!(staircase_seeds(&teams, &small, None).is_empty());
+        // A spent budget: none.
+        assert!(staircase_seeds(&p, &small, Some(Duration::ZERO)).is_empty());
+    }
+}
