@@ -42,6 +42,12 @@ use super::{ExactError, ExactLimits};
 use crate::core::problem::{Archive, Problem, Scratch, CAP_TOL};
 use std::time::Instant;
 
+/// Branch-and-bound nodes one program may take (the dedicated search's and
+/// then the general solver's): a bound on a step's work that the measured
+/// programs stay far below (500-2,500 nodes at 1,000-2,000 robots); a program
+/// that reaches it ends the sweep, not proven.
+pub const STEP_NODES: u64 = 50_000;
+
 /// What [`stairs`] found.
 #[derive(Debug, Clone)]
 pub struct Stairs {
@@ -124,7 +130,7 @@ pub fn stairs(
                 cost_cap: Some(cap),
                 by_count: false,
                 branch_first: true,
-                nodes: None,
+                nodes: Some(STEP_NODES),
             };
             out.programs += 1;
             let remaining = limits.time.map(|t| t.saturating_sub(start.elapsed()));
