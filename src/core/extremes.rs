@@ -408,8 +408,14 @@ type ExtremeFn = fn(&Problem, &ExactLimits) -> Result<ExtremeResult, ExactError>
 /// for every request. With a wall-time `budget` (a solve's `solve_budget_ms`)
 /// the exact searches stop there too, with the best found so far (then not
 /// proven); without one they are bounded by programs and nodes only, so the
-/// seeds do not depend on the machine.
-pub fn extremes(problem: &Problem, weighted: Weighted, budget: Option<Duration>) -> Vec<Seeded> {
+/// seeds do not depend on the machine. With `threads` above 1 the exact
+/// cheapest and smallest run side by side.
+pub fn extremes(
+    problem: &Problem,
+    weighted: Weighted,
+    budget: Option<Duration>,
+    threads: usize,
+) -> Vec<Seeded> {
     let start = Instant::now();
     let left = || budget.map(|b| b.saturating_sub(start.elapsed()));
     let mut scratch = Scratch::default();
@@ -443,28 +449,82 @@ pub fn extremes(problem: &Problem, weighted: Weighted, budget: Option<Duration>)
                 ("smallest", exact::min_count),
             ],
         };
-        for &(what, extreme) in wanted {
-            let result = extreme(problem, &limits(left()));
-            // `different` constraints are refused: the greedy covers stand
-            // alone there.
-            let Ok(r) = result else { continue };
-            if let Some(best) = r.best.filter(|b| b.eval.feasible) {
-                let teams = match problem.team_rules() {
-                    Some(_) if !best.teams.is_empty() => best.teams,
-                    Some(_) => match problem.assign(&best.members, &mut scratch) {
-                        Some(t) => t,
-                        None => continue,
-                    },
-                    None => Vec::new(),
-                };
-                out.push(Seeded {
-                    members: best.members,
-                    teams,
-                    what,
-                    proven: r.proven,
-                });
+        let run = |&(what, extreme): &(&'static str, ExtremeFn)| {
+            exact_seed(problem, what, extreme(problem, &limits(left())))
+        };
+        // The cheapest and the smallest are independent searches: with two
+        // threads they run side by side (each is deterministic, and the
+        // seeds keep their order).
+        let found: Vec<Option<Seeded>> = match wanted {
+            [a, b] if threads > 1 => std::thread::scope(|scope| {
+                let other = scope.spawn(|| run(b));
+                let first = run(a);
+                vec![first, other.join().unwrap_or(None)]
+            }),
+            _ => wanted.iter().map(run).collect(),
+        };
+        out.extend(found.into_iter().flatten());
+    }
+    out
+}
+
+/// The seed of an exact extreme's result: its best coalition when feasible,
+/// with its teams in coverage `subtasks` (assigned when the search gave none);
+/// none for `different` constraints (refused: the greedy covers stand alone
+/// there) or when no team assignment is found.
+fn exact_seed(
+    problem: &Problem,
+    what: &'static str,
+    result: Result<ExtremeResult, ExactError>,
+) -> Option<Seeded> {
+    let r = result.ok()?;
+    let best = r.best.filter(|b| b.eval.feasible)?;
+    let teams = match problem.team_rules() {
+        Some(_) if !best.teams.is_empty() => best.teams,
+        Some(_) => problem.assign(&best.members, &mut Scratch::default())?,
+        None => Vec::new(),
+    };
+    Some(Seeded {
+        members: best.members,
+        teams,
+        what,
+        proven: r.proven,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::generate::generate;
+    use crate::core::model::Coverage;
+    use crate::core::problem::{filter_robots, FeasibilityWeights};
+
+    #[test]
+    fn two_threads_give_the_same_seeds_as_one() {
+        let both = Weighted {
+            cost: true,
+            count: true,
+        };
+        for (coverage, seed) in [
+            (Coverage::Task, 1),
+            (Coverage::Task, 2),
+            (Coverage::Subtasks, 1),
+        ] {
+            let mut s = generate(600, seed, 3);
+            s.task.coverage = coverage;
+            let c = filter_robots(&s.robots, s.task.min_battery);
+            let p = Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default());
+            let one = extremes(&p, both, None, 1);
+            let two = extremes(&p, both, None, 2);
+            assert_eq!(one, two, "{coverage:?}, seed {seed}");
+            let names: Vec<&str> = two.iter().map(|x| x.what).collect();
+            assert!(
+                names.contains(&"fastest") && names.contains(&"smallest"),
+                "{names:?}"
+            );
+            if coverage == Coverage::Task {
+                assert!(names.contains(&"cheapest"), "{names:?}");
             }
         }
     }
-    out
 }

@@ -295,7 +295,7 @@ pub fn solve_observed(
                 cost: w.cost > 0.0,
                 count: w.robots > 0.0,
             };
-            super::extremes::extremes(&problem, weighted, cfg.deadline)
+            super::extremes::extremes(&problem, weighted, cfg.deadline, cfg.threads)
         }
         Profile::Paper => Vec::new(),
     };
