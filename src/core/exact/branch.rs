@@ -120,6 +120,12 @@ struct Search<'a> {
 /// The lightest cover (see the module docs), starting from `start` (positions
 /// of a cover, used as the first best when it covers within the limits).
 pub(super) fn lightest(p: &Cover, start: Option<&[usize]>, limit: u64) -> Found {
+    lightest_from(p, start, limit, None)
+}
+
+/// [`lightest`] with the root's ascent started from `y` (the multipliers of
+/// a search over more candidates) and [`NODE_ASCENT`] iterations, when given.
+fn lightest_from(p: &Cover, start: Option<&[usize]>, limit: u64, y: Option<Vec<f64>>) -> Found {
     let m = p.need.len();
     let n = p.weights.len();
     let row = |i: usize| &p.rows[i * m..(i + 1) * m];
@@ -153,6 +159,13 @@ pub(super) fn lightest(p: &Cover, start: Option<&[usize]>, limit: u64) -> Found 
         y: vec![0.0; m],
         negative: Vec::new(),
     };
+    let iterations = match y {
+        Some(y) => {
+            s.y = y;
+            NODE_ASCENT
+        }
+        None => ASCENT,
+    };
     let greedy = s.greedy();
     for start in start.into_iter().chain(greedy.as_deref()) {
         let weight: f64 = start.iter().map(|&i| p.weights[i]).sum();
@@ -162,10 +175,10 @@ pub(super) fn lightest(p: &Cover, start: Option<&[usize]>, limit: u64) -> Found 
     }
     let upper = s.best.as_ref().map(|b| b.0).or(p.cap);
     if let Some(upper) = upper.filter(|u| u.is_finite()) {
-        s.y = s.ascend(upper, ASCENT);
+        s.y = s.ascend(upper, iterations);
         let kept = s.fixed(upper);
         if kept.len() * 4 < n * 3 {
-            return on_kept(p, &kept, s.best.map(|b| b.1), limit);
+            return on_kept(p, &kept, s.best.map(|b| b.1), limit, s.y);
         }
     }
     let complete = s.node(0.0);
@@ -177,9 +190,9 @@ pub(super) fn lightest(p: &Cover, start: Option<&[usize]>, limit: u64) -> Found 
 }
 
 /// [`lightest`] over the candidates `kept` alone (positions into `p`'s), from
-/// `best` (positions into `p`'s, all of them kept); the answer in `p`'s
-/// positions.
-fn on_kept(p: &Cover, kept: &[usize], best: Option<Vec<usize>>, limit: u64) -> Found {
+/// `best` (positions into `p`'s, all of them kept) and the multipliers `y`;
+/// the answer in `p`'s positions.
+fn on_kept(p: &Cover, kept: &[usize], best: Option<Vec<usize>>, limit: u64, y: Vec<f64>) -> Found {
     let m = p.need.len();
     let rows: Vec<f64> = kept
         .iter()
@@ -199,7 +212,7 @@ fn on_kept(p: &Cover, kept: &[usize], best: Option<Vec<usize>>, limit: u64) -> F
             .collect()
     });
     let back = |v: Vec<usize>| sorted(v.into_iter().map(|j| kept[j]).collect());
-    match lightest(&sub, start.as_deref(), limit) {
+    match lightest_from(&sub, start.as_deref(), limit, Some(y)) {
         Found::Optimal(v) => Found::Optimal(back(v)),
         Found::Infeasible => Found::Infeasible,
         Found::Stopped(v) => Found::Stopped(v.map(back)),

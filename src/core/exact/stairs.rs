@@ -103,6 +103,15 @@ pub fn stairs(
     let mut previous: Vec<(f64, f64)> = Vec::new();
     for k in counts.filter(|&k| k >= 1 && k <= most) {
         let (mut end, mut before) = (order.len(), f64::INFINITY);
+        // Pruned once for the pass: a candidate that `k` others arriving no
+        // later dominate has them in every prefix that holds it. Each
+        // program prunes the rest within its own prefix.
+        let mut rank = vec![usize::MAX; problem.len()];
+        for (r, &i) in order.iter().enumerate() {
+            rank[i] = r;
+        }
+        let mut pass_pool = survivors(problem, &order, &columns, &need, k, true);
+        pass_pool.sort_unstable_by_key(|&i| rank[i]);
         let mut steps: Vec<(f64, f64)> = Vec::new();
         let mut new_points = 0;
         let mut last: Option<Vec<u32>> = None;
@@ -116,7 +125,8 @@ pub fn stairs(
             // less (it then has exactly k members).
             let known = previous.iter().copied().find(|s| s.0 < before);
             let cap = known.map_or(max_cost, |(_, c)| max_cost.min(c - 2e-9 * (1.0 + c.abs())));
-            let vars = survivors(problem, &order[..end], &columns, &need, k, false);
+            let within = pass_pool.partition_point(|&i| rank[i] < end);
+            let vars = survivors(problem, &pass_pool[..within], &columns, &need, k, false);
             let warm =
                 cheapest_within(&out.archive, k, |m| problem.time_of(m) < before).or_else(|| {
                     last.as_deref()
