@@ -73,114 +73,189 @@ pub fn stairs(
     limits: &ExactLimits,
 ) -> Result<Stairs, ExactError> {
     super::check_model(problem)?;
-    let mut out = Stairs {
-        archive: Archive::new(),
-        programs: 0,
-        passes: 0,
-        proven: problem.team_rules().is_none(),
-    };
-    if !out.proven {
-        return Ok(out);
+    let mut sweep = Sweep::new(problem, limits);
+    if !sweep.out.proven {
+        return Ok(sweep.out);
     }
-    let start = Instant::now();
-    let req = problem.ext_requirement();
-    let (columns, need): (Vec<usize>, Vec<f64>) = problem
-        .ext_positive()
-        .iter()
-        .filter(|&&c| req[c] > CAP_TOL)
-        .map(|&c| (c, req[c]))
-        .unzip();
-    let cover = Cover::single(columns.clone(), need.clone());
-    let order: Vec<usize> = problem
-        .by_arrival()
-        .into_iter()
-        .filter(|&i| problem.time_of(i) <= problem.thresholds.max_time)
-        .collect();
-    let max_cost = problem.thresholds.max_cost;
-    let mut scratch = Scratch::default();
     let most = problem.thresholds.max_robots.min(problem.len());
-    // The previous pass's steps, latest first: (last arrival, cost).
-    let mut previous: Vec<(f64, f64)> = Vec::new();
+    let mut previous: Steps = Vec::new();
     for k in counts.filter(|&k| k >= 1 && k <= most) {
-        let (mut end, mut before) = (order.len(), f64::INFINITY);
-        // Pruned once for the pass: a candidate that `k` others arriving no
-        // later dominate has them in every prefix that holds it. Each
-        // program prunes the rest within its own prefix.
-        let mut rank = vec![usize::MAX; problem.len()];
-        for (r, &i) in order.iter().enumerate() {
-            rank[i] = r;
-        }
-        let mut pass_pool = survivors(problem, &order, &columns, &need, k, true);
-        pass_pool.sort_unstable_by_key(|&i| rank[i]);
-        let mut steps: Vec<(f64, f64)> = Vec::new();
-        let mut new_points = 0;
-        let mut last: Option<Vec<u32>> = None;
-        while end > 0 {
-            let over_time = limits.time.is_some_and(|t| start.elapsed() >= t);
-            if over_time || limits.programs.is_some_and(|m| out.programs >= m) {
-                out.proven = false;
-                return Ok(out);
-            }
-            // The step of the pass before at this bound: a new point must cost
-            // less (it then has exactly k members).
-            let known = previous.iter().copied().find(|s| s.0 < before);
-            let cap = known.map_or(max_cost, |(_, c)| max_cost.min(c - 2e-9 * (1.0 + c.abs())));
-            let within = pass_pool.partition_point(|&i| rank[i] < end);
-            let vars = survivors(problem, &pass_pool[..within], &columns, &need, k, false);
-            let warm =
-                cheapest_within(&out.archive, k, |m| problem.time_of(m) < before).or_else(|| {
-                    last.as_deref()
-                        .and_then(|l| swap_last(problem, l, &vars, &columns))
-                });
-            let program = Program {
-                problem,
-                vars: &vars,
-                cover: &cover,
-                most: k,
-                cost_cap: Some(cap),
-                by_count: false,
-                branch_first: true,
-                nodes: Some(STEP_NODES),
-            };
-            out.programs += 1;
-            let remaining = limits.time.map(|t| t.saturating_sub(start.elapsed()));
-            let chosen = match program.solve(warm.as_deref(), remaining)? {
-                Answer::Infeasible => match known {
-                    Some(step) => {
-                        steps.push(step);
-                        before = step.0;
-                        end = order.partition_point(|&i| problem.time_of(i) < before);
-                        continue;
-                    }
-                    None => break,
-                },
-                Answer::Stopped => {
-                    out.proven = false;
-                    return Ok(out);
-                }
-                Answer::Found { chosen, proven, .. } => {
-                    out.proven &= proven;
-                    chosen
-                }
-            };
-            let pairs = chosen.iter().map(|&m| (m, 0)).collect();
-            let (members, _, eval) = super::checked(problem, pairs, &mut scratch)?;
-            if problem.thresholds.violated(&eval.point).is_none() {
-                out.archive.offer(&members, &eval);
-            }
-            new_points += 1;
-            last = Some(members.clone());
-            before = eval.point[0];
-            steps.push((before, eval.point[1]));
-            end = order.partition_point(|&i| problem.time_of(i) < before);
-        }
-        out.passes += 1;
+        let Some((steps, new_points)) = sweep.pass(k, &previous)? else {
+            sweep.out.proven = false;
+            break;
+        };
+        sweep.out.passes += 1;
         if new_points == 0 && k >= through && !previous.is_empty() {
             break;
         }
         previous = steps;
     }
-    Ok(out)
+    Ok(sweep.out)
+}
+
+/// A pass's steps, latest first: (last arrival, cost).
+type Steps = Vec<(f64, f64)>;
+
+/// One sweep's fixed parts and its results so far.
+struct Sweep<'a> {
+    problem: &'a Problem,
+    limits: &'a ExactLimits,
+    start: Instant,
+    /// The task's positive columns and their requirements.
+    columns: Vec<usize>,
+    need: Vec<f64>,
+    cover: Cover,
+    /// The candidates within `max_time` by arrival, and each one's place there.
+    order: Vec<usize>,
+    rank: Vec<usize>,
+    scratch: Scratch,
+    out: Stairs,
+}
+
+/// What one program of a pass gave.
+enum Step {
+    /// A new point: its members' last arrival and cost.
+    Found(Vec<u32>, f64, f64),
+    /// Nothing within the cap.
+    Infeasible,
+    /// A limit stopped it.
+    Halted,
+}
+
+impl<'a> Sweep<'a> {
+    fn new(problem: &'a Problem, limits: &'a ExactLimits) -> Self {
+        let req = problem.ext_requirement();
+        let (columns, need): (Vec<usize>, Vec<f64>) = problem
+            .ext_positive()
+            .iter()
+            .filter(|&&c| req[c] > CAP_TOL)
+            .map(|&c| (c, req[c]))
+            .unzip();
+        let order: Vec<usize> = problem
+            .by_arrival()
+            .into_iter()
+            .filter(|&i| problem.time_of(i) <= problem.thresholds.max_time)
+            .collect();
+        let mut rank = vec![usize::MAX; problem.len()];
+        for (r, &i) in order.iter().enumerate() {
+            rank[i] = r;
+        }
+        Sweep {
+            problem,
+            limits,
+            start: Instant::now(),
+            cover: Cover::single(columns.clone(), need.clone()),
+            columns,
+            need,
+            order,
+            rank,
+            scratch: Scratch::default(),
+            out: Stairs {
+                archive: Archive::new(),
+                programs: 0,
+                passes: 0,
+                proven: problem.team_rules().is_none(),
+            },
+        }
+    }
+
+    /// The candidates arriving before `t`: how many of `order`.
+    fn before(&self, t: f64) -> usize {
+        self.order.partition_point(|&i| self.problem.time_of(i) < t)
+    }
+
+    /// The pass of count `k` below the steps `previous` of the pass before:
+    /// its steps (latest first) and how many of them are new points; `None`
+    /// when a limit stopped it.
+    fn pass(
+        &mut self,
+        k: usize,
+        previous: &[(f64, f64)],
+    ) -> Result<Option<(Steps, usize)>, ExactError> {
+        let p = self.problem;
+        // Pruned once for the pass: a candidate that `k` others arriving no
+        // later dominate has them in every prefix that holds it. Each
+        // program prunes the rest within its own prefix.
+        let mut pool = survivors(p, &self.order, &self.columns, &self.need, k, true);
+        pool.sort_unstable_by_key(|&i| self.rank[i]);
+        let (mut end, mut before) = (self.order.len(), f64::INFINITY);
+        let (mut steps, mut new_points) = (Vec::new(), 0);
+        let mut last: Option<Vec<u32>> = None;
+        while end > 0 {
+            // The step of the pass before at this bound: a new point must cost
+            // less (it then has exactly k members).
+            let known = previous.iter().copied().find(|s| s.0 < before);
+            let max_cost = p.thresholds.max_cost;
+            let cap = known.map_or(max_cost, |(_, c)| max_cost.min(c - 2e-9 * (1.0 + c.abs())));
+            let within = pool.partition_point(|&i| self.rank[i] < end);
+            match self.step(k, &pool[..within], before, cap, last.as_deref())? {
+                Step::Halted => return Ok(None),
+                Step::Infeasible => match known {
+                    Some(step) => {
+                        steps.push(step);
+                        before = step.0;
+                    }
+                    None => break,
+                },
+                Step::Found(members, time, cost) => {
+                    new_points += 1;
+                    last = Some(members);
+                    before = time;
+                    steps.push((time, cost));
+                }
+            }
+            end = self.before(before);
+        }
+        Ok(Some((steps, new_points)))
+    }
+
+    /// The cheapest coalition of at most `k` members of `pool` (candidates
+    /// arriving before `before`) within `cap`, offered to the archive;
+    /// `last`, the pass's previous step, gives a start.
+    fn step(
+        &mut self,
+        k: usize,
+        pool: &[usize],
+        before: f64,
+        cap: f64,
+        last: Option<&[u32]>,
+    ) -> Result<Step, ExactError> {
+        let (p, limits) = (self.problem, self.limits);
+        if limits.time.is_some_and(|t| self.start.elapsed() >= t)
+            || limits.programs.is_some_and(|m| self.out.programs >= m)
+        {
+            return Ok(Step::Halted);
+        }
+        let vars = survivors(p, pool, &self.columns, &self.need, k, false);
+        let warm = cheapest_within(&self.out.archive, k, |m| p.time_of(m) < before)
+            .or_else(|| last.and_then(|l| swap_last(p, l, &vars, &self.columns)));
+        let program = Program {
+            problem: p,
+            vars: &vars,
+            cover: &self.cover,
+            most: k,
+            cost_cap: Some(cap),
+            by_count: false,
+            branch_first: true,
+            nodes: Some(STEP_NODES),
+        };
+        self.out.programs += 1;
+        let remaining = limits.time.map(|t| t.saturating_sub(self.start.elapsed()));
+        let chosen = match program.solve(warm.as_deref(), remaining)? {
+            Answer::Infeasible => return Ok(Step::Infeasible),
+            Answer::Stopped => return Ok(Step::Halted),
+            Answer::Found { chosen, proven, .. } => {
+                self.out.proven &= proven;
+                chosen
+            }
+        };
+        let pairs = chosen.iter().map(|&m| (m, 0)).collect();
+        let (members, _, eval) = super::checked(p, pairs, &mut self.scratch)?;
+        if p.thresholds.violated(&eval.point).is_none() {
+            self.out.archive.offer(&members, &eval);
+        }
+        Ok(Step::Found(members, eval.point[0], eval.point[1]))
+    }
 }
 
 /// The members of `last` but its last arrival, with the cheapest candidate
