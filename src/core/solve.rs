@@ -285,32 +285,26 @@ pub fn solve_observed(
             return outcome;
         }
     };
-    // The scaled profile starts from the exact and greedy extremes; the paper
-    // profile stays as the paper has it.
-    let t = Instant::now();
-    let seeds = match cfg.profile {
-        Profile::Scaled => {
-            let w = &task.criteria_weights;
-            let weighted = super::extremes::Weighted {
-                cost: w.cost > 0.0,
-                count: w.robots > 0.0,
-            };
-            super::extremes::extremes(&problem, weighted, cfg.deadline, cfg.threads)
-        }
-        Profile::Paper => Vec::new(),
-    };
-    let extremes_secs = t.elapsed().as_secs_f64();
-    // The front's interior: the exact count staircases where they are small
-    // enough (scaled profile only, like the extremes).
-    let t = Instant::now();
-    let mut seeds = seeds;
+    // The scaled profile starts from the exact and greedy extremes and, where
+    // they are small enough, the exact count staircases of the front's
+    // interior; the paper profile stays as the paper has it.
+    let (mut seeds, mut extremes_secs, mut interior_secs) = (Vec::new(), 0.0, 0.0);
     if cfg.profile == Profile::Scaled {
+        let t = Instant::now();
+        let w = &task.criteria_weights;
+        let weighted = super::extremes::Weighted {
+            cost: w.cost > 0.0,
+            count: w.robots > 0.0,
+        };
+        seeds = super::extremes::extremes(&problem, weighted, cfg.deadline, cfg.threads);
+        extremes_secs = t.elapsed().as_secs_f64();
+        let t = Instant::now();
         let left = cfg.deadline.map(|d| d.saturating_sub(start.elapsed()));
         let stairs = super::interior::staircase_seeds(&problem, &seeds, left);
         seeds.extend(stairs);
+        interior_secs = t.elapsed().as_secs_f64();
     }
-    let interior_secs = t.elapsed().as_secs_f64();
-    // A wall-time budget covers the extremes and the search together.
+    // A wall-time budget covers the extremes, the staircases and the search.
     let stop = Stop {
         iterations: cfg.iterations,
         max_evaluations: None,

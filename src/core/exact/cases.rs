@@ -1,10 +1,41 @@
-//! Random small problems in coverage `subtasks` for the exact methods' tests
-//! (checked against enumeration and brute force).
+//! Small problems for the exact methods' tests (checked against enumeration
+//! and brute force), and the checks those tests share.
+use crate::core::enumerate::true_front;
+use crate::core::generate::generate;
 use crate::core::model::{
     Coverage, CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task,
 };
-use crate::core::problem::{FeasibilityWeights, Problem};
+use crate::core::pareto::{same_point, Point};
+use crate::core::problem::{filter_robots, FeasibilityWeights, Problem};
 use rand::Rng;
+
+/// Asserts that two fronts hold the same objective vectors.
+pub(super) fn assert_same_front(a: &[Point], b: &[Point], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: {a:?} vs {b:?}");
+    for p in a {
+        assert!(b.iter().any(|q| same_point(p, q)), "{what}: {p:?} missing");
+    }
+}
+
+/// The enumerated front's points within the thresholds (a point dominating
+/// one within them is within them too, so this is the front within them).
+pub(super) fn front_within_thresholds(p: &Problem) -> Vec<Point> {
+    true_front(p)
+        .unwrap()
+        .archive
+        .points()
+        .into_iter()
+        .filter(|q| p.thresholds.violated(q).is_none())
+        .collect()
+}
+
+/// A `generate` scenario in coverage `task`, battery-filtered.
+pub(super) fn generated_problem(robots: usize, seed: u64, demand: u32) -> Problem {
+    let mut s = generate(robots, seed, demand);
+    s.task.coverage = Coverage::Task;
+    let c = filter_robots(&s.robots, s.task.min_battery);
+    Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default())
+}
 
 /// Up to `n_max` robots with 2 sensing and 2 actuating kinds, few distinct costs
 /// and times (so that ties occur), 2 or 3 sub-tasks with small requirements, 0 to

@@ -210,6 +210,30 @@ fn check_model(problem: &Problem) -> Result<(), ExactError> {
     Ok(())
 }
 
+/// The cheapest coalition of `archive` with at most `most` members, all of
+/// them `allowed`, with its teams (0 where it has none): a start for a
+/// program over those candidates.
+fn cheapest_start(
+    archive: &Archive,
+    most: usize,
+    allowed: impl Fn(usize) -> bool,
+) -> Option<Vec<(u32, u16)>> {
+    archive
+        .entries()
+        .iter()
+        .filter(|e| e.members.len() <= most)
+        .filter(|e| e.members.iter().all(|&m| allowed(m as usize)))
+        .min_by(|a, b| a.eval.point[1].total_cmp(&b.eval.point[1]))
+        .map(|e| {
+            let team = |j: usize| e.teams.get(j).copied().unwrap_or(0);
+            e.members
+                .iter()
+                .enumerate()
+                .map(|(j, &m)| (m, team(j)))
+                .collect()
+        })
+}
+
 /// Re-checks a program's solution: `pairs` (candidate, team) sorted by candidate,
 /// the teams verified as a witness in coverage `subtasks`, the coalition
 /// evaluated by [`Problem::evaluate`]. Returns the members, their teams (empty in
@@ -276,19 +300,7 @@ mod tests {
     use crate::core::problem::{filter_robots, FeasibilityWeights};
     use rand::SeedableRng;
 
-    fn assert_same_front(a: &[Point], b: &[Point], what: &str) {
-        assert_eq!(a.len(), b.len(), "{what}: {a:?} vs {b:?}");
-        for p in a {
-            assert!(b.iter().any(|q| same_point(p, q)), "{what}: {p:?} missing");
-        }
-    }
-
-    fn generated_problem(robots: usize, seed: u64, demand: u32) -> Problem {
-        let mut s = generate(robots, seed, demand);
-        s.task.coverage = crate::core::model::Coverage::Task;
-        let c = filter_robots(&s.robots, s.task.min_battery);
-        Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default())
-    }
+    use cases::{assert_same_front, front_within_thresholds, generated_problem};
 
     #[test]
     fn matches_enumeration_on_generated_scenarios() {
@@ -324,13 +336,7 @@ mod tests {
         let mut nonempty = 0;
         for case in 0..60 {
             let p = cases::random_task_problem(&mut rng, case);
-            let want: Vec<Point> = true_front(&p)
-                .unwrap()
-                .archive
-                .points()
-                .into_iter()
-                .filter(|q| p.thresholds.violated(q).is_none())
-                .collect();
+            let want = front_within_thresholds(&p);
             let got = exact_front(&p, &ExactLimits::none()).unwrap().points();
             assert_same_front(&got, &want, &format!("case {case}"));
             nonempty += usize::from(!want.is_empty());
@@ -389,13 +395,7 @@ mod tests {
         let mut nonempty = 0;
         for case in 0..60 {
             let p = cases::random_subtasks_problem(&mut rng, case, 13);
-            let want: Vec<Point> = true_front(&p)
-                .unwrap()
-                .archive
-                .points()
-                .into_iter()
-                .filter(|q| p.thresholds.violated(q).is_none())
-                .collect();
+            let want = front_within_thresholds(&p);
             let got = exact_front(&p, &ExactLimits::none()).unwrap();
             assert_same_front(&got.points(), &want, &format!("case {case}"));
             assert_staffed(&p, &got, &format!("case {case}"));

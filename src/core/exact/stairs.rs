@@ -227,7 +227,7 @@ impl<'a> Sweep<'a> {
             return Ok(Step::Halted);
         }
         let vars = survivors(p, pool, &self.columns, &self.need, k, false);
-        let warm = cheapest_within(&self.out.archive, k, |m| p.time_of(m) < before)
+        let warm = super::cheapest_start(&self.out.archive, k, |m| p.time_of(m) < before)
             .or_else(|| last.and_then(|l| swap_last(p, l, &vars, &self.columns)));
         let program = Program {
             problem: p,
@@ -290,42 +290,17 @@ fn swap_last(
     Some(kept.iter().chain(&[join as u32]).map(|&m| (m, 0)).collect())
 }
 
-/// The cheapest coalition of `archive` with at most `k` members, all of them
-/// `allowed`, as a warm start.
-fn cheapest_within(
-    archive: &Archive,
-    k: usize,
-    allowed: impl Fn(usize) -> bool,
-) -> Option<Vec<(u32, u16)>> {
-    archive
-        .entries()
-        .iter()
-        .filter(|e| e.members.len() <= k)
-        .filter(|e| e.members.iter().all(|&m| allowed(m as usize)))
-        .min_by(|a, b| a.eval.point[1].total_cmp(&b.eval.point[1]))
-        .map(|e| e.members.iter().map(|&m| (m, 0)).collect())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::enumerate::true_front;
-    use crate::core::exact::{cases, exact_front};
+    use crate::core::exact::cases::{
+        self, assert_same_front, front_within_thresholds, generated_problem,
+    };
+    use crate::core::exact::exact_front;
     use crate::core::generate::generate;
-    use crate::core::model::Coverage;
-    use crate::core::pareto::{same_point, Point};
+    use crate::core::pareto::same_point;
     use crate::core::problem::{filter_robots, FeasibilityWeights};
     use rand::SeedableRng;
-
-    fn assert_same(got: &[Point], want: &[Point], what: &str) {
-        assert_eq!(got.len(), want.len(), "{what}: {got:?} vs {want:?}");
-        for p in want {
-            assert!(
-                got.iter().any(|q| same_point(p, q)),
-                "{what}: {p:?} missing"
-            );
-        }
-    }
 
     #[test]
     fn every_count_gives_the_enumerated_front() {
@@ -333,20 +308,14 @@ mod tests {
         let mut nonempty = 0;
         for case in 0..80 {
             let p = cases::random_task_problem(&mut rng, case);
-            let want: Vec<Point> = true_front(&p)
-                .unwrap()
-                .archive
-                .points()
-                .into_iter()
-                .filter(|q| p.thresholds.violated(q).is_none())
-                .collect();
+            let want = front_within_thresholds(&p);
             let got = stairs(&p, 1..=50, 50, &ExactLimits::none()).unwrap();
             assert!(got.proven, "case {case}");
             for e in got.archive.entries() {
                 assert!(e.eval.feasible, "case {case}");
                 assert!(same_point(&e.eval.point, &p.objectives(&e.members)));
             }
-            assert_same(&got.archive.points(), &want, &format!("case {case}"));
+            assert_same_front(&got.archive.points(), &want, &format!("case {case}"));
             // Stopping at the first pass that adds nothing keeps only front
             // points.
             let cut = stairs(&p, 1..=50, 0, &ExactLimits::none()).unwrap();
@@ -361,23 +330,17 @@ mod tests {
     #[test]
     fn generated_scenarios_give_the_exact_front() {
         for seed in 1..=3 {
-            let mut s = generate(300, seed, 3);
-            s.task.coverage = Coverage::Task;
-            let c = filter_robots(&s.robots, s.task.min_battery);
-            let p = Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default());
+            let p = generated_problem(300, seed, 3);
             let want = exact_front(&p, &ExactLimits::none()).unwrap().points();
             let got = stairs(&p, 1..=50, 0, &ExactLimits::none()).unwrap();
             assert!(want.len() >= 5, "seed {seed}: front of {}", want.len());
-            assert_same(&got.archive.points(), &want, &format!("seed {seed}"));
+            assert_same_front(&got.archive.points(), &want, &format!("seed {seed}"));
         }
     }
 
     #[test]
     fn a_program_limit_keeps_the_steps_found() {
-        let mut s = generate(300, 1, 3);
-        s.task.coverage = Coverage::Task;
-        let c = filter_robots(&s.robots, s.task.min_battery);
-        let p = Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default());
+        let p = generated_problem(300, 1, 3);
         let whole = stairs(&p, 1..=50, 0, &ExactLimits::none()).unwrap();
         let limits = ExactLimits {
             programs: Some(whole.programs / 2),

@@ -278,20 +278,7 @@ impl Sweep<'_> {
     /// The cheapest coalition found so far with at most `others` members, all of
     /// them in `vars`, with its teams (a feasible start for the next program).
     fn warm_start(&self, others: usize, vars: &[usize]) -> Option<Vec<(u32, u16)>> {
-        self.archive
-            .entries()
-            .iter()
-            .filter(|e| e.members.len() <= others)
-            .filter(|e| e.members.iter().all(|m| vars.contains(&(*m as usize))))
-            .min_by(|a, b| a.eval.point[1].total_cmp(&b.eval.point[1]))
-            .map(|e| {
-                let team = |j: usize| e.teams.get(j).copied().unwrap_or(0);
-                e.members
-                    .iter()
-                    .enumerate()
-                    .map(|(j, &m)| (m, team(j)))
-                    .collect()
-            })
+        super::cheapest_start(&self.archive, others, |m| vars.contains(&m))
     }
 
     /// Checks and offers the coalition `chosen + h` (`teams` of `chosen`,
