@@ -62,6 +62,7 @@
 //! - M. Ehrgott, "Multicriteria Optimization", 2nd ed., Springer 2005, ch. 5
 //!   (lexicographic optimization).
 use super::lagrange;
+use super::lazy::Lazy;
 use super::program::{Answer, Cover, Program};
 use super::prune::survivors;
 use super::types::{self, Fewest};
@@ -408,8 +409,17 @@ fn search(
     // In coverage `subtasks` a forced member serves one team the programs
     // choose, so the teams' full needs are no relaxation there: no fixing.
     let (fixed, fixing);
-    // With no candidate allowed for the programs the fixing is of no use.
-    let pool = if (subtasks && forced.is_some()) || limits.candidates == Some(0) {
+    // With no candidate allowed for the programs the fixing is of no use; nor
+    // for the cost tie of a known count over more candidates than the
+    // programs may see: its bound ignores the count, and the smallest
+    // coalition's cost is far above it (on `coalition generate` scenarios of
+    // 2,000-10,000 robots, seeds 1-5, it fixed none of 1,200-6,000
+    // candidates, in 1-10 ms).
+    let beyond = limits.candidates.is_some_and(|m| pool.len() > m);
+    let pool = if (subtasks && forced.is_some())
+        || limits.candidates == Some(0)
+        || (count.is_some() && beyond)
+    {
         fixing = None;
         pool
     } else {
@@ -649,33 +659,28 @@ fn greedy_cover(
     objective: Objective,
 ) -> Option<(Vec<u32>, f64)> {
     let mut left = need.to_vec();
-    let mut taken = vec![false; pool.len()];
+    let score = |p: usize, left: &[f64]| {
+        let i = pool[p];
+        let row = problem.ext_row(i);
+        let gain: f64 = columns
+            .iter()
+            .zip(need)
+            .zip(left)
+            .filter(|(_, &d)| d > CAP_TOL)
+            .map(|((&k, &n), &d)| row[k].min(d) / n)
+            .sum();
+        match objective {
+            Objective::Cost => gain / problem.cost_of(i).max(1e-12),
+            Objective::Count => gain,
+        }
+    };
+    // The candidate of best score each time (ties to the first in the pool),
+    // rescored lazily ([`super::lazy`]).
+    let mut best = Lazy::new((0..pool.len()).map(|p| (p, score(p, &left))));
     let mut chosen = Vec::new();
     let mut cost = 0.0;
     while left.iter().any(|&d| d > CAP_TOL) {
-        let mut best: Option<(usize, f64)> = None;
-        for (p, &i) in pool.iter().enumerate() {
-            if taken[p] {
-                continue;
-            }
-            let row = problem.ext_row(i);
-            let gain: f64 = columns
-                .iter()
-                .zip(need)
-                .zip(&left)
-                .filter(|(_, &d)| d > CAP_TOL)
-                .map(|((&k, &n), &d)| row[k].min(d) / n)
-                .sum();
-            let score = match objective {
-                Objective::Cost => gain / problem.cost_of(i).max(1e-12),
-                Objective::Count => gain,
-            };
-            if gain > 0.0 && best.is_none_or(|b| score > b.1) {
-                best = Some((p, score));
-            }
-        }
-        let (p, _) = best?;
-        taken[p] = true;
+        let p = best.pop(|p| Some(score(p, &left)))?;
         let i = pool[p];
         let row = problem.ext_row(i);
         for (d, &k) in left.iter_mut().zip(columns) {

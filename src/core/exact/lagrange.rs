@@ -46,6 +46,7 @@
 //!   programming problems", Management Science 27(1), 1981.
 //! - J. E. Beasley, "A Lagrangian heuristic for set-covering problems", Naval
 //!   Research Logistics 37(1), 1990 (subgradient steps, reduced-cost fixing).
+use super::lazy::Lazy;
 use crate::core::problem::{Problem, CAP_TOL};
 
 /// Subgradient iterations.
@@ -465,25 +466,25 @@ fn cover(
         }
     }
     let short = |sums: &[f64]| sums.iter().zip(need).any(|(s, d)| *s < d - CAP_TOL);
+    // Then the lightest per unit of a team's need still short, each time
+    // (ties to the first candidate, then team), rescored lazily
+    // ([`super::lazy`]).
+    let score = |(p, k): (usize, usize), sums: &[f64]| {
+        let (a, b) = layout.spans[k];
+        let gain: f64 = rows[p * w + a..p * w + b]
+            .iter()
+            .zip(&sums[a..b])
+            .zip(&need[a..b])
+            .map(|((x, s), d)| x.min((d - s).max(0.0)) / d)
+            .sum();
+        gain / weights[p].max(1e-12)
+    };
+    let keys = (0..weights.len())
+        .filter(|&p| !taken[p])
+        .flat_map(|p| (0..layout.spans.len()).map(move |k| (p, k)));
+    let mut best = Lazy::new(keys.map(|key| (key, score(key, &sums))).collect::<Vec<_>>());
     while short(&sums) {
-        let mut best: Option<(usize, usize, f64)> = None;
-        for p in (0..weights.len()).filter(|&p| !taken[p]) {
-            for (k, &(a, b)) in layout.spans.iter().enumerate() {
-                let gain: f64 = rows[p * w + a..p * w + b]
-                    .iter()
-                    .zip(&sums[a..b])
-                    .zip(&need[a..b])
-                    .map(|((x, s), d)| x.min((d - s).max(0.0)) / d)
-                    .sum();
-                if gain > 0.0 {
-                    let score = gain / weights[p].max(1e-12);
-                    if best.is_none_or(|b| score > b.2) {
-                        best = Some((p, k, score));
-                    }
-                }
-            }
-        }
-        let (p, k, _) = best?;
+        let (p, k) = best.pop(|key| (!taken[key.0]).then(|| score(key, &sums)))?;
         taken[p] = true;
         take(p, k, &mut sums, &mut picked);
     }

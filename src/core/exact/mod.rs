@@ -105,6 +105,7 @@ mod branch;
 #[cfg(test)]
 mod cases;
 mod lagrange;
+mod lazy;
 mod program;
 pub(crate) mod prune;
 pub mod stairs;
