@@ -1,6 +1,7 @@
-//! The front's interior from exact programs: the count-by-count staircases of
-//! [`super::exact::stairs`], added to the scaled profile's seeds next to the
-//! extremes.
+//! The front's interior from exact programs, added to the scaled profile's
+//! seeds next to the extremes: in coverage `task` the count-by-count
+//! staircases of [`super::exact::stairs`], in coverage `subtasks` the
+//! time-cost staircase found team by team ([`team_staircase_seeds`]).
 //!
 //! The search alone leaves most of the exact front out (at 1,000 robots,
 //! coverage `task`, its front held 16 points against 52 exact ones and 0.94-0.96
@@ -16,15 +17,31 @@
 //! counts (the faster coalitions) are the ones cut; and a pass that adds no
 //! point ends the sweep, so points with still more members can be missed.
 //!
+//! In coverage `subtasks` a program over every robot and sub-task is too
+//! large for a solve, but the cheapest coalition arriving before a time bound
+//! is the team-by-team search of [`super::exact::teamwise`] over the
+//! candidates arriving before it (milliseconds at 300-2,000 robots). From no
+//! bound down, each step's bound the last arrival of the step before, those
+//! coalitions are the steps of the front's time-cost staircase (the count
+//! left free: a step is the cheapest of its time, not the smallest). What it
+//! gives (`coalition generate` scenarios, 300 robots, demand 3, seeds 1-5,
+//! against the exact front): hypervolume share 0.84-0.98 -> 0.93-0.98
+//! (median 0.933 -> 0.962), error ratio 0.33-0.81 -> 0.15-0.54; what it costs:
+//! 10-20 ms there, 32-59 ms at 1,000 robots and 72-90 ms at 2,000. What it
+//! gives up: the points between the staircase and the smallest coalitions
+//! are left to the search; above [`TEAM_STAIRS_UP_TO`] candidates and with
+//! `different` constraints it does not run; [`TEAM_STAIRS_PROGRAMS`] cuts the
+//! fastest steps first.
+//!
 //! # References
 //!
 //! - M. Laumanns, L. Thiele, E. Zitzler, "An efficient, adaptive parameter
 //!   variation scheme for metaheuristics based on the epsilon-constraint method",
 //!   European Journal of Operational Research 169(3), 2006.
-use super::exact::{stairs::stairs, ExactLimits};
+use super::exact::{stairs::stairs, teamwise, ExactLimits};
 use super::extremes::Seeded;
 use super::problem::Problem;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Programs the staircases may solve in one solve (deterministic).
 pub const STAIRS_PROGRAMS: u64 = 80;
@@ -78,6 +95,57 @@ pub fn staircase_seeds(
         .collect()
 }
 
+/// Programs the time staircase of coverage `subtasks` may solve in one solve
+/// (deterministic).
+pub const TEAM_STAIRS_PROGRAMS: u64 = 120;
+
+/// The time staircase of coverage `subtasks` runs up to this many candidates.
+pub const TEAM_STAIRS_UP_TO: usize = 2_500;
+
+/// Coverage `subtasks`: the cheapest coalition arriving before each time
+/// bound, found team by team ([`teamwise::min_cost_by_teams_before`]), from no
+/// bound down, each step's bound the last arrival of the one before: the
+/// steps of the front's time-cost staircase (the count left free), within
+/// [`TEAM_STAIRS_PROGRAMS`] and `budget`. Empty in coverage `task`, with
+/// `different` constraints or above [`TEAM_STAIRS_UP_TO`] candidates.
+pub fn team_staircase_seeds(problem: &Problem, budget: Option<Duration>) -> Vec<Seeded> {
+    let Some(rules) = problem.team_rules() else {
+        return Vec::new();
+    };
+    if rules.has_different_constraints() || problem.len() > TEAM_STAIRS_UP_TO {
+        return Vec::new();
+    }
+    let start = Instant::now();
+    let mut programs = 0;
+    let mut before = f64::INFINITY;
+    let mut out = Vec::new();
+    while programs < TEAM_STAIRS_PROGRAMS {
+        let limits = ExactLimits {
+            time: budget.map(|b| b.saturating_sub(start.elapsed())),
+            programs: Some(TEAM_STAIRS_PROGRAMS - programs),
+            ..ExactLimits::default()
+        };
+        if limits.time.is_some_and(|t| t.is_zero()) {
+            break;
+        }
+        let Some(Ok(r)) = teamwise::min_cost_by_teams_before(problem, &limits, before) else {
+            break;
+        };
+        programs += r.programs.max(1);
+        let Some(best) = r.best.filter(|b| b.eval.feasible) else {
+            break;
+        };
+        before = best.eval.point[0];
+        out.push(Seeded {
+            members: best.members,
+            teams: best.teams,
+            what: "staircase",
+            proven: false,
+        });
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -118,6 +186,35 @@ mod tests {
             }
             assert!(out.timings.interior > 0.0);
         }
+    }
+
+    #[test]
+    fn the_team_staircase_steps_down_in_time_with_valid_teams() {
+        for seed in 1..=2 {
+            let (p, _) = problem(300, seed, Coverage::Subtasks);
+            let steps = team_staircase_seeds(&p, None);
+            assert!(steps.len() >= 3, "seed {seed}: {} steps", steps.len());
+            let mut scratch = Default::default();
+            let mut team_scratch = Default::default();
+            let rules = p.team_rules().unwrap();
+            let mut last = (f64::INFINITY, 0.0);
+            for s in &steps {
+                let e = p.evaluate(&s.members, &mut scratch);
+                assert!(e.feasible, "seed {seed}");
+                assert!(
+                    rules.verify(&p, &s.members, &s.teams, &mut team_scratch),
+                    "seed {seed}: the teams do not staff every sub-task"
+                );
+                // Each step arrives sooner and costs more than the one before.
+                assert!(e.point[0] < last.0 && e.point[1] > last.1, "seed {seed}");
+                last = (e.point[0], e.point[1]);
+            }
+        }
+        // Coverage task, and a spent budget: none.
+        let (task, _) = problem(300, 1, Coverage::Task);
+        assert!(team_staircase_seeds(&task, None).is_empty());
+        let (teams, _) = problem(300, 1, Coverage::Subtasks);
+        assert!(team_staircase_seeds(&teams, Some(Duration::ZERO)).is_empty());
     }
 
     #[test]

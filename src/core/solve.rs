@@ -286,8 +286,9 @@ pub fn solve_observed(
         }
     };
     // The scaled profile starts from the exact and greedy extremes and, where
-    // they are small enough, the exact count staircases of the front's
-    // interior; the paper profile stays as the paper has it.
+    // they are small enough, the staircases of the front's interior (count by
+    // count in coverage `task`, the time-cost one team by team in coverage
+    // `subtasks`); the paper profile stays as the paper has it.
     let (mut seeds, mut extremes_secs, mut interior_secs) = (Vec::new(), 0.0, 0.0);
     if cfg.profile == Profile::Scaled {
         let t = Instant::now();
@@ -302,6 +303,8 @@ pub fn solve_observed(
         let left = cfg.deadline.map(|d| d.saturating_sub(start.elapsed()));
         let stairs = super::interior::staircase_seeds(&problem, &seeds, left);
         seeds.extend(stairs);
+        let left = cfg.deadline.map(|d| d.saturating_sub(start.elapsed()));
+        seeds.extend(super::interior::team_staircase_seeds(&problem, left));
         interior_secs = t.elapsed().as_secs_f64();
     }
     // A wall-time budget covers the extremes, the staircases and the search.

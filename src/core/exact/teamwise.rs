@@ -183,6 +183,17 @@ pub fn min_cost_by_teams(
     problem: &Problem,
     limits: &ExactLimits,
 ) -> Option<Result<ExtremeResult, ExactError>> {
+    min_cost_by_teams_before(problem, limits, f64::INFINITY)
+}
+
+/// [`min_cost_by_teams`] over the candidates arriving strictly before
+/// `before` (and by `max_time`): the cheapest coalition whose time is less
+/// than `before`.
+pub fn min_cost_by_teams_before(
+    problem: &Problem,
+    limits: &ExactLimits,
+    before: f64,
+) -> Option<Result<ExtremeResult, ExactError>> {
     let alone: Vec<Problem> = (0..problem.teams())
         .map(|t| problem.team_alone(t))
         .collect::<Option<_>>()?;
@@ -191,6 +202,7 @@ pub fn min_cost_by_teams(
     }
     let pool = (0..problem.len())
         .filter(|&i| problem.time_of(i) <= problem.thresholds.max_time)
+        .filter(|&i| problem.time_of(i) < before)
         .collect();
     let mut s = Search {
         problem,
@@ -325,6 +337,59 @@ mod tests {
             }
         }
         best
+    }
+
+    /// Within a time bound: the cheapest coalition arriving strictly before
+    /// it, by brute force over the candidates that do.
+    #[test]
+    fn cheapest_before_a_time_matches_brute_force() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(37);
+        let mut compared = 0;
+        for case in 0..120 {
+            let p = super::super::cases::random_subtasks_problem(&mut rng, case, 12);
+            let Some(Ok(all)) = min_cost_by_teams(&p, &ExactLimits::none()) else {
+                continue;
+            };
+            let Some(first) = all.best.filter(|_| all.proven) else {
+                continue;
+            };
+            // The bound: the cheapest coalition's own time (so that it is excluded).
+            let before = first.eval.point[0];
+            let r = min_cost_by_teams_before(&p, &ExactLimits::none(), before)
+                .unwrap()
+                .unwrap();
+            if !r.proven {
+                continue;
+            }
+            let mut scratch = Scratch::default();
+            let mut want: Option<f64> = None;
+            for mask in 1u32..(1 << p.len()) {
+                let members: Vec<u32> = (0..p.len() as u32)
+                    .filter(|&i| mask >> i & 1 == 1)
+                    .collect();
+                let e = p.evaluate(&members, &mut scratch);
+                if e.feasible
+                    && e.point[0] < before
+                    && p.thresholds.violated(&e.point).is_none()
+                    && want.is_none_or(|w| e.point[1] < w)
+                {
+                    want = Some(e.point[1]);
+                }
+            }
+            match (r.best.as_ref(), want) {
+                (Some(b), Some(w)) => {
+                    assert!(b.eval.point[0] < before, "case {case}");
+                    assert!((b.eval.point[1] - w).abs() <= 1e-9, "case {case}");
+                    compared += 1;
+                }
+                (None, None) => {}
+                other => panic!("case {case}: {other:?}"),
+            }
+        }
+        assert!(
+            compared >= 15,
+            "only {compared} cases had an earlier coalition"
+        );
     }
 
     #[test]
