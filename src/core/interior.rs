@@ -97,7 +97,7 @@ pub fn staircase_seeds(
 
 /// Programs the time staircase of coverage `subtasks` may solve in one solve
 /// (deterministic).
-pub const TEAM_STAIRS_PROGRAMS: u64 = 120;
+pub const TEAM_STAIRS_PROGRAMS: u64 = 400;
 
 /// The time staircase of coverage `subtasks` runs up to this many candidates.
 pub const TEAM_STAIRS_UP_TO: usize = 2_500;
@@ -119,6 +119,7 @@ pub fn team_staircase_seeds(problem: &Problem, budget: Option<Duration>) -> Vec<
     let mut programs = 0;
     let mut before = f64::INFINITY;
     let mut out = Vec::new();
+    let mut covers = teamwise::TeamCovers::default();
     while programs < TEAM_STAIRS_PROGRAMS {
         let limits = ExactLimits {
             time: budget.map(|b| b.saturating_sub(start.elapsed())),
@@ -128,7 +129,8 @@ pub fn team_staircase_seeds(problem: &Problem, budget: Option<Duration>) -> Vec<
         if limits.time.is_some_and(|t| t.is_zero()) {
             break;
         }
-        let Some(Ok(r)) = teamwise::min_cost_by_teams_before(problem, &limits, before) else {
+        let Some(Ok(r)) = teamwise::min_cost_by_teams_within(problem, &limits, before, &mut covers)
+        else {
             break;
         };
         programs += r.programs.max(1);
@@ -185,6 +187,26 @@ mod tests {
                 );
             }
             assert!(out.timings.interior > 0.0);
+        }
+    }
+
+    #[test]
+    fn the_scaled_solve_nears_the_exact_front_in_subtasks() {
+        use crate::core::metrics::{error_ratio, hypervolume_against};
+        for seed in 1..=3 {
+            let (p, s) = problem(300, seed, Coverage::Subtasks);
+            let exact = exact_front(&p, &ExactLimits::none()).unwrap().points();
+            let out = solve(&s.robots, &s.task, &SolverConfig::default());
+            let front: Vec<_> = out.front.iter().map(|c| c.point()).collect();
+            let (Some(got), Some(best)) = (
+                hypervolume_against(&front, &exact),
+                hypervolume_against(&exact, &exact),
+            ) else {
+                panic!("seed {seed}: an empty front");
+            };
+            assert!(got / best >= 0.98, "seed {seed}: share {}", got / best);
+            let er = error_ratio(&front, &exact).unwrap_or(1.0);
+            assert!(er <= 0.2, "seed {seed}: error ratio {er}");
         }
     }
 

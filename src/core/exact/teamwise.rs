@@ -40,6 +40,7 @@
 use super::extremes::{min_cost_in, Extreme, ExtremeResult};
 use super::{ExactError, ExactLimits};
 use crate::core::problem::{Problem, Scratch};
+use std::collections::HashMap;
 use std::time::Instant;
 
 /// Most nodes the search expands.
@@ -84,11 +85,31 @@ enum Team {
     Halted,
 }
 
+/// Team covers kept from one search to the next over fewer candidates (the
+/// searches of a time staircase, each over the candidates arriving before a
+/// smaller bound): a team's cheapest cover with some candidates excluded stays
+/// its cheapest over any smaller pool that still holds it, and a team with no
+/// cover has none over a smaller pool. So a search looks a team up first and
+/// solves its program only when the cover kept has a member outside its pool.
+#[derive(Debug, Default)]
+pub struct TeamCovers {
+    /// Every team's problem alone (built once).
+    alone: Vec<Problem>,
+    /// Per (team, excluded candidates): the cheapest cover proven over the
+    /// pool of the search that solved it (`None`: no cover exists there).
+    known: HashMap<(usize, Vec<usize>), Option<Cover>>,
+}
+
+/// A team's cover: its members (sorted) and their cost.
+type Cover = (Vec<u32>, f64);
+
 /// The search's fixed parts and its work so far.
 struct Search<'a> {
     problem: &'a Problem,
-    alone: Vec<Problem>,
+    covers: &'a mut TeamCovers,
     pool: Vec<usize>,
+    /// The pool's candidates arrive strictly before this.
+    before: f64,
     limits: &'a ExactLimits,
     start: Instant,
     programs: u64,
@@ -96,8 +117,37 @@ struct Search<'a> {
 }
 
 impl Search<'_> {
-    /// Team `t`'s cheapest cover without the candidates of `excluded`.
+    /// Team `t`'s cheapest cover without the candidates of `excluded`: the
+    /// one kept ([`TeamCovers`]) when its members are all in the pool, else
+    /// solved (and kept when proven).
     fn team(&mut self, t: usize, excluded: &[usize]) -> Result<Team, ExactError> {
+        let key = (t, excluded.to_vec());
+        match self.covers.known.get(&key) {
+            Some(None) => return Ok(Team::None),
+            Some(Some((m, c)))
+                if m.iter()
+                    .all(|&i| self.problem.time_of(i as usize) < self.before) =>
+            {
+                return Ok(Team::Cover(m.clone(), *c));
+            }
+            _ => {}
+        }
+        let found = self.solve_team(t, excluded)?;
+        match &found {
+            Team::Cover(m, c) => {
+                self.covers.known.insert(key, Some((m.clone(), *c)));
+            }
+            Team::None => {
+                self.covers.known.insert(key, None);
+            }
+            Team::Halted => {}
+        }
+        Ok(found)
+    }
+
+    /// Team `t`'s cheapest cover without the candidates of `excluded`, by its
+    /// program.
+    fn solve_team(&mut self, t: usize, excluded: &[usize]) -> Result<Team, ExactError> {
         let limits = ExactLimits {
             time: self
                 .limits
@@ -118,7 +168,7 @@ impl Search<'_> {
             .copied()
             .filter(|i| excluded.binary_search(i).is_err())
             .collect();
-        let r = min_cost_in(&self.alone[t], &pool, &limits)?;
+        let r = min_cost_in(&self.covers.alone[t], &pool, &limits)?;
         self.programs += r.programs;
         Ok(match (r.proven, r.best) {
             (true, Some(b)) => Team::Cover(b.members, b.eval.point[1]),
@@ -194,10 +244,23 @@ pub fn min_cost_by_teams_before(
     limits: &ExactLimits,
     before: f64,
 ) -> Option<Result<ExtremeResult, ExactError>> {
-    let alone: Vec<Problem> = (0..problem.teams())
-        .map(|t| problem.team_alone(t))
-        .collect::<Option<_>>()?;
-    if alone.is_empty() {
+    min_cost_by_teams_within(problem, limits, before, &mut TeamCovers::default())
+}
+
+/// [`min_cost_by_teams_before`] with the team covers of earlier searches of
+/// the same problem over larger pools (larger `before`), which it extends.
+pub fn min_cost_by_teams_within(
+    problem: &Problem,
+    limits: &ExactLimits,
+    before: f64,
+    covers: &mut TeamCovers,
+) -> Option<Result<ExtremeResult, ExactError>> {
+    if covers.alone.is_empty() {
+        covers.alone = (0..problem.teams())
+            .map(|t| problem.team_alone(t))
+            .collect::<Option<_>>()?;
+    }
+    if covers.alone.is_empty() {
         return None;
     }
     let pool = (0..problem.len())
@@ -206,8 +269,9 @@ pub fn min_cost_by_teams_before(
         .collect();
     let mut s = Search {
         problem,
-        alone,
+        covers,
         pool,
+        before,
         limits,
         start: Instant::now(),
         programs: 0,
@@ -225,7 +289,7 @@ fn search(s: &mut Search) -> Result<ExtremeResult, ExactError> {
         programs: 0,
         candidates: s.pool.len(),
     };
-    let teams = s.alone.len();
+    let teams = s.covers.alone.len();
     let mut root = Node {
         excluded: vec![Vec::new(); teams],
         covers: Vec::with_capacity(teams),
@@ -337,6 +401,40 @@ mod tests {
             }
         }
         best
+    }
+
+    /// The covers kept from one bound to the next give the cheapest cost of
+    /// every bound of a time staircase, as a search from nothing does.
+    #[test]
+    fn kept_covers_give_the_fresh_costs() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(41);
+        let mut steps = 0;
+        for case in 0..80 {
+            let p = super::super::cases::random_subtasks_problem(&mut rng, case, 12);
+            let mut covers = TeamCovers::default();
+            let mut before = f64::INFINITY;
+            loop {
+                let none = ExactLimits::none();
+                let Some(Ok(kept)) = min_cost_by_teams_within(&p, &none, before, &mut covers)
+                else {
+                    break;
+                };
+                let fresh = min_cost_by_teams_before(&p, &none, before)
+                    .unwrap()
+                    .unwrap();
+                let cost = |r: &ExtremeResult| r.best.as_ref().map(|b| b.eval.point[1]);
+                assert_eq!(kept.proven, fresh.proven, "case {case}");
+                match (cost(&kept), cost(&fresh)) {
+                    (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-9, "case {case}"),
+                    (None, None) => break,
+                    other => panic!("case {case}: {other:?}"),
+                }
+                steps += 1;
+                let Some(b) = kept.best else { break };
+                before = b.eval.point[0];
+            }
+        }
+        assert!(steps >= 30, "only {steps} steps");
     }
 
     /// Within a time bound: the cheapest coalition arriving strictly before
