@@ -95,9 +95,10 @@ enum Team {
 pub struct TeamCovers {
     /// Every team's problem alone (built once).
     alone: Vec<Problem>,
-    /// Per (team, excluded candidates): the cheapest cover proven over the
-    /// pool of the search that solved it (`None`: no cover exists there).
-    known: HashMap<(usize, Vec<usize>), Option<Cover>>,
+    /// Per (team, excluded candidates): the time bound of the search that
+    /// solved it, and the cheapest cover it proved over its pool (`None`: no
+    /// cover exists there).
+    known: HashMap<(usize, Vec<usize>), (f64, Option<Cover>)>,
 }
 
 /// A team's cover: its members (sorted) and their cost.
@@ -122,11 +123,12 @@ impl Search<'_> {
     /// solved (and kept when proven).
     fn team(&mut self, t: usize, excluded: &[usize]) -> Result<Team, ExactError> {
         let key = (t, excluded.to_vec());
-        match self.covers.known.get(&key) {
-            Some(None) => return Ok(Team::None),
-            Some(Some((m, c)))
-                if m.iter()
-                    .all(|&i| self.problem.time_of(i as usize) < self.before) =>
+        let before = self.before;
+        // Kept from a search over at least this pool (a bound no smaller).
+        match self.covers.known.get(&key).filter(|k| k.0 >= before) {
+            Some((_, None)) => return Ok(Team::None),
+            Some((_, Some((m, c))))
+                if m.iter().all(|&i| self.problem.time_of(i as usize) < before) =>
             {
                 return Ok(Team::Cover(m.clone(), *c));
             }
@@ -135,10 +137,12 @@ impl Search<'_> {
         let found = self.solve_team(t, excluded)?;
         match &found {
             Team::Cover(m, c) => {
-                self.covers.known.insert(key, Some((m.clone(), *c)));
+                self.covers
+                    .known
+                    .insert(key, (before, Some((m.clone(), *c))));
             }
             Team::None => {
-                self.covers.known.insert(key, None);
+                self.covers.known.insert(key, (before, None));
             }
             Team::Halted => {}
         }
@@ -248,7 +252,8 @@ pub fn min_cost_by_teams_before(
 }
 
 /// [`min_cost_by_teams_before`] with the team covers of earlier searches of
-/// the same problem over larger pools (larger `before`), which it extends.
+/// the same problem (those over pools at least as large are used), which it
+/// extends.
 pub fn min_cost_by_teams_within(
     problem: &Problem,
     limits: &ExactLimits,
