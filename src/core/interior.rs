@@ -23,15 +23,20 @@
 //! candidates arriving before it (milliseconds at 300-2,000 robots). From no
 //! bound down, each step's bound the last arrival of the step before, those
 //! coalitions are the steps of the front's time-cost staircase (the count
-//! left free: a step is the cheapest of its time, not the smallest). What it
-//! gives (`coalition generate` scenarios, 300 robots, demand 3, seeds 1-5,
-//! against the exact front): hypervolume share 0.84-0.98 -> 0.93-0.98
-//! (median 0.933 -> 0.962), error ratio 0.33-0.81 -> 0.15-0.54; what it costs:
-//! 10-20 ms there, 32-59 ms at 1,000 robots and 72-90 ms at 2,000. What it
-//! gives up: the points between the staircase and the smallest coalitions
-//! are left to the search; above [`TEAM_STAIRS_UP_TO`] candidates and with
-//! `different` constraints it does not run; [`TEAM_STAIRS_PROGRAMS`] cuts the
-//! fastest steps first.
+//! left free: a step is the cheapest of its time, not the smallest). A team's
+//! cover found for one bound is kept for the next while its members still
+//! arrive in time ([`super::exact::teamwise::TeamCovers`]), so most steps
+//! re-solve one team. What it gives (`coalition generate` scenarios, 300
+//! robots, demand 3, seeds 1-5, against the exact front): hypervolume share
+//! 0.84-0.98 -> 0.987-1.000 (median 0.933 -> 0.990), error ratio 0.33-0.81 ->
+//! at most 0.12; what it costs: 15-23 ms there (the whole staircase, 210-280
+//! programs), 51-82 ms at 1,000 robots and 87-228 ms at 2,000. What it gives
+//! up: the points between the staircase and the smallest coalitions are left
+//! to the search; above [`TEAM_STAIRS_UP_TO`] candidates and with `different`
+//! constraints it does not run; [`TEAM_STAIRS_PROGRAMS`] cuts the fastest
+//! steps first (at 2,000 robots the whole staircase takes 477-947 programs,
+//! and on two of five seeds the front then lost hypervolume near the fastest
+//! coalitions against the search alone).
 //!
 //! # References
 //!
