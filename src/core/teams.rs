@@ -109,6 +109,9 @@ pub struct Teams {
     /// the same teams on one group of columns each (a `same` constraint's two
     /// carrier columns, or a single column), without `different` constraints.
     relaxed: Vec<Teams>,
+    /// Every candidate's place in the order of decreasing usefulness (ties by
+    /// index), built at the first ordering ([`Teams::order_members`]).
+    ranks: std::sync::OnceLock<Vec<u32>>,
 }
 
 /// Counters of how the checks were decided (for the evaluation's report).
@@ -137,8 +140,8 @@ pub struct TeamScratch {
     pub assignment: Vec<u16>,
     vals: Vec<f64>,
     order: Vec<usize>,
-    /// Sort keys of `order` (usefulness bits, position).
-    keys: Vec<(u64, u32)>,
+    /// Sort keys of `order` (rank, position).
+    keys: Vec<u64>,
     /// Members the greedy gave no team.
     idle: Vec<usize>,
     deficit: Vec<f64>,
@@ -229,6 +232,7 @@ impl Teams {
             different,
             names: task.subtasks.iter().map(|s| s.name.clone()).collect(),
             relaxed: Vec::new(),
+            ranks: std::sync::OnceLock::new(),
         };
         teams.lay_out();
         teams.relaxed = teams.relaxations();
@@ -280,6 +284,7 @@ impl Teams {
                     cols,
                     different: Vec::new(),
                     relaxed: Vec::new(),
+                    ranks: std::sync::OnceLock::new(),
                     ..self.clone()
                 };
                 relaxed.lay_out();
@@ -331,7 +336,7 @@ impl Teams {
         scratch.stats.checks += 1;
         self.gather(problem, members, scratch);
         let aggregate = !members.is_empty() && self.aggregate_ok(sums);
-        self.greedy(scratch);
+        self.greedy(problem, members, scratch);
         if aggregate && self.covers(problem, members, scratch) {
             scratch.stats.greedy += 1;
             return FEASIBLE;
@@ -473,32 +478,64 @@ impl Teams {
         best.map(|(t, _)| t)
     }
 
-    /// Members ordered by decreasing usefulness (relative to the total
-    /// requirement), ties by position.
-    fn order_members(&self, scratch: &mut TeamScratch) {
-        let m = self.cols.len();
-        let n = scratch.vals.len().checked_div(m).unwrap_or(0);
-        // Sort keys: a usefulness is a sum of non-negative terms (`+ 0.0` turns an
-        // empty sum's -0.0 into 0.0), so its bits order like its value; the
-        // complement sorts the most useful first, ties by position.
-        scratch.keys.clear();
-        scratch.keys.extend((0..n).map(|i| {
-            let mut useful = 0.0;
-            for j in 0..m {
-                useful += scratch.vals[i * m + j].min(self.total[j]) * self.inv_total[j];
-            }
-            (u64::MAX - (useful + 0.0f64).to_bits(), i as u32)
-        }));
-        scratch.keys.sort_unstable();
-        scratch.order.clear();
-        scratch
-            .order
-            .extend(scratch.keys.iter().map(|&(_, i)| i as usize));
+    /// A candidate's usefulness: its values in the checked columns, each capped
+    /// at the teams' total need, relative to that total.
+    fn usefulness(&self, row: &[f64]) -> f64 {
+        let mut useful = 0.0;
+        for (j, &c) in self.cols.iter().enumerate() {
+            useful += row[c].min(self.total[j]) * self.inv_total[j];
+        }
+        useful
     }
 
-    /// The greedy assignment into `scratch.assignment` (and its deficits).
-    fn greedy(&self, scratch: &mut TeamScratch) {
-        self.order_members(scratch);
+    /// Every candidate's place in the order of decreasing usefulness, ties by
+    /// index (built once per problem).
+    fn ranks(&self, problem: &Problem) -> &[u32] {
+        self.ranks.get_or_init(|| {
+            // Sort keys: a usefulness is a sum of non-negative terms (`+ 0.0`
+            // turns an empty sum's -0.0 into 0.0), so its bits order like its
+            // value; the complement sorts the most useful first.
+            let mut keys: Vec<(u64, u32)> = (0..problem.len() as u32)
+                .map(|i| {
+                    let useful = self.usefulness(problem.ext_row(i as usize)) + 0.0f64;
+                    (u64::MAX - useful.to_bits(), i)
+                })
+                .collect();
+            keys.sort_unstable();
+            let mut ranks = vec![0u32; keys.len()];
+            for (r, &(_, i)) in keys.iter().enumerate() {
+                ranks[i as usize] = r as u32;
+            }
+            ranks
+        })
+    }
+
+    /// Members (sorted candidate indices) ordered by decreasing usefulness
+    /// (relative to the total requirement), ties by position: by their ranks
+    /// among all candidates, the same order.
+    fn order_members(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) {
+        let ranks = self.ranks(problem);
+        scratch.keys.clear();
+        scratch.keys.extend(
+            members
+                .iter()
+                .enumerate()
+                .map(|(p, &m)| (u64::from(ranks[m as usize]) << 32) | p as u64),
+        );
+        scratch.keys.sort_unstable();
+        scratch.order.clear();
+        scratch.order.extend(
+            scratch
+                .keys
+                .iter()
+                .map(|&k| (k & u64::from(u32::MAX)) as usize),
+        );
+    }
+
+    /// The greedy assignment of `members` into `scratch.assignment` (and its
+    /// deficits).
+    fn greedy(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) {
+        self.order_members(problem, members, scratch);
         self.reset_deficit(scratch);
         let m = self.cols.len();
         let order = std::mem::take(&mut scratch.order);
@@ -765,7 +802,7 @@ impl Teams {
         budget: u64,
     ) -> Option<bool> {
         let m = self.cols.len();
-        self.order_members(scratch);
+        self.order_members(problem, members, scratch);
         let n = scratch.order.len();
         // Suffix sums over the search order.
         scratch.suffix.clear();
@@ -944,7 +981,7 @@ impl Teams {
         scratch: &mut TeamScratch,
     ) {
         self.gather(problem, members, scratch);
-        self.greedy(scratch);
+        self.greedy(problem, members, scratch);
         let m = self.width();
         state.members.clear();
         state.balance.clear();
