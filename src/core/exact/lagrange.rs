@@ -383,7 +383,7 @@ fn ascend(rows: &[f64], weights: &[f64], layout: &Layout, upper: f64, from: &[f6
     // The screen: `y` at the last full pass, the distance it is valid for,
     // and the candidates kept.
     let (mut at, mut reach, mut kept) = (y.clone(), -1.0, Vec::with_capacity(n));
-    let mut last_step = 0.0;
+    let (mut last_step, mut previous) = (0.0, y.clone());
     let mut reduced = vec![0.0; n];
     for _ in 0..ITERATIONS {
         let mut bound: f64 = y.iter().zip(&layout.need).map(|(a, b)| a * b).sum();
@@ -417,11 +417,11 @@ fn ascend(rows: &[f64], weights: &[f64], layout: &Layout, upper: f64, from: &[f6
             kept.clear();
             kept.extend((0..n).filter(|&p| reduced[p] < reach * largest[p] + SCREEN_MARGIN));
         }
-        let before = y.clone();
+        previous.copy_from_slice(&y);
         if !ascent.step(&mut y, &mut g, bound, upper) {
             break;
         }
-        last_step = y.iter().zip(&before).map(|(a, b)| (a - b).abs()).sum();
+        last_step = y.iter().zip(&previous).map(|(a, b)| (a - b).abs()).sum();
     }
     ascent.best()
 }

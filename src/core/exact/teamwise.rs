@@ -392,6 +392,11 @@ mod tests {
     /// The least cost of a feasible coalition within the thresholds, by
     /// trying every subset.
     fn brute(p: &Problem) -> Option<f64> {
+        brute_before(p, f64::INFINITY)
+    }
+
+    /// [`brute`] over the coalitions arriving strictly before `before`.
+    fn brute_before(p: &Problem, before: f64) -> Option<f64> {
         let n = p.len();
         let mut scratch = Scratch::default();
         let mut best: Option<f64> = None;
@@ -399,6 +404,7 @@ mod tests {
             let members: Vec<u32> = (0..n as u32).filter(|&i| mask >> i & 1 == 1).collect();
             let e = p.evaluate(&members, &mut scratch);
             if e.feasible
+                && e.point[0] < before
                 && p.thresholds.violated(&e.point).is_none()
                 && best.is_none_or(|b| e.point[1] < b)
             {
@@ -464,22 +470,7 @@ mod tests {
             if !r.proven {
                 continue;
             }
-            let mut scratch = Scratch::default();
-            let mut want: Option<f64> = None;
-            for mask in 1u32..(1 << p.len()) {
-                let members: Vec<u32> = (0..p.len() as u32)
-                    .filter(|&i| mask >> i & 1 == 1)
-                    .collect();
-                let e = p.evaluate(&members, &mut scratch);
-                if e.feasible
-                    && e.point[0] < before
-                    && p.thresholds.violated(&e.point).is_none()
-                    && want.is_none_or(|w| e.point[1] < w)
-                {
-                    want = Some(e.point[1]);
-                }
-            }
-            match (r.best.as_ref(), want) {
+            match (r.best.as_ref(), brute_before(&p, before)) {
                 (Some(b), Some(w)) => {
                     assert!(b.eval.point[0] < before, "case {case}");
                     assert!((b.eval.point[1] - w).abs() <= 1e-9, "case {case}");
