@@ -408,8 +408,9 @@ type ExtremeFn = fn(&Problem, &ExactLimits) -> Result<ExtremeResult, ExactError>
 /// for every request. With a wall-time `budget` (a solve's `solve_budget_ms`)
 /// the exact searches stop there too, with the best found so far (then not
 /// proven); without one they are bounded by programs and nodes only, so the
-/// seeds do not depend on the machine. With `threads` above 1 the exact
-/// cheapest and smallest run side by side.
+/// seeds do not depend on the machine. With `threads` above 1 (coverage
+/// `task`) the exact cheapest runs beside the greedy covers and the exact
+/// smallest.
 pub fn extremes(
     problem: &Problem,
     weighted: Weighted,
@@ -425,45 +426,52 @@ pub fn extremes(
     } else {
         return out;
     }
-    out.extend(greedy_cover(problem, true, &mut scratch));
-    out.extend(greedy_cover(problem, false, &mut scratch));
+    let covers = |scratch: &mut Scratch| {
+        let mut found: Vec<Seeded> = Vec::new();
+        found.extend(greedy_cover(problem, true, scratch));
+        found.extend(greedy_cover(problem, false, scratch));
+        found
+    };
     // In coverage `subtasks` with several sub-tasks the exact cost programs
     // carry a variable per robot and sub-task, and a single one can take
     // seconds: the cheapest comes team by team instead, and the smallest from
     // the type programs alone (no candidate is left for the per-robot
     // programs of its cost tie).
     let teams = problem.team_rules().is_some();
+    let limits = |time| ExactLimits {
+        time,
+        programs: Some(EXACT_EXTREME_PROGRAMS),
+        candidates: Some(if teams { 0 } else { EXACT_EXTREMES_UP_TO }),
+    };
+    let run = |what: &'static str, extreme: ExtremeFn| {
+        exact_seed(problem, what, extreme(problem, &limits(left())))
+    };
+    if !teams && threads > 1 {
+        // The exact cheapest (the longer search) on one thread, the greedy
+        // covers and the exact smallest on the other (each deterministic, and
+        // the seeds keep their order).
+        let (cheapest, (greedy, smallest)) = std::thread::scope(|scope| {
+            let other = scope.spawn(|| {
+                let greedy = covers(&mut Scratch::default());
+                (greedy, run("smallest", exact::min_count))
+            });
+            let first = run("cheapest", exact::min_cost);
+            (first, other.join().unwrap_or_default())
+        });
+        out.extend(greedy);
+        out.extend(cheapest);
+        out.extend(smallest);
+        return out;
+    }
+    out.extend(covers(&mut scratch));
     if teams && weighted.cost && problem.len() <= EXACT_TEAMWISE_UP_TO {
         out.extend(cheapest_by_teams(problem, left()));
     }
+    if !teams {
+        out.extend(run("cheapest", exact::min_cost));
+    }
     if !teams || weighted.count {
-        let limits = |time| ExactLimits {
-            time,
-            programs: Some(EXACT_EXTREME_PROGRAMS),
-            candidates: Some(if teams { 0 } else { EXACT_EXTREMES_UP_TO }),
-        };
-        let wanted: &[(&str, ExtremeFn)] = match teams {
-            true => &[("smallest", exact::min_count)],
-            false => &[
-                ("cheapest", exact::min_cost),
-                ("smallest", exact::min_count),
-            ],
-        };
-        let run = |&(what, extreme): &(&'static str, ExtremeFn)| {
-            exact_seed(problem, what, extreme(problem, &limits(left())))
-        };
-        // The cheapest and the smallest are independent searches: with two
-        // threads they run side by side (each is deterministic, and the
-        // seeds keep their order).
-        let found: Vec<Option<Seeded>> = match wanted {
-            [a, b] if threads > 1 => std::thread::scope(|scope| {
-                let other = scope.spawn(|| run(b));
-                let first = run(a);
-                vec![first, other.join().unwrap_or(None)]
-            }),
-            _ => wanted.iter().map(run).collect(),
-        };
-        out.extend(found.into_iter().flatten());
+        out.extend(run("smallest", exact::min_count));
     }
     out
 }

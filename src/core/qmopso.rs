@@ -159,8 +159,9 @@ struct Particle {
     seed: u64,
     /// The evaluation of `position` in this update.
     eval: Evaluation,
-    /// The team-wise repair left `position` feasible with its teams as witness
-    /// (coverage `subtasks`): its evaluation needs no assignment search.
+    /// The repair left `position` feasible: with its teams as witness in
+    /// coverage `subtasks` (its evaluation needs no assignment search), by the
+    /// evaluation's own check on its sums in coverage `task`.
     witness: bool,
     /// With `witness`: the team of every member of `position` (else empty).
     teams: Vec<u16>,
@@ -511,8 +512,9 @@ impl Worker {
                 p.witness = if teamwise {
                     self.improve_teams(sh, seed, &mut position, &mut p.teams, p.class, &opts)
                 } else {
-                    self.improve(sh, seed, &mut position, p.class, &opts);
-                    false
+                    // Coverage `task` only: there the check is the evaluation's.
+                    let known = self.improve(sh, seed, &mut position, p.class, &opts);
+                    known && sh.problem.team_rules().is_none()
                 };
                 p.position = position;
             }
@@ -624,7 +626,9 @@ impl Worker {
 
     /// Repair then trim a position in place (scaled profile). All checks run on
     /// running extended sums (`Problem::ext_row`): per-column deficits for the repair
-    /// gains, per-column slack for the trim, both branch-free over the row.
+    /// gains, per-column slack for the trim, both branch-free over the row. True
+    /// when the position is feasible (decided by the same check the evaluation
+    /// makes; the trim keeps it so), which the evaluation then need not repeat.
     fn improve(
         &mut self,
         sh: &Shared<'_>,
@@ -632,7 +636,7 @@ impl Worker {
         position: &mut Vec<u32>,
         class: usize,
         opts: &ScaledOptions,
-    ) {
+    ) -> bool {
         let problem = sh.problem;
         let scratch = self.evaluator.scratch();
         let ew = problem.ext_width();
@@ -703,8 +707,10 @@ impl Worker {
                 }
             }
         }
-        if opts.trim && !unmet(deficit) && problem.feasible_from_sums(&self.sums, position, scratch)
-        {
+        let feasible = !position.is_empty()
+            && !unmet(deficit)
+            && problem.feasible_from_sums(&self.sums, position, scratch);
+        if opts.trim && feasible {
             // slack[c]: how much column c may lose (infinite where nothing is required).
             let slack = &mut self.slack;
             slack.clear();
@@ -756,6 +762,7 @@ impl Worker {
                 }
             }
         }
+        feasible
     }
 }
 
@@ -1303,6 +1310,43 @@ mod tests {
             m.remove(k);
             assert!(!p.evaluate(&m, &mut sc).feasible, "member {k} is redundant");
         }
+    }
+
+    /// In coverage `task` the repair's verdict stands in for the evaluation's
+    /// feasibility check: every repository entry and every particle evaluates
+    /// afresh to what the run recorded, `different` constraints included.
+    #[test]
+    fn repair_verdict_is_the_evaluation_in_task_coverage() {
+        use crate::core::model::{Coverage, LocationalConstraint, Relation};
+        let (mut infeasible, mut feasible) = (0, 0);
+        for (seed, different) in [(1, false), (2, true), (3, true)] {
+            let mut sc = generate(400, seed, 3);
+            sc.task.coverage = Coverage::Task;
+            if different {
+                sc.task.locational_constraints.push(LocationalConstraint {
+                    sensor: 1,
+                    actuator: 2,
+                    relation: Relation::Different,
+                });
+            }
+            // Few members allowed: many repairs fall short.
+            sc.task.max_robots = 4;
+            let cand = filter_robots(&sc.robots, sc.task.min_battery);
+            let p = Problem::new(&sc.robots, &cand, &sc.task, FeasibilityWeights::default());
+            let mut q = scaled(&p, 30);
+            let r = run(&p, &mut q, Stop::iterations(20), 1, &mut NoObserver);
+            let mut scratch = Scratch::default();
+            for e in r.archive.entries() {
+                assert_eq!(p.evaluate(&e.members, &mut scratch), e.eval, "seed {seed}");
+            }
+            for particle in &q.particles {
+                let fresh = p.evaluate(&particle.position, &mut scratch);
+                assert_eq!(fresh, particle.eval, "seed {seed}");
+                infeasible += usize::from(!fresh.feasible);
+                feasible += usize::from(fresh.feasible);
+            }
+        }
+        assert!(infeasible > 0 && feasible > 0, "{infeasible} / {feasible}");
     }
 
     #[test]
