@@ -334,12 +334,31 @@ fn capped_rows(problem: &Problem, pool: &[usize], teams: &[(Vec<usize>, Vec<f64>
 fn reduced_cost(row: &[f64], weight: f64, layout: &Layout, y: &[f64]) -> (f64, usize) {
     let mut best = (0.0, 0);
     for (k, &(a, b)) in layout.spans.iter().enumerate() {
-        let v: f64 = row[a..b].iter().zip(&y[a..b]).map(|(x, m)| x * m).sum();
+        let v = dot(&row[a..b], &y[a..b]);
         if k == 0 || v > best.0 {
             best = (v, k);
         }
     }
     (weight - best.0, best.1)
+}
+
+/// `sum_c a_c b_c` in four interleaved partial sums (a single running sum
+/// waits on every addition; the ascent's passes spend most of their time
+/// here).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut s = [0.0f64; 4];
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (a4.remainder(), b4.remainder());
+    for (x, m) in a4.zip(b4) {
+        for l in 0..4 {
+            s[l] += x[l] * m[l];
+        }
+    }
+    for (l, (x, m)) in ra.iter().zip(rb).enumerate() {
+        s[l] += x * m;
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
 }
 
 /// `L(y)` and every candidate's reduced cost with its best team (module docs).
