@@ -132,8 +132,10 @@ pub(super) fn fix(
     };
     let mut y = ascend(&rows, &weights, &layout, upper, &zero);
     if let Some(wt) = try_cover(&y, upper) {
+        // Again for the lighter weight, from where the first ascent ended
+        // (any multipliers give a valid bound; these are near the best).
         upper = wt;
-        y = ascend(&rows, &weights, &layout, upper, &zero);
+        y = ascend(&rows, &weights, &layout, upper, &y);
     }
     let (mut bound, reduced) = evaluate(&rows, &weights, &layout, &y);
     let mut kept: Vec<(usize, f64)> = within(bound, &reduced, upper)
