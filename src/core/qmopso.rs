@@ -146,11 +146,22 @@ enum Velocity {
     Sparse(Vec<(u32, f64)>),
 }
 
+/// A coalition with known teams (sorted members, a team each).
+#[derive(Debug, Clone, Copy)]
+struct Known<'a> {
+    members: &'a [u32],
+    teams: &'a [u16],
+}
+
 #[derive(Debug, Clone)]
 struct Particle {
     velocity: Velocity,
     position: Vec<u32>,
     local_best: Vec<u32>,
+    /// The team of every member of `local_best` when it was feasible with a
+    /// team witness (coverage `subtasks`), else empty: the next team-wise
+    /// repair starts the members it shares from there.
+    local_teams: Vec<u16>,
     local_eval: Evaluation,
     class: usize,
     /// This update's seed, drawn in particle order from the run's generator: a
@@ -510,7 +521,12 @@ impl Worker {
                 let mut position = std::mem::take(&mut p.position);
                 p.teams.clear();
                 p.witness = if teamwise {
-                    self.improve_teams(sh, seed, &mut position, &mut p.teams, p.class, &opts)
+                    let known = Known {
+                        members: &p.local_best,
+                        teams: &p.local_teams,
+                    };
+                    let witness = &mut p.teams;
+                    self.improve_teams(sh, seed, &mut position, known, witness, p.class, &opts)
                 } else {
                     // Coverage `task` only: there the check is the evaluation's.
                     let known = self.improve(sh, seed, &mut position, p.class, &opts);
@@ -539,16 +555,21 @@ impl Worker {
     }
 
     /// [`Worker::improve`] in coverage `subtasks`: the members keep a team each
-    /// ([`TeamState`], greedy from the drawn position), the repair adds the draw
+    /// ([`TeamState`]: those of the particle's local best, when it was feasible,
+    /// in their team there, about 80% of a drawn position at 10,000 robots; the
+    /// others, or all of them without such a best, by the greedy assignment),
+    /// the repair adds the draw
     /// that helps some team most per unit of badness to that team, and the trim
     /// drops, worst first, every member whose own team still covers its sub-task
     /// without it. True when every team covers its sub-task: the position is
     /// feasible, its teams the witness.
+    #[allow(clippy::too_many_arguments)]
     fn improve_teams(
         &mut self,
         sh: &Shared<'_>,
         seed: u64,
         position: &mut Vec<u32>,
+        known: Known<'_>,
         witness: &mut Vec<u16>,
         class: usize,
         opts: &ScaledOptions,
@@ -558,12 +579,21 @@ impl Worker {
             return false;
         };
         let mut state = std::mem::take(&mut self.teams);
-        teams.start(
-            problem,
-            position,
-            &mut state,
-            self.evaluator.scratch().teams_mut(),
-        );
+        let scratch = self.evaluator.scratch().teams_mut();
+        // From the local best's teams where known (most members are in it),
+        // else the greedy assignment.
+        if !known.teams.is_empty() && known.teams.len() == known.members.len() {
+            teams.start_from(
+                problem,
+                position,
+                known.members,
+                known.teams,
+                &mut state,
+                scratch,
+            );
+        } else {
+            teams.start(problem, position, &mut state, scratch);
+        }
         let cap = problem.thresholds.max_robots.min(problem.len());
         let pool = &sh.pools[class];
         let bad = &sh.badness[class];
@@ -1001,6 +1031,7 @@ impl Qmopso {
             // Keep the memory only when it dominates the new position.
             if first || compare(&p.local_eval, &p.eval) != Cmp::First {
                 p.local_best.clone_from(&p.position);
+                p.local_teams.clone_from(&p.teams);
                 p.local_eval = p.eval;
             }
         }
@@ -1041,6 +1072,7 @@ impl Optimizer for Qmopso {
             particles.push(Particle {
                 velocity,
                 local_best: Vec::new(),
+                local_teams: Vec::new(),
                 position,
                 local_eval: UNEVALUATED,
                 witness: false,

@@ -995,6 +995,65 @@ impl Teams {
         }
     }
 
+    /// Starts `state` from `members` (sorted): those also in `known` (sorted,
+    /// with their teams `known_teams`) keep their team there, the others join,
+    /// most useful first, the team they add most to (relative to its deficits;
+    /// one that adds to none joins the team of largest relative deficit, as in
+    /// the greedy assignment).
+    pub fn start_from(
+        &self,
+        problem: &Problem,
+        members: &[u32],
+        known: &[u32],
+        known_teams: &[u16],
+        state: &mut TeamState,
+        scratch: &mut TeamScratch,
+    ) {
+        let m = self.width();
+        state.members.clear();
+        state.balance.clear();
+        state.balance.extend_from_slice(&self.need);
+        let mut rest: Vec<u32> = Vec::new();
+        for &mb in members {
+            match known.binary_search(&mb) {
+                Ok(at) => {
+                    let t = known_teams[at];
+                    state.members.push((mb, t));
+                    let row = problem.ext_row(mb as usize);
+                    for (j, &c) in self.cols.iter().enumerate() {
+                        state.balance[t as usize * m + j] -= row[c];
+                    }
+                }
+                Err(_) => rest.push(mb),
+            }
+        }
+        self.order_members(problem, &rest, scratch);
+        let order = std::mem::take(&mut scratch.order);
+        for &p in &order {
+            let mb = rest[p];
+            let row = problem.ext_row(mb as usize);
+            let (t, gain) = self.best_for(row, state);
+            let t = if gain > 1e-12 {
+                t
+            } else {
+                (0..self.k)
+                    .max_by(|&a, &b| {
+                        let rel = |t: usize| -> f64 {
+                            (0..m)
+                                .map(|j| {
+                                    state.balance[t * m + j].max(0.0) / self.total[j].max(1e-300)
+                                })
+                                .sum()
+                        };
+                        rel(a).total_cmp(&rel(b)).then(b.cmp(&a))
+                    })
+                    .unwrap_or(0) as u16
+            };
+            self.add(mb, t, row, state);
+        }
+        scratch.order = order;
+    }
+
     /// Starts `state` from `members` (sorted) with the known assignment `teams`
     /// (one per member).
     pub fn start_with(
@@ -1284,6 +1343,73 @@ mod tests {
         // fails (carriers supply 1 < 2).
         let q = problem(&robots, &tt);
         assert!(!q.evaluate(&[0, 1, 2], &mut sc).feasible);
+    }
+
+    /// A start from known teams: the shared members keep theirs, a new member
+    /// joins the team it adds to, and the balances are the teams' own sums.
+    #[test]
+    fn start_from_known_teams_keeps_them_and_places_the_rest() {
+        // Sub-task 1 needs s0 = 2, sub-task 2 needs a0 = 2.
+        let subs = [([2.0, 0.0], [0.0, 0.0]), ([0.0, 0.0], [2.0, 0.0])];
+        let robots = vec![
+            robot("r0", [2.0, 0.0], [0.0, 0.0]),
+            robot("r1", [0.0, 0.0], [2.0, 0.0]),
+            robot("r2", [2.0, 0.0], [2.0, 0.0]),
+        ];
+        let p = problem(&robots, &task(&subs, vec![], Coverage::Subtasks));
+        let t = p.team_rules().expect("two sub-tasks");
+        let mut sc = Scratch::default();
+        let mut state = TeamState::default();
+        // r2 is known in team 0 (where it is not needed alone): kept there, so
+        // the new r1 goes to team 1, the only one it adds to.
+        t.start_from(&p, &[1, 2], &[2], &[0], &mut state, sc.teams_mut());
+        assert_eq!(state.members, vec![(1, 1), (2, 0)]);
+        assert!(t.all_covered(&state));
+        // Sub-task 1 needs s0 = 4, sub-task 2 a0 = 1; r2 (s0 = 2) known in
+        // team 0. Team 1's relative deficit is the larger, yet the new r0
+        // (s0 = 2) adds only to team 0, and goes there.
+        let subs = [([4.0, 0.0], [0.0, 0.0]), ([0.0, 0.0], [1.0, 0.0])];
+        let robots = vec![
+            robot("r0", [2.0, 0.0], [0.0, 0.0]),
+            robot("r1", [0.0, 0.0], [1.0, 0.0]),
+            robot("r2", [2.0, 0.0], [0.0, 0.0]),
+        ];
+        let p = problem(&robots, &task(&subs, vec![], Coverage::Subtasks));
+        let t = p.team_rules().expect("two sub-tasks");
+        t.start_from(&p, &[0, 2], &[2], &[0], &mut state, sc.teams_mut());
+        assert_eq!(state.members, vec![(0, 0), (2, 0)]);
+        assert!(t.team_covered(0, &state) && !t.team_covered(1, &state));
+        // On generated fleets: members kept, balances recomputed from the rows.
+        for seed in 1..=3 {
+            let g = crate::core::generate::generate(200, seed, 3);
+            let idx: Vec<usize> = (0..g.robots.len()).collect();
+            let p = Problem::new(&g.robots, &idx, &g.task, FeasibilityWeights::default());
+            let t = p.team_rules().expect("three sub-tasks");
+            let known: Vec<u32> = (0..40).collect();
+            let teams: Vec<u16> = (0..40).map(|i| (i % 3) as u16).collect();
+            let members: Vec<u32> = (0..60).filter(|i| i % 4 != 1).collect();
+            t.start_from(&p, &members, &known, &teams, &mut state, sc.teams_mut());
+            let got: Vec<u32> = state.members.iter().map(|x| x.0).collect();
+            assert_eq!(got, members, "seed {seed}");
+            let m = t.width();
+            let mut balance = t.need.clone();
+            for &(mb, team) in &state.members {
+                if (mb as usize) < known.len() {
+                    assert_eq!(team, teams[mb as usize], "seed {seed}, member {mb}");
+                }
+                let row = p.ext_row(mb as usize);
+                for (j, &c) in t.cols.iter().enumerate() {
+                    balance[team as usize * m + j] -= row[c];
+                }
+            }
+            for (a, b) in balance.iter().zip(&state.balance) {
+                assert!(
+                    (a - b).abs() < 1e-9,
+                    "seed {seed}: {balance:?} {:?}",
+                    state.balance
+                );
+            }
+        }
     }
 
     #[test]
