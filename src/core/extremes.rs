@@ -8,13 +8,23 @@
 //!
 //! `time(C)` is the arrival of `C`'s last member in arrival order, and
 //! feasibility only grows as members are added (in both coverage modes). So with
-//! the candidates in arrival order, the shortest feasible prefix `P` (found by
-//! bisection, one exact feasibility check per step) ends with the member `h` whose
+//! the candidates in arrival order, the shortest feasible prefix `P` ends with
+//! the member `h` whose
 //! arrival is the least time any feasible coalition can have, and every feasible
 //! subset of `P` holds `h`. Dropping redundant members of `P` other than `h`, most
 //! expensive first, keeps that time and lowers cost and count. When the result
 //! breaks `max_robots` or `max_cost`, longer prefixes are tried in turn (then the
 //! result is the best found, not proven fastest).
+//!
+//! `P` is found from the shortest prefix whose sums cover the requirement (a
+//! lower bound; the answer in coverage `task`). In coverage `subtasks` a prefix
+//! needs a team assignment, and proving that none exists is most of a check's
+//! cost: short checks (a team search of [`QUICK_NODES`] nodes, which finds the
+//! teams of most feasible prefixes and proves nothing infeasible) gallop up to
+//! a prefix known feasible; then the prefix just below it is checked exactly
+//! (infeasible: done, with one proof), else the rest is bisected with exact
+//! checks. The same prefix and teams as exact checks throughout (the search is
+//! deterministic, a short one its beginning).
 //!
 //! # The cheapest and the smallest coalitions (greedy)
 //!
@@ -32,7 +42,7 @@
 use super::exact::extremes::{self as exact, ExtremeResult};
 use super::exact::{teamwise, ExactError, ExactLimits};
 use super::problem::{Problem, Scratch, CAP_TOL};
-use super::teams::TeamState;
+use super::teams::{TeamState, QUICK_NODES, SEARCH_BUDGET};
 use std::time::{Duration, Instant};
 
 /// A coalition to seed a search with.
@@ -58,16 +68,18 @@ const EXTENSIONS: usize = 64;
 pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
     let order = problem.by_arrival();
     let n = order.len();
-    // The feasible prefixes checked, by length (each checked once: in coverage
-    // `subtasks` a check can take milliseconds).
+    // The feasible prefixes found, by length (a check in coverage `subtasks`
+    // can take milliseconds, and a proof of infeasibility most of them).
     let mut known: Vec<(usize, Vec<u32>, Vec<u16>)> = Vec::new();
-    let mut feasible = |len: usize, scratch: &mut Scratch| {
+    // A check of the prefix of `len` within `budget` search nodes: its teams
+    // when feasible and found.
+    let mut check = |len: usize, budget: u64, scratch: &mut Scratch| {
         if let Some((_, p, t)) = known.iter().find(|k| k.0 == len) {
             return Some((p.clone(), t.clone()));
         }
         let mut prefix: Vec<u32> = order[..len].iter().map(|&i| i as u32).collect();
         prefix.sort_unstable();
-        let teams = problem.assign(&prefix, scratch)?;
+        let teams = problem.assign_within(&prefix, scratch, budget)?;
         known.push((len, prefix.clone(), teams.clone()));
         Some((prefix, teams))
     };
@@ -75,23 +87,35 @@ pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
     // when sums decide feasibility), from running sums in arrival order.
     let lo = sums_cover_from(problem, &order)?;
     let lo = if problem.needs_member_check() {
-        // Gallop from there to a feasible prefix, then bisect.
-        let (mut below, mut step, mut at) = (lo - 1, 1, lo);
+        // Up from there (galloping) with short checks, which find the teams of
+        // most feasible prefixes but prove no prefix infeasible, to a prefix
+        // known feasible; the whole prefix when none is found.
+        let (mut step, mut at) = (1, lo);
         loop {
-            if feasible(at, scratch).is_some() {
+            if check(at, QUICK_NODES, scratch).is_some() {
                 break;
             }
             if at == n {
-                return None;
+                check(n, SEARCH_BUDGET, scratch)?;
+                break;
             }
-            below = at;
             at = (lo + step).min(n);
             step *= 2;
         }
-        let (mut a, mut b) = (below + 1, at);
+        // The shortest feasible prefix is in [lo, at] (feasibility only grows
+        // with the prefix). The one just below the known feasible one first:
+        // when it is infeasible (the usual case) the answer is found with a
+        // single proof; else bisection, every check exact.
+        let (mut a, mut b) = (lo, at);
+        if a < b {
+            match check(b - 1, SEARCH_BUDGET, scratch) {
+                Some(_) => b -= 1,
+                None => a = b,
+            }
+        }
         while a < b {
             let mid = a + (b - a) / 2;
-            if feasible(mid, scratch).is_some() {
+            if check(mid, SEARCH_BUDGET, scratch).is_some() {
                 b = mid;
             } else {
                 a = mid + 1;
@@ -101,6 +125,7 @@ pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
     } else {
         lo
     };
+    let mut feasible = |len: usize, scratch: &mut Scratch| check(len, SEARCH_BUDGET, scratch);
     let th = problem.thresholds;
     let mut last = None;
     for len in lo..n.min(lo + EXTENSIONS + 1) {
@@ -506,6 +531,86 @@ mod tests {
     use crate::core::generate::generate;
     use crate::core::model::Coverage;
     use crate::core::problem::{filter_robots, FeasibilityWeights};
+
+    /// In coverage `subtasks` the fastest coalition arrives when the shortest
+    /// feasible prefix's last member does, found by a plain scan of exact
+    /// checks (short checks decide nothing there).
+    #[test]
+    fn fastest_in_subtasks_is_the_shortest_feasible_prefix() {
+        let mut checked = 0;
+        for (robots, demand, seed) in [
+            (60, 2, 1),
+            (120, 3, 2),
+            (200, 3, 3),
+            (300, 4, 4),
+            (400, 5, 5),
+        ] {
+            let s = generate(robots, seed, demand);
+            let c = filter_robots(&s.robots, s.task.min_battery);
+            let p = Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default());
+            let order = p.by_arrival();
+            let mut sc = Scratch::default();
+            let shortest = (1..=order.len()).find(|&len| {
+                let mut prefix: Vec<u32> = order[..len].iter().map(|&i| i as u32).collect();
+                prefix.sort_unstable();
+                p.assign(&prefix, &mut sc).is_some()
+            });
+            let got = fastest(&p, &mut sc);
+            match shortest {
+                None => assert!(got.is_none(), "seed {seed}"),
+                Some(len) => {
+                    let f = got.expect("a feasible prefix exists");
+                    let time = p.objectives(&f.members)[0];
+                    assert_eq!(time, p.time_of(order[len - 1]), "seed {seed}");
+                    assert!(p.evaluate(&f.members, &mut sc).feasible, "seed {seed}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 4, "only {checked} feasible cases");
+        // By hand, where the galloping steps over the answer: two sub-tasks
+        // each needing s0 = 2. In arrival order r0 (s0 = 4: the sums cover
+        // from the first prefix, the teams do not), two robots of no use, r3
+        // (s0 = 2): the shortest feasible prefix has 4 members; the short
+        // checks gallop over 1, 2, 3, 5.
+        use crate::core::model::{CriteriaWeights, Robot, SubTask, Task};
+        let robot = |i: usize, s0: f64| Robot {
+            id: format!("r{i}"),
+            sensing: vec![s0, 0.0],
+            actuating: vec![0.0, 1.0],
+            battery: 1.0,
+            speed: 1.0,
+            cost: 1.0,
+            position: [10.0 * (i + 1) as f64, 0.0, 0.0],
+        };
+        let robots: Vec<Robot> = [4.0, 0.0, 0.0, 2.0, 2.0, 2.0]
+            .iter()
+            .enumerate()
+            .map(|(i, &s0)| robot(i, s0))
+            .collect();
+        let sub = |k: usize| SubTask {
+            name: format!("sub{k}"),
+            sensing: vec![2.0, 0.0],
+            actuating: vec![0.0, 0.0],
+        };
+        let task = Task {
+            id: "t".into(),
+            target: [0.0; 3],
+            subtasks: vec![sub(1), sub(2)],
+            locational_constraints: vec![],
+            max_robots: 10,
+            max_time: 1e9,
+            max_cost: 1e9,
+            min_battery: 0.0,
+            criteria_weights: CriteriaWeights::default(),
+            coverage: Coverage::Subtasks,
+        };
+        let idx: Vec<usize> = (0..robots.len()).collect();
+        let p = Problem::new(&robots, &idx, &task, FeasibilityWeights::default());
+        let f = fastest(&p, &mut Scratch::default()).expect("feasible");
+        assert_eq!(f.members, vec![0, 3]);
+        assert_eq!(p.objectives(&f.members)[0], 40.0);
+    }
 
     #[test]
     fn two_threads_give_the_same_seeds_as_one() {

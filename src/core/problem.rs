@@ -471,7 +471,20 @@ impl Problem {
     /// indices), decided exactly; `None` when the coalition is infeasible. With a
     /// single team (coverage `task`, or one sub-task) every member is in team 0.
     pub fn assign(&self, members: &[u32], scratch: &mut Scratch) -> Option<Vec<u16>> {
-        let (sat_t, sat_c) = self.satisfaction_within(members, scratch, SEARCH_BUDGET);
+        self.assign_within(members, scratch, SEARCH_BUDGET)
+    }
+
+    /// [`Problem::assign`] with the teams' exact search limited to `budget`
+    /// nodes: `None` when the coalition is infeasible or the search could not
+    /// decide it. The search is deterministic, so the teams found within a
+    /// smaller budget are those a larger one finds.
+    pub fn assign_within(
+        &self,
+        members: &[u32],
+        scratch: &mut Scratch,
+        budget: u64,
+    ) -> Option<Vec<u16>> {
+        let (sat_t, sat_c) = self.satisfaction_within(members, scratch, budget);
         if members.is_empty() || sat_t < 1.0 || sat_c < 1.0 {
             return None;
         }

@@ -63,7 +63,7 @@ pub const SEARCH_BUDGET: u64 = 1_000_000;
 const IMPROVE_MOVES: usize = 64;
 
 /// Nodes of the short search [`Teams::check`] makes before the relaxations.
-const QUICK_NODES: u64 = 2_000;
+pub const QUICK_NODES: u64 = 2_000;
 
 /// The exact search's budget inside an optimizer's evaluations, repairs and trims.
 pub const SEARCH_BUDGET_INNER: u64 = 400;
