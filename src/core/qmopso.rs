@@ -629,11 +629,14 @@ impl Worker {
         }
         let covered = teams.all_covered(&state);
         if opts.trim && covered {
+            // A member that is not spare now never is later (removals only
+            // raise its team's deficits): only the spare ones are ordered.
             self.keys.clear();
             self.keys.extend(
                 state
                     .members
                     .iter()
+                    .filter(|&&(m, t)| teams.is_spare(t, problem.ext_row(m as usize), &state))
                     .map(|&(m, _)| (u64::MAX - bad[m as usize].to_bits(), m)),
             );
             self.keys.sort_unstable();

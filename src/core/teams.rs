@@ -1134,20 +1134,26 @@ impl Teams {
         }
     }
 
+    /// True when team `t` still covers its requirement without a member of
+    /// extended row `row`.
+    pub fn is_spare(&self, t: u16, row: &[f64], state: &TeamState) -> bool {
+        let (t, m) = (t as usize, self.width());
+        self.cols
+            .iter()
+            .enumerate()
+            .all(|(j, &c)| row[c] <= CAP_TOL || state.balance[t * m + j] + row[c] <= CAP_TOL)
+    }
+
     /// Removes `member` if its team still covers its requirement without it;
     /// true when removed.
     pub fn remove_if_spare(&self, member: u32, row: &[f64], state: &mut TeamState) -> bool {
         let Ok(at) = state.members.binary_search_by_key(&member, |x| x.0) else {
             return false;
         };
-        let t = state.members[at].1 as usize;
-        let m = self.width();
-        let spare = self
-            .cols
-            .iter()
-            .enumerate()
-            .all(|(j, &c)| row[c] <= CAP_TOL || state.balance[t * m + j] + row[c] <= CAP_TOL);
+        let t = state.members[at].1;
+        let spare = self.is_spare(t, row, state);
         if spare {
+            let (t, m) = (t as usize, self.width());
             state.members.remove(at);
             for (j, &c) in self.cols.iter().enumerate() {
                 state.balance[t * m + j] += row[c];
