@@ -144,6 +144,8 @@ pub struct TeamScratch {
     keys: Vec<u64>,
     /// Members the greedy gave no team.
     idle: Vec<usize>,
+    /// Members a start from known teams places itself.
+    rest: Vec<u32>,
     deficit: Vec<f64>,
     suffix: Vec<f64>,
     failed: HashSet<Vec<u64>>,
@@ -537,7 +539,6 @@ impl Teams {
     fn greedy(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) {
         self.order_members(problem, members, scratch);
         self.reset_deficit(scratch);
-        let m = self.cols.len();
         let order = std::mem::take(&mut scratch.order);
         let mut idle = std::mem::take(&mut scratch.idle);
         idle.clear();
@@ -551,22 +552,37 @@ impl Teams {
             }
         }
         // Members that help no team go to the team with the largest relative
-        // deficit (they help there if anywhere, e.g. for `different` constraints).
+        // deficit.
         for &i in &idle {
-            let t = (0..self.k)
-                .max_by(|&a, &b| {
-                    let rel = |t: usize| -> f64 {
-                        (0..m)
-                            .map(|j| scratch.deficit[t * m + j] / self.total[j].max(1e-300))
-                            .sum()
-                    };
-                    rel(a).total_cmp(&rel(b)).then(b.cmp(&a))
-                })
-                .unwrap_or(0);
+            let t = self.neediest_team(|at| scratch.deficit[at]);
             scratch.assignment[i] = t as u16;
         }
         scratch.order = order;
         scratch.idle = idle;
+    }
+
+    /// The team of largest relative deficit (`deficit(t * m + j)`, at least
+    /// 0, over the teams' total need per column), ties to the first: where a
+    /// member that adds to no team goes (it helps there if anywhere, e.g. for
+    /// `different` constraints).
+    fn neediest_team(&self, deficit: impl Fn(usize) -> f64) -> usize {
+        let m = self.cols.len();
+        let rel = |t: usize| -> f64 {
+            (0..m)
+                .map(|j| deficit(t * m + j) / self.total[j].max(1e-300))
+                .sum()
+        };
+        (0..self.k)
+            .max_by(|&a, &b| rel(a).total_cmp(&rel(b)).then(b.cmp(&a)))
+            .unwrap_or(0)
+    }
+
+    /// Takes a member's extended row `row` off team `t`'s balance.
+    fn charge(&self, t: u16, row: &[f64], balance: &mut [f64]) {
+        let m = self.cols.len();
+        for (j, &c) in self.cols.iter().enumerate() {
+            balance[t as usize * m + j] -= row[c];
+        }
     }
 
     /// Local search from the scratch's assignment (sums only, no `different`
@@ -1009,20 +1025,17 @@ impl Teams {
         state: &mut TeamState,
         scratch: &mut TeamScratch,
     ) {
-        let m = self.width();
         state.members.clear();
         state.balance.clear();
         state.balance.extend_from_slice(&self.need);
-        let mut rest: Vec<u32> = Vec::new();
+        let mut rest = std::mem::take(&mut scratch.rest);
+        rest.clear();
         for &mb in members {
             match known.binary_search(&mb) {
                 Ok(at) => {
                     let t = known_teams[at];
                     state.members.push((mb, t));
-                    let row = problem.ext_row(mb as usize);
-                    for (j, &c) in self.cols.iter().enumerate() {
-                        state.balance[t as usize * m + j] -= row[c];
-                    }
+                    self.charge(t, problem.ext_row(mb as usize), &mut state.balance);
                 }
                 Err(_) => rest.push(mb),
             }
@@ -1036,22 +1049,12 @@ impl Teams {
             let t = if gain > 1e-12 {
                 t
             } else {
-                (0..self.k)
-                    .max_by(|&a, &b| {
-                        let rel = |t: usize| -> f64 {
-                            (0..m)
-                                .map(|j| {
-                                    state.balance[t * m + j].max(0.0) / self.total[j].max(1e-300)
-                                })
-                                .sum()
-                        };
-                        rel(a).total_cmp(&rel(b)).then(b.cmp(&a))
-                    })
-                    .unwrap_or(0) as u16
+                self.neediest_team(|at| state.balance[at].max(0.0)) as u16
             };
             self.add(mb, t, row, state);
         }
         scratch.order = order;
+        scratch.rest = rest;
     }
 
     /// Starts `state` from `members` (sorted) with the known assignment `teams`
@@ -1063,16 +1066,12 @@ impl Teams {
         teams: &[u16],
         state: &mut TeamState,
     ) {
-        let m = self.width();
         state.members.clear();
         state.balance.clear();
         state.balance.extend_from_slice(&self.need);
         for (&mb, &t) in members.iter().zip(teams) {
             state.members.push((mb, t));
-            let row = problem.ext_row(mb as usize);
-            for (j, &c) in self.cols.iter().enumerate() {
-                state.balance[t as usize * m + j] -= row[c];
-            }
+            self.charge(t, problem.ext_row(mb as usize), &mut state.balance);
         }
     }
 
@@ -1128,10 +1127,7 @@ impl Teams {
             .binary_search_by_key(&member, |x| x.0)
             .unwrap_or_else(|e| e);
         state.members.insert(at, (member, t));
-        let m = self.width();
-        for (j, &c) in self.cols.iter().enumerate() {
-            state.balance[t as usize * m + j] -= row[c];
-        }
+        self.charge(t, row, &mut state.balance);
     }
 
     /// True when team `t` still covers its requirement without a member of
