@@ -1,8 +1,11 @@
 //! The single-objective extremes every scaled search starts from: the fastest
 //! coalition (exact), and greedy cheapest and smallest coalitions, all within the
-//! task's thresholds. [`super::solve`] offers them to the repository before the
-//! first iteration, so the front always holds them (and the swarm's preference
-//! classes are pulled from them).
+//! task's thresholds ([`quick`]), and the exact cheapest and smallest
+//! ([`exact_jobs`]). [`super::solve`] offers the quick ones to the repository
+//! before the first iteration and the exact ones later, their searches run
+//! beside the first iterations ([`super::optimizer::Late`]), so the front
+//! always holds them (and the swarm's preference classes are pulled from
+//! them).
 //!
 //! # The fastest coalition (exact)
 //!
@@ -424,79 +427,81 @@ fn cheapest_by_teams(problem: &Problem, time: Option<Duration>) -> Option<Seeded
 /// An exact extreme search ([`exact::min_cost`] or [`exact::min_count`]).
 type ExtremeFn = fn(&Problem, &ExactLimits) -> Result<ExtremeResult, ExactError>;
 
-/// Every extreme of the problem that exists: fastest, cheapest, smallest (the
-/// greedy ones, and the exact ones where the problem is small enough). In
-/// coverage `subtasks` the exact cheapest (team by team, up to
-/// [`EXACT_TEAMWISE_UP_TO`] candidates) is added when `weighted.cost`, and the
-/// exact smallest when `weighted.count`: the smallest's type programs take
-/// 7-17 ms at 1,000 robots and 53-113 ms at 10,000 (one case 714 ms), too much
-/// for every request. With a wall-time `budget` (a solve's `solve_budget_ms`)
-/// the exact searches stop there too, with the best found so far (then not
-/// proven); without one they are bounded by programs and nodes only, so the
-/// seeds do not depend on the machine. With `threads` above 1 (coverage
-/// `task`) the exact cheapest runs beside the greedy covers and the exact
-/// smallest.
-pub fn extremes(
+/// An exact extreme's search, run beside the search's first iterations
+/// ([`super::optimizer::Late`]); its seeds (none when it finds no feasible
+/// coalition).
+pub type Job<'a> = Box<dyn FnOnce() -> Vec<Seeded> + Send + 'a>;
+
+/// The extremes a search starts from, all fast: the fastest coalition (exact)
+/// and the greedy cheapest and smallest covers. Empty when no coalition is
+/// feasible (then there is nothing for the exact searches to find either).
+pub fn quick(problem: &Problem) -> Vec<Seeded> {
+    let mut scratch = Scratch::default();
+    let Some(f) = fastest(problem, &mut scratch) else {
+        return Vec::new();
+    };
+    let mut out = vec![f];
+    out.extend(greedy_cover(problem, true, &mut scratch));
+    out.extend(greedy_cover(problem, false, &mut scratch));
+    out
+}
+
+/// The exact extremes' searches, independent of each other, in the order
+/// their seeds are offered: in coverage `task` the exact cheapest and the
+/// exact smallest. In coverage `subtasks` the exact cheapest (team by team, up
+/// to [`EXACT_TEAMWISE_UP_TO`] candidates) when `weighted.cost`, and the exact
+/// smallest when `weighted.count`: the smallest's type programs take 7-17 ms
+/// at 1,000 robots and 53-113 ms at 10,000 (one case 714 ms), too much for
+/// every request. With a `deadline` (a solve's `solve_budget_ms`) the searches
+/// stop there too, with the best found so far (then not proven); without one
+/// they are bounded by programs and nodes only, so the seeds do not depend on
+/// the machine.
+pub fn exact_jobs(
     problem: &Problem,
     weighted: Weighted,
-    budget: Option<Duration>,
-    threads: usize,
-) -> Vec<Seeded> {
-    let start = Instant::now();
-    let left = || budget.map(|b| b.saturating_sub(start.elapsed()));
-    let mut scratch = Scratch::default();
-    let mut out = Vec::new();
-    if let Some(f) = fastest(problem, &mut scratch) {
-        out.push(f);
-    } else {
-        return out;
-    }
-    let covers = |scratch: &mut Scratch| {
-        let mut found: Vec<Seeded> = Vec::new();
-        found.extend(greedy_cover(problem, true, scratch));
-        found.extend(greedy_cover(problem, false, scratch));
-        found
-    };
+    deadline: Option<Instant>,
+) -> Vec<Job<'_>> {
+    let left = move || deadline.map(|d| d.saturating_duration_since(Instant::now()));
     // In coverage `subtasks` with several sub-tasks the exact cost programs
     // carry a variable per robot and sub-task, and a single one can take
     // seconds: the cheapest comes team by team instead, and the smallest from
     // the type programs alone (no candidate is left for the per-robot
     // programs of its cost tie).
     let teams = problem.team_rules().is_some();
-    let limits = |time| ExactLimits {
-        time,
-        programs: Some(EXACT_EXTREME_PROGRAMS),
-        candidates: Some(if teams { 0 } else { EXACT_EXTREMES_UP_TO }),
+    let run = move |what: &'static str, extreme: ExtremeFn| -> Job<'_> {
+        Box::new(move || {
+            let limits = ExactLimits {
+                time: left(),
+                programs: Some(EXACT_EXTREME_PROGRAMS),
+                candidates: Some(if teams { 0 } else { EXACT_EXTREMES_UP_TO }),
+            };
+            exact_seed(problem, what, extreme(problem, &limits))
+                .into_iter()
+                .collect()
+        })
     };
-    let run = |what: &'static str, extreme: ExtremeFn| {
-        exact_seed(problem, what, extreme(problem, &limits(left())))
-    };
-    if !teams && threads > 1 {
-        // The exact cheapest (the longer search) on one thread, the greedy
-        // covers and the exact smallest on the other (each deterministic, and
-        // the seeds keep their order).
-        let (cheapest, (greedy, smallest)) = std::thread::scope(|scope| {
-            let other = scope.spawn(|| {
-                let greedy = covers(&mut Scratch::default());
-                (greedy, run("smallest", exact::min_count))
-            });
-            let first = run("cheapest", exact::min_cost);
-            (first, other.join().unwrap_or_default())
-        });
-        out.extend(greedy);
-        out.extend(cheapest);
-        out.extend(smallest);
-        return out;
-    }
-    out.extend(covers(&mut scratch));
-    if teams && weighted.cost && problem.len() <= EXACT_TEAMWISE_UP_TO {
-        out.extend(cheapest_by_teams(problem, left()));
-    }
+    let mut jobs = Vec::new();
     if !teams {
-        out.extend(run("cheapest", exact::min_cost));
+        jobs.push(run("cheapest", exact::min_cost));
+    } else if weighted.cost && problem.len() <= EXACT_TEAMWISE_UP_TO {
+        jobs.push(Box::new(move || {
+            cheapest_by_teams(problem, left()).into_iter().collect()
+        }));
     }
     if !teams || weighted.count {
-        out.extend(run("smallest", exact::min_count));
+        jobs.push(run("smallest", exact::min_count));
+    }
+    jobs
+}
+
+/// Every extreme of the problem that exists, one after the other: the
+/// [`quick`] ones, then those of the [`exact_jobs`].
+pub fn extremes(problem: &Problem, weighted: Weighted, deadline: Option<Instant>) -> Vec<Seeded> {
+    let mut out = quick(problem);
+    if !out.is_empty() {
+        for job in exact_jobs(problem, weighted, deadline) {
+            out.extend(job());
+        }
     }
     out
 }
@@ -613,7 +618,7 @@ mod tests {
     }
 
     #[test]
-    fn two_threads_give_the_same_seeds_as_one() {
+    fn every_extreme_is_found_in_both_coverages() {
         let both = Weighted {
             cost: true,
             count: true,
@@ -627,16 +632,16 @@ mod tests {
             s.task.coverage = coverage;
             let c = filter_robots(&s.robots, s.task.min_battery);
             let p = Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default());
-            let one = extremes(&p, both, None, 1);
-            let two = extremes(&p, both, None, 2);
-            assert_eq!(one, two, "{coverage:?}, seed {seed}");
-            let names: Vec<&str> = two.iter().map(|x| x.what).collect();
+            let all = extremes(&p, both, None);
+            let names: Vec<&str> = all.iter().map(|x| x.what).collect();
             assert!(
                 names.contains(&"fastest") && names.contains(&"smallest"),
                 "{names:?}"
             );
-            if coverage == Coverage::Task {
-                assert!(names.contains(&"cheapest"), "{names:?}");
+            assert!(names.contains(&"cheapest"), "{names:?}");
+            for x in &all {
+                let e = p.evaluate(&x.members, &mut Scratch::default());
+                assert!(e.feasible, "{coverage:?} {}", x.what);
             }
         }
     }

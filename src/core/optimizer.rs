@@ -5,6 +5,7 @@ use super::pareto::Point;
 use super::problem::{Archive, Evaluation, Evaluator, Problem, Timings};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// The random number generator every optimizer uses (seeded, reproducible).
@@ -214,12 +215,51 @@ pub fn run_threads(
     observer: &mut dyn Observer,
     threads: usize,
 ) -> RunResult {
-    run_seeded(problem, optimizer, stop, seed, observer, threads, &[])
+    run_seeded(
+        problem,
+        optimizer,
+        stop,
+        seed,
+        observer,
+        threads,
+        Seeds::default(),
+    )
 }
 
-/// [`run_threads`] with feasible coalitions offered to the repository before the
-/// first iteration (e.g. [`super::extremes`]); they are not counted as
-/// evaluations.
+/// Seeds that take longer to find than a few iterations (the exact extremes,
+/// the staircases): their searches run beside the search's first `after`
+/// iterations and their coalitions join the repository after iteration
+/// `after` (0: after the initial population). They are searches of the
+/// problem alone, so the front is the same for every number of threads; on
+/// one thread they simply run at that point.
+pub struct Late<'a> {
+    /// Iterations run before the seeds join the repository.
+    pub after: usize,
+    /// Independent searches, each on a thread of the run's while the
+    /// iterations go on; their seeds are offered in this order.
+    pub jobs: Vec<super::extremes::Job<'a>>,
+    /// Seeds found from the jobs' ones once they are all done (offered after
+    /// them), on the calling thread.
+    pub then: Option<Then<'a>>,
+}
+
+/// What [`Late::then`] runs: seeds from the late jobs' seeds.
+pub type Then<'a> = Box<dyn FnOnce(&[Seeded]) -> Vec<Seeded> + Send + 'a>;
+
+/// The coalitions a run offers to its repository besides its own.
+#[derive(Default)]
+pub struct Seeds<'a> {
+    /// Offered before the first iteration.
+    pub first: &'a [Seeded],
+    /// Found beside the first iterations and offered after them.
+    pub late: Option<Late<'a>>,
+}
+
+/// [`run_threads`] with feasible coalitions offered to the repository: those
+/// of `seeds.first` before the first iteration (e.g.
+/// [`super::extremes::quick`]), those of `seeds.late` when it says. Seeds are not counted as evaluations; the time of the
+/// late searches is added to the timings' `extremes` (jobs) and `interior`
+/// (`then`).
 pub fn run_seeded(
     problem: &Problem,
     optimizer: &mut dyn Optimizer,
@@ -227,7 +267,7 @@ pub fn run_seeded(
     seed: u64,
     observer: &mut dyn Observer,
     threads: usize,
-    seeds: &[Seeded],
+    seeds: Seeds<'_>,
 ) -> RunResult {
     let pool = if threads > 1 {
         rayon::ThreadPoolBuilder::new()
@@ -238,61 +278,154 @@ pub fn run_seeded(
     } else {
         None
     };
+    let mut run = Run {
+        problem,
+        optimizer,
+        stop,
+        observer,
+        start: Instant::now(),
+        ctx: Ctx::new(problem, seed),
+        done: 0,
+        started: false,
+    };
     match &pool {
         // The whole run on a pool thread: a step's parallel chunks then start by
         // work stealing between the pool's threads, not by waking them from
         // outside at every step.
-        Some(p) => p.install(|| execute(problem, optimizer, stop, seed, observer, Some(p), seeds)),
-        None => execute(problem, optimizer, stop, seed, observer, None, seeds),
+        Some(p) => p.install(|| {
+            run.ctx.pool = Some(p);
+            run.execute(seeds)
+        }),
+        None => run.execute(seeds),
     }
 }
 
-fn execute(
-    problem: &Problem,
-    optimizer: &mut dyn Optimizer,
+/// A run in progress: the executor's state between iterations.
+struct Run<'a, 'o> {
+    problem: &'a Problem,
+    optimizer: &'o mut dyn Optimizer,
     stop: Stop,
-    seed: u64,
-    observer: &mut dyn Observer,
-    pool: Option<&rayon::ThreadPool>,
-    seeds: &[Seeded],
-) -> RunResult {
-    let start = Instant::now();
-    let mut ctx = Ctx::new(problem, seed);
-    ctx.pool = pool;
-    for s in seeds {
-        let eval = Evaluation {
-            point: problem.objectives(&s.members),
-            sat_t: 1.0,
-            sat_c: 1.0,
-            p_feas: 1.0,
-            feasible: true,
-        };
-        ctx.archive.offer_with_teams(&s.members, &eval, &s.teams);
-    }
-    let mut done = 0;
-    if !problem.is_empty() {
-        optimizer.initialize(&mut ctx);
-        observer.observe(0, ctx.evaluator.evaluations, &ctx.archive);
-        while done < stop.iterations {
-            if stop
-                .max_evaluations
-                .is_some_and(|m| ctx.evaluator.evaluations >= m)
-                || stop.deadline.is_some_and(|d| start.elapsed() >= d)
-            {
-                break;
+    observer: &'o mut dyn Observer,
+    start: Instant,
+    ctx: Ctx<'a>,
+    /// Iterations done after initialization.
+    done: usize,
+    /// The initial population is in.
+    started: bool,
+}
+
+impl Run<'_, '_> {
+    fn execute(mut self, seeds: Seeds<'_>) -> RunResult {
+        self.offer(seeds.first);
+        if let Some(late) = seeds.late {
+            let after = late.after.min(self.stop.iterations);
+            let found = self.beside(late.jobs, after);
+            self.offer(&found);
+            if let Some(then) = late.then {
+                let t = Instant::now();
+                let more = then(&found);
+                self.ctx.evaluator.timings.interior += t.elapsed().as_secs_f64();
+                self.offer(&more);
             }
-            done += 1;
-            ctx.iteration = done;
-            optimizer.step(&mut ctx);
-            observer.observe(done, ctx.evaluator.evaluations, &ctx.archive);
+        }
+        self.iterate(self.stop.iterations);
+        RunResult {
+            evaluations: self.ctx.evaluator.evaluations,
+            timings: self.ctx.evaluator.timings,
+            archive: self.ctx.archive,
+            iterations: self.done,
+            seconds: self.start.elapsed().as_secs_f64(),
         }
     }
-    RunResult {
-        evaluations: ctx.evaluator.evaluations,
-        timings: ctx.evaluator.timings,
-        archive: ctx.archive,
-        iterations: done,
-        seconds: start.elapsed().as_secs_f64(),
+
+    /// Runs `jobs` beside the iterations up to `after` (after them on one
+    /// thread); their seeds in job order. While a job is left the iterations
+    /// run on the calling thread alone: a pool thread waiting inside a step
+    /// would otherwise take up a queued job and leave the step to the other
+    /// threads for the whole job.
+    fn beside(&mut self, jobs: Vec<super::extremes::Job<'_>>, after: usize) -> Vec<Seeded> {
+        let mut found: Vec<(Vec<Seeded>, f64)> = Vec::new();
+        found.resize_with(jobs.len(), Default::default);
+        let run = |job: super::extremes::Job<'_>, slot: &mut (Vec<Seeded>, f64)| {
+            let t = Instant::now();
+            slot.0 = job();
+            slot.1 = t.elapsed().as_secs_f64();
+        };
+        if let Some(pool) = self.ctx.pool {
+            let left = AtomicUsize::new(jobs.len());
+            rayon::in_place_scope(|scope| {
+                for (job, slot) in jobs.into_iter().zip(found.iter_mut()) {
+                    let left = &left;
+                    scope.spawn(move |_| {
+                        run(job, slot);
+                        left.fetch_sub(1, Ordering::Release);
+                    });
+                }
+                while self.done < after && !self.stopped() {
+                    let alone = left.load(Ordering::Acquire) > 0;
+                    self.ctx.pool = if alone { None } else { Some(pool) };
+                    self.iterate(self.done + 1);
+                }
+                self.ctx.pool = Some(pool);
+                self.iterate(0);
+            });
+        } else {
+            self.iterate(after);
+            for (job, slot) in jobs.into_iter().zip(found.iter_mut()) {
+                run(job, slot);
+            }
+        }
+        let mut out = Vec::new();
+        for (seeds, secs) in found {
+            self.ctx.evaluator.timings.extremes += secs;
+            out.extend(seeds);
+        }
+        out
+    }
+
+    /// Offers feasible coalitions to the repository (not counted as evaluations).
+    fn offer(&mut self, seeds: &[Seeded]) {
+        for s in seeds {
+            let eval = Evaluation {
+                point: self.problem.objectives(&s.members),
+                sat_t: 1.0,
+                sat_c: 1.0,
+                p_feas: 1.0,
+                feasible: true,
+            };
+            self.ctx
+                .archive
+                .offer_with_teams(&s.members, &eval, &s.teams);
+        }
+    }
+
+    /// Initializes (once) and steps until `until` iterations are done or the
+    /// stopping rule holds.
+    fn iterate(&mut self, until: usize) {
+        if self.problem.is_empty() {
+            return;
+        }
+        if !self.started {
+            self.started = true;
+            self.optimizer.initialize(&mut self.ctx);
+            self.observer
+                .observe(0, self.ctx.evaluator.evaluations, &self.ctx.archive);
+        }
+        while self.done < until && !self.stopped() {
+            self.done += 1;
+            self.ctx.iteration = self.done;
+            self.optimizer.step(&mut self.ctx);
+            self.observer
+                .observe(self.done, self.ctx.evaluator.evaluations, &self.ctx.archive);
+        }
+    }
+
+    /// The stopping rule's evaluation count or wall time is reached.
+    fn stopped(&self) -> bool {
+        let stop = &self.stop;
+        stop.max_evaluations
+            .is_some_and(|m| self.ctx.evaluator.evaluations >= m)
+            || stop.deadline.is_some_and(|d| self.start.elapsed() >= d)
     }
 }
 
@@ -422,5 +555,85 @@ pub fn scaled_init(problem: &Problem) -> Init {
     let k = (1.5 * estimated_coalition_size(problem)).min(n);
     Init::Sparse {
         density: (k / n).clamp(0.0, 1.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::extremes::{fastest, Job};
+    use crate::core::generate::generate;
+    use crate::core::model::Coverage;
+    use crate::core::problem::{filter_robots, FeasibilityWeights, Scratch};
+    use crate::core::qmopso::{PsoParams, Qmopso, Variant};
+
+    /// The least time on the front after each iteration.
+    #[derive(Default)]
+    struct Fastest(Vec<f64>);
+
+    impl Observer for Fastest {
+        fn observe(&mut self, _: usize, _: u64, archive: &Archive) {
+            let t = archive
+                .points()
+                .iter()
+                .map(|p| p[0])
+                .fold(f64::INFINITY, f64::min);
+            self.0.push(t);
+        }
+    }
+
+    /// A late seed (here the exact fastest coalition, which the search does
+    /// not find in these iterations) is in the repository from its iteration
+    /// on and not before, and the run is the same on one, two and three
+    /// threads.
+    #[test]
+    fn late_seeds_join_after_their_iteration_on_any_threads() {
+        let mut s = generate(2000, 3, 4);
+        s.task.coverage = Coverage::Task;
+        let c = filter_robots(&s.robots, s.task.min_battery);
+        let p = Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default());
+        let f = fastest(&p, &mut Scratch::default()).expect("feasible");
+        let t = p.objectives(&f.members)[0];
+        let go = |threads| {
+            let mut q = Qmopso::new(
+                PsoParams::default(),
+                Variant::Scaled(Default::default()),
+                30,
+                scaled_init(&p),
+                [1.0, 1.0, 1.0],
+            );
+            let seed = f.clone();
+            let job: Job<'_> = Box::new(move || vec![seed]);
+            let late = Late {
+                after: 7,
+                jobs: vec![job],
+                then: None,
+            };
+            let mut seen = Fastest::default();
+            let r = run_seeded(
+                &p,
+                &mut q,
+                Stop::iterations(12),
+                5,
+                &mut seen,
+                threads,
+                Seeds {
+                    first: &[],
+                    late: Some(late),
+                },
+            );
+            (seen.0, r.archive.points())
+        };
+        let (seen, front) = go(1);
+        assert_eq!(seen.len(), 13);
+        assert!(seen[..8].iter().all(|&x| x > t), "{seen:?} vs {t}");
+        assert!(seen[8..].iter().all(|&x| x == t), "{seen:?} vs {t}");
+        for threads in [2, 3] {
+            assert_eq!(
+                go(threads),
+                (seen.clone(), front.clone()),
+                "{threads} threads"
+            );
+        }
     }
 }

@@ -285,27 +285,19 @@ pub fn solve_observed(
             return outcome;
         }
     };
-    // The scaled profile starts from the exact and greedy extremes and, where
-    // they are small enough, the staircases of the front's interior (count by
-    // count in coverage `task`, the time-cost one team by team in coverage
-    // `subtasks`); the paper profile stays as the paper has it.
-    let (mut seeds, mut extremes_secs, mut interior_secs) = (Vec::new(), 0.0, 0.0);
+    // The scaled profile starts from the fastest coalition and the greedy
+    // covers; the exact extremes and, where they are small enough, the
+    // staircases of the front's interior (count by count in coverage `task`,
+    // the time-cost one team by team in coverage `subtasks`) join after the
+    // first iterations, found beside them. The paper profile stays as the
+    // paper has it.
+    let deadline = cfg.deadline.map(|d| start + d);
+    let (mut seeds, mut quick_secs, mut late) = (Vec::new(), 0.0, None);
     if cfg.profile == Profile::Scaled {
         let t = Instant::now();
-        let w = &task.criteria_weights;
-        let weighted = super::extremes::Weighted {
-            cost: w.cost > 0.0,
-            count: w.robots > 0.0,
-        };
-        seeds = super::extremes::extremes(&problem, weighted, cfg.deadline, cfg.threads);
-        extremes_secs = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let left = cfg.deadline.map(|d| d.saturating_sub(start.elapsed()));
-        let stairs = super::interior::staircase_seeds(&problem, &seeds, left);
-        seeds.extend(stairs);
-        let left = cfg.deadline.map(|d| d.saturating_sub(start.elapsed()));
-        seeds.extend(super::interior::team_staircase_seeds(&problem, left));
-        interior_secs = t.elapsed().as_secs_f64();
+        seeds = super::extremes::quick(&problem);
+        quick_secs = t.elapsed().as_secs_f64();
+        late = late_seeds(&problem, task, &seeds, cfg, deadline);
     }
     // A wall-time budget covers the extremes, the staircases and the search.
     let stop = Stop {
@@ -320,12 +312,14 @@ pub fn solve_observed(
         cfg.seed,
         observer,
         cfg.threads,
-        &seeds,
+        optimizer::Seeds {
+            first: &seeds,
+            late,
+        },
     );
     let mut timings = run.timings;
     timings.filter = filter_secs;
-    timings.extremes = extremes_secs;
-    timings.interior = interior_secs;
+    timings.extremes += quick_secs;
     let t = Instant::now();
     let mut outcome = finish(&problem, &run.archive, task, robots.len());
     timings.ranking += t.elapsed().as_secs_f64();
@@ -338,6 +332,45 @@ pub fn solve_observed(
     outcome.timings = timings;
     outcome.seconds = start.elapsed().as_secs_f64();
     outcome
+}
+
+/// Iterations of a scaled search before the exact extremes and the
+/// staircases join the repository (see [`optimizer::Late`]), as a share of
+/// the configured iterations.
+pub const LATE_SEEDS_SHARE: f64 = 0.75;
+
+/// The scaled profile's late seeds: the exact extremes' searches and then the
+/// staircases from every extreme (none when no coalition is feasible).
+fn late_seeds<'a>(
+    problem: &'a Problem,
+    task: &Task,
+    quick: &[super::extremes::Seeded],
+    cfg: &SolverConfig,
+    deadline: Option<Instant>,
+) -> Option<optimizer::Late<'a>> {
+    if quick.is_empty() {
+        return None;
+    }
+    let w = &task.criteria_weights;
+    let weighted = super::extremes::Weighted {
+        cost: w.cost > 0.0,
+        count: w.robots > 0.0,
+    };
+    let left = move || deadline.map(|d| d.saturating_duration_since(Instant::now()));
+    let quick = quick.to_vec();
+    let then = move |found: &[super::extremes::Seeded]| {
+        let mut all = quick;
+        all.extend_from_slice(found);
+        let mut stairs = super::interior::staircase_seeds(problem, &all, left());
+        stairs.extend(super::interior::team_staircase_seeds(problem, left()));
+        stairs
+    };
+    let share = LATE_SEEDS_SHARE;
+    Some(optimizer::Late {
+        after: (cfg.iterations as f64 * share).round() as usize,
+        jobs: super::extremes::exact_jobs(problem, weighted, deadline),
+        then: Some(Box::new(then)),
+    })
 }
 
 /// Builds the outcome's front, selection and split from a final repository.
@@ -881,5 +914,50 @@ mod tests {
         assert_eq!(full.iterations, 100);
         let cost = |o: &Outcome| o.selected.as_ref().map_or(f64::NAN, |c| c.cost);
         assert!(cost(&out) >= cost(&full) - 1e-9);
+    }
+
+    /// The exact extremes and staircases found beside the search give the
+    /// same answer on one thread and on two, in both coverages, and the
+    /// front holds the exact cheapest and smallest.
+    #[test]
+    fn late_seeds_give_the_same_answer_on_any_threads() {
+        use crate::core::model::Coverage;
+        for (coverage, seed) in [(Coverage::Task, 1), (Coverage::Subtasks, 2)] {
+            let mut sc = crate::core::generate::generate(1000, seed, 4);
+            sc.task.coverage = coverage;
+            let go = |threads| {
+                let cfg = SolverConfig {
+                    threads,
+                    ..SolverConfig::default()
+                };
+                let o = solve(&sc.robots, &sc.task, &cfg);
+                let front: Vec<_> = o
+                    .front
+                    .iter()
+                    .map(|c| (c.robots.clone(), c.time, c.cost))
+                    .collect();
+                (front, o.selected.map(|c| c.robots))
+            };
+            let one = go(1);
+            assert_eq!(one, go(2), "{coverage:?}");
+            let c = filter_robots(&sc.robots, sc.task.min_battery);
+            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
+            let limits = crate::core::exact::ExactLimits::default();
+            let least = |x: fn(&(Vec<String>, f64, f64)) -> f64| {
+                one.0.iter().map(x).fold(f64::INFINITY, f64::min)
+            };
+            if coverage == Coverage::Task {
+                let cheapest = crate::core::exact::extremes::min_cost(&p, &limits).expect("runs");
+                let best = cheapest.best.expect("feasible");
+                assert!((least(|c| c.2) - p.objectives(&best.members)[1]).abs() < 1e-9);
+            }
+            let fewest = one.0.iter().map(|c| c.0.len()).min();
+            let smallest = crate::core::exact::extremes::min_count(&p, &limits).expect("runs");
+            assert_eq!(
+                fewest,
+                smallest.best.map(|b| b.members.len()),
+                "{coverage:?}"
+            );
+        }
     }
 }
