@@ -62,6 +62,12 @@ pub struct Seeded {
     pub proven: bool,
 }
 
+/// Search nodes of a team check while the fastest coalition's search gallops
+/// up to a feasible prefix without proving it shortest: none, the greedy
+/// assignment and its local search only (on the benchmark's scenario they find
+/// the same prefix as 200 nodes do, in half the time of the exact search).
+const GALLOP_NODES: u64 = 0;
+
 /// Prefix extensions tried after the shortest feasible prefix when its reduced
 /// coalition breaks a threshold.
 const EXTENSIONS: usize = 64;
@@ -69,6 +75,13 @@ const EXTENSIONS: usize = 64;
 /// The fastest feasible coalition within `max_robots` and `max_cost` (see the
 /// module docs), or `None` when no feasible coalition exists.
 pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
+    fastest_from(problem, scratch, true)
+}
+
+/// [`fastest`], or with `prove` false in coverage `subtasks` the coalition of
+/// the first prefix the short checks find feasible, with no proof that no
+/// shorter one is (proven only when the sums' lower bound is that prefix).
+fn fastest_from(problem: &Problem, scratch: &mut Scratch, prove: bool) -> Option<Seeded> {
     let order = problem.by_arrival();
     let n = order.len();
     // The feasible prefixes found, by length (a check in coverage `subtasks`
@@ -88,14 +101,15 @@ pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
     };
     // The shortest prefix whose sums cover the requirement (a lower bound, exact
     // when sums decide feasibility), from running sums in arrival order.
-    let lo = sums_cover_from(problem, &order)?;
+    let bound = sums_cover_from(problem, &order)?;
+    let lo = bound;
     let lo = if problem.needs_member_check() {
         // Up from there (galloping) with short checks, which find the teams of
         // most feasible prefixes but prove no prefix infeasible, to a prefix
         // known feasible; the whole prefix when none is found.
         let (mut step, mut at) = (1, lo);
         loop {
-            if check(at, QUICK_NODES, scratch).is_some() {
+            if check(at, if prove { QUICK_NODES } else { GALLOP_NODES }, scratch).is_some() {
                 break;
             }
             if at == n {
@@ -109,7 +123,7 @@ pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
         // with the prefix). The one just below the known feasible one first:
         // when it is infeasible (the usual case) the answer is found with a
         // single proof; else bisection, every check exact.
-        let (mut a, mut b) = (lo, at);
+        let (mut a, mut b) = (if prove { lo } else { at }, at);
         if a < b {
             match check(b - 1, SEARCH_BUDGET, scratch) {
                 Some(_) => b -= 1,
@@ -141,7 +155,7 @@ pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
             members,
             teams,
             what: "fastest",
-            proven: len == lo && fits,
+            proven: len == lo && fits && (prove || lo == bound),
         };
         if fits {
             return Some(seeded);
@@ -432,12 +446,14 @@ type ExtremeFn = fn(&Problem, &ExactLimits) -> Result<ExtremeResult, ExactError>
 /// coalition).
 pub type Job<'a> = Box<dyn FnOnce() -> Vec<Seeded> + Send + 'a>;
 
-/// The extremes a search starts from, all fast: the fastest coalition (exact)
-/// and the greedy cheapest and smallest covers. Empty when no coalition is
+/// The extremes a search starts from, all fast: the fastest coalition (exact
+/// in coverage `task`; in coverage `subtasks` that of the first prefix short
+/// team checks find feasible, the proof that no shorter one is left to
+/// [`exact_jobs`]) and the greedy cheapest and smallest covers. Empty when no coalition is
 /// feasible (then there is nothing for the exact searches to find either).
 pub fn quick(problem: &Problem) -> Vec<Seeded> {
     let mut scratch = Scratch::default();
-    let Some(f) = fastest(problem, &mut scratch) else {
+    let Some(f) = fastest_from(problem, &mut scratch, false) else {
         return Vec::new();
     };
     let mut out = vec![f];
@@ -448,7 +464,8 @@ pub fn quick(problem: &Problem) -> Vec<Seeded> {
 
 /// The exact extremes' searches, independent of each other, in the order
 /// their seeds are offered: in coverage `task` the exact cheapest and the
-/// exact smallest. In coverage `subtasks` the exact cheapest (team by team, up
+/// exact smallest. In coverage `subtasks` the exact fastest when the `quick`
+/// one is not proven, the exact cheapest (team by team, up
 /// to [`EXACT_TEAMWISE_UP_TO`] candidates) when `weighted.cost`, and the exact
 /// smallest when `weighted.count`: the smallest's type programs take 7-17 ms
 /// at 1,000 robots and 53-113 ms at 10,000 (one case 714 ms), too much for
@@ -456,11 +473,12 @@ pub fn quick(problem: &Problem) -> Vec<Seeded> {
 /// stop there too, with the best found so far (then not proven); without one
 /// they are bounded by programs and nodes only, so the seeds do not depend on
 /// the machine.
-pub fn exact_jobs(
-    problem: &Problem,
+pub fn exact_jobs<'a>(
+    problem: &'a Problem,
+    quick: &[Seeded],
     weighted: Weighted,
     deadline: Option<Instant>,
-) -> Vec<Job<'_>> {
+) -> Vec<Job<'a>> {
     let left = move || deadline.map(|d| d.saturating_duration_since(Instant::now()));
     // In coverage `subtasks` with several sub-tasks the exact cost programs
     // carry a variable per robot and sub-task, and a single one can take
@@ -468,7 +486,7 @@ pub fn exact_jobs(
     // the type programs alone (no candidate is left for the per-robot
     // programs of its cost tie).
     let teams = problem.team_rules().is_some();
-    let run = move |what: &'static str, extreme: ExtremeFn| -> Job<'_> {
+    let run = move |what: &'static str, extreme: ExtremeFn| -> Job<'a> {
         Box::new(move || {
             let limits = ExactLimits {
                 time: left(),
@@ -480,7 +498,15 @@ pub fn exact_jobs(
                 .collect()
         })
     };
-    let mut jobs = Vec::new();
+    let mut jobs: Vec<Job<'a>> = Vec::new();
+    let unproven = quick.iter().any(|s| s.what == "fastest" && !s.proven);
+    if unproven && problem.needs_member_check() {
+        jobs.push(Box::new(move || {
+            fastest(problem, &mut Scratch::default())
+                .into_iter()
+                .collect()
+        }));
+    }
     if !teams {
         jobs.push(run("cheapest", exact::min_cost));
     } else if weighted.cost && problem.len() <= EXACT_TEAMWISE_UP_TO {
@@ -499,7 +525,7 @@ pub fn exact_jobs(
 pub fn extremes(problem: &Problem, weighted: Weighted, deadline: Option<Instant>) -> Vec<Seeded> {
     let mut out = quick(problem);
     if !out.is_empty() {
-        for job in exact_jobs(problem, weighted, deadline) {
+        for job in exact_jobs(problem, &out.clone(), weighted, deadline) {
             out.extend(job());
         }
     }
@@ -615,6 +641,21 @@ mod tests {
         let f = fastest(&p, &mut Scratch::default()).expect("feasible");
         assert_eq!(f.members, vec![0, 3]);
         assert_eq!(p.objectives(&f.members)[0], 40.0);
+        // Without the proof: the first prefix found feasible (5), its last
+        // member kept (r3 and r4, arriving at 50), not proven; the exact one
+        // comes from the late jobs.
+        let q = quick(&p);
+        assert_eq!((q[0].members.clone(), q[0].proven), (vec![3, 4], false));
+        assert_eq!(p.objectives(&q[0].members)[0], 50.0);
+        let both = Weighted {
+            cost: false,
+            count: false,
+        };
+        let late: Vec<Seeded> = exact_jobs(&p, &q, both, None)
+            .into_iter()
+            .flat_map(|j| j())
+            .collect();
+        assert_eq!(late.first(), Some(&f));
     }
 
     #[test]
@@ -643,6 +684,13 @@ mod tests {
                 let e = p.evaluate(&x.members, &mut Scratch::default());
                 assert!(e.feasible, "{coverage:?} {}", x.what);
             }
+            // The quick fastest is never faster than the exact one, and the
+            // same time when it says it is proven.
+            let time = |s: &Seeded| p.objectives(&s.members)[0];
+            let exact = fastest(&p, &mut Scratch::default()).expect("feasible");
+            let first = &quick(&p)[0];
+            assert!(time(first) >= time(&exact));
+            assert!(!first.proven || time(first) == time(&exact));
         }
     }
 }

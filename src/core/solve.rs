@@ -357,6 +357,7 @@ fn late_seeds<'a>(
         count: w.robots > 0.0,
     };
     let left = move || deadline.map(|d| d.saturating_duration_since(Instant::now()));
+    let jobs = super::extremes::exact_jobs(problem, quick, weighted, deadline);
     let quick = quick.to_vec();
     let then = move |found: &[super::extremes::Seeded]| {
         let mut all = quick;
@@ -368,7 +369,7 @@ fn late_seeds<'a>(
     let share = LATE_SEEDS_SHARE;
     Some(optimizer::Late {
         after: (cfg.iterations as f64 * share).round() as usize,
-        jobs: super::extremes::exact_jobs(problem, weighted, deadline),
+        jobs,
         then: Some(Box::new(then)),
     })
 }
