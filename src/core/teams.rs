@@ -1030,14 +1030,18 @@ impl Teams {
         state.balance.extend_from_slice(&self.need);
         let mut rest = std::mem::take(&mut scratch.rest);
         rest.clear();
+        // Both sorted: one walk through `known` (most members are in it).
+        let mut at = 0;
         for &mb in members {
-            match known.binary_search(&mb) {
-                Ok(at) => {
-                    let t = known_teams[at];
-                    state.members.push((mb, t));
-                    self.charge(t, problem.ext_row(mb as usize), &mut state.balance);
-                }
-                Err(_) => rest.push(mb),
+            while at < known.len() && known[at] < mb {
+                at += 1;
+            }
+            if at < known.len() && known[at] == mb {
+                let t = known_teams[at];
+                state.members.push((mb, t));
+                self.charge(t, problem.ext_row(mb as usize), &mut state.balance);
+            } else {
+                rest.push(mb);
             }
         }
         self.order_members(problem, &rest, scratch);
@@ -1106,12 +1110,14 @@ impl Teams {
         let m = self.width();
         let mut best = (0u16, 0.0);
         for t in 0..self.k {
+            let balance = &state.balance[t * m..(t + 1) * m];
+            let inv = &self.inv_need[t * m..(t + 1) * m];
             let mut g = 0.0;
-            for (j, &c) in self.cols.iter().enumerate() {
-                let d = state.balance[t * m + j];
-                if d > CAP_TOL {
-                    g += row[c].min(d) * self.inv_need[t * m + j];
-                }
+            // A covered column adds exactly 0 (rows are not negative): the
+            // same sum as skipping it, without a branch on every column.
+            for ((&c, &d), &w) in self.cols.iter().zip(balance).zip(inv) {
+                let d = if d > CAP_TOL { d } else { 0.0 };
+                g += row[c].min(d) * w;
             }
             if g > best.1 {
                 best = (t as u16, g);
@@ -1134,10 +1140,12 @@ impl Teams {
     /// extended row `row`.
     pub fn is_spare(&self, t: u16, row: &[f64], state: &TeamState) -> bool {
         let (t, m) = (t as usize, self.width());
-        self.cols
-            .iter()
-            .enumerate()
-            .all(|(j, &c)| row[c] <= CAP_TOL || state.balance[t * m + j] + row[c] <= CAP_TOL)
+        let balance = &state.balance[t * m..(t + 1) * m];
+        // Every column, without an early exit (one unpredictable branch per
+        // column otherwise).
+        self.cols.iter().zip(balance).fold(true, |ok, (&c, &b)| {
+            ok & ((row[c] <= CAP_TOL) | (b + row[c] <= CAP_TOL))
+        })
     }
 
     /// Removes `member` if its team still covers its requirement without it;
