@@ -148,7 +148,9 @@ pub struct TeamScratch {
     rest: Vec<u32>,
     deficit: Vec<f64>,
     suffix: Vec<f64>,
-    failed: HashSet<Vec<u64>>,
+    /// The search states that failed (fast deterministic hashing: a state is
+    /// looked up at every node).
+    failed: HashSet<Vec<u64>, foldhash::fast::FixedState>,
     team_sums: Vec<f64>,
     both: Vec<(f64, f64)>,
     /// How the checks were decided.
