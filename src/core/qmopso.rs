@@ -146,11 +146,13 @@ enum Velocity {
     Sparse(Vec<(u32, f64)>),
 }
 
-/// A coalition with known teams (sorted members, a team each).
+/// A coalition with known teams (sorted members, a team each) and the teams'
+/// balance they leave (see [`Teams::start_from`]).
 #[derive(Debug, Clone, Copy)]
 struct Known<'a> {
     members: &'a [u32],
     teams: &'a [u16],
+    balance: &'a [f64],
 }
 
 #[derive(Debug, Clone)]
@@ -162,6 +164,8 @@ struct Particle {
     /// team witness (coverage `subtasks`), else empty: the next team-wise
     /// repair starts the members it shares from there.
     local_teams: Vec<u16>,
+    /// With `local_teams`: the teams' balance they leave.
+    local_balance: Vec<f64>,
     local_eval: Evaluation,
     class: usize,
     /// This update's seed, drawn in particle order from the run's generator: a
@@ -176,6 +180,8 @@ struct Particle {
     witness: bool,
     /// With `witness`: the team of every member of `position` (else empty).
     teams: Vec<u16>,
+    /// With `teams`: the teams' balance they leave.
+    balance: Vec<f64>,
 }
 
 /// Chunks of particles per thread in a step (see `Qmopso::update_particles`).
@@ -520,12 +526,14 @@ impl Worker {
             for (p, &seed) in chunk.iter_mut().zip(&seeds) {
                 let mut position = std::mem::take(&mut p.position);
                 p.teams.clear();
+                p.balance.clear();
                 p.witness = if teamwise {
                     let known = Known {
                         members: &p.local_best,
                         teams: &p.local_teams,
+                        balance: &p.local_balance,
                     };
-                    let witness = &mut p.teams;
+                    let witness = (&mut p.teams, &mut p.balance);
                     self.improve_teams(sh, seed, &mut position, known, witness, p.class, &opts)
                 } else {
                     // Coverage `task` only: there the check is the evaluation's.
@@ -570,7 +578,7 @@ impl Worker {
         seed: u64,
         position: &mut Vec<u32>,
         known: Known<'_>,
-        witness: &mut Vec<u16>,
+        witness: (&mut Vec<u16>, &mut Vec<f64>),
         class: usize,
         opts: &ScaledOptions,
     ) -> bool {
@@ -586,8 +594,7 @@ impl Worker {
             teams.start_from(
                 problem,
                 position,
-                known.members,
-                known.teams,
+                (known.members, known.teams, known.balance),
                 &mut state,
                 scratch,
             );
@@ -651,7 +658,8 @@ impl Worker {
         position.extend(state.members.iter().map(|x| x.0));
         let feasible = covered && !position.is_empty();
         if feasible {
-            witness.extend(state.members.iter().map(|x| x.1));
+            witness.0.extend(state.members.iter().map(|x| x.1));
+            witness.1.clone_from(state.balance());
         }
         self.teams = state;
         feasible
@@ -1035,6 +1043,7 @@ impl Qmopso {
             if first || compare(&p.local_eval, &p.eval) != Cmp::First {
                 p.local_best.clone_from(&p.position);
                 p.local_teams.clone_from(&p.teams);
+                p.local_balance.clone_from(&p.balance);
                 p.local_eval = p.eval;
             }
         }
@@ -1076,10 +1085,12 @@ impl Optimizer for Qmopso {
                 velocity,
                 local_best: Vec::new(),
                 local_teams: Vec::new(),
+                local_balance: Vec::new(),
                 position,
                 local_eval: UNEVALUATED,
                 witness: false,
                 teams: Vec::new(),
+                balance: Vec::new(),
                 class,
                 seed: ctx.rng.gen(),
                 eval: UNEVALUATED,

@@ -587,6 +587,14 @@ impl Teams {
         }
     }
 
+    /// Gives a member's extended row `row` back to team `t`'s balance.
+    fn uncharge(&self, t: u16, row: &[f64], balance: &mut [f64]) {
+        let m = self.cols.len();
+        for (j, &c) in self.cols.iter().enumerate() {
+            balance[t as usize * m + j] += row[c];
+        }
+    }
+
     /// Local search from the scratch's assignment (sums only, no `different`
     /// constraint): while some team is short, the move of one member to another
     /// team, or else the swap of two members of different teams, that lowers the
@@ -984,6 +992,14 @@ pub struct TeamState {
     balance: Vec<f64>,
 }
 
+impl TeamState {
+    /// The teams' deficits per checked column (negative: slack), for a later
+    /// [`Teams::start_from`] with these members and teams.
+    pub fn balance(&self) -> &Vec<f64> {
+        &self.balance
+    }
+}
+
 impl Teams {
     /// Number of checked columns.
     fn width(&self) -> usize {
@@ -1013,37 +1029,58 @@ impl Teams {
         }
     }
 
-    /// Starts `state` from `members` (sorted): those also in `known` (sorted,
-    /// with their teams `known_teams`) keep their team there, the others join,
-    /// most useful first, the team they add most to (relative to its deficits;
-    /// one that adds to none joins the team of largest relative deficit, as in
-    /// the greedy assignment).
+    /// Starts `state` from `members` (sorted): those also in `known` (sorted
+    /// members, their teams and the balance they leave, from
+    /// [`TeamState::balance`]) keep their team there, the others join, most
+    /// useful first, the team they add most to (relative to its deficits; one
+    /// that adds to none joins the team of largest relative deficit, as in the
+    /// greedy assignment). The balance starts from `known`'s, less the members
+    /// of `known` that are not in `members` (about a tenth of them in a swarm
+    /// at 10,000 robots); an empty balance is computed afresh.
     pub fn start_from(
         &self,
         problem: &Problem,
         members: &[u32],
-        known: &[u32],
-        known_teams: &[u16],
+        known: (&[u32], &[u16], &[f64]),
         state: &mut TeamState,
         scratch: &mut TeamScratch,
     ) {
+        let (known, known_teams, known_balance) = known;
+        let fresh = known_balance.len() != self.need.len();
         state.members.clear();
         state.balance.clear();
-        state.balance.extend_from_slice(&self.need);
+        state
+            .balance
+            .extend_from_slice(if fresh { &self.need } else { known_balance });
         let mut rest = std::mem::take(&mut scratch.rest);
         rest.clear();
         // Both sorted: one walk through `known` (most members are in it).
         let mut at = 0;
         for &mb in members {
             while at < known.len() && known[at] < mb {
+                if !fresh {
+                    self.uncharge(
+                        known_teams[at],
+                        problem.ext_row(known[at] as usize),
+                        &mut state.balance,
+                    );
+                }
                 at += 1;
             }
             if at < known.len() && known[at] == mb {
                 let t = known_teams[at];
                 state.members.push((mb, t));
-                self.charge(t, problem.ext_row(mb as usize), &mut state.balance);
+                if fresh {
+                    self.charge(t, problem.ext_row(mb as usize), &mut state.balance);
+                }
+                at += 1;
             } else {
                 rest.push(mb);
+            }
+        }
+        if !fresh {
+            for (&mb, &t) in known[at..].iter().zip(&known_teams[at..]) {
+                self.uncharge(t, problem.ext_row(mb as usize), &mut state.balance);
             }
         }
         self.order_members(problem, &rest, scratch);
@@ -1159,11 +1196,8 @@ impl Teams {
         let t = state.members[at].1;
         let spare = self.is_spare(t, row, state);
         if spare {
-            let (t, m) = (t as usize, self.width());
             state.members.remove(at);
-            for (j, &c) in self.cols.iter().enumerate() {
-                state.balance[t * m + j] += row[c];
-            }
+            self.uncharge(t, row, &mut state.balance);
         }
         spare
     }
@@ -1374,7 +1408,7 @@ mod tests {
         let mut state = TeamState::default();
         // r2 is known in team 0 (where it is not needed alone): kept there, so
         // the new r1 goes to team 1, the only one it adds to.
-        t.start_from(&p, &[1, 2], &[2], &[0], &mut state, sc.teams_mut());
+        t.start_from(&p, &[1, 2], (&[2], &[0], &[]), &mut state, sc.teams_mut());
         assert_eq!(state.members, vec![(1, 1), (2, 0)]);
         assert!(t.all_covered(&state));
         // Sub-task 1 needs s0 = 4, sub-task 2 a0 = 1; r2 (s0 = 2) known in
@@ -1388,19 +1422,37 @@ mod tests {
         ];
         let p = problem(&robots, &task(&subs, vec![], Coverage::Subtasks));
         let t = p.team_rules().expect("two sub-tasks");
-        t.start_from(&p, &[0, 2], &[2], &[0], &mut state, sc.teams_mut());
+        t.start_from(&p, &[0, 2], (&[2], &[0], &[]), &mut state, sc.teams_mut());
         assert_eq!(state.members, vec![(0, 0), (2, 0)]);
         assert!(t.team_covered(0, &state) && !t.team_covered(1, &state));
-        // On generated fleets: members kept, balances recomputed from the rows.
-        for seed in 1..=3 {
+        // On generated fleets: members kept, balances recomputed from the rows,
+        // and the same from the known coalition's balance as afresh.
+        for (seed, from_known) in [
+            (1, false),
+            (2, false),
+            (3, false),
+            (1, true),
+            (2, true),
+            (3, true),
+        ] {
             let g = crate::core::generate::generate(200, seed, 3);
             let idx: Vec<usize> = (0..g.robots.len()).collect();
             let p = Problem::new(&g.robots, &idx, &g.task, FeasibilityWeights::default());
             let t = p.team_rules().expect("three sub-tasks");
-            let known: Vec<u32> = (0..40).collect();
-            let teams: Vec<u16> = (0..40).map(|i| (i % 3) as u16).collect();
+            // Known members the new coalition drops: inside it and past its end.
+            let known: Vec<u32> = (0..70).collect();
+            let teams: Vec<u16> = (0..70).map(|i| (i % 3) as u16).collect();
             let members: Vec<u32> = (0..60).filter(|i| i % 4 != 1).collect();
-            t.start_from(&p, &members, &known, &teams, &mut state, sc.teams_mut());
+            let mut before = TeamState::default();
+            t.start_with(&p, &known, &teams, &mut before);
+            let from: &[f64] = if from_known { before.balance() } else { &[] };
+            t.start_from(
+                &p,
+                &members,
+                (&known, &teams, from),
+                &mut state,
+                sc.teams_mut(),
+            );
             let got: Vec<u32> = state.members.iter().map(|x| x.0).collect();
             assert_eq!(got, members, "seed {seed}");
             let m = t.width();
