@@ -525,7 +525,8 @@ pub fn exact_jobs<'a>(
 pub fn extremes(problem: &Problem, weighted: Weighted, deadline: Option<Instant>) -> Vec<Seeded> {
     let mut out = quick(problem);
     if !out.is_empty() {
-        for job in exact_jobs(problem, &out.clone(), weighted, deadline) {
+        let jobs = exact_jobs(problem, &out, weighted, deadline);
+        for job in jobs {
             out.extend(job());
         }
     }

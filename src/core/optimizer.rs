@@ -367,6 +367,7 @@ impl Run<'_, '_> {
                     self.iterate(self.done + 1);
                 }
                 self.ctx.pool = Some(pool);
+                // The initial population, when no iteration ran above.
                 self.iterate(0);
             });
         } else {

@@ -366,9 +366,8 @@ fn late_seeds<'a>(
         stairs.extend(super::interior::team_staircase_seeds(problem, left()));
         stairs
     };
-    let share = LATE_SEEDS_SHARE;
     Some(optimizer::Late {
-        after: (cfg.iterations as f64 * share).round() as usize,
+        after: (cfg.iterations as f64 * LATE_SEEDS_SHARE).round() as usize,
         jobs,
         then: Some(Box::new(then)),
     })
