@@ -150,6 +150,23 @@ pub(super) fn min_cost_in(
     search(problem, pool, None, most, Objective::Cost, limits, tuning)
 }
 
+/// The least cost of a feasible coalition of `forced` (when given) and
+/// members of `pool`, at most `most` members in all: [`min_in_prefix`] without
+/// its ties (the team tables of [`super::decompose`]).
+pub(super) fn min_cost_with(
+    problem: &Problem,
+    pool: &[usize],
+    forced: Option<usize>,
+    most: usize,
+    limits: &ExactLimits,
+) -> Result<ExtremeResult, ExactError> {
+    let tuning = Tuning {
+        ties: false,
+        ..Tuning::TIES
+    };
+    search(problem, pool, forced, most, Objective::Cost, limits, tuning)
+}
+
 /// The best coalition of `forced` and members of `prefix` (candidate indices)
 /// with at most `most` members, cost within `max_cost` (see the module docs).
 pub fn min_in_prefix(

@@ -1,5 +1,6 @@
 //! The epsilon-constraint sweep over the levels (last members) of the arrival
 //! order; see the module docs of [`super`].
+use super::decompose::Tables;
 use super::program::{Answer, Cover, Program};
 use super::prune::Dominance;
 use super::{ExactError, ExactFront, ExactLimits};
@@ -78,12 +79,28 @@ pub(super) fn run(problem: &Problem, limits: &ExactLimits) -> Result<ExactFront,
     let mut dominance = Dominance::new(problem, &sweep.columns);
     let mut prefix_sum = vec![0.0; sweep.columns.len()];
     let mut proven = true;
+    // Coverage `subtasks`: the team tables answer most programs.
+    let mut tables = Tables::new(problem, most.saturating_sub(1));
     for pos in 0..order.len() {
         let h = order[pos];
         if problem.time_of(h) > problem.thresholds.max_time {
             break;
         }
-        match sweep.level(h, &order[..pos], &prefix_sum, &dominance) {
+        if let Some(t) = tables.as_mut() {
+            let r = &mut sweep.result;
+            let mut used = r.subproblems + r.relaxations;
+            let entered = t.enter(h, &order[..pos], limits, start, &mut used)?;
+            r.subproblems = used - r.relaxations;
+            if !entered {
+                proven = false;
+                break;
+            }
+        }
+        let level = sweep.level(h, &order[..pos], &prefix_sum, &dominance, tables.as_ref());
+        if let Some(t) = tables.as_mut() {
+            t.leave(problem);
+        }
+        match level {
             Ok(()) => {}
             Err(Halt::Limit) => {
                 proven = false;
@@ -119,13 +136,15 @@ impl Sweep<'_> {
     }
 
     /// Every front point whose last member is `h`, `prefix` the candidates
-    /// before it (their column sums `prefix_sum`, their dominators `dominance`).
+    /// before it (their column sums `prefix_sum`, their dominators `dominance`;
+    /// in coverage `subtasks` the team tables of this level, `tables`).
     fn level(
         &mut self,
         h: usize,
         prefix: &[usize],
         prefix_sum: &[f64],
         dominance: &Dominance,
+        tables: Option<&Tables>,
     ) -> Result<(), Halt> {
         let p = self.problem;
         let row_h = p.ext_row(h);
@@ -188,19 +207,29 @@ impl Sweep<'_> {
             if !self.budget_left() {
                 return Err(Halt::Limit);
             }
-            let vars = candidates(others);
-            let program = Program {
-                problem: p,
-                vars: &vars,
-                cover: &cover,
-                most: others,
-                cost_cap,
-                by_count: false,
-                branch_first: false,
-                nodes: None,
+            let lb = match tables {
+                // The team tables' bound (no program).
+                Some(t) => t
+                    .answer(others)
+                    .bound
+                    .filter(|&lb| cost_h + lb <= p.thresholds.max_cost + CAP_TOL),
+                None => {
+                    let vars = candidates(others);
+                    let program = Program {
+                        problem: p,
+                        vars: &vars,
+                        cover: &cover,
+                        most: others,
+                        cost_cap,
+                        by_count: false,
+                        branch_first: false,
+                        nodes: None,
+                    };
+                    self.result.relaxations += 1;
+                    program.relaxation()?
+                }
             };
-            self.result.relaxations += 1;
-            let Some(lb) = program.relaxation()? else {
+            let Some(lb) = lb else {
                 self.result.settled_by_bound += 1;
                 return Ok(());
             };
@@ -224,6 +253,24 @@ impl Sweep<'_> {
             }
             if !self.budget_left() {
                 return Err(Halt::Limit);
+            }
+            if let Some(t) = tables {
+                let answer = t.answer(others);
+                let Some(lb) = answer.bound else {
+                    return Ok(());
+                };
+                if cost_h + lb > p.thresholds.max_cost + CAP_TOL {
+                    return Ok(());
+                }
+                if let Some((pairs, team_h)) = answer.coalition {
+                    // The tables' covers are disjoint: the program's optimum.
+                    self.result.subproblems += 1;
+                    let (chosen, teams) = pairs.into_iter().unzip();
+                    let (cost, count) = self.record(h, chosen, teams, team_h)?;
+                    let below = count.min(self.stair.first_at_most(cost));
+                    others = below.saturating_sub(2).min(others);
+                    continue;
+                }
             }
             let vars = candidates(others);
             let warm = self.warm_start(others, &vars);

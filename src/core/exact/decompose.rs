@@ -1,0 +1,323 @@
+//! Team-by-team programs for the exact sweep in coverage `subtasks`.
+//!
+//! A program of the sweep with a variable per robot and sub-task took microlp
+//! seconds at 1,000 robots; each team alone is a plain cover, which the
+//! single-cover machinery of [`super::extremes`] solves in milliseconds. So the
+//! sweep's program `P(h, K)` (the cheapest coalition of the level's last member
+//! `h` and at most `K` members of the prefix before it) is first answered from
+//! per-team tables:
+//!
+//! - `A_t[s]`: the cheapest cover of team `t`'s requirement by at most `s`
+//!   candidates of the prefix;
+//! - `B_t[s]`: the cheapest set of at most `s` candidates of the prefix that
+//!   covers team `t` together with `h`.
+//!
+//! # Method
+//!
+//! The teams of a feasible coalition are disjoint and `h` serves exactly one
+//! of them, `t*`; team `t*` less `h` is a set counted by `B_t*`, every other
+//! team by its `A_t`. So
+//!
+//! ```text
+//! L(h, K) = min over t* and s_1 + ... + s_T <= K of  B_t*[s_t*] + sum_{t != t*} A_t[s_t]
+//! ```
+//!
+//! (a min-plus convolution of the tables) bounds the cost of every coalition
+//! of `P(h, K)` besides `h` from below; when the covers that attain it share no
+//! robot, their union with `h` is a feasible coalition (its teams the witness)
+//! of exactly that cost, the program's optimum. When they share one the sweep
+//! solves the program as before, with `L` still its bound.
+//!
+//! The tables cost a few single-cover programs per level, and `A` needs no
+//! program at all: the cheapest cover of team `t` by at most `s` candidates of
+//! the prefix with `h` added either leaves `h` out (`A_t[s]`) or holds it
+//! (`cost_h + B_t[s - 1]`), so after each level `A_t[s]` becomes the lesser.
+//! `B_t` comes from the cheapest set with the cap at the largest count, then at
+//! one less than the size of the set found, until none exists.
+//!
+//! What it gives up: ties between equally cheap covers are not explored (the
+//! first attaining combination decides whether the program is answered here),
+//! and the tables are kept for every level, also those the sweep settles by
+//! bounds (the recursion of `A` needs each level's `B`).
+//!
+//! # References
+//!
+//! - M. Guignard, S. Kim, "Lagrangean decomposition: a model yielding stronger
+//!   Lagrangean bounds", Mathematical Programming 39, 1987 (a program split into
+//!   blocks whose optima add up to a bound).
+//! - R. Bellman, "Dynamic Programming", Princeton University Press, 1957 (the
+//!   min-plus combination of the blocks' tables under a shared capacity).
+use super::extremes::min_cost_with;
+use super::{ExactError, ExactLimits};
+use crate::core::problem::{Problem, CAP_TOL};
+use std::time::Instant;
+
+/// A set of candidates (sorted indices) and its cost.
+type Set = (f64, Vec<u32>);
+
+/// One team's table: entry `s` the cheapest set of at most `s` candidates
+/// (`None`: no such set).
+type Table = Vec<Option<Set>>;
+
+/// What a program's answer from the tables is.
+pub(super) struct Answer {
+    /// The least cost besides `h` of any coalition of the program (`None`:
+    /// the tables prove it infeasible).
+    pub bound: Option<f64>,
+    /// The coalition attaining it, when its teams' covers are disjoint: the
+    /// members besides `h` with their teams, and `h`'s team.
+    pub coalition: Option<(Vec<(u32, u16)>, u16)>,
+}
+
+/// The tables over the prefix of the sweep's current level.
+pub(super) struct Tables {
+    /// Every team's problem alone (coverage `task`, the team's requirement).
+    alone: Vec<Problem>,
+    /// `A_t` over the prefix before the current level.
+    prefix: Vec<Table>,
+    /// `B_t` of the current level's last member.
+    level: Vec<Table>,
+    /// The largest count besides the last member (`max_robots - 1`).
+    most: usize,
+    /// The current level's last member.
+    h: usize,
+}
+
+impl Tables {
+    /// Empty tables for `problem` with at most `most` members besides the last
+    /// one; `None` unless it has two or more teams (coverage `subtasks`).
+    pub(super) fn new(problem: &Problem, most: usize) -> Option<Self> {
+        let alone: Vec<Problem> = (0..problem.teams())
+            .map(|t| problem.team_alone(t))
+            .collect::<Option<_>>()?;
+        if alone.len() < 2 {
+            return None;
+        }
+        let empty = vec![vec![None; most + 1]; alone.len()];
+        Some(Tables {
+            alone,
+            prefix: empty.clone(),
+            level: empty,
+            most,
+            h: usize::MAX,
+        })
+    }
+
+    /// Computes the `B` tables of level `h` over `prefix` (the candidates
+    /// before it). Counts its programs in `programs`; false when a limit
+    /// stopped a program before its proof (the tables are then unusable).
+    pub(super) fn enter(
+        &mut self,
+        h: usize,
+        prefix: &[usize],
+        limits: &ExactLimits,
+        start: Instant,
+        programs: &mut u64,
+    ) -> Result<bool, ExactError> {
+        self.h = h;
+        for t in 0..self.alone.len() {
+            let Some(table) = self.with_last(t, h, prefix, limits, start, programs)? else {
+                return Ok(false);
+            };
+            self.level[t] = table;
+        }
+        Ok(true)
+    }
+
+    /// `B_t` of `h` over `prefix` (`None`: a limit stopped it).
+    fn with_last(
+        &self,
+        t: usize,
+        h: usize,
+        prefix: &[usize],
+        limits: &ExactLimits,
+        start: Instant,
+        programs: &mut u64,
+    ) -> Result<Option<Table>, ExactError> {
+        let team = &self.alone[t];
+        let mut table: Table = vec![None; self.most + 1];
+        let row = team.ext_row(h);
+        let req = team.ext_requirement();
+        if team
+            .ext_positive()
+            .iter()
+            .all(|&k| row[k] >= req[k] - CAP_TOL)
+        {
+            // `h` alone covers the team.
+            table.iter_mut().for_each(|e| *e = Some((0.0, Vec::new())));
+            return Ok(Some(table));
+        }
+        let cost_h = team.cost_of(h);
+        let mut cap = self.most;
+        loop {
+            let left = ExactLimits {
+                time: limits.time.map(|l| l.saturating_sub(start.elapsed())),
+                programs: limits.programs.map(|m| m.saturating_sub(*programs)),
+                candidates: None,
+            };
+            if left.programs == Some(0) || left.time.is_some_and(|l| l.is_zero()) {
+                return Ok(None);
+            }
+            let r = min_cost_with(team, prefix, Some(h), cap + 1, &left)?;
+            *programs += r.programs.max(1);
+            if !r.proven {
+                return Ok(None);
+            }
+            let Some(best) = r.best else {
+                return Ok(Some(table)); // none with at most `cap` members
+            };
+            let others: Vec<u32> = best
+                .members
+                .into_iter()
+                .filter(|&m| m as usize != h)
+                .collect();
+            let size = others.len();
+            let set = (best.eval.point[1] - cost_h, others);
+            for e in &mut table[size..=cap] {
+                *e = Some(set.clone());
+            }
+            if size == 0 {
+                return Ok(Some(table));
+            }
+            cap = size - 1;
+        }
+    }
+
+    /// Adds the current level's last member to the prefix (the `A` update).
+    pub(super) fn leave(&mut self, problem: &Problem) {
+        let h = self.h;
+        let cost_h = problem.cost_of(h);
+        for (a, b) in self.prefix.iter_mut().zip(&self.level) {
+            for s in (1..a.len()).rev() {
+                let Some((c, set)) = &b[s - 1] else {
+                    continue;
+                };
+                let with = cost_h + c;
+                if a[s].as_ref().is_none_or(|(old, _)| with < *old) {
+                    let mut members = set.clone();
+                    members.push(h as u32);
+                    members.sort_unstable();
+                    a[s] = Some((with, members));
+                }
+            }
+        }
+    }
+
+    /// The program of the current level with at most `others` members besides
+    /// its last one (see the module docs).
+    pub(super) fn answer(&self, others: usize) -> Answer {
+        let teams = self.alone.len();
+        let mut best: Option<(f64, usize, Vec<usize>)> = None;
+        for last in 0..teams {
+            let table = |t: usize| {
+                if t == last {
+                    &self.level[t]
+                } else {
+                    &self.prefix[t]
+                }
+            };
+            if let Some((c, split)) = combine(&table, teams, others) {
+                if best.as_ref().is_none_or(|b| c < b.0) {
+                    best = Some((c, last, split));
+                }
+            }
+        }
+        let Some((bound, last, split)) = best else {
+            return Answer {
+                bound: None,
+                coalition: None,
+            };
+        };
+        let mut pairs: Vec<(u32, u16)> = Vec::new();
+        for (t, &s) in split.iter().enumerate() {
+            let table = if t == last {
+                &self.level[t]
+            } else {
+                &self.prefix[t]
+            };
+            if let Some((_, set)) = &table[s] {
+                pairs.extend(set.iter().map(|&m| (m, t as u16)));
+            }
+        }
+        pairs.sort_unstable();
+        let disjoint = pairs.windows(2).all(|w| w[0].0 != w[1].0);
+        Answer {
+            bound: Some(bound),
+            coalition: disjoint.then_some((pairs, last as u16)),
+        }
+    }
+}
+
+/// The least sum of one entry per table, the entries' counts adding up to at
+/// most `most`, with the count taken from each table (`None`: no entry
+/// combination exists).
+fn combine<'a>(
+    table: &impl Fn(usize) -> &'a Table,
+    teams: usize,
+    most: usize,
+) -> Option<(f64, Vec<usize>)> {
+    // best[t][c]: the least sum over tables 0..=t within `c` members, and the
+    // count given to table t there.
+    let mut best: Vec<Vec<Option<(f64, usize)>>> = Vec::with_capacity(teams);
+    for t in 0..teams {
+        let tab = table(t);
+        let mut row = vec![None; most + 1];
+        for (c, slot) in row.iter_mut().enumerate() {
+            for s in 0..=c.min(tab.len() - 1) {
+                let Some((cost, _)) = &tab[s] else {
+                    continue;
+                };
+                let before = match t {
+                    0 => Some(0.0),
+                    _ => best[t - 1][c - s].map(|b| b.0),
+                };
+                if let Some(b) = before {
+                    let sum = b + cost;
+                    if slot.is_none_or(|(old, _): (f64, usize)| sum < old) {
+                        *slot = Some((sum, s));
+                    }
+                }
+            }
+        }
+        best.push(row);
+    }
+    let (sum, _) = best[teams - 1][most]?;
+    let mut split = vec![0; teams];
+    let mut c = most;
+    for t in (0..teams).rev() {
+        let (_, s) = best[t][c]?;
+        split[t] = s;
+        c -= s;
+    }
+    Some((sum, split))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(entries: &[Option<f64>]) -> Table {
+        entries
+            .iter()
+            .enumerate()
+            .map(|(s, e)| e.map(|c| (c, (0..s as u32).collect())))
+            .collect()
+    }
+
+    #[test]
+    fn combine_shares_the_count_among_the_tables() {
+        // Team 0: 10 with one member, 4 with two; team 1: 7 with one, 1 with two.
+        let a = table(&[None, Some(10.0), Some(4.0), Some(4.0)]);
+        let b = table(&[None, Some(7.0), Some(1.0), Some(1.0)]);
+        let tabs = [a, b];
+        let at = |t: usize| &tabs[t];
+        // Two members: one each (17).
+        assert_eq!(combine(&at, 2, 2), Some((17.0, vec![1, 1])));
+        // Three: the second member where it saves most (team 0: 10 -> 4).
+        assert_eq!(combine(&at, 2, 3), Some((11.0, vec![2, 1])));
+        // Four: both at two (5).
+        assert_eq!(combine(&at, 2, 4), Some((5.0, vec![2, 2])));
+        // One member cannot staff two teams.
+        assert_eq!(combine(&at, 2, 1), None);
+    }
+}
