@@ -25,8 +25,15 @@
 //! (a min-plus convolution of the tables) bounds the cost of every coalition
 //! of `P(h, K)` besides `h` from below; when the covers that attain it share no
 //! robot, their union with `h` is a feasible coalition (its teams the witness)
-//! of exactly that cost, the program's optimum. When they share one the sweep
-//! solves the program as before, with `L` still its bound.
+//! of exactly that cost, the program's optimum. When they share a robot `r`
+//! the program is branched on ([`Tables::settle`]): in child `j` of the teams
+//! `T` holding `r`, `r` may serve team `T_j` only of them (the other teams'
+//! tables rebuilt without it); every coalition keeps `r` in one team at most,
+//! so the children hold every coalition and each child's combination bounds
+//! its own. Nodes are taken least bound first, and the first whose covers are
+//! disjoint is the optimum. Past [`NODES`] nodes the sweep's solver takes the
+//! program (at 2,000 robots, D 6, 60-65 of some 25,000 programs before
+//! [`NODES`] was raised from 64).
 //!
 //! The tables cost a few single-cover programs per level, and `A` needs no
 //! program at all: the cheapest cover of team `t` by at most `s` candidates of
@@ -50,7 +57,14 @@
 use super::extremes::min_cost_with;
 use super::{ExactError, ExactLimits};
 use crate::core::problem::{Problem, CAP_TOL};
+use std::collections::HashMap;
 use std::time::Instant;
+
+/// Most nodes the branching of one program expands before the solver takes
+/// the program. Exact fronts at 2,000 robots (D 6, seeds 1, 4, 5): 4.4 /
+/// 21.0 / 10.7 s at 256 nodes, 6.9 / 39.8 / 10.2 at 64, 5.0 / 18.1 / 12.9 at
+/// 512.
+pub const NODES: usize = 256;
 
 /// A set of candidates (sorted indices) and its cost.
 type Set = (f64, Vec<u32>);
@@ -69,6 +83,30 @@ pub(super) struct Answer {
     pub coalition: Option<(Vec<(u32, u16)>, u16)>,
 }
 
+/// How the branching of a program whose covers share a robot ended.
+pub(super) enum Settled {
+    /// Its optimum: the members besides `h` with their teams, and `h`'s team.
+    Optimal(Vec<(u32, u16)>, u16),
+    /// No coalition of the program exists.
+    Infeasible,
+    /// [`NODES`] or a work limit stopped it.
+    Unsettled,
+}
+
+/// A node of the branching: `h`'s team, the candidates each team may not use
+/// (sorted), the teams' tables under them, and their combination's bound and
+/// counts.
+struct Node {
+    last: usize,
+    excluded: Vec<Vec<u32>>,
+    tables: Vec<Table>,
+    bound: f64,
+    split: Vec<usize>,
+}
+
+/// A table under exclusions: team, whether `h` is in it, the excluded.
+type Key = (usize, bool, Vec<u32>);
+
 /// The tables over the prefix of the sweep's current level.
 pub(super) struct Tables {
     /// Every team's problem alone (coverage `task`, the team's requirement).
@@ -81,6 +119,10 @@ pub(super) struct Tables {
     most: usize,
     /// The current level's last member.
     h: usize,
+    /// The candidates before it.
+    pool: Vec<usize>,
+    /// This level's tables under exclusions, built by the branching.
+    cache: HashMap<Key, Table>,
 }
 
 impl Tables {
@@ -100,6 +142,8 @@ impl Tables {
             level: empty,
             most,
             h: usize::MAX,
+            pool: Vec::new(),
+            cache: HashMap::new(),
         })
     }
 
@@ -115,8 +159,10 @@ impl Tables {
         programs: &mut u64,
     ) -> Result<bool, ExactError> {
         self.h = h;
+        self.pool = prefix.to_vec();
+        self.cache.clear();
         for t in 0..self.alone.len() {
-            let Some(table) = self.with_last(t, h, prefix, limits, start, programs)? else {
+            let Some(table) = self.table_of(t, Some(h), prefix, limits, start, programs)? else {
                 return Ok(false);
             };
             self.level[t] = table;
@@ -124,30 +170,33 @@ impl Tables {
         Ok(true)
     }
 
-    /// `B_t` of `h` over `prefix` (`None`: a limit stopped it).
-    fn with_last(
+    /// Team `t`'s table over `pool`: `B_t` with `forced` the last member,
+    /// `A_t` without (`None`: a limit stopped it).
+    fn table_of(
         &self,
         t: usize,
-        h: usize,
-        prefix: &[usize],
+        forced: Option<usize>,
+        pool: &[usize],
         limits: &ExactLimits,
         start: Instant,
         programs: &mut u64,
     ) -> Result<Option<Table>, ExactError> {
         let team = &self.alone[t];
         let mut table: Table = vec![None; self.most + 1];
-        let row = team.ext_row(h);
         let req = team.ext_requirement();
+        let zero = vec![0.0; req.len()];
+        let row = forced.map_or(&zero[..], |h| team.ext_row(h));
         if team
             .ext_positive()
             .iter()
             .all(|&k| row[k] >= req[k] - CAP_TOL)
         {
-            // `h` alone covers the team.
+            // Nothing left to cover.
             table.iter_mut().for_each(|e| *e = Some((0.0, Vec::new())));
             return Ok(Some(table));
         }
-        let cost_h = team.cost_of(h);
+        let (h, cost_h) = forced.map_or((usize::MAX, 0.0), |h| (h, team.cost_of(h)));
+        let extra = usize::from(forced.is_some());
         let mut cap = self.most;
         loop {
             let left = ExactLimits {
@@ -158,7 +207,7 @@ impl Tables {
             if left.programs == Some(0) || left.time.is_some_and(|l| l.is_zero()) {
                 return Ok(None);
             }
-            let r = min_cost_with(team, prefix, Some(h), cap + 1, &left)?;
+            let r = min_cost_with(team, pool, forced, cap + extra, &left)?;
             *programs += r.programs.max(1);
             if !r.proven {
                 return Ok(None);
@@ -248,6 +297,140 @@ impl Tables {
     }
 }
 
+impl Tables {
+    /// The program of [`Tables::answer`] whose covers share a robot, by
+    /// branching: the robot `r` shared by teams `T`, child `j` lets `r` serve
+    /// team `T_j` only of them (every coalition keeps `r` in one team at most,
+    /// so the children hold every coalition), each child bounded by its teams'
+    /// tables without the excluded. Nodes are taken least bound first (one
+    /// root per team of `h`); the first whose covers are disjoint is the
+    /// optimum. `max_cost` caps the cost besides `h`.
+    pub(super) fn settle(
+        &mut self,
+        others: usize,
+        max_cost: f64,
+        limits: &ExactLimits,
+        start: Instant,
+        programs: &mut u64,
+    ) -> Result<Settled, ExactError> {
+        let teams = self.alone.len();
+        let mut open: Vec<Node> = Vec::new();
+        for last in 0..teams {
+            let excluded = vec![Vec::new(); teams];
+            match self.node(last, excluded, others, limits, start, programs)? {
+                Some(Some(n)) if n.bound <= max_cost + CAP_TOL => open.push(n),
+                Some(_) => {}
+                None => return Ok(Settled::Unsettled),
+            }
+        }
+        let mut expanded = 0;
+        loop {
+            let Some(at) = (0..open.len()).min_by(|&a, &b| open[a].bound.total_cmp(&open[b].bound))
+            else {
+                return Ok(Settled::Infeasible);
+            };
+            let node = open.swap_remove(at);
+            let pairs = node_pairs(&node);
+            let Some(shared) = shared_robot(&pairs) else {
+                return Ok(Settled::Optimal(pairs, node.last as u16));
+            };
+            expanded += 1;
+            if expanded > NODES {
+                return Ok(Settled::Unsettled);
+            }
+            let (r, with_r) = shared;
+            for &j in &with_r {
+                let mut excluded = node.excluded.clone();
+                for &u in with_r.iter().filter(|&&u| u != j) {
+                    if let Err(at) = excluded[u].binary_search(&r) {
+                        excluded[u].insert(at, r);
+                    }
+                }
+                match self.node(node.last, excluded, others, limits, start, programs)? {
+                    Some(Some(n)) if n.bound <= max_cost + CAP_TOL => open.push(n),
+                    Some(_) => {}
+                    None => return Ok(Settled::Unsettled),
+                }
+            }
+        }
+    }
+
+    /// The node of `h` in team `last` under `excluded`: `Some(None)` when its
+    /// tables admit no coalition, `None` when a limit stopped a table.
+    fn node(
+        &mut self,
+        last: usize,
+        excluded: Vec<Vec<u32>>,
+        others: usize,
+        limits: &ExactLimits,
+        start: Instant,
+        programs: &mut u64,
+    ) -> Result<Option<Option<Node>>, ExactError> {
+        let mut tables = Vec::with_capacity(excluded.len());
+        for (t, out) in excluded.iter().enumerate() {
+            let with_h = t == last;
+            if out.is_empty() {
+                tables.push(match with_h {
+                    true => self.level[t].clone(),
+                    false => self.prefix[t].clone(),
+                });
+                continue;
+            }
+            let key = (t, with_h, out.clone());
+            if let Some(table) = self.cache.get(&key) {
+                tables.push(table.clone());
+                continue;
+            }
+            let pool: Vec<usize> = self
+                .pool
+                .iter()
+                .copied()
+                .filter(|&i| out.binary_search(&(i as u32)).is_err())
+                .collect();
+            let forced = with_h.then_some(self.h);
+            let Some(table) = self.table_of(t, forced, &pool, limits, start, programs)? else {
+                return Ok(None);
+            };
+            self.cache.insert(key, table.clone());
+            tables.push(table);
+        }
+        let Some((bound, split)) = combine(&|t: usize| &tables[t], tables.len(), others) else {
+            return Ok(Some(None));
+        };
+        Ok(Some(Some(Node {
+            last,
+            excluded,
+            tables,
+            bound,
+            split,
+        })))
+    }
+}
+
+/// The members of a node's covers with their teams, sorted.
+fn node_pairs(node: &Node) -> Vec<(u32, u16)> {
+    let mut pairs: Vec<(u32, u16)> = Vec::new();
+    for (t, (&s, table)) in node.split.iter().zip(&node.tables).enumerate() {
+        if let Some((_, set)) = &table[s] {
+            pairs.extend(set.iter().map(|&m| (m, t as u16)));
+        }
+    }
+    pairs.sort_unstable();
+    pairs
+}
+
+/// A robot in two or more teams of `pairs` (sorted), with those teams.
+fn shared_robot(pairs: &[(u32, u16)]) -> Option<(u32, Vec<usize>)> {
+    let at = pairs.windows(2).position(|w| w[0].0 == w[1].0)?;
+    let r = pairs[at].0;
+    let teams = pairs[at..]
+        .iter()
+        .take_while(|p| p.0 == r)
+        .map(|p| p.1 as usize)
+        .collect();
+    Some((r, teams))
+}
+
 /// The least sum of one entry per table, the entries' counts adding up to at
 /// most `most`, with the count taken from each table (`None`: no entry
 /// combination exists).
@@ -319,5 +502,12 @@ mod tests {
         assert_eq!(combine(&at, 2, 4), Some((5.0, vec![2, 2])));
         // One member cannot staff two teams.
         assert_eq!(combine(&at, 2, 1), None);
+    }
+
+    #[test]
+    fn a_shared_robot_comes_with_every_team_that_holds_it() {
+        let pairs = [(1, 0), (4, 0), (4, 1), (4, 2), (7, 1)];
+        assert_eq!(shared_robot(&pairs), Some((4, vec![0, 1, 2])));
+        assert_eq!(shared_robot(&[(1, 0), (4, 1)]), None);
     }
 }

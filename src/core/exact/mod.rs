@@ -89,7 +89,7 @@
 //! verified as a witness, the coalition re-evaluated, and both kept on the front
 //! ([`Archive::offer_with_teams`]). The programs grow with the sub-task count
 //! (three sub-tasks: about three times the variables and covering rows), so
-//! each is first answered from per-team tables ([`decompose`]: every team's
+//! each is first answered from per-team tables (module `decompose`: every team's
 //! cheapest covers by count over the prefix, with and without `h`): their
 //! min-plus combination is the level's bound in place of the relaxation, and
 //! the program's optimum when the covers attaining it share no robot; only

@@ -1,6 +1,6 @@
 //! The epsilon-constraint sweep over the levels (last members) of the arrival
 //! order; see the module docs of [`super`].
-use super::decompose::Tables;
+use super::decompose::{Settled, Tables};
 use super::program::{Answer, Cover, Program};
 use super::prune::Dominance;
 use super::{ExactError, ExactFront, ExactLimits};
@@ -96,7 +96,7 @@ pub(super) fn run(problem: &Problem, limits: &ExactLimits) -> Result<ExactFront,
                 break;
             }
         }
-        let level = sweep.level(h, &order[..pos], &prefix_sum, &dominance, tables.as_ref());
+        let level = sweep.level(h, &order[..pos], &prefix_sum, &dominance, tables.as_mut());
         if let Some(t) = tables.as_mut() {
             t.leave(problem);
         }
@@ -144,7 +144,7 @@ impl Sweep<'_> {
         prefix: &[usize],
         prefix_sum: &[f64],
         dominance: &Dominance,
-        tables: Option<&Tables>,
+        mut tables: Option<&mut Tables>,
     ) -> Result<(), Halt> {
         let p = self.problem;
         let row_h = p.ext_row(h);
@@ -207,7 +207,7 @@ impl Sweep<'_> {
             if !self.budget_left() {
                 return Err(Halt::Limit);
             }
-            let lb = match tables {
+            let lb = match tables.as_deref() {
                 // The team tables' bound (no program).
                 Some(t) => t
                     .answer(others)
@@ -254,22 +254,17 @@ impl Sweep<'_> {
             if !self.budget_left() {
                 return Err(Halt::Limit);
             }
-            if let Some(t) = tables {
-                let answer = t.answer(others);
-                let Some(lb) = answer.bound else {
-                    return Ok(());
-                };
-                if cost_h + lb > p.thresholds.max_cost + CAP_TOL {
-                    return Ok(());
-                }
-                if let Some((pairs, team_h)) = answer.coalition {
-                    // The tables' covers are disjoint: the program's optimum.
-                    self.result.subproblems += 1;
-                    let (chosen, teams) = pairs.into_iter().unzip();
-                    let (cost, count) = self.record(h, chosen, teams, team_h)?;
-                    let below = count.min(self.stair.first_at_most(cost));
-                    others = below.saturating_sub(2).min(others);
-                    continue;
+            if let Some(t) = tables.as_deref_mut() {
+                match self.by_tables(t, cost_h, others)? {
+                    Settled::Optimal(pairs, team_h) => {
+                        let (chosen, teams) = pairs.into_iter().unzip();
+                        let (cost, count) = self.record(h, chosen, teams, team_h)?;
+                        let below = count.min(self.stair.first_at_most(cost));
+                        others = below.saturating_sub(2).min(others);
+                        continue;
+                    }
+                    Settled::Infeasible => return Ok(()),
+                    Settled::Unsettled => {}
                 }
             }
             let vars = candidates(others);
@@ -307,6 +302,34 @@ impl Sweep<'_> {
             let below = count.min(self.stair.first_at_most(cost));
             others = below.saturating_sub(2).min(others);
         }
+    }
+
+    /// The level's program with at most `others` members besides its last
+    /// one (of cost `cost_h`) from the team tables: their answer when the
+    /// covers attaining the bound are disjoint, else the branching's; the
+    /// solver's turn when that is unsettled.
+    fn by_tables(
+        &mut self,
+        t: &mut Tables,
+        cost_h: f64,
+        others: usize,
+    ) -> Result<Settled, ExactError> {
+        let max_cost = self.problem.thresholds.max_cost - cost_h;
+        let answer = t.answer(others);
+        match answer.bound {
+            None => return Ok(Settled::Infeasible),
+            Some(lb) if lb > max_cost + CAP_TOL => return Ok(Settled::Infeasible),
+            Some(_) => {}
+        }
+        if let Some((pairs, team_h)) = answer.coalition {
+            self.result.subproblems += 1;
+            return Ok(Settled::Optimal(pairs, team_h));
+        }
+        let r = &mut self.result;
+        let mut used = r.subproblems + r.relaxations;
+        let settled = t.settle(others, max_cost, self.limits, self.start, &mut used)?;
+        r.subproblems = used - r.relaxations;
+        Ok(settled)
     }
 
     /// Whether the last member `h` alone is feasible (`covers`: its row covers
