@@ -305,7 +305,7 @@ pub fn solve_observed(
         max_evaluations: None,
         deadline: cfg.deadline.map(|d| d.saturating_sub(start.elapsed())),
     };
-    let run = optimizer::run_seeded(
+    let mut run = optimizer::run_seeded(
         &problem,
         opt.as_mut(),
         stop,
@@ -318,6 +318,13 @@ pub fn solve_observed(
         },
     );
     let mut timings = run.timings;
+    if cfg.profile == Profile::Scaled {
+        // Single-member moves on the front's coalitions (each result weakly
+        // dominates its start).
+        let t = Instant::now();
+        super::polish::polish(&problem, &mut run.archive);
+        timings.interior += t.elapsed().as_secs_f64();
+    }
     timings.filter = filter_secs;
     timings.extremes += quick_secs;
     let t = Instant::now();
