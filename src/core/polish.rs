@@ -14,7 +14,8 @@
 //!
 //! Every move lowers the cost and raises neither the time nor the count, so
 //! the result weakly dominates the coalition it starts from; it is verified
-//! (its teams as a witness in coverage `subtasks`, the evaluation in coverage
+//! as the exact algorithm's solutions are (`exact::checked`: its
+//! teams as a witness in coverage `subtasks`, the evaluation in coverage
 //! `task`) and offered to the repository. Without `different` constraints a
 //! team's extended sums covering its requirement is exactly feasibility (see
 //! [`super::exact`]), which is what the moves check.
@@ -31,7 +32,8 @@
 //!   traveling salesman problem", EMO 2003 (local search from the points of a
 //!   front, each kept when not dominated).
 use super::archive::Archive;
-use super::problem::{Evaluation, Problem, Scratch, CAP_TOL};
+use super::exact::checked;
+use super::problem::{Problem, Scratch, CAP_TOL};
 
 /// Candidates up to which the moves run (as the staircases of
 /// [`super::interior`]).
@@ -50,6 +52,18 @@ pub fn polish(problem: &Problem, archive: &mut Archive) -> usize {
             .total_cmp(&problem.cost_of(b as usize))
             .then(a.cmp(&b))
     });
+    // Per team, its requirement's positive extended columns.
+    let columns: Vec<Vec<usize>> = (0..problem.teams())
+        .map(|t| {
+            let req = problem.team_requirement(t);
+            problem
+                .ext_positive()
+                .iter()
+                .copied()
+                .filter(|&k| req[k] > CAP_TOL)
+                .collect()
+        })
+        .collect();
     let mut scratch = Scratch::default();
     let starts: Vec<(Vec<u32>, Vec<u16>)> = archive
         .entries()
@@ -66,19 +80,17 @@ pub fn polish(problem: &Problem, archive: &mut Archive) -> usize {
                 None => continue,
             },
         };
-        let mut mv = Moves::new(problem, members, teams);
+        let mut mv = Moves::new(problem, &columns, members, teams);
         // The start improved, then ever earlier: the latest member replaced
         // by an earlier one, and the moves again under the new time.
         let mut changed = mv.settle(&by_cost);
         for _ in 0..=ADVANCES {
             if changed {
-                let (members, teams) = mv.sorted();
-                if let Some(eval) = verified(problem, &members, &teams, &mut scratch) {
-                    let teams = if problem.team_rules().is_some() {
-                        teams
-                    } else {
-                        Vec::new()
-                    };
+                // Verified: the teams as a witness, or the evaluation.
+                let within = checked(problem, mv.pairs(), &mut scratch)
+                    .ok()
+                    .filter(|c| problem.thresholds.violated(&c.2.point).is_none());
+                if let Some((members, teams, eval)) = within {
                     archive.offer_with_teams(&members, &eval, &teams);
                     offered += 1;
                 }
@@ -93,7 +105,7 @@ pub fn polish(problem: &Problem, archive: &mut Archive) -> usize {
     offered
 }
 
-/// Times each coalition is moved earlier (see [`Moves::advance`]).
+/// Times each coalition is moved earlier (see `Moves::advance`).
 pub const ADVANCES: usize = 32;
 
 /// A coalition under moves: its members and their teams, each team's
@@ -104,26 +116,19 @@ struct Moves<'a> {
     teams: Vec<u16>,
     sums: Vec<Vec<f64>>,
     /// Per team, its requirement's positive extended columns.
-    columns: Vec<Vec<usize>>,
+    columns: &'a [Vec<usize>],
     inside: Vec<bool>,
 }
 
 impl<'a> Moves<'a> {
-    fn new(problem: &'a Problem, members: Vec<u32>, teams: Vec<u16>) -> Self {
-        let team_count = problem.teams().max(1);
+    fn new(
+        problem: &'a Problem,
+        columns: &'a [Vec<usize>],
+        members: Vec<u32>,
+        teams: Vec<u16>,
+    ) -> Self {
         let width = problem.ext_requirement().len();
-        let columns: Vec<Vec<usize>> = (0..team_count)
-            .map(|t| {
-                let req = problem.team_requirement(t);
-                problem
-                    .ext_positive()
-                    .iter()
-                    .copied()
-                    .filter(|&k| req[k] > CAP_TOL)
-                    .collect()
-            })
-            .collect();
-        let mut sums = vec![vec![0.0; width]; team_count];
+        let mut sums = vec![vec![0.0; width]; columns.len()];
         let mut inside = vec![false; problem.len()];
         for (&m, &t) in members.iter().zip(&teams) {
             let row = problem.ext_row(m as usize);
@@ -182,16 +187,13 @@ impl<'a> Moves<'a> {
         }
     }
 
-    /// The members sorted, with their teams.
-    fn sorted(&self) -> (Vec<u32>, Vec<u16>) {
-        let mut pairs: Vec<(u32, u16)> = self
-            .members
+    /// The members with their teams.
+    fn pairs(&self) -> Vec<(u32, u16)> {
+        self.members
             .iter()
             .copied()
             .zip(self.teams.iter().copied())
-            .collect();
-        pairs.sort_unstable();
-        pairs.into_iter().unzip()
+            .collect()
     }
 
     /// Whether team `t` still covers its requirement with `out` leaving it
@@ -278,29 +280,6 @@ impl<'a> Moves<'a> {
             }
         }
     }
-}
-
-/// The evaluation of a moved coalition when it is feasible: its teams
-/// verified as a witness in coverage `subtasks`, evaluated in coverage `task`.
-fn verified(
-    problem: &Problem,
-    members: &[u32],
-    teams: &[u16],
-    scratch: &mut Scratch,
-) -> Option<Evaluation> {
-    match problem.team_rules() {
-        Some(rules) => rules
-            .verify(problem, members, teams, scratch.teams_mut())
-            .then(|| Evaluation {
-                point: problem.objectives(members),
-                sat_t: 1.0,
-                sat_c: 1.0,
-                p_feas: 1.0,
-                feasible: true,
-            }),
-        None => Some(problem.evaluate(members, scratch)).filter(|e| e.feasible),
-    }
-    .filter(|e| problem.thresholds.violated(&e.point).is_none())
 }
 
 #[cfg(test)]

@@ -119,8 +119,6 @@ pub(super) struct Tables {
     most: usize,
     /// The current level's last member.
     h: usize,
-    /// The candidates before it.
-    pool: Vec<usize>,
     /// This level's tables under exclusions, built by the branching.
     cache: HashMap<Key, Table>,
 }
@@ -142,7 +140,6 @@ impl Tables {
             level: empty,
             most,
             h: usize::MAX,
-            pool: Vec::new(),
             cache: HashMap::new(),
         })
     }
@@ -159,7 +156,6 @@ impl Tables {
         programs: &mut u64,
     ) -> Result<bool, ExactError> {
         self.h = h;
-        self.pool = prefix.to_vec();
         self.cache.clear();
         for t in 0..self.alone.len() {
             let Some(table) = self.table_of(t, Some(h), prefix, limits, start, programs)? else {
@@ -258,13 +254,7 @@ impl Tables {
         let teams = self.alone.len();
         let mut best: Option<(f64, usize, Vec<usize>)> = None;
         for last in 0..teams {
-            let table = |t: usize| {
-                if t == last {
-                    &self.level[t]
-                } else {
-                    &self.prefix[t]
-                }
-            };
+            let table = |t: usize| self.table(t, last);
             if let Some((c, split)) = combine(&table, teams, others) {
                 if best.as_ref().is_none_or(|b| c < b.0) {
                     best = Some((c, last, split));
@@ -277,22 +267,20 @@ impl Tables {
                 coalition: None,
             };
         };
-        let mut pairs: Vec<(u32, u16)> = Vec::new();
-        for (t, &s) in split.iter().enumerate() {
-            let table = if t == last {
-                &self.level[t]
-            } else {
-                &self.prefix[t]
-            };
-            if let Some((_, set)) = &table[s] {
-                pairs.extend(set.iter().map(|&m| (m, t as u16)));
-            }
-        }
-        pairs.sort_unstable();
-        let disjoint = pairs.windows(2).all(|w| w[0].0 != w[1].0);
+        let pairs = members_of(&split, |t| self.table(t, last));
+        let disjoint = shared_robot(&pairs).is_none();
         Answer {
             bound: Some(bound),
             coalition: disjoint.then_some((pairs, last as u16)),
+        }
+    }
+
+    /// Team `t`'s table with the last member in team `last`: `B_t` there,
+    /// `A_t` elsewhere.
+    fn table(&self, t: usize, last: usize) -> &Table {
+        match t == last {
+            true => &self.level[t],
+            false => &self.prefix[t],
         }
     }
 }
@@ -307,6 +295,7 @@ impl Tables {
     /// optimum. `max_cost` caps the cost besides `h`.
     pub(super) fn settle(
         &mut self,
+        prefix: &[usize],
         others: usize,
         max_cost: f64,
         limits: &ExactLimits,
@@ -314,31 +303,33 @@ impl Tables {
         programs: &mut u64,
     ) -> Result<Settled, ExactError> {
         let teams = self.alone.len();
+        // Nodes to build (`h`'s team, the exclusions): first the roots.
+        let mut pending: Vec<(usize, Vec<Vec<u32>>)> = (0..teams)
+            .map(|last| (last, vec![Vec::new(); teams]))
+            .collect();
         let mut open: Vec<Node> = Vec::new();
-        for last in 0..teams {
-            let excluded = vec![Vec::new(); teams];
-            match self.node(last, excluded, others, limits, start, programs)? {
-                Some(Some(n)) if n.bound <= max_cost + CAP_TOL => open.push(n),
-                Some(_) => {}
-                None => return Ok(Settled::Unsettled),
-            }
-        }
         let mut expanded = 0;
         loop {
+            for (last, excluded) in pending.drain(..) {
+                match self.node(prefix, last, excluded, others, limits, start, programs)? {
+                    Some(Some(n)) if n.bound <= max_cost + CAP_TOL => open.push(n),
+                    Some(_) => {}
+                    None => return Ok(Settled::Unsettled),
+                }
+            }
             let Some(at) = (0..open.len()).min_by(|&a, &b| open[a].bound.total_cmp(&open[b].bound))
             else {
                 return Ok(Settled::Infeasible);
             };
             let node = open.swap_remove(at);
-            let pairs = node_pairs(&node);
-            let Some(shared) = shared_robot(&pairs) else {
+            let pairs = members_of(&node.split, |t| &node.tables[t]);
+            let Some((r, with_r)) = shared_robot(&pairs) else {
                 return Ok(Settled::Optimal(pairs, node.last as u16));
             };
             expanded += 1;
             if expanded > NODES {
                 return Ok(Settled::Unsettled);
             }
-            let (r, with_r) = shared;
             for &j in &with_r {
                 let mut excluded = node.excluded.clone();
                 for &u in with_r.iter().filter(|&&u| u != j) {
@@ -346,19 +337,18 @@ impl Tables {
                         excluded[u].insert(at, r);
                     }
                 }
-                match self.node(node.last, excluded, others, limits, start, programs)? {
-                    Some(Some(n)) if n.bound <= max_cost + CAP_TOL => open.push(n),
-                    Some(_) => {}
-                    None => return Ok(Settled::Unsettled),
-                }
+                pending.push((node.last, excluded));
             }
         }
     }
 
-    /// The node of `h` in team `last` under `excluded`: `Some(None)` when its
-    /// tables admit no coalition, `None` when a limit stopped a table.
+    /// The node of `h` in team `last` under `excluded` (over `prefix`, the
+    /// candidates before `h`): `Some(None)` when its tables admit no
+    /// coalition, `None` when a limit stopped a table.
+    #[allow(clippy::too_many_arguments)]
     fn node(
         &mut self,
+        prefix: &[usize],
         last: usize,
         excluded: Vec<Vec<u32>>,
         others: usize,
@@ -370,10 +360,7 @@ impl Tables {
         for (t, out) in excluded.iter().enumerate() {
             let with_h = t == last;
             if out.is_empty() {
-                tables.push(match with_h {
-                    true => self.level[t].clone(),
-                    false => self.prefix[t].clone(),
-                });
+                tables.push(self.table(t, last).clone());
                 continue;
             }
             let key = (t, with_h, out.clone());
@@ -381,8 +368,7 @@ impl Tables {
                 tables.push(table.clone());
                 continue;
             }
-            let pool: Vec<usize> = self
-                .pool
+            let pool: Vec<usize> = prefix
                 .iter()
                 .copied()
                 .filter(|&i| out.binary_search(&(i as u32)).is_err())
@@ -407,11 +393,12 @@ impl Tables {
     }
 }
 
-/// The members of a node's covers with their teams, sorted.
-fn node_pairs(node: &Node) -> Vec<(u32, u16)> {
+/// The members of the covers `split` picks (entry `split[t]` of team `t`'s
+/// table) with their teams, sorted.
+fn members_of<'a>(split: &[usize], table: impl Fn(usize) -> &'a Table) -> Vec<(u32, u16)> {
     let mut pairs: Vec<(u32, u16)> = Vec::new();
-    for (t, (&s, table)) in node.split.iter().zip(&node.tables).enumerate() {
-        if let Some((_, set)) = &table[s] {
+    for (t, &s) in split.iter().enumerate() {
+        if let Some((_, set)) = &table(t)[s] {
             pairs.extend(set.iter().map(|&m| (m, t as u16)));
         }
     }

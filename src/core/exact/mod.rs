@@ -246,7 +246,7 @@ fn cheapest_start(
 /// evaluated by [`Problem::evaluate`]. Returns the members, their teams (empty in
 /// coverage `task`) and the evaluation; a solution that fails either check is a
 /// solver error.
-fn checked(
+pub(crate) fn checked(
     problem: &Problem,
     mut pairs: Vec<(u32, u16)>,
     scratch: &mut Scratch,

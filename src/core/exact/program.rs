@@ -131,6 +131,30 @@ pub(super) fn relaxed_objective(lp: microlp::Problem) -> Result<Option<f64>, Exa
 /// its `(team, variable)` pairs.
 type Slots = Vec<Vec<(u16, microlp::Variable)>>;
 
+impl<'a> Program<'a> {
+    /// The cheapest set of `vars` covering `cover` with at most `most`
+    /// members and cost at most `cost_cap`, for the general solver alone (no
+    /// dedicated search first, no node limit): a sweep step.
+    pub(super) fn cheapest(
+        problem: &'a Problem,
+        vars: &'a [usize],
+        cover: &'a Cover,
+        most: usize,
+        cost_cap: Option<f64>,
+    ) -> Self {
+        Program {
+            problem,
+            vars,
+            cover,
+            most,
+            cost_cap,
+            by_count: false,
+            branch_first: false,
+            nodes: None,
+        }
+    }
+}
+
 impl Program<'_> {
     /// Builds the program; `integral` chooses binary or `[0, 1]` variables.
     fn build(&self, integral: bool) -> (microlp::Problem, Slots) {

@@ -215,18 +215,8 @@ impl Sweep<'_> {
                     .filter(|&lb| cost_h + lb <= p.thresholds.max_cost + CAP_TOL),
                 None => {
                     let vars = candidates(others);
-                    let program = Program {
-                        problem: p,
-                        vars: &vars,
-                        cover: &cover,
-                        most: others,
-                        cost_cap,
-                        by_count: false,
-                        branch_first: false,
-                        nodes: None,
-                    };
                     self.result.relaxations += 1;
-                    program.relaxation()?
+                    Program::cheapest(p, &vars, &cover, others, cost_cap).relaxation()?
                 }
             };
             let Some(lb) = lb else {
@@ -255,12 +245,11 @@ impl Sweep<'_> {
                 return Err(Halt::Limit);
             }
             if let Some(t) = tables.as_deref_mut() {
-                match self.by_tables(t, cost_h, others)? {
+                match self.by_tables(t, prefix, cost_h, others)? {
                     Settled::Optimal(pairs, team_h) => {
                         let (chosen, teams) = pairs.into_iter().unzip();
                         let (cost, count) = self.record(h, chosen, teams, team_h)?;
-                        let below = count.min(self.stair.first_at_most(cost));
-                        others = below.saturating_sub(2).min(others);
+                        others = self.below(others, cost, count);
                         continue;
                     }
                     Settled::Infeasible => return Ok(()),
@@ -269,16 +258,7 @@ impl Sweep<'_> {
             }
             let vars = candidates(others);
             let warm = self.warm_start(others, &vars);
-            let program = Program {
-                problem: p,
-                vars: &vars,
-                cover: &cover,
-                most: others,
-                cost_cap,
-                by_count: false,
-                branch_first: false,
-                nodes: None,
-            };
+            let program = Program::cheapest(p, &vars, &cover, others, cost_cap);
             self.result.subproblems += 1;
             let (chosen, teams, forced_team, proven) =
                 match program.solve(warm.as_deref(), self.remaining())? {
@@ -297,20 +277,26 @@ impl Sweep<'_> {
                 self.result.optimal = false;
                 return Err(Halt::Limit);
             }
-            // Later programs need fewer members than this one and than any
-            // count whose best known cost is already <= this cost.
-            let below = count.min(self.stair.first_at_most(cost));
-            others = below.saturating_sub(2).min(others);
+            others = self.below(others, cost, count);
         }
     }
 
+    /// The members besides the last one the level's next program may have,
+    /// after a solution of `cost` with `count` members: fewer than this one's
+    /// and than any count whose best known cost is already `<= cost`.
+    fn below(&self, others: usize, cost: f64, count: usize) -> usize {
+        let below = count.min(self.stair.first_at_most(cost));
+        below.saturating_sub(2).min(others)
+    }
+
     /// The level's program with at most `others` members besides its last
-    /// one (of cost `cost_h`) from the team tables: their answer when the
+    /// one (of cost `cost_h`, after `prefix`) from the team tables: their answer when the
     /// covers attaining the bound are disjoint, else the branching's; the
     /// solver's turn when that is unsettled.
     fn by_tables(
         &mut self,
         t: &mut Tables,
+        prefix: &[usize],
         cost_h: f64,
         others: usize,
     ) -> Result<Settled, ExactError> {
@@ -327,7 +313,7 @@ impl Sweep<'_> {
         }
         let r = &mut self.result;
         let mut used = r.subproblems + r.relaxations;
-        let settled = t.settle(others, max_cost, self.limits, self.start, &mut used)?;
+        let settled = t.settle(prefix, others, max_cost, self.limits, self.start, &mut used)?;
         r.subproblems = used - r.relaxations;
         Ok(settled)
     }
