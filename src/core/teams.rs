@@ -17,6 +17,13 @@
 //! 1. **Aggregate** (necessary): the coalition's column sums cover the sum of the
 //!    teams' requirements (that is the `task` mode's capability check). O(1) given
 //!    the sums the evaluation already has.
+//!    Before the exact search (step 4), two more necessary conditions, each
+//!    column alone: the members' values capped at the largest team need cover
+//!    the teams' total, and the fewest members covering each team's need (its
+//!    largest values first) add up to at most the members. O(members x
+//!    columns x log members); they answer only what the search would also
+//!    answer "infeasible" (the local moves of [`super::polish`] send it
+//!    thousands of near-miss sets).
 //! 2. **Greedy** (sufficient): members by decreasing relative usefulness, each to
 //!    the team it helps most (relative to that team's requirement). O(members x
 //!    teams x columns).
@@ -349,7 +356,7 @@ impl Teams {
             scratch.stats.improved += 1;
             return FEASIBLE;
         }
-        if !aggregate {
+        if !aggregate || self.counted_out(members.len(), scratch) {
             scratch.stats.aggregate += 1;
         } else {
             scratch.stats.searched += 1;
@@ -406,6 +413,46 @@ impl Teams {
         }
         self.gather(problem, members, scratch);
         self.search(problem, members, scratch, budget) == Some(true)
+    }
+
+    /// Two necessary conditions on the gathered members' values, each
+    /// column alone (teams are disjoint): their values capped at the largest
+    /// team need cover the teams' total need, and the fewest members that
+    /// cover each team's need (its largest values first, the most over its
+    /// columns) add up to no more than the members. True when one fails:
+    /// then no assignment exists.
+    fn counted_out(&self, members: usize, scratch: &mut TeamScratch) -> bool {
+        let m = self.cols.len();
+        let mut fewest = vec![0usize; self.k];
+        let column = &mut scratch.suffix;
+        for j in 0..m {
+            column.clear();
+            column.extend((0..members).map(|i| scratch.vals[i * m + j]));
+            let cap = (0..self.k)
+                .map(|t| self.need[t * m + j])
+                .fold(0.0, f64::max);
+            let capped: f64 = column.iter().map(|v| v.min(cap)).sum();
+            if capped < self.total[j] - CAP_TOL {
+                return true;
+            }
+            column.sort_by(|a, b| b.total_cmp(a));
+            for (t, f) in fewest.iter_mut().enumerate() {
+                let need = self.need[t * m + j];
+                if need <= CAP_TOL {
+                    continue;
+                }
+                let mut sum = 0.0;
+                let k = column
+                    .iter()
+                    .position(|&v| {
+                        sum += v;
+                        sum >= need - CAP_TOL
+                    })
+                    .map_or(members + 1, |p| p + 1);
+                *f = (*f).max(k);
+            }
+        }
+        fewest.iter().sum::<usize>() > members
     }
 
     /// The least ratio over the checked columns of the members' total, each
@@ -1265,6 +1312,92 @@ mod tests {
     fn problem(robots: &[Robot], t: &Task) -> Problem {
         let idx: Vec<usize> = (0..robots.len()).collect();
         Problem::new(robots, &idx, t, FeasibilityWeights::default())
+    }
+
+    /// Whether the count conditions refute `members` of `p`.
+    fn counted_out(p: &Problem, members: &[u32], sc: &mut Scratch) -> bool {
+        let rules = p.team_rules().expect("teams");
+        rules.gather(p, members, sc.teams_mut());
+        rules.counted_out(members.len(), sc.teams_mut())
+    }
+
+    /// Whether the exact search alone (no count conditions) staffs `members`.
+    fn searched(p: &Problem, members: &[u32], sc: &mut Scratch) -> bool {
+        let rules = p.team_rules().expect("teams");
+        rules.gather(p, members, sc.teams_mut());
+        rules.decide(p, members, sc.teams_mut(), SEARCH_BUDGET)
+    }
+
+    /// What the aggregate sums let pass and no assignment staffs: one member
+    /// for two teams (the count), a value beyond one team's need counted for
+    /// another (the capped sums); a set that can be staffed is not refuted.
+    #[test]
+    fn count_conditions_refute_sets_the_aggregate_lets_pass() {
+        let none = [0.0, 0.0];
+        let robots = vec![
+            robot("both", [2.0, 2.0], none),
+            robot("big", [4.0, 0.0], none),
+            robot("small", [0.5, 0.0], none),
+            robot("two", [2.0, 0.0], none),
+        ];
+        let mut sc = Scratch::default();
+        // sub1 needs kind 0, sub2 kind 1: `both` covers the sum alone.
+        let split = task(
+            &[([2.0, 0.0], none), ([0.0, 2.0], none)],
+            vec![],
+            Coverage::Subtasks,
+        );
+        let p = problem(&robots, &split);
+        assert!(counted_out(&p, &[0], &mut sc));
+        assert!(!searched(&p, &[0], &mut sc));
+        // Both need 2 of kind 0: `big` and `small` sum to 4.5 >= 4.
+        let same = task(
+            &[([2.0, 0.0], none), ([2.0, 0.0], none)],
+            vec![],
+            Coverage::Subtasks,
+        );
+        let p = problem(&robots, &same);
+        assert!(counted_out(&p, &[1, 2], &mut sc));
+        assert!(!searched(&p, &[1, 2], &mut sc));
+        assert!(!counted_out(&p, &[1, 3], &mut sc));
+        assert!(searched(&p, &[1, 3], &mut sc));
+    }
+
+    /// On generated fleets, no set the conditions refute can be staffed (by
+    /// the exact search alone), and they refute some that the aggregate sums
+    /// let pass.
+    #[test]
+    fn count_conditions_never_refute_a_staffable_set() {
+        use rand::{Rng, SeedableRng};
+        let mut refuted = 0;
+        for seed in 1..=3 {
+            let mut g = crate::core::generate::generate(200, seed, 3);
+            g.task.coverage = Coverage::Subtasks;
+            let p = problem(&g.robots, &g.task);
+            let rules = p.team_rules().expect("teams");
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+            let mut sc = Scratch::default();
+            for _ in 0..400 {
+                let size = rng.gen_range(2..12);
+                let mut members: Vec<u32> = (0..size)
+                    .map(|_| rng.gen_range(0..p.len() as u32))
+                    .collect();
+                members.sort_unstable();
+                members.dedup();
+                let mut sums = vec![0.0; p.ext_requirement().len()];
+                for &m in &members {
+                    for (s, r) in sums.iter_mut().zip(p.ext_row(m as usize)) {
+                        *s += r;
+                    }
+                }
+                if !rules.aggregate_ok(&sums) || !counted_out(&p, &members, &mut sc) {
+                    continue;
+                }
+                refuted += 1;
+                assert!(!searched(&p, &members, &mut sc), "seed {seed}: {members:?}");
+            }
+        }
+        assert!(refuted > 0, "no set refuted");
     }
 
     /// Brute force over every assignment: the definition of the `subtasks` mode.

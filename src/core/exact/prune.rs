@@ -100,7 +100,7 @@ fn beats(a: &[f64], ca: f64, ia: usize, b: &[f64], cb: f64, ib: usize) -> bool {
 /// dominators has at least `m` surviving ones (the first `m` of its dominators in
 /// that order have fewer than `m` dominators each, all among its own), so the
 /// answer is the same as counting every dominator.
-pub(super) fn survivors(
+pub(crate) fn survivors(
     problem: &Problem,
     pool: &[usize],
     columns: &[usize],

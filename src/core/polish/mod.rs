@@ -1,0 +1,207 @@
+//! Local moves on the front's coalitions, after the search.
+//!
+//! A coalition on the search's front is often a member or two away from a
+//! cheaper one of the same time and count: the search draws members at
+//! random, and the staircases' programs give the cheapest coalition of a
+//! time, not of every count. So every coalition of the repository is
+//! improved by moves that keep it feasible, in three passes:
+//!
+//! 1. **Single-member moves** ([`moves`]), each member keeping its team:
+//!    *drop* the dearest member whose team (the whole coalition in coverage
+//!    `task`) still covers its requirement without it; else *swap* a member,
+//!    the dearest first, for the cheapest candidate outside the coalition
+//!    that costs less, arrives no later than the coalition's time and keeps
+//!    the member's team covering. Then up to [`ADVANCES`] times the latest
+//!    member is replaced by the cheapest earlier-arriving candidate that
+//!    keeps its team covering, and the moves run again under the new time.
+//! 2. **The same with the teams assigned anew** (coverage `subtasks`, two or
+//!    more teams): where no move of pass 1 applies, the drop or the swap
+//!    whose remaining members the exact team check ([`super::teams`], within
+//!    [`SEARCH_BUDGET_INNER`] nodes) can staff: in the coverage-`subtasks`
+//!    fronts measured, most coalitions next to the exact front were one swap
+//!    away once two or three members changed teams. At most
+//!    [`REGROUP_TRIES`] replacements per member pass the aggregate check and
+//!    go to the team check; a member set is checked once per pass; an
+//!    advance that reaches a coalition the pass has already moved from stops.
+//! 3. **Every team re-staffed** ([`reteam`], coverage `subtasks`): each team
+//!    of each coalition replaced by the cheapest cover of its requirement by
+//!    at most as many members, from the candidates arriving by the
+//!    coalition's time that no other team holds (a depth-first search within
+//!    [`reteam::COVER_NODES`] nodes), and the moves of pass 2 once more.
+//!
+//! Every move lowers the cost and raises neither the time nor the count, so
+//! the result weakly dominates the coalition it starts from; it is verified
+//! as the exact algorithm's solutions are (`exact::checked`: its teams as a
+//! witness in coverage `subtasks`, the evaluation in coverage `task`) and
+//! offered to the repository. Without `different` constraints a team's
+//! extended sums covering its requirement is exactly feasibility (see
+//! [`super::exact`]), which is what the moves check.
+//!
+//! What it gives up: exchanges of two or more members inside one move other
+//! than a whole team's (a coalition whose improvement needs two teams
+//! re-staffed together stays as it is); the team check's budget (a set it
+//! cannot decide within it is not taken); with `different` constraints and
+//! above [`POLISH_UP_TO`] candidates it does not run. What each pass adds and
+//! costs is measured in `results/interior.md`.
+//!
+//! # References
+//!
+//! - E. Aarts, J. K. Lenstra (eds.), "Local Search in Combinatorial
+//!   Optimization", Wiley 1997 (neighbourhoods of single exchanges).
+//! - L. Paquete, T. Stützle, "A two-phase local search for the biobjective
+//!   traveling salesman problem", EMO 2003 (local search from the points of a
+//!   front, each kept when not dominated).
+//! - P. Hansen, N. Mladenović, "Variable neighborhood search: principles and
+//!   applications", European Journal of Operational Research 130(3), 2001
+//!   (a larger neighbourhood where the smaller one is exhausted).
+use super::archive::Archive;
+use super::exact::checked;
+use super::problem::{Problem, Scratch, CAP_TOL};
+use super::teams::SEARCH_BUDGET_INNER;
+use moves::{Known, Moves};
+use std::collections::HashSet;
+
+mod moves;
+pub mod reteam;
+
+/// Candidates up to which the moves run (as the staircases of
+/// [`super::interior`]).
+pub const POLISH_UP_TO: usize = 2_500;
+
+/// Times each coalition is moved earlier (see the module docs).
+pub const ADVANCES: usize = 32;
+
+/// Most replacements of one member that pass 2 sends to the team check.
+pub const REGROUP_TRIES: usize = 32;
+
+/// Improves every coalition of `archive` by the passes of the module docs
+/// and offers the results to it; returns how many it offered.
+pub fn polish(problem: &Problem, archive: &mut Archive) -> usize {
+    if problem.len() > POLISH_UP_TO || problem.has_different() || problem.is_empty() {
+        return 0;
+    }
+    let ctx = Context::new(problem);
+    let mut offered = ctx.pass(archive, false);
+    if problem.teams() >= 2 {
+        offered += ctx.pass(archive, true);
+        offered += reteam::reteam(&ctx, archive);
+    }
+    offered
+}
+
+/// What every pass shares: the problem, its candidates by cost, every team's
+/// requirement columns.
+pub(crate) struct Context<'a> {
+    problem: &'a Problem,
+    /// Candidate indices, cheapest first.
+    by_cost: Vec<u32>,
+    /// Per team, its requirement's positive extended columns.
+    columns: Vec<Vec<usize>>,
+}
+
+impl<'a> Context<'a> {
+    fn new(problem: &'a Problem) -> Self {
+        let mut by_cost: Vec<u32> = (0..problem.len() as u32).collect();
+        by_cost.sort_by(|&a, &b| {
+            problem
+                .cost_of(a as usize)
+                .total_cmp(&problem.cost_of(b as usize))
+                .then(a.cmp(&b))
+        });
+        let columns = (0..problem.teams())
+            .map(|t| {
+                let req = problem.team_requirement(t);
+                problem
+                    .ext_positive()
+                    .iter()
+                    .copied()
+                    .filter(|&k| req[k] > CAP_TOL)
+                    .collect()
+            })
+            .collect();
+        Context {
+            problem,
+            by_cost,
+            columns,
+        }
+    }
+
+    /// Pass 1 (`regroup` false) or 2 of the module docs over every coalition
+    /// of `archive`; returns how many coalitions it offered.
+    fn pass(&self, archive: &mut Archive, regroup: bool) -> usize {
+        let problem = self.problem;
+        let mut scratch = Scratch::default();
+        let mut known = Known::default();
+        let mut seen: HashSet<Vec<u32>> = HashSet::new();
+        let mut offered = 0;
+        for (members, teams) in starts(archive) {
+            let Some(teams) = teams_of(problem, &members, teams, &mut scratch) else {
+                continue;
+            };
+            let mut mv = Moves::new(self, members, teams, regroup);
+            // The start improved, then ever earlier: the latest member
+            // replaced by an earlier one, and the moves again under the new
+            // time.
+            let mut changed = mv.settle(&mut scratch, &mut known);
+            for _ in 0..=ADVANCES {
+                if changed {
+                    offered += usize::from(offer(problem, archive, mv.pairs(), &mut scratch));
+                }
+                if !mv.advance() || !seen.insert(mv.sorted_members()) {
+                    break;
+                }
+                mv.settle(&mut scratch, &mut known);
+                changed = true;
+            }
+        }
+        offered
+    }
+}
+
+/// The coalitions of `archive` with their teams (empty when unknown).
+fn starts(archive: &Archive) -> Vec<(Vec<u32>, Vec<u16>)> {
+    archive
+        .entries()
+        .iter()
+        .map(|e| (e.members.clone(), e.teams.clone()))
+        .collect()
+}
+
+/// A coalition's teams: all 0 with a single team, `teams` when there is one
+/// per member, else assigned anew (`None`: it cannot be staffed).
+fn teams_of(
+    problem: &Problem,
+    members: &[u32],
+    teams: Vec<u16>,
+    scratch: &mut Scratch,
+) -> Option<Vec<u16>> {
+    match (problem.team_rules(), teams.len() == members.len()) {
+        (None, _) => Some(vec![0; members.len()]),
+        (Some(_), true) => Some(teams),
+        (Some(_), false) => problem.assign(members, scratch),
+    }
+}
+
+/// Verifies a moved coalition (its teams as a witness, or the evaluation)
+/// and offers it to `archive` when it keeps within the thresholds; true when
+/// it was offered.
+fn offer(
+    problem: &Problem,
+    archive: &mut Archive,
+    pairs: Vec<(u32, u16)>,
+    scratch: &mut Scratch,
+) -> bool {
+    let within = checked(problem, pairs, scratch)
+        .ok()
+        .filter(|c| problem.thresholds.violated(&c.2.point).is_none());
+    match within {
+        Some((members, teams, eval)) => {
+            archive.offer_with_teams(&members, &eval, &teams);
+            true
+        }
+        None => false,
+    }
+}
+
+#[cfg(test)]
+mod tests;
