@@ -21,8 +21,9 @@
 //!    fronts measured, most coalitions next to the exact front were one swap
 //!    away once two or three members changed teams. At most
 //!    [`REGROUP_TRIES`] replacements per member pass the aggregate check and
-//!    go to the team check; a member set is checked once per pass; an
-//!    advance that reaches a coalition the pass has already moved from stops.
+//!    go to the team check, whose searches share [`REGROUP_NODES`] nodes per
+//!    pass; a member set is checked once per pass; an advance that reaches a
+//!    coalition the pass has already moved from stops.
 //! 3. **Every team re-staffed** ([`reteam`], coverage `subtasks`): each team
 //!    of each coalition replaced by the cheapest cover of its requirement by
 //!    at most as many members, from the candidates arriving by the
@@ -73,6 +74,12 @@ pub const ADVANCES: usize = 32;
 
 /// Most replacements of one member that pass 2 sends to the team check.
 pub const REGROUP_TRIES: usize = 32;
+
+/// Search nodes the team checks of pass 2 may visit in all (then its
+/// regrouping stops; the other moves go on). Deterministic, so fronts do not
+/// depend on the machine. At 2,000 robots (D 6, seeds 1-8) pass 2 searched
+/// 0.16-0.48 million nodes without it, about 0.2-0.3 µs each.
+pub const REGROUP_NODES: u64 = 250_000;
 
 /// Improves every coalition of `archive` by the passes of the module docs
 /// and offers the results to it; returns how many it offered.

@@ -1,6 +1,6 @@
 //! A coalition under the moves of [`super`]: drop, swap, advance, and the
 //! drop or swap with the teams assigned anew.
-use super::{Context, REGROUP_TRIES, SEARCH_BUDGET_INNER};
+use super::{Context, REGROUP_NODES, REGROUP_TRIES, SEARCH_BUDGET_INNER};
 use crate::core::problem::{Problem, Scratch, CAP_TOL};
 use std::collections::HashMap;
 
@@ -181,7 +181,8 @@ impl<'c, 'a> Moves<'c, 'a> {
     /// The drop or the swap with the teams assigned anew: the dearest member
     /// whose leaving, alone or for a cheaper candidate arriving by `time`
     /// (the cheapest first, at most [`REGROUP_TRIES`] of them passing the
-    /// aggregate check), leaves members the team check can staff.
+    /// aggregate check), leaves members the team check can staff. None once
+    /// the pass's checks (in `scratch`) have searched [`REGROUP_NODES`] nodes.
     fn regroup_one(&mut self, time: f64, scratch: &mut Scratch, known: &mut Known) -> bool {
         let p = self.problem();
         let need = p.ext_requirement();
@@ -197,6 +198,10 @@ impl<'c, 'a> Moves<'c, 'a> {
                 total[k] - row_out[k] + add >= need[k] - CAP_TOL
             })
         };
+        // The pass's team checks share one budget of search nodes.
+        if scratch.teams_mut().stats.nodes >= REGROUP_NODES {
+            return false;
+        }
         let alone = self.members.len() <= 1;
         for j in self.dearest_first() {
             let m = self.members[j];
