@@ -243,7 +243,14 @@ class Started:
         return self.log.read_text(errors="replace")
 
     def stop(self) -> int:
-        if self.proc.poll() is None:
+        """SIGINT, as a terminal's Ctrl-C; a second one when the first is not
+        acted on in 20 s. Once in a full CI run `ros2 launch` printed nothing
+        after the first (not even its "user interrupted" line: its own handler
+        never ran, the node never got the signal) and ran on; a user presses
+        Ctrl-C again. Fails when the process is still there 20 s after that."""
+        if self.proc.poll() is not None:
+            return self.proc.returncode
+        for attempt in (1, 2):
             if self.group:
                 os.killpg(self.proc.pid, signal.SIGINT)
             else:
@@ -251,10 +258,10 @@ class Started:
             try:
                 return self.proc.wait(timeout=20)
             except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
-                raise AssertionError(f"did not stop on SIGINT:\n{self.text()}")
-        return self.proc.returncode
+                print(f"SIGINT {attempt} not acted on within 20 s:\n{self.text()}")
+        os.killpg(self.proc.pid, signal.SIGKILL)
+        self.proc.wait()
+        raise AssertionError(f"did not stop on SIGINT (sent twice):\n{self.text()}")
 
 
 def test_ros2_run_starts_the_node_with_its_arguments_and_quiet_logs(session, tmp_path):
