@@ -224,6 +224,10 @@ def test_ros2_param_set_takes_effect_on_the_markers(live):
 
 
 # -- ros2 run, ros2 launch --------------------------------------------------------------
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 class Started:
     """A `ros2 run` / `ros2 launch` process in a domain of its own, output to a
     file, in a process group of its own. `ros2 run` leaves SIGINT to its child
@@ -236,21 +240,18 @@ class Started:
         env = dict(os.environ, ROS_DOMAIN_ID=str(session.domain_id))
         env.pop("RUST_LOG", None)
         self._out = open(log, "wb")
+        # SIGINT back to its default in the child: a runner started in the
+        # background of a script (`cmd &` without job control) ignores SIGINT,
+        # its children inherit that, and `ros2 launch` then never stops on it.
         self.proc = subprocess.Popen([ros2_executable(), *args], stdout=self._out, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, env=env, cwd=REPO_ROOT, start_new_session=True)
+                                     stdin=subprocess.DEVNULL, env=env, cwd=REPO_ROOT, start_new_session=True,
+                                     preexec_fn=_default_sigint)
 
     def text(self) -> str:
         return self.log.read_text(errors="replace")
 
     def stop(self) -> int:
-        """SIGINT, as a terminal's Ctrl-C; a second one when the first is not
-        acted on in 20 s. Once in a full CI run `ros2 launch` printed nothing
-        after the first (not even its "user interrupted" line: its own handler
-        never ran, the node never got the signal) and ran on; a user presses
-        Ctrl-C again. Fails when the process is still there 20 s after that."""
-        if self.proc.poll() is not None:
-            return self.proc.returncode
-        for attempt in (1, 2):
+        if self.proc.poll() is None:
             if self.group:
                 os.killpg(self.proc.pid, signal.SIGINT)
             else:
@@ -258,10 +259,10 @@ class Started:
             try:
                 return self.proc.wait(timeout=20)
             except subprocess.TimeoutExpired:
-                print(f"SIGINT {attempt} not acted on within 20 s:\n{self.text()}")
-        os.killpg(self.proc.pid, signal.SIGKILL)
-        self.proc.wait()
-        raise AssertionError(f"did not stop on SIGINT (sent twice):\n{self.text()}")
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+                raise AssertionError(f"did not stop on SIGINT:\n{self.text()}")
+        return self.proc.returncode
 
 
 def test_ros2_run_starts_the_node_with_its_arguments_and_quiet_logs(session, tmp_path):
