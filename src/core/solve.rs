@@ -319,8 +319,8 @@ pub fn solve_observed(
     );
     let mut timings = run.timings;
     if cfg.profile == Profile::Scaled {
-        // Single-member moves on the front's coalitions (each result weakly
-        // dominates its start).
+        // Local moves on the front's coalitions (each result weakly
+        // dominates its start; see `polish`).
         let t = Instant::now();
         super::polish::polish(&problem, &mut run.archive);
         timings.interior += t.elapsed().as_secs_f64();

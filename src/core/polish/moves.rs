@@ -114,13 +114,8 @@ impl<'c, 'a> Moves<'c, 'a> {
     /// and `join` (when given) joining it.
     fn covers(&self, t: usize, out: u32, join: Option<u32>) -> bool {
         let p = self.problem();
-        let req = p.team_requirement(t);
-        let row_out = p.ext_row(out as usize);
-        let row_in = join.map(|j| p.ext_row(j as usize));
-        self.ctx.columns[t].iter().all(|&k| {
-            let add = row_in.map_or(0.0, |r| r[k]);
-            self.sums[t][k] - row_out[k] + add >= req[k] - CAP_TOL
-        })
+        let (sums, need) = (&self.sums[t], p.team_requirement(t));
+        covers_after(p, sums, need, &self.ctx.columns[t], out, join)
     }
 
     /// Positions of the members, dearest first.
@@ -191,12 +186,7 @@ impl<'c, 'a> Moves<'c, 'a> {
             .collect();
         // The aggregate check: the coalition's sums cover the teams' total.
         let aggregate = |out: u32, join: Option<u32>| {
-            let row_out = p.ext_row(out as usize);
-            let row_in = join.map(|j| p.ext_row(j as usize));
-            p.ext_positive().iter().all(|&k| {
-                let add = row_in.map_or(0.0, |r| r[k]);
-                total[k] - row_out[k] + add >= need[k] - CAP_TOL
-            })
+            covers_after(p, &total, need, p.ext_positive(), out, join)
         };
         // The pass's team checks share one budget of search nodes.
         if scratch.teams_mut().stats.nodes >= REGROUP_NODES {
@@ -251,4 +241,22 @@ impl<'c, 'a> Moves<'c, 'a> {
             }
         }
     }
+}
+
+/// Whether extended sums `sums` still cover `need` on `columns` with `out`'s
+/// row taken away and `join`'s (when given) added.
+fn covers_after(
+    p: &Problem,
+    sums: &[f64],
+    need: &[f64],
+    columns: &[usize],
+    out: u32,
+    join: Option<u32>,
+) -> bool {
+    let row_out = p.ext_row(out as usize);
+    let row_in = join.map(|j| p.ext_row(j as usize));
+    columns.iter().all(|&k| {
+        let add = row_in.map_or(0.0, |r| r[k]);
+        sums[k] - row_out[k] + add >= need[k] - CAP_TOL
+    })
 }

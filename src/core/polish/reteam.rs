@@ -183,8 +183,7 @@ impl Dfs<'_> {
                 *n = (d - v).max(0.0);
             }
             self.path.push(at);
-            let below = next.clone();
-            self.down(at + 1, left - 1, cost + self.costs[at], &below);
+            self.down(at + 1, left - 1, cost + self.costs[at], &next);
             self.path.pop();
         }
     }
