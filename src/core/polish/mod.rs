@@ -4,8 +4,15 @@
 //! cheaper one of the same time and count: the search draws members at
 //! random, and the staircases' programs give the cheapest coalition of a
 //! time, not of every count. So every coalition of the repository is
-//! improved by moves that keep it feasible, in three passes:
+//! improved by moves that keep it feasible, in three passes, after a pass
+//! that adds the front's corners:
 //!
+//! 0. **The time-count corners** ([`ladder`], coverage `subtasks`, two or
+//!    more teams): for each count below the fastest coalition's, down to the
+//!    fewest that can staff every team at all, the first arrival of a
+//!    coalition of that many members, bisected over the arrival order with
+//!    each team's fewest cover. The search leaves these out most: at 2,000
+//!    robots they held 2-4% of the exact front's hypervolume where missing.
 //! 1. **Single-member moves** ([`moves`]), each member keeping its team:
 //!    *drop* the dearest member whose team (the whole coalition in coverage
 //!    `task`) still covers its requirement without it; else *swap* a member,
@@ -31,7 +38,8 @@
 //!    [`reteam::COVER_NODES`] nodes), and the moves of pass 2 once more.
 //!
 //! Every move lowers the cost and raises neither the time nor the count, so
-//! the result weakly dominates the coalition it starts from; it is verified
+//! the result weakly dominates the coalition it starts from (a corner of pass
+//! 0 is a new point); it is verified
 //! as the exact algorithm's solutions are (`exact::checked`: its teams as a
 //! witness in coverage `subtasks`, the evaluation in coverage `task`) and
 //! offered to the repository. Without `different` constraints a team's
@@ -62,6 +70,7 @@ use super::teams::SEARCH_BUDGET_INNER;
 use moves::{Known, Moves};
 use std::collections::HashSet;
 
+mod ladder;
 mod moves;
 pub mod reteam;
 
@@ -88,7 +97,11 @@ pub fn polish(problem: &Problem, archive: &mut Archive) -> usize {
         return 0;
     }
     let ctx = Context::new(problem);
-    let mut offered = ctx.pass(archive, false);
+    let mut offered = 0;
+    if problem.teams() >= 2 {
+        offered += ladder::ladder(&ctx, archive);
+    }
+    offered += ctx.pass(archive, false);
     if problem.teams() >= 2 {
         offered += ctx.pass(archive, true);
         offered += reteam::reteam(&ctx, archive);

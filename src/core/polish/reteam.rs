@@ -96,6 +96,41 @@ pub fn cheapest_cover(
     most: usize,
     below: f64,
 ) -> Option<(f64, Vec<u32>)> {
+    cover(problem, pool, columns, need, most, Goal::Cheapest(below))
+}
+
+/// The set of fewest candidates of `pool`, at most `most`, whose extended rows
+/// cover `need` on `columns`, the cheapest of those (`None`: none found within
+/// [`COVER_NODES`] nodes); the search of [`cheapest_cover`] with a cap of no
+/// member, then one, two, and so on.
+pub fn fewest_cover(
+    problem: &Problem,
+    pool: &[usize],
+    columns: &[usize],
+    need: &[f64],
+    most: usize,
+) -> Option<Vec<u32>> {
+    cover(problem, pool, columns, need, most, Goal::Fewest).map(|c| c.1)
+}
+
+/// What a cover search minimizes.
+#[derive(Clone, Copy)]
+enum Goal {
+    /// The cost, below the bound.
+    Cheapest(f64),
+    /// The count, then the cost.
+    Fewest,
+}
+
+/// The search behind [`cheapest_cover`] and [`fewest_cover`].
+fn cover(
+    problem: &Problem,
+    pool: &[usize],
+    columns: &[usize],
+    need: &[f64],
+    most: usize,
+    goal: Goal,
+) -> Option<(f64, Vec<u32>)> {
     let need: Vec<f64> = columns.iter().map(|&k| need[k]).collect();
     let kept = survivors(problem, pool, columns, &need, most, false);
     let w = columns.len();
@@ -119,12 +154,27 @@ pub fn cheapest_cover(
         costs: &costs,
         top: &top,
         w,
-        best: below,
+        best: f64::INFINITY,
         found: None,
         path: Vec::new(),
         nodes: 0,
     };
-    dfs.down(0, most, 0.0, &need);
+    match goal {
+        Goal::Cheapest(below) => {
+            dfs.best = below;
+            dfs.down(0, most, 0.0, &need);
+        }
+        // The cheapest of no member, then of one, two, ...: the first found
+        // has the fewest (the rounds share the nodes).
+        Goal::Fewest => {
+            for size in 0..=most {
+                dfs.down(0, size, 0.0, &need);
+                if dfs.found.is_some() || dfs.nodes > COVER_NODES {
+                    break;
+                }
+            }
+        }
+    }
     let mut set: Vec<u32> = dfs.found?.iter().map(|&at| kept[at] as u32).collect();
     set.sort_unstable();
     Some((dfs.best, set))

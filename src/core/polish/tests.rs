@@ -1,4 +1,4 @@
-use super::reteam::cheapest_cover;
+use super::reteam::{cheapest_cover, fewest_cover};
 use super::*;
 use crate::core::extremes::quick;
 use crate::core::generate::generate;
@@ -140,10 +140,11 @@ fn a_team_is_restaffed_by_a_cheaper_cover() {
     assert!((archive.entries()[0].eval.point[1] - 5.0).abs() < 1e-9);
 }
 
-/// The cover search equals enumeration of every set of at most `most`
-/// candidates on random pools (costs and rows drawn, ties included).
+/// The cover searches equal enumeration of every set of at most `most`
+/// candidates on random pools (costs and rows drawn, ties included): the
+/// cheapest cover, and the fewest members with the cheapest of those.
 #[test]
-fn the_cover_search_finds_the_cheapest_cover() {
+fn the_cover_searches_find_the_cheapest_and_the_fewest_cover() {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
     let mut found = 0;
     for case in 0..300 {
@@ -166,6 +167,7 @@ fn the_cover_search_finds_the_cheapest_cover() {
         let most = rng.gen_range(1..4);
         let got = cheapest_cover(&p, &ids, &columns, p.ext_requirement(), most, f64::INFINITY);
         let mut best: Option<f64> = None;
+        let mut best_fewest: Option<(usize, f64)> = None;
         for mask in 1u32..(1 << n) {
             if mask.count_ones() as usize > most {
                 continue;
@@ -179,9 +181,18 @@ fn the_cover_search_finds_the_cheapest_cover() {
             if covers && best.is_none_or(|b| cost < b) {
                 best = Some(cost);
             }
+            let k = (set.len(), cost);
+            if covers && best_fewest.is_none_or(|b| k.0 < b.0 || (k.0 == b.0 && k.1 < b.1)) {
+                best_fewest = Some(k);
+            }
         }
         let got_cost = got.as_ref().map(|g| g.0);
         assert_eq!(got_cost, best, "case {case}");
+        // The fewest members, then the cheapest of those.
+        let fewest = fewest_cover(&p, &ids, &columns, p.ext_requirement(), most);
+        let key = |set: &[usize]| (set.len(), set.iter().map(|&i| p.cost_of(i)).sum::<f64>());
+        let got_key = fewest.map(|set| key(&set.iter().map(|&i| i as usize).collect::<Vec<_>>()));
+        assert_eq!(got_key, best_fewest, "case {case}: fewest");
         if let Some((cost, set)) = got {
             found += 1;
             assert!(set.len() <= most);
@@ -193,6 +204,35 @@ fn the_cover_search_finds_the_cheapest_cover() {
         }
     }
     assert!(found > 100, "too few coverable cases: {found}");
+}
+
+/// Sub-task 0 needs 2 of kind 0, sub-task 1 2 of kind 1. The fastest
+/// coalition is a, b (kind 0, 1 each) and c (kind 1) at time 1; s (kind 0,
+/// 2) arrives at 5 and the cheaper s2 at 9. The repository holds the fastest
+/// coalition only: pass 0 adds the first arrival of two members, {c, s}, and
+/// not the later {c, s2}.
+#[test]
+fn the_ladder_adds_the_first_arrival_of_fewer_members() {
+    let robots = [
+        robot("a", [1.0, 0.0, 0.0], 1.0, 1.0),
+        robot("b", [1.0, 0.0, 0.0], 1.0, 1.0),
+        robot("c", [0.0, 2.0, 0.0], 1.0, 1.0),
+        robot("s", [2.0, 0.0, 0.0], 5.0, 5.0),
+        robot("s2", [2.0, 0.0, 0.0], 1.0, 9.0),
+    ];
+    let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
+    let p = Problem::new(
+        &robots,
+        &[0, 1, 2, 3, 4],
+        &task,
+        FeasibilityWeights::default(),
+    );
+    let ctx = Context::new(&p);
+    let mut archive = archive_of(&p, &[0, 1, 2], &[0, 0, 1]);
+    assert_eq!(ladder::ladder(&ctx, &mut archive), 1);
+    assert_eq!(member_sets(&archive), vec![vec![0, 1, 2], vec![2, 3]]);
+    let corner = archive.entries().iter().find(|e| e.members.len() == 2);
+    assert_eq!(corner.map(|e| e.eval.point[0]), Some(5.0));
 }
 
 /// Every coalition the passes offer is feasible, and every start is weakly
