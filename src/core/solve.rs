@@ -322,7 +322,7 @@ pub fn solve_observed(
         // Local moves on the front's coalitions (each result weakly
         // dominates its start; see `polish`).
         let t = Instant::now();
-        super::polish::polish(&problem, &mut run.archive);
+        super::polish::polish(&problem, &mut run.archive, deadline);
         timings.interior += t.elapsed().as_secs_f64();
     }
     timings.filter = filter_secs;

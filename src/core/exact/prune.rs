@@ -109,23 +109,19 @@ pub(crate) fn survivors(
     by_time: bool,
 ) -> Vec<usize> {
     let w = columns.len();
-    let capped = |i: usize| -> Vec<f64> {
+    let mut capped = vec![0.0; pool.len() * w];
+    let mut order: Vec<(usize, usize, f64)> = Vec::with_capacity(pool.len());
+    for (at, &i) in pool.iter().enumerate() {
         let row = problem.ext_row(i);
-        columns
-            .iter()
-            .zip(need)
-            .map(|(&k, &d)| row[k].min(d))
-            .collect()
-    };
-    let mut order: Vec<(usize, Vec<f64>, f64)> = pool
-        .iter()
-        .map(|&i| {
-            let r = capped(i);
-            let sum: f64 = r.iter().sum();
-            (i, r, sum)
-        })
-        .filter(|(_, _, sum)| *sum > 0.0)
-        .collect();
+        let out = &mut capped[at * w..(at + 1) * w];
+        for ((o, &k), &d) in out.iter_mut().zip(columns).zip(need) {
+            *o = row[k].min(d);
+        }
+        let sum: f64 = out.iter().sum();
+        if sum > 0.0 {
+            order.push((i, at, sum));
+        }
+    }
     let time = |i: usize| if by_time { problem.time_of(i) } else { 0.0 };
     order.sort_by(|a, b| {
         problem
@@ -136,20 +132,17 @@ pub(crate) fn survivors(
             .then(a.0.cmp(&b.0))
     });
     let mut kept: Vec<usize> = Vec::new();
+    // The survivors' capped rows and row sums (a dominator's sum is no less).
     let mut rows: Vec<f64> = Vec::new();
-    for (i, row, _) in order {
+    let mut sums: Vec<f64> = Vec::new();
+    for (i, at, sum) in order {
+        let row = &capped[at * w..(at + 1) * w];
         let (ci, ti) = (problem.cost_of(i), time(i));
         let mut dominators = 0;
         for (s, &j) in kept.iter().enumerate() {
-            if time(j) <= ti
-                && beats(
-                    &rows[s * w..(s + 1) * w],
-                    problem.cost_of(j),
-                    j,
-                    &row,
-                    ci,
-                    i,
-                )
+            if sums[s] >= sum
+                && time(j) <= ti
+                && beats(&rows[s * w..(s + 1) * w], problem.cost_of(j), j, row, ci, i)
             {
                 dominators += 1;
                 if dominators >= m {
@@ -159,7 +152,8 @@ pub(crate) fn survivors(
         }
         if dominators < m {
             kept.push(i);
-            rows.extend_from_slice(&row);
+            rows.extend_from_slice(row);
+            sums.push(sum);
         }
     }
     kept

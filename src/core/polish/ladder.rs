@@ -13,7 +13,7 @@
 //! with `k` members counts as too early (the corner found may be later than
 //! the exact one), and bisection assumes that a later bound never needs more
 //! members (true of the fewest members, not always of the greedy cover).
-use super::reteam::fewest_cover;
+use super::cover::Covers;
 use super::{offer, Context};
 use crate::core::archive::Archive;
 use crate::core::problem::Scratch;
@@ -53,6 +53,9 @@ pub(super) fn ladder(ctx: &Context, archive: &mut Archive) -> usize {
     let low = at(last).map_or(fewest, |s| s.len().min(fewest));
     let mut found: Vec<Vec<(u32, u16)>> = Vec::new();
     for k in (low..above).rev() {
+        if ctx.late() {
+            break;
+        }
         // Known: a coalition of at most k members by `known`.
         let known = points
             .iter()
@@ -83,24 +86,22 @@ pub(super) fn ladder(ctx: &Context, archive: &mut Archive) -> usize {
 }
 
 /// At most `k` members arriving by `by`, with their teams (`None`: none
-/// found). Each team's fewest cover alone ([`fewest_cover`]) bounds the count
+/// found). Each team's fewest cover alone ([`Covers::fewest`]) bounds the count
 /// from below and answers when the covers share no member; else the teams are
 /// staffed one after the other, each by the fewest candidates the earlier
 /// ones left, in every order of the teams (up to four; else each rotation),
 /// until an order meets the bound; the fewest in all is kept.
 fn staff(ctx: &Context, by: f64, k: usize) -> Option<Vec<(u32, u16)>> {
     let p = ctx.problem;
-    let teams = ctx.columns.len();
     let pool: Vec<usize> = (0..p.len()).filter(|&i| p.time_of(i) <= by).collect();
-    let mut alone = Vec::with_capacity(teams);
-    for t in 0..teams {
-        alone.push(fewest_cover(
-            p,
-            &pool,
-            &ctx.columns[t],
-            p.team_requirement(t),
-            k,
-        )?);
+    // Fewer than k members are left out of any search below, so the
+    // dominance cut at k stays exact.
+    let covers: Vec<Covers> = (0..ctx.columns.len())
+        .map(|t| Covers::new(p, &pool, &ctx.columns[t], p.team_requirement(t), k))
+        .collect();
+    let mut alone = Vec::with_capacity(covers.len());
+    for c in &covers {
+        alone.push(c.fewest(k, None)?.1);
     }
     let bound: usize = alone.iter().map(Vec::len).sum();
     if bound > k {
@@ -116,26 +117,25 @@ fn staff(ctx: &Context, by: f64, k: usize) -> Option<Vec<(u32, u16)>> {
         return Some(pairs);
     }
     let mut best: Option<Vec<(u32, u16)>> = None;
-    for order in orders(teams) {
+    for order in orders(covers.len()) {
         let cap = best.as_ref().map_or(k, |b| b.len().saturating_sub(1));
         if cap < bound {
             break;
         }
-        best = in_order(ctx, &pool, &order, cap).or(best);
+        best = in_order(p.len(), &covers, &order, cap).or(best);
     }
     best
 }
 
-/// The teams staffed in `order`, each by the fewest candidates of `pool` the
-/// earlier ones left, at most `cap` members in all (`None`: more needed).
-fn in_order(ctx: &Context, pool: &[usize], order: &[usize], cap: usize) -> Option<Vec<(u32, u16)>> {
-    let p = ctx.problem;
-    let mut used = vec![false; p.len()];
+/// The teams staffed in `order`, each by the fewest candidates of its
+/// `covers` the earlier ones left (`n` candidates in all), at most `cap`
+/// members in all (`None`: more needed).
+fn in_order(n: usize, covers: &[Covers], order: &[usize], cap: usize) -> Option<Vec<(u32, u16)>> {
+    let mut used = vec![false; n];
     let mut pairs: Vec<(u32, u16)> = Vec::new();
     for &t in order {
         let most = cap.checked_sub(pairs.len())?;
-        let free: Vec<usize> = pool.iter().copied().filter(|&i| !used[i]).collect();
-        let set = fewest_cover(p, &free, &ctx.columns[t], p.team_requirement(t), most)?;
+        let (_, set) = covers[t].fewest(most, Some(&used))?;
         for m in set {
             used[m as usize] = true;
             pairs.push((m, t as u16));

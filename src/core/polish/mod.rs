@@ -35,7 +35,9 @@
 //!    of each coalition replaced by the cheapest cover of its requirement by
 //!    at most as many members, from the candidates arriving by the
 //!    coalition's time that no other team holds (a depth-first search within
-//!    [`reteam::COVER_NODES`] nodes), and the moves of pass 2 once more.
+//!    [`cover::COVER_NODES`] nodes); then each two teams together, by the
+//!    cheapest disjoint covers of at most as many members in all; and the
+//!    moves of pass 2 once more.
 //!
 //! Every move lowers the cost and raises neither the time nor the count, so
 //! the result weakly dominates the coalition it starts from (a corner of pass
@@ -47,8 +49,8 @@
 //! [`super::exact`]), which is what the moves check.
 //!
 //! What it gives up: exchanges of two or more members inside one move other
-//! than a whole team's (a coalition whose improvement needs two teams
-//! re-staffed together stays as it is); the team check's budget (a set it
+//! than within one or two whole teams (a coalition whose improvement needs
+//! three teams re-staffed together stays as it is); the team check's budget (a set it
 //! cannot decide within it is not taken); with `different` constraints and
 //! above [`POLISH_UP_TO`] candidates it does not run. What each pass adds and
 //! costs is measured in `results/interior.md`.
@@ -69,7 +71,9 @@ use super::problem::{Problem, Scratch, CAP_TOL};
 use super::teams::SEARCH_BUDGET_INNER;
 use moves::{Known, Moves};
 use std::collections::HashSet;
+use std::time::Instant;
 
+mod cover;
 mod ladder;
 mod moves;
 pub mod reteam;
@@ -91,12 +95,13 @@ pub const REGROUP_TRIES: usize = 32;
 pub const REGROUP_NODES: u64 = 250_000;
 
 /// Improves every coalition of `archive` by the passes of the module docs
-/// and offers the results to it; returns how many it offered.
-pub fn polish(problem: &Problem, archive: &mut Archive) -> usize {
+/// and offers the results to it; returns how many it offered. With a
+/// `deadline` (a solve's wall-time budget) no coalition is started after it.
+pub fn polish(problem: &Problem, archive: &mut Archive, deadline: Option<Instant>) -> usize {
     if problem.len() > POLISH_UP_TO || problem.has_different() || problem.is_empty() {
         return 0;
     }
-    let ctx = Context::new(problem);
+    let ctx = Context::new(problem, deadline);
     let mut offered = 0;
     if problem.teams() >= 2 {
         offered += ladder::ladder(&ctx, archive);
@@ -117,10 +122,11 @@ pub(crate) struct Context<'a> {
     by_cost: Vec<u32>,
     /// Per team, its requirement's positive extended columns.
     columns: Vec<Vec<usize>>,
+    deadline: Option<Instant>,
 }
 
 impl<'a> Context<'a> {
-    fn new(problem: &'a Problem) -> Self {
+    fn new(problem: &'a Problem, deadline: Option<Instant>) -> Self {
         let mut by_cost: Vec<u32> = (0..problem.len() as u32).collect();
         by_cost.sort_by(|&a, &b| {
             problem
@@ -143,7 +149,13 @@ impl<'a> Context<'a> {
             problem,
             by_cost,
             columns,
+            deadline,
         }
+    }
+
+    /// Whether the deadline has passed.
+    fn late(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
     }
 
     /// Pass 1 (`regroup` false) or 2 of the module docs over every coalition
@@ -155,6 +167,9 @@ impl<'a> Context<'a> {
         let mut seen: HashSet<Vec<u32>> = HashSet::new();
         let mut offered = 0;
         for (members, teams) in starts(archive) {
+            if self.late() {
+                break;
+            }
             let Some(teams) = teams_of(problem, &members, teams, &mut scratch) else {
                 continue;
             };

@@ -1,4 +1,4 @@
-use super::reteam::{cheapest_cover, fewest_cover};
+use super::cover::Covers;
 use super::*;
 use crate::core::extremes::quick;
 use crate::core::generate::generate;
@@ -6,6 +6,7 @@ use crate::core::model::{Coverage, CriteriaWeights, Robot, SubTask, Task};
 use crate::core::pareto::weakly_dominates;
 use crate::core::problem::{filter_robots, FeasibilityWeights};
 use rand::{Rng, SeedableRng};
+use std::time::Instant;
 
 fn problem(robots: usize, seed: u64, coverage: Coverage) -> Problem {
     let mut s = generate(robots, seed, 3);
@@ -82,7 +83,14 @@ fn a_coalition_drops_swaps_and_moves_earlier() {
     let task = task(&[[2.0, 0.0, 0.0]], Coverage::Task);
     let p = Problem::new(&robots, &[0, 1, 2, 3], &task, FeasibilityWeights::default());
     let mut archive = archive_of(&p, &[0, 1], &[]);
-    assert_eq!(polish(&p, &mut archive), 2);
+    let mut late = archive.clone();
+    assert_eq!(
+        polish(&p, &mut late, Some(Instant::now())),
+        0,
+        "past the deadline"
+    );
+    assert_eq!(member_sets(&late), vec![vec![0, 1]]);
+    assert_eq!(polish(&p, &mut archive, None), 2);
     assert_eq!(member_sets(&archive), vec![vec![2], vec![3]]);
 }
 
@@ -99,7 +107,7 @@ fn a_swap_that_needs_new_teams_is_taken_in_the_second_pass() {
     ];
     let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
     let p = Problem::new(&robots, &[0, 1, 2], &task, FeasibilityWeights::default());
-    let ctx = Context::new(&p);
+    let ctx = Context::new(&p, None);
     let mut archive = archive_of(&p, &[0, 1], &[0, 1]);
     assert_eq!(ctx.pass(&mut archive, false), 0, "pass 1 keeps the teams");
     assert_eq!(member_sets(&archive), vec![vec![0, 1]]);
@@ -129,7 +137,7 @@ fn a_team_is_restaffed_by_a_cheaper_cover() {
         &task,
         FeasibilityWeights::default(),
     );
-    let ctx = Context::new(&p);
+    let ctx = Context::new(&p, None);
     let mut archive = archive_of(&p, &[0, 1, 2], &[0, 0, 1]);
     assert_eq!(
         ctx.pass(&mut archive, false) + ctx.pass(&mut archive, true),
@@ -138,6 +146,27 @@ fn a_team_is_restaffed_by_a_cheaper_cover() {
     assert_eq!(reteam::reteam(&ctx, &mut archive), 1);
     assert_eq!(member_sets(&archive), vec![vec![2, 3, 4]]);
     assert!((archive.entries()[0].eval.point[1] - 5.0).abs() < 1e-9);
+}
+
+/// As in the second pass's case, x (kind 0, cost 10) staffs sub-task 0 and y
+/// (both kinds, cost 4) sub-task 1; z (kind 1, cost 5) is outside. Neither
+/// team alone has a cheaper cover (team 0 may not take y, z costs more than
+/// y); the two together do: y for sub-task 0 and z for sub-task 1, 9 for 14.
+#[test]
+fn two_teams_are_restaffed_together() {
+    let robots = [
+        robot("x", [2.0, 0.0, 0.0], 10.0, 10.0),
+        robot("y", [2.0, 2.0, 0.0], 4.0, 10.0),
+        robot("z", [0.0, 2.0, 0.0], 5.0, 10.0),
+    ];
+    let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
+    let p = Problem::new(&robots, &[0, 1, 2], &task, FeasibilityWeights::default());
+    let ctx = Context::new(&p, None);
+    let mut archive = archive_of(&p, &[0, 1], &[0, 1]);
+    assert_eq!(reteam::reteam(&ctx, &mut archive), 1);
+    assert_eq!(member_sets(&archive), vec![vec![1, 2]]);
+    assert_eq!(archive.entries()[0].teams, vec![0, 1]);
+    assert!((archive.entries()[0].eval.point[1] - 9.0).abs() < 1e-9);
 }
 
 /// The cover searches equal enumeration of every set of at most `most`
@@ -165,9 +194,11 @@ fn the_cover_searches_find_the_cheapest_and_the_fewest_cover() {
             continue;
         }
         let most = rng.gen_range(1..4);
-        let got = cheapest_cover(&p, &ids, &columns, p.ext_requirement(), most, f64::INFINITY);
+        let covers = Covers::new(&p, &ids, &columns, p.ext_requirement(), most);
+        let got = covers.cheapest(most, f64::INFINITY, None);
         let mut best: Option<f64> = None;
         let mut best_fewest: Option<(usize, f64)> = None;
+        let mut by_size: Vec<Option<f64>> = vec![None; most + 1];
         for mask in 1u32..(1 << n) {
             if mask.count_ones() as usize > most {
                 continue;
@@ -181,6 +212,9 @@ fn the_cover_searches_find_the_cheapest_and_the_fewest_cover() {
             if covers && best.is_none_or(|b| cost < b) {
                 best = Some(cost);
             }
+            if covers && by_size[set.len()].is_none_or(|b| cost < b) {
+                by_size[set.len()] = Some(cost);
+            }
             let k = (set.len(), cost);
             if covers && best_fewest.is_none_or(|b| k.0 < b.0 || (k.0 == b.0 && k.1 < b.1)) {
                 best_fewest = Some(k);
@@ -188,10 +222,23 @@ fn the_cover_searches_find_the_cheapest_and_the_fewest_cover() {
         }
         let got_cost = got.as_ref().map(|g| g.0);
         assert_eq!(got_cost, best, "case {case}");
+        // Every entry of the table: the cheapest by at most s members.
+        let table = covers.table(most, f64::INFINITY, None);
+        for (s, entry) in table.iter().enumerate() {
+            let want = by_size[..=s].iter().flatten().copied().reduce(f64::min);
+            assert_eq!(
+                entry.as_ref().map(|e| e.0),
+                want,
+                "case {case}: at most {s}"
+            );
+        }
         // The fewest members, then the cheapest of those.
-        let fewest = fewest_cover(&p, &ids, &columns, p.ext_requirement(), most);
-        let key = |set: &[usize]| (set.len(), set.iter().map(|&i| p.cost_of(i)).sum::<f64>());
-        let got_key = fewest.map(|set| key(&set.iter().map(|&i| i as usize).collect::<Vec<_>>()));
+        let fewest = covers.fewest(most, None);
+        let key = |set: &[u32]| {
+            let cost: f64 = set.iter().map(|&i| p.cost_of(i as usize)).sum();
+            (set.len(), cost)
+        };
+        let got_key = fewest.map(|(_, set)| key(&set));
         assert_eq!(got_key, best_fewest, "case {case}: fewest");
         if let Some((cost, set)) = got {
             found += 1;
@@ -227,7 +274,7 @@ fn the_ladder_adds_the_first_arrival_of_fewer_members() {
         &task,
         FeasibilityWeights::default(),
     );
-    let ctx = Context::new(&p);
+    let ctx = Context::new(&p, None);
     let mut archive = archive_of(&p, &[0, 1, 2], &[0, 0, 1]);
     assert_eq!(ladder::ladder(&ctx, &mut archive), 1);
     assert_eq!(member_sets(&archive), vec![vec![0, 1, 2], vec![2, 3]]);
@@ -252,7 +299,7 @@ fn moves_keep_coalitions_feasible_and_dominate_their_starts() {
                 assert!(eval.feasible);
                 archive.offer_with_teams(&s.members, &eval, &s.teams);
             }
-            offered += polish(&p, &mut archive);
+            offered += polish(&p, &mut archive, None);
             for e in archive.entries() {
                 assert!(
                     p.evaluate(&e.members, &mut scratch).feasible,
