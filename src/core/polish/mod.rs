@@ -38,10 +38,16 @@
 //!    [`cover::COVER_NODES`] nodes); then each two teams together, by the
 //!    cheapest disjoint covers of at most as many members in all; and the
 //!    moves of pass 2 once more.
+//! 4. **Later and cheaper** (coverage `subtasks`, two or more teams): up to
+//!    [`DELAYS`] times, a member replaced by the first candidate arriving
+//!    after the coalition's time that costs less and keeps the member's team
+//!    covering, then the moves of pass 2 under the new time; each result
+//!    offered. This walks a count's time-cost staircase from its corner,
+//!    which the other passes (none of them raises the time) leave out.
 //!
-//! Every move lowers the cost and raises neither the time nor the count, so
-//! the result weakly dominates the coalition it starts from (a corner of pass
-//! 0 is a new point); it is verified
+//! Every move of passes 1-3 lowers the cost and raises neither the time nor
+//! the count, so the result weakly dominates the coalition it starts from (a
+//! corner of pass 0 and a step of pass 4 are new points); it is verified
 //! as the exact algorithm's solutions are (`exact::checked`: its teams as a
 //! witness in coverage `subtasks`, the evaluation in coverage `task`) and
 //! offered to the repository. Without `different` constraints a team's
@@ -85,6 +91,12 @@ pub const POLISH_UP_TO: usize = 2_500;
 /// Times each coalition is moved earlier (see the module docs).
 pub const ADVANCES: usize = 32;
 
+/// Times each coalition is moved later and cheaper (pass 4).
+pub const DELAYS: usize = 16;
+
+/// Later arrivals a move later looks at.
+pub const DELAY_SCAN: usize = 200;
+
 /// Most replacements of one member that pass 2 sends to the team check.
 pub const REGROUP_TRIES: usize = 32;
 
@@ -110,6 +122,7 @@ pub fn polish(problem: &Problem, archive: &mut Archive, deadline: Option<Instant
     if problem.teams() >= 2 {
         offered += ctx.pass(archive, true);
         offered += reteam::reteam(&ctx, archive);
+        offered += ctx.delays(archive);
     }
     offered
 }
@@ -120,6 +133,8 @@ pub(crate) struct Context<'a> {
     problem: &'a Problem,
     /// Candidate indices, cheapest first.
     by_cost: Vec<u32>,
+    /// Candidate indices in arrival order.
+    by_arrival: Vec<u32>,
     /// Per team, its requirement's positive extended columns.
     columns: Vec<Vec<usize>>,
     deadline: Option<Instant>,
@@ -145,9 +160,11 @@ impl<'a> Context<'a> {
                     .collect()
             })
             .collect();
+        let by_arrival = problem.by_arrival().into_iter().map(|i| i as u32).collect();
         Context {
             problem,
             by_cost,
+            by_arrival,
             columns,
             deadline,
         }
@@ -187,6 +204,36 @@ impl<'a> Context<'a> {
                 }
                 mv.settle(&mut scratch, &mut known);
                 changed = true;
+            }
+        }
+        offered
+    }
+}
+
+impl Context<'_> {
+    /// Pass 4 of the module docs over every coalition of `archive`; returns
+    /// how many coalitions it offered. A chain stops where it reaches a
+    /// coalition the pass has already moved to.
+    fn delays(&self, archive: &mut Archive) -> usize {
+        let problem = self.problem;
+        let mut scratch = Scratch::default();
+        let mut known = Known::default();
+        let mut seen: HashSet<Vec<u32>> = HashSet::new();
+        let mut offered = 0;
+        for (members, teams) in starts(archive) {
+            if self.late() {
+                break;
+            }
+            let Some(teams) = teams_of(problem, &members, teams, &mut scratch) else {
+                continue;
+            };
+            let mut mv = Moves::new(self, members, teams, true);
+            for _ in 0..DELAYS {
+                if !mv.delay() || !seen.insert(mv.sorted_members()) {
+                    break;
+                }
+                mv.settle(&mut scratch, &mut known);
+                offered += usize::from(offer(problem, archive, mv.pairs(), &mut scratch));
             }
         }
         offered

@@ -1,6 +1,6 @@
-//! A coalition under the moves of [`super`]: drop, swap, advance, and the
-//! drop or swap with the teams assigned anew.
-use super::{Context, REGROUP_NODES, REGROUP_TRIES, SEARCH_BUDGET_INNER};
+//! A coalition under the moves of [`super`]: drop, swap, advance, the drop
+//! or swap with the teams assigned anew, and the move later and cheaper.
+use super::{Context, DELAY_SCAN, REGROUP_NODES, REGROUP_TRIES, SEARCH_BUDGET_INNER};
 use crate::core::problem::{Problem, Scratch, CAP_TOL};
 use std::collections::HashMap;
 
@@ -108,6 +108,33 @@ impl<'c, 'a> Moves<'c, 'a> {
             }
             None => false,
         }
+    }
+
+    /// Replaces a member by the first candidate arriving after the
+    /// coalition's time that costs less and keeps the member's team covering
+    /// (the dearest such member), among the next [`DELAY_SCAN`] arrivals;
+    /// false when there is none.
+    pub(super) fn delay(&mut self) -> bool {
+        let p = self.problem();
+        let time = self.time();
+        let order = &self.ctx.by_arrival;
+        let from = order.partition_point(|&r| p.time_of(r as usize) <= time);
+        let dearest = self.dearest_first();
+        for &r in order[from..].iter().take(DELAY_SCAN) {
+            if self.inside[r as usize] {
+                continue;
+            }
+            let cost_r = p.cost_of(r as usize);
+            let found = dearest.iter().copied().find(|&j| {
+                let m = self.members[j];
+                p.cost_of(m as usize) > cost_r && self.covers(self.teams[j] as usize, m, Some(r))
+            });
+            if let Some(j) = found {
+                self.apply(j, Some(r));
+                return true;
+            }
+        }
+        false
     }
 
     /// Whether team `t` still covers its requirement with `out` leaving it

@@ -169,6 +169,36 @@ fn two_teams_are_restaffed_together() {
     assert!((archive.entries()[0].eval.point[1] - 9.0).abs() < 1e-9);
 }
 
+/// x (kind 0, cost 10) staffs sub-task 0 and y (kind 1) sub-task 1 at time
+/// 1; z (kind 0, cost 2) arrives at 5 and w (kind 0, cost 1) at 9. Pass 4
+/// walks the staircase: {y, z} at 5 for 3, then {y, w} at 9 for 2, each a
+/// new point beside the start.
+#[test]
+fn the_moves_later_walk_the_time_cost_staircase() {
+    let robots = [
+        robot("x", [2.0, 0.0, 0.0], 10.0, 1.0),
+        robot("y", [0.0, 2.0, 0.0], 1.0, 1.0),
+        robot("z", [2.0, 0.0, 0.0], 2.0, 5.0),
+        robot("w", [2.0, 0.0, 0.0], 1.0, 9.0),
+    ];
+    let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
+    let p = Problem::new(&robots, &[0, 1, 2, 3], &task, FeasibilityWeights::default());
+    let ctx = Context::new(&p, None);
+    let mut archive = archive_of(&p, &[0, 1], &[0, 1]);
+    assert_eq!(ctx.delays(&mut archive), 2);
+    assert_eq!(
+        member_sets(&archive),
+        vec![vec![0, 1], vec![1, 2], vec![1, 3]]
+    );
+    let mut points: Vec<[f64; 2]> = archive
+        .entries()
+        .iter()
+        .map(|e| [e.eval.point[0], e.eval.point[1]])
+        .collect();
+    points.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    assert_eq!(points, vec![[1.0, 11.0], [5.0, 3.0], [9.0, 2.0]]);
+}
+
 /// The cover searches equal enumeration of every set of at most `most`
 /// candidates on random pools (costs and rows drawn, ties included): the
 /// cheapest cover, and the fewest members with the cheapest of those.
