@@ -100,7 +100,7 @@ pub struct GenerateArgs {
     /// Sub-task requirements are uniform integers in 1..=DEMAND per kind.
     #[arg(long, default_value_t = DEFAULT_DEMAND, value_parser = clap::value_parser!(u32).range(1..))]
     pub demand: u32,
-    /// Coverage mode written into the task: `subtasks` or `task` [default: subtasks].
+    /// Coverage mode written into the task: `subtasks` or `task`.
     #[arg(long, default_value_t = Coverage::Subtasks)]
     pub coverage: Coverage,
     /// Write the scenario here instead of standard output.
