@@ -175,68 +175,75 @@ impl<'a> Context<'a> {
         self.deadline.is_some_and(|d| Instant::now() >= d)
     }
 
-    /// Pass 1 (`regroup` false) or 2 of the module docs over every coalition
-    /// of `archive`; returns how many coalitions it offered.
-    fn pass(&self, archive: &mut Archive, regroup: bool) -> usize {
-        let problem = self.problem;
+    /// Runs `walk` on every coalition of `archive` whose teams are known or
+    /// can be assigned, under the moves (`regroup`: those with the teams
+    /// assigned anew too), until the deadline; returns how many coalitions
+    /// the walks offered.
+    fn each_start(
+        &self,
+        archive: &mut Archive,
+        regroup: bool,
+        mut walk: impl FnMut(&mut Moves, &mut Archive, &mut Scratch) -> usize,
+    ) -> usize {
         let mut scratch = Scratch::default();
-        let mut known = Known::default();
-        let mut seen: HashSet<Vec<u32>> = HashSet::new();
         let mut offered = 0;
         for (members, teams) in starts(archive) {
             if self.late() {
                 break;
             }
-            let Some(teams) = teams_of(problem, &members, teams, &mut scratch) else {
+            let Some(teams) = teams_of(self.problem, &members, teams, &mut scratch) else {
                 continue;
             };
             let mut mv = Moves::new(self, members, teams, regroup);
+            offered += walk(&mut mv, archive, &mut scratch);
+        }
+        offered
+    }
+
+    /// Pass 1 (`regroup` false) or 2 of the module docs over every coalition
+    /// of `archive`; returns how many coalitions it offered.
+    fn pass(&self, archive: &mut Archive, regroup: bool) -> usize {
+        let problem = self.problem;
+        let mut known = Known::default();
+        let mut seen: HashSet<Vec<u32>> = HashSet::new();
+        self.each_start(archive, regroup, |mv, archive, scratch| {
             // The start improved, then ever earlier: the latest member
             // replaced by an earlier one, and the moves again under the new
             // time.
-            let mut changed = mv.settle(&mut scratch, &mut known);
+            let mut offered = 0;
+            let mut changed = mv.settle(scratch, &mut known);
             for _ in 0..=ADVANCES {
                 if changed {
-                    offered += usize::from(offer(problem, archive, mv.pairs(), &mut scratch));
+                    offered += usize::from(offer(problem, archive, mv.pairs(), scratch));
                 }
                 if !mv.advance() || !seen.insert(mv.sorted_members()) {
                     break;
                 }
-                mv.settle(&mut scratch, &mut known);
+                mv.settle(scratch, &mut known);
                 changed = true;
             }
-        }
-        offered
+            offered
+        })
     }
-}
 
-impl Context<'_> {
     /// Pass 4 of the module docs over every coalition of `archive`; returns
     /// how many coalitions it offered. A chain stops where it reaches a
     /// coalition the pass has already moved to.
     fn delays(&self, archive: &mut Archive) -> usize {
         let problem = self.problem;
-        let mut scratch = Scratch::default();
         let mut known = Known::default();
         let mut seen: HashSet<Vec<u32>> = HashSet::new();
-        let mut offered = 0;
-        for (members, teams) in starts(archive) {
-            if self.late() {
-                break;
-            }
-            let Some(teams) = teams_of(problem, &members, teams, &mut scratch) else {
-                continue;
-            };
-            let mut mv = Moves::new(self, members, teams, true);
+        self.each_start(archive, true, |mv, archive, scratch| {
+            let mut offered = 0;
             for _ in 0..DELAYS {
                 if !mv.delay() || !seen.insert(mv.sorted_members()) {
                     break;
                 }
-                mv.settle(&mut scratch, &mut known);
-                offered += usize::from(offer(problem, archive, mv.pairs(), &mut scratch));
+                mv.settle(scratch, &mut known);
+                offered += usize::from(offer(problem, archive, mv.pairs(), scratch));
             }
-        }
-        offered
+            offered
+        })
     }
 }
 

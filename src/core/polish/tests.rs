@@ -52,6 +52,26 @@ fn task(subtasks: &[[f64; 3]], coverage: Coverage) -> Task {
     }
 }
 
+/// The problem of `robots` (all of them candidates) and `task`.
+fn hand(robots: &[Robot], task: &Task) -> Problem {
+    let ids: Vec<usize> = (0..robots.len()).collect();
+    Problem::new(robots, &ids, task, FeasibilityWeights::default())
+}
+
+/// Sub-task 0 needs 2 of kind 0, sub-task 1 2 of kind 1; x (kind 0, cost 10),
+/// y (both kinds, cost 4) and z (kind 1, cost 5), all at 10.
+fn x_y_z() -> Problem {
+    let robots = [
+        robot("x", [2.0, 0.0, 0.0], 10.0, 10.0),
+        robot("y", [2.0, 2.0, 0.0], 4.0, 10.0),
+        robot("z", [0.0, 2.0, 0.0], 5.0, 10.0),
+    ];
+    hand(
+        &robots,
+        &task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks),
+    )
+}
+
 fn archive_of(p: &Problem, start: &[u32], teams: &[u16]) -> Archive {
     let mut archive = Archive::new();
     let eval = p.evaluate(start, &mut Scratch::default());
@@ -81,7 +101,7 @@ fn a_coalition_drops_swaps_and_moves_earlier() {
         robot("r3", [2.0, 0.0, 0.0], 5.0, 5.0),
     ];
     let task = task(&[[2.0, 0.0, 0.0]], Coverage::Task);
-    let p = Problem::new(&robots, &[0, 1, 2, 3], &task, FeasibilityWeights::default());
+    let p = hand(&robots, &task);
     let mut archive = archive_of(&p, &[0, 1], &[]);
     let mut late = archive.clone();
     assert_eq!(
@@ -100,13 +120,7 @@ fn a_coalition_drops_swaps_and_moves_earlier() {
 /// cheaply in team 1), but x for z with y moved to team 0 saves 5.
 #[test]
 fn a_swap_that_needs_new_teams_is_taken_in_the_second_pass() {
-    let robots = [
-        robot("x", [2.0, 0.0, 0.0], 10.0, 10.0),
-        robot("y", [2.0, 2.0, 0.0], 4.0, 10.0),
-        robot("z", [0.0, 2.0, 0.0], 5.0, 10.0),
-    ];
-    let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
-    let p = Problem::new(&robots, &[0, 1, 2], &task, FeasibilityWeights::default());
+    let p = x_y_z();
     let ctx = Context::new(&p, None);
     let mut archive = archive_of(&p, &[0, 1], &[0, 1]);
     assert_eq!(ctx.pass(&mut archive, false), 0, "pass 1 keeps the teams");
@@ -131,12 +145,7 @@ fn a_team_is_restaffed_by_a_cheaper_cover() {
         robot("v", [1.0, 1.0, 0.0], 2.0, 10.0),
     ];
     let task = task(&[[2.0, 2.0, 0.0], [0.0, 0.0, 1.0]], Coverage::Subtasks);
-    let p = Problem::new(
-        &robots,
-        &[0, 1, 2, 3, 4],
-        &task,
-        FeasibilityWeights::default(),
-    );
+    let p = hand(&robots, &task);
     let ctx = Context::new(&p, None);
     let mut archive = archive_of(&p, &[0, 1, 2], &[0, 0, 1]);
     assert_eq!(
@@ -154,13 +163,7 @@ fn a_team_is_restaffed_by_a_cheaper_cover() {
 /// y); the two together do: y for sub-task 0 and z for sub-task 1, 9 for 14.
 #[test]
 fn two_teams_are_restaffed_together() {
-    let robots = [
-        robot("x", [2.0, 0.0, 0.0], 10.0, 10.0),
-        robot("y", [2.0, 2.0, 0.0], 4.0, 10.0),
-        robot("z", [0.0, 2.0, 0.0], 5.0, 10.0),
-    ];
-    let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
-    let p = Problem::new(&robots, &[0, 1, 2], &task, FeasibilityWeights::default());
+    let p = x_y_z();
     let ctx = Context::new(&p, None);
     let mut archive = archive_of(&p, &[0, 1], &[0, 1]);
     assert_eq!(reteam::reteam(&ctx, &mut archive), 1);
@@ -182,7 +185,7 @@ fn the_moves_later_walk_the_time_cost_staircase() {
         robot("w", [2.0, 0.0, 0.0], 1.0, 9.0),
     ];
     let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
-    let p = Problem::new(&robots, &[0, 1, 2, 3], &task, FeasibilityWeights::default());
+    let p = hand(&robots, &task);
     let ctx = Context::new(&p, None);
     let mut archive = archive_of(&p, &[0, 1], &[0, 1]);
     assert_eq!(ctx.delays(&mut archive), 2);
@@ -218,7 +221,7 @@ fn the_cover_searches_find_the_cheapest_and_the_fewest_cover() {
         let need = [0, 1, 2].map(|_| f64::from(rng.gen_range(0..4u8)));
         let task = task(&[need, [0.0, 0.0, 0.0]], Coverage::Task);
         let ids: Vec<usize> = (0..n).collect();
-        let p = Problem::new(&robots, &ids, &task, FeasibilityWeights::default());
+        let p = hand(&robots, &task);
         let columns = p.ext_positive().to_vec();
         if columns.is_empty() {
             continue;
@@ -298,12 +301,7 @@ fn the_ladder_adds_the_first_arrival_of_fewer_members() {
         robot("s2", [2.0, 0.0, 0.0], 1.0, 9.0),
     ];
     let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
-    let p = Problem::new(
-        &robots,
-        &[0, 1, 2, 3, 4],
-        &task,
-        FeasibilityWeights::default(),
-    );
+    let p = hand(&robots, &task);
     let ctx = Context::new(&p, None);
     let mut archive = archive_of(&p, &[0, 1, 2], &[0, 0, 1]);
     assert_eq!(ladder::ladder(&ctx, &mut archive), 1);
