@@ -1,6 +1,6 @@
 //! Criterion benchmarks of the fleet state at 10,000 robots (no ROS): one round of
 //! battery and pose updates for every robot (20,000 messages), and the candidate
-//! list the coordinator builds before each solve.
+//! list the application layer builds before each solve.
 //!
 //! `cargo bench --bench fleet`.
 use coalition::core::fleet::{Capabilities, Fleet};

@@ -1,23 +1,21 @@
 //! The ROS 2 adapter: the only module that imports `ros2-client` or `rustdds`.
 //!
 //! - [`msgs`]: Rust mirrors of `coalition_msgs` (checked against `msg/msg/*.msg`),
+//! - [`convert`]: those messages to and from the application layer's types,
 //! - [`names`]: every topic name, node names and namespaces,
 //! - [`qos`]: the QoS of every endpoint,
 //! - [`args`]: the ROS command line and environment,
 //! - [`params`]: the node's parameters and the parameter file,
 //! - [`participant`]: the DDS participant (domain, localhost-only),
-//! - [`journal`]: the crash-safe state journal (records, replay input, file),
 //! - [`backlog`]: the bounded queue of state transitions before the writer,
-//! - [`request`]: `TaskRequest` to domain task, solver outcome to answer,
-//! - [`coordinator`]: the node's behaviour without the middleware,
 //! - [`param_descriptors`], [`param_services`]: what `ros2 param describe`
 //!   shows, and the six parameter services,
 //! - [`marker_msgs`], [`markers`]: the RViz markers and their messages,
-//! - [`node`]: endpoints and the event loop.
+//! - [`node`]: endpoints, the publishing thread, the solver pool and the
+//!   event loop.
 pub mod args;
 pub mod backlog;
-pub mod coordinator;
-pub mod journal;
+pub mod convert;
 pub mod marker_msgs;
 pub mod markers;
 pub mod msgs;
@@ -28,4 +26,3 @@ pub mod param_services;
 pub mod params;
 pub mod participant;
 pub mod qos;
-pub mod request;

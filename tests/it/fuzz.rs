@@ -1,19 +1,23 @@
 //! Bad input at volume, in process: property-based fuzzing (proptest) of scenario
 //! parsing, of the CDR decoding and validation of every incoming message, and of
-//! the node's coordinator under random sequences of valid and malformed messages.
+//! the node's application layer under random sequences of valid and malformed
+//! messages.
 //! Every case must end in an answer or an error naming a field, never a panic, and
 //! the fleet state must stay consistent (no robot in two coalitions).
 //!
 //! The seeds in `tests/data/fuzz/` (valid and near-valid inputs) are the corpus the
 //! mutations start from; proptest's own shrinking finds minimal failing inputs.
-use coalition::core::model::Scenario;
-use coalition::ros::coordinator::{state_code, Coordinator, Output};
-use coalition::ros::journal::Record;
-use coalition::ros::msgs::{
-    CoalitionAssignment, Header, LocationalConstraint, Point, RobotBattery, RobotCapabilities,
-    RobotPose, SubTask, TaskEvent, TaskRequest,
+use coalition::app::types::{Constraint, Need};
+use coalition::app::{
+    Answer, App, Event, EventKind, Output, Params, Record, Request, RobotUpdate, Status,
 };
-use coalition::ros::params::Params;
+use coalition::core::fleet::{Capabilities, RobotState};
+use coalition::core::model::Scenario;
+use coalition::ros::convert;
+use coalition::ros::msgs::{
+    Header, LocationalConstraint, Point, RobotBattery, RobotCapabilities, RobotPose, SubTask,
+    TaskEvent, TaskRequest,
+};
 use proptest::prelude::*;
 use rustdds::serialization::{deserialize_from_cdr_with_rep_id, to_writer_with_rep_id};
 use rustdds::RepresentationIdentifier as Rep;
@@ -170,16 +174,16 @@ proptest! {
 
     #[test]
     fn mutated_task_request_cdr_is_answered_with_a_reason(pos in 0usize..200, byte in any::<u8>()) {
-        let mut bytes = cdr(&request("t", 1.0));
+        let mut bytes = cdr(&request_msg("t", 1.0));
         if pos < bytes.len() {
             bytes[pos] = byte;
         }
-        let mut co = Coordinator::new(5.0);
+        let mut co = app(5.0);
         let mut out = Vec::new();
         if let Some(m) = decode::<TaskRequest>(&bytes) {
-            co.on_request(m);
+            co.request(convert::request(m));
             prop_assert!(co.next_job(&Params::default(), 0.0, &mut out).is_none());
-            let answers: Vec<&CoalitionAssignment> = out.iter().filter_map(|o| match o { Output::Assignment(a) => Some(a), _ => None }).collect();
+            let answers: Vec<&Answer> = out.iter().filter_map(|o| match o { Output::Answer(a) => Some(a), _ => None }).collect();
             prop_assert_eq!(answers.len(), 1);
             prop_assert!(!answers[0].reason.is_empty());
         }
@@ -222,7 +226,7 @@ fn valid_incoming() -> Vec<Vec<u8>> {
         cdr(&battery),
         cdr(&pose),
         cdr(&event),
-        cdr(&request("t", 1.0)),
+        cdr(&request_msg("t", 1.0)),
     ]
 }
 
@@ -254,58 +258,79 @@ fn mutated_incoming() -> impl Strategy<Value = Vec<u8>> {
 /// event, request).
 type Reached = [bool; 5];
 
-/// Decodes `bytes` as every incoming type and hands what decodes to a fresh
-/// coordinator's handler, checking what the handler did with it: a robot message
-/// is stored or counted as dropped, a request with no fleet is answered at once
-/// with a reason.
+/// Decodes `bytes` as every incoming type and hands what decodes, converted as
+/// the node converts it, to a fresh app, checking what the app did with it: a
+/// robot message is stored or counted as dropped, a request with no fleet is
+/// answered at once with a reason.
 fn feed_incoming(bytes: &[u8]) -> Result<Reached, TestCaseError> {
     let mut reached = [false; 5];
-    let robot_kept = |co: &Coordinator| co.fleet().len() == 1 || co.fleet().dropped_total() == 1;
+    let robot_kept = |u: RobotUpdate| {
+        let mut co = app(5.0);
+        co.robot(u, 0.0);
+        co.fleet().len() == 1 || co.fleet().dropped_total() == 1
+    };
     if let Some(m) = decode::<RobotCapabilities>(bytes) {
-        let mut co = Coordinator::new(5.0);
-        co.on_capabilities(m, 0.0);
-        prop_assert!(robot_kept(&co), "capabilities neither stored nor counted");
+        prop_assert!(
+            robot_kept(convert::capabilities(m)),
+            "capabilities neither stored nor counted"
+        );
         reached[0] = true;
     }
     if let Some(m) = decode::<RobotBattery>(bytes) {
-        let mut co = Coordinator::new(5.0);
-        co.on_battery(m, 0.0);
-        prop_assert!(robot_kept(&co), "battery neither stored nor counted");
+        prop_assert!(
+            robot_kept(convert::battery(m)),
+            "battery neither stored nor counted"
+        );
         reached[1] = true;
     }
     if let Some(m) = decode::<RobotPose>(bytes) {
-        let mut co = Coordinator::new(5.0);
-        co.on_pose(m, 0.0);
-        prop_assert!(robot_kept(&co), "pose neither stored nor counted");
+        prop_assert!(
+            robot_kept(convert::pose(m)),
+            "pose neither stored nor counted"
+        );
         reached[2] = true;
     }
     if let Some(m) = decode::<TaskEvent>(bytes) {
-        let mut co = Coordinator::new(5.0);
+        let mut co = app(5.0);
         let mut out = Vec::new();
-        co.on_event(m, &mut out);
+        if let Some(e) = convert::event(m) {
+            co.event(e, &mut out);
+        }
         // No task exists: nothing to release, nothing published.
         prop_assert!(out.is_empty(), "{out:?}");
         reached[3] = true;
     }
     if let Some(m) = decode::<TaskRequest>(bytes) {
-        let mut co = Coordinator::new(5.0);
+        let mut co = app(5.0);
         let mut out = Vec::new();
-        co.on_request(m);
+        co.request(convert::request(m));
         // With no robot, nothing is solved: the request is answered now.
         prop_assert!(co.next_job(&Params::default(), 0.0, &mut out).is_none());
-        let answers: Vec<&CoalitionAssignment> = out
-            .iter()
-            .filter_map(|o| match o {
-                Output::Assignment(a) => Some(a),
-                _ => None,
-            })
-            .collect();
+        let answers = answers(&out);
         prop_assert_eq!(answers.len(), 1);
         prop_assert!(!answers[0].reason.is_empty());
-        prop_assert_ne!(answers[0].status, CoalitionAssignment::ASSIGNED);
+        prop_assert_ne!(answers[0].status, Status::Assigned);
         reached[4] = true;
     }
     Ok(reached)
+}
+
+/// A node with no robots whose robots go offline after `stale_after_s`.
+fn app(stale_after_s: f64) -> App {
+    App::new(&Params {
+        stale_after_s,
+        ..Params::default()
+    })
+}
+
+/// The answers among `out`, in order.
+fn answers(out: &[Output]) -> Vec<&Answer> {
+    out.iter()
+        .filter_map(|o| match o {
+            Output::Answer(a) => Some(a),
+            _ => None,
+        })
+        .collect()
 }
 
 /// Mutated CDR of every incoming message type never panics the decoder or the
@@ -353,7 +378,7 @@ fn header() -> Header {
     Header::default()
 }
 
-fn request(id: &str, demand: f64) -> TaskRequest {
+fn request_msg(id: &str, demand: f64) -> TaskRequest {
     TaskRequest {
         header: header(),
         task_id: id.into(),
@@ -383,7 +408,27 @@ fn request(id: &str, demand: f64) -> TaskRequest {
     }
 }
 
-/// One step of a random session against the coordinator.
+fn request(id: &str, demand: f64) -> Request {
+    Request {
+        task_id: id.into(),
+        target: [10.0, 10.0, 0.0],
+        subtasks: vec![Need {
+            name: "s".into(),
+            sensing: vec![demand, 0.0],
+            actuating: vec![demand, 0.0],
+        }],
+        locational_constraints: vec![Constraint {
+            sensor: 0,
+            actuator: 0,
+            relation: Constraint::SAME,
+        }],
+        max_robots: 5,
+        min_battery: -1.0,
+        ..Request::default()
+    }
+}
+
+/// One step of a random session against the app.
 #[derive(Debug, Clone)]
 enum Op {
     /// A valid robot in one go (capabilities, battery, pose).
@@ -430,7 +475,7 @@ fn op() -> impl Strategy<Value = Op> {
     ]
 }
 
-fn apply(co: &mut Coordinator, op: &Op, now: f64, out: &mut Vec<Output>) {
+fn apply(co: &mut App, op: &Op, now: f64, out: &mut Vec<Output>) {
     let rid = |r: u8| format!("r{r}");
     match *op {
         Op::Robot { robot } => {
@@ -443,44 +488,35 @@ fn apply(co: &mut Coordinator, op: &Op, now: f64, out: &mut Vec<Output>) {
             }
         }
         Op::Caps { robot, bad } => {
-            let mut m = RobotCapabilities {
-                header: header(),
+            let mut m = Capabilities {
                 robot_id: rid(robot),
                 sensing: vec![f64::from(robot % 3), 1.0],
                 actuating: vec![f64::from(robot % 2) + 1.0, 0.0],
                 speed: 1.0 + f64::from(robot) * 0.1,
-                deployment_cost: f64::from(robot),
+                cost: f64::from(robot),
             };
             match bad {
                 1 => m.sensing.push(1.0),
                 2 => m.speed = -1.0,
-                3 => m.deployment_cost = f64::NAN,
+                3 => m.cost = f64::NAN,
                 4 => m.robot_id.clear(),
                 _ => {}
             }
-            if let Some(o) = co.on_capabilities(m, now) {
-                out.push(o);
-            }
+            out.extend(co.robot(RobotUpdate::Capabilities(m), now));
         }
         Op::Battery { robot, pct } => {
-            let m = RobotBattery {
-                header: header(),
+            let u = RobotUpdate::Battery {
                 robot_id: rid(robot),
-                percentage: pct,
+                percentage: f64::from(pct),
             };
-            if let Some(o) = co.on_battery(m, now) {
-                out.push(o);
-            }
+            out.extend(co.robot(u, now));
         }
         Op::Pose { robot, x } => {
-            let m = RobotPose {
-                header: header(),
+            let u = RobotUpdate::Pose {
                 robot_id: rid(robot),
-                position: Point { x, y: 0.0, z: 0.0 },
+                position: [x, 0.0, 0.0],
             };
-            if let Some(o) = co.on_pose(m, now) {
-                out.push(o);
-            }
+            out.extend(co.robot(u, now));
         }
         Op::Request { id, demand, bad } => {
             let mut r = request(&format!("t{id}"), f64::from(demand));
@@ -489,34 +525,41 @@ fn apply(co: &mut Coordinator, op: &Op, now: f64, out: &mut Vec<Output>) {
                 2 => r.subtasks[0].sensing.push(1.0),
                 3 => r.locational_constraints[0].sensor = 7,
                 4 => r.weight_cost = -1.0,
-                5 => r.target.x = f64::NAN,
+                5 => r.target[0] = f64::NAN,
                 _ => {}
             }
-            co.on_request(r);
+            co.request(r);
         }
         Op::Event { id, kind, robot } => {
-            let m = TaskEvent {
-                header: header(),
-                task_id: format!("t{id}"),
-                event: kind,
-                robot_ids: robot.map(rid).into_iter().collect(),
-            };
-            co.on_event(m, out);
+            // Code 3 is none: the adapter's conversion drops it (tested there).
+            let kinds = [
+                EventKind::Completed,
+                EventKind::Failed,
+                EventKind::Cancelled,
+            ];
+            if let Some(&kind) = kinds.get(usize::from(kind)) {
+                let e = Event {
+                    task_id: format!("t{id}"),
+                    kind,
+                    robot_ids: robot.map(rid).into_iter().collect(),
+                };
+                co.event(e, out);
+            }
         }
         Op::Tick { dt: _ } => co.tick(now, out),
     }
 }
 
-/// Runs every solve the coordinator hands out, to completion.
-fn settle(co: &mut Coordinator, params: &Params, now: f64, out: &mut Vec<Output>) {
+/// Runs every solve the app hands out, to completion.
+fn settle(co: &mut App, params: &Params, now: f64, out: &mut Vec<Output>) {
     while let Some(job) = co.next_job(params, now, out) {
         let outcome = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
-        co.on_solved(job.ticket, Ok(outcome), out);
+        co.solved(job.ticket, Ok(outcome), out);
     }
 }
 
 /// No robot is a member of two tasks.
-fn disjoint(co: &Coordinator) -> Result<(), TestCaseError> {
+fn disjoint(co: &App) -> Result<(), TestCaseError> {
     let mut owner: HashMap<String, String> = HashMap::new();
     for (task, members) in co.fleet().memberships() {
         for m in members {
@@ -529,15 +572,14 @@ fn disjoint(co: &Coordinator) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-/// The published transitions, replayed (`state`: each robot's last `to_state`
-/// and task), give the coordinator's own view of the fleet: every known robot
+/// The published transitions, replayed (`state`: each robot's last state and
+/// task), give the app's own view of the fleet: every known robot
 /// is in the state its transitions say (IDLE when it never had one), and a
 /// robot ALLOCATED or BUSY is so for the task its last transition named.
 fn replays_to_the_fleet(
-    co: &Coordinator,
-    state: &HashMap<String, (u8, String)>,
+    co: &App,
+    state: &HashMap<String, (RobotState, String)>,
 ) -> Result<(), TestCaseError> {
-    use coalition::ros::msgs::RobotStateTransition as T;
     for robot in 0..12u8 {
         let id = format!("r{robot}");
         let Some(actual) = co.fleet().state(&id) else {
@@ -547,15 +589,12 @@ fn replays_to_the_fleet(
             );
             continue;
         };
-        let (replayed, task) = state.get(&id).cloned().unwrap_or((T::IDLE, String::new()));
-        prop_assert_eq!(
-            state_code(actual),
-            replayed,
-            "state of {} ({:?})",
-            id,
-            actual
-        );
-        if replayed == T::ALLOCATED || replayed == T::BUSY {
+        let (replayed, task) = state
+            .get(&id)
+            .cloned()
+            .unwrap_or((RobotState::Idle, String::new()));
+        prop_assert_eq!(actual, replayed, "state of {} ({:?})", id, actual);
+        if replayed == RobotState::Allocated || replayed == RobotState::Busy {
             prop_assert_eq!(
                 co.fleet().task_of(&id),
                 Some(task.as_str()),
@@ -568,15 +607,11 @@ fn replays_to_the_fleet(
 }
 
 /// Coalitions, stored answers (by task t0..t7) and unrepaired tasks.
-type DurableView = (
-    Vec<(String, Vec<String>)>,
-    Vec<Option<CoalitionAssignment>>,
-    Vec<String>,
-);
+type DurableView = (Vec<(String, Vec<String>)>, Vec<Option<Answer>>, Vec<String>);
 
 /// What must survive a restart: the coalitions, the stored answers (latest
 /// revision), the unrepaired tasks.
-fn durable_view(co: &Coordinator) -> DurableView {
+fn durable_view(co: &App) -> DurableView {
     let answers = (0..8)
         .map(|k| co.stored_answer(&format!("t{k}")).cloned())
         .collect();
@@ -596,15 +631,15 @@ fn fuzz_params() -> Params {
 /// exactly once per submission (a repeat gets the stored answer again), every
 /// REJECTED names a field, revisions (repairs) only follow an ASSIGNED answer
 /// and count up by one, no robot is BUSY for two tasks, and the published
-/// transitions replay to the coordinator's own view of the fleet.
+/// transitions replay to the app's own view of the fleet.
 fn session(ops: &[Op], tally: &mut Tally) -> Result<(), TestCaseError> {
     let params = fuzz_params();
-    let mut co = Coordinator::with_params(&params);
+    let mut co = App::new(&params);
     let mut now = 0.0;
     let mut requests = 0usize;
     let mut answers = 0usize;
     let mut revision: HashMap<String, u32> = HashMap::new();
-    let mut state: HashMap<String, (u8, String)> = HashMap::new();
+    let mut state: HashMap<String, (RobotState, String)> = HashMap::new();
     for op in ops {
         if let Op::Tick { dt } = op {
             now += f64::from(*dt);
@@ -618,13 +653,13 @@ fn session(ops: &[Op], tally: &mut Tally) -> Result<(), TestCaseError> {
         settle(&mut co, &params, now, &mut out);
         for o in out {
             match o {
-                Output::Assignment(a) => {
+                Output::Answer(a) => {
                     tally.answer(&a);
                     // Requests are answered within their own operation;
                     // repairs run only at ticks.
                     if !matches!(op, Op::Tick { .. }) {
                         answers += 1;
-                        if a.status == CoalitionAssignment::ASSIGNED && a.revision == 0 {
+                        if a.status == Status::Assigned && a.revision == 0 {
                             revision.entry(a.task_id.clone()).or_insert(0);
                         }
                     } else {
@@ -636,18 +671,18 @@ fn session(ops: &[Op], tally: &mut Tally) -> Result<(), TestCaseError> {
                         prop_assert!(a.reason.starts_with("revision "), "{}", a.reason);
                         revision.insert(a.task_id.clone(), a.revision);
                     }
-                    if a.status == CoalitionAssignment::REJECTED {
+                    if a.status == Status::Rejected {
                         prop_assert!(a.reason.contains(':'), "reason names a field: {}", a.reason);
                     }
-                    if a.status == CoalitionAssignment::ASSIGNED {
+                    if a.status == Status::Assigned {
                         prop_assert!(!a.robot_ids.is_empty());
                     }
                 }
                 Output::Transition(t) => {
                     if let Some((from, _)) = state.get(&t.robot_id) {
-                        prop_assert_eq!(*from, t.from_state, "transition chain of {}", t.robot_id);
+                        prop_assert_eq!(*from, t.from, "transition chain of {}", t.robot_id);
                     }
-                    state.insert(t.robot_id.clone(), (t.to_state, t.task_id.clone()));
+                    state.insert(t.robot_id.clone(), (t.to, t.task_id.clone()));
                 }
             }
         }
@@ -697,12 +732,12 @@ impl Tally {
         }
     }
 
-    fn answer(&mut self, a: &CoalitionAssignment) {
+    fn answer(&mut self, a: &Answer) {
         let repair = a.algorithm == "repair" && a.revision > 0;
         match (a.status, repair) {
-            (CoalitionAssignment::REJECTED, _) => self.rejected += 1,
-            (CoalitionAssignment::ASSIGNED, false) => self.assigned += 1,
-            (CoalitionAssignment::ASSIGNED, true) => self.revisions_assigned += 1,
+            (Status::Rejected, _) => self.rejected += 1,
+            (Status::Assigned, false) => self.assigned += 1,
+            (Status::Assigned, true) => self.revisions_assigned += 1,
             (_, false) => self.infeasible += 1,
             (_, true) => self.revisions_infeasible += 1,
         }
@@ -716,14 +751,14 @@ proptest! {
     /// exactly once per submission (a repeat gets the stored answer again), every
     /// REJECTED names a field, revisions (repairs) only follow an ASSIGNED answer
     /// and count up by one, no robot is BUSY for two tasks, and the published
-    /// transitions replay to the coordinator's own view of the fleet.
+    /// transitions replay to the app's own view of the fleet.
     #[test]
-    fn coordinator_sessions_keep_the_fleet_consistent(ops in prop::collection::vec(op(), 1..60)) {
+    fn app_sessions_keep_the_fleet_consistent(ops in prop::collection::vec(op(), 1..60)) {
         session(&ops, &mut Tally::default())?;
     }
 
-    /// The journal: a crash after any record (the file cut there) restores a
-    /// coordinator whose coalitions are disjoint, whose queue holds exactly the
+    /// The journal: a crash after any record (the file cut there) restores an
+    /// app whose coalitions are disjoint, whose queue holds exactly the
     /// requests journaled but not answered, and which answers each of them once
     /// after the restart; a crash at the end of an operation restores exactly
     /// the coalitions, stored answers and unrepaired tasks the node had.
@@ -733,7 +768,7 @@ proptest! {
         cut in 0.0f64..1.0,
     ) {
         let params = fuzz_params();
-        let mut co = Coordinator::with_params(&params);
+        let mut co = App::new(&params);
         co.enable_journal();
         let mut now = 0.0;
         let mut records = Vec::new();
@@ -754,7 +789,7 @@ proptest! {
         }
         // A crash at the end of an operation.
         let (n, view, t) = views[((cut * views.len() as f64) as usize).min(views.len() - 1)].clone();
-        let mut back = Coordinator::with_params(&params);
+        let mut back = App::new(&params);
         back.enable_journal();
         let r = back.restore(records[..n].to_vec(), t);
         prop_assert_eq!(r.queued, 0);
@@ -766,9 +801,9 @@ proptest! {
         let mut pending: Vec<String> = Vec::new();
         for rec in &prefix {
             match rec {
-                Record::Request { task_id, .. } => pending.push(task_id.clone()),
-                Record::Answer { task_id, .. } => {
-                    let i = pending.iter().position(|p| p == task_id);
+                Record::Request { request, .. } => pending.push(request.task_id.clone()),
+                Record::Answer { answer, .. } => {
+                    let i = pending.iter().position(|p| *p == answer.task_id);
                     prop_assert!(i.is_some(), "an answer without its request");
                     if let Some(i) = i {
                         pending.remove(i);
@@ -777,7 +812,7 @@ proptest! {
                 _ => {}
             }
         }
-        let mut back = Coordinator::with_params(&params);
+        let mut back = App::new(&params);
         back.enable_journal();
         let r = back.restore(prefix, 0.0);
         prop_assert_eq!(r.queued, pending.len());
@@ -794,7 +829,7 @@ proptest! {
         out.clear();
         settle(&mut back, &params, later, &mut out);
         let answered: Vec<String> = out.iter().filter_map(|o| match o {
-            Output::Assignment(a) if a.revision == 0 => Some(a.task_id.clone()),
+            Output::Answer(a) if a.revision == 0 => Some(a.task_id.clone()),
             _ => None,
         }).collect();
         let mut want = pending.clone();
@@ -811,7 +846,7 @@ proptest! {
 /// vacuous): a known-good session assigns, and a repeat gets the same answer.
 #[test]
 fn a_known_session_assigns_and_repeats_the_answer() {
-    let mut co = Coordinator::new(3.0);
+    let mut co = app(3.0);
     let params = Params {
         population: 10,
         iterations: 5,
@@ -834,31 +869,20 @@ fn a_known_session_assigns_and_repeats_the_answer() {
         );
         while let Some(job) = co.next_job(&params, 0.0, &mut out) {
             let outcome = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
-            co.on_solved(job.ticket, Ok(outcome), &mut out);
+            co.solved(job.ticket, Ok(outcome), &mut out);
         }
     }
-    let answers: Vec<&CoalitionAssignment> = out
-        .iter()
-        .filter_map(|o| match o {
-            Output::Assignment(a) => Some(a),
-            _ => None,
-        })
-        .collect();
+    let answers = answers(&out);
     assert_eq!(answers.len(), 2);
-    assert_eq!(
-        answers[0].status,
-        CoalitionAssignment::ASSIGNED,
-        "{}",
-        answers[0].reason
-    );
+    assert_eq!(answers[0].status, Status::Assigned, "{}", answers[0].reason);
     assert_eq!(answers[0], answers[1], "the stored answer again");
     assert!(!co.fleet().members("t1").is_empty());
 }
 
-/// The counts of a fixed, reproducible fuzz run of 300 coordinator sessions,
+/// The counts of a fixed, reproducible fuzz run of 300 app sessions,
 /// with proof that every kind of outcome, repairs included, is reached; the
 /// section "fuzz counts" of `results/reliability.md` quotes them, and this test
-/// checks that it does (update the line there when the coordinator's behaviour
+/// checks that it does (update the line there when the app's behaviour
 /// changes on purpose).
 #[test]
 fn fuzz_counts_are_reported() {

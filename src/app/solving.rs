@@ -4,11 +4,11 @@
 //! A request that arrives is journaled and queued, unless the queue (waiting
 //! and in the window) already holds `max_queued_requests`: it is then
 //! answered `REJECTED` naming that bound, and nothing else changes (no
-//! record, no state). [`Coordinator::start_next`] moves requests from the
+//! record, no state). [`App::start_next`] moves requests from the
 //! queue into the window, in arrival order, while fewer than
 //! `concurrent_solves` solves run: each gets a [`Job`] over a snapshot of the
 //! idle fleet at that moment (the candidates are copied, not locked). Results
-//! come back in any order ([`Coordinator::on_solved`]); they are committed
+//! come back in any order ([`App::solved`]); they are committed
 //! from the front of the window only, so answers and fleet changes happen in
 //! arrival order. At its commit a selection is checked against the fleet:
 //! when every selected member is still idle and online the coalition is
@@ -32,18 +32,20 @@
 //! the threads; it can depend on the snapshot (which earlier commits it saw).
 use log::{debug, info, warn};
 
+use crate::core::exact::ExactLimits;
 use crate::core::model::{Robot, Task};
-use crate::core::solve::{default_threads, Outcome};
+use crate::core::problem::FeasibilityWeights;
+use crate::core::solve::{default_threads, Outcome, PsoParams, SolverConfig};
 
-use super::{solver_config, status_name, transition_msg, Coordinator, Job, Output, Record};
-use crate::ros::msgs::{CoalitionAssignment, TaskRequest};
-use crate::ros::params::Params;
-use crate::ros::request::{outcome_answer, same_request, to_task, verdict_answer, Verdict};
+use super::request::{outcome_answer, task_seed, to_task, verdict_answer, Verdict};
+use super::{
+    list, warn_sparingly, Answer, Answered, App, Job, Output, Params, Record, Request, Status,
+};
 
 /// A request taken from the queue, until its commit.
 pub(super) struct Flight {
     pub(super) ticket: u64,
-    pub(super) request: TaskRequest,
+    pub(super) request: Request,
     pub(super) stage: Stage,
 }
 
@@ -63,6 +65,46 @@ pub(super) enum Stage {
     Conflict { task: Task, attempt: u32 },
 }
 
+/// The solver configuration for `task_id` under the parameters `p`.
+pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
+    SolverConfig {
+        algorithm: p
+            .algorithm
+            .parse()
+            .unwrap_or(crate::core::solve::Algorithm::Qmopso),
+        profile: p
+            .profile
+            .parse()
+            .unwrap_or(crate::core::solve::Profile::Scaled),
+        population: usize::try_from(p.population).unwrap_or(2),
+        iterations: usize::try_from(p.iterations).unwrap_or(0),
+        pso: PsoParams {
+            w: p.w,
+            c1: p.c1,
+            c2: p.c2,
+            alpha: p.alpha,
+            beta: p.beta,
+        },
+        feasibility: FeasibilityWeights {
+            w_t: p.feasibility_weight_t,
+            w_c: p.feasibility_weight_c,
+        },
+        seed: task_seed(p.seed, task_id),
+        filter: true,
+        deadline: match u64::try_from(p.solve_budget_ms) {
+            Ok(ms) if ms > 0 => Some(std::time::Duration::from_millis(ms)),
+            _ => None,
+        },
+        threads: pool_threads(p),
+        exact: ExactLimits {
+            time: (p.exact_time_limit_s > 0.0)
+                .then(|| std::time::Duration::from_secs_f64(p.exact_time_limit_s)),
+            ..ExactLimits::default()
+        },
+        ..SolverConfig::default()
+    }
+}
+
 /// The pool of solver threads for `p` (`solver_threads`, 0: every core).
 pub fn pool_threads(p: &Params) -> usize {
     match usize::try_from(p.solver_threads) {
@@ -79,22 +121,17 @@ pub fn concurrency(p: &Params) -> usize {
     }
 }
 
-impl Coordinator {
-    /// A `TaskRequest`: journaled, then queued in arrival order; beyond
+impl App {
+    /// A task request: journaled, then queued in arrival order; beyond
     /// `max_queued_requests` it is answered `REJECTED` at once instead (the
     /// returned output), and nothing else changes.
-    pub fn on_request(&mut self, m: TaskRequest) -> Option<Output> {
+    pub fn request(&mut self, m: Request) -> Option<Output> {
         let bound = usize::try_from(self.params.max_queued_requests).unwrap_or(usize::MAX);
         if self.queued() >= bound {
-            self.over_bound += 1;
-            if self.over_bound == 1 || self.over_bound.is_multiple_of(1000) {
-                warn!(
-                    "task request {:?} REJECTED: {} requests wait (max_queued_requests {bound}); {} rejected so far",
-                    m.task_id,
-                    self.queued(),
-                    self.over_bound
-                );
-            }
+            let queued = self.queued();
+            warn_sparingly(&mut self.over_bound, 1000, |n| {
+                format!("task request {:?} REJECTED: {queued} requests wait (max_queued_requests {bound}); {n} rejected so far", m.task_id)
+            });
             let v = Verdict::Rejected {
                 field: "max_queued_requests".into(),
                 message: format!(
@@ -103,7 +140,7 @@ impl Coordinator {
                 ),
             };
             let a = verdict_answer(&m.task_id, &v, 0, &self.params.algorithm);
-            return Some(Output::Assignment(a));
+            return Some(Output::Answer(a));
         }
         debug!(
             "task request {:?} queued ({} waiting)",
@@ -112,8 +149,7 @@ impl Coordinator {
         );
         self.record(|seq| Record::Request {
             seq,
-            task_id: m.task_id.clone(),
-            msg: m.clone(),
+            request: m.clone(),
         });
         self.queue.push_back(m);
         None
@@ -200,39 +236,41 @@ impl Coordinator {
             let Some(req) = self.queue.pop_front() else {
                 break;
             };
-            let ticket = self.next_ticket;
-            self.next_ticket += 1;
-            match self.prepare(&req, params, now) {
-                Some((task, robots)) => {
-                    let job = self.job(ticket, &req, task.clone(), robots, params, 0);
-                    self.window.push_back(Flight {
-                        ticket,
-                        request: req,
-                        stage: Stage::Solving { task, attempt: 0 },
-                    });
-                    self.running += 1;
-                    started += 1;
-                    start(job);
-                }
-                None => self.window.push_back(Flight {
-                    ticket,
-                    request: req,
-                    stage: Stage::Decide,
-                }),
+            if let Some(job) = self.take(req, params, now) {
+                started += 1;
+                start(job);
             }
         }
         started
     }
 
+    /// Takes `req` into the window: its job when it needs a solve now, to be
+    /// decided at the front otherwise.
+    fn take(&mut self, req: Request, params: &Params, now: f64) -> Option<Job> {
+        let ticket = self.next_ticket;
+        self.next_ticket += 1;
+        let Some((task, robots)) = self.prepare(&req, params, now) else {
+            self.window.push_back(Flight {
+                ticket,
+                request: req,
+                stage: Stage::Decide,
+            });
+            return None;
+        };
+        let job = self.job(ticket, &req, task.clone(), robots, params, 0);
+        self.window.push_back(Flight {
+            ticket,
+            request: req,
+            stage: Stage::Solving { task, attempt: 0 },
+        });
+        self.running += 1;
+        Some(job)
+    }
+
     /// The task of `req` and its candidates (the idle fleet now) when it
     /// needs a solve now (not answered, valid, with candidates); `None` when
     /// it is decided at its commit.
-    fn prepare(
-        &mut self,
-        req: &TaskRequest,
-        params: &Params,
-        now: f64,
-    ) -> Option<(Task, Vec<Robot>)> {
+    fn prepare(&mut self, req: &Request, params: &Params, now: f64) -> Option<(Task, Vec<Robot>)> {
         if self.answered.contains_key(&req.task_id) {
             return None;
         }
@@ -245,7 +283,7 @@ impl Coordinator {
     fn job(
         &self,
         ticket: u64,
-        req: &TaskRequest,
+        req: &Request,
         task: Task,
         robots: Vec<Robot>,
         params: &Params,
@@ -322,19 +360,19 @@ impl Coordinator {
     /// or its task and candidates when it must be solved.
     fn decide(
         &mut self,
-        req: &TaskRequest,
+        req: &Request,
         params: &Params,
         now: f64,
         out: &mut Vec<Output>,
     ) -> Option<(Task, Vec<Robot>)> {
         if let Some(prev) = self.answered.get(&req.task_id) {
-            let again = same_request(&prev.request, req);
+            let again = prev.request == *req;
             let prev_answer = prev.answer.clone();
             if again {
                 debug!(
                     "task {:?}: same request again, stored answer ({}, revision {}) published again",
                     req.task_id,
-                    status_name(prev_answer.status),
+                    prev_answer.status.name(),
                     prev_answer.revision
                 );
                 self.answer(req, prev_answer, false, None, Vec::new(), out);
@@ -344,7 +382,7 @@ impl Coordinator {
                     message: format!(
                         "task id {:?} was already answered ({}) for a different request; use a new task id",
                         req.task_id,
-                        status_name(prev_answer.status)
+                        prev_answer.status.name()
                     ),
                 };
                 let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
@@ -377,12 +415,7 @@ impl Coordinator {
 
     /// The end of the solve of `ticket` (`Err`: a solver failure); what is
     /// ready at the front of the window is committed.
-    pub fn on_solved(
-        &mut self,
-        ticket: u64,
-        result: Result<Outcome, String>,
-        out: &mut Vec<Output>,
-    ) {
+    pub fn solved(&mut self, ticket: u64, result: Result<Outcome, String>, out: &mut Vec<Output>) {
         let Some(f) = self.window.iter_mut().find(|f| f.ticket == ticket) else {
             warn!("a solve ended for no request in the window (ticket {ticket}, ignored)");
             return;
@@ -424,13 +457,13 @@ impl Coordinator {
             match *result {
                 Ok(outcome) => {
                     let a = outcome_answer(&task_id, &outcome);
-                    if a.status == CoalitionAssignment::ASSIGNED {
+                    if a.status == Status::Assigned {
                         let taken = self.taken(&a.robot_ids);
                         if !taken.is_empty() {
                             info!(
                                 "task {task_id:?}: {} of its selected robots were taken since its snapshot ({}); solved again",
                                 taken.len(),
-                                super::list(&taken)
+                                list(&taken)
                             );
                             self.resolves += 1;
                             if let Some(f) = self.window.front_mut() {
@@ -464,13 +497,7 @@ impl Coordinator {
 
     /// Commits an `ASSIGNED` answer whose members are all idle: the answer,
     /// then each member's `IDLE -> ALLOCATED` and `ALLOCATED -> BUSY`.
-    fn commit_members(
-        &mut self,
-        request: &TaskRequest,
-        a: CoalitionAssignment,
-        task: Task,
-        out: &mut Vec<Output>,
-    ) {
+    fn commit_members(&mut self, request: &Request, a: Answer, task: Task, out: &mut Vec<Output>) {
         let task_id = request.task_id.clone();
         let mut transitions = self.fleet.lock(&a.robot_ids, &task_id);
         for t in &mut transitions {
@@ -486,10 +513,52 @@ impl Coordinator {
             );
         }
         self.answer(request, a, true, Some(task), busy, out);
-        out.extend(
-            transitions
-                .into_iter()
-                .map(|t| Output::Transition(transition_msg(t))),
-        );
+        out.extend(transitions.into_iter().map(Output::Transition));
+    }
+}
+
+impl App {
+    /// Logs, journals and publishes an answer; stores it for the task id
+    /// when `store` (idempotence).
+    fn answer(
+        &mut self,
+        req: &Request,
+        a: Answer,
+        store: bool,
+        task: Option<Task>,
+        members: Vec<String>,
+        out: &mut Vec<Output>,
+    ) {
+        match a.status {
+            Status::Assigned => info!(
+                "task {:?}: ASSIGNED {} robot(s) {:?} (time {:.1} s, cost {:.2}) from {} candidates, front {}, {} in {:.3} s",
+                a.task_id,
+                a.robot_count,
+                a.robot_ids.iter().take(8).collect::<Vec<_>>(),
+                a.time,
+                a.cost,
+                a.candidates,
+                a.front_size,
+                a.algorithm,
+                a.solve_seconds
+            ),
+            s => info!("task {:?}: {}: {}", a.task_id, s.name(), a.reason),
+        }
+        self.record(|seq| Record::Answer {
+            seq,
+            stored: store,
+            members,
+            task: task.clone(),
+            answer: a.clone(),
+        });
+        if store {
+            let answered = Answered {
+                request: req.clone(),
+                answer: a.clone(),
+                task,
+            };
+            self.answered.insert(a.task_id.clone(), answered);
+        }
+        out.push(Output::Answer(a));
     }
 }

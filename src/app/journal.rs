@@ -7,7 +7,7 @@
 //! arrived, a task was answered (with its coalition), an event released
 //! members, a repair revised a coalition. An append-only journal stores
 //! exactly these facts in the order they happened, replays them through the
-//! same code that made them (see [`super::coordinator::Coordinator::restore`]),
+//! same code that made them (see [`super::App::restore`]),
 //! costs no new dependency (`serde_json` is already used), and can be read
 //! with `less` or `jq` when something went wrong in the field. A torn last line
 //! (a crash in the middle of a write) is detected and dropped; nothing else can
@@ -28,63 +28,76 @@
 //! # Format
 //!
 //! ```text
-//! {"type":"request","seq":1,"task_id":"t1","msg":"0001000000000000..."}
-//! {"type":"answer","seq":2,"task_id":"t1","status":"ASSIGNED","revision":0,"stored":true,"members":["r3","r7"],"task":{...},"msg":"..."}
-//! {"type":"event","seq":3,"task_id":"t1","event":1,"robot_ids":["r3"],"msg":"..."}
-//! {"type":"revision","seq":4,"task_id":"t1","status":"ASSIGNED","revision":1,"removed":["r3"],"added":["r9"],"members":["r7","r9"],"msg":"..."}
+//! {"type":"request","seq":1,"request":{"task_id":"t1","target":[0.0,5.0,"NaN"],...}}
+//! {"type":"answer","seq":2,"stored":true,"members":["r3","r7"],"task":{...},"answer":{"task_id":"t1","status":"ASSIGNED",...}}
+//! {"type":"event","seq":3,"event":{"task_id":"t1","kind":"FAILED","robot_ids":["r3"]}}
+//! {"type":"revision","seq":4,"removed":["r3"],"added":["r9"],"members":["r7","r9"],"answer":{...}}
 //! {"type":"published","seq":5,"upto":4}
 //! ```
 //!
-//! `msg` is the ROS message itself, CDR (little endian, with its 4-byte
-//! encapsulation header) in hex: exact for every value a message can carry
-//! (NaN and infinities included, which JSON cannot hold), while the plain
-//! fields beside it say what the record is about. `task` is the domain task
-//! the solve used (its defaults already filled in from the parameters), so a
-//! repair after a restart uses the same rules. `published` records say up to
-//! which sequence number every answer has been handed to DDS: after a crash,
+//! Requests, events and answers are the application layer's own types in
+//! JSON, exact for every value they can carry (NaN and the infinities, which
+//! JSON lacks, as strings). `task` is the domain task the solve used (its
+//! defaults already filled in from the parameters), so a repair after a
+//! restart uses the same rules. `published` records say up to which sequence
+//! number every answer has been handed to the middleware: after a crash,
 //! answers after that mark are published again (they may or may not have gone
-//! out; a duplicate is the same message, header included).
+//! out; a duplicate is the same answer).
 use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use log::{error, warn};
-use rustdds::serialization::{deserialize_from_cdr_with_rep_id, to_writer_with_rep_id};
-use rustdds::RepresentationIdentifier as Rep;
-use serde::de::DeserializeOwned;
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde::{Deserialize, Serialize};
 
 use crate::core::model::Task;
 
-use super::msgs::{CoalitionAssignment, TaskEvent, TaskRequest};
+use super::types::{Answer, Event, Request};
 
 /// The journal's file name inside `state_dir`.
 pub const FILE_NAME: &str = "journal.jsonl";
+
+/// What can go wrong with the journal.
+#[derive(Debug, thiserror::Error)]
+pub enum JournalError {
+    /// A file operation failed: `what` says which, on `path`.
+    #[error("cannot {what} {}: {source}", path.display())]
+    Io {
+        /// The operation ("read the journal", "create the state directory", ...).
+        what: &'static str,
+        /// The file or directory.
+        path: PathBuf,
+        /// The system's error.
+        source: std::io::Error,
+    },
+    /// A record could not be written as JSON.
+    #[error("cannot encode a journal record: {0}")]
+    Encode(#[from] serde_json::Error),
+    /// The writer thread could not be started.
+    #[error("cannot start the journal thread: {0}")]
+    Thread(std::io::Error),
+}
+
+fn io(what: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> JournalError {
+    let path = path.to_path_buf();
+    move |source| JournalError::Io { what, path, source }
+}
 
 /// One fact of the node's durable state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum Record {
-    /// A `TaskRequest` arrived (journaled on receipt, before it is queued).
+    /// A request arrived (journaled on receipt, before it is queued).
     Request {
         /// Sequence number (increasing over the whole journal).
         seq: u64,
-        /// Its task id (for reading; the message is authoritative).
-        task_id: String,
         /// The request.
-        #[serde(with = "cdr_hex")]
-        msg: TaskRequest,
+        request: Request,
     },
-    /// The oldest queued request with `task_id` was answered.
+    /// The oldest queued request with the answer's task id was answered.
     Answer {
         /// Sequence number.
         seq: u64,
-        /// Task id.
-        task_id: String,
-        /// `ASSIGNED`, `INFEASIBLE` or `REJECTED` (for reading).
-        status: String,
-        /// The answer's revision (0).
-        revision: u32,
         /// True when the answer is stored for the task id (idempotence).
         stored: bool,
         /// The members made `BUSY` in the task.
@@ -92,44 +105,29 @@ pub enum Record {
         /// The task the solve used, when there was one.
         task: Option<Task>,
         /// The answer as published.
-        #[serde(with = "cdr_hex")]
-        msg: CoalitionAssignment,
+        answer: Answer,
     },
-    /// A `TaskEvent` with a known event code arrived.
+    /// A task event with a known kind arrived.
     Event {
         /// Sequence number.
         seq: u64,
-        /// Its task id.
-        task_id: String,
-        /// Its event code.
-        event: u8,
-        /// The robots it names.
-        robot_ids: Vec<String>,
         /// The event.
-        #[serde(with = "cdr_hex")]
-        msg: TaskEvent,
+        event: Event,
     },
     /// A repair revised the coalition of an answered task.
     Revision {
         /// Sequence number.
         seq: u64,
-        /// Task id.
-        task_id: String,
-        /// `ASSIGNED` or `INFEASIBLE` (for reading).
-        status: String,
-        /// The new revision number.
-        revision: u32,
         /// Members that left the task (lost or failed).
         removed: Vec<String>,
         /// Members added by the repair (made `BUSY`).
         added: Vec<String>,
         /// Every member after the repair.
         members: Vec<String>,
-        /// The revised assignment as published.
-        #[serde(with = "cdr_hex")]
-        msg: CoalitionAssignment,
+        /// The revised answer as published.
+        answer: Answer,
     },
-    /// Every answer and revision up to `upto` has been handed to DDS.
+    /// Every answer and revision up to `upto` has been handed to the middleware.
     Published {
         /// Sequence number.
         seq: u64,
@@ -151,52 +149,8 @@ impl Record {
     }
 
     /// The record as one line of JSON (without the newline).
-    pub fn to_line(&self) -> Result<String, String> {
-        serde_json::to_string(self).map_err(|e| format!("cannot encode a journal record: {e}"))
-    }
-}
-
-/// Messages as CDR in hex (exact for NaN and infinities).
-mod cdr_hex {
-    use super::*;
-
-    pub fn serialize<T: Serialize, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
-        let mut bytes = Vec::new();
-        to_writer_with_rep_id(&mut bytes, v, Rep::CDR_LE).map_err(serde::ser::Error::custom)?;
-        let mut hex = String::with_capacity(bytes.len() * 2);
-        for b in bytes {
-            hex.push(char::from(HEX[usize::from(b >> 4)]));
-            hex.push(char::from(HEX[usize::from(b & 15)]));
-        }
-        s.serialize_str(&hex)
-    }
-
-    pub fn deserialize<'de, T: DeserializeOwned, D: Deserializer<'de>>(
-        d: D,
-    ) -> Result<T, D::Error> {
-        let hex = String::deserialize(d)?;
-        let bytes = from_hex(&hex).map_err(serde::de::Error::custom)?;
-        deserialize_from_cdr_with_rep_id::<T>(&bytes, Rep::CDR_LE)
-            .map(|(v, _)| v)
-            .map_err(|e| serde::de::Error::custom(format!("bad CDR message: {e}")))
-    }
-
-    const HEX: &[u8; 16] = b"0123456789abcdef";
-
-    fn from_hex(s: &str) -> Result<Vec<u8>, String> {
-        let b = s.as_bytes();
-        if !b.len().is_multiple_of(2) {
-            return Err("odd number of hex digits".into());
-        }
-        let digit = |c: u8| match c {
-            b'0'..=b'9' => Ok(c - b'0'),
-            b'a'..=b'f' => Ok(c - b'a' + 10),
-            b'A'..=b'F' => Ok(c - b'A' + 10),
-            _ => Err(format!("bad hex digit {:?}", char::from(c))),
-        };
-        b.chunks(2)
-            .map(|p| Ok(digit(p[0])? << 4 | digit(p[1])?))
-            .collect()
+    pub fn to_line(&self) -> Result<String, JournalError> {
+        Ok(serde_json::to_string(self)?)
     }
 }
 
@@ -255,14 +209,13 @@ impl Journal {
     /// Opens (creating the directory and the file if needed) the journal in
     /// `dir`, returns it with what it held, and cuts a torn last line off so
     /// that the next record starts on a line of its own.
-    pub fn open(dir: &Path) -> Result<(Journal, Loaded), String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create the state directory {}: {e}", dir.display()))?;
+    pub fn open(dir: &Path) -> Result<(Journal, Loaded), JournalError> {
+        std::fs::create_dir_all(dir).map_err(io("create the state directory", dir))?;
         let path = dir.join(FILE_NAME);
         let bytes = match std::fs::read(&path) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
-            Err(e) => return Err(format!("cannot read the journal {}: {e}", path.display())),
+            Err(e) => return Err(io("read the journal", &path)(e)),
         };
         let loaded = parse(&bytes);
         let mut file = OpenOptions::new()
@@ -271,14 +224,13 @@ impl Journal {
             .write(true)
             .truncate(false)
             .open(&path)
-            .map_err(|e| format!("cannot open the journal {}: {e}", path.display()))?;
+            .map_err(io("open the journal", &path))?;
         if loaded.valid_len < bytes.len() {
             file.set_len(loaded.valid_len as u64)
                 .and_then(|_| file.sync_data())
-                .map_err(|e| format!("cannot cut the torn end of {}: {e}", path.display()))?;
+                .map_err(io("cut the torn end of", &path))?;
         }
-        file.seek(SeekFrom::End(0))
-            .map_err(|e| format!("cannot seek in {}: {e}", path.display()))?;
+        file.seek(SeekFrom::End(0)).map_err(io("seek in", &path))?;
         // Make the file's directory entry durable too (new file).
         if let Ok(d) = File::open(dir) {
             let _ = d.sync_all();
@@ -292,7 +244,7 @@ impl Journal {
     }
 
     /// Appends `records` with one write, then fsyncs the data.
-    pub fn append(&mut self, records: &[Record]) -> Result<(), String> {
+    pub fn append(&mut self, records: &[Record]) -> Result<(), JournalError> {
         if records.is_empty() {
             return Ok(());
         }
@@ -304,7 +256,7 @@ impl Journal {
         self.file
             .write_all(buf.as_bytes())
             .and_then(|_| self.file.sync_data())
-            .map_err(|e| format!("cannot write the journal {}: {e}", self.path.display()))
+            .map_err(io("write the journal", &self.path))
     }
 }
 
@@ -324,7 +276,7 @@ pub struct Writer {
 /// written with one write and one fsync). A failed write is logged and
 /// reported as done anyway: the node keeps serving (its outputs are not held
 /// forever), but says loudly that its state is no longer safe.
-pub fn spawn_writer(mut journal: Journal) -> Result<Writer, String> {
+pub fn spawn_writer(mut journal: Journal) -> Result<Writer, JournalError> {
     let (tx, rx) = smol::channel::unbounded::<Vec<Record>>();
     let (done_tx, done_rx) = smol::channel::unbounded::<u64>();
     let thread = std::thread::Builder::new()
@@ -348,7 +300,7 @@ pub fn spawn_writer(mut journal: Journal) -> Result<Writer, String> {
                 let _ = done_tx.send_blocking(hi);
             }
         })
-        .map_err(|e| format!("cannot start the journal thread: {e}"))?;
+        .map_err(JournalError::Thread)?;
     Ok(Writer {
         records: tx,
         durable: done_rx,
@@ -366,23 +318,19 @@ pub fn log_warnings(path: &Path, loaded: &Loaded) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::msgs::{Point, SubTask};
+    use crate::app::types::Need;
 
-    fn request(id: &str) -> TaskRequest {
-        TaskRequest {
+    fn request(id: &str) -> Request {
+        Request {
             task_id: id.into(),
-            target: Point {
-                x: f64::NAN,
-                y: f64::INFINITY,
-                z: -0.0,
-            },
-            subtasks: vec![SubTask {
+            target: [f64::NAN, f64::INFINITY, -0.0],
+            subtasks: vec![Need {
                 name: "s".into(),
-                sensing: vec![1.0],
+                sensing: vec![1.0, f64::NEG_INFINITY],
                 actuating: vec![],
             }],
             min_battery: f32::NEG_INFINITY,
-            ..TaskRequest::default()
+            ..Request::default()
         }
     }
 
@@ -390,21 +338,17 @@ mod tests {
         vec![
             Record::Request {
                 seq: 1,
-                task_id: "t1".into(),
-                msg: request("t1"),
+                request: request("t1"),
             },
             Record::Answer {
                 seq: 2,
-                task_id: "t1".into(),
-                status: "ASSIGNED".into(),
-                revision: 0,
                 stored: true,
                 members: vec!["r1".into()],
                 task: None,
-                msg: CoalitionAssignment {
+                answer: Answer {
                     task_id: "t1".into(),
                     robot_ids: vec!["r1".into()],
-                    ..CoalitionAssignment::default()
+                    ..Answer::default()
                 },
             },
             Record::Published { seq: 3, upto: 2 },
@@ -421,14 +365,16 @@ mod tests {
             assert_eq!(back.to_line().unwrap(), line);
             assert_eq!(back.seq(), r.seq());
         }
-        let Record::Request { msg, .. } =
+        let Record::Request { request, .. } =
             serde_json::from_str::<Record>(&records()[0].to_line().unwrap()).unwrap()
         else {
             panic!("not a request");
         };
-        assert!(msg.target.x.is_nan());
-        assert_eq!(msg.target.y, f64::INFINITY);
-        assert_eq!(msg.min_battery, f32::NEG_INFINITY);
+        assert!(request.target[0].is_nan());
+        assert_eq!(request.target[1], f64::INFINITY);
+        assert!(request.target[2] == 0.0 && request.target[2].is_sign_negative());
+        assert_eq!(request.subtasks[0].sensing[1], f64::NEG_INFINITY);
+        assert_eq!(request.min_battery, f32::NEG_INFINITY);
     }
 
     #[test]
@@ -444,8 +390,9 @@ mod tests {
         assert_eq!(loaded.warnings.len(), 2, "{:?}", loaded.warnings);
         assert!(loaded.warnings[0].contains("line 2: damaged"));
         assert!(loaded.warnings[1].contains("torn"));
-        // a bad hex message is damage too
-        let bad = lines[0].replace("\"msg\":\"", "\"msg\":\"zz");
+        // a number that is none is damage too
+        let bad = lines[0].replace("\"NaN\"", "\"zz\"");
+        assert_ne!(bad, lines[0]);
         assert!(parse(format!("{bad}\n").as_bytes()).records.is_empty());
         assert_eq!(parse(b"").records.len(), 0);
     }

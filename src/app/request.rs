@@ -1,7 +1,7 @@
-//! From a `TaskRequest` to a domain [`Task`], and from a solver [`Outcome`] to
-//! a `CoalitionAssignment`.
+//! From a [`Request`] to a domain [`Task`], and from a solver [`Outcome`] to
+//! an [`Answer`].
 //!
-//! Validation names the message's own fields (`subtasks[1].sensing`,
+//! Validation names the request's own fields (`subtasks[1].sensing`,
 //! `locational_constraints[0].relation`, `weight_cost`, ...). Conversion rules:
 //! `max_robots` 0 means no limit (`usize::MAX`), `max_time` / `max_cost` 0 mean
 //! no limit (`f64::MAX`), a negative `min_battery` means the node's
@@ -12,17 +12,15 @@ use crate::core::model::{
 };
 use crate::core::solve::Outcome;
 
-use super::msgs::{
-    CoalitionAssignment, Header, LocationalConstraint, SubTaskAssignment, TaskRequest,
-};
 use super::params::Params;
+use super::types::{coverage, Answer, Constraint, Need, Request, Status, Team};
 
 /// Why a request gets no solve.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Verdict {
     /// Invalid: the field and what is wrong (answered `REJECTED`).
     Rejected {
-        /// The field, in message terms.
+        /// The field, in request terms.
         field: String,
         /// What is wrong.
         message: String,
@@ -32,7 +30,8 @@ pub enum Verdict {
 }
 
 impl Verdict {
-    fn rejected(field: impl Into<String>, message: impl Into<String>) -> Verdict {
+    /// A rejection naming `field`.
+    pub fn rejected(field: impl Into<String>, message: impl Into<String>) -> Verdict {
         Verdict::Rejected {
             field: field.into(),
             message: message.into(),
@@ -61,18 +60,53 @@ fn finite_nonneg(field: &str, x: f64) -> Result<(), Verdict> {
 /// Validates `req` against the fleet's vector lengths (`None`: no robot known
 /// yet) and converts it, filling the defaults from `params`.
 pub fn to_task(
-    req: &TaskRequest,
+    req: &Request,
     dims: Option<(usize, usize)>,
     params: &Params,
 ) -> Result<Task, Verdict> {
+    check_fields(req)?;
+    let Some((r, d)) = dims else {
+        return Err(Verdict::Infeasible(
+            "no robots known: no valid RobotCapabilities received yet".into(),
+        ));
+    };
+    check_lengths(&req.subtasks, r, d)?;
+    let constraints = req
+        .locational_constraints
+        .iter()
+        .enumerate()
+        .map(|(k, c)| constraint(k, c, r, d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let unlimited = |x: f64| if x == 0.0 { f64::MAX } else { x };
+    let min_battery = f64::from(req.min_battery);
+    Ok(Task {
+        id: req.task_id.clone(),
+        target: req.target,
+        subtasks: req.subtasks.iter().map(subtask).collect(),
+        locational_constraints: constraints,
+        max_robots: if req.max_robots == 0 {
+            usize::MAX
+        } else {
+            req.max_robots as usize
+        },
+        max_time: unlimited(req.max_time),
+        max_cost: unlimited(req.max_cost),
+        min_battery: if min_battery < 0.0 {
+            params.min_battery
+        } else {
+            min_battery
+        },
+        criteria_weights: weights(req, params),
+        coverage: coverage_of(req.coverage, params)?,
+    })
+}
+
+/// The checks that need no fleet: ids, numbers, sub-tasks, relations.
+fn check_fields(req: &Request) -> Result<(), Verdict> {
     if req.task_id.trim().is_empty() {
         return Err(Verdict::rejected("task_id", "must be a non-empty string"));
     }
-    for (axis, x) in [
-        ("x", req.target.x),
-        ("y", req.target.y),
-        ("z", req.target.z),
-    ] {
+    for (axis, x) in ["x", "y", "z"].into_iter().zip(req.target) {
         if !x.is_finite() {
             return Err(Verdict::rejected(
                 format!("target.{axis}"),
@@ -80,14 +114,39 @@ pub fn to_task(
             ));
         }
     }
-    if req.subtasks.is_empty() {
+    check_needs(&req.subtasks)?;
+    for (k, c) in req.locational_constraints.iter().enumerate() {
+        if c.relation != Constraint::SAME && c.relation != Constraint::DIFFERENT {
+            return Err(Verdict::rejected(
+                format!("locational_constraints[{k}].relation"),
+                format!("must be SAME (0) or DIFFERENT (1), got {}", c.relation),
+            ));
+        }
+    }
+    finite_nonneg("max_time", req.max_time)?;
+    finite_nonneg("max_cost", req.max_cost)?;
+    let min_battery = f64::from(req.min_battery);
+    if min_battery.is_nan() || min_battery > 1.0 {
+        return Err(Verdict::rejected(
+            "min_battery",
+            format!("must be in [0, 1] (or < 0 for the node's default), got {min_battery}"),
+        ));
+    }
+    finite_nonneg("weight_time", req.weight_time)?;
+    finite_nonneg("weight_cost", req.weight_cost)?;
+    finite_nonneg("weight_robots", req.weight_robots)
+}
+
+/// At least one sub-task, every entry finite and >= 0, one of them > 0.
+fn check_needs(needs: &[Need]) -> Result<(), Verdict> {
+    if needs.is_empty() {
         return Err(Verdict::rejected(
             "subtasks",
             "must hold at least one sub-task",
         ));
     }
     let mut any_positive = false;
-    for (k, st) in req.subtasks.iter().enumerate() {
+    for (k, st) in needs.iter().enumerate() {
         for (side, v) in [("sensing", &st.sensing), ("actuating", &st.actuating)] {
             for (i, &x) in v.iter().enumerate() {
                 if !x.is_finite() || x < 0.0 {
@@ -106,100 +165,62 @@ pub fn to_task(
             "no positive requirement: at least one sensing or actuating entry must be > 0",
         ));
     }
-    for (k, c) in req.locational_constraints.iter().enumerate() {
-        if c.relation != LocationalConstraint::SAME && c.relation != LocationalConstraint::DIFFERENT
-        {
-            return Err(Verdict::rejected(
-                format!("locational_constraints[{k}].relation"),
-                format!("must be SAME (0) or DIFFERENT (1), got {}", c.relation),
-            ));
-        }
-    }
-    finite_nonneg("max_time", req.max_time)?;
-    finite_nonneg("max_cost", req.max_cost)?;
-    let min_battery = f64::from(req.min_battery);
-    if min_battery.is_nan() || min_battery > 1.0 {
-        return Err(Verdict::rejected(
-            "min_battery",
-            format!("must be in [0, 1] (or < 0 for the node's default), got {min_battery}"),
-        ));
-    }
-    finite_nonneg("weight_time", req.weight_time)?;
-    finite_nonneg("weight_cost", req.weight_cost)?;
-    finite_nonneg("weight_robots", req.weight_robots)?;
+    Ok(())
+}
 
-    let Some((r, d)) = dims else {
-        return Err(Verdict::Infeasible(
-            "no robots known: no valid RobotCapabilities received yet".into(),
-        ));
-    };
-    for (k, st) in req.subtasks.iter().enumerate() {
-        if st.sensing.len() != r {
-            return Err(Verdict::rejected(
-                format!("subtasks[{k}].sensing"),
-                format!(
-                    "has length {}, the fleet's sensing vectors have length {r}",
-                    st.sensing.len()
-                ),
-            ));
+/// Every sub-task's vectors as long as the fleet's (`r` sensing, `d` actuating).
+fn check_lengths(needs: &[Need], r: usize, d: usize) -> Result<(), Verdict> {
+    for (k, st) in needs.iter().enumerate() {
+        for (side, len, want) in [
+            ("sensing", st.sensing.len(), r),
+            ("actuating", st.actuating.len(), d),
+        ] {
+            if len != want {
+                return Err(Verdict::rejected(
+                    format!("subtasks[{k}].{side}"),
+                    format!("has length {len}, the fleet's {side} vectors have length {want}"),
+                ));
+            }
         }
-        if st.actuating.len() != d {
+    }
+    Ok(())
+}
+
+/// Constraint `k`, its indices checked against the fleet's `r` and `d` kinds.
+fn constraint(k: usize, c: &Constraint, r: usize, d: usize) -> Result<Lc, Verdict> {
+    for (side, index, kinds, what) in [
+        ("sensor", c.sensor, r, "sensing"),
+        ("actuator", c.actuator, d, "actuating"),
+    ] {
+        if index as usize >= kinds {
             return Err(Verdict::rejected(
-                format!("subtasks[{k}].actuating"),
-                format!(
-                    "has length {}, the fleet's actuating vectors have length {d}",
-                    st.actuating.len()
-                ),
+                format!("locational_constraints[{k}].{side}"),
+                format!("index {index} out of range (the fleet has {kinds} {what} kinds)"),
             ));
         }
     }
-    let mut constraints = Vec::with_capacity(req.locational_constraints.len());
-    for (k, c) in req.locational_constraints.iter().enumerate() {
-        if c.sensor as usize >= r {
-            return Err(Verdict::rejected(
-                format!("locational_constraints[{k}].sensor"),
-                format!(
-                    "index {} out of range (the fleet has {r} sensing kinds)",
-                    c.sensor
-                ),
-            ));
-        }
-        if c.actuator as usize >= d {
-            return Err(Verdict::rejected(
-                format!("locational_constraints[{k}].actuator"),
-                format!(
-                    "index {} out of range (the fleet has {d} actuating kinds)",
-                    c.actuator
-                ),
-            ));
-        }
-        constraints.push(Lc {
-            sensor: c.sensor as usize,
-            actuator: c.actuator as usize,
-            relation: if c.relation == LocationalConstraint::SAME {
-                Relation::Same
-            } else {
-                Relation::Different
-            },
-        });
+    Ok(Lc {
+        sensor: c.sensor as usize,
+        actuator: c.actuator as usize,
+        relation: if c.relation == Constraint::SAME {
+            Relation::Same
+        } else {
+            Relation::Different
+        },
+    })
+}
+
+fn subtask(s: &Need) -> SubTask {
+    SubTask {
+        name: s.name.clone(),
+        sensing: s.sensing.clone(),
+        actuating: s.actuating.clone(),
     }
-    let coverage = match req.coverage {
-        TaskRequest::COVERAGE_DEFAULT => params.coverage.parse().map_err(|e: String| {
-            Verdict::rejected("coverage", format!("the node's parameter: {e}"))
-        })?,
-        TaskRequest::COVERAGE_TASK => Coverage::Task,
-        TaskRequest::COVERAGE_SUBTASKS => Coverage::Subtasks,
-        other => {
-            return Err(Verdict::rejected(
-                "coverage",
-                format!(
-                    "must be COVERAGE_DEFAULT (0), COVERAGE_TASK (1) or COVERAGE_SUBTASKS (2), got {other}"
-                ),
-            ))
-        }
-    };
-    let unlimited = |x: f64| if x == 0.0 { f64::MAX } else { x };
-    let weights = if req.weight_time + req.weight_cost + req.weight_robots > 0.0 {
+}
+
+/// The request's weights, or the node's when all three are 0.
+fn weights(req: &Request, params: &Params) -> CriteriaWeights {
+    if req.weight_time + req.weight_cost + req.weight_robots > 0.0 {
         CriteriaWeights {
             time: req.weight_time,
             cost: req.weight_cost,
@@ -211,44 +232,23 @@ pub fn to_task(
             cost: params.weight_cost,
             robots: params.weight_robots,
         }
-    };
-    Ok(Task {
-        id: req.task_id.clone(),
-        target: req.target.to_array(),
-        subtasks: req
-            .subtasks
-            .iter()
-            .map(|s| SubTask {
-                name: s.name.clone(),
-                sensing: s.sensing.clone(),
-                actuating: s.actuating.clone(),
-            })
-            .collect(),
-        locational_constraints: constraints,
-        max_robots: if req.max_robots == 0 {
-            usize::MAX
-        } else {
-            req.max_robots as usize
-        },
-        max_time: unlimited(req.max_time),
-        max_cost: unlimited(req.max_cost),
-        min_battery: if min_battery < 0.0 {
-            params.min_battery
-        } else {
-            min_battery
-        },
-        criteria_weights: weights,
-        coverage,
-    })
+    }
 }
 
-/// True when two requests ask the same thing (the header is ignored).
-pub fn same_request(a: &TaskRequest, b: &TaskRequest) -> bool {
-    let strip = |r: &TaskRequest| TaskRequest {
-        header: Header::default(),
-        ..r.clone()
-    };
-    strip(a) == strip(b)
+fn coverage_of(code: u8, params: &Params) -> Result<Coverage, Verdict> {
+    match code {
+        coverage::DEFAULT => params.coverage.parse().map_err(|e: String| {
+            Verdict::rejected("coverage", format!("the node's parameter: {e}"))
+        }),
+        coverage::TASK => Ok(Coverage::Task),
+        coverage::SUBTASKS => Ok(Coverage::Subtasks),
+        other => Err(Verdict::rejected(
+            "coverage",
+            format!(
+                "must be COVERAGE_DEFAULT (0), COVERAGE_TASK (1) or COVERAGE_SUBTASKS (2), got {other}"
+            ),
+        )),
+    }
 }
 
 /// The seed of one task's solve: the `seed` parameter mixed with a hash of the
@@ -266,7 +266,8 @@ pub fn task_seed(seed: i64, task_id: &str) -> u64 {
     z ^ (z >> 31)
 }
 
-fn u32_sat(n: usize) -> u32 {
+/// `n` as a message count (saturating).
+pub fn count(n: usize) -> u32 {
     u32::try_from(n).unwrap_or(u32::MAX)
 }
 
@@ -276,58 +277,59 @@ pub fn verdict_answer(
     verdict: &Verdict,
     candidates: usize,
     algorithm: &str,
-) -> CoalitionAssignment {
-    CoalitionAssignment {
-        header: Header::now(),
+) -> Answer {
+    Answer {
         task_id: task_id.to_string(),
         status: match verdict {
-            Verdict::Rejected { .. } => CoalitionAssignment::REJECTED,
-            Verdict::Infeasible(_) => CoalitionAssignment::INFEASIBLE,
+            Verdict::Rejected { .. } => Status::Rejected,
+            Verdict::Infeasible(_) => Status::Infeasible,
         },
         reason: verdict.reason(),
-        candidates: u32_sat(candidates),
+        candidates: count(candidates),
         algorithm: algorithm.to_string(),
-        ..CoalitionAssignment::default()
+        ..Answer::default()
+    }
+}
+
+/// A team with its members sorted.
+pub fn team(name: &str, robots: &[String], covered: bool) -> Team {
+    let mut robot_ids = robots.to_vec();
+    robot_ids.sort();
+    Team {
+        name: name.to_string(),
+        robot_ids,
+        covered,
     }
 }
 
 /// The answer for a solve's outcome.
-pub fn outcome_answer(task_id: &str, out: &Outcome) -> CoalitionAssignment {
-    let mut a = CoalitionAssignment {
-        header: Header::now(),
+pub fn outcome_answer(task_id: &str, out: &Outcome) -> Answer {
+    let mut a = Answer {
         task_id: task_id.to_string(),
-        candidates: u32_sat(out.candidates),
-        front_size: u32_sat(out.front.len()),
+        candidates: count(out.candidates),
+        front_size: count(out.front.len()),
         solve_seconds: out.seconds,
         algorithm: out.algorithm.clone(),
-        ..CoalitionAssignment::default()
+        ..Answer::default()
     };
     match &out.selected {
         Some(sel) => {
             let mut ids = sel.robots.clone();
             ids.sort();
-            a.status = CoalitionAssignment::ASSIGNED;
+            a.status = Status::Assigned;
             a.reason = out.selection_note.clone();
-            a.robot_count = u32_sat(ids.len());
+            a.robot_count = count(ids.len());
             a.robot_ids = ids;
             a.time = sel.time;
             a.cost = sel.cost;
             a.subtasks = out
                 .subtasks
                 .iter()
-                .map(|s| {
-                    let mut robot_ids = s.robots.clone();
-                    robot_ids.sort();
-                    SubTaskAssignment {
-                        name: s.name.clone(),
-                        robot_ids,
-                        covered: s.covered,
-                    }
-                })
+                .map(|s| team(&s.name, &s.robots, s.covered))
                 .collect();
         }
         None => {
-            a.status = CoalitionAssignment::INFEASIBLE;
+            a.status = Status::Infeasible;
             a.reason = if out.selection_note.is_empty() {
                 "no feasible coalition found".to_string()
             } else {
@@ -341,25 +343,20 @@ pub fn outcome_answer(task_id: &str, out: &Outcome) -> CoalitionAssignment {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::msgs::{Point, SubTask as MsgSubTask};
 
-    fn req() -> TaskRequest {
-        TaskRequest {
+    fn req() -> Request {
+        Request {
             task_id: "t1".into(),
-            target: Point {
-                x: 1.0,
-                y: 2.0,
-                z: 0.0,
-            },
-            subtasks: vec![MsgSubTask {
+            target: [1.0, 2.0, 0.0],
+            subtasks: vec![Need {
                 name: "search".into(),
                 sensing: vec![1.0, 0.0, 2.0],
                 actuating: vec![0.0, 1.0, 0.0],
             }],
-            locational_constraints: vec![LocationalConstraint {
+            locational_constraints: vec![Constraint {
                 sensor: 0,
                 actuator: 1,
-                relation: LocationalConstraint::SAME,
+                relation: Constraint::SAME,
             }],
             max_robots: 5,
             max_time: 0.0,
@@ -368,11 +365,11 @@ mod tests {
             weight_time: 0.0,
             weight_cost: 0.0,
             weight_robots: 0.0,
-            ..TaskRequest::default()
+            ..Request::default()
         }
     }
 
-    fn field(r: &TaskRequest, dims: Option<(usize, usize)>) -> String {
+    fn field(r: &Request, dims: Option<(usize, usize)>) -> String {
         match to_task(r, dims, &Params::default()).unwrap_err() {
             Verdict::Rejected { field, .. } => field,
             other => panic!("expected a rejection, got {other:?}"),
@@ -402,7 +399,7 @@ mod tests {
         r.max_cost = 0.0;
         r.min_battery = 0.5;
         r.weight_cost = 2.0;
-        r.locational_constraints[0].relation = LocationalConstraint::DIFFERENT;
+        r.locational_constraints[0].relation = Constraint::DIFFERENT;
         let t = to_task(&r, D, &Params::default()).unwrap();
         assert_eq!(t.max_robots, usize::MAX);
         assert_eq!(t.max_cost, f64::MAX);
@@ -418,7 +415,7 @@ mod tests {
         r.task_id = " ".into();
         assert_eq!(field(&r, D), "task_id");
         let mut r = req();
-        r.target.y = f64::NAN;
+        r.target[1] = f64::NAN;
         assert_eq!(field(&r, D), "target.y");
         let mut r = req();
         r.subtasks.clear();
@@ -464,12 +461,10 @@ mod tests {
         for (name, set) in [
             (
                 "weight_time",
-                (|r: &mut TaskRequest| r.weight_time = -1.0) as fn(&mut TaskRequest),
+                (|r: &mut Request| r.weight_time = -1.0) as fn(&mut Request),
             ),
-            ("weight_cost", |r: &mut TaskRequest| {
-                r.weight_cost = f64::NAN
-            }),
-            ("weight_robots", |r: &mut TaskRequest| {
+            ("weight_cost", |r: &mut Request| r.weight_cost = f64::NAN),
+            ("weight_robots", |r: &mut Request| {
                 r.weight_robots = f64::INFINITY
             }),
         ] {
@@ -502,16 +497,6 @@ mod tests {
     }
 
     #[test]
-    fn same_request_ignores_the_header() {
-        let a = req();
-        let mut b = req();
-        b.header.stamp.sec = 99;
-        assert!(same_request(&a, &b));
-        b.max_robots = 6;
-        assert!(!same_request(&a, &b));
-    }
-
-    #[test]
     fn seeds_are_stable_and_differ() {
         assert_ne!(task_seed(1, "t1"), task_seed(1, "t2"));
         assert_ne!(task_seed(1, "t1"), task_seed(2, "t1"));
@@ -537,10 +522,10 @@ mod tests {
             0,
             "qmopso",
         );
-        assert_eq!(a.status, CoalitionAssignment::REJECTED);
+        assert_eq!(a.status, Status::Rejected);
         assert_eq!(a.reason, "max_cost: bad");
         let a = verdict_answer("t", &Verdict::Infeasible("none".into()), 3, "nsga2");
-        assert_eq!(a.status, CoalitionAssignment::INFEASIBLE);
+        assert_eq!(a.status, Status::Infeasible);
         assert_eq!(a.candidates, 3);
     }
 }
