@@ -22,7 +22,7 @@
 //!
 //! Order of an answer's messages: nothing while the request is solved (the
 //! candidates are a snapshot, not locked); at its commit the
-//! `CoalitionAssignment` first, then every member's `IDLE -> ALLOCATED` and
+//! answer first, then every member's `IDLE -> ALLOCATED` and
 //! `ALLOCATED -> BUSY` (`ALLOCATED`: selected, the coalition being
 //! committed); candidates not selected do not move. A revision likewise: the
 //! revised assignment, then the transitions it made. The fleet state has
@@ -38,29 +38,29 @@
 //! request changed nothing, so the id stays free), nor is an answer after a
 //! solver failure. With a journal the stored answers survive restarts.
 //!
-//! A `TaskEvent` for a task still queued or being solved is kept and applied
+//! A task event for a task still queued or being solved is kept and applied
 //! right after that task is answered.
 //!
 //! # Coalition repair
 //!
 //! A coalition loses members when a member goes `OFFLINE` (silent for longer
-//! than `stale_after_s`), or when a `TaskEvent` FAILED names some of them.
+//! than `stale_after_s`), or when a task event FAILED names some of them.
 //! The node then looks for replacements among the idle candidates that
 //! restore the task's requirements and constraints (a greedy cover and trim
 //! over the remaining members and the idle robots, [`crate::core::repair`]),
-//! and publishes the revised `CoalitionAssignment` for the same task id with
+//! and publishes the revised answer for the same task id with
 //! `revision` one higher:
 //!
 //! - The lost member leaves the task. An `OFFLINE` member stays `OFFLINE`
 //!   (a transition `OFFLINE -> OFFLINE` with the task id says that it left the
 //!   task) and comes back `IDLE` when heard again; a member named by FAILED
-//!   goes `IDLE` (as every `TaskEvent` release does) and is not a candidate
+//!   goes `IDLE` (as every release by a task event does) and is not a candidate
 //!   for this repair.
 //! - The added members go `IDLE -> ALLOCATED -> BUSY` (reason: the repair).
 //! - `ASSIGNED`: the revised coalition covers the task again (possibly with no
 //!   new member, when the remaining ones still cover it).
 //! - `INFEASIBLE`: no repair exists; `robot_ids` are the members that remain
-//!   (they stay `BUSY`: the operator decides with a `TaskEvent`), and `reason`
+//!   (they stay `BUSY`: the operator decides with a task event), and `reason`
 //!   says why. The node retries such a task every second while it is
 //!   unrepaired and publishes the next revision only when a retry succeeds.
 //!
@@ -272,7 +272,7 @@ impl App {
         }
     }
 
-    /// The counts `FleetStatus` reports, now.
+    /// The counts the fleet status reports, now.
     pub fn status(&self) -> Counts {
         let c = self.fleet.counts();
         let u = request::count;

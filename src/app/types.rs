@@ -218,7 +218,7 @@ pub struct Job {
     pub cfg: SolverConfig,
 }
 
-/// The fleet and the queue, counted (what `FleetStatus` reports).
+/// The fleet and the queue, counted (what the fleet status reports).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Counts {
     /// Robots with at least one message received.

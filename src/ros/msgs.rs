@@ -31,13 +31,51 @@ pub trait RosType {
     }
 }
 
-/// `builtin_interfaces/Time`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct Time {
-    /// Seconds.
-    pub sec: i32,
-    /// Nanoseconds, < 1e9.
-    pub nanosec: u32,
+/// Declares a mirror: the struct (fields in `.msg` order, each with its ROS
+/// type) and its constants, with their [`RosType`] tables and the
+/// ros2-client [`Message`] marker, from one list, so that a field is named
+/// once.
+macro_rules! message {
+    (
+        $(#[$meta:meta])*
+        $name:ident in $pkg:tt {
+            $( $(#[$fmeta:meta])* $field:ident : $ty:ty = $ros:literal, )*
+        }
+        $( constants {
+            $( $(#[$cmeta:meta])* $cname:ident : $cty:ty = $cval:expr, $cros:literal; )*
+        } )?
+    ) => {
+        $(#[$meta])*
+        pub struct $name {
+            $( $(#[$fmeta])* pub $field: $ty, )*
+        }
+
+        $( impl $name {
+            $( $(#[$cmeta])* pub const $cname: $cty = $cval; )*
+        } )?
+
+        impl RosType for $name {
+            const PACKAGE: &'static str = $pkg;
+            const NAME: &'static str = stringify!($name);
+            const FIELDS: &'static [(&'static str, &'static str)] =
+                &[ $( (stringify!($field), $ros), )* ];
+            const CONSTANTS: &'static [(&'static str, &'static str, i64)] =
+                &[ $( $( (stringify!($cname), $cros, $name::$cname as i64), )* )? ];
+        }
+
+        impl Message for $name {}
+    };
+}
+
+message! {
+    /// `builtin_interfaces/Time`.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+    Time in "builtin_interfaces" {
+        /// Seconds.
+        sec: i32 = "int32",
+        /// Nanoseconds, < 1e9.
+        nanosec: u32 = "uint32",
+    }
 }
 
 impl Time {
@@ -53,20 +91,15 @@ impl Time {
     }
 }
 
-impl RosType for Time {
-    const PACKAGE: &'static str = "builtin_interfaces";
-    const NAME: &'static str = "Time";
-    const FIELDS: &'static [(&'static str, &'static str)] =
-        &[("sec", "int32"), ("nanosec", "uint32")];
-}
-
-/// `std_msgs/Header`.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct Header {
-    /// Time stamp.
-    pub stamp: Time,
-    /// Coordinate frame.
-    pub frame_id: String,
+message! {
+    /// `std_msgs/Header`.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    Header in "std_msgs" {
+        /// Time stamp.
+        stamp: Time = "builtin_interfaces/Time",
+        /// Coordinate frame.
+        frame_id: String = "string",
+    }
 }
 
 impl Header {
@@ -79,22 +112,17 @@ impl Header {
     }
 }
 
-impl RosType for Header {
-    const PACKAGE: &'static str = "std_msgs";
-    const NAME: &'static str = "Header";
-    const FIELDS: &'static [(&'static str, &'static str)] =
-        &[("stamp", "builtin_interfaces/Time"), ("frame_id", "string")];
-}
-
-/// `geometry_msgs/Point`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct Point {
-    /// x in metres.
-    pub x: f64,
-    /// y in metres.
-    pub y: f64,
-    /// z in metres.
-    pub z: f64,
+message! {
+    /// `geometry_msgs/Point`.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+    Point in "geometry_msgs" {
+        /// x in metres.
+        x: f64 = "float64",
+        /// y in metres.
+        y: f64 = "float64",
+        /// z in metres.
+        z: f64 = "float64",
+    }
 }
 
 impl Point {
@@ -104,466 +132,278 @@ impl Point {
     }
 }
 
-impl RosType for Point {
-    const PACKAGE: &'static str = "geometry_msgs";
-    const NAME: &'static str = "Point";
-    const FIELDS: &'static [(&'static str, &'static str)] =
-        &[("x", "float64"), ("y", "float64"), ("z", "float64")];
+message! {
+    /// `coalition_msgs/RobotCapabilities`.
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    RobotCapabilities in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// Unique robot id.
+        robot_id: String = "string",
+        /// Sensing quantities (length r).
+        sensing: Vec<f64> = "float64[]",
+        /// Actuating quantities (length d).
+        actuating: Vec<f64> = "float64[]",
+        /// Speed in m/s.
+        speed: f64 = "float64",
+        /// Deployment cost.
+        deployment_cost: f64 = "float64",
+    }
 }
 
-/// `coalition_msgs/RobotCapabilities`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct RobotCapabilities {
-    /// Header.
-    pub header: Header,
-    /// Unique robot id.
-    pub robot_id: String,
-    /// Sensing quantities (length r).
-    pub sensing: Vec<f64>,
-    /// Actuating quantities (length d).
-    pub actuating: Vec<f64>,
-    /// Speed in m/s.
-    pub speed: f64,
-    /// Deployment cost.
-    pub deployment_cost: f64,
+message! {
+    /// `coalition_msgs/RobotBattery`.
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    RobotBattery in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// Robot id.
+        robot_id: String = "string",
+        /// Charge in [0, 1].
+        percentage: f32 = "float32",
+    }
 }
 
-impl RosType for RobotCapabilities {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "RobotCapabilities";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("header", "std_msgs/Header"),
-        ("robot_id", "string"),
-        ("sensing", "float64[]"),
-        ("actuating", "float64[]"),
-        ("speed", "float64"),
-        ("deployment_cost", "float64"),
-    ];
+message! {
+    /// `coalition_msgs/RobotPose`.
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    RobotPose in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// Robot id.
+        robot_id: String = "string",
+        /// Position in metres.
+        position: Point = "geometry_msgs/Point",
+    }
 }
 
-/// `coalition_msgs/RobotBattery`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct RobotBattery {
-    /// Header.
-    pub header: Header,
-    /// Robot id.
-    pub robot_id: String,
-    /// Charge in [0, 1].
-    pub percentage: f32,
+message! {
+    /// `coalition_msgs/SubTask`.
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    SubTask in PACKAGE {
+        /// Name (echoed in the assignment).
+        name: String = "string",
+        /// Sensing requirement (length r).
+        sensing: Vec<f64> = "float64[]",
+        /// Actuating requirement (length d).
+        actuating: Vec<f64> = "float64[]",
+    }
 }
 
-impl RosType for RobotBattery {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "RobotBattery";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("header", "std_msgs/Header"),
-        ("robot_id", "string"),
-        ("percentage", "float32"),
-    ];
+message! {
+    /// `coalition_msgs/LocationalConstraint`.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+    LocationalConstraint in PACKAGE {
+        /// Index of the sensing kind.
+        sensor: u32 = "uint32",
+        /// Index of the actuating kind.
+        actuator: u32 = "uint32",
+        /// [`Self::SAME`] or [`Self::DIFFERENT`].
+        relation: u8 = "uint8",
+    }
+    constants {
+        /// The members carrying both must by themselves supply both requirements.
+        SAME: u8 = 0, "uint8";
+        /// Two disjoint groups of members supply the two requirements.
+        DIFFERENT: u8 = 1, "uint8";
+    }
 }
 
-/// `coalition_msgs/RobotPose`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct RobotPose {
-    /// Header.
-    pub header: Header,
-    /// Robot id.
-    pub robot_id: String,
-    /// Position in metres.
-    pub position: Point,
+message! {
+    /// `coalition_msgs/TaskRequest`.
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    TaskRequest in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// Unique task id.
+        task_id: String = "string",
+        /// Where the task is.
+        target: Point = "geometry_msgs/Point",
+        /// Sub-tasks.
+        subtasks: Vec<SubTask> = "SubTask[]",
+        /// Locational constraints.
+        locational_constraints: Vec<LocationalConstraint> = "LocationalConstraint[]",
+        /// Most robots allowed (0: no limit).
+        max_robots: u32 = "uint32",
+        /// Latest arrival allowed in seconds (0: no limit).
+        max_time: f64 = "float64",
+        /// Highest total cost allowed (0: no limit).
+        max_cost: f64 = "float64",
+        /// Lowest battery of a candidate (< 0: the node's default).
+        min_battery: f32 = "float32",
+        /// PROMETHEE II weight of time.
+        weight_time: f64 = "float64",
+        /// PROMETHEE II weight of cost.
+        weight_cost: f64 = "float64",
+        /// PROMETHEE II weight of the robot count.
+        weight_robots: f64 = "float64",
+        /// Coverage mode (`COVERAGE_*`).
+        coverage: u8 = "uint8",
+    }
+    constants {
+        /// The node's `coverage` parameter.
+        COVERAGE_DEFAULT: u8 = 0, "uint8";
+        /// The paper's model.
+        COVERAGE_TASK: u8 = 1, "uint8";
+        /// Every sub-task staffed by its own team.
+        COVERAGE_SUBTASKS: u8 = 2, "uint8";
+    }
 }
 
-impl RosType for RobotPose {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "RobotPose";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("header", "std_msgs/Header"),
-        ("robot_id", "string"),
-        ("position", "geometry_msgs/Point"),
-    ];
+message! {
+    /// `coalition_msgs/SubTaskAssignment`.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    SubTaskAssignment in PACKAGE {
+        /// Sub-task name, as in the request.
+        name: String = "string",
+        /// Its members.
+        robot_ids: Vec<String> = "string[]",
+        /// True when the members cover its requirement.
+        covered: bool = "bool",
+    }
 }
 
-/// `coalition_msgs/SubTask`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct SubTask {
-    /// Name (echoed in the assignment).
-    pub name: String,
-    /// Sensing requirement (length r).
-    pub sensing: Vec<f64>,
-    /// Actuating requirement (length d).
-    pub actuating: Vec<f64>,
+message! {
+    /// `coalition_msgs/CoalitionAssignment`.
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    CoalitionAssignment in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// Task id of the request answered.
+        task_id: String = "string",
+        /// [`Self::ASSIGNED`], [`Self::INFEASIBLE`] or [`Self::REJECTED`].
+        status: u8 = "uint8",
+        /// Why.
+        reason: String = "string",
+        /// Members, sorted.
+        robot_ids: Vec<String> = "string[]",
+        /// Members per sub-task.
+        subtasks: Vec<SubTaskAssignment> = "SubTaskAssignment[]",
+        /// Arrival time of the last member (s).
+        time: f64 = "float64",
+        /// Total deployment cost.
+        cost: f64 = "float64",
+        /// Number of members.
+        robot_count: u32 = "uint32",
+        /// Candidates after filtering.
+        candidates: u32 = "uint32",
+        /// Size of the feasible front found.
+        front_size: u32 = "uint32",
+        /// Optimizer wall time (s).
+        solve_seconds: f64 = "float64",
+        /// Algorithm used (`repair` for a revision made by coalition repair).
+        algorithm: String = "string",
+        /// 0 for the answer to the request, then 1, 2, ... for each revision of
+        /// the same task's coalition (repair after a lost or failed member).
+        revision: u32 = "uint32",
+    }
+    constants {
+        /// A coalition was formed and its members are BUSY.
+        ASSIGNED: u8 = 0, "uint8";
+        /// Valid request, but no coalition passes.
+        INFEASIBLE: u8 = 1, "uint8";
+        /// Invalid request; `reason` names the field.
+        REJECTED: u8 = 2, "uint8";
+    }
 }
 
-impl RosType for SubTask {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "SubTask";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("name", "string"),
-        ("sensing", "float64[]"),
-        ("actuating", "float64[]"),
-    ];
+message! {
+    /// `coalition_msgs/RobotStateTransition`.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    RobotStateTransition in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// Robot id.
+        robot_id: String = "string",
+        /// State before.
+        from_state: u8 = "uint8",
+        /// State after.
+        to_state: u8 = "uint8",
+        /// Task concerned (empty when none).
+        task_id: String = "string",
+        /// Why.
+        reason: String = "string",
+    }
+    constants {
+        /// Available.
+        IDLE: u8 = 0, "uint8";
+        /// Locked during an optimization.
+        ALLOCATED: u8 = 1, "uint8";
+        /// Performing a task.
+        BUSY: u8 = 2, "uint8";
+        /// Silent for too long.
+        OFFLINE: u8 = 3, "uint8";
+    }
 }
 
-/// `coalition_msgs/LocationalConstraint`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct LocationalConstraint {
-    /// Index of the sensing kind.
-    pub sensor: u32,
-    /// Index of the actuating kind.
-    pub actuator: u32,
-    /// [`Self::SAME`] or [`Self::DIFFERENT`].
-    pub relation: u8,
+message! {
+    /// `coalition_msgs/RobotStateSnapshot`: one chunk of every robot's state.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    RobotStateSnapshot in PACKAGE {
+        /// Header (the snapshot's time, the same in all its chunks).
+        header: Header = "std_msgs/Header",
+        /// Snapshot number.
+        snapshot: u32 = "uint32",
+        /// This chunk, `0..chunks`.
+        chunk: u32 = "uint32",
+        /// Chunks of the snapshot.
+        chunks: u32 = "uint32",
+        /// Robots in the whole snapshot.
+        robots: u32 = "uint32",
+        /// Robot ids of this chunk.
+        robot_ids: Vec<String> = "string[]",
+        /// Their states (`RobotStateTransition` codes).
+        states: Vec<u8> = "uint8[]",
+        /// Their task ids (empty when none).
+        task_ids: Vec<String> = "string[]",
+    }
 }
 
-impl LocationalConstraint {
-    /// The members carrying both must by themselves supply both requirements.
-    pub const SAME: u8 = 0;
-    /// Two disjoint groups of members supply the two requirements.
-    pub const DIFFERENT: u8 = 1;
+message! {
+    /// `coalition_msgs/TaskEvent`.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    TaskEvent in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// Task id.
+        task_id: String = "string",
+        /// [`Self::COMPLETED`], [`Self::FAILED`] or [`Self::CANCELLED`].
+        event: u8 = "uint8",
+        /// Members concerned (empty: all).
+        robot_ids: Vec<String> = "string[]",
+    }
+    constants {
+        /// The task was completed.
+        COMPLETED: u8 = 0, "uint8";
+        /// The task failed.
+        FAILED: u8 = 1, "uint8";
+        /// The task was cancelled.
+        CANCELLED: u8 = 2, "uint8";
+    }
 }
 
-impl RosType for LocationalConstraint {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "LocationalConstraint";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("sensor", "uint32"),
-        ("actuator", "uint32"),
-        ("relation", "uint8"),
-    ];
-    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
-        ("SAME", "uint8", Self::SAME as i64),
-        ("DIFFERENT", "uint8", Self::DIFFERENT as i64),
-    ];
+message! {
+    /// `coalition_msgs/FleetStatus`.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    FleetStatus in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// Robots with at least one message received.
+        robots_known: u32 = "uint32",
+        /// Idle robots.
+        idle: u32 = "uint32",
+        /// Allocated robots.
+        allocated: u32 = "uint32",
+        /// Busy robots.
+        busy: u32 = "uint32",
+        /// Offline robots.
+        offline: u32 = "uint32",
+        /// Requests waiting for the optimizer.
+        tasks_queued: u32 = "uint32",
+        /// Tasks with busy members.
+        tasks_active: u32 = "uint32",
+    }
 }
-
-/// `coalition_msgs/TaskRequest`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct TaskRequest {
-    /// Header.
-    pub header: Header,
-    /// Unique task id.
-    pub task_id: String,
-    /// Where the task is.
-    pub target: Point,
-    /// Sub-tasks.
-    pub subtasks: Vec<SubTask>,
-    /// Locational constraints.
-    pub locational_constraints: Vec<LocationalConstraint>,
-    /// Most robots allowed (0: no limit).
-    pub max_robots: u32,
-    /// Latest arrival allowed in seconds (0: no limit).
-    pub max_time: f64,
-    /// Highest total cost allowed (0: no limit).
-    pub max_cost: f64,
-    /// Lowest battery of a candidate (< 0: the node's default).
-    pub min_battery: f32,
-    /// PROMETHEE II weight of time.
-    pub weight_time: f64,
-    /// PROMETHEE II weight of cost.
-    pub weight_cost: f64,
-    /// PROMETHEE II weight of the robot count.
-    pub weight_robots: f64,
-    /// Coverage mode (`COVERAGE_*`).
-    pub coverage: u8,
-}
-
-impl TaskRequest {
-    /// The node's `coverage` parameter.
-    pub const COVERAGE_DEFAULT: u8 = 0;
-    /// The paper's model.
-    pub const COVERAGE_TASK: u8 = 1;
-    /// Every sub-task staffed by its own team.
-    pub const COVERAGE_SUBTASKS: u8 = 2;
-}
-
-impl RosType for TaskRequest {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "TaskRequest";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("header", "std_msgs/Header"),
-        ("task_id", "string"),
-        ("target", "geometry_msgs/Point"),
-        ("subtasks", "SubTask[]"),
-        ("locational_constraints", "LocationalConstraint[]"),
-        ("max_robots", "uint32"),
-        ("max_time", "float64"),
-        ("max_cost", "float64"),
-        ("min_battery", "float32"),
-        ("weight_time", "float64"),
-        ("weight_cost", "float64"),
-        ("weight_robots", "float64"),
-        ("coverage", "uint8"),
-    ];
-    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
-        ("COVERAGE_DEFAULT", "uint8", Self::COVERAGE_DEFAULT as i64),
-        ("COVERAGE_TASK", "uint8", Self::COVERAGE_TASK as i64),
-        ("COVERAGE_SUBTASKS", "uint8", Self::COVERAGE_SUBTASKS as i64),
-    ];
-}
-
-/// `coalition_msgs/SubTaskAssignment`.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct SubTaskAssignment {
-    /// Sub-task name, as in the request.
-    pub name: String,
-    /// Its members.
-    pub robot_ids: Vec<String>,
-    /// True when the members cover its requirement.
-    pub covered: bool,
-}
-
-impl RosType for SubTaskAssignment {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "SubTaskAssignment";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("name", "string"),
-        ("robot_ids", "string[]"),
-        ("covered", "bool"),
-    ];
-}
-
-/// `coalition_msgs/CoalitionAssignment`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct CoalitionAssignment {
-    /// Header.
-    pub header: Header,
-    /// Task id of the request answered.
-    pub task_id: String,
-    /// [`Self::ASSIGNED`], [`Self::INFEASIBLE`] or [`Self::REJECTED`].
-    pub status: u8,
-    /// Why.
-    pub reason: String,
-    /// Members, sorted.
-    pub robot_ids: Vec<String>,
-    /// Members per sub-task.
-    pub subtasks: Vec<SubTaskAssignment>,
-    /// Arrival time of the last member (s).
-    pub time: f64,
-    /// Total deployment cost.
-    pub cost: f64,
-    /// Number of members.
-    pub robot_count: u32,
-    /// Candidates after filtering.
-    pub candidates: u32,
-    /// Size of the feasible front found.
-    pub front_size: u32,
-    /// Optimizer wall time (s).
-    pub solve_seconds: f64,
-    /// Algorithm used (`repair` for a revision made by coalition repair).
-    pub algorithm: String,
-    /// 0 for the answer to the request, then 1, 2, ... for each revision of
-    /// the same task's coalition (repair after a lost or failed member).
-    pub revision: u32,
-}
-
-impl CoalitionAssignment {
-    /// A coalition was formed and its members are BUSY.
-    pub const ASSIGNED: u8 = 0;
-    /// Valid request, but no coalition passes.
-    pub const INFEASIBLE: u8 = 1;
-    /// Invalid request; `reason` names the field.
-    pub const REJECTED: u8 = 2;
-}
-
-impl RosType for CoalitionAssignment {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "CoalitionAssignment";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("header", "std_msgs/Header"),
-        ("task_id", "string"),
-        ("status", "uint8"),
-        ("reason", "string"),
-        ("robot_ids", "string[]"),
-        ("subtasks", "SubTaskAssignment[]"),
-        ("time", "float64"),
-        ("cost", "float64"),
-        ("robot_count", "uint32"),
-        ("candidates", "uint32"),
-        ("front_size", "uint32"),
-        ("solve_seconds", "float64"),
-        ("algorithm", "string"),
-        ("revision", "uint32"),
-    ];
-    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
-        ("ASSIGNED", "uint8", Self::ASSIGNED as i64),
-        ("INFEASIBLE", "uint8", Self::INFEASIBLE as i64),
-        ("REJECTED", "uint8", Self::REJECTED as i64),
-    ];
-}
-
-/// `coalition_msgs/RobotStateTransition`.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct RobotStateTransition {
-    /// Header.
-    pub header: Header,
-    /// Robot id.
-    pub robot_id: String,
-    /// State before.
-    pub from_state: u8,
-    /// State after.
-    pub to_state: u8,
-    /// Task concerned (empty when none).
-    pub task_id: String,
-    /// Why.
-    pub reason: String,
-}
-
-impl RobotStateTransition {
-    /// Available.
-    pub const IDLE: u8 = 0;
-    /// Locked during an optimization.
-    pub const ALLOCATED: u8 = 1;
-    /// Performing a task.
-    pub const BUSY: u8 = 2;
-    /// Silent for too long.
-    pub const OFFLINE: u8 = 3;
-}
-
-impl RosType for RobotStateTransition {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "RobotStateTransition";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("header", "std_msgs/Header"),
-        ("robot_id", "string"),
-        ("from_state", "uint8"),
-        ("to_state", "uint8"),
-        ("task_id", "string"),
-        ("reason", "string"),
-    ];
-    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
-        ("IDLE", "uint8", Self::IDLE as i64),
-        ("ALLOCATED", "uint8", Self::ALLOCATED as i64),
-        ("BUSY", "uint8", Self::BUSY as i64),
-        ("OFFLINE", "uint8", Self::OFFLINE as i64),
-    ];
-}
-
-/// `coalition_msgs/RobotStateSnapshot`: one chunk of every robot's state.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct RobotStateSnapshot {
-    /// Header (the snapshot's time, the same in all its chunks).
-    pub header: Header,
-    /// Snapshot number.
-    pub snapshot: u32,
-    /// This chunk, `0..chunks`.
-    pub chunk: u32,
-    /// Chunks of the snapshot.
-    pub chunks: u32,
-    /// Robots in the whole snapshot.
-    pub robots: u32,
-    /// Robot ids of this chunk.
-    pub robot_ids: Vec<String>,
-    /// Their states (`RobotStateTransition` codes).
-    pub states: Vec<u8>,
-    /// Their task ids (empty when none).
-    pub task_ids: Vec<String>,
-}
-
-impl RosType for RobotStateSnapshot {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "RobotStateSnapshot";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("header", "std_msgs/Header"),
-        ("snapshot", "uint32"),
-        ("chunk", "uint32"),
-        ("chunks", "uint32"),
-        ("robots", "uint32"),
-        ("robot_ids", "string[]"),
-        ("states", "uint8[]"),
-        ("task_ids", "string[]"),
-    ];
-    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[];
-}
-
-/// `coalition_msgs/TaskEvent`.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct TaskEvent {
-    /// Header.
-    pub header: Header,
-    /// Task id.
-    pub task_id: String,
-    /// [`Self::COMPLETED`], [`Self::FAILED`] or [`Self::CANCELLED`].
-    pub event: u8,
-    /// Members concerned (empty: all).
-    pub robot_ids: Vec<String>,
-}
-
-impl TaskEvent {
-    /// The task was completed.
-    pub const COMPLETED: u8 = 0;
-    /// The task failed.
-    pub const FAILED: u8 = 1;
-    /// The task was cancelled.
-    pub const CANCELLED: u8 = 2;
-}
-
-impl RosType for TaskEvent {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "TaskEvent";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("header", "std_msgs/Header"),
-        ("task_id", "string"),
-        ("event", "uint8"),
-        ("robot_ids", "string[]"),
-    ];
-    const CONSTANTS: &'static [(&'static str, &'static str, i64)] = &[
-        ("COMPLETED", "uint8", Self::COMPLETED as i64),
-        ("FAILED", "uint8", Self::FAILED as i64),
-        ("CANCELLED", "uint8", Self::CANCELLED as i64),
-    ];
-}
-
-/// `coalition_msgs/FleetStatus`.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct FleetStatus {
-    /// Header.
-    pub header: Header,
-    /// Robots with at least one message received.
-    pub robots_known: u32,
-    /// Idle robots.
-    pub idle: u32,
-    /// Allocated robots.
-    pub allocated: u32,
-    /// Busy robots.
-    pub busy: u32,
-    /// Offline robots.
-    pub offline: u32,
-    /// Requests waiting for the optimizer.
-    pub tasks_queued: u32,
-    /// Tasks with busy members.
-    pub tasks_active: u32,
-}
-
-impl RosType for FleetStatus {
-    const PACKAGE: &'static str = PACKAGE;
-    const NAME: &'static str = "FleetStatus";
-    const FIELDS: &'static [(&'static str, &'static str)] = &[
-        ("header", "std_msgs/Header"),
-        ("robots_known", "uint32"),
-        ("idle", "uint32"),
-        ("allocated", "uint32"),
-        ("busy", "uint32"),
-        ("offline", "uint32"),
-        ("tasks_queued", "uint32"),
-        ("tasks_active", "uint32"),
-    ];
-}
-
-impl Message for Time {}
-impl Message for Header {}
-impl Message for Point {}
-impl Message for RobotCapabilities {}
-impl Message for RobotBattery {}
-impl Message for RobotPose {}
-impl Message for SubTask {}
-impl Message for LocationalConstraint {}
-impl Message for TaskRequest {}
-impl Message for SubTaskAssignment {}
-impl Message for CoalitionAssignment {}
-impl Message for RobotStateTransition {}
-impl Message for RobotStateSnapshot {}
-impl Message for TaskEvent {}
-impl Message for FleetStatus {}
 
 #[cfg(test)]
 mod tests {
