@@ -35,8 +35,7 @@
 use std::fmt;
 use std::path::PathBuf;
 
-use ros2_client::ParameterValue;
-use yaml_rust2::{Yaml, YamlLoader};
+use crate::app::params::{parse_yaml_value, LogLevel, Value};
 
 /// A bad command line or environment.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -66,14 +65,14 @@ pub struct RosArgs {
     /// `--params-file` arguments, in order.
     pub params_files: Vec<PathBuf>,
     /// `-p` arguments, in order, with their typed values.
-    pub params: Vec<(String, ParameterValue)>,
+    pub params: Vec<(String, Value)>,
     /// `-r` arguments, in order.
     pub remaps: Vec<Remap>,
-    /// `--log-level` (the last one for the node), lowercased.
-    pub log_level: Option<String>,
+    /// `--log-level` (the last one for the node).
+    pub log_level: Option<LogLevel>,
     /// `--log-level rustdds:=LEVEL` / `ros2_client:=LEVEL`: the middleware
-    /// libraries' levels, lowercased, in order.
-    pub library_levels: Vec<(String, String)>,
+    /// libraries' levels, in order.
+    pub library_levels: Vec<(String, LogLevel)>,
     /// `-h` / `--help` was given.
     pub help: bool,
 }
@@ -92,97 +91,74 @@ impl RosArgs {
         I: IntoIterator<Item = S>,
         S: Into<String>,
     {
-        let args: Vec<String> = args.into_iter().map(Into::into).collect();
+        let mut args = args.into_iter().map(Into::into);
         let mut out = RosArgs::default();
-        let mut i = 0;
         let mut in_ros = false;
-        while i < args.len() {
-            let a = args[i].as_str();
-            i += 1;
-            if a == "--ros-args" {
-                in_ros = true;
-                continue;
-            }
-            if !in_ros {
-                match a {
-                    "-h" | "--help" => out.help = true,
-                    other => {
-                        return Err(ArgsError::Arg(format!(
-                            "unexpected argument {other:?} (ROS arguments go after --ros-args)"
-                        )))
-                    }
-                }
-                continue;
-            }
-            let mut value = |flag: &str| -> Result<String, ArgsError> {
-                let v = args
-                    .get(i)
-                    .cloned()
-                    .ok_or_else(|| ArgsError::Arg(format!("{flag} needs a value")))?;
-                i += 1;
-                Ok(v)
-            };
-            match a {
-                "--" => in_ros = false,
-                "--params-file" => out.params_files.push(PathBuf::from(value(a)?)),
-                "-p" | "--param" => {
-                    let v = value(a)?;
-                    let (name, val) = split_assignment(a, &v)?;
-                    if name.contains(':') {
-                        return Err(ArgsError::Arg(format!(
-                            "{a} {v}: a parameter name cannot contain ':'"
-                        )));
-                    }
-                    let typed = parse_yaml_value(&val)
-                        .map_err(|e| ArgsError::Arg(format!("{a} {v}: parameter '{name}': {e}")))?;
-                    out.params.push((name, typed));
-                }
-                "-r" | "--remap" => {
-                    let v = value(a)?;
-                    let (from, to) = split_assignment(a, &v)?;
-                    let (node, from) = match from.split_once(':') {
-                        Some((node, f)) => (Some(node.to_string()), f.to_string()),
-                        None => (None, from),
-                    };
-                    out.remaps.push(Remap { node, from, to });
-                }
-                "--log-level" => {
-                    let v = value(a)?;
-                    let (logger, level) = match v.split_once(":=") {
-                        Some((n, l)) => (Some(n.to_string()), l.to_string()),
-                        None => (None, v.clone()),
-                    };
-                    let level = level.to_ascii_lowercase();
-                    match level.as_str() {
-                        "debug" | "info" | "warn" | "error" | "fatal" | "unset" => {}
-                        _ => {
-                            return Err(ArgsError::Arg(format!(
-                                "--log-level {v}: expected debug, info, warn, error or fatal"
-                            )))
-                        }
-                    }
-                    match logger.as_deref() {
-                        Some(lib @ ("rustdds" | "ros2_client")) => {
-                            out.library_levels.push((lib.to_string(), level))
-                        }
-                        _ => out.log_level = Some(level),
-                    }
-                }
-                "--enable-rosout-logs"
-                | "--disable-rosout-logs"
-                | "--enable-stdout-logs"
-                | "--disable-stdout-logs"
-                | "--enable-external-lib-logs"
-                | "--disable-external-lib-logs" => {}
-                "--log-config-file" | "-e" | "--enclave" => {
-                    value(a)?;
-                }
-                other => {
-                    return Err(ArgsError::Arg(format!("unknown ROS argument {other:?}")));
+        while let Some(a) = args.next() {
+            match (in_ros, a.as_str()) {
+                (_, "--ros-args") => in_ros = true,
+                (true, "--") => in_ros = false,
+                (true, flag) => out.ros_arg(flag, &mut args)?,
+                (false, "-h" | "--help") => out.help = true,
+                (false, other) => {
+                    return Err(ArgsError::Arg(format!(
+                        "unexpected argument {other:?} (ROS arguments go after --ros-args)"
+                    )))
                 }
             }
         }
         Ok(out)
+    }
+
+    /// One argument of a ROS section; its value, if it takes one, is the
+    /// next of `rest`.
+    fn ros_arg(
+        &mut self,
+        flag: &str,
+        rest: &mut impl Iterator<Item = String>,
+    ) -> Result<(), ArgsError> {
+        let mut value = || {
+            rest.next()
+                .ok_or_else(|| ArgsError::Arg(format!("{flag} needs a value")))
+        };
+        match flag {
+            "--params-file" => self.params_files.push(PathBuf::from(value()?)),
+            "-p" | "--param" => self.params.push(param(flag, &value()?)?),
+            "-r" | "--remap" => self.remaps.push(remap(flag, &value()?)?),
+            "--log-level" => self.log_level_arg(&value()?)?,
+            "--enable-rosout-logs"
+            | "--disable-rosout-logs"
+            | "--enable-stdout-logs"
+            | "--disable-stdout-logs"
+            | "--enable-external-lib-logs"
+            | "--disable-external-lib-logs" => {}
+            "--log-config-file" | "-e" | "--enclave" => {
+                value()?;
+            }
+            other => return Err(ArgsError::Arg(format!("unknown ROS argument {other:?}"))),
+        }
+        Ok(())
+    }
+
+    /// `--log-level LEVEL` (the node's) or `--log-level NAME:=LEVEL` (NAME
+    /// `rustdds` or `ros2_client`: that library's; any other: the node's).
+    fn log_level_arg(&mut self, v: &str) -> Result<(), ArgsError> {
+        let (logger, level) = match v.split_once(":=") {
+            Some((n, l)) => (Some(n), l),
+            None => (None, v),
+        };
+        let level = LogLevel::parse(level).ok_or_else(|| {
+            ArgsError::Arg(format!(
+                "--log-level {v}: expected debug, info, warn, error or fatal"
+            ))
+        })?;
+        match logger {
+            Some(lib @ ("rustdds" | "ros2_client")) => {
+                self.library_levels.push((lib.to_string(), level))
+            }
+            _ => self.log_level = Some(level),
+        }
+        Ok(())
     }
 
     /// The node name after `-r __node:=NAME` (or `__name`) rules that apply to
@@ -238,79 +214,27 @@ fn split_assignment(flag: &str, v: &str) -> Result<(String, String), ArgsError> 
     }
 }
 
-/// Types a value the way rcl does: as a YAML scalar (or a flat sequence).
-pub fn parse_yaml_value(text: &str) -> Result<ParameterValue, String> {
-    let docs = YamlLoader::load_from_str(text).map_err(|e| format!("bad YAML value: {e}"))?;
-    match docs.into_iter().next() {
-        None => Err("empty value".to_string()),
-        Some(y) => yaml_to_value(&y),
+/// `-p NAME:=VALUE`, the value typed as YAML.
+fn param(flag: &str, v: &str) -> Result<(String, Value), ArgsError> {
+    let (name, val) = split_assignment(flag, v)?;
+    if name.contains(':') {
+        return Err(ArgsError::Arg(format!(
+            "{flag} {v}: a parameter name cannot contain ':'"
+        )));
     }
+    let typed = parse_yaml_value(&val)
+        .map_err(|e| ArgsError::Arg(format!("{flag} {v}: parameter '{name}': {e}")))?;
+    Ok((name, typed))
 }
 
-/// Converts a YAML node to a parameter value.
-pub fn yaml_to_value(y: &Yaml) -> Result<ParameterValue, String> {
-    Ok(match y {
-        Yaml::Integer(i) => ParameterValue::Integer(*i),
-        Yaml::Real(_) => ParameterValue::Double(
-            y.as_f64()
-                .ok_or_else(|| format!("bad floating-point value {y:?}"))?,
-        ),
-        Yaml::Boolean(b) => ParameterValue::Boolean(*b),
-        Yaml::String(s) => ParameterValue::String(s.clone()),
-        Yaml::Array(items) => array_value(items)?,
-        Yaml::Null => return Err("empty value (null)".to_string()),
-        Yaml::Hash(_) => return Err("a mapping is not a parameter value".to_string()),
-        Yaml::Alias(_) | Yaml::BadValue => return Err("unsupported YAML value".to_string()),
-    })
-}
-
-fn array_value(items: &[Yaml]) -> Result<ParameterValue, String> {
-    let vals: Vec<ParameterValue> = items.iter().map(yaml_to_value).collect::<Result<_, _>>()?;
-    let all = |f: fn(&ParameterValue) -> bool| vals.iter().all(f);
-    if vals.is_empty() {
-        return Ok(ParameterValue::StringArray(Vec::new()));
-    }
-    if all(|v| matches!(v, ParameterValue::Boolean(_))) {
-        return Ok(ParameterValue::BooleanArray(
-            vals.iter()
-                .filter_map(|v| match v {
-                    ParameterValue::Boolean(b) => Some(*b),
-                    _ => None,
-                })
-                .collect(),
-        ));
-    }
-    if all(|v| matches!(v, ParameterValue::Integer(_))) {
-        return Ok(ParameterValue::IntegerArray(
-            vals.iter()
-                .filter_map(|v| match v {
-                    ParameterValue::Integer(i) => Some(*i),
-                    _ => None,
-                })
-                .collect(),
-        ));
-    }
-    if all(|v| matches!(v, ParameterValue::Double(_))) {
-        return Ok(ParameterValue::DoubleArray(
-            vals.iter()
-                .filter_map(|v| match v {
-                    ParameterValue::Double(d) => Some(*d),
-                    _ => None,
-                })
-                .collect(),
-        ));
-    }
-    if all(|v| matches!(v, ParameterValue::String(_))) {
-        return Ok(ParameterValue::StringArray(
-            vals.iter()
-                .filter_map(|v| match v {
-                    ParameterValue::String(s) => Some(s.clone()),
-                    _ => None,
-                })
-                .collect(),
-        ));
-    }
-    Err("a sequence must hold values of one type".to_string())
+/// `-r [NODE:]FROM:=TO`.
+fn remap(flag: &str, v: &str) -> Result<Remap, ArgsError> {
+    let (from, to) = split_assignment(flag, v)?;
+    let (node, from) = match from.split_once(':') {
+        Some((node, f)) => (Some(node.to_string()), f.to_string()),
+        None => (None, from),
+    };
+    Ok(Remap { node, from, to })
 }
 
 /// How far DDS discovery may reach (`ROS_AUTOMATIC_DISCOVERY_RANGE`).
@@ -431,15 +355,15 @@ mod tests {
         assert_eq!(
             a.params,
             vec![
-                ("population".into(), ParameterValue::Integer(50)),
-                ("w".into(), ParameterValue::Double(0.5)),
-                ("algorithm".into(), ParameterValue::String("nsga2".into())),
-                ("flag".into(), ParameterValue::Boolean(true)),
+                ("population".into(), Value::Integer(50)),
+                ("w".into(), Value::Double(0.5)),
+                ("algorithm".into(), Value::String("nsga2".into())),
+                ("flag".into(), Value::Boolean(true)),
             ]
         );
         assert_eq!(a.node_name("coalition_node"), "planner");
         assert_eq!(a.namespace("coalition_node", "planner"), "/team1");
-        assert_eq!(a.log_level.as_deref(), Some("debug"));
+        assert_eq!(a.log_level, Some(LogLevel::Debug));
         assert!(!a.help);
     }
 
@@ -452,24 +376,13 @@ mod tests {
     }
 
     #[test]
-    fn values_are_typed_like_yaml() {
-        let v = |s: &str| parse_yaml_value(s).unwrap();
-        assert_eq!(v("5"), ParameterValue::Integer(5));
-        assert_eq!(v("-5"), ParameterValue::Integer(-5));
-        assert_eq!(v("5.0"), ParameterValue::Double(5.0));
-        assert_eq!(v("1e3"), ParameterValue::Double(1000.0));
-        assert_eq!(v("true"), ParameterValue::Boolean(true));
-        assert_eq!(v("False"), ParameterValue::Boolean(false));
-        assert_eq!(v("qmopso"), ParameterValue::String("qmopso".into()));
-        assert_eq!(v("'5'"), ParameterValue::String("5".into()));
-        assert_eq!(v("[1, 2]"), ParameterValue::IntegerArray(vec![1, 2]));
+    fn an_unknown_enum_value_on_the_command_line_names_the_allowed_values() {
+        let a = parse("--ros-args -p algorithm:=foo").unwrap();
+        let e = crate::app::params::load(&[], &a.params, "/", "n").unwrap_err();
         assert_eq!(
-            v("[a, b]"),
-            ParameterValue::StringArray(vec!["a".into(), "b".into()])
+            e.to_string(),
+            "parameter 'algorithm' (-p): must be qmopso, nsga2, spea2 or exact, got \"foo\""
         );
-        assert!(parse_yaml_value("").is_err());
-        assert!(parse_yaml_value("[1, a]").is_err());
-        assert!(parse_yaml_value("{a: 1}").is_err());
     }
 
     #[test]
@@ -501,7 +414,7 @@ mod tests {
             a.topic_remaps("coalition_node", "coalition_node"),
             vec![("fleet/pose".to_string(), "/robots/pose".to_string())]
         );
-        assert_eq!(a.log_level.as_deref(), Some("warn"));
+        assert_eq!(a.log_level, Some(LogLevel::Warn));
     }
 
     fn env(pairs: &[(&str, &str)]) -> Result<RosEnv, ArgsError> {

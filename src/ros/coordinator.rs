@@ -90,7 +90,7 @@ use crate::core::fleet::{Capabilities, Fleet, RobotState, Transition};
 use crate::core::model::{Robot, Task};
 use crate::core::problem::FeasibilityWeights;
 use crate::core::repair::repair;
-use crate::core::solve::{Algorithm, Profile, PsoParams, SolverConfig};
+use crate::core::solve::{PsoParams, SolverConfig};
 
 use super::journal::Record;
 use super::msgs::{
@@ -242,8 +242,8 @@ fn list(ids: &[String]) -> String {
 /// The solver configuration for `task_id` under the parameters `p`.
 pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
     SolverConfig {
-        algorithm: p.algorithm.parse().unwrap_or(Algorithm::Qmopso),
-        profile: p.profile.parse().unwrap_or(Profile::Scaled),
+        algorithm: p.algorithm,
+        profile: p.profile,
         population: usize::try_from(p.population).unwrap_or(2),
         iterations: usize::try_from(p.iterations).unwrap_or(0),
         pso: PsoParams {
@@ -1139,7 +1139,7 @@ impl Coordinator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::solve::{default_threads, Outcome};
+    use crate::core::solve::{default_threads, Algorithm, Outcome, Profile};
     use crate::ros::msgs::{LocationalConstraint, Point, SubTask};
 
     /// `n` robots, each with one unit of every kind, battery 0.9, at x = i.
@@ -1973,8 +1973,8 @@ mod tests {
     #[test]
     fn solver_config_from_params() {
         let p = Params {
-            algorithm: "spea2".into(),
-            profile: "paper".into(),
+            algorithm: Algorithm::Spea2,
+            profile: Profile::Paper,
             population: 7,
             iterations: 3,
             alpha: 0.4,
@@ -2006,7 +2006,7 @@ mod tests {
             "default"
         );
         let p4 = Params {
-            algorithm: "exact".into(),
+            algorithm: Algorithm::Exact,
             exact_time_limit_s: 0.0,
             ..p3
         };

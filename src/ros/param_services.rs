@@ -8,7 +8,7 @@
 //! action (see [`super::node`]) check every value with the node's rules, and
 //! it publishes `/parameter_events`. Descriptions come from
 //! [`super::param_descriptors`]. A read-only parameter is refused like any
-//! value the rules refuse, with the reason.
+//! value the rules refuse, with the reason (by the validator).
 use futures::StreamExt;
 use log::{debug, warn};
 use ros2_client::parameters::raw;
@@ -20,7 +20,7 @@ use ros2_client::rcl_interfaces::{
 };
 use ros2_client::{Message, Name, Node, ParameterValue, Server, ServiceMapping, ServiceTypeName};
 
-use super::param_descriptors::{self, entry};
+use super::param_descriptors;
 use super::qos;
 
 type Srv<Req, Resp> = Server<Req, Resp>;
@@ -122,28 +122,14 @@ fn types(node: &Node, r: GetParameterTypesRequest) -> GetParameterTypesResponse 
     GetParameterTypesResponse { values }
 }
 
-/// Sets one parameter; a read-only one is refused before the rules run.
+/// Sets one parameter through the store, whose validator applies the rules
+/// (a read-only parameter included).
 fn set_one(node: &Node, p: raw::Parameter) -> raw::SetParametersResult {
-    let value = ParameterValue::from(p.value);
-    let refused = |reason: String| raw::SetParametersResult {
-        successful: false,
-        reason,
+    let (successful, reason) = match node.set_parameter(&p.name, p.value.into()) {
+        Ok(()) => (true, String::new()),
+        Err(reason) => (false, reason),
     };
-    if entry(&p.name).is_some_and(|e| e.read_only)
-        && node.get_parameter(&p.name).as_ref() != Some(&value)
-    {
-        return refused(format!(
-            "parameter '{}' is read-only: it applies at start-up (set it in the parameter file or with -p)",
-            p.name
-        ));
-    }
-    match node.set_parameter(&p.name, value) {
-        Ok(()) => raw::SetParametersResult {
-            successful: true,
-            reason: String::new(),
-        },
-        Err(reason) => refused(reason),
-    }
+    raw::SetParametersResult { successful, reason }
 }
 
 fn set(node: &Node, r: SetParametersRequest) -> SetParametersResponse {

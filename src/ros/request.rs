@@ -184,9 +184,7 @@ pub fn to_task(
         });
     }
     let coverage = match req.coverage {
-        TaskRequest::COVERAGE_DEFAULT => params.coverage.parse().map_err(|e: String| {
-            Verdict::rejected("coverage", format!("the node's parameter: {e}"))
-        })?,
+        TaskRequest::COVERAGE_DEFAULT => params.coverage,
         TaskRequest::COVERAGE_TASK => Coverage::Task,
         TaskRequest::COVERAGE_SUBTASKS => Coverage::Subtasks,
         other => {

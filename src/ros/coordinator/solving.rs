@@ -102,7 +102,7 @@ impl Coordinator {
                     self.queued()
                 ),
             };
-            let a = verdict_answer(&m.task_id, &v, 0, &self.params.algorithm);
+            let a = verdict_answer(&m.task_id, &v, 0, &self.params.algorithm.to_string());
             return Some(Output::Assignment(a));
         }
         debug!(
@@ -347,7 +347,7 @@ impl Coordinator {
                         status_name(prev_answer.status)
                     ),
                 };
-                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
+                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm.to_string());
                 self.answer(req, a, false, None, Vec::new(), out);
             }
             return None;
@@ -356,7 +356,7 @@ impl Coordinator {
             Ok(t) => t,
             Err(v) => {
                 let store = matches!(v, Verdict::Infeasible(_));
-                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
+                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm.to_string());
                 self.answer(req, a, store, None, Vec::new(), out);
                 return None;
             }
@@ -370,7 +370,7 @@ impl Coordinator {
             "no candidate robot: of {} robots known ({} idle, {} allocated, {} busy, {} offline), none is idle, fresh, fully known (capabilities, battery, pose) and has battery >= {}",
             c.robots_known, c.idle, c.allocated, c.busy, c.offline, task.min_battery
         ));
-        let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
+        let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm.to_string());
         self.answer(req, a, true, None, Vec::new(), out);
         None
     }
