@@ -1,8 +1,9 @@
 # Parameters of coalition_node (ROS 2 parameter file; the defaults).
 #   coalition_node --ros-args --params-file params/coalition_node.yaml
 # The node reads the section of its own name (also /<ns>/<name>) and /**.
-# Every parameter can be changed at run time with `ros2 param set`
-# (except capabilities_depth), and the new value applies to later requests.
+# Every parameter can be changed at run time with `ros2 param set` (except the
+# read-only capabilities_depth and state_dir), and the new value applies to later
+# requests. An unknown name or value stops the node with a message naming it.
 coalition_node:
   ros__parameters:
     # Search algorithm: qmopso (the paper's), nsga2, spea2 or exact (the exact

@@ -169,35 +169,34 @@ pub enum Range {
     Any,
     /// An integer in `[min, max]`.
     Int(i64, i64),
-    /// A finite double from `min` to `max`, each bound excluded when its
-    /// flag says so.
-    Float {
-        /// Lower bound.
-        min: f64,
-        /// Upper bound.
-        max: f64,
-        /// `min` itself is excluded.
-        open_min: bool,
-        /// `max` itself is excluded.
-        open_max: bool,
-    },
+    /// A finite double between two bounds.
+    Float(Floats),
     /// A non-empty name without whitespace (a frame id).
     Name,
     /// A path (no NUL character).
     Path,
 }
 
-const fn ints(min: i64, max: i64) -> Range {
-    Range::Int(min, max)
+/// The bounds of a finite double (`max` [`f64::MAX`]: none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Floats {
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound.
+    pub max: f64,
+    /// `min` itself is excluded.
+    pub open_min: bool,
+    /// `max` itself is excluded.
+    pub open_max: bool,
 }
 
 const fn floats(min: f64, max: f64, open_min: bool, open_max: bool) -> Range {
-    Range::Float {
+    Range::Float(Floats {
         min,
         max,
         open_min,
         open_max,
-    }
+    })
 }
 
 /// `x >= min`, finite.
@@ -230,9 +229,7 @@ impl Range {
                 MAX_I => bad(format!(">= {min}"), i.to_string()),
                 _ => bad(format!("in {min}..={max}"), i.to_string()),
             },
-            (r @ Range::Float { .. }, Value::Double(x)) if !r.holds(*x) => {
-                bad(r.float_rule(), x.to_string())
-            }
+            (Range::Float(f), Value::Double(x)) if !f.holds(*x) => bad(f.rule(), x.to_string()),
             (Range::Name, Value::String(s))
                 if s.is_empty() || s.chars().any(char::is_whitespace) =>
             {
@@ -248,41 +245,31 @@ impl Range {
             _ => Ok(()),
         }
     }
+}
 
+impl Floats {
     fn holds(&self, x: f64) -> bool {
-        let Range::Float {
-            min,
-            max,
-            open_min,
-            open_max,
-        } = *self
-        else {
-            return true;
+        let low = if self.open_min {
+            x > self.min
+        } else {
+            x >= self.min
         };
-        let low = if open_min { x > min } else { x >= min };
-        let high = if open_max { x < max } else { x <= max };
+        let high = if self.open_max {
+            x < self.max
+        } else {
+            x <= self.max
+        };
         x.is_finite() && low && high
     }
 
-    fn float_rule(&self) -> String {
-        let Range::Float {
-            min,
-            max,
-            open_min,
-            open_max,
-        } = *self
-        else {
-            return String::new();
-        };
-        if max == MAX_F {
-            let op = if open_min { ">" } else { ">=" };
-            return format!("a finite number {op} {}", bound(min));
+    fn rule(&self) -> String {
+        if self.max == MAX_F {
+            let op = if self.open_min { ">" } else { ">=" };
+            return format!("a finite number {op} {}", bound(self.min));
         }
-        let (l, r) = (
-            if open_min { '(' } else { '[' },
-            if open_max { ')' } else { ']' },
-        );
-        format!("in {l}{}, {}{r}", bound(min), bound(max))
+        let l = if self.open_min { '(' } else { '[' };
+        let r = if self.open_max { ')' } else { ']' };
+        format!("in {l}{}, {}{r}", bound(self.min), bound(self.max))
     }
 }
 
@@ -466,8 +453,8 @@ parameters! {
     algorithm: Algorithm = Algorithm::Qmopso, Range::Any, rw,
         "search algorithm: qmopso, nsga2, spea2 or exact", "";
     profile: Profile = Profile::Scaled, Range::Any, rw, "QMOPSO profile: scaled or paper", "";
-    population: i64 = 100, ints(2, MAX_I), rw, "population (swarm) size, >= 2", "";
-    iterations: i64 = 100, ints(0, MAX_I), rw, "iterations after the initial population, >= 0", "";
+    population: i64 = 100, Range::Int(2, MAX_I), rw, "population (swarm) size, >= 2", "";
+    iterations: i64 = 100, Range::Int(0, MAX_I), rw, "iterations after the initial population, >= 0", "";
     w: f64 = 0.25, at_least(0.0), rw, "PSO inertia, >= 0", "finite";
     c1: f64 = 0.25, at_least(0.0), rw, "PSO cognitive weight, >= 0", "finite";
     c2: f64 = 0.5, at_least(0.0), rw, "PSO social weight, >= 0", "finite";
@@ -488,17 +475,17 @@ parameters! {
     weight_robots: f64 = 0.0, at_least(0.0), rw,
         "default PROMETHEE II weight of the robot count, >= 0", WEIGHTS;
     stale_after_s: f64 = 5.0, above(0.0), rw, "seconds of silence before OFFLINE, > 0", "finite, > 0";
-    capabilities_depth: i64 = 10_000, ints(1, i32::MAX as i64), ro,
+    capabilities_depth: i64 = 10_000, Range::Int(1, i32::MAX as i64), ro,
         "depth of the capabilities reader, >= 1 (read-only)",
         "applies at start-up (parameter file or -p)";
     status_period_s: f64 = 1.0, above(0.0), rw, "FleetStatus period in seconds, > 0", "finite, > 0";
     seed: i64 = 1, Range::Any, rw,
         "base seed; each task's seed derives from it and the task id",
         "each task's seed is derived from it and the task id";
-    solver_threads: i64 = 0, ints(0, 1024), rw,
+    solver_threads: i64 = 0, Range::Int(0, 1024), rw,
         "threads of a solve, 0..=1024 (0: every core); the answer does not depend on it",
         "0: every core; the answer does not depend on it";
-    solve_budget_ms: i64 = 0, ints(0, 3_600_000), rw,
+    solve_budget_ms: i64 = 0, Range::Int(0, 3_600_000), rw,
         "wall-time budget of a solve's search in ms, 0..=3600000 (0: the configured iterations); the answer is the best front found by then, the single-objective extremes included",
         "0: the configured iterations; otherwise the search stops at the budget and answers with its best front (the single-objective extremes seeded first are always in it)";
     coverage: Coverage = Coverage::Subtasks, Range::Any, rw,
@@ -507,10 +494,10 @@ parameters! {
     exact_time_limit_s: f64 = 10.0, floats(0.0, 1e9, false, true), rw,
         "time limit of algorithm exact in seconds, >= 0 (0: none); when reached the answer is the best front found so far",
         "0: no limit; algorithm exact answers with the best front found so far when it is reached";
-    concurrent_solves: i64 = 0, ints(0, 1024), rw,
+    concurrent_solves: i64 = 0, Range::Int(0, 1024), rw,
         "requests solved at once, 0..=1024 (0: as many as solver_threads; 1: one at a time)",
         "requests solved at once (0: as many as solver_threads; 1: one at a time)";
-    max_queued_requests: i64 = 10_000, ints(1, 1_000_000), rw,
+    max_queued_requests: i64 = 10_000, Range::Int(1, 1_000_000), rw,
         "requests received and not answered yet, 1..=1000000; one more is REJECTED",
         "requests received and not answered yet; one more is answered REJECTED";
     state_dir: String = "", Range::Path, ro,

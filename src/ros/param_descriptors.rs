@@ -50,9 +50,9 @@ pub fn describe(name: &str, value: Option<&ParameterValue>) -> raw::ParameterDes
             to_value,
             step: 0,
         }),
-        Range::Float { min, max, .. } => out.floating_point_range.push(raw::FloatingPointRange {
-            from_value: min,
-            to_value: max,
+        Range::Float(f) => out.floating_point_range.push(raw::FloatingPointRange {
+            from_value: f.min,
+            to_value: f.max,
             step: 0.0,
         }),
         Range::Any | Range::Name | Range::Path => {}
@@ -63,15 +63,28 @@ pub fn describe(name: &str, value: Option<&ParameterValue>) -> raw::ParameterDes
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::params::{Params, SPECS};
+    use crate::ros::params::{parse_params_file, Params, SPECS};
 
     #[test]
-    fn every_parameter_has_a_descriptor_of_its_own() {
-        for s in SPECS {
-            let d = describe(s.name, None);
-            assert_eq!(d.description, s.description);
-            assert_ne!(d.r#type, raw::ParameterType::NOT_SET, "{}", s.name);
+    fn every_parameter_of_the_file_has_a_descriptor_and_no_other() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/params/coalition_node.yaml");
+        let text = std::fs::read_to_string(path).unwrap();
+        let in_file = parse_params_file(&text, path, "/", "coalition_node").unwrap();
+        for (n, _) in &in_file {
+            let d = describe(n, None);
+            assert_eq!(d.description, spec(n).unwrap().description);
+            assert_ne!(d.r#type, raw::ParameterType::NOT_SET, "{n}");
         }
+        for s in SPECS {
+            assert!(
+                in_file.iter().any(|(n, _)| n == s.name),
+                "{} not in the file",
+                s.name
+            );
+        }
+        assert!(describe("nope", None)
+            .description
+            .contains("not a parameter"));
         let d = describe("algorithm", None);
         assert_eq!(
             d.additional_constraints,
@@ -98,9 +111,8 @@ mod tests {
                         assert!(p.updated(s.name, &ParameterValue::Integer(hi + 1)).is_err());
                     }
                 }
-                Range::Float {
-                    min: lo, max: hi, ..
-                } => {
+                Range::Float(f) => {
+                    let (lo, hi) = (f.min, f.max);
                     let below = p.updated(s.name, &ParameterValue::Double(lo - 0.5));
                     assert!(below.is_err(), "{}: below the range accepted", s.name);
                     if hi < f64::MAX {
