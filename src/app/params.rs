@@ -80,12 +80,6 @@ impl Value {
     }
 }
 
-impl From<&Value> for Value {
-    fn from(v: &Value) -> Value {
-        v.clone()
-    }
-}
-
 /// A bad parameter: its name and what is wrong.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ParamError {

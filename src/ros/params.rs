@@ -8,41 +8,30 @@ pub use crate::app::params::{
     BUILTIN, SPECS, SUM_TOL,
 };
 
-impl From<&ParameterValue> for Value {
-    fn from(v: &ParameterValue) -> Value {
-        use ParameterValue as P;
-        match v.clone() {
-            P::NotSet => Value::NotSet,
-            P::Boolean(b) => Value::Boolean(b),
-            P::Integer(i) => Value::Integer(i),
-            P::Double(d) => Value::Double(d),
-            P::String(s) => Value::String(s),
-            P::ByteArray(a) => Value::ByteArray(a),
-            P::BooleanArray(a) => Value::BooleanArray(a),
-            P::IntegerArray(a) => Value::IntegerArray(a),
-            P::DoubleArray(a) => Value::DoubleArray(a),
-            P::StringArray(a) => Value::StringArray(a),
+/// `Value` and `ParameterValue` have the same variants: each converts to the other.
+macro_rules! same_variants {
+    ($($variant:ident),+) => {
+        impl From<&ParameterValue> for Value {
+            fn from(v: &ParameterValue) -> Value {
+                match v.clone() {
+                    ParameterValue::NotSet => Value::NotSet,
+                    $(ParameterValue::$variant(x) => Value::$variant(x),)+
+                }
+            }
         }
-    }
+
+        impl From<Value> for ParameterValue {
+            fn from(v: Value) -> ParameterValue {
+                match v {
+                    Value::NotSet => ParameterValue::NotSet,
+                    $(Value::$variant(x) => ParameterValue::$variant(x),)+
+                }
+            }
+        }
+    };
 }
 
-impl From<Value> for ParameterValue {
-    fn from(v: Value) -> ParameterValue {
-        use ParameterValue as P;
-        match v {
-            Value::NotSet => P::NotSet,
-            Value::Boolean(b) => P::Boolean(b),
-            Value::Integer(i) => P::Integer(i),
-            Value::Double(d) => P::Double(d),
-            Value::String(s) => P::String(s),
-            Value::ByteArray(a) => P::ByteArray(a),
-            Value::BooleanArray(a) => P::BooleanArray(a),
-            Value::IntegerArray(a) => P::IntegerArray(a),
-            Value::DoubleArray(a) => P::DoubleArray(a),
-            Value::StringArray(a) => P::StringArray(a),
-        }
-    }
-}
+same_variants! { Boolean, Integer, Double, String, ByteArray, BooleanArray, IntegerArray, DoubleArray, StringArray }
 
 impl Params {
     /// The current value of `name` as a ROS parameter value.
