@@ -1,5 +1,5 @@
 //! The node's parameters, declared once: name, type, default, range,
-//! description and read-only flag of each in the table of [`parameters!`],
+//! description and read-only flag of each in one table (the `parameters!` macro),
 //! from which the typed [`Params`], the defaults, the rules, the parameter
 //! file reading and (in [`crate::ros`]) the `-p` values, the descriptors and
 //! the parameter services all derive. Nothing here knows ROS: values are
