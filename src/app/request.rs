@@ -237,9 +237,7 @@ fn weights(req: &Request, params: &Params) -> CriteriaWeights {
 
 fn coverage_of(code: u8, params: &Params) -> Result<Coverage, Verdict> {
     match code {
-        coverage::DEFAULT => params.coverage.parse().map_err(|e: String| {
-            Verdict::rejected("coverage", format!("the node's parameter: {e}"))
-        }),
+        coverage::DEFAULT => Ok(params.coverage),
         coverage::TASK => Ok(Coverage::Task),
         coverage::SUBTASKS => Ok(Coverage::Subtasks),
         other => Err(Verdict::rejected(

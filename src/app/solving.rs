@@ -68,14 +68,8 @@ pub(super) enum Stage {
 /// The solver configuration for `task_id` under the parameters `p`.
 pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
     SolverConfig {
-        algorithm: p
-            .algorithm
-            .parse()
-            .unwrap_or(crate::core::solve::Algorithm::Qmopso),
-        profile: p
-            .profile
-            .parse()
-            .unwrap_or(crate::core::solve::Profile::Scaled),
+        algorithm: p.algorithm,
+        profile: p.profile,
         population: usize::try_from(p.population).unwrap_or(2),
         iterations: usize::try_from(p.iterations).unwrap_or(0),
         pso: PsoParams {
@@ -139,7 +133,7 @@ impl App {
                     self.queued()
                 ),
             };
-            let a = verdict_answer(&m.task_id, &v, 0, &self.params.algorithm);
+            let a = verdict_answer(&m.task_id, &v, 0, &self.params.algorithm.to_string());
             return Some(Output::Answer(a));
         }
         debug!(
@@ -385,7 +379,7 @@ impl App {
                         prev_answer.status.name()
                     ),
                 };
-                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
+                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm.to_string());
                 self.answer(req, a, false, None, Vec::new(), out);
             }
             return None;
@@ -394,7 +388,7 @@ impl App {
             Ok(t) => t,
             Err(v) => {
                 let store = matches!(v, Verdict::Infeasible(_));
-                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
+                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm.to_string());
                 self.answer(req, a, store, None, Vec::new(), out);
                 return None;
             }
@@ -408,7 +402,7 @@ impl App {
             "no candidate robot: of {} robots known ({} idle, {} allocated, {} busy, {} offline), none is idle, fresh, fully known (capabilities, battery, pose) and has battery >= {}",
             c.robots_known, c.idle, c.allocated, c.busy, c.offline, task.min_battery
         ));
-        let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm);
+        let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm.to_string());
         self.answer(req, a, true, None, Vec::new(), out);
         None
     }

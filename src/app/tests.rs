@@ -730,8 +730,8 @@ fn a_restart_restores_tasks_queue_and_idempotence() {
 #[test]
 fn solver_config_from_params() {
     let p = Params {
-        algorithm: "spea2".into(),
-        profile: "paper".into(),
+        algorithm: Algorithm::Spea2,
+        profile: Profile::Paper,
         population: 7,
         iterations: 3,
         alpha: 0.4,
@@ -763,7 +763,7 @@ fn solver_config_from_params() {
         "default"
     );
     let p4 = Params {
-        algorithm: "exact".into(),
+        algorithm: Algorithm::Exact,
         exact_time_limit_s: 0.0,
         ..p3
     };
