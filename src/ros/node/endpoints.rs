@@ -3,6 +3,7 @@
 use log::{info, warn};
 use ros2_client::qos::{Durability, History, QosProfile, Reliability};
 use ros2_client::{Name, Node, Publisher, Subscription};
+use rustdds::Topic;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -34,24 +35,28 @@ fn describe(q: &QosProfile) -> String {
     )
 }
 
+/// The topic `topic` of `M`'s type.
+fn topic<M: RosType>(node: &mut Node, topic: &str, qos: &QosProfile) -> Result<Topic, String> {
+    let name = Name::parse(topic).map_err(|e| format!("bad topic name {topic}: {e}"))?;
+    node.create_topic(&name, M::type_name(), qos)
+        .map_err(|e| format!("cannot create topic {topic}: {e}"))
+}
+
+fn log_endpoint<M: RosType>(what: &str, topic: &str, qos: &QosProfile) {
+    let (package, name) = (M::PACKAGE, M::NAME);
+    info!("{what} {topic} [{package}/msg/{name}] ({})", describe(qos));
+}
+
 fn subscribe<M: RosType + DeserializeOwned + 'static>(
     node: &mut Node,
     topic: &str,
     qos: QosProfile,
 ) -> Result<Subscription<M>, String> {
-    let name = Name::parse(topic).map_err(|e| format!("bad topic name {topic}: {e}"))?;
-    let t = node
-        .create_topic(&name, M::type_name(), &qos)
-        .map_err(|e| format!("cannot create topic {topic}: {e}"))?;
+    let t = self::topic::<M>(node, topic, &qos)?;
     let s = node
         .create_subscription::<M>(&t, Some(qos.clone()))
         .map_err(|e| format!("cannot subscribe to {topic}: {e}"))?;
-    info!(
-        "subscribed to {topic} [{}/msg/{}] ({})",
-        M::PACKAGE,
-        M::NAME,
-        describe(&qos)
-    );
+    log_endpoint::<M>("subscribed to", topic, &qos);
     Ok(s)
 }
 
@@ -60,19 +65,11 @@ fn advertise<M: RosType + Serialize>(
     topic: &str,
     qos: QosProfile,
 ) -> Result<Publisher<M>, String> {
-    let name = Name::parse(topic).map_err(|e| format!("bad topic name {topic}: {e}"))?;
-    let t = node
-        .create_topic(&name, M::type_name(), &qos)
-        .map_err(|e| format!("cannot create topic {topic}: {e}"))?;
+    let t = self::topic::<M>(node, topic, &qos)?;
     let p = node
         .create_publisher::<M>(&t, Some(qos.clone()))
         .map_err(|e| format!("cannot publish on {topic}: {e}"))?;
-    info!(
-        "publishing on {topic} [{}/msg/{}] ({})",
-        M::PACKAGE,
-        M::NAME,
-        describe(&qos)
-    );
+    log_endpoint::<M>("publishing on", topic, &qos);
     Ok(p)
 }
 
