@@ -1,7 +1,7 @@
 //! The repository (REP) of a run: the feasible non-dominated coalitions found
 //! so far, with the best infeasible one while none is known.
 use super::pareto::{dominates, same_point, weakly_dominates, Point};
-use super::problem::Evaluation;
+use super::problem::evaluation::Evaluation;
 
 /// A coalition with its evaluation.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,8 +1,9 @@
 //! The executor: owns the loop, the stopping rule, the repository and the
 //! instrumentation; optimizers only implement one step (argmin's split).
+use super::evaluator::{Evaluator, Timings};
 use super::extremes::Seeded;
 use super::pareto::Point;
-use super::problem::{Archive, Evaluation, Evaluator, Problem, Timings};
+use super::problem::{Archive, Evaluation, Problem};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use std::sync::atomic::{AtomicUsize, Ordering};

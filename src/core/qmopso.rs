@@ -62,8 +62,9 @@
 //! time, with the same operations in the same order (identical results); dense
 //! coalitions' sums come from bit planes when the capabilities are small integers
 //! (exact, see `Problem::add_rows`).
+use super::evaluator::Evaluator;
 use super::optimizer::{draw_initial, for_each_geometric, Ctx, Init, Optimizer};
-use super::problem::{compare, Cmp, Evaluation, Evaluator, Problem};
+use super::problem::{compare, Cmp, Evaluation, Problem};
 use super::promethee;
 use super::teams::TeamState;
 use rand::Rng as _;

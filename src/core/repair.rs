@@ -85,206 +85,254 @@ pub fn repair(
         .filter(|&c| problem.time_of(c) <= th.max_time && problem.cost_of(c) <= th.max_cost)
         .filter_map(|c| u32::try_from(c).ok())
         .collect();
-    let fail = |reason: String| NoRepair {
-        reason,
-        candidates: usable.len(),
+    let r = Repair {
+        problem: &problem,
+        f,
+        usable,
     };
-    let better = |a: u32, b: u32| -> bool {
-        let (ta, tb) = (problem.time_of(a as usize), problem.time_of(b as usize));
+    let found = match problem
+        .team_rules()
+        .filter(|t| !t.has_different_constraints())
+    {
+        Some(rules) => r.cover_teams(rules, kept_teams)?,
+        None => (r.trim(r.cover()?), Vec::new()),
+    };
+    finish_repair(&r, task, found, start)
+}
+
+/// One repair's problem (the remaining members are candidates `0..f`, the idle
+/// ones follow) and the idle candidates within the thresholds.
+struct Repair<'a> {
+    problem: &'a Problem,
+    f: usize,
+    usable: Vec<u32>,
+}
+
+impl Repair<'_> {
+    fn fail(&self, reason: String) -> NoRepair {
+        NoRepair {
+            reason,
+            candidates: self.usable.len(),
+        }
+    }
+
+    /// Candidate `a` goes before `b` on equal gain: earlier arrival, then lower
+    /// cost, then candidate order.
+    fn better(&self, a: u32, b: u32) -> bool {
+        let p = self.problem;
+        let (ta, tb) = (p.time_of(a as usize), p.time_of(b as usize));
         if ta != tb {
             return ta < tb;
         }
-        let (ca, cb) = (problem.cost_of(a as usize), problem.cost_of(b as usize));
+        let (ca, cb) = (p.cost_of(a as usize), p.cost_of(b as usize));
         if ca != cb {
             return ca < cb;
         }
         a < b
-    };
-    if let Some(rules) = problem
-        .team_rules()
-        .filter(|t| !t.has_different_constraints())
-    {
-        let teams = repair_teams(&problem, rules, f, kept_teams, &usable, &better).map_err(fail)?;
-        return finish_repair(&problem, task, f, teams, usable.len(), start).map_err(fail);
     }
-    let mut members: Vec<u32> = (0..f).filter_map(|i| u32::try_from(i).ok()).collect();
-    let mut in_set = vec![false; robots.len()];
-    for &m in &members {
-        in_set[m as usize] = true;
+
+    /// Candidate `c` with `gain` replaces `best` (candidate, gain): a higher
+    /// gain, or an equal one (within 1e-12) and [`Repair::better`].
+    fn replaces(&self, best: Option<(u32, f64)>, c: u32, gain: f64) -> bool {
+        match best {
+            Some((b, g)) => !(g > gain + 1e-12 || (g >= gain - 1e-12 && self.better(b, c))),
+            None => true,
+        }
     }
-    let ew = problem.ext_width();
-    let mut sums = vec![0.0; ew];
-    problem.add_rows(&members, &mut sums);
-    let mut scratch = Scratch::default();
-    let req = problem.ext_requirement().to_vec();
-    let positive = problem.ext_positive().to_vec();
-    loop {
-        let mut sorted = members.clone();
-        sorted.sort_unstable();
-        let ev = problem.evaluate(&sorted, &mut scratch);
-        if ev.feasible {
-            break;
+
+    /// Sorts candidates slowest first (ties: the higher index first).
+    fn slowest_first(&self, added: &mut [u32]) {
+        let p = self.problem;
+        added.sort_by(|&a, &b| {
+            p.time_of(b as usize)
+                .total_cmp(&p.time_of(a as usize))
+                .then(b.cmp(&a))
+        });
+    }
+
+    /// The greedy cover (coverage `task`): the remaining members, then the
+    /// candidates added in order until the coalition is feasible.
+    fn cover(&self) -> Result<Vec<u32>, NoRepair> {
+        let (problem, f) = (self.problem, self.f);
+        let th = problem.thresholds;
+        let mut members: Vec<u32> = (0..f).filter_map(|i| u32::try_from(i).ok()).collect();
+        let mut in_set = vec![false; problem.len()];
+        for &m in &members {
+            in_set[m as usize] = true;
         }
-        if members.len() >= th.max_robots {
-            return Err(fail(format!(
-                "covering the task again needs more than max_robots ({}) robots: {} remain and they do not cover it (sat_T {:.2}, sat_C {:.2})",
-                th.max_robots,
-                f,
-                ev.sat_t,
-                ev.sat_c
-            )));
+        let mut sums = vec![0.0; problem.ext_width()];
+        problem.add_rows(&members, &mut sums);
+        let mut scratch = Scratch::default();
+        loop {
+            let mut sorted = members.clone();
+            sorted.sort_unstable();
+            let ev = problem.evaluate(&sorted, &mut scratch);
+            if ev.feasible {
+                return Ok(members);
+            }
+            if members.len() >= th.max_robots {
+                return Err(self.fail(format!(
+                    "covering the task again needs more than max_robots ({}) robots: {} remain and they do not cover it (sat_T {:.2}, sat_C {:.2})",
+                    th.max_robots,
+                    f,
+                    ev.sat_t,
+                    ev.sat_c
+                )));
+            }
+            let best = match self.best_for_deficit(&sums, &in_set) {
+                Some(best) => best,
+                None => self.best_for_constraints(&sorted, ev.sat_c, &in_set, &mut scratch),
+            };
+            let Some(c) = best else {
+                return Err(self.uncoverable(&members, &in_set, &mut scratch));
+            };
+            in_set[c as usize] = true;
+            members.push(c);
+            problem.add_rows(&[c], &mut sums);
         }
-        let deficit: Vec<(usize, f64)> = positive
+    }
+
+    /// The unused candidate covering most of the extended sums' remaining
+    /// shortfall, relative to each requirement: `None` when nothing is short
+    /// (only `different` constraints are unmet), `Some(None)` when no candidate
+    /// helps.
+    fn best_for_deficit(&self, sums: &[f64], in_set: &[bool]) -> Option<Option<u32>> {
+        let problem = self.problem;
+        let req = problem.ext_requirement();
+        let deficit: Vec<(usize, f64)> = problem
+            .ext_positive()
             .iter()
             .filter(|&&k| sums[k] < req[k] - CAP_TOL)
             .map(|&k| (k, req[k] - sums[k]))
             .collect();
+        if deficit.is_empty() {
+            return None;
+        }
         let mut best: Option<(u32, f64)> = None;
-        if !deficit.is_empty() {
-            for &c in usable.iter().filter(|&&c| !in_set[c as usize]) {
-                let row = problem.ext_row(c as usize);
-                let gain: f64 = deficit.iter().map(|&(k, d)| row[k].min(d) / req[k]).sum();
-                if gain <= 1e-12 {
-                    continue;
-                }
-                best = match best {
-                    Some((b, g)) if g > gain + 1e-12 || (g >= gain - 1e-12 && better(b, c)) => {
-                        Some((b, g))
-                    }
-                    _ => Some((c, gain)),
-                };
-            }
-        } else {
-            // Only `different` constraints are unmet: count what each
-            // candidate would satisfy.
-            for &c in usable.iter().filter(|&&c| !in_set[c as usize]) {
-                let mut with = sorted.clone();
-                with.push(c);
-                with.sort_unstable();
-                let (_, sat_c) = problem.satisfaction(&with, &mut scratch);
-                if sat_c <= ev.sat_c + 1e-12 {
-                    continue;
-                }
-                best = match best {
-                    Some((b, g)) if g > sat_c + 1e-12 || (g >= sat_c - 1e-12 && better(b, c)) => {
-                        Some((b, g))
-                    }
-                    _ => Some((c, sat_c)),
-                };
+        for &c in self.usable.iter().filter(|&&c| !in_set[c as usize]) {
+            let row = problem.ext_row(c as usize);
+            let gain: f64 = deficit.iter().map(|&(k, d)| row[k].min(d) / req[k]).sum();
+            if gain > 1e-12 && self.replaces(best, c, gain) {
+                best = Some((c, gain));
             }
         }
-        let Some((c, _)) = best else {
-            let mut everyone: Vec<u32> = members.clone();
-            everyone.extend(usable.iter().filter(|&&c| !in_set[c as usize]));
-            everyone.sort_unstable();
-            let (sat_t, sat_c) = problem.satisfaction(&everyone, &mut scratch);
-            return Err(fail(format!(
-                "the {} remaining member(s) and all {} usable idle candidate(s) together meet {:.0}% of the capability requirements and {:.0}% of the locational constraints",
-                f,
-                usable.len(),
-                sat_t * 100.0,
-                sat_c * 100.0
-            )));
-        };
-        in_set[c as usize] = true;
-        members.push(c);
-        problem.add_rows(&[c], &mut sums);
+        Some(best.map(|b| b.0))
     }
-    // Trim the added members, slowest first.
-    let mut added: Vec<u32> = members[f..].to_vec();
-    added.sort_by(|&a, &b| {
-        problem
-            .time_of(b as usize)
-            .total_cmp(&problem.time_of(a as usize))
-            .then(b.cmp(&a))
-    });
-    for c in added {
-        let without: Vec<u32> = members.iter().copied().filter(|&m| m != c).collect();
-        let mut sorted = without.clone();
-        sorted.sort_unstable();
-        if problem.evaluate(&sorted, &mut scratch).feasible {
-            members = without;
-        }
-    }
-    members.sort_unstable();
-    finish_repair(
-        &problem,
-        task,
-        f,
-        (members, Vec::new()),
-        usable.len(),
-        start,
-    )
-    .map_err(fail)
-}
 
-/// The greedy cover and trim team by team (coverage `subtasks`, see the module
-/// docs): the members (sorted) and their teams, or why no repair exists.
-fn repair_teams(
-    problem: &Problem,
-    rules: &Teams,
-    f: usize,
-    kept_teams: &[Option<usize>],
-    usable: &[u32],
-    better: &dyn Fn(u32, u32) -> bool,
-) -> Result<(Vec<u32>, Vec<u16>), String> {
-    let th = problem.thresholds;
-    let mut state = TeamState::default();
-    rules.start_with(problem, &[], &[], &mut state);
-    for m in 0..f as u32 {
-        let row = problem.ext_row(m as usize);
-        let t = match kept_teams.get(m as usize).copied().flatten() {
-            Some(t) if t < rules.len() => t as u16,
-            _ => rules.best_for(row, &state).0,
-        };
-        rules.add(m, t, row, &mut state);
+    /// The unused candidate whose addition to `sorted` (with `sat_c`) meets the
+    /// most locational constraints, if any meets more.
+    fn best_for_constraints(
+        &self,
+        sorted: &[u32],
+        sat_c: f64,
+        in_set: &[bool],
+        scratch: &mut Scratch,
+    ) -> Option<u32> {
+        let mut best: Option<(u32, f64)> = None;
+        for &c in self.usable.iter().filter(|&&c| !in_set[c as usize]) {
+            let mut with = sorted.to_vec();
+            with.push(c);
+            with.sort_unstable();
+            let (_, with_c) = self.problem.satisfaction(&with, scratch);
+            if with_c > sat_c + 1e-12 && self.replaces(best, c, with_c) {
+                best = Some((c, with_c));
+            }
+        }
+        best.map(|b| b.0)
     }
-    let mut added = Vec::new();
-    while !rules.all_covered(&state) {
-        if state.members.len() >= th.max_robots {
-            return Err(format!(
+
+    /// Why even every usable candidate added cannot cover the task.
+    fn uncoverable(&self, members: &[u32], in_set: &[bool], scratch: &mut Scratch) -> NoRepair {
+        let mut everyone: Vec<u32> = members.to_vec();
+        everyone.extend(self.usable.iter().filter(|&&c| !in_set[c as usize]));
+        everyone.sort_unstable();
+        let (sat_t, sat_c) = self.problem.satisfaction(&everyone, scratch);
+        self.fail(format!(
+            "the {} remaining member(s) and all {} usable idle candidate(s) together meet {:.0}% of the capability requirements and {:.0}% of the locational constraints",
+            self.f,
+            self.usable.len(),
+            sat_t * 100.0,
+            sat_c * 100.0
+        ))
+    }
+
+    /// Drops added members, slowest first, while the coalition stays feasible;
+    /// the members sorted.
+    fn trim(&self, mut members: Vec<u32>) -> Vec<u32> {
+        let mut scratch = Scratch::default();
+        let mut added: Vec<u32> = members[self.f..].to_vec();
+        self.slowest_first(&mut added);
+        for c in added {
+            let without: Vec<u32> = members.iter().copied().filter(|&m| m != c).collect();
+            let mut sorted = without.clone();
+            sorted.sort_unstable();
+            if self.problem.evaluate(&sorted, &mut scratch).feasible {
+                members = without;
+            }
+        }
+        members.sort_unstable();
+        members
+    }
+
+    /// The greedy cover and trim team by team (coverage `subtasks`, see the
+    /// module docs): the members (sorted) and their teams.
+    fn cover_teams(
+        &self,
+        rules: &Teams,
+        kept_teams: &[Option<usize>],
+    ) -> Result<(Vec<u32>, Vec<u16>), NoRepair> {
+        let problem = self.problem;
+        let mut state = TeamState::default();
+        rules.start_with(problem, &[], &[], &mut state);
+        for m in 0..self.f as u32 {
+            let row = problem.ext_row(m as usize);
+            let t = match kept_teams.get(m as usize).copied().flatten() {
+                Some(t) if t < rules.len() => t as u16,
+                _ => rules.best_for(row, &state).0,
+            };
+            rules.add(m, t, row, &mut state);
+        }
+        let mut added = Vec::new();
+        while !rules.all_covered(&state) {
+            let (c, t) = self.next_for_teams(rules, &state)?;
+            rules.add(c, t, problem.ext_row(c as usize), &mut state);
+            added.push(c);
+        }
+        self.slowest_first(&mut added);
+        for c in added {
+            rules.remove_if_spare(c, problem.ext_row(c as usize), &mut state);
+        }
+        Ok(state.members.iter().copied().unzip())
+    }
+
+    /// The candidate (and its team) that helps the short teams most.
+    fn next_for_teams(&self, rules: &Teams, state: &TeamState) -> Result<(u32, u16), NoRepair> {
+        let max_robots = self.problem.thresholds.max_robots;
+        if state.members.len() >= max_robots {
+            return Err(self.fail(format!(
                 "staffing every sub-task again needs more than max_robots ({}) robots: {}",
-                th.max_robots,
-                short_teams(rules, &state)
-            ));
+                max_robots,
+                short_teams(rules, state)
+            )));
         }
         let mut best: Option<(u32, u16, f64)> = None;
-        for &c in usable {
+        for &c in &self.usable {
             if state.members.binary_search_by_key(&c, |x| x.0).is_ok() {
                 continue;
             }
-            let (t, gain) = rules.best_for(problem.ext_row(c as usize), &state);
-            if gain <= 1e-12 {
-                continue;
+            let (t, gain) = rules.best_for(self.problem.ext_row(c as usize), state);
+            if gain > 1e-12 && self.replaces(best.map(|(b, _, g)| (b, g)), c, gain) {
+                best = Some((c, t, gain));
             }
-            best = match best {
-                Some((b, bt, g)) if g > gain + 1e-12 || (g >= gain - 1e-12 && better(b, c)) => {
-                    Some((b, bt, g))
-                }
-                _ => Some((c, t, gain)),
-            };
         }
-        let Some((c, t, _)) = best else {
-            return Err(format!(
+        best.map(|(c, t, _)| (c, t)).ok_or_else(|| {
+            self.fail(format!(
                 "the remaining members and all {} usable idle candidates cannot staff every sub-task: {}",
-                usable.len(),
-                short_teams(rules, &state)
-            ));
-        };
-        rules.add(c, t, problem.ext_row(c as usize), &mut state);
-        added.push(c);
+                self.usable.len(),
+                short_teams(rules, state)
+            ))
+        })
     }
-    // Trim the added members, slowest first.
-    added.sort_by(|&a, &b| {
-        problem
-            .time_of(b as usize)
-            .total_cmp(&problem.time_of(a as usize))
-            .then(b.cmp(&a))
-    });
-    for c in added {
-        rules.remove_if_spare(c, problem.ext_row(c as usize), &mut state);
-    }
-    Ok(state.members.iter().copied().unzip())
 }
 
 /// The sub-tasks whose teams are still short in `state`, named.
@@ -300,13 +348,12 @@ fn short_teams(rules: &Teams, state: &TeamState) -> String {
 /// their teams (else empty: the split is made as for a solve); checked against
 /// the thresholds.
 fn finish_repair(
-    problem: &Problem,
+    r: &Repair<'_>,
     task: &Task,
-    f: usize,
     (members, teams): (Vec<u32>, Vec<u16>),
-    candidates: usize,
     start: Instant,
-) -> Result<Repaired, String> {
+) -> Result<Repaired, NoRepair> {
+    let (problem, f) = (r.problem, r.f);
     let th = problem.thresholds;
     let point = problem.objectives(&members);
     if let Some(rule) = th.violated(&point) {
@@ -315,12 +362,12 @@ fn finish_repair(
             "max_cost" => th.max_cost,
             _ => th.max_robots as f64,
         };
-        return Err(format!(
+        return Err(r.fail(format!(
             "the best repair found ({} robots, time {:.1} s, cost {:.2}) breaks {rule} ({limit})",
             members.len(),
             point[0],
             point[1]
-        ));
+        )));
     }
     let id = |m: u32| problem.id(m as usize).to_string();
     let mut added: Vec<String> = members
@@ -341,7 +388,7 @@ fn finish_repair(
         added,
         point,
         subtasks,
-        candidates,
+        candidates: r.usable.len(),
         seconds: start.elapsed().as_secs_f64(),
     })
 }

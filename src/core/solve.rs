@@ -1,13 +1,12 @@
 //! The facade every front end uses (the CLI, the node, the evaluation): filter,
 //! search, select, split. Algorithm 1 of the paper.
+use super::evaluator::Timings;
 use super::exact::{exact_front, ExactLimits};
 use super::genetic::Genetic;
 use super::model::{Coverage, Robot, Task};
 use super::optimizer::{self, scaled_init, Init, NoObserver, Observer, Optimizer, Stop};
 use super::pareto::Point;
-use super::problem::{
-    filter_robots, Archive, FeasibilityWeights, Problem, Thresholds, Timings, CAP_TOL,
-};
+use super::problem::{filter_robots, Archive, FeasibilityWeights, Problem, Thresholds, CAP_TOL};
 use super::promethee;
 pub use super::qmopso::PsoParams;
 use super::qmopso::{Qmopso, ScaledOptions, Variant};
@@ -262,7 +261,32 @@ pub fn solve_observed(
         Profile::Paper => Init::Uniform,
         Profile::Scaled => scaled_init(&problem),
     };
-    let mut opt: Box<dyn Optimizer> = match cfg.algorithm {
+    let Some(mut opt) = optimizer_for(cfg, task, init) else {
+        let mut outcome = solve_exact(&problem, task, cfg, robots.len());
+        outcome.timings.filter = filter_secs;
+        outcome.seconds = start.elapsed().as_secs_f64();
+        return outcome;
+    };
+    let run = search(&problem, task, cfg, opt.as_mut(), observer, start);
+    let mut timings = run.timings;
+    timings.filter = filter_secs;
+    let t = Instant::now();
+    let mut outcome = finish(&problem, &run.archive, task, robots.len());
+    timings.ranking += t.elapsed().as_secs_f64();
+    outcome.algorithm = cfg.algorithm.to_string();
+    outcome.profile = cfg.profile.to_string();
+    outcome.seed = cfg.seed;
+    outcome.population = cfg.population;
+    outcome.iterations = run.iterations;
+    outcome.evaluations = run.evaluations;
+    outcome.timings = timings;
+    outcome.seconds = start.elapsed().as_secs_f64();
+    outcome
+}
+
+/// The optimizer of `cfg.algorithm` (`None` for the exact method).
+fn optimizer_for(cfg: &SolverConfig, task: &Task, init: Init) -> Option<Box<dyn Optimizer>> {
+    Some(match cfg.algorithm {
         Algorithm::Qmopso => {
             let variant = match cfg.profile {
                 Profile::Paper => Variant::Paper,
@@ -278,67 +302,49 @@ pub fn solve_observed(
         }
         Algorithm::Nsga2 => Box::new(Genetic::nsga2(cfg.population, init)),
         Algorithm::Spea2 => Box::new(Genetic::spea2(cfg.population, init)),
-        Algorithm::Exact => {
-            let mut outcome = solve_exact(&problem, task, cfg, robots.len());
-            outcome.timings.filter = filter_secs;
-            outcome.seconds = start.elapsed().as_secs_f64();
-            return outcome;
-        }
-    };
-    // The scaled profile starts from the fastest coalition and the greedy
-    // covers; the exact extremes and, where they are small enough, the
-    // staircases of the front's interior (count by count in coverage `task`,
-    // the time-cost one team by team in coverage `subtasks`) join after the
-    // first iterations, found beside them. The paper profile stays as the
-    // paper has it.
+        Algorithm::Exact => return None,
+    })
+}
+
+/// The search begun at `start`: the scaled profile starts from the fastest
+/// coalition and the greedy covers; the exact extremes and, where they are small
+/// enough, the staircases of the front's interior (count by count in coverage
+/// `task`, the time-cost one team by team in coverage `subtasks`) join after the
+/// first iterations, found beside them, and local moves end it. The paper
+/// profile stays as the paper has it. A wall-time budget covers it all.
+fn search(
+    problem: &Problem,
+    task: &Task,
+    cfg: &SolverConfig,
+    opt: &mut dyn Optimizer,
+    observer: &mut dyn Observer,
+    start: Instant,
+) -> optimizer::RunResult {
     let deadline = cfg.deadline.map(|d| start + d);
     let (mut seeds, mut quick_secs, mut late) = (Vec::new(), 0.0, None);
     if cfg.profile == Profile::Scaled {
         let t = Instant::now();
-        seeds = super::extremes::quick(&problem);
+        seeds = super::extremes::quick(problem);
         quick_secs = t.elapsed().as_secs_f64();
-        late = late_seeds(&problem, task, &seeds, cfg, deadline);
+        late = late_seeds(problem, task, &seeds, cfg, deadline);
     }
-    // A wall-time budget covers the extremes, the staircases and the search.
     let stop = Stop {
         iterations: cfg.iterations,
         max_evaluations: None,
         deadline: cfg.deadline.map(|d| d.saturating_sub(start.elapsed())),
     };
-    let mut run = optimizer::run_seeded(
-        &problem,
-        opt.as_mut(),
-        stop,
-        cfg.seed,
-        observer,
-        cfg.threads,
-        optimizer::Seeds {
-            first: &seeds,
-            late,
-        },
-    );
-    let mut timings = run.timings;
+    let first = &seeds;
+    let seeds = optimizer::Seeds { first, late };
+    let mut run = optimizer::run_seeded(problem, opt, stop, cfg.seed, observer, cfg.threads, seeds);
     if cfg.profile == Profile::Scaled {
         // Local moves on the front's coalitions (each result weakly
         // dominates its start; see `polish`).
         let t = Instant::now();
-        super::polish::polish(&problem, &mut run.archive, deadline);
-        timings.interior += t.elapsed().as_secs_f64();
+        super::polish::polish(problem, &mut run.archive, deadline);
+        run.timings.interior += t.elapsed().as_secs_f64();
     }
-    timings.filter = filter_secs;
-    timings.extremes += quick_secs;
-    let t = Instant::now();
-    let mut outcome = finish(&problem, &run.archive, task, robots.len());
-    timings.ranking += t.elapsed().as_secs_f64();
-    outcome.algorithm = cfg.algorithm.to_string();
-    outcome.profile = cfg.profile.to_string();
-    outcome.seed = cfg.seed;
-    outcome.population = cfg.population;
-    outcome.iterations = run.iterations;
-    outcome.evaluations = run.evaluations;
-    outcome.timings = timings;
-    outcome.seconds = start.elapsed().as_secs_f64();
-    outcome
+    run.timings.extremes += quick_secs;
+    run
 }
 
 /// Iterations of a scaled search before the exact extremes and the
@@ -660,56 +666,110 @@ pub fn split_subtasks(problem: &Problem, task: &Task, robots: &[String]) -> Vec<
         .iter()
         .map(|s| s.sensing.iter().chain(&s.actuating).copied().collect())
         .collect();
-    let k = reqs.len();
-    let dims = problem.dims();
-    let mut deficit = reqs.clone();
-    let mut owner: Vec<Option<usize>> = vec![None; members.len()];
-    let gain = |def: &[f64], req: &[f64], caps: &[f64]| -> f64 {
-        (0..dims)
+    let mut split = Split {
+        problem,
+        dims: problem.dims(),
+        deficit: reqs.clone(),
+        owner: vec![None; members.len()],
+        members,
+        reqs,
+    };
+    split.greedy();
+    split.rest_to_largest();
+    split.local_search();
+    (0..split.reqs.len())
+        .map(|s| {
+            let mut robots: Vec<String> = (split.members.iter().enumerate())
+                .filter(|(mi, _)| split.owner[*mi] == Some(s))
+                .map(|(_, &m)| problem.id(m).to_string())
+                .collect();
+            robots.sort();
+            SubTaskSplit {
+                name: task.subtasks[s].name.clone(),
+                robots,
+                covered: covered(&split.deficit[s]),
+            }
+        })
+        .collect()
+}
+
+/// A sub-task split in the making ([`split_subtasks`]).
+struct Split<'a> {
+    problem: &'a Problem,
+    dims: usize,
+    /// The members (candidate indices).
+    members: Vec<usize>,
+    /// Every sub-task's requirement (sensing then actuating).
+    reqs: Vec<Vec<f64>>,
+    /// What every sub-task still lacks.
+    deficit: Vec<Vec<f64>>,
+    /// Every member's sub-task.
+    owner: Vec<Option<usize>>,
+}
+
+/// All of a sub-task's deficit is covered.
+fn covered(def: &[f64]) -> bool {
+    def.iter().all(|&d| d <= CAP_TOL)
+}
+
+impl Split<'_> {
+    /// What capabilities `caps` bring to sub-task `s`, relative to its requirement.
+    fn gain(&self, s: usize, caps: &[f64]) -> f64 {
+        let (def, req) = (&self.deficit[s], &self.reqs[s]);
+        (0..self.dims)
             .filter(|&c| def[c] > CAP_TOL)
             .map(|c| caps[c].min(def[c]) / req[c])
             .sum()
-    };
-    loop {
-        let mut best: Option<(usize, usize, f64)> = None;
-        for (mi, &m) in members.iter().enumerate() {
-            if owner[mi].is_some() {
-                continue;
-            }
-            for s in 0..k {
-                let g = gain(&deficit[s], &reqs[s], problem.caps(m));
-                if g > 1e-12 && best.is_none_or(|b| g > b.2) {
-                    best = Some((mi, s, g));
+    }
+
+    /// Greedy: the (member, sub-task) pair with the largest gain, while one gains.
+    fn greedy(&mut self) {
+        loop {
+            let mut best: Option<(usize, usize, f64)> = None;
+            for (mi, &m) in self.members.iter().enumerate() {
+                if self.owner[mi].is_some() {
+                    continue;
+                }
+                for s in 0..self.reqs.len() {
+                    let g = self.gain(s, self.problem.caps(m));
+                    if g > 1e-12 && best.is_none_or(|b| g > b.2) {
+                        best = Some((mi, s, g));
+                    }
                 }
             }
-        }
-        let Some((mi, s, _)) = best else { break };
-        owner[mi] = Some(s);
-        for (d, c) in deficit[s].iter_mut().zip(problem.caps(members[mi])) {
-            *d -= c;
-        }
-    }
-    let largest = (0..k)
-        .max_by(|&a, &b| {
-            reqs[a]
-                .iter()
-                .sum::<f64>()
-                .total_cmp(&reqs[b].iter().sum::<f64>())
-        })
-        .unwrap_or(0);
-    for o in owner.iter_mut() {
-        if o.is_none() {
-            *o = Some(largest);
+            let Some((mi, s, _)) = best else { break };
+            self.owner[mi] = Some(s);
+            for (d, c) in self.deficit[s]
+                .iter_mut()
+                .zip(self.problem.caps(self.members[mi]))
+            {
+                *d -= c;
+            }
         }
     }
-    let covered = |def: &[f64]| def.iter().all(|&d| d <= CAP_TOL);
-    // Local search on (uncovered sub-tasks, total relative shortfall), lexicographic:
-    // single moves and pairwise swaps, first improvement, until none improves.
-    let score = |deficit: &[Vec<f64>]| -> (usize, f64) {
-        let uncovered = deficit.iter().filter(|d| !covered(d)).count();
-        let short: f64 = deficit
-            .iter()
-            .zip(&reqs)
+
+    /// The members that gained nothing go to the sub-task of largest requirement.
+    fn rest_to_largest(&mut self) {
+        let reqs = &self.reqs;
+        let largest = (0..reqs.len())
+            .max_by(|&a, &b| {
+                reqs[a]
+                    .iter()
+                    .sum::<f64>()
+                    .total_cmp(&reqs[b].iter().sum::<f64>())
+            })
+            .unwrap_or(0);
+        for o in self.owner.iter_mut() {
+            if o.is_none() {
+                *o = Some(largest);
+            }
+        }
+    }
+
+    /// `(uncovered sub-tasks, total relative shortfall)`.
+    fn score(&self) -> (usize, f64) {
+        let uncovered = self.deficit.iter().filter(|d| !covered(d)).count();
+        let short: f64 = (self.deficit.iter().zip(&self.reqs))
             .map(|(d, r)| {
                 d.iter()
                     .zip(r)
@@ -719,74 +779,70 @@ pub fn split_subtasks(problem: &Problem, task: &Task, robots: &[String]) -> Vec<
             })
             .sum();
         (uncovered, short)
-    };
-    let better = |a: (usize, f64), b: (usize, f64)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1 - 1e-12);
-    let shift = |deficit: &mut [Vec<f64>], caps: &[f64], from: usize, to: usize| {
-        for c in 0..dims {
-            deficit[from][c] += caps[c];
-            deficit[to][c] -= caps[c];
+    }
+
+    /// Moves capabilities `caps` from sub-task `from` to `to`.
+    fn shift(&mut self, caps: &[f64], from: usize, to: usize) {
+        for c in 0..self.dims {
+            self.deficit[from][c] += caps[c];
+            self.deficit[to][c] -= caps[c];
         }
-    };
-    let mut current = score(&deficit);
-    for _pass in 0..4 * members.len().max(1) {
-        if current.0 == 0 {
-            break;
-        }
-        let mut improved = false;
-        'search: for mi in 0..members.len() {
-            let Some(from) = owner[mi] else { continue };
-            let caps_i = problem.caps(members[mi]);
-            for to in (0..k).filter(|&t| t != from) {
-                shift(&mut deficit, caps_i, from, to);
-                let sc = score(&deficit);
-                if better(sc, current) {
-                    owner[mi] = Some(to);
-                    current = sc;
-                    improved = true;
-                    break 'search;
-                }
-                shift(&mut deficit, caps_i, to, from);
+    }
+
+    /// Local search on [`Split::score`], lexicographic: single moves and
+    /// pairwise swaps, first improvement, until none improves.
+    fn local_search(&mut self) {
+        let mut current = self.score();
+        for _pass in 0..4 * self.members.len().max(1) {
+            if current.0 == 0 {
+                break;
             }
-            for mj in (mi + 1)..members.len() {
-                let Some(other) = owner[mj] else { continue };
+            match self.improve(current) {
+                Some(sc) => current = sc,
+                None => break,
+            }
+        }
+    }
+
+    /// The first move or swap that improves on `current`, made; its score.
+    fn improve(&mut self, current: (usize, f64)) -> Option<(usize, f64)> {
+        let better =
+            |a: (usize, f64), b: (usize, f64)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1 - 1e-12);
+        let problem = self.problem;
+        for mi in 0..self.members.len() {
+            let Some(from) = self.owner[mi] else { continue };
+            let caps_i = problem.caps(self.members[mi]);
+            for to in (0..self.reqs.len()).filter(|&t| t != from) {
+                self.shift(caps_i, from, to);
+                let sc = self.score();
+                if better(sc, current) {
+                    self.owner[mi] = Some(to);
+                    return Some(sc);
+                }
+                self.shift(caps_i, to, from);
+            }
+            for mj in (mi + 1)..self.members.len() {
+                let Some(other) = self.owner[mj] else {
+                    continue;
+                };
                 if other == from {
                     continue;
                 }
-                let caps_j = problem.caps(members[mj]);
-                shift(&mut deficit, caps_i, from, other);
-                shift(&mut deficit, caps_j, other, from);
-                let sc = score(&deficit);
+                let caps_j = problem.caps(self.members[mj]);
+                self.shift(caps_i, from, other);
+                self.shift(caps_j, other, from);
+                let sc = self.score();
                 if better(sc, current) {
-                    owner[mi] = Some(other);
-                    owner[mj] = Some(from);
-                    current = sc;
-                    improved = true;
-                    break 'search;
+                    self.owner[mi] = Some(other);
+                    self.owner[mj] = Some(from);
+                    return Some(sc);
                 }
-                shift(&mut deficit, caps_j, from, other);
-                shift(&mut deficit, caps_i, other, from);
+                self.shift(caps_j, from, other);
+                self.shift(caps_i, other, from);
             }
         }
-        if !improved {
-            break;
-        }
+        None
     }
-    (0..k)
-        .map(|s| {
-            let mut robots: Vec<String> = members
-                .iter()
-                .enumerate()
-                .filter(|(mi, _)| owner[*mi] == Some(s))
-                .map(|(_, &m)| problem.id(m).to_string())
-                .collect();
-            robots.sort();
-            SubTaskSplit {
-                name: task.subtasks[s].name.clone(),
-                robots,
-                covered: covered(&deficit[s]),
-            }
-        })
-        .collect()
 }
 
 #[cfg(test)]

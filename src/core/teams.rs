@@ -58,8 +58,17 @@
 //! Feasibility only grows as members are added (an extra member can join any team
 //! without hurting it), so every monotone argument of `task` mode holds.
 use super::model::{Relation, Task};
-use super::problem::{can_split, Problem, CAP_TOL};
+use super::problem::split::{can_split, CAP_TOL};
 use std::collections::HashSet;
+
+/// The candidates' extended rows, all a team check reads of the problem
+/// ([`super::problem::Problem`] implements it; the teams stay below the problem).
+pub trait ExtRows {
+    /// Number of candidates.
+    fn candidates(&self) -> usize;
+    /// Extended row of candidate `i` (see [`super::problem::Problem::ext_row`]).
+    fn ext_row(&self, i: usize) -> &[f64];
+}
 
 /// Nodes the exact search may visit before it gives up and calls the coalition
 /// infeasible (never a false "feasible"). Counted in [`TeamStats::gave_up`].
@@ -338,7 +347,7 @@ impl Teams {
     /// `sat_c` describe).
     pub fn check(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         sums: &[f64],
         scratch: &mut TeamScratch,
@@ -385,7 +394,7 @@ impl Teams {
     /// is its beginning), sooner.
     fn decide(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         scratch: &mut TeamScratch,
         budget: u64,
@@ -457,7 +466,7 @@ impl Teams {
 
     /// The least ratio over the checked columns of the members' total, each
     /// value capped at the largest team need, to the teams' total need.
-    fn slack(&self, problem: &Problem, members: &[u32]) -> f64 {
+    fn slack(&self, problem: &impl ExtRows, members: &[u32]) -> f64 {
         let mut least = f64::INFINITY;
         let m = self.cols.len();
         for (j, &c) in self.cols.iter().enumerate() {
@@ -474,7 +483,7 @@ impl Teams {
     }
 
     /// The members' values in the checked columns, row after row.
-    fn gather(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) {
+    fn gather(&self, problem: &impl ExtRows, members: &[u32], scratch: &mut TeamScratch) {
         scratch.vals.clear();
         for &m in members {
             let row = problem.ext_row(m as usize);
@@ -541,12 +550,12 @@ impl Teams {
 
     /// Every candidate's place in the order of decreasing usefulness, ties by
     /// index (built once per problem).
-    fn ranks(&self, problem: &Problem) -> &[u32] {
+    fn ranks(&self, problem: &impl ExtRows) -> &[u32] {
         self.ranks.get_or_init(|| {
             // Sort keys: a usefulness is a sum of non-negative terms (`+ 0.0`
             // turns an empty sum's -0.0 into 0.0), so its bits order like its
             // value; the complement sorts the most useful first.
-            let mut keys: Vec<(u64, u32)> = (0..problem.len() as u32)
+            let mut keys: Vec<(u64, u32)> = (0..problem.candidates() as u32)
                 .map(|i| {
                     let useful = self.usefulness(problem.ext_row(i as usize)) + 0.0f64;
                     (u64::MAX - useful.to_bits(), i)
@@ -564,7 +573,7 @@ impl Teams {
     /// Members (sorted candidate indices) ordered by decreasing usefulness
     /// (relative to the total requirement), ties by position: by their ranks
     /// among all candidates, the same order.
-    fn order_members(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) {
+    fn order_members(&self, problem: &impl ExtRows, members: &[u32], scratch: &mut TeamScratch) {
         let ranks = self.ranks(problem);
         scratch.keys.clear();
         scratch.keys.extend(
@@ -585,7 +594,7 @@ impl Teams {
 
     /// The greedy assignment of `members` into `scratch.assignment` (and its
     /// deficits).
-    fn greedy(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) {
+    fn greedy(&self, problem: &impl ExtRows, members: &[u32], scratch: &mut TeamScratch) {
         self.order_members(problem, members, scratch);
         self.reset_deficit(scratch);
         let order = std::mem::take(&mut scratch.order);
@@ -746,13 +755,18 @@ impl Teams {
 
     /// Whether the assignment in the scratch covers every team (sums from the
     /// deficits, `different` constraints from the teams' members).
-    fn covers(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) -> bool {
+    fn covers(&self, problem: &impl ExtRows, members: &[u32], scratch: &mut TeamScratch) -> bool {
         scratch.deficit.iter().all(|&d| d <= CAP_TOL)
             && self.different_ok(problem, members, scratch)
     }
 
     /// Every team's `different` constraints under the scratch's assignment.
-    fn different_ok(&self, problem: &Problem, members: &[u32], scratch: &mut TeamScratch) -> bool {
+    fn different_ok(
+        &self,
+        problem: &impl ExtRows,
+        members: &[u32],
+        scratch: &mut TeamScratch,
+    ) -> bool {
         (0..self.k).all(|t| {
             self.different
                 .iter()
@@ -762,7 +776,7 @@ impl Teams {
 
     fn different_met(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         t: usize,
         d: Different,
@@ -791,7 +805,7 @@ impl Teams {
     /// every team cover its sub-task, constraints included: the check of a witness.
     pub fn verify(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         teams: &[u16],
         scratch: &mut TeamScratch,
@@ -812,7 +826,7 @@ impl Teams {
     /// over all pairs.
     fn satisfaction(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         scratch: &mut TeamScratch,
     ) -> (f64, f64) {
@@ -869,7 +883,7 @@ impl Teams {
     /// the scratch.
     fn search(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         scratch: &mut TeamScratch,
         budget: u64,
@@ -944,7 +958,7 @@ impl Teams {
     /// ran out.
     fn dfs(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         p: usize,
         scratch: &mut TeamScratch,
@@ -1056,7 +1070,7 @@ impl Teams {
     /// Starts `state` from `members` (sorted) with the greedy assignment.
     pub fn start(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         state: &mut TeamState,
         scratch: &mut TeamScratch,
@@ -1086,7 +1100,7 @@ impl Teams {
     /// at 10,000 robots); an empty balance is computed afresh.
     pub fn start_from(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         known: (&[u32], &[u16], &[f64]),
         state: &mut TeamState,
@@ -1151,7 +1165,7 @@ impl Teams {
     /// (one per member).
     pub fn start_with(
         &self,
-        problem: &Problem,
+        problem: &impl ExtRows,
         members: &[u32],
         teams: &[u16],
         state: &mut TeamState,
@@ -1272,7 +1286,7 @@ impl Teams {
 mod tests {
     use super::*;
     use crate::core::model::{Coverage, CriteriaWeights, LocationalConstraint, Robot, SubTask};
-    use crate::core::problem::{FeasibilityWeights, Scratch};
+    use crate::core::problem::{FeasibilityWeights, Problem, Scratch};
 
     fn robot(id: &str, s: [f64; 2], a: [f64; 2]) -> Robot {
         Robot {
