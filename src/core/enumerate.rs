@@ -75,6 +75,74 @@ fn subset_sums(items: &[usize], width: usize, value: impl Fn(usize, usize) -> f6
     out
 }
 
+/// The candidates in two halves by arrival (bit `p` of a mask is the `p`-th
+/// fastest candidate, ties by index) with the cost and the positive capability
+/// sums of every subset of each half.
+struct Halves {
+    order: Vec<usize>,
+    lo_bits: usize,
+    lo_cost: Vec<f64>,
+    hi_cost: Vec<f64>,
+    lo_caps: Vec<f64>,
+    hi_caps: Vec<f64>,
+    /// Per positive component, the least sum that may still be accepted.
+    bound: Vec<f64>,
+}
+
+impl Halves {
+    fn new(problem: &Problem) -> Halves {
+        let order = problem.by_arrival();
+        let positive: Vec<usize> = problem.positive_components().to_vec();
+        let req: Vec<f64> = positive.iter().map(|&k| problem.requirement()[k]).collect();
+        // Conservative: reject only sums clearly below what Problem would accept.
+        let bound: Vec<f64> = req
+            .iter()
+            .map(|&r| r - CAP_TOL - 1e-7 * r.abs().max(1.0))
+            .collect();
+        let width = positive.len();
+        let lo_bits = problem.len() / 2;
+        let (lo_items, hi_items) = order.split_at(lo_bits);
+        let caps = |items: &[usize]| subset_sums(items, width, |i, w| problem.caps(i)[positive[w]]);
+        Halves {
+            lo_cost: subset_sums(lo_items, 1, |i, _| problem.cost_of(i)),
+            hi_cost: subset_sums(hi_items, 1, |i, _| problem.cost_of(i)),
+            lo_caps: caps(lo_items),
+            hi_caps: caps(hi_items),
+            lo_bits,
+            bound,
+            order,
+        }
+    }
+
+    fn split(&self, mask: usize) -> (usize, usize) {
+        (mask & ((1usize << self.lo_bits) - 1), mask >> self.lo_bits)
+    }
+
+    /// The subset's total cost.
+    fn cost(&self, mask: usize) -> f64 {
+        let (lo, hi) = self.split(mask);
+        self.lo_cost[lo] + self.hi_cost[hi]
+    }
+
+    /// Every positive capability sum of the subset reaches its bound.
+    fn may_cover(&self, mask: usize) -> bool {
+        let (lo, hi) = self.split(mask);
+        let width = self.bound.len();
+        (0..width)
+            .all(|w| self.lo_caps[lo * width + w] + self.hi_caps[hi * width + w] >= self.bound[w])
+    }
+
+    /// The subset's members (candidate indices, fastest first) into `out`.
+    fn members(&self, mask: usize, out: &mut Vec<u32>) {
+        out.clear();
+        let mut rest = mask;
+        while rest != 0 {
+            out.push(self.order[rest.trailing_zeros() as usize] as u32);
+            rest &= rest - 1;
+        }
+    }
+}
+
 /// Enumerates the true feasible Pareto front of `problem` (see the module docs).
 ///
 /// Errors: [`EnumerateError::TooManyCandidates`] above [`MAX_CANDIDATES`].
@@ -87,27 +155,7 @@ pub fn true_front(problem: &Problem) -> Result<Enumeration, EnumerateError> {
             max: MAX_CANDIDATES,
         });
     }
-    // Bit p of a mask is the p-th fastest candidate (ties by index).
-    let order = problem.by_arrival();
-
-    let positive: Vec<usize> = problem.positive_components().to_vec();
-    let req: Vec<f64> = positive.iter().map(|&k| problem.requirement()[k]).collect();
-    // Conservative: reject only sums clearly below what Problem would accept.
-    let bound: Vec<f64> = req
-        .iter()
-        .map(|&r| r - CAP_TOL - 1e-7 * r.abs().max(1.0))
-        .collect();
-    let width = positive.len();
-
-    let lo_bits = n / 2;
-    let lo_items: Vec<usize> = order[..lo_bits].to_vec();
-    let hi_items: Vec<usize> = order[lo_bits..].to_vec();
-    let lo_cost = subset_sums(&lo_items, 1, |i, _| problem.cost_of(i));
-    let hi_cost = subset_sums(&hi_items, 1, |i, _| problem.cost_of(i));
-    let lo_caps = subset_sums(&lo_items, width, |i, w| problem.caps(i)[positive[w]]);
-    let hi_caps = subset_sums(&hi_items, width, |i, w| problem.caps(i)[positive[w]]);
-    let lo_mask = (1usize << lo_bits) - 1;
-
+    let halves = Halves::new(problem);
     // best[h * (n + 1) + k] = (cost, mask) of the cheapest feasible subset found
     // whose last member is h and which has k members.
     let mut best: Vec<Option<(f64, usize)>> = vec![None; n * (n + 1)];
@@ -115,42 +163,22 @@ pub fn true_front(problem: &Problem) -> Result<Enumeration, EnumerateError> {
     let mut members: Vec<u32> = Vec::with_capacity(n);
     let mut checks = 0u64;
     let total = 1usize << n;
-    'subsets: for mask in 1..total {
-        let (lo, hi) = (mask & lo_mask, mask >> lo_bits);
+    for mask in 1..total {
         let h = (usize::BITS - 1 - mask.leading_zeros()) as usize;
-        let k = mask.count_ones() as usize;
-        let slot = h * (n + 1) + k;
-        let cost = lo_cost[lo] + hi_cost[hi];
-        if let Some((c, _)) = best[slot] {
-            if cost >= c {
-                continue;
-            }
+        let slot = h * (n + 1) + mask.count_ones() as usize;
+        let cost = halves.cost(mask);
+        if best[slot].is_some_and(|(c, _)| cost >= c) || !halves.may_cover(mask) {
+            continue;
         }
-        for w in 0..width {
-            if lo_caps[lo * width + w] + hi_caps[hi * width + w] < bound[w] {
-                continue 'subsets;
-            }
-        }
-        members.clear();
-        let mut rest = mask;
-        while rest != 0 {
-            members.push(order[rest.trailing_zeros() as usize] as u32);
-            rest &= rest - 1;
-        }
+        halves.members(mask, &mut members);
         checks += 1;
         if problem.evaluate(&members, &mut scratch).feasible {
             best[slot] = Some((cost, mask));
         }
     }
-
     let mut archive = Archive::new();
     for &(_, mask) in best.iter().flatten() {
-        members.clear();
-        let mut rest = mask;
-        while rest != 0 {
-            members.push(order[rest.trailing_zeros() as usize] as u32);
-            rest &= rest - 1;
-        }
+        halves.members(mask, &mut members);
         members.sort_unstable();
         let eval = problem.evaluate(&members, &mut scratch);
         archive.offer(&members, &eval);

@@ -732,33 +732,7 @@ impl Fleet {
         if c.robot_id.trim().is_empty() {
             return Err((DropReason::EmptyId, "robot_id is empty".into()));
         }
-        match self.dims {
-            Some((r, d)) => {
-                if c.sensing.len() != r {
-                    return Err((
-                        DropReason::WrongLength,
-                        format!("sensing has length {}, the fleet's is {r}", c.sensing.len()),
-                    ));
-                }
-                if c.actuating.len() != d {
-                    return Err((
-                        DropReason::WrongLength,
-                        format!(
-                            "actuating has length {}, the fleet's is {d}",
-                            c.actuating.len()
-                        ),
-                    ));
-                }
-            }
-            None => {
-                if c.sensing.is_empty() && c.actuating.is_empty() {
-                    return Err((
-                        DropReason::WrongLength,
-                        "sensing and actuating are both empty".into(),
-                    ));
-                }
-            }
-        }
+        self.check_lengths(c)?;
         for (name, v) in [("sensing", &c.sensing), ("actuating", &c.actuating)] {
             for (i, &x) in v.iter().enumerate() {
                 if !x.is_finite() {
@@ -789,6 +763,39 @@ impl Fleet {
                 DropReason::Negative,
                 format!("deployment_cost is {} (< 0)", c.cost),
             ));
+        }
+        Ok(())
+    }
+
+    /// The capability vectors have the fleet's lengths (the first robot's set
+    /// them), or are not both empty for the first.
+    fn check_lengths(&self, c: &Capabilities) -> Result<(), (DropReason, String)> {
+        match self.dims {
+            Some((r, d)) => {
+                if c.sensing.len() != r {
+                    return Err((
+                        DropReason::WrongLength,
+                        format!("sensing has length {}, the fleet's is {r}", c.sensing.len()),
+                    ));
+                }
+                if c.actuating.len() != d {
+                    return Err((
+                        DropReason::WrongLength,
+                        format!(
+                            "actuating has length {}, the fleet's is {d}",
+                            c.actuating.len()
+                        ),
+                    ));
+                }
+            }
+            None => {
+                if c.sensing.is_empty() && c.actuating.is_empty() {
+                    return Err((
+                        DropReason::WrongLength,
+                        "sensing and actuating are both empty".into(),
+                    ));
+                }
+            }
         }
         Ok(())
     }

@@ -51,17 +51,42 @@ fn round_to(x: f64, decimals: i32) -> f64 {
     (x * f).round() / f
 }
 
+/// A point uniform in the area (one decimal), on the ground.
+fn point(rng: &mut rand_pcg::Pcg64) -> [f64; 3] {
+    let x = round_to(rng.gen_range(0.0..=AREA_SIDE), 1);
+    let y = round_to(rng.gen_range(0.0..=AREA_SIDE), 1);
+    [x, y, 0.0]
+}
+
+/// Robot `r{i}`, drawn in the order of the module docs.
+fn robot(i: usize, rng: &mut rand_pcg::Pcg64) -> Robot {
+    let sensing = (0..SENSING_KINDS)
+        .map(|_| f64::from(rng.gen_range(0..=MAX_CAPABILITY)))
+        .collect();
+    let actuating = (0..ACTUATING_KINDS)
+        .map(|_| f64::from(rng.gen_range(0..=MAX_CAPABILITY)))
+        .collect();
+    let battery = round_to(rng.gen_range(0.0..=1.0), 3);
+    let speed = round_to(rng.gen_range(0.5..=2.0), 3);
+    let cost = round_to(rng.gen_range(1.0..=10.0), 2);
+    let position = point(rng);
+    Robot {
+        id: format!("r{i}"),
+        sensing,
+        actuating,
+        battery,
+        speed,
+        cost,
+        position,
+    }
+}
+
 /// Generates a scenario with `robots` robots, seeded by `seed`, with sub-task
 /// requirements uniform integers in `1..=demand` per kind (see the module docs for
 /// every distribution and the rounding). A `demand` of 0 is treated as 1.
 pub fn generate(robots: usize, seed: u64, demand: u32) -> Scenario {
     let demand = demand.max(1);
     let mut rng = rng_from_seed(seed);
-    let point = |rng: &mut rand_pcg::Pcg64| -> [f64; 3] {
-        let x = round_to(rng.gen_range(0.0..=AREA_SIDE), 1);
-        let y = round_to(rng.gen_range(0.0..=AREA_SIDE), 1);
-        [x, y, 0.0]
-    };
     let target = point(&mut rng);
     let subtasks = (1..=SUBTASKS)
         .map(|k| SubTask {
@@ -74,29 +99,7 @@ pub fn generate(robots: usize, seed: u64, demand: u32) -> Scenario {
                 .collect(),
         })
         .collect();
-    let fleet = (0..robots)
-        .map(|i| {
-            let sensing = (0..SENSING_KINDS)
-                .map(|_| f64::from(rng.gen_range(0..=MAX_CAPABILITY)))
-                .collect();
-            let actuating = (0..ACTUATING_KINDS)
-                .map(|_| f64::from(rng.gen_range(0..=MAX_CAPABILITY)))
-                .collect();
-            let battery = round_to(rng.gen_range(0.0..=1.0), 3);
-            let speed = round_to(rng.gen_range(0.5..=2.0), 3);
-            let cost = round_to(rng.gen_range(1.0..=10.0), 2);
-            let position = point(&mut rng);
-            Robot {
-                id: format!("r{i}"),
-                sensing,
-                actuating,
-                battery,
-                speed,
-                cost,
-                position,
-            }
-        })
-        .collect();
+    let fleet = (0..robots).map(|i| robot(i, &mut rng)).collect();
     let locational_constraints = (0..SENSING_KINDS.min(ACTUATING_KINDS))
         .map(|k| LocationalConstraint {
             sensor: k,

@@ -198,6 +198,32 @@ impl Task {
             return Err(FieldError::new("id", "must be a non-empty string"));
         }
         check_finite_vec("target", &self.target, false)?;
+        self.validate_subtasks(r, d)?;
+        self.validate_constraints(r, d)?;
+        check_nonneg("max_time", self.max_time)?;
+        check_nonneg("max_cost", self.max_cost)?;
+        if !(self.min_battery.is_finite() && (0.0..=1.0).contains(&self.min_battery)) {
+            return Err(FieldError::new(
+                "min_battery",
+                format!("must be in [0, 1], got {}", self.min_battery),
+            ));
+        }
+        let w = &self.criteria_weights;
+        check_nonneg("criteria_weights.time", w.time)?;
+        check_nonneg("criteria_weights.cost", w.cost)?;
+        check_nonneg("criteria_weights.robots", w.robots)?;
+        if w.time + w.cost + w.robots <= 0.0 {
+            return Err(FieldError::new(
+                "criteria_weights",
+                "at least one weight must be > 0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The sub-tasks' vectors: lengths `r` and `d`, finite and non-negative, and
+    /// some entry positive.
+    fn validate_subtasks(&self, r: usize, d: usize) -> Result<(), FieldError> {
         if self.subtasks.is_empty() {
             return Err(FieldError::new(
                 "subtasks",
@@ -218,6 +244,11 @@ impl Task {
                 "no positive requirement: at least one sensing or actuating entry must be > 0",
             ));
         }
+        Ok(())
+    }
+
+    /// The locational constraints' kinds are in range.
+    fn validate_constraints(&self, r: usize, d: usize) -> Result<(), FieldError> {
         for (k, c) in self.locational_constraints.iter().enumerate() {
             if c.sensor >= r {
                 return Err(FieldError::new(
@@ -237,24 +268,6 @@ impl Task {
                     ),
                 ));
             }
-        }
-        check_nonneg("max_time", self.max_time)?;
-        check_nonneg("max_cost", self.max_cost)?;
-        if !(self.min_battery.is_finite() && (0.0..=1.0).contains(&self.min_battery)) {
-            return Err(FieldError::new(
-                "min_battery",
-                format!("must be in [0, 1], got {}", self.min_battery),
-            ));
-        }
-        let w = &self.criteria_weights;
-        check_nonneg("criteria_weights.time", w.time)?;
-        check_nonneg("criteria_weights.cost", w.cost)?;
-        check_nonneg("criteria_weights.robots", w.robots)?;
-        if w.time + w.cost + w.robots <= 0.0 {
-            return Err(FieldError::new(
-                "criteria_weights",
-                "at least one weight must be > 0",
-            ));
         }
         Ok(())
     }

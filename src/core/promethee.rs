@@ -164,27 +164,8 @@ pub fn net_flows<R: AsRef<[f64]>>(
 ) -> Result<Vec<f64>, PrometheeError> {
     let weights: Vec<f64> = criteria.iter().map(|c| c.weight).collect();
     let weights = normalize_weights(&weights)?;
+    check_matrix(matrix, criteria)?;
     let k = criteria.len();
-    for (criterion, c) in criteria.iter().enumerate() {
-        if let Preference::VShape { p } = c.preference {
-            if !p.is_finite() || p < 0.0 {
-                return Err(PrometheeError::InvalidThreshold { criterion, p });
-            }
-        }
-    }
-    for (row, r) in matrix.iter().enumerate() {
-        let r = r.as_ref();
-        if r.len() != k {
-            return Err(PrometheeError::RowLength {
-                row,
-                expected: k,
-                found: r.len(),
-            });
-        }
-        if let Some(criterion) = r.iter().position(|v| !v.is_finite()) {
-            return Err(PrometheeError::NonFiniteValue { row, criterion });
-        }
-    }
     let n = matrix.len();
     if n <= 1 {
         return Ok(vec![0.0; n]);
@@ -232,6 +213,36 @@ pub fn net_flows<R: AsRef<[f64]>>(
             sum * scale
         })
         .collect())
+}
+
+/// Validates the thresholds of `criteria` and the rows of `matrix` (one finite
+/// value per criterion).
+fn check_matrix<R: AsRef<[f64]>>(
+    matrix: &[R],
+    criteria: &[Criterion],
+) -> Result<(), PrometheeError> {
+    let k = criteria.len();
+    for (criterion, c) in criteria.iter().enumerate() {
+        if let Preference::VShape { p } = c.preference {
+            if !p.is_finite() || p < 0.0 {
+                return Err(PrometheeError::InvalidThreshold { criterion, p });
+            }
+        }
+    }
+    for (row, r) in matrix.iter().enumerate() {
+        let r = r.as_ref();
+        if r.len() != k {
+            return Err(PrometheeError::RowLength {
+                row,
+                expected: k,
+                found: r.len(),
+            });
+        }
+        if let Some(criterion) = r.iter().position(|v| !v.is_finite()) {
+            return Err(PrometheeError::NonFiniteValue { row, criterion });
+        }
+    }
+    Ok(())
 }
 
 /// Validates the points of [`net_flows_range_vshape`] and [`select`].

@@ -64,9 +64,9 @@
 //! (exact, see `Problem::add_rows`).
 use super::evaluator::Evaluator;
 use super::optimizer::{draw_initial, for_each_geometric, Ctx, Init, Optimizer};
-use super::problem::{compare, Cmp, Evaluation, Problem};
+use super::problem::{compare, Cmp, Evaluation, Problem, CAP_TOL};
 use super::promethee;
-use super::teams::TeamState;
+use super::teams::{TeamState, Teams};
 use rand::Rng as _;
 use std::time::Instant;
 
@@ -319,14 +319,9 @@ impl Qmopso {
         ];
         self.classes = (0..k).map(|i| base[i % base.len()]).collect();
         let n = problem.len();
-        let tmax = (0..n)
-            .map(|i| problem.time_of(i))
-            .fold(0.0, f64::max)
-            .max(1e-12);
-        let cmax = (0..n)
-            .map(|i| problem.cost_of(i))
-            .fold(0.0, f64::max)
-            .max(1e-12);
+        let largest = |f: &dyn Fn(usize) -> f64| (0..n).map(f).fold(0.0, f64::max).max(1e-12);
+        let tmax = largest(&|i| problem.time_of(i));
+        let cmax = largest(&|i| problem.cost_of(i));
         let req = problem.ext_requirement();
         let pos = problem.ext_positive();
         self.inv_req = (0..problem.ext_width())
@@ -357,21 +352,7 @@ impl Qmopso {
                             + 1e-3
                     })
                     .collect();
-                // Best usefulness per unit of badness first (ties by index).
-                let mut scored: Vec<(f64, u32)> = (0..n as u32)
-                    .filter(|&i| usefulness[i as usize] > 0.0)
-                    .map(|i| (usefulness[i as usize] / bad[i as usize], i))
-                    .collect();
-                let p = opts.pool.min(scored.len());
-                if p > 0 && p < scored.len() {
-                    scored.select_nth_unstable_by(p - 1, |a, b| {
-                        b.0.total_cmp(&a.0).then(a.1.cmp(&b.1))
-                    });
-                    scored.truncate(p);
-                }
-                *pool = scored.into_iter().map(|(_, i)| i).collect();
-                // In index order, whatever order the selection left.
-                pool.sort_unstable();
+                *pool = class_pool(&usefulness, bad, opts.pool);
             }
         });
         self.badness.clear();
@@ -411,10 +392,27 @@ impl Qmopso {
     }
 }
 
+/// A class's pool: the `size` candidates of best usefulness per unit of
+/// `badness` (ties by index), in index order.
+fn class_pool(usefulness: &[f64], badness: &[f64], size: usize) -> Vec<u32> {
+    let mut scored: Vec<(f64, u32)> = (0..usefulness.len() as u32)
+        .filter(|&i| usefulness[i as usize] > 0.0)
+        .map(|i| (usefulness[i as usize] / badness[i as usize], i))
+        .collect();
+    let p = size.min(scored.len());
+    if p > 0 && p < scored.len() {
+        scored.select_nth_unstable_by(p - 1, |a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        scored.truncate(p);
+    }
+    let mut pool: Vec<u32> = scored.into_iter().map(|(_, i)| i).collect();
+    // In index order, whatever order the selection left.
+    pool.sort_unstable();
+    pool
+}
+
 impl Worker {
     /// One particle's new position from its velocity and bests (eqs. 19-23).
     fn update_position(&mut self, sh: &Shared<'_>, p: &mut Particle, draw: &mut WyRand) {
-        let n = sh.problem.len();
         match &mut p.velocity {
             Velocity::Dense(v) => {
                 // Dense (paper profile): a branch-free loop over every bit with the
@@ -437,64 +435,84 @@ impl Worker {
                 );
             }
             Velocity::Sparse(active) => {
-                let (w, beta, add) = (sh.w, sh.beta, sh.add);
-                let gb = sh
-                    .global
-                    .get(p.class)
-                    .or(sh.global.first())
+                let gb = (sh.global.get(p.class).or(sh.global.first()))
                     .map(Vec::as_slice)
                     .unwrap_or(&[]);
-                // One merge over the stored bits, the local best and the global
-                // best (all sorted); every other bit sits at v = beta_s.
-                self.buf_v.clear();
-                p.position.clear();
-                let lb = &p.local_best;
-                let (mut ia, mut il, mut ig) = (0, 0, 0);
-                loop {
-                    let ja = active.get(ia).map_or(u32::MAX, |x| x.0);
-                    let jl = lb.get(il).copied().unwrap_or(u32::MAX);
-                    let jg = gb.get(ig).copied().unwrap_or(u32::MAX);
-                    let j = ja.min(jl).min(jg);
-                    if j == u32::MAX {
-                        break;
-                    }
-                    let v_old = if ja == j {
-                        ia += 1;
-                        active[ia - 1].1
-                    } else {
-                        beta
-                    };
-                    let l = jl == j;
-                    il += l as usize;
-                    let g = jg == j;
-                    ig += g as usize;
-                    let vj = w * v_old + add[2 * l as usize + g as usize];
-                    if draw.unit() > vj {
-                        p.position.push(j);
-                    }
-                    if l || g || (vj - beta).abs() > SNAP {
-                        self.buf_v.push((j, vj));
-                    }
-                }
-                // The bits at v = beta_s are 1 with probability alpha_s each: the
-                // fresh ones not decided above (in none of the three lists).
-                self.fresh.clear();
-                if sh.alpha > 0.0 {
-                    let fresh = &mut self.fresh;
-                    let old: &[(u32, f64)] = active;
-                    for_each_geometric(n, (1.0 - sh.alpha).ln(), draw, |j| {
-                        let j = j as u32;
-                        if old.binary_search_by_key(&j, |x| x.0).is_err()
-                            && lb.binary_search(&j).is_err()
-                            && gb.binary_search(&j).is_err()
-                        {
-                            fresh.push(j);
-                        }
-                    });
-                }
+                let bests = (p.local_best.as_slice(), gb);
+                self.merge_bests(sh, active, bests, &mut p.position, draw);
+                self.draw_fresh(sh, active, bests, draw);
                 std::mem::swap(active, &mut self.buf_v);
                 merge_into(&mut p.position, &self.fresh);
             }
+        }
+    }
+
+    /// The sparse update of the stored bits and the bits of the local and global
+    /// best (one merge, all sorted): their new `v` into `self.buf_v` (those away
+    /// from `beta_s` or held by a best), the ones drawn 1 into `position`. Every
+    /// other bit sits at `v = beta_s`.
+    fn merge_bests(
+        &mut self,
+        sh: &Shared<'_>,
+        active: &[(u32, f64)],
+        (lb, gb): (&[u32], &[u32]),
+        position: &mut Vec<u32>,
+        draw: &mut WyRand,
+    ) {
+        let (w, beta, add) = (sh.w, sh.beta, sh.add);
+        self.buf_v.clear();
+        position.clear();
+        let (mut ia, mut il, mut ig) = (0, 0, 0);
+        loop {
+            let ja = active.get(ia).map_or(u32::MAX, |x| x.0);
+            let jl = lb.get(il).copied().unwrap_or(u32::MAX);
+            let jg = gb.get(ig).copied().unwrap_or(u32::MAX);
+            let j = ja.min(jl).min(jg);
+            if j == u32::MAX {
+                break;
+            }
+            let v_old = if ja == j {
+                ia += 1;
+                active[ia - 1].1
+            } else {
+                beta
+            };
+            let l = jl == j;
+            il += l as usize;
+            let g = jg == j;
+            ig += g as usize;
+            let vj = w * v_old + add[2 * l as usize + g as usize];
+            if draw.unit() > vj {
+                position.push(j);
+            }
+            if l || g || (vj - beta).abs() > SNAP {
+                self.buf_v.push((j, vj));
+            }
+        }
+    }
+
+    /// The bits at `v = beta_s` are 1 with probability `alpha_s` each: the fresh
+    /// ones not decided by [`Worker::merge_bests`] (in none of the three lists)
+    /// into `self.fresh`.
+    fn draw_fresh(
+        &mut self,
+        sh: &Shared<'_>,
+        old: &[(u32, f64)],
+        (lb, gb): (&[u32], &[u32]),
+        draw: &mut WyRand,
+    ) {
+        self.fresh.clear();
+        if sh.alpha > 0.0 {
+            let fresh = &mut self.fresh;
+            for_each_geometric(sh.problem.len(), (1.0 - sh.alpha).ln(), draw, |j| {
+                let j = j as u32;
+                if old.binary_search_by_key(&j, |x| x.0).is_err()
+                    && lb.binary_search(&j).is_err()
+                    && gb.binary_search(&j).is_err()
+                {
+                    fresh.push(j);
+                }
+            });
         }
     }
 
@@ -535,10 +553,12 @@ impl Worker {
                         balance: &p.local_balance,
                     };
                     let witness = (&mut p.teams, &mut p.balance);
-                    self.improve_teams(sh, seed, &mut position, known, witness, p.class, &opts)
+                    let imp = Improve::new(sh, p.class, &opts);
+                    self.improve_teams(&imp, seed, &mut position, known, witness)
                 } else {
                     // Coverage `task` only: there the check is the evaluation's.
-                    let known = self.improve(sh, seed, &mut position, p.class, &opts);
+                    let imp = Improve::new(sh, p.class, &opts);
+                    let known = self.improve(&imp, seed, &mut position);
                     known && sh.problem.team_rules().is_none()
                 };
                 p.position = position;
@@ -572,18 +592,15 @@ impl Worker {
     /// drops, worst first, every member whose own team still covers its sub-task
     /// without it. True when every team covers its sub-task: the position is
     /// feasible, its teams the witness.
-    #[allow(clippy::too_many_arguments)]
     fn improve_teams(
         &mut self,
-        sh: &Shared<'_>,
+        imp: &Improve<'_>,
         seed: u64,
         position: &mut Vec<u32>,
         known: Known<'_>,
         witness: (&mut Vec<u16>, &mut Vec<f64>),
-        class: usize,
-        opts: &ScaledOptions,
     ) -> bool {
-        let problem = sh.problem;
+        let problem = imp.problem;
         let Some(teams) = problem.team_rules() else {
             return false;
         };
@@ -592,68 +609,26 @@ impl Worker {
         // From the local best's teams where known (most members are in it),
         // else the greedy assignment.
         if !known.teams.is_empty() && known.teams.len() == known.members.len() {
-            teams.start_from(
-                problem,
-                position,
-                (known.members, known.teams, known.balance),
-                &mut state,
-                scratch,
-            );
+            let known = (known.members, known.teams, known.balance);
+            teams.start_from(problem, position, known, &mut state, scratch);
         } else {
             teams.start(problem, position, &mut state, scratch);
         }
-        let cap = problem.thresholds.max_robots.min(problem.len());
-        let pool = &sh.pools[class];
-        let bad = &sh.badness[class];
-        let mut draw = WyRand::new(seed);
-        if opts.repair && !pool.is_empty() {
-            let mut misses = 0;
-            while state.members.len() < cap && !teams.all_covered(&state) {
-                let mut best: Option<(u32, u16, f64)> = None;
-                for _ in 0..opts.draws {
-                    let i = pool[draw.below(pool.len())];
-                    if state.members.binary_search_by_key(&i, |x| x.0).is_ok() {
-                        continue;
-                    }
-                    let (t, gain) = teams.best_for(problem.ext_row(i as usize), &state);
-                    let score = gain / bad[i as usize];
-                    if gain > 0.0 && best.is_none_or(|(_, _, s)| score > s) {
-                        best = Some((i, t, score));
-                    }
+        if imp.opts.repair && !imp.pool.is_empty() {
+            let (mut draw, mut misses) = (WyRand::new(seed), 0);
+            while state.members.len() < imp.cap && !teams.all_covered(&state) {
+                let best = imp.best_team_draw(teams, &state, &mut draw);
+                if let Some((i, t)) = best {
+                    teams.add(i, t, problem.ext_row(i as usize), &mut state);
                 }
-                match best {
-                    Some((i, t, _)) => {
-                        teams.add(i, t, problem.ext_row(i as usize), &mut state);
-                        misses = 0;
-                    }
-                    None => {
-                        misses += 1;
-                        if misses >= 3 {
-                            break;
-                        }
-                    }
+                if missed(&mut misses, best.is_some()) {
+                    break;
                 }
             }
         }
         let covered = teams.all_covered(&state);
-        if opts.trim && covered {
-            // A member that is not spare now never is later (removals only
-            // raise its team's deficits): only the spare ones are ordered.
-            self.keys.clear();
-            self.keys.extend(
-                state
-                    .members
-                    .iter()
-                    .filter(|&&(m, t)| teams.is_spare(t, problem.ext_row(m as usize), &state))
-                    .map(|&(m, _)| (u64::MAX - bad[m as usize].to_bits(), m)),
-            );
-            self.keys.sort_unstable();
-            for &(_, m) in &self.keys {
-                if state.members.len() <= 1 {
-                    break;
-                }
-                teams.remove_if_spare(m, problem.ext_row(m as usize), &mut state);
-            }
+        if imp.opts.trim && covered {
+            self.trim_teams(imp, teams, &mut state);
         }
         position.clear();
         position.extend(state.members.iter().map(|x| x.0));
@@ -666,145 +641,233 @@ impl Worker {
         feasible
     }
 
+    /// The team-wise trim: drops, worst first, every member whose own team
+    /// still covers its sub-task without it. A member that is not spare now
+    /// never is later (removals only raise its team's deficits): only the spare
+    /// ones are ordered.
+    fn trim_teams(&mut self, imp: &Improve<'_>, teams: &Teams, state: &mut TeamState) {
+        let problem = imp.problem;
+        self.keys.clear();
+        self.keys.extend(
+            (state.members.iter())
+                .filter(|&&(m, t)| teams.is_spare(t, problem.ext_row(m as usize), state))
+                .map(|&(m, _)| (u64::MAX - imp.bad[m as usize].to_bits(), m)),
+        );
+        self.keys.sort_unstable();
+        for &(_, m) in &self.keys {
+            if state.members.len() <= 1 {
+                break;
+            }
+            teams.remove_if_spare(m, problem.ext_row(m as usize), state);
+        }
+    }
+
     /// Repair then trim a position in place (scaled profile). All checks run on
     /// running extended sums (`Problem::ext_row`): per-column deficits for the repair
     /// gains, per-column slack for the trim, both branch-free over the row. True
     /// when the position is feasible (decided by the same check the evaluation
     /// makes; the trim keeps it so), which the evaluation then need not repeat.
-    fn improve(
-        &mut self,
-        sh: &Shared<'_>,
-        seed: u64,
-        position: &mut Vec<u32>,
-        class: usize,
-        opts: &ScaledOptions,
-    ) -> bool {
-        let problem = sh.problem;
-        let scratch = self.evaluator.scratch();
-        let ew = problem.ext_width();
-        let req = problem.ext_requirement();
-        let tol = super::problem::CAP_TOL;
+    fn improve(&mut self, imp: &Improve<'_>, seed: u64, position: &mut Vec<u32>) -> bool {
+        let problem = imp.problem;
+        let (ew, req, inv) = (problem.ext_width(), problem.ext_requirement(), imp.inv);
         self.sums.clear();
         self.sums.resize(ew, 0.0);
         problem.add_rows(position, &mut self.sums);
-        let cap = problem.thresholds.max_robots.min(problem.len());
-        let pool = &sh.pools[class];
-        let bad = &sh.badness[class];
-        let inv = sh.inv_req;
-        let deficit = &mut self.deficit;
-        deficit.clear();
-        deficit.extend((0..ew).map(|c| {
+        self.deficit.clear();
+        self.deficit.extend((0..ew).map(|c| {
             if inv[c] > 0.0 {
                 (req[c] - self.sums[c]).max(0.0)
             } else {
                 0.0
             }
         }));
-        let unmet = |d: &[f64]| d.iter().any(|&x| x > tol);
-        let mut draw = WyRand::new(seed);
-        if opts.repair && !pool.is_empty() {
-            let mut misses = 0;
-            while position.len() < cap {
-                let short = unmet(deficit);
-                if !short && problem.feasible_from_sums(&self.sums, position, scratch) {
-                    break;
-                }
-                let mut best: Option<(u32, f64)> = None;
-                for _ in 0..opts.draws {
-                    let i = pool[draw.below(pool.len())];
-                    if position.binary_search(&i).is_ok() {
-                        continue;
-                    }
-                    let row = problem.ext_row(i as usize);
-                    let mut gain = 0.0;
-                    for c in 0..ew {
-                        gain += row[c].min(deficit[c]) * inv[c];
-                    }
-                    // With only `different` constraints left unmet, any member may help.
-                    if !short {
-                        gain += 1e-6;
-                    }
-                    let score = gain / bad[i as usize];
-                    if gain > 0.0 && best.is_none_or(|(_, s)| score > s) {
-                        best = Some((i, score));
-                    }
-                }
-                match best {
-                    Some((i, _)) => {
-                        let at = position.binary_search(&i).unwrap_or_else(|e| e);
-                        position.insert(at, i);
-                        let row = problem.ext_row(i as usize);
-                        for c in 0..ew {
-                            self.sums[c] += row[c];
-                            deficit[c] = (deficit[c] - row[c]).max(0.0);
-                        }
-                        misses = 0;
-                    }
-                    None => {
-                        misses += 1;
-                        if misses >= 3 {
-                            break;
-                        }
-                    }
-                }
-            }
+        if imp.opts.repair && !imp.pool.is_empty() {
+            self.repair(imp, seed, position);
         }
         let feasible = !position.is_empty()
-            && !unmet(deficit)
-            && problem.feasible_from_sums(&self.sums, position, scratch);
-        if opts.trim && feasible {
-            // slack[c]: how much column c may lose (infinite where nothing is required).
-            let slack = &mut self.slack;
-            slack.clear();
-            slack.extend((0..ew).map(|c| {
-                if inv[c] > 0.0 {
-                    self.sums[c] - req[c] + tol
-                } else {
-                    f64::INFINITY
-                }
-            }));
-            let fits = |row: &[f64], slack: &[f64]| {
-                row.iter().zip(slack).fold(true, |ok, (r, s)| ok & (r <= s))
-            };
-            // A member that cannot leave now never can later (slack only falls), so only
-            // the removable ones are ordered, worst first.
-            // Sort keys: badness is positive and finite, so its bits order like its
-            // value; worst first, ties by index.
-            self.keys.clear();
-            self.keys.extend(
-                position
-                    .iter()
-                    .copied()
-                    .filter(|&m| fits(problem.ext_row(m as usize), slack))
-                    .map(|m| (u64::MAX - bad[m as usize].to_bits(), m)),
-            );
-            self.keys.sort_unstable();
-            let has_diff = problem.needs_member_check();
-            for &(_, m) in &self.keys {
-                let row = problem.ext_row(m as usize);
-                if position.len() <= 1 || !fits(row, slack) {
-                    continue;
-                }
-                let Ok(at) = position.binary_search(&m) else {
-                    continue;
-                };
-                position.remove(at);
-                for (s, r) in self.sums.iter_mut().zip(row) {
-                    *s -= r;
-                }
-                if has_diff && !problem.feasible_from_sums(&self.sums, position, scratch) {
-                    position.insert(at, m);
-                    for (s, r) in self.sums.iter_mut().zip(row) {
-                        *s += r;
-                    }
-                    continue;
-                }
-                for (s, r) in slack.iter_mut().zip(row) {
-                    *s -= r;
-                }
-            }
+            && !unmet(&self.deficit)
+            && problem.feasible_from_sums(&self.sums, position, self.evaluator.scratch());
+        if imp.opts.trim && feasible {
+            self.trim(imp, position);
         }
         feasible
+    }
+
+    /// The repair of [`Worker::improve`]: while the position is short and below
+    /// the cap, adds the best of `draws` pool draws by covered deficit per unit of
+    /// badness.
+    fn repair(&mut self, imp: &Improve<'_>, seed: u64, position: &mut Vec<u32>) {
+        let problem = imp.problem;
+        let scratch = self.evaluator.scratch();
+        let (mut draw, mut misses) = (WyRand::new(seed), 0);
+        while position.len() < imp.cap {
+            let short = unmet(&self.deficit);
+            if !short && problem.feasible_from_sums(&self.sums, position, scratch) {
+                break;
+            }
+            let best = imp.best_draw(position, &self.deficit, short, &mut draw);
+            if let Some(i) = best {
+                let at = position.binary_search(&i).unwrap_or_else(|e| e);
+                position.insert(at, i);
+                let row = problem.ext_row(i as usize);
+                for c in 0..problem.ext_width() {
+                    self.sums[c] += row[c];
+                    self.deficit[c] = (self.deficit[c] - row[c]).max(0.0);
+                }
+            }
+            if missed(&mut misses, best.is_some()) {
+                break;
+            }
+        }
+    }
+
+    /// The trim of [`Worker::improve`]: drops members, worst first, while every
+    /// column keeps its requirement (and, with `different` constraints or teams,
+    /// the position stays feasible).
+    fn trim(&mut self, imp: &Improve<'_>, position: &mut Vec<u32>) {
+        let problem = imp.problem;
+        let (req, inv) = (problem.ext_requirement(), imp.inv);
+        let scratch = self.evaluator.scratch();
+        // slack[c]: how much column c may lose (infinite where nothing is required).
+        let slack = &mut self.slack;
+        slack.clear();
+        slack.extend((0..problem.ext_width()).map(|c| {
+            if inv[c] > 0.0 {
+                self.sums[c] - req[c] + CAP_TOL
+            } else {
+                f64::INFINITY
+            }
+        }));
+        let fits = |row: &[f64], slack: &[f64]| {
+            row.iter().zip(slack).fold(true, |ok, (r, s)| ok & (r <= s))
+        };
+        // A member that cannot leave now never can later (slack only falls), so only
+        // the removable ones are ordered, worst first.
+        // Sort keys: badness is positive and finite, so its bits order like its
+        // value; worst first, ties by index.
+        self.keys.clear();
+        self.keys.extend(
+            (position.iter().copied())
+                .filter(|&m| fits(problem.ext_row(m as usize), slack))
+                .map(|m| (u64::MAX - imp.bad[m as usize].to_bits(), m)),
+        );
+        self.keys.sort_unstable();
+        let has_diff = problem.needs_member_check();
+        for &(_, m) in &self.keys {
+            let row = problem.ext_row(m as usize);
+            if position.len() <= 1 || !fits(row, slack) {
+                continue;
+            }
+            let Ok(at) = position.binary_search(&m) else {
+                continue;
+            };
+            position.remove(at);
+            for (s, r) in self.sums.iter_mut().zip(row) {
+                *s -= r;
+            }
+            if has_diff && !problem.feasible_from_sums(&self.sums, position, scratch) {
+                position.insert(at, m);
+                for (s, r) in self.sums.iter_mut().zip(row) {
+                    *s += r;
+                }
+                continue;
+            }
+            for (s, r) in slack.iter_mut().zip(row) {
+                *s -= r;
+            }
+        }
+    }
+}
+
+/// Counts a repair draw that found nothing (`found` false; a find resets the
+/// count): true at the third miss in a row, when the repair stops.
+fn missed(misses: &mut u32, found: bool) -> bool {
+    *misses = if found { 0 } else { *misses + 1 };
+    *misses >= 3
+}
+
+/// A deficit is still unmet.
+fn unmet(deficit: &[f64]) -> bool {
+    deficit.iter().any(|&x| x > CAP_TOL)
+}
+
+/// What one particle's repair and trim read: its class's pool and badness, the
+/// options and the size cap.
+struct Improve<'a> {
+    problem: &'a Problem,
+    pool: &'a [u32],
+    bad: &'a [f64],
+    inv: &'a [f64],
+    opts: &'a ScaledOptions,
+    cap: usize,
+}
+
+impl<'a> Improve<'a> {
+    fn new(sh: &Shared<'a>, class: usize, opts: &'a ScaledOptions) -> Self {
+        let problem = sh.problem;
+        Improve {
+            problem,
+            pool: &sh.pools[class],
+            bad: &sh.badness[class],
+            inv: sh.inv_req,
+            opts,
+            cap: problem.thresholds.max_robots.min(problem.len()),
+        }
+    }
+
+    /// The best of `draws` pool draws not in the position by the deficit it
+    /// covers (relative to the requirement) per unit of badness; with only
+    /// `different` constraints left unmet (not `short`), any member may help.
+    fn best_draw(
+        &self,
+        position: &[u32],
+        deficit: &[f64],
+        short: bool,
+        draw: &mut WyRand,
+    ) -> Option<u32> {
+        let mut best: Option<(u32, f64)> = None;
+        for _ in 0..self.opts.draws {
+            let i = self.pool[draw.below(self.pool.len())];
+            if position.binary_search(&i).is_ok() {
+                continue;
+            }
+            let row = self.problem.ext_row(i as usize);
+            let mut gain = 0.0;
+            for c in 0..row.len() {
+                gain += row[c].min(deficit[c]) * self.inv[c];
+            }
+            if !short {
+                gain += 1e-6;
+            }
+            let score = gain / self.bad[i as usize];
+            if gain > 0.0 && best.is_none_or(|(_, s)| score > s) {
+                best = Some((i, score));
+            }
+        }
+        best.map(|b| b.0)
+    }
+
+    /// The best of `draws` pool draws not in the teams by the help to its best
+    /// team per unit of badness, with that team.
+    fn best_team_draw(
+        &self,
+        teams: &Teams,
+        state: &TeamState,
+        draw: &mut WyRand,
+    ) -> Option<(u32, u16)> {
+        let mut best: Option<(u32, u16, f64)> = None;
+        for _ in 0..self.opts.draws {
+            let i = self.pool[draw.below(self.pool.len())];
+            if state.members.binary_search_by_key(&i, |x| x.0).is_ok() {
+                continue;
+            }
+            let (t, gain) = teams.best_for(self.problem.ext_row(i as usize), state);
+            let score = gain / self.bad[i as usize];
+            if gain > 0.0 && best.is_none_or(|(_, _, s)| score > s) {
+                best = Some((i, t, score));
+            }
+        }
+        best.map(|(i, t, _)| (i, t))
     }
 }
 

@@ -414,7 +414,7 @@ pub fn finish(problem: &Problem, archive: &Archive, task: &Task, fleet: usize) -
             task.criteria_weights.robots,
             front.len() - threshold_drops(&front, &problem.thresholds).iter().sum::<usize>()
         ),
-        (Err(note), false) => note.clone(),
+        (Err(note), false) => note.to_string(),
         (Err(_), true) => empty_front_note(problem, archive, fleet),
     };
     let selected = selection.ok().map(|i| front[i].clone());
@@ -545,21 +545,43 @@ fn threshold_drops(front: &[CoalitionSummary], th: &Thresholds) -> [usize; 3] {
     drops
 }
 
+/// Why [`select`] chose no coalition; its message is the outcome's note.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NoSelection {
+    /// The front is empty.
+    #[error("no feasible coalition was found")]
+    EmptyFront,
+    /// Every coalition of the front breaks a threshold.
+    #[error("all {front} feasible coalitions on the front break a threshold: {breaks}")]
+    OverThresholds {
+        /// Coalitions on the front.
+        front: usize,
+        /// How many break which threshold, e.g. `2 over max_robots (2)`.
+        breaks: String,
+    },
+    /// PROMETHEE II had nothing to rank.
+    #[error("no coalition to rank")]
+    NothingToRank,
+    /// PROMETHEE II failed.
+    #[error("ranking failed: {0}")]
+    Ranking(#[from] promethee::PrometheeError),
+}
+
 /// Selection (Algorithm 1 lines 10-20): drop the front members over a threshold,
 /// rank the rest with PROMETHEE II (V-shape preference with the range as `p`,
 /// weights normalized) and take the highest net flow, ties broken by the spec's
-/// rules. Returns the index into `front`, or a note saying which rule removed what.
+/// rules. Returns the index into `front`, or which rule removed what.
 pub fn select(
     front: &[CoalitionSummary],
     th: &Thresholds,
     weights: [f64; 3],
-) -> Result<usize, String> {
+) -> Result<usize, NoSelection> {
     let kept: Vec<usize> = (0..front.len())
         .filter(|&i| th.violated(&front[i].point()).is_none())
         .collect();
     if kept.is_empty() {
         if front.is_empty() {
-            return Err("no feasible coalition was found".into());
+            return Err(NoSelection::EmptyFront);
         }
         let d = threshold_drops(front, th);
         let mut parts = Vec::new();
@@ -575,18 +597,16 @@ pub fn select(
                 parts.push(format!("{} over {name} ({limit})", d[k]));
             }
         }
-        return Err(format!(
-            "all {} feasible coalitions on the front break a threshold: {}",
-            front.len(),
-            parts.join(", ")
-        ));
+        return Err(NoSelection::OverThresholds {
+            front: front.len(),
+            breaks: parts.join(", "),
+        });
     }
     let points: Vec<Point> = kept.iter().map(|&i| front[i].point()).collect();
     let ids: Vec<&[String]> = kept.iter().map(|&i| front[i].robots.as_slice()).collect();
-    match promethee::select(&points, &ids, weights) {
-        Ok(Some(k)) => Ok(kept[k]),
-        Ok(None) => Err("no coalition to rank".into()),
-        Err(e) => Err(format!("ranking failed: {e}")),
+    match promethee::select(&points, &ids, weights)? {
+        Some(k) => Ok(kept[k]),
+        None => Err(NoSelection::NothingToRank),
     }
 }
 
@@ -935,7 +955,9 @@ mod tests {
             max_time: 1e9,
             max_cost: 1e9,
         };
-        let note = select(&front, &th, [1.0, 0.0, 0.0]).unwrap_err();
+        let note = select(&front, &th, [1.0, 0.0, 0.0])
+            .unwrap_err()
+            .to_string();
         assert!(note.contains("2 over max_robots (2)"), "{note}");
     }
 

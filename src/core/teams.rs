@@ -202,39 +202,7 @@ impl Teams {
         if k < 2 {
             return None;
         }
-        let r = task.subtasks[0].sensing.len();
-        let mut req = vec![0.0; k * ew];
-        let mut same = Vec::new();
-        let mut different = Vec::new();
-        let mut implied = vec![false; ew];
-        for (t, st) in task.subtasks.iter().enumerate() {
-            let row = &mut req[t * ew..(t + 1) * ew];
-            for (c, v) in st.sensing.iter().chain(&st.actuating).enumerate() {
-                row[c] = *v;
-            }
-            let mut next_same = same_cols.iter();
-            for lc in &task.locational_constraints {
-                let (s, a) = (lc.sensor, r + lc.actuator);
-                match lc.relation {
-                    Relation::Same => {
-                        if let Some(&col) = next_same.next() {
-                            row[col] = row[s];
-                            row[col + 1] = row[a];
-                            implied[s] = true;
-                            implied[a] = true;
-                            if t == 0 {
-                                same.push(Same { col });
-                            }
-                        }
-                    }
-                    Relation::Different => {
-                        if t == 0 {
-                            different.push(Different { s, a });
-                        }
-                    }
-                }
-            }
-        }
+        let (req, implied, same, different) = requirements(task, ew, same_cols);
         let cols: Vec<usize> = (0..ew)
             .filter(|&c| !implied[c] && (0..k).any(|t| req[t * ew + c] > 0.0))
             .collect();
@@ -669,84 +637,100 @@ impl Teams {
                 sums[t * m + j] += scratch.vals[i * m + j];
             }
         }
-        let req = |t: usize, j: usize| self.need[t * m + j];
-        // Team t's relative deficit with `delta(j)` added to its sums.
-        let short = |sums: &[f64], t: usize, delta: &dyn Fn(usize) -> f64| -> f64 {
-            (0..m)
-                .map(|j| (req(t, j) - sums[t * m + j] - delta(j)).max(0.0) / self.total[j])
-                .sum()
-        };
-        let covered =
-            |sums: &[f64]| (0..k).all(|t| (0..m).all(|j| sums[t * m + j] >= req(t, j) - CAP_TOL));
-        let zero = |_: usize| 0.0;
         for _ in 0..IMPROVE_MOVES {
-            if covered(&sums) {
+            if self.sums_cover(&sums) {
                 break;
             }
-            let now: Vec<f64> = (0..k).map(|t| short(&sums, t, &zero)).collect();
-            let v = |i: usize, j: usize| scratch.vals[i * m + j];
-            // (change, member, team, partner)
-            let mut best: Option<(f64, usize, usize, Option<usize>)> = None;
-            let consider = |best: &mut Option<_>, d: f64, i, t, o| {
-                if d < -1e-12 && best.is_none_or(|b: (f64, usize, usize, Option<usize>)| d < b.0) {
-                    *best = Some((d, i, t, o));
-                }
-            };
-            for i in 0..n {
-                let u = scratch.assignment[i] as usize;
-                let out = short(&sums, u, &|j| -v(i, j)) - now[u];
-                for t in (0..k).filter(|&t| t != u && now[t] > 0.0) {
-                    consider(
-                        &mut best,
-                        out + short(&sums, t, &|j| v(i, j)) - now[t],
-                        i,
-                        t,
-                        None,
-                    );
-                }
-            }
-            if best.is_none() {
-                for i in 0..n {
-                    let u = scratch.assignment[i] as usize;
-                    for o in (i + 1)..n {
-                        let t = scratch.assignment[o] as usize;
-                        if t == u || (now[u] <= 0.0 && now[t] <= 0.0) {
-                            continue;
-                        }
-                        let du = short(&sums, u, &|j| v(o, j) - v(i, j)) - now[u];
-                        let dt = short(&sums, t, &|j| v(i, j) - v(o, j)) - now[t];
-                        consider(&mut best, du + dt, i, t, Some(o));
-                    }
-                }
-            }
-            let Some((_, i, t, partner)) = best else {
+            let Some((i, t, partner)) = self.best_change(&sums, scratch) else {
                 return false;
             };
             let u = scratch.assignment[i] as usize;
-            for j in 0..m {
-                let x = scratch.vals[i * m + j];
-                sums[u * m + j] -= x;
-                sums[t * m + j] += x;
-            }
+            self.shift(&mut sums, &scratch.vals[i * m..(i + 1) * m], u, t);
             scratch.assignment[i] = t as u16;
             if let Some(o) = partner {
-                for j in 0..m {
-                    let x = scratch.vals[o * m + j];
-                    sums[t * m + j] -= x;
-                    sums[u * m + j] += x;
-                }
+                self.shift(&mut sums, &scratch.vals[o * m..(o + 1) * m], t, u);
                 scratch.assignment[o] = u as u16;
             }
         }
-        if !covered(&sums) {
+        if !self.sums_cover(&sums) {
             return false;
         }
         for t in 0..k {
             for j in 0..m {
-                scratch.deficit[t * m + j] = (req(t, j) - sums[t * m + j]).max(0.0);
+                scratch.deficit[t * m + j] = (self.need[t * m + j] - sums[t * m + j]).max(0.0);
             }
         }
         true
+    }
+
+    /// Every team's `sums` (team `t`, checked column `j` at `t * m + j`) cover
+    /// its need.
+    fn sums_cover(&self, sums: &[f64]) -> bool {
+        let m = self.cols.len();
+        (0..self.k).all(|t| (0..m).all(|j| sums[t * m + j] >= self.need[t * m + j] - CAP_TOL))
+    }
+
+    /// Team `t`'s relative deficit with `delta(j)` added to its sums.
+    fn short(&self, sums: &[f64], t: usize, delta: &dyn Fn(usize) -> f64) -> f64 {
+        let m = self.cols.len();
+        (0..m)
+            .map(|j| (self.need[t * m + j] - sums[t * m + j] - delta(j)).max(0.0) / self.total[j])
+            .sum()
+    }
+
+    /// Moves the checked values `vals` of one member from team `from`'s sums to
+    /// team `to`'s.
+    fn shift(&self, sums: &mut [f64], vals: &[f64], from: usize, to: usize) {
+        let m = self.cols.len();
+        for (j, &x) in vals.iter().enumerate() {
+            sums[from * m + j] -= x;
+            sums[to * m + j] += x;
+        }
+    }
+
+    /// The move of one member to another team that lowers the total relative
+    /// deficit most, or else the best such swap of two members of different
+    /// teams: `(member, its new team, the partner of a swap)`.
+    fn best_change(
+        &self,
+        sums: &[f64],
+        scratch: &TeamScratch,
+    ) -> Option<(usize, usize, Option<usize>)> {
+        let (m, k) = (self.cols.len(), self.k);
+        let n = scratch.assignment.len();
+        let zero = |_: usize| 0.0;
+        let now: Vec<f64> = (0..k).map(|t| self.short(sums, t, &zero)).collect();
+        let v = |i: usize, j: usize| scratch.vals[i * m + j];
+        // (change, member, team, partner)
+        let mut best: Option<(f64, usize, usize, Option<usize>)> = None;
+        let consider = |best: &mut Option<_>, d: f64, i, t, o| {
+            if d < -1e-12 && best.is_none_or(|b: (f64, usize, usize, Option<usize>)| d < b.0) {
+                *best = Some((d, i, t, o));
+            }
+        };
+        for i in 0..n {
+            let u = scratch.assignment[i] as usize;
+            let out = self.short(sums, u, &|j| -v(i, j)) - now[u];
+            for t in (0..k).filter(|&t| t != u && now[t] > 0.0) {
+                let d = out + self.short(sums, t, &|j| v(i, j)) - now[t];
+                consider(&mut best, d, i, t, None);
+            }
+        }
+        if best.is_none() {
+            for i in 0..n {
+                let u = scratch.assignment[i] as usize;
+                for o in (i + 1)..n {
+                    let t = scratch.assignment[o] as usize;
+                    if t == u || (now[u] <= 0.0 && now[t] <= 0.0) {
+                        continue;
+                    }
+                    let du = self.short(sums, u, &|j| v(o, j) - v(i, j)) - now[u];
+                    let dt = self.short(sums, t, &|j| v(i, j) - v(o, j)) - now[t];
+                    consider(&mut best, du + dt, i, t, Some(o));
+                }
+            }
+        }
+        best.map(|(_, i, t, o)| (i, t, o))
     }
 
     fn has_different(&self) -> bool {
@@ -971,17 +955,8 @@ impl Teams {
         }
         let m = self.cols.len();
         let diff = self.has_different();
-        if scratch.deficit.iter().all(|&d| d <= CAP_TOL)
-            && (!diff || self.different_ok(problem, members, scratch))
-        {
-            return Some(true);
-        }
-        let n = scratch.order.len();
-        if p == n {
-            return Some(false);
-        }
-        if !self.bound_ok(p, scratch) {
-            return Some(false);
+        if let Some(settled) = self.settled(problem, members, p, scratch) {
+            return Some(settled);
         }
         let key = if diff {
             None
@@ -995,41 +970,28 @@ impl Teams {
             Some(key)
         };
         let i = scratch.order[p];
-        let v: Vec<f64> = scratch.vals[i * m..(i + 1) * m].to_vec();
-        let mut tries: Vec<(usize, f64)> = (0..self.k)
-            .map(|t| (t, self.gain(t, &v, &scratch.deficit[t * m..(t + 1) * m])))
-            .filter(|&(_, g)| diff || g > 1e-12)
-            .collect();
-        tries.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        let tries = self.tries(i, scratch);
         let saved: Vec<f64> = scratch.deficit.clone();
         let mut tried: Vec<usize> = Vec::new();
         let before = scratch.assignment[i];
+        let team = |t: usize| &saved[t * m..(t + 1) * m];
         for &(t, _) in &tries {
             // Teams with the same deficits (and requirement) are interchangeable.
             // The rest of the search depends on the deficits alone.
-            if !diff
-                && tried
-                    .iter()
-                    .any(|&u| saved[u * m..(u + 1) * m] == saved[t * m..(t + 1) * m])
-            {
+            if !diff && tried.iter().any(|&u| team(u) == team(t)) {
                 continue;
             }
             tried.push(t);
             scratch.assignment[i] = t as u16;
             self.give(i, t, scratch);
-            match self.dfs(problem, members, p + 1, scratch, nodes, budget) {
-                Some(true) => return Some(true),
-                None => return None,
-                Some(false) => scratch.deficit.copy_from_slice(&saved),
+            if self.dfs(problem, members, p + 1, scratch, nodes, budget)? {
+                return Some(true);
             }
+            scratch.deficit.copy_from_slice(&saved);
         }
-        if tries.is_empty() {
-            // The member helps no team: its place does not matter for the sums.
-            match self.dfs(problem, members, p + 1, scratch, nodes, budget) {
-                Some(true) => return Some(true),
-                None => return None,
-                Some(false) => {}
-            }
+        // A member that helps no team: its place does not matter for the sums.
+        if tries.is_empty() && self.dfs(problem, members, p + 1, scratch, nodes, budget)? {
+            return Some(true);
         }
         scratch.assignment[i] = before;
         if let Some(key) = key {
@@ -1037,6 +999,86 @@ impl Teams {
         }
         Some(false)
     }
+
+    /// The search's answer at depth `p` when the node decides it: covered
+    /// (with the `different` constraints), or out of members, or cut by the bound.
+    fn settled(
+        &self,
+        problem: &impl ExtRows,
+        members: &[u32],
+        p: usize,
+        scratch: &mut TeamScratch,
+    ) -> Option<bool> {
+        if scratch.deficit.iter().all(|&d| d <= CAP_TOL)
+            && (!self.has_different() || self.different_ok(problem, members, scratch))
+        {
+            return Some(true);
+        }
+        if p == scratch.order.len() || !self.bound_ok(p, scratch) {
+            return Some(false);
+        }
+        None
+    }
+
+    /// The teams to try member `i` in, most helped first (ties by team): those
+    /// it helps, or every team with `different` constraints.
+    fn tries(&self, i: usize, scratch: &TeamScratch) -> Vec<(usize, f64)> {
+        let m = self.cols.len();
+        let diff = self.has_different();
+        let v = &scratch.vals[i * m..(i + 1) * m];
+        let mut tries: Vec<(usize, f64)> = (0..self.k)
+            .map(|t| (t, self.gain(t, v, &scratch.deficit[t * m..(t + 1) * m])))
+            .filter(|&(_, g)| diff || g > 1e-12)
+            .collect();
+        tries.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        tries
+    }
+}
+
+/// Every team's requirement over the extended columns (team `t` at
+/// `t * ew..`: its sub-task's capabilities, then per `same` constraint, at its
+/// column of `same_cols`, the amounts it asks of both kinds), which capability
+/// columns a `same` constraint implies, and the constraints as the teams see them.
+fn requirements(
+    task: &Task,
+    ew: usize,
+    same_cols: &[usize],
+) -> (Vec<f64>, Vec<bool>, Vec<Same>, Vec<Different>) {
+    let r = task.subtasks[0].sensing.len();
+    let k = task.subtasks.len();
+    let mut req = vec![0.0; k * ew];
+    let mut same = Vec::new();
+    let mut different = Vec::new();
+    let mut implied = vec![false; ew];
+    for (t, st) in task.subtasks.iter().enumerate() {
+        let row = &mut req[t * ew..(t + 1) * ew];
+        for (c, v) in st.sensing.iter().chain(&st.actuating).enumerate() {
+            row[c] = *v;
+        }
+        let mut next_same = same_cols.iter();
+        for lc in &task.locational_constraints {
+            let (s, a) = (lc.sensor, r + lc.actuator);
+            match lc.relation {
+                Relation::Same => {
+                    if let Some(&col) = next_same.next() {
+                        row[col] = row[s];
+                        row[col + 1] = row[a];
+                        implied[s] = true;
+                        implied[a] = true;
+                        if t == 0 {
+                            same.push(Same { col });
+                        }
+                    }
+                }
+                Relation::Different => {
+                    if t == 0 {
+                        different.push(Different { s, a });
+                    }
+                }
+            }
+        }
+    }
+    (req, implied, same, different)
 }
 
 /// A coalition being built team by team (the scaled QMOPSO's repair and trim in
@@ -1144,7 +1186,20 @@ impl Teams {
                 self.uncharge(t, problem.ext_row(mb as usize), &mut state.balance);
             }
         }
-        self.order_members(problem, &rest, scratch);
+        self.join_greedily(problem, &rest, state, scratch);
+        scratch.rest = rest;
+    }
+
+    /// Adds `rest` to `state`, most useful first, each to the team it adds most
+    /// to (one that adds to none to the team of largest relative deficit).
+    fn join_greedily(
+        &self,
+        problem: &impl ExtRows,
+        rest: &[u32],
+        state: &mut TeamState,
+        scratch: &mut TeamScratch,
+    ) {
+        self.order_members(problem, rest, scratch);
         let order = std::mem::take(&mut scratch.order);
         for &p in &order {
             let mb = rest[p];
@@ -1158,7 +1213,6 @@ impl Teams {
             self.add(mb, t, row, state);
         }
         scratch.order = order;
-        scratch.rest = rest;
     }
 
     /// Starts `state` from `members` (sorted) with the known assignment `teams`

@@ -50,7 +50,6 @@ pub fn filter_robots(robots: &[Robot], min_battery: f64) -> Vec<usize> {
 #[derive(Debug, Clone)]
 pub struct Problem {
     ids: Vec<String>,
-    source: Vec<usize>,
     dims: usize,
     /// Extended rows, `ew` wide: the capabilities (sensing then actuating), then for
     /// every `same` constraint the carrier's sensing and actuating amounts (0 for a
@@ -115,7 +114,6 @@ impl Problem {
         Problem {
             planes: std::sync::OnceLock::new(),
             ids: rows.ids,
-            source: candidates.to_vec(),
             dims,
             ext: rows.ext,
             ew,
@@ -156,11 +154,6 @@ impl Problem {
     /// Id of candidate `i`.
     pub fn id(&self, i: usize) -> &str {
         &self.ids[i]
-    }
-
-    /// Index in the robots slice the problem was built from.
-    pub fn source_index(&self, i: usize) -> usize {
-        self.source[i]
     }
 
     /// Capability vector (sensing then actuating) of candidate `i`.
