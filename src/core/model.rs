@@ -456,6 +456,51 @@ fn check_nonneg(path: &str, x: f64) -> Result<(), FieldError> {
     Ok(())
 }
 
+/// Hand-made robots and tasks for the tests of the core.
+#[cfg(test)]
+impl Robot {
+    /// Robot `id` with capabilities `sensing`, `actuating`: full battery, speed
+    /// 1, cost 1, at the origin.
+    pub(crate) fn for_tests(id: &str, sensing: &[f64], actuating: &[f64]) -> Robot {
+        Robot {
+            id: id.into(),
+            sensing: sensing.to_vec(),
+            actuating: actuating.to_vec(),
+            battery: 1.0,
+            speed: 1.0,
+            cost: 1.0,
+            position: [0.0; 3],
+        }
+    }
+}
+
+#[cfg(test)]
+impl Task {
+    /// Task `t` at the origin over `subtasks` (`(name, sensing, actuating)`), no
+    /// locational constraint, at most 10 robots, no time, cost or battery limit,
+    /// default weights, coverage `task`.
+    pub(crate) fn for_tests(subtasks: &[(&str, &[f64], &[f64])]) -> Task {
+        Task {
+            id: "t".into(),
+            target: [0.0; 3],
+            subtasks: (subtasks.iter())
+                .map(|&(name, s, a)| SubTask {
+                    name: name.into(),
+                    sensing: s.to_vec(),
+                    actuating: a.to_vec(),
+                })
+                .collect(),
+            locational_constraints: vec![],
+            max_robots: 10,
+            max_time: 1e9,
+            max_cost: 1e9,
+            min_battery: 0.0,
+            criteria_weights: CriteriaWeights::default(),
+            coverage: Coverage::Task,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -396,36 +396,22 @@ fn finish_repair(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::model::{CriteriaWeights, LocationalConstraint, Relation, SubTask};
+    use crate::core::model::{LocationalConstraint, Relation};
 
     fn robot(id: &str, s: [f64; 2], a: [f64; 1], x: f64) -> Robot {
         Robot {
-            id: id.into(),
-            sensing: s.to_vec(),
-            actuating: a.to_vec(),
             battery: 0.9,
-            speed: 1.0,
-            cost: 1.0,
             position: [x, 0.0, 0.0],
+            ..Robot::for_tests(id, &s, &a)
         }
     }
 
     fn task(s: [f64; 2], a: [f64; 1]) -> Task {
         Task {
-            id: "t".into(),
-            target: [0.0; 3],
-            subtasks: vec![SubTask {
-                name: "s".into(),
-                sensing: s.to_vec(),
-                actuating: a.to_vec(),
-            }],
-            locational_constraints: vec![],
             max_robots: usize::MAX,
             max_time: f64::MAX,
             max_cost: f64::MAX,
-            min_battery: 0.0,
-            criteria_weights: CriteriaWeights::default(),
-            coverage: crate::core::model::Coverage::Task,
+            ..Task::for_tests(&[("s", &s, &a)])
         }
     }
 

@@ -868,41 +868,18 @@ impl Split<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::model::{CriteriaWeights, SubTask};
+    use crate::core::model::CriteriaWeights;
 
     fn robot(id: &str, s: [f64; 2]) -> Robot {
-        Robot {
-            id: id.into(),
-            sensing: s.to_vec(),
-            actuating: vec![0.0],
-            battery: 1.0,
-            speed: 1.0,
-            cost: 1.0,
-            position: [0.0; 3],
-        }
+        Robot::for_tests(id, &s, &[0.0])
     }
 
     fn task(subs: &[[f64; 2]]) -> Task {
-        Task {
-            id: "t".into(),
-            target: [0.0; 3],
-            subtasks: subs
-                .iter()
-                .enumerate()
-                .map(|(k, s)| SubTask {
-                    name: format!("s{k}"),
-                    sensing: s.to_vec(),
-                    actuating: vec![0.0],
-                })
-                .collect(),
-            locational_constraints: vec![],
-            max_robots: 10,
-            max_time: 1e9,
-            max_cost: 1e9,
-            min_battery: 0.0,
-            criteria_weights: CriteriaWeights::default(),
-            coverage: crate::core::model::Coverage::Task,
-        }
+        let names: Vec<String> = (0..subs.len()).map(|k| format!("s{k}")).collect();
+        let subs: Vec<(&str, &[f64], &[f64])> = (names.iter().zip(subs))
+            .map(|(n, s)| (n.as_str(), &s[..], &[0.0][..]))
+            .collect();
+        Task::for_tests(&subs)
     }
 
     #[test]

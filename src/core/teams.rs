@@ -30,8 +30,7 @@
 //! 3. **Local search** (sufficient, no `different` constraint): from the greedy
 //!    assignment, the move of one member to another team or the swap of two
 //!    members that lowers the teams' total relative deficit most, while one
-//!    does (at most 64 moves). At 10,000 robots (seed 4) it staffed in 0.1 ms a
-//!    45-member prefix the exact search took 140 ms for.
+//!    does (at most 64 moves).
 //! 4. **Exact search** (decides): a short search first (2,000 nodes: most
 //!    feasible coalitions are found there), then relaxations that refute most
 //!    infeasible cases (the same teams on one group of columns each: a `same`
@@ -1339,41 +1338,25 @@ impl Teams {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::model::{Coverage, CriteriaWeights, LocationalConstraint, Robot, SubTask};
+    use crate::core::model::{Coverage, LocationalConstraint, Robot};
     use crate::core::problem::{FeasibilityWeights, Problem, Scratch};
 
     fn robot(id: &str, s: [f64; 2], a: [f64; 2]) -> Robot {
         Robot {
-            id: id.into(),
-            sensing: s.to_vec(),
-            actuating: a.to_vec(),
-            battery: 1.0,
-            speed: 1.0,
-            cost: 1.0,
             position: [1.0, 0.0, 0.0],
+            ..Robot::for_tests(id, &s, &a)
         }
     }
 
     fn task(subs: &[([f64; 2], [f64; 2])], lc: Vec<LocationalConstraint>, cov: Coverage) -> Task {
+        let names: Vec<String> = (1..=subs.len()).map(|k| format!("sub{k}")).collect();
+        let subs: Vec<(&str, &[f64], &[f64])> = (names.iter().zip(subs))
+            .map(|(n, (s, a))| (n.as_str(), &s[..], &a[..]))
+            .collect();
         Task {
-            id: "t".into(),
-            target: [0.0; 3],
-            subtasks: subs
-                .iter()
-                .enumerate()
-                .map(|(k, (s, a))| SubTask {
-                    name: format!("sub{}", k + 1),
-                    sensing: s.to_vec(),
-                    actuating: a.to_vec(),
-                })
-                .collect(),
             locational_constraints: lc,
-            max_robots: 10,
-            max_time: 1e9,
-            max_cost: 1e9,
-            min_battery: 0.0,
-            criteria_weights: CriteriaWeights::default(),
             coverage: cov,
+            ..Task::for_tests(&subs)
         }
     }
 

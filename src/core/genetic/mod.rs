@@ -92,7 +92,7 @@ mod tests;
 
 pub use nsga2::{constrained_fronts, crowding_distance, Nsga2};
 pub use spea2::{spea2_fitness, Spea2, Spea2Fitness};
-pub use strategy::{MatingKey, Strategy};
+pub use strategy::{Chosen, MatingKey, Strategy};
 
 use super::optimizer::{draw_initial, Ctx, Init, Optimizer, Rng};
 use super::problem::Evaluation;
@@ -252,12 +252,8 @@ impl<S: Strategy> Genetic<S> {
             self.combined_evals.push(self.evals[s]);
         }
         let keep = self.population.min(self.combined.len());
-        self.strategy.survive(
-            &self.combined_evals,
-            keep,
-            &mut self.survivors,
-            &mut self.keys,
-        );
+        let chosen = (&mut self.survivors, &mut self.keys);
+        self.strategy.survive(&self.combined_evals, keep, chosen);
         self.parents.clear();
         for &c in &self.survivors {
             self.parents.push(self.combined[c]);

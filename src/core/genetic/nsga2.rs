@@ -3,7 +3,7 @@
 //! `P_feas`), crowding distance inside each front, survival front by front and
 //! by decreasing crowding distance in the front that does not fit. Mating key:
 //! `(rank, -crowding)` (Deb's crowded comparison).
-use super::strategy::{for_each_bit, DomMatrix, MatingKey, Strategy};
+use super::strategy::{for_each_bit, Chosen, DomMatrix, Strategy};
 use crate::core::problem::Evaluation;
 
 /// NSGA-II's ranking: constrained non-dominated sorting and crowding distance.
@@ -119,18 +119,7 @@ impl Strategy for Nsga2 {
         "nsga2"
     }
 
-    fn survive(
-        &mut self,
-        evals: &[Evaluation],
-        keep: usize,
-        survivors: &mut Vec<usize>,
-        keys: &mut Vec<MatingKey>,
-    ) {
-        survivors.clear();
-        keys.clear();
-        if keep == 0 {
-            return;
-        }
+    fn rank(&mut self, evals: &[Evaluation], keep: usize, (survivors, keys): Chosen<'_>) {
         self.dom.build(evals);
         peel_fronts(
             &self.dom,

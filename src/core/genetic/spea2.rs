@@ -11,7 +11,7 @@
 //! with each objective scaled by its range over the ranked set (an objective of
 //! range 0 is ignored), since time (seconds), cost and robot count have
 //! unrelated units.
-use super::strategy::{for_each_bit, DomMatrix, MatingKey, Strategy};
+use super::strategy::{for_each_bit, Chosen, DomMatrix, Strategy};
 use crate::core::problem::Evaluation;
 
 /// SPEA-II's ranking: strength, raw fitness, k-th nearest neighbour density and
@@ -149,18 +149,7 @@ impl Strategy for Spea2 {
         "spea2"
     }
 
-    fn survive(
-        &mut self,
-        evals: &[Evaluation],
-        keep: usize,
-        survivors: &mut Vec<usize>,
-        keys: &mut Vec<MatingKey>,
-    ) {
-        survivors.clear();
-        keys.clear();
-        if keep == 0 {
-            return;
-        }
+    fn rank(&mut self, evals: &[Evaluation], keep: usize, (survivors, keys): Chosen<'_>) {
         self.assign_raw(evals);
         let m = evals.len();
         self.nd.clear();

@@ -12,17 +12,23 @@ pub trait Strategy: Send {
     /// Short name (`nsga2`, `spea2`).
     fn name(&self) -> &'static str;
 
-    /// Ranks `evals` (parents then offspring) and chooses `keep` survivors:
-    /// `survivors` receives their indices into `evals` and `keys` (parallel) their
-    /// mating keys. `keep` is at most `evals.len()`.
-    fn survive(
-        &mut self,
-        evals: &[Evaluation],
-        keep: usize,
-        survivors: &mut Vec<usize>,
-        keys: &mut Vec<MatingKey>,
-    );
+    /// Ranks `evals` (parents then offspring) and chooses `keep` survivors: the
+    /// first vector of `chosen` receives their indices into `evals`, the second
+    /// (parallel) their mating keys. `keep` is at most `evals.len()`.
+    fn survive(&mut self, evals: &[Evaluation], keep: usize, chosen: Chosen<'_>) {
+        chosen.0.clear();
+        chosen.1.clear();
+        if keep > 0 {
+            self.rank(evals, keep, chosen);
+        }
+    }
+
+    /// [`Strategy::survive`] for `keep >= 1`, into empty vectors.
+    fn rank(&mut self, evals: &[Evaluation], keep: usize, chosen: Chosen<'_>);
 }
+
+/// Where [`Strategy::survive`] writes: the survivors' indices and mating keys.
+pub type Chosen<'a> = (&'a mut Vec<usize>, &'a mut Vec<MatingKey>);
 
 /// Calls `f` with the index of every set bit of `row`.
 #[inline]

@@ -1,7 +1,7 @@
 use super::spea2::{kth_smallest, Truncation};
 use super::strategy::DomMatrix;
 use super::*;
-use crate::core::model::{CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task};
+use crate::core::model::{LocationalConstraint, Relation, Robot, SubTask, Task};
 use crate::core::optimizer::{run, NoObserver, Stop};
 use crate::core::pareto::{dominates, nondominated, same_point, weakly_dominates, Point};
 use crate::core::problem::{compare, Cmp};
@@ -20,6 +20,28 @@ fn ev(point: Point, feasible: bool, p_feas: f64) -> Evaluation {
 
 fn feas(point: Point) -> Evaluation {
     ev(point, true, 1.0)
+}
+
+/// `m` random evaluations: objective `k` drawn by `value(rng, k)`, feasible
+/// with probability `feasible`, else with `P_feas` one of `levels` steps.
+fn random_evals(
+    rng: &mut rand_pcg::Pcg64,
+    m: usize,
+    value: impl Fn(&mut rand_pcg::Pcg64, usize) -> f64,
+    feasible: f64,
+    levels: i32,
+) -> Vec<Evaluation> {
+    use rand::Rng;
+    (0..m)
+        .map(|_| {
+            let p = [value(rng, 0), value(rng, 1), value(rng, 2)];
+            if rng.gen_bool(feasible) {
+                feas(p)
+            } else {
+                ev(p, false, rng.gen_range(0..levels) as f64 / levels as f64)
+            }
+        })
+        .collect()
 }
 
 /// A random problem in the spec generator's style (3 + 3 kinds, 3 sub-tasks,
@@ -47,7 +69,6 @@ fn random_problem(n: usize, demand: u32, max_robots: usize, seed: u64) -> Proble
         })
         .collect();
     let task = Task {
-        id: "t".into(),
         target: [rng.gen_range(0.0..1000.0), rng.gen_range(0.0..1000.0), 0.0],
         subtasks,
         locational_constraints: (0..3)
@@ -58,11 +79,7 @@ fn random_problem(n: usize, demand: u32, max_robots: usize, seed: u64) -> Proble
             })
             .collect(),
         max_robots,
-        max_time: 1e9,
-        max_cost: 1e9,
-        min_battery: 0.0,
-        criteria_weights: CriteriaWeights::default(),
-        coverage: crate::core::model::Coverage::Task,
+        ..Task::for_tests(&[])
     };
     let idx: Vec<usize> = (0..n).collect();
     Problem::new(&robots, &idx, &task, FeasibilityWeights::default())
@@ -109,20 +126,7 @@ fn constrained_fronts_match_definition() {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
     for _ in 0..200 {
         let m = rng.gen_range(1..25);
-        let evals: Vec<Evaluation> = (0..m)
-            .map(|_| {
-                let p = [
-                    rng.gen_range(0..4) as f64,
-                    rng.gen_range(0..4) as f64,
-                    rng.gen_range(0..4) as f64,
-                ];
-                if rng.gen_bool(0.6) {
-                    feas(p)
-                } else {
-                    ev(p, false, rng.gen_range(0..4) as f64 / 4.0)
-                }
-            })
-            .collect();
+        let evals = random_evals(&mut rng, m, |r, _| r.gen_range(0..4) as f64, 0.6, 4);
         let fronts = constrained_fronts(&evals);
         let mut rank = vec![usize::MAX; m];
         for (f, fr) in fronts.iter().enumerate() {
@@ -166,20 +170,7 @@ fn dominance_matrix_equals_compare() {
     let mut dom = DomMatrix::default();
     for _ in 0..300 {
         let m = rng.gen_range(1..90);
-        let evals: Vec<Evaluation> = (0..m)
-            .map(|_| {
-                let p = [
-                    vals[rng.gen_range(0..vals.len())],
-                    vals[rng.gen_range(0..vals.len())],
-                    vals[rng.gen_range(0..vals.len())],
-                ];
-                if rng.gen_bool(0.5) {
-                    feas(p)
-                } else {
-                    ev(p, false, rng.gen_range(0..3) as f64 / 3.0)
-                }
-            })
-            .collect();
+        let evals = random_evals(&mut rng, m, |r, _| vals[r.gen_range(0..vals.len())], 0.5, 3);
         dom.build(&evals);
         for i in 0..m {
             for j in 0..m {
@@ -238,12 +229,12 @@ fn nsga2_survival_keeps_best_front_then_crowding() {
     ];
     let (mut s, mut k) = (Vec::new(), Vec::new());
     let mut n = Nsga2::default();
-    n.survive(&evals, 3, &mut s, &mut k);
+    n.survive(&evals, 3, (&mut s, &mut k));
     // Front 0 = {0, 1, 2, 3}; the two boundaries and p1 (1.5 > 1.25).
     assert_eq!(s, vec![0, 3, 1]);
     assert_eq!(k[0], [0.0, f64::NEG_INFINITY]);
     assert!((k[2][1] + 1.5).abs() < 1e-12);
-    n.survive(&evals, 6, &mut s, &mut k);
+    n.survive(&evals, 6, (&mut s, &mut k));
     assert_eq!(s, vec![0, 1, 2, 3, 4, 5]);
     assert_eq!(k[4][0], 1.0);
     assert_eq!(k[5][0], 2.0, "infeasible after every feasible front");
@@ -303,15 +294,15 @@ fn spea2_truncation_keeps_extremes() {
     let mut sp = Spea2::default();
     // 2 and 2.1 tie on the nearest distance; 2.1's second nearest (0.9 to 3)
     // is smaller than 2's (1 to 1), so 2.1 goes.
-    sp.survive(&evals, 4, &mut s, &mut k);
+    sp.survive(&evals, 4, (&mut s, &mut k));
     assert_eq!(s, vec![0, 1, 2, 4]);
-    sp.survive(&evals, 2, &mut s, &mut k);
+    sp.survive(&evals, 2, (&mut s, &mut k));
     assert_eq!(s, vec![0, 4], "extremes kept");
     // Fewer non-dominated than the archive: filled by fitness.
     let mut evals2 = evals.clone();
     evals2.push(feas([5.0, 5.0, 5.0]));
     evals2.push(ev([0.0, 0.0, 0.0], false, 0.1));
-    sp.survive(&evals2, 6, &mut s, &mut k);
+    sp.survive(&evals2, 6, (&mut s, &mut k));
     assert_eq!(s, vec![0, 1, 2, 3, 4, 5]);
     assert_eq!(k.len(), 6);
 }
@@ -324,24 +315,12 @@ fn spea2_survival_matches_definition() {
     let (mut s, mut k) = (Vec::new(), Vec::new());
     for _ in 0..300 {
         let m = rng.gen_range(1..40);
-        let evals: Vec<Evaluation> = (0..m)
-            .map(|_| {
-                let p = [
-                    rng.gen_range(0..6) as f64,
-                    rng.gen_range(0..6) as f64,
-                    rng.gen_range(0..3) as f64,
-                ];
-                if rng.gen_bool(0.7) {
-                    feas(p)
-                } else {
-                    ev(p, false, rng.gen_range(0..3) as f64 / 3.0)
-                }
-            })
-            .collect();
+        let top = [6, 6, 3];
+        let evals = random_evals(&mut rng, m, |r, k| r.gen_range(0..top[k]) as f64, 0.7, 3);
         let keep = rng.gen_range(1..=m);
         let f = spea2_fitness(&evals);
         let nd: Vec<usize> = (0..m).filter(|&i| f.raw[i] == 0).collect();
-        sp.survive(&evals, keep, &mut s, &mut k);
+        sp.survive(&evals, keep, (&mut s, &mut k));
         assert_eq!(s.len(), keep);
         for (&i, key) in s.iter().zip(&k) {
             assert_eq!(key[0], f.fitness[i]);

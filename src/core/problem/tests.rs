@@ -1,5 +1,5 @@
 use super::*;
-use crate::core::model::{CriteriaWeights, LocationalConstraint, SubTask};
+use crate::core::model::LocationalConstraint;
 
 pub(crate) fn robot(
     id: &str,
@@ -22,20 +22,8 @@ pub(crate) fn robot(
 
 fn task(s: [f64; 2], a: [f64; 2], lc: Vec<LocationalConstraint>) -> Task {
     Task {
-        id: "t".into(),
-        target: [0.0, 0.0, 0.0],
-        subtasks: vec![SubTask {
-            name: "x".into(),
-            sensing: s.to_vec(),
-            actuating: a.to_vec(),
-        }],
         locational_constraints: lc,
-        max_robots: 10,
-        max_time: 1e9,
-        max_cost: 1e9,
-        min_battery: 0.0,
-        criteria_weights: CriteriaWeights::default(),
-        coverage: crate::core::model::Coverage::Task,
+        ..Task::for_tests(&[("x", &s, &a)])
     }
 }
 
