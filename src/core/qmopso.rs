@@ -188,15 +188,6 @@ struct Particle {
 /// Chunks of particles per thread in a step (see `Qmopso::update_particles`).
 const CHUNKS_PER_THREAD: usize = 5;
 
-/// An evaluation no coalition has (set before the first evaluation).
-const UNEVALUATED: Evaluation = Evaluation {
-    point: [f64::INFINITY; 3],
-    sat_t: 0.0,
-    sat_c: 0.0,
-    p_feas: 0.0,
-    feasible: false,
-};
-
 /// The scratch space and accumulated timings of one worker (thread) of a step.
 #[derive(Debug, Clone, Default)]
 struct Worker {
@@ -710,9 +701,9 @@ impl Worker {
                 let at = position.binary_search(&i).unwrap_or_else(|e| e);
                 position.insert(at, i);
                 let row = problem.ext_row(i as usize);
-                for c in 0..problem.ext_width() {
-                    self.sums[c] += row[c];
-                    self.deficit[c] = (self.deficit[c] - row[c]).max(0.0);
+                for (c, &x) in row.iter().enumerate() {
+                    self.sums[c] += x;
+                    self.deficit[c] = (self.deficit[c] - x).max(0.0);
                 }
             }
             if missed(&mut misses, best.is_some()) {
@@ -1151,13 +1142,13 @@ impl Optimizer for Qmopso {
                 local_teams: Vec::new(),
                 local_balance: Vec::new(),
                 position,
-                local_eval: UNEVALUATED,
+                local_eval: Evaluation::UNEVALUATED,
                 witness: false,
                 teams: Vec::new(),
                 balance: Vec::new(),
                 class,
                 seed: ctx.rng.gen(),
-                eval: UNEVALUATED,
+                eval: Evaluation::UNEVALUATED,
             });
         }
         self.update_particles(ctx, &mut particles, true);

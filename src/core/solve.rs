@@ -803,9 +803,9 @@ impl Split<'_> {
 
     /// Moves capabilities `caps` from sub-task `from` to `to`.
     fn shift(&mut self, caps: &[f64], from: usize, to: usize) {
-        for c in 0..self.dims {
-            self.deficit[from][c] += caps[c];
-            self.deficit[to][c] -= caps[c];
+        for (c, &x) in caps.iter().enumerate() {
+            self.deficit[from][c] += x;
+            self.deficit[to][c] -= x;
         }
     }
 

@@ -376,16 +376,7 @@ impl<S: Strategy> Optimizer for Genetic<S> {
         };
         self.bits = vec![0; 2 * pop * self.words];
         self.members = vec![Vec::new(); 2 * pop];
-        self.evals = vec![
-            Evaluation {
-                point: [f64::INFINITY; 3],
-                sat_t: 0.0,
-                sat_c: 0.0,
-                p_feas: 0.0,
-                feasible: false,
-            };
-            2 * pop
-        ];
+        self.evals = vec![Evaluation::UNEVALUATED; 2 * pop];
         self.parents.clear();
         self.keys.clear();
         self.free.clear();

@@ -58,6 +58,17 @@ pub struct Evaluation {
     pub feasible: bool,
 }
 
+impl Evaluation {
+    /// An evaluation no coalition has (set before the first evaluation).
+    pub const UNEVALUATED: Evaluation = Evaluation {
+        point: [f64::INFINITY; 3],
+        sat_t: 0.0,
+        sat_c: 0.0,
+        p_feas: 0.0,
+        feasible: false,
+    };
+}
+
 /// Outcome of comparing two coalitions under constraint domination.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Cmp {
