@@ -23,14 +23,15 @@
 //! 4. **Survival**: parents and offspring (`2N`) are ranked by the strategy and
 //!    `N` survive; they are the next generation's parents.
 //!
-//! Both strategies use the spec's constraint domination ([`compare`]: feasible
-//! beats infeasible, two infeasible by higher `P_feas`, two feasible by Pareto
-//! dominance) wherever the textbook algorithms use plain dominance. This is Deb's
-//! constrained domination with `1 - P_feas` as the constraint violation.
+//! Both strategies use the spec's constraint domination
+//! ([`compare`](crate::core::problem::compare): feasible beats infeasible, two
+//! infeasible by higher `P_feas`, two feasible by Pareto dominance) wherever the
+//! textbook algorithms use plain dominance. This is Deb's constrained domination
+//! with `1 - P_feas` as the constraint violation.
 //!
-//! - **NSGA-II** ([`Nsga2`], [`nsga2`]) ranks by constrained non-dominated sorting
+//! - **NSGA-II** ([`Nsga2`], `nsga2.rs`) ranks by constrained non-dominated sorting
 //!   and crowding distance;
-//! - **SPEA-II** ([`Spea2`], [`spea2`]) by strength, raw fitness and density, with
+//! - **SPEA-II** ([`Spea2`], `spea2.rs`) by strength, raw fitness and density, with
 //!   archive truncation.
 //!
 //! # Table I on a binary decision

@@ -93,7 +93,8 @@ fn crowding_into(evals: &[Evaluation], front: &[usize], out: &mut Vec<f64>, tmp:
 
 /// The constrained non-dominated fronts of `evals` (indices, each front in
 /// increasing order): the feasible Pareto fronts first, then the infeasible
-/// individuals grouped by decreasing `P_feas`, as [`compare`] orders them.
+/// individuals grouped by decreasing `P_feas`, as
+/// [`compare`](crate::core::problem::compare) orders them.
 pub fn constrained_fronts(evals: &[Evaluation]) -> Vec<Vec<usize>> {
     let mut dom = DomMatrix::default();
     dom.build(evals);
