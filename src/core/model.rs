@@ -198,6 +198,32 @@ impl Task {
             return Err(FieldError::new("id", "must be a non-empty string"));
         }
         check_finite_vec("target", &self.target, false)?;
+        self.validate_subtasks(r, d)?;
+        self.validate_constraints(r, d)?;
+        check_nonneg("max_time", self.max_time)?;
+        check_nonneg("max_cost", self.max_cost)?;
+        if !(self.min_battery.is_finite() && (0.0..=1.0).contains(&self.min_battery)) {
+            return Err(FieldError::new(
+                "min_battery",
+                format!("must be in [0, 1], got {}", self.min_battery),
+            ));
+        }
+        let w = &self.criteria_weights;
+        check_nonneg("criteria_weights.time", w.time)?;
+        check_nonneg("criteria_weights.cost", w.cost)?;
+        check_nonneg("criteria_weights.robots", w.robots)?;
+        if w.time + w.cost + w.robots <= 0.0 {
+            return Err(FieldError::new(
+                "criteria_weights",
+                "at least one weight must be > 0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The sub-tasks' vectors: lengths `r` and `d`, finite and non-negative, and
+    /// some entry positive.
+    fn validate_subtasks(&self, r: usize, d: usize) -> Result<(), FieldError> {
         if self.subtasks.is_empty() {
             return Err(FieldError::new(
                 "subtasks",
@@ -218,6 +244,11 @@ impl Task {
                 "no positive requirement: at least one sensing or actuating entry must be > 0",
             ));
         }
+        Ok(())
+    }
+
+    /// The locational constraints' kinds are in range.
+    fn validate_constraints(&self, r: usize, d: usize) -> Result<(), FieldError> {
         for (k, c) in self.locational_constraints.iter().enumerate() {
             if c.sensor >= r {
                 return Err(FieldError::new(
@@ -237,24 +268,6 @@ impl Task {
                     ),
                 ));
             }
-        }
-        check_nonneg("max_time", self.max_time)?;
-        check_nonneg("max_cost", self.max_cost)?;
-        if !(self.min_battery.is_finite() && (0.0..=1.0).contains(&self.min_battery)) {
-            return Err(FieldError::new(
-                "min_battery",
-                format!("must be in [0, 1], got {}", self.min_battery),
-            ));
-        }
-        let w = &self.criteria_weights;
-        check_nonneg("criteria_weights.time", w.time)?;
-        check_nonneg("criteria_weights.cost", w.cost)?;
-        check_nonneg("criteria_weights.robots", w.robots)?;
-        if w.time + w.cost + w.robots <= 0.0 {
-            return Err(FieldError::new(
-                "criteria_weights",
-                "at least one weight must be > 0",
-            ));
         }
         Ok(())
     }
@@ -441,6 +454,51 @@ fn check_nonneg(path: &str, x: f64) -> Result<(), FieldError> {
         ));
     }
     Ok(())
+}
+
+/// Hand-made robots and tasks for the tests of the core.
+#[cfg(test)]
+impl Robot {
+    /// Robot `id` with capabilities `sensing`, `actuating`: full battery, speed
+    /// 1, cost 1, at the origin.
+    pub(crate) fn for_tests(id: &str, sensing: &[f64], actuating: &[f64]) -> Robot {
+        Robot {
+            id: id.into(),
+            sensing: sensing.to_vec(),
+            actuating: actuating.to_vec(),
+            battery: 1.0,
+            speed: 1.0,
+            cost: 1.0,
+            position: [0.0; 3],
+        }
+    }
+}
+
+#[cfg(test)]
+impl Task {
+    /// Task `t` at the origin over `subtasks` (`(name, sensing, actuating)`), no
+    /// locational constraint, at most 10 robots, no time, cost or battery limit,
+    /// default weights, coverage `task`.
+    pub(crate) fn for_tests(subtasks: &[(&str, &[f64], &[f64])]) -> Task {
+        Task {
+            id: "t".into(),
+            target: [0.0; 3],
+            subtasks: (subtasks.iter())
+                .map(|&(name, s, a)| SubTask {
+                    name: name.into(),
+                    sensing: s.to_vec(),
+                    actuating: a.to_vec(),
+                })
+                .collect(),
+            locational_constraints: vec![],
+            max_robots: 10,
+            max_time: 1e9,
+            max_cost: 1e9,
+            min_battery: 0.0,
+            criteria_weights: CriteriaWeights::default(),
+            coverage: Coverage::Task,
+        }
+    }
 }
 
 #[cfg(test)]
