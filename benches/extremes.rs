@@ -11,7 +11,7 @@
 //!
 //!   cargo bench --bench extremes            # every size
 //!   cargo bench --bench extremes -- 10000   # one size
-use coalition::core::exact::extremes::{min_cost, min_count};
+use coalition::core::exact::single_objective::{min_cost, min_count};
 use coalition::core::exact::teamwise::min_cost_by_teams;
 use coalition::core::exact::ExactLimits;
 use coalition::core::generate::generate;

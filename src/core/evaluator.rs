@@ -21,7 +21,7 @@ pub struct Timings {
     #[serde(default)]
     pub repair: f64,
     /// The single-objective extremes the scaled profile starts from
-    /// ([`super::extremes`]).
+    /// ([`super::extreme_seeds`]).
     #[serde(default)]
     pub extremes: f64,
     /// The exact count staircases among the scaled profile's seeds

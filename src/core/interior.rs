@@ -44,7 +44,7 @@
 //!   variation scheme for metaheuristics based on the epsilon-constraint method",
 //!   European Journal of Operational Research 169(3), 2006.
 use super::exact::{stairs::stairs, teamwise, ExactLimits};
-use super::extremes::Seeded;
+use super::extreme_seeds::Seeded;
 use super::problem::Problem;
 use std::time::{Duration, Instant};
 

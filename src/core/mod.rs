@@ -9,7 +9,7 @@ pub mod archive;
 pub mod enumerate;
 pub mod evaluator;
 pub mod exact;
-pub mod extremes;
+pub mod extreme_seeds;
 pub mod fleet;
 pub mod generate;
 pub mod genetic;

@@ -1,6 +1,6 @@
 //! The executor: owns the loop, the stopping rule, the repository and the
 //! instrumentation; optimizers only implement one step (argmin's split).
-use super::extremes::Seeded;
+use super::extreme_seeds::Seeded;
 use super::pareto::Point;
 use super::problem::{Archive, Evaluation, Evaluator, Problem, Timings};
 use rand::SeedableRng;
@@ -237,7 +237,7 @@ pub struct Late<'a> {
     pub after: usize,
     /// Independent searches, each on a thread of the run's while the
     /// iterations go on; their seeds are offered in this order.
-    pub jobs: Vec<super::extremes::Job<'a>>,
+    pub jobs: Vec<super::extreme_seeds::Job<'a>>,
     /// Seeds found from the jobs' ones once they are all done (offered after
     /// them), on the calling thread.
     pub then: Option<Then<'a>>,
@@ -257,7 +257,7 @@ pub struct Seeds<'a> {
 
 /// [`run_threads`] with feasible coalitions offered to the repository: those
 /// of `seeds.first` before the first iteration (e.g.
-/// [`super::extremes::quick`]), those of `seeds.late` when it says. Seeds are not counted as evaluations; the time of the
+/// [`super::extreme_seeds::quick`]), those of `seeds.late` when it says. Seeds are not counted as evaluations; the time of the
 /// late searches is added to the timings' `extremes` (jobs) and `interior`
 /// (`then`).
 pub fn run_seeded(
@@ -343,10 +343,10 @@ impl Run<'_, '_> {
     /// run on the calling thread alone: a pool thread waiting inside a step
     /// would otherwise take up a queued job and leave the step to the other
     /// threads for the whole job.
-    fn beside(&mut self, jobs: Vec<super::extremes::Job<'_>>, after: usize) -> Vec<Seeded> {
+    fn beside(&mut self, jobs: Vec<super::extreme_seeds::Job<'_>>, after: usize) -> Vec<Seeded> {
         let mut found: Vec<(Vec<Seeded>, f64)> = Vec::new();
         found.resize_with(jobs.len(), Default::default);
-        let run = |job: super::extremes::Job<'_>, slot: &mut (Vec<Seeded>, f64)| {
+        let run = |job: super::extreme_seeds::Job<'_>, slot: &mut (Vec<Seeded>, f64)| {
             let t = Instant::now();
             slot.0 = job();
             slot.1 = t.elapsed().as_secs_f64();
@@ -562,7 +562,7 @@ pub fn scaled_init(problem: &Problem) -> Init {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::extremes::{fastest, Job};
+    use crate::core::extreme_seeds::{fastest, Job};
     use crate::core::generate::generate;
     use crate::core::model::Coverage;
     use crate::core::problem::{filter_robots, FeasibilityWeights, Scratch};

@@ -295,7 +295,7 @@ pub fn solve_observed(
     let (mut seeds, mut quick_secs, mut late) = (Vec::new(), 0.0, None);
     if cfg.profile == Profile::Scaled {
         let t = Instant::now();
-        seeds = super::extremes::quick(&problem);
+        seeds = super::extreme_seeds::quick(&problem);
         quick_secs = t.elapsed().as_secs_f64();
         late = late_seeds(&problem, task, &seeds, cfg, deadline);
     }
@@ -351,7 +351,7 @@ pub const LATE_SEEDS_SHARE: f64 = 0.75;
 fn late_seeds<'a>(
     problem: &'a Problem,
     task: &Task,
-    quick: &[super::extremes::Seeded],
+    quick: &[super::extreme_seeds::Seeded],
     cfg: &SolverConfig,
     deadline: Option<Instant>,
 ) -> Option<optimizer::Late<'a>> {
@@ -359,14 +359,14 @@ fn late_seeds<'a>(
         return None;
     }
     let w = &task.criteria_weights;
-    let weighted = super::extremes::Weighted {
+    let weighted = super::extreme_seeds::Weighted {
         cost: w.cost > 0.0,
         count: w.robots > 0.0,
     };
     let left = move || deadline.map(|d| d.saturating_duration_since(Instant::now()));
-    let jobs = super::extremes::exact_jobs(problem, quick, weighted, deadline);
+    let jobs = super::extreme_seeds::exact_jobs(problem, quick, weighted, deadline);
     let quick = quick.to_vec();
-    let then = move |found: &[super::extremes::Seeded]| {
+    let then = move |found: &[super::extreme_seeds::Seeded]| {
         let mut all = quick;
         all.extend_from_slice(found);
         let mut stairs = super::interior::staircase_seeds(problem, &all, left());
@@ -954,12 +954,12 @@ mod tests {
                 one.0.iter().map(x).fold(f64::INFINITY, f64::min)
             };
             if coverage == Coverage::Task {
-                let cheapest = crate::core::exact::extremes::min_cost(&p, &limits).expect("runs");
+                let cheapest = crate::core::exact::single_objective::min_cost(&p, &limits).expect("runs");
                 let best = cheapest.best.expect("feasible");
                 assert!((least(|c| c.2) - p.objectives(&best.members)[1]).abs() < 1e-9);
             }
             let fewest = one.0.iter().map(|c| c.0.len()).min();
-            let smallest = crate::core::exact::extremes::min_count(&p, &limits).expect("runs");
+            let smallest = crate::core::exact::single_objective::min_count(&p, &limits).expect("runs");
             assert_eq!(
                 fewest,
                 smallest.best.map(|b| b.members.len()),

@@ -8,7 +8,7 @@
 //! limit, which agree with enumeration on small cases in the library's tests);
 //! in coverage `subtasks` the selected count is the smallest, proven by the
 //! type programs' bound.
-use coalition::core::exact::extremes::{min_cost, min_count};
+use coalition::core::exact::single_objective::{min_cost, min_count};
 use coalition::core::exact::ExactLimits;
 use coalition::core::generate::generate;
 use coalition::core::model::{Coverage, CriteriaWeights, Relation, Scenario};

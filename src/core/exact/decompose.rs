@@ -2,7 +2,7 @@
 //!
 //! A program of the sweep with a variable per robot and sub-task took microlp
 //! seconds at 1,000 robots; each team alone is a plain cover, which the
-//! single-cover machinery of [`super::extremes`] solves in milliseconds. So the
+//! single-cover machinery of [`super::single_objective`] solves in milliseconds. So the
 //! sweep's program `P(h, K)` (the cheapest coalition of the level's last member
 //! `h` and at most `K` members of the prefix before it) is first answered from
 //! per-team tables:
@@ -54,7 +54,7 @@
 //!   blocks whose optima add up to a bound).
 //! - R. Bellman, "Dynamic Programming", Princeton University Press, 1957 (the
 //!   min-plus combination of the blocks' tables under a shared capacity).
-use super::extremes::min_cost_with;
+use super::single_objective::min_cost_with;
 use super::{ExactError, ExactLimits};
 use crate::core::problem::{Problem, CAP_TOL};
 use std::collections::HashMap;

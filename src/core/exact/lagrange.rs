@@ -42,7 +42,7 @@
 //! multipliers' cover was off: at 10,000 robots (coverage `task`, seed 2) the
 //! candidates left fell from 519 to 142; with the optimum's own weight they
 //! would be 34-65 (seeds 1, 2, 4), which is what the guessed caps of
-//! [`super::extremes`] exploit.
+//! [`super::single_objective`] exploit.
 //!
 //! # References
 //!
@@ -111,14 +111,18 @@ pub(super) fn fix(
     let layout = Layout::new(teams);
     let rows = capped_rows(problem, pool, teams);
     let weights: Vec<f64> = pool.iter().map(|&i| weight(i)).collect();
+    // `accept` of a cover given by pool positions.
+    let mut accept_at = |picked: &[usize]| {
+        let mut members: Vec<usize> = picked.iter().map(|&p| pool[p]).collect();
+        members.sort_unstable();
+        accept(&members)
+    };
     // The weight of the multipliers' cover when it is lighter than `upper` and
     // accepted.
     let mut try_cover = |y: &[f64], upper: f64| {
         let (_, reduced) = evaluate(&rows, &weights, &layout, y);
         let (picked, wt) = cover(&rows, &weights, &layout, &reduced)?;
-        let mut members: Vec<usize> = picked.iter().map(|&p| pool[p]).collect();
-        members.sort_unstable();
-        (wt < upper && accept(&members)).then_some(wt)
+        (wt < upper && accept_at(&picked)).then_some(wt)
     };
     // Without a known solution, the cover at y = 0 (a greedy one, team by team)
     // is the first.
@@ -137,47 +141,61 @@ pub(super) fn fix(
         upper = wt;
         y = ascend(&rows, &weights, &layout, upper, &y);
     }
-    let (mut bound, reduced) = evaluate(&rows, &weights, &layout, &y);
-    let mut kept: Vec<(usize, f64)> = within(bound, &reduced, upper)
+    let (bound, reduced) = evaluate(&rows, &weights, &layout, &y);
+    let kept = within(bound, &reduced, upper)
         .into_iter()
         .map(|p| (p, bound + reduced[p].0.max(0.0)))
         .collect();
+    let mut fixed = Fixed { kept, bound, upper };
     if layout.spans.len() == 1 {
-        // One team: lighter covers by swaps among the candidates left, then
-        // the fixing again over those alone with the lighter weight.
-        if let Some((picked, _)) = cover(&rows, &weights, &layout, &reduced) {
-            let among: Vec<usize> = kept.iter().map(|k| k.0).collect();
-            let (better, wt) = improve(&rows, &weights, &layout.need, picked, &among);
-            let mut members: Vec<usize> = better.iter().map(|&p| pool[p]).collect();
-            members.sort_unstable();
-            if wt < upper - 1e-9 * (1.0 + upper.abs()) && accept(&members) {
-                upper = wt;
-                let w = layout.width();
-                let sub: Vec<f64> = among
-                    .iter()
-                    .flat_map(|&p| rows[p * w..(p + 1) * w].iter().copied())
-                    .collect();
-                let sub_weights: Vec<f64> = among.iter().map(|&p| weights[p]).collect();
-                let y = ascend(&sub, &sub_weights, &layout, upper, &y);
-                let (b, reduced) = evaluate(&sub, &sub_weights, &layout, &y);
-                // Both bounds hold: each candidate keeps the larger.
-                bound = bound.max(b);
-                kept = within(b, &reduced, upper)
-                    .into_iter()
-                    .map(|q| {
-                        let least = kept[q].1.max(b + reduced[q].0.max(0.0));
-                        (among[q], least)
-                    })
-                    .filter(|k| k.1 <= upper + 1e-9 * (1.0 + upper.abs()))
-                    .collect();
-            }
-        }
+        lighter(&rows, &weights, &layout, &y, &reduced, &mut fixed, accept_at);
     }
-    Fixed {
-        kept: kept.into_iter().map(|(p, w)| (pool[p], w)).collect(),
-        bound,
-        upper,
+    fixed.kept.iter_mut().for_each(|k| k.0 = pool[k.0]);
+    fixed
+}
+
+/// One team: a lighter cover than the multipliers' (at `y`, of reduced costs
+/// `reduced`) by swaps among the candidates `fixed` keeps ([`improve`]); when
+/// `accept`ed, the fixing again over those alone with its weight. `fixed`
+/// holds pool positions.
+fn lighter(
+    rows: &[f64],
+    weights: &[f64],
+    layout: &Layout,
+    y: &[f64],
+    reduced: &[(f64, usize)],
+    fixed: &mut Fixed,
+    mut accept: impl FnMut(&[usize]) -> bool,
+) {
+    let Some((picked, _)) = cover(rows, weights, layout, reduced) else {
+        return;
+    };
+    let among: Vec<usize> = fixed.kept.iter().map(|k| k.0).collect();
+    let (better, wt) = improve(rows, weights, &layout.need, picked, &among);
+    let upper = fixed.upper;
+    if !(wt < upper - 1e-9 * (1.0 + upper.abs()) && accept(&better)) {
+        return;
     }
+    let upper = wt;
+    let w = layout.width();
+    let sub: Vec<f64> = among
+        .iter()
+        .flat_map(|&p| rows[p * w..(p + 1) * w].iter().copied())
+        .collect();
+    let sub_weights: Vec<f64> = among.iter().map(|&p| weights[p]).collect();
+    let y = ascend(&sub, &sub_weights, layout, upper, y);
+    let (b, reduced) = evaluate(&sub, &sub_weights, layout, &y);
+    // Both bounds hold: each candidate keeps the larger.
+    fixed.upper = upper;
+    fixed.bound = fixed.bound.max(b);
+    fixed.kept = within(b, &reduced, upper)
+        .into_iter()
+        .map(|q| {
+            let least = fixed.kept[q].1.max(b + reduced[q].0.max(0.0));
+            (among[q], least)
+        })
+        .filter(|k| k.1 <= upper + 1e-9 * (1.0 + upper.abs()))
+        .collect();
 }
 
 /// What the fixing leaves: the candidates that can be in a solution of weight
@@ -232,91 +250,141 @@ fn improve(
     rows: &[f64],
     weights: &[f64],
     need: &[f64],
-    mut picked: Vec<usize>,
+    picked: Vec<usize>,
     among: &[usize],
 ) -> (Vec<usize>, f64) {
     let w = need.len();
-    let row = |p: usize| &rows[p * w..(p + 1) * w];
     let mut order = among.to_vec();
     order.sort_by(|&a, &b| weights[a].total_cmp(&weights[b]).then(a.cmp(&b)));
     let mut sums = vec![0.0; w];
     for &p in &picked {
-        sums.iter_mut().zip(row(p)).for_each(|(s, x)| *s += x);
+        sums.iter_mut()
+            .zip(&rows[p * w..(p + 1) * w])
+            .for_each(|(s, x)| *s += x);
     }
     let mut inside = vec![false; weights.len()];
     picked.iter().for_each(|&p| inside[p] = true);
-    // The first lighter candidate than `limit` that covers `base` up to `need`.
-    let find = |base: &[f64], limit: f64, inside: &[bool]| {
-        order
+    let mut local = Local {
+        rows,
+        weights,
+        need,
+        order,
+        picked,
+        sums,
+        inside,
+    };
+    // Kept heaviest first throughout (the drop keeps the order).
+    local.heaviest_first();
+    let (mut base, mut pair) = (vec![0.0; w], vec![0.0; w]);
+    for _ in 0..MOVES {
+        let Some((out, j)) = local.first_move(&mut base, &mut pair) else {
+            break;
+        };
+        local.swap(&out, j);
+    }
+    let wt = local.picked.iter().map(|&p| weights[p]).sum();
+    (local.picked, wt)
+}
+
+/// One team's cover under the local search of [`improve`].
+struct Local<'a> {
+    rows: &'a [f64],
+    weights: &'a [f64],
+    need: &'a [f64],
+    /// The positions the search may take, lightest first.
+    order: Vec<usize>,
+    /// The cover (heaviest first), its column sums, and who is in it.
+    picked: Vec<usize>,
+    sums: Vec<f64>,
+    inside: Vec<bool>,
+}
+
+impl Local<'_> {
+    fn row(&self, p: usize) -> &[f64] {
+        let w = self.need.len();
+        &self.rows[p * w..(p + 1) * w]
+    }
+
+    fn heaviest_first(&mut self) {
+        let weights = self.weights;
+        self.picked
+            .sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)));
+    }
+
+    /// The first candidate outside lighter than `limit` that covers `base`
+    /// up to the need.
+    fn find(&self, base: &[f64], limit: f64) -> Option<usize> {
+        self.order
             .iter()
             .copied()
-            .take_while(|&j| weights[j] < limit - 1e-12)
+            .take_while(|&j| self.weights[j] < limit - 1e-12)
             .find(|&j| {
-                !inside[j]
-                    && row(j)
+                !self.inside[j]
+                    && self
+                        .row(j)
                         .iter()
                         .zip(base)
-                        .zip(need)
+                        .zip(self.need)
                         .all(|((x, b), d)| b + x >= d - CAP_TOL)
             })
-    };
-    let heaviest_first = |picked: &mut Vec<usize>| {
-        picked.sort_by(|&a, &b| weights[b].total_cmp(&weights[a]).then(a.cmp(&b)))
-    };
-    let (mut base, mut pair) = (vec![0.0; w], vec![0.0; w]);
-    // Kept heaviest first throughout (the drop below keeps the order).
-    heaviest_first(&mut picked);
-    for _ in 0..MOVES {
-        let mut moved = None;
-        'search: for (u, &m) in picked.iter().enumerate() {
+    }
+
+    /// The first move (members heaviest first): the positions in `picked` of
+    /// one or two members to take out, and the lighter candidate to put in.
+    /// `base` and `pair` are work space.
+    fn first_move(&self, base: &mut [f64], pair: &mut [f64]) -> Option<(Vec<usize>, usize)> {
+        for (u, &m) in self.picked.iter().enumerate() {
             base.iter_mut()
-                .zip(&sums)
-                .zip(row(m))
+                .zip(&self.sums)
+                .zip(self.row(m))
                 .for_each(|((b, s), x)| *b = s - x);
-            if let Some(j) = find(&base, weights[m], &inside) {
-                moved = Some((vec![u], j));
-                break;
+            if let Some(j) = self.find(base, self.weights[m]) {
+                return Some((vec![u], j));
             }
-            for (v, &m2) in picked.iter().enumerate().skip(u + 1) {
+            for (v, &m2) in self.picked.iter().enumerate().skip(u + 1) {
                 pair.iter_mut()
-                    .zip(&base)
-                    .zip(row(m2))
+                    .zip(&*base)
+                    .zip(self.row(m2))
                     .for_each(|((p, b), x)| *p = b - x);
-                if let Some(j) = find(&pair, weights[m] + weights[m2], &inside) {
-                    moved = Some((vec![u, v], j));
-                    break 'search;
+                if let Some(j) = self.find(pair, self.weights[m] + self.weights[m2]) {
+                    return Some((vec![u, v], j));
                 }
             }
         }
-        let Some((out, j)) = moved else { break };
+        None
+    }
+
+    /// The members at `out` (positions in `picked`) swapped for `j`, then the
+    /// redundant members dropped, heaviest first.
+    fn swap(&mut self, out: &[usize], j: usize) {
+        let w = self.need.len();
+        let rows = self.rows;
+        let row = |p: usize| &rows[p * w..(p + 1) * w];
         for &u in out.iter().rev() {
-            let m = picked.remove(u);
-            inside[m] = false;
-            sums.iter_mut().zip(row(m)).for_each(|(s, x)| *s -= x);
+            let m = self.picked.remove(u);
+            self.inside[m] = false;
+            self.sums.iter_mut().zip(row(m)).for_each(|(s, x)| *s -= x);
         }
-        inside[j] = true;
-        picked.push(j);
-        sums.iter_mut().zip(row(j)).for_each(|(s, x)| *s += x);
-        // Redundant members out, heaviest first.
-        heaviest_first(&mut picked);
+        self.inside[j] = true;
+        self.picked.push(j);
+        self.sums.iter_mut().zip(row(j)).for_each(|(s, x)| *s += x);
+        self.heaviest_first();
         let mut u = 0;
-        while u < picked.len() {
-            let r = row(picked[u]);
+        while u < self.picked.len() {
+            let r = row(self.picked[u]);
             if r.iter()
-                .zip(&sums)
-                .zip(need)
+                .zip(&self.sums)
+                .zip(self.need)
                 .all(|((x, s), d)| s - x >= d - CAP_TOL)
             {
-                sums.iter_mut().zip(r).for_each(|(s, x)| *s -= x);
-                inside[picked[u]] = false;
-                picked.remove(u);
+                self.sums.iter_mut().zip(r).for_each(|(s, x)| *s -= x);
+                self.inside[self.picked[u]] = false;
+                self.picked.remove(u);
             } else {
                 u += 1;
             }
         }
     }
-    let wt = picked.iter().map(|&p| weights[p]).sum();
-    (picked, wt)
 }
 
 /// The rows of `pool`, each over every team's columns capped at its needs.
@@ -523,68 +591,115 @@ fn cover(
     layout: &Layout,
     reduced: &[(f64, usize)],
 ) -> Option<(Vec<usize>, f64)> {
-    let w = layout.width();
-    let need = &layout.need;
-    let mut sums = vec![0.0; w];
-    let mut taken = vec![false; weights.len()];
-    // (position, team)
-    let mut picked: Vec<(usize, usize)> = Vec::new();
-    let take = |p: usize, k: usize, sums: &mut [f64], picked: &mut Vec<(usize, usize)>| {
-        let (a, b) = layout.spans[k];
-        picked.push((p, k));
-        sums[a..b]
-            .iter_mut()
-            .zip(&rows[p * w + a..p * w + b])
-            .for_each(|(s, x)| *s += x);
+    let mut c = Picking {
+        rows,
+        weights,
+        layout,
+        sums: vec![0.0; layout.width()],
+        taken: vec![false; weights.len()],
+        picked: Vec::new(),
     };
+    // Every candidate of negative reduced cost, at its best team.
     for (p, &(r, k)) in reduced.iter().enumerate() {
         if r < 0.0 {
-            taken[p] = true;
-            take(p, k, &mut sums, &mut picked);
+            c.take(p, k);
         }
     }
-    let short = |sums: &[f64]| sums.iter().zip(need).any(|(s, d)| *s < d - CAP_TOL);
-    // Then the lightest per unit of a team's need still short, each time
-    // (ties to the first candidate, then team), rescored lazily
-    // ([`super::lazy`]).
-    let score = |(p, k): (usize, usize), sums: &[f64]| {
-        let (a, b) = layout.spans[k];
-        let gain: f64 = rows[p * w + a..p * w + b]
-            .iter()
-            .zip(&sums[a..b])
-            .zip(&need[a..b])
-            .map(|((x, s), d)| x.min((d - s).max(0.0)) / d)
-            .sum();
-        gain / weights[p].max(1e-12)
-    };
-    let keys = (0..weights.len())
-        .filter(|&p| !taken[p])
-        .flat_map(|p| (0..layout.spans.len()).map(move |k| (p, k)));
-    let mut best = Lazy::new(keys.map(|key| (key, score(key, &sums))).collect::<Vec<_>>());
-    while short(&sums) {
-        let (p, k) = best.pop(|key| (!taken[key.0]).then(|| score(key, &sums)))?;
-        taken[p] = true;
-        take(p, k, &mut sums, &mut picked);
-    }
-    // Redundant members out, heaviest first.
-    picked.sort_by(|a, b| weights[b.0].total_cmp(&weights[a.0]).then(a.0.cmp(&b.0)));
-    let mut kept = Vec::new();
-    for (p, k) in picked {
-        let (a, b) = layout.spans[k];
-        let row = &rows[p * w + a..p * w + b];
-        let spare = row
-            .iter()
-            .zip(&sums[a..b])
-            .zip(&need[a..b])
-            .all(|((x, s), d)| s - x >= d - CAP_TOL);
-        if spare {
-            sums[a..b].iter_mut().zip(row).for_each(|(s, x)| *s -= x);
-        } else {
-            kept.push(p);
-        }
-    }
+    c.fill()?;
+    let kept = c.drop_spare();
     let wt = kept.iter().map(|&p| weights[p]).sum();
     Some((kept, wt))
+}
+
+/// A cover being built by [`cover`].
+struct Picking<'a> {
+    rows: &'a [f64],
+    weights: &'a [f64],
+    layout: &'a Layout,
+    /// Column sums of the picked members, in their teams.
+    sums: Vec<f64>,
+    taken: Vec<bool>,
+    /// (position, team)
+    picked: Vec<(usize, usize)>,
+}
+
+impl Picking<'_> {
+    /// Candidate `p`'s capped row for team `k`.
+    fn row(&self, p: usize, k: usize) -> &[f64] {
+        let w = self.layout.width();
+        let (a, b) = self.layout.spans[k];
+        &self.rows[p * w + a..p * w + b]
+    }
+
+    fn take(&mut self, p: usize, k: usize) {
+        let (a, b) = self.layout.spans[k];
+        self.taken[p] = true;
+        self.picked.push((p, k));
+        let w = self.layout.width();
+        self.sums[a..b]
+            .iter_mut()
+            .zip(&self.rows[p * w + a..p * w + b])
+            .for_each(|(s, x)| *s += x);
+    }
+
+    fn short(&self) -> bool {
+        let need = &self.layout.need;
+        self.sums.iter().zip(need).any(|(s, d)| *s < d - CAP_TOL)
+    }
+
+    /// Candidate `p`'s cover of team `k`'s need still short, per unit of weight.
+    fn score(&self, (p, k): (usize, usize)) -> f64 {
+        let (a, b) = self.layout.spans[k];
+        let gain: f64 = self
+            .row(p, k)
+            .iter()
+            .zip(&self.sums[a..b])
+            .zip(&self.layout.need[a..b])
+            .map(|((x, s), d)| x.min((d - s).max(0.0)) / d)
+            .sum();
+        gain / self.weights[p].max(1e-12)
+    }
+
+    /// Then the lightest per unit of a team's need still short, each time
+    /// (ties to the first candidate, then team), rescored lazily
+    /// ([`super::lazy`]), until covered; `None` when the pool cannot.
+    fn fill(&mut self) -> Option<()> {
+        let teams = self.layout.spans.len();
+        let keys = (0..self.weights.len())
+            .filter(|&p| !self.taken[p])
+            .flat_map(|p| (0..teams).map(move |k| (p, k)));
+        let scored: Vec<_> = keys.map(|key| (key, self.score(key))).collect();
+        let mut best = Lazy::new(scored);
+        while self.short() {
+            let (p, k) = best.pop(|key| (!self.taken[key.0]).then(|| self.score(key)))?;
+            self.take(p, k);
+        }
+        Some(())
+    }
+
+    /// Redundant members out, heaviest first; the positions kept.
+    fn drop_spare(mut self) -> Vec<usize> {
+        let weights = self.weights;
+        let mut picked = std::mem::take(&mut self.picked);
+        picked.sort_by(|a, b| weights[b.0].total_cmp(&weights[a.0]).then(a.0.cmp(&b.0)));
+        let mut kept = Vec::new();
+        for (p, k) in picked {
+            let (a, b) = self.layout.spans[k];
+            let w = self.layout.width();
+            let row = &self.rows[p * w + a..p * w + b];
+            let spare = row
+                .iter()
+                .zip(&self.sums[a..b])
+                .zip(&self.layout.need[a..b])
+                .all(|((x, s), d)| s - x >= d - CAP_TOL);
+            if spare {
+                self.sums[a..b].iter_mut().zip(row).for_each(|(s, x)| *s -= x);
+            } else {
+                kept.push(p);
+            }
+        }
+        kept
+    }
 }
 
 #[cfg(test)]

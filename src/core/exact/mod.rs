@@ -1,6 +1,6 @@
 //! The exact Pareto front within the task's thresholds, by an epsilon-constraint
 //! sweep over integer programs; and the exact single-objective extremes
-//! ([`extremes`]).
+//! ([`single_objective`]).
 //!
 //! # Method
 //!
@@ -119,7 +119,7 @@ mod sweep;
 pub mod teamwise;
 mod types;
 
-pub mod extremes;
+pub mod single_objective;
 
 use super::pareto::Point;
 use super::problem::{Archive, Evaluation, Problem, Scratch};
@@ -143,11 +143,11 @@ pub struct ExactLimits {
     pub time: Option<Duration>,
     /// Programs (integer programs and relaxations) solved; deterministic.
     pub programs: Option<u64>,
-    /// An extreme search ([`extremes`]) stops before its per-robot programs,
+    /// An extreme search ([`single_objective`]) stops before its per-robot programs,
     /// not proven, when more candidates than this are left after its exact
     /// pruning: its coalition is then the best known (for the smallest, the
     /// type programs' coalition, whose count is proven when it meets
-    /// [`extremes::ExtremeResult::bound`]); `Some(0)` skips the fixing too.
+    /// [`single_objective::ExtremeResult::bound`]); `Some(0)` skips the fixing too.
     /// Deterministic. The exact front ignores it.
     pub candidates: Option<usize>,
 }
@@ -424,7 +424,7 @@ mod tests {
             ExactError::DifferentConstraints
         );
         assert_eq!(
-            extremes::min_cost(&p, &ExactLimits::none()).unwrap_err(),
+            single_objective::min_cost(&p, &ExactLimits::none()).unwrap_err(),
             ExactError::DifferentConstraints
         );
     }

@@ -49,6 +49,32 @@ struct Sweep<'a> {
     most: usize,
 }
 
+/// The fixed parts of one level's programs.
+struct Level<'l> {
+    /// The level's last member.
+    h: usize,
+    /// The candidates before it.
+    prefix: &'l [usize],
+    cost_h: f64,
+    /// The cost left to the members besides `h`.
+    cost_cap: Option<f64>,
+    cover: Cover,
+    /// The candidates of `prefix` that add to a needed column.
+    useful: Vec<usize>,
+    dominance: &'l Dominance,
+}
+
+impl Level<'_> {
+    /// The useful candidates that fewer than `others` others dominate.
+    fn candidates(&self, others: usize) -> Vec<usize> {
+        self.useful
+            .iter()
+            .copied()
+            .filter(|&i| (self.dominance.count(i) as usize) < others)
+            .collect()
+    }
+}
+
 /// Why a sweep step stopped early.
 enum Halt {
     Limit,
@@ -144,25 +170,14 @@ impl Sweep<'_> {
         prefix: &[usize],
         prefix_sum: &[f64],
         dominance: &Dominance,
-        mut tables: Option<&mut Tables>,
+        tables: Option<&mut Tables>,
     ) -> Result<(), Halt> {
         let p = self.problem;
-        let row_h = p.ext_row(h);
-        let req = p.ext_requirement();
-        let (mut columns, mut need) = (Vec::new(), Vec::new());
-        for (c, &k) in self.columns.iter().enumerate() {
-            let d = req[k] - row_h[k];
-            if d > CAP_TOL {
-                if prefix_sum[c] < d - CAP_TOL {
-                    return Ok(()); // the whole prefix cannot cover the task
-                }
-                columns.push(k);
-                need.push(d);
-            }
-        }
+        let Some((mut columns, need)) = self.needs(h, prefix_sum) else {
+            return Ok(()); // the whole prefix cannot cover the task
+        };
         self.result.levels += 1;
         let cost_h = p.cost_of(h);
-        let cost_cap = Some(p.thresholds.max_cost - cost_h);
         if self.alone_feasible(h, columns.is_empty()) {
             // The last member alone is feasible: nothing at this level beats it.
             self.record(h, Vec::new(), Vec::new(), 0)?;
@@ -184,47 +199,84 @@ impl Sweep<'_> {
                 columns.iter().any(|&k| row[k] > 0.0)
             })
             .collect();
+        let level = Level {
+            h,
+            prefix,
+            cost_h,
+            cost_cap: Some(p.thresholds.max_cost - cost_h),
+            cover,
+            useful,
+            dominance,
+        };
         // Members besides h: at most `most - 1`, and (by the staircase) fewer than
         // the count from which a cheaper-or-equal point is already known.
         // cost_h alone is a first lower bound (see the relaxation step below).
-        let mut others = self
+        let others = self
             .most
             .saturating_sub(1)
             .min(self.stair.first_at_most(cost_h).saturating_sub(2));
-        let candidates = |others: usize| -> Vec<usize> {
-            useful
-                .iter()
-                .copied()
-                .filter(|&i| (dominance.count(i) as usize) < others)
-                .collect()
-        };
-        // Lower bounds from relaxations shrink the count until they settle.
+        match self.bound(&level, others, tables.as_deref())? {
+            Some(others) => self.sweep(&level, others, tables),
+            None => Ok(()),
+        }
+    }
+
+    /// The needed columns left after `h` and their needs; `None` when the
+    /// prefix's column sums `prefix_sum` cannot cover them.
+    fn needs(&self, h: usize, prefix_sum: &[f64]) -> Option<(Vec<usize>, Vec<f64>)> {
+        let row_h = self.problem.ext_row(h);
+        let req = self.problem.ext_requirement();
+        let (mut columns, mut need) = (Vec::new(), Vec::new());
+        for (c, &k) in self.columns.iter().enumerate() {
+            let d = req[k] - row_h[k];
+            if d > CAP_TOL {
+                if prefix_sum[c] < d - CAP_TOL {
+                    return None;
+                }
+                columns.push(k);
+                need.push(d);
+            }
+        }
+        Some((columns, need))
+    }
+
+    /// Lower bounds from relaxations (or the team `tables`) shrink the count
+    /// of members besides the last one until they settle; `None` when they
+    /// settle the level.
+    fn bound(
+        &mut self,
+        level: &Level,
+        mut others: usize,
+        tables: Option<&Tables>,
+    ) -> Result<Option<usize>, Halt> {
+        let p = self.problem;
         loop {
             if others == 0 {
                 self.result.settled_by_bound += 1;
-                return Ok(());
+                return Ok(None);
             }
             if !self.budget_left() {
                 return Err(Halt::Limit);
             }
-            let lb = match tables.as_deref() {
+            let lb = match tables {
                 // The team tables' bound (no program).
                 Some(t) => t
                     .answer(others)
                     .bound
-                    .filter(|&lb| cost_h + lb <= p.thresholds.max_cost + CAP_TOL),
+                    .filter(|&lb| level.cost_h + lb <= p.thresholds.max_cost + CAP_TOL),
                 None => {
-                    let vars = candidates(others);
+                    let vars = level.candidates(others);
                     self.result.relaxations += 1;
-                    Program::cheapest(p, &vars, &cover, others, cost_cap).relaxation()?
+                    Program::cheapest(p, &vars, &level.cover, others, level.cost_cap)
+                        .relaxation()?
                 }
             };
             let Some(lb) = lb else {
                 self.result.settled_by_bound += 1;
-                return Ok(());
+                return Ok(None);
             };
             // A safety margin for the relaxation's rounding.
-            let bound = cost_h + lb - 1e-7 * (1.0 + lb.abs());
+            let bound = level.cost_h + lb - 1e-7 * (1.0 + lb.abs());
             // A point of this level with k members costs >= bound; it is new only
             // when stair[k] > bound, i.e. k < first_at_most(bound).
             let next = self
@@ -233,10 +285,21 @@ impl Sweep<'_> {
                 .saturating_sub(2)
                 .min(others);
             if next == others {
-                break;
+                return Ok(Some(others));
             }
             others = next;
         }
+    }
+
+    /// The sweep of a level: its program with at most `others` members
+    /// besides the last one (from the team `tables` where they settle it),
+    /// each solution offered and `others` lowered below it, until infeasible.
+    fn sweep(
+        &mut self,
+        level: &Level,
+        mut others: usize,
+        mut tables: Option<&mut Tables>,
+    ) -> Result<(), Halt> {
         loop {
             if others == 0 {
                 return Ok(());
@@ -245,10 +308,10 @@ impl Sweep<'_> {
                 return Err(Halt::Limit);
             }
             if let Some(t) = tables.as_deref_mut() {
-                match self.by_tables(t, prefix, cost_h, others)? {
+                match self.by_tables(t, level.prefix, level.cost_h, others)? {
                     Settled::Optimal(pairs, team_h) => {
                         let (chosen, teams) = pairs.into_iter().unzip();
-                        let (cost, count) = self.record(h, chosen, teams, team_h)?;
+                        let (cost, count) = self.record(level.h, chosen, teams, team_h)?;
                         others = self.below(others, cost, count);
                         continue;
                     }
@@ -256,29 +319,39 @@ impl Sweep<'_> {
                     Settled::Unsettled => {}
                 }
             }
-            let vars = candidates(others);
-            let warm = self.warm_start(others, &vars);
-            let program = Program::cheapest(p, &vars, &cover, others, cost_cap);
-            self.result.subproblems += 1;
-            let (chosen, teams, forced_team, proven) =
-                match program.solve(warm.as_deref(), self.remaining())? {
-                    Answer::Infeasible => return Ok(()),
-                    Answer::Stopped => return Err(Halt::Limit),
-                    Answer::Found {
-                        chosen,
-                        teams,
-                        forced_team,
-                        proven,
-                        ..
-                    } => (chosen, teams, forced_team, proven),
-                };
-            let (cost, count) = self.record(h, chosen, teams, forced_team)?;
-            if !proven {
-                self.result.optimal = false;
-                return Err(Halt::Limit);
+            match self.by_program(level, others)? {
+                Some(next) => others = next,
+                None => return Ok(()),
             }
-            others = self.below(others, cost, count);
         }
+    }
+
+    /// The level's program with at most `others` members besides its last
+    /// one, by the solver: its solution offered, and the next `others`
+    /// ([`Sweep::below`]); `None` when infeasible.
+    fn by_program(&mut self, level: &Level, others: usize) -> Result<Option<usize>, Halt> {
+        let vars = level.candidates(others);
+        let warm = self.warm_start(others, &vars);
+        let program = Program::cheapest(self.problem, &vars, &level.cover, others, level.cost_cap);
+        self.result.subproblems += 1;
+        let (chosen, teams, forced_team, proven) =
+            match program.solve(warm.as_deref(), self.remaining())? {
+                Answer::Infeasible => return Ok(None),
+                Answer::Stopped => return Err(Halt::Limit),
+                Answer::Found {
+                    chosen,
+                    teams,
+                    forced_team,
+                    proven,
+                    ..
+                } => (chosen, teams, forced_team, proven),
+            };
+        let (cost, count) = self.record(level.h, chosen, teams, forced_team)?;
+        if !proven {
+            self.result.optimal = false;
+            return Err(Halt::Limit);
+        }
+        Ok(Some(self.below(others, cost, count)))
     }
 
     /// The members besides the last one the level's next program may have,

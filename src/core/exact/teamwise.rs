@@ -2,7 +2,7 @@
 //!
 //! A program with a variable per robot and sub-task took seconds at 1,000
 //! robots; each team alone is a plain cover ([`Problem::team_alone`]), which
-//! the single-cover machinery of [`super::extremes`] solves in milliseconds.
+//! the single-cover machinery of [`super::single_objective`] solves in milliseconds.
 //!
 //! # Method
 //!
@@ -37,7 +37,7 @@
 //!   Lagrangean bounds", Mathematical Programming 39, 1987 (splitting a
 //!   program into blocks whose optima add up to a bound, copies of a variable
 //!   made to agree by branching).
-use super::extremes::{min_cost_in, Extreme, ExtremeResult};
+use super::single_objective::{min_cost_in, Extreme, ExtremeResult};
 use super::{ExactError, ExactLimits};
 use crate::core::problem::{Problem, Scratch};
 use std::collections::HashMap;
@@ -285,6 +285,7 @@ pub fn min_cost_by_teams_within(
     Some(search(&mut s))
 }
 
+/// The best-bound search of the module docs.
 fn search(s: &mut Search) -> Result<ExtremeResult, ExactError> {
     super::check_model(s.problem)?;
     let mut result = ExtremeResult {
@@ -294,21 +295,9 @@ fn search(s: &mut Search) -> Result<ExtremeResult, ExactError> {
         programs: 0,
         candidates: s.pool.len(),
     };
-    let teams = s.covers.alone.len();
-    let mut root = Node {
-        excluded: vec![Vec::new(); teams],
-        covers: Vec::with_capacity(teams),
+    let Some(root) = s.root(&mut result)? else {
+        return Ok(finish(result, s));
     };
-    for t in 0..teams {
-        match s.team(t, &[])? {
-            Team::Cover(m, c) => root.covers.push((m, c)),
-            Team::None => return Ok(finish(result, s)),
-            Team::Halted => {
-                result.proven = false;
-                return Ok(finish(result, s));
-            }
-        }
-    }
     result.bound = root.bound();
     let max_cost = s.problem.thresholds.max_cost;
     let tol = |c: f64| 1e-9 * (1.0 + c.abs());
@@ -347,35 +336,63 @@ fn search(s: &mut Search) -> Result<ExtremeResult, ExactError> {
             return Ok(finish(result, s));
         };
         expanded += 1;
-        if expanded > NODES {
+        if expanded > NODES || !s.branch(&node, robot as usize, &shared, &mut open)? {
             result.proven = false;
             return Ok(finish(result, s));
         }
-        for &keep in &shared {
-            let mut child = node.clone();
-            let mut alive = true;
-            for &t in shared.iter().filter(|&&t| t != keep) {
-                let excluded = &mut child.excluded[t];
-                if let Err(at) = excluded.binary_search(&(robot as usize)) {
-                    excluded.insert(at, robot as usize);
+    }
+}
+
+impl Search<'_> {
+    /// Every team's cheapest cover over the whole pool; `None` when a team
+    /// has none (or a limit stopped it: then `result` is not proven).
+    fn root(&mut self, result: &mut ExtremeResult) -> Result<Option<Node>, ExactError> {
+        let teams = self.covers.alone.len();
+        let mut root = Node {
+            excluded: vec![Vec::new(); teams],
+            covers: Vec::with_capacity(teams),
+        };
+        for t in 0..teams {
+            match self.team(t, &[])? {
+                Team::Cover(m, c) => root.covers.push((m, c)),
+                Team::None => return Ok(None),
+                Team::Halted => {
+                    result.proven = false;
+                    return Ok(None);
                 }
-                let excluded = child.excluded[t].clone();
-                match s.team(t, &excluded)? {
-                    Team::Cover(m, c) => child.covers[t] = (m, c),
-                    Team::None => {
-                        alive = false;
-                        break;
-                    }
-                    Team::Halted => {
-                        result.proven = false;
-                        return Ok(finish(result, s));
-                    }
-                }
-            }
-            if alive {
-                open.push(child);
             }
         }
+        Ok(Some(root))
+    }
+
+    /// The children of `node` on `robot`, which the teams `shared` all use:
+    /// in each, the robot serves one team of `shared` only (the others
+    /// re-solved without it); those where a team finds no cover are dropped,
+    /// the others pushed to `open`. False when a limit stopped it.
+    fn branch(
+        &mut self,
+        node: &Node,
+        robot: usize,
+        shared: &[usize],
+        open: &mut Vec<Node>,
+    ) -> Result<bool, ExactError> {
+        'children: for &keep in shared {
+            let mut child = node.clone();
+            for &t in shared.iter().filter(|&&t| t != keep) {
+                let excluded = &mut child.excluded[t];
+                if let Err(at) = excluded.binary_search(&robot) {
+                    excluded.insert(at, robot);
+                }
+                let excluded = child.excluded[t].clone();
+                match self.team(t, &excluded)? {
+                    Team::Cover(m, c) => child.covers[t] = (m, c),
+                    Team::None => continue 'children,
+                    Team::Halted => return Ok(false),
+                }
+            }
+            open.push(child);
+        }
+        Ok(true)
     }
 }
 

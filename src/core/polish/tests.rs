@@ -1,6 +1,6 @@
 use super::cover::Covers;
 use super::*;
-use crate::core::extremes::quick;
+use crate::core::extreme_seeds::quick;
 use crate::core::generate::generate;
 use crate::core::model::{Coverage, CriteriaWeights, Robot, SubTask, Task};
 use crate::core::pareto::weakly_dominates;

@@ -42,7 +42,7 @@
 //!   Allocation in Large-Scale Natural Disasters", IWCMC 2017 (the model).
 //! - V. Chvátal, "A greedy heuristic for the set-covering problem", Mathematics of
 //!   Operations Research 4(3), 1979 (the greedy cover by gain per unit of cost).
-use super::exact::extremes::{self as exact, ExtremeResult};
+use super::exact::single_objective::{self as exact, ExtremeResult};
 use super::exact::{teamwise, ExactError, ExactLimits};
 use super::problem::{Problem, Scratch, CAP_TOL};
 use super::teams::{TeamState, QUICK_NODES, SEARCH_BUDGET};
@@ -382,12 +382,12 @@ fn reduce(
 
 /// Candidates left after the exact pruning (reduced-cost fixing and dominance)
 /// up to which the cheapest and smallest coalitions are also solved exactly
-/// by per-robot programs ([`super::exact::extremes`], each within
+/// by per-robot programs ([`super::exact::single_objective`], each within
 /// [`EXACT_EXTREME_PROGRAMS`]); above it the programs cost more than the whole
 /// search, and the best coalition known is seeded instead. At 10,000 robots
 /// (coverage `task`, seeds 1-5) the cheapest coalition's programs see 20-500
 /// candidates and are proven. The smallest count is settled before that, by
-/// the type programs ([`super::exact::extremes`]'s `min count`), proven at
+/// the type programs ([`super::exact::single_objective`]'s `min count`), proven at
 /// every size measured; only its cost tie is left to the per-robot programs.
 pub const EXACT_EXTREMES_UP_TO: usize = 1_000;
 

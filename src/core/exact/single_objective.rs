@@ -220,12 +220,19 @@ struct Search<'a> {
     /// The programs' needs (per team in coverage `subtasks`).
     cover: Cover,
     forced: Option<usize>,
+    /// The forced member's cost (0 without one).
+    forced_cost: f64,
+    /// The cost threshold left to the members besides the forced one.
+    max_cost: f64,
     scratch: Scratch,
     result: ExtremeResult,
     /// The best so far: chosen members besides `forced` with their teams, their
     /// cost.
-    best: Option<(Vec<(u32, u16)>, f64)>,
+    best: Option<Known>,
 }
+
+/// A cover besides the forced member: its members with their teams, its cost.
+type Known = (Vec<(u32, u16)>, f64);
 
 /// What one program gave.
 enum Step {
@@ -237,6 +244,98 @@ enum Step {
     Halted,
     /// The node limit of the program stopped it (the search goes on).
     Unsettled,
+}
+
+/// What the type programs settled about the smallest count.
+enum Count {
+    /// No coalition meets the constraints.
+    Nothing,
+    /// The count is proven, its coalition within the cost cap (now the best).
+    Known(usize),
+    /// Not settled: the per-robot programs decide.
+    Open,
+}
+
+/// What the guessed caps gave.
+enum Guess {
+    /// A guess's program found the optimum over these candidates.
+    Settled(Vec<usize>),
+    /// No guess settled it: the program over every candidate left decides.
+    Open,
+    /// A limit stopped the search.
+    Halted,
+}
+
+/// What a cover must meet to be a solution of the programs (besides a count):
+/// the cost cap, and teams that make it feasible with the forced member.
+#[derive(Clone, Copy)]
+struct Fit<'a> {
+    problem: &'a Problem,
+    forced: Option<usize>,
+    max_cost: f64,
+}
+
+impl Fit<'_> {
+    /// The cover `g` of cost `c` with its teams, when it has at most `most`
+    /// members and meets the constraints.
+    fn admit(&self, g: Vec<u32>, c: f64, most: usize, scratch: &mut Scratch) -> Option<Known> {
+        if g.len() > most || c > self.max_cost {
+            return None;
+        }
+        with_teams(self.problem, g, self.forced, scratch).map(|g| (g, c))
+    }
+}
+
+impl<'a> Search<'a> {
+    /// The search's needs (coverage `task`: those left after the forced
+    /// member; coverage `subtasks`: the whole requirement, the forced member
+    /// serving one team) and an empty, proven result.
+    fn new(problem: &'a Problem, forced: Option<usize>, limits: &'a ExactLimits) -> Self {
+        let subtasks = problem.team_rules().is_some();
+        let req = problem.ext_requirement();
+        let (mut columns, mut need) = (Vec::new(), Vec::new());
+        let base = forced.filter(|_| !subtasks).map(|f| problem.ext_row(f));
+        for &k in problem.ext_positive() {
+            let d = req[k] - base.map_or(0.0, |r| r[k]);
+            if d > CAP_TOL {
+                columns.push(k);
+                need.push(d);
+            }
+        }
+        let cover = match subtasks {
+            true => Cover::subtasks(problem, forced),
+            false => Cover::single(columns.clone(), need.clone()),
+        };
+        let forced_cost = forced.map_or(0.0, |f| problem.cost_of(f));
+        Search {
+            problem,
+            limits,
+            start: Instant::now(),
+            columns,
+            need,
+            cover,
+            forced,
+            forced_cost,
+            max_cost: problem.thresholds.max_cost - forced_cost,
+            scratch: Scratch::default(),
+            result: ExtremeResult {
+                best: None,
+                proven: true,
+                bound: 0.0,
+                programs: 0,
+                candidates: 0,
+            },
+            best: None,
+        }
+    }
+
+    fn fit(&self) -> Fit<'a> {
+        Fit {
+            problem: self.problem,
+            forced: self.forced,
+            max_cost: self.max_cost,
+        }
+    }
 }
 
 impl Search<'_> {
@@ -304,6 +403,282 @@ impl Search<'_> {
     fn best_count_cost(&self) -> (usize, f64) {
         self.best.as_ref().map_or((0, 0.0), |b| (b.0.len(), b.1))
     }
+
+    /// The result when a limit stopped the search: not proven.
+    fn halted(mut self) -> ExtremeResult {
+        self.result.proven = false;
+        self.result
+    }
+
+    /// True when the forced member alone is feasible: nothing is cheaper or
+    /// smaller (the result, when it keeps within the cost threshold).
+    fn forced_alone(&mut self, objective: Objective) -> bool {
+        let Some(f) = self.forced else {
+            return false;
+        };
+        let eval = self.problem.evaluate(&[f as u32], &mut self.scratch);
+        if !eval.feasible {
+            return false;
+        }
+        if eval.point[1] <= self.problem.thresholds.max_cost {
+            self.result.bound = primary(&eval, objective);
+            let members = with_forced(&[], self.forced);
+            self.result.best = Some(unassigned(members, eval));
+        }
+        true
+    }
+
+    /// The smallest count over capability types ([`super::types`]), at most
+    /// that of the `greedy` cover; once known (and within the cost cap) only
+    /// the cheapest coalition of that many members is left to find, and its
+    /// coalition becomes the best and the `greedy` cover.
+    fn fewest(
+        &mut self,
+        pool: &[usize],
+        others: usize,
+        greedy: &mut Option<Known>,
+    ) -> Result<Count, ExactError> {
+        let most = greedy.as_ref().map_or(others, |(g, _)| g.len());
+        let (problem, limits, start) = (self.problem, self.limits, self.start);
+        let programs = &mut self.result.programs;
+        let mut allow = || take_program(limits, start, programs);
+        match types::fewest(problem, pool, &self.cover, most, &mut allow)? {
+            Fewest::Infeasible if greedy.is_none() => return Ok(Count::Nothing),
+            Fewest::Found { pairs, forced_team } => {
+                let c: f64 = pairs.iter().map(|p| problem.cost_of(p.0 as usize)).sum();
+                let k = pairs.len();
+                self.result.bound = (k + usize::from(self.forced.is_some())) as f64;
+                if c <= self.max_cost {
+                    let mut all = pairs.clone();
+                    all.extend(self.forced.map(|f| (f as u32, forced_team)));
+                    self.result.best = Some(verified(problem, all, &mut self.scratch)?);
+                    *greedy = Some((pairs, c));
+                    return Ok(Count::Known(k));
+                }
+            }
+            Fewest::Infeasible | Fewest::Halted => {}
+        }
+        Ok(Count::Open)
+    }
+
+    /// Exact reduced-cost fixing of `pool` against the `greedy` cover's weight
+    /// ([`super::lagrange`]; no candidate it drops is in a cover as good, and
+    /// a lighter cover it finds replaces `greedy`). `None` where it is of no
+    /// use: in coverage `subtasks` with a forced member (which serves one team
+    /// the programs choose, so the teams' full needs are no relaxation), with
+    /// no candidate allowed for the programs, and for the cost tie of a
+    /// `known_count` over more candidates than the programs may see (its
+    /// bound ignores the count, and the smallest coalition's cost is far above
+    /// it).
+    fn fix(
+        &mut self,
+        pool: &[usize],
+        by: Objective,
+        others: usize,
+        known_count: bool,
+        greedy: &mut Option<Known>,
+    ) -> Option<lagrange::Fixed> {
+        let limits = self.limits;
+        let beyond = limits.candidates.is_some_and(|m| pool.len() > m);
+        let subtasks = self.problem.team_rules().is_some();
+        if (subtasks && self.forced.is_some())
+            || limits.candidates == Some(0)
+            || (known_count && beyond)
+        {
+            return None;
+        }
+        let problem = self.problem;
+        let upper = greedy.as_ref().map(|(g, c)| match by {
+            Objective::Cost => *c,
+            Objective::Count => g.len() as f64,
+        });
+        let weight = |i: usize| match by {
+            Objective::Cost => problem.cost_of(i),
+            Objective::Count => 1.0,
+        };
+        let (fit, scratch) = (self.fit(), &mut self.scratch);
+        let accept = |m: &[usize]| {
+            let c = m.iter().map(|&i| problem.cost_of(i)).sum();
+            let chosen = m.iter().map(|&i| i as u32).collect();
+            fit.admit(chosen, c, others, scratch)
+                .map(|a| *greedy = Some(a))
+                .is_some()
+        };
+        let teams = &self.cover.teams;
+        Some(lagrange::fix(problem, pool, teams, weight, upper, accept))
+    }
+
+    /// Too many candidates left for the programs: the best cover known, not
+    /// proven (with a forced member, whose team is not known here, without
+    /// teams: the caller assigns them).
+    fn best_known(&mut self, greedy: Option<Known>) {
+        self.result.proven = false;
+        let Some((g, _)) = greedy else {
+            return;
+        };
+        if self.forced.is_none() {
+            if let Ok(best) = verified(self.problem, g, &mut self.scratch) {
+                self.result.best = Some(best);
+            }
+            return;
+        }
+        let chosen: Vec<u32> = g.iter().map(|p| p.0).collect();
+        let members = with_forced(&chosen, self.forced);
+        let eval = self.problem.evaluate(&members, &mut self.scratch);
+        if eval.feasible {
+            self.result.best = Some(unassigned(members, eval));
+        }
+    }
+
+    /// The cheapest cover's first programs, at guessed caps between the
+    /// Lagrangian bound and the best known ([`GUESSES`]): the fixing at such a
+    /// cap leaves far fewer candidates, and a program over those that finds a
+    /// cover within the cap has found the optimum (every cover of weight up to
+    /// the cap is among them); one that proves no such cover exists moves to
+    /// the next guess.
+    fn guesses(&mut self, f: &lagrange::Fixed, room: usize) -> Result<Guess, ExactError> {
+        for frac in GUESSES {
+            let u = f.bound + frac * (f.upper - f.bound);
+            if !u.is_finite() || u >= self.max_cost {
+                break;
+            }
+            let within = f.within(u);
+            let guess = survivors(self.problem, &within, &self.columns, &self.need, room.max(1), true);
+            let known = self.best.take();
+            match self.cheapest_within(&guess, room, u, Some(GUESS_NODES))? {
+                Step::Infeasible => self.best = known,
+                Step::Halted => return Ok(Guess::Halted),
+                Step::Better => return Ok(Guess::Settled(guess)),
+                // A lighter cover may have been found (now the best, a warm
+                // start): the full program settles it.
+                Step::Unsettled => {
+                    self.best = self.best.take().or(known);
+                    break;
+                }
+            }
+        }
+        Ok(Guess::Open)
+    }
+
+    /// The ties after the primary optimum over `vars`: the count lowered
+    /// (below `others`, down to what is proven least), the cost held at the
+    /// optimum for `min cost` (within a relative 1e-9), free for `min count`;
+    /// then the same count and cost arriving earlier. Sets the bound.
+    fn ties(
+        mut self,
+        mut vars: Vec<usize>,
+        objective: Objective,
+        count: Option<usize>,
+        others: usize,
+    ) -> Result<ExtremeResult, ExactError> {
+        let (_, c0) = self.best_count_cost();
+        let fewest = match (objective, count) {
+            (Objective::Cost, _) => 0,
+            (Objective::Count, Some(k)) => k,
+            (Objective::Count, None) => count_bound(&self, &vars, others, self.max_cost)?,
+        };
+        let cap = match objective {
+            Objective::Cost => with_tolerance(c0),
+            Objective::Count => self.max_cost,
+        };
+        self.result.bound = match objective {
+            Objective::Cost => self.forced_cost + c0,
+            Objective::Count => (fewest + usize::from(self.forced.is_some())) as f64,
+        };
+        if !self.fewer(&vars, fewest, cap)? || !self.earlier(&mut vars)? {
+            return Ok(self.halted());
+        }
+        if let Some(b) = &self.result.best {
+            self.result.bound = primary(&b.eval, objective);
+        }
+        Ok(self.result)
+    }
+
+    /// Lowers the best's count while a program over `vars` with cost at most
+    /// `cap` finds one, down to `fewest`; false when a limit stopped it.
+    fn fewer(&mut self, vars: &[usize], fewest: usize, cap: f64) -> Result<bool, ExactError> {
+        loop {
+            let (k, _) = self.best_count_cost();
+            if k <= fewest {
+                return Ok(true);
+            }
+            match self.cheapest(vars, k - 1, cap)? {
+                Step::Infeasible => return Ok(true),
+                Step::Halted | Step::Unsettled => return Ok(false),
+                Step::Better => {}
+            }
+        }
+    }
+
+    /// Time: the same count and cost with every member arriving before the
+    /// best's latest, until none does; false when a limit stopped it.
+    fn earlier(&mut self, vars: &mut Vec<usize>) -> Result<bool, ExactError> {
+        let problem = self.problem;
+        let (k, c) = self.best_count_cost();
+        let cap = with_tolerance(c);
+        loop {
+            let latest = self.best.as_ref().map_or(0.0, |b| {
+                b.0.iter()
+                    .map(|&(m, _)| problem.time_of(m as usize))
+                    .fold(0.0, f64::max)
+            });
+            if self.forced.is_some_and(|f| problem.time_of(f) >= latest) {
+                return Ok(true); // the forced member sets the time
+            }
+            vars.retain(|&i| problem.time_of(i) < latest);
+            match self.cheapest(vars, k, cap)? {
+                Step::Infeasible => return Ok(true),
+                Step::Halted | Step::Unsettled => return Ok(false),
+                Step::Better => {}
+            }
+        }
+    }
+}
+
+/// `c` and a relative 1e-9 above it.
+fn with_tolerance(c: f64) -> f64 {
+    c + 1e-9 * (1.0 + c.abs())
+}
+
+/// An extreme whose teams are not known.
+fn unassigned(members: Vec<u32>, eval: Evaluation) -> Extreme {
+    let teams = Vec::new();
+    Extreme {
+        members,
+        eval,
+        teams,
+    }
+}
+
+/// The most members besides the forced one a solution as good as the
+/// `greedy` cover can have (no more than `others`): for min cost, no more than
+/// the cheapest candidates of `pool` whose costs fit in the greedy cost; for
+/// min count, no more than the greedy count. Pruning then needs only that
+/// many dominators.
+fn room(
+    problem: &Problem,
+    pool: &[usize],
+    greedy: Option<&Known>,
+    by: Objective,
+    others: usize,
+) -> usize {
+    match (greedy, by) {
+        (None, _) => others,
+        (Some((g, _)), Objective::Count) => g.len(),
+        (Some((_, c)), Objective::Cost) => {
+            let mut costs: Vec<f64> = pool.iter().map(|&i| problem.cost_of(i)).collect();
+            costs.sort_by(f64::total_cmp);
+            let mut total = 0.0;
+            costs
+                .iter()
+                .take_while(|&&x| {
+                    total += x;
+                    total <= with_tolerance(*c)
+                })
+                .count()
+        }
+    }
+    .min(others)
 }
 
 /// The lexicographic search of the module docs over `pool` (plus `forced`).
@@ -320,99 +695,24 @@ fn search(
     tuning: Tuning,
 ) -> Result<ExtremeResult, ExactError> {
     super::check_model(problem)?;
-    let subtasks = problem.team_rules().is_some();
-    let req = problem.ext_requirement();
-    let (mut columns, mut need) = (Vec::new(), Vec::new());
-    // Coverage `task`: the needs left after the forced member. Coverage
-    // `subtasks`: the whole requirement (the forced member serves one team).
-    let base = forced.filter(|_| !subtasks).map(|f| problem.ext_row(f));
-    for &k in problem.ext_positive() {
-        let d = req[k] - base.map_or(0.0, |r| r[k]);
-        if d > CAP_TOL {
-            columns.push(k);
-            need.push(d);
-        }
-    }
-    let cover = match subtasks {
-        true => Cover::subtasks(problem, forced),
-        false => Cover::single(columns.clone(), need.clone()),
-    };
-    let mut s = Search {
-        problem,
-        limits,
-        start: Instant::now(),
-        columns,
-        need,
-        cover,
-        forced,
-        scratch: Scratch::default(),
-        result: ExtremeResult {
-            best: None,
-            proven: true,
-            bound: 0.0,
-            programs: 0,
-            candidates: 0,
-        },
-        best: None,
-    };
+    let mut s = Search::new(problem, forced, limits);
     if forced.is_none() && (most == 0 || s.columns.is_empty()) {
         // Nothing fits (or the task needs nothing, which a valid task never does).
         return Ok(s.result);
     }
-    let others = most.saturating_sub(usize::from(forced.is_some()));
-    let forced_cost = forced.map_or(0.0, |f| problem.cost_of(f));
-    let alone = forced.map(|f| problem.evaluate(&[f as u32], &mut s.scratch));
-    if let Some(eval) = alone.filter(|e| e.feasible) {
-        // The forced member alone is feasible: nothing is cheaper or smaller.
-        let members = with_forced(&[], forced);
-        if eval.point[1] <= problem.thresholds.max_cost {
-            s.result.bound = primary(&eval, objective);
-            let teams = Vec::new();
-            s.result.best = Some(Extreme {
-                members,
-                eval,
-                teams,
-            });
-        }
+    if s.forced_alone(objective) {
         return Ok(s.result);
     }
-    let max_cost = problem.thresholds.max_cost - forced_cost;
-    // A greedy cover bounds the optimum's size: for min cost, no more members
-    // than the cheapest ones whose costs fit in the greedy cost; for min count,
-    // no more than the greedy count. Pruning then needs only that many
-    // dominators.
-    // A cover of the programs' constraints, with its teams and cost.
-    let admit = |g: Vec<u32>, c: f64, most: usize, scratch: &mut Scratch| {
-        if g.len() > most || c > max_cost {
-            return None;
-        }
-        with_teams(problem, g, forced, scratch).map(|g| (g, c))
-    };
+    let others = most.saturating_sub(usize::from(forced.is_some()));
+    let fit = s.fit();
     let mut greedy = greedy_cover(problem, pool, &s.columns, &s.need, objective)
-        .and_then(|(g, c)| admit(g, c, others, &mut s.scratch));
-    // The smallest count first, over capability types ([`super::types`]);
-    // once known (and within the cost cap), only the cheapest coalition of
-    // that many members is left to find, a cost program.
+        .and_then(|(g, c)| fit.admit(g, c, others, &mut s.scratch));
     let mut count = None;
     if objective == Objective::Count {
-        let most = greedy.as_ref().map_or(others, |(g, _)| g.len());
-        let (programs, start) = (&mut s.result.programs, s.start);
-        let mut allow = || take_program(limits, start, programs);
-        match types::fewest(problem, pool, &s.cover, most, &mut allow)? {
-            Fewest::Infeasible if greedy.is_none() => return Ok(s.result),
-            Fewest::Found { pairs, forced_team } => {
-                let c: f64 = pairs.iter().map(|p| problem.cost_of(p.0 as usize)).sum();
-                let k = pairs.len();
-                s.result.bound = (k + usize::from(forced.is_some())) as f64;
-                if c <= max_cost {
-                    let mut all = pairs.clone();
-                    all.extend(forced.map(|f| (f as u32, forced_team)));
-                    s.result.best = Some(verified(problem, all, &mut s.scratch)?);
-                    greedy = Some((pairs, c));
-                    count = Some(k);
-                }
-            }
-            Fewest::Infeasible | Fewest::Halted => {}
+        match s.fewest(pool, others, &mut greedy)? {
+            Count::Nothing => return Ok(s.result),
+            Count::Known(k) => count = Some(k),
+            Count::Open => {}
         }
     }
     // With the count known, ties are broken by cost: what follows is the
@@ -421,94 +721,14 @@ fn search(
         Some(k) => (Objective::Cost, k),
         None => (objective, others),
     };
-    // Exact reduced-cost fixing against the greedy cover's weight
-    // ([`super::lagrange`]): no candidate it drops is in a cover as good.
-    // In coverage `subtasks` a forced member serves one team the programs
-    // choose, so the teams' full needs are no relaxation there: no fixing.
-    let (fixed, fixing);
-    // With no candidate allowed for the programs the fixing is of no use; nor
-    // for the cost tie of a known count over more candidates than the
-    // programs may see: its bound ignores the count, and the smallest
-    // coalition's cost is far above it (on `coalition generate` scenarios of
-    // 2,000-10,000 robots, seeds 1-5, it fixed none of 1,200-6,000
-    // candidates, in 1-10 ms).
-    let beyond = limits.candidates.is_some_and(|m| pool.len() > m);
-    let pool = if (subtasks && forced.is_some())
-        || limits.candidates == Some(0)
-        || (count.is_some() && beyond)
-    {
-        fixing = None;
-        pool
-    } else {
-        let upper = greedy.as_ref().map(|(g, c)| match by {
-            Objective::Cost => *c,
-            Objective::Count => g.len() as f64,
-        });
-        let weight = |i: usize| match by {
-            Objective::Cost => problem.cost_of(i),
-            Objective::Count => 1.0,
-        };
-        let scratch = &mut s.scratch;
-        let accept = |m: &[usize]| {
-            let c = m.iter().map(|&i| problem.cost_of(i)).sum();
-            let chosen = m.iter().map(|&i| i as u32).collect();
-            admit(chosen, c, others, scratch)
-                .map(|a| greedy = Some(a))
-                .is_some()
-        };
-        let f = lagrange::fix(problem, pool, &s.cover.teams, weight, upper, accept);
-        fixed = f.all();
-        fixing = Some(f);
-        &fixed[..]
-    };
+    let fixing = s.fix(pool, by, others, count.is_some(), &mut greedy);
+    let fixed = fixing.as_ref().map(lagrange::Fixed::all);
+    let pool = fixed.as_deref().unwrap_or(pool);
     if limits.candidates.is_some_and(|m| pool.len() > m) {
-        // Too many candidates left for the programs: the best cover known, not
-        // proven.
-        s.result.proven = false;
-        if let Some((g, _)) = greedy {
-            match forced {
-                // The cover's own teams (verified).
-                None => {
-                    if let Ok(best) = verified(problem, g, &mut s.scratch) {
-                        s.result.best = Some(best);
-                    }
-                }
-                // The forced member's team is not known here: the caller
-                // assigns the teams.
-                Some(_) => {
-                    let chosen: Vec<u32> = g.iter().map(|p| p.0).collect();
-                    let members = with_forced(&chosen, forced);
-                    let eval = problem.evaluate(&members, &mut s.scratch);
-                    if eval.feasible {
-                        let teams = Vec::new();
-                        s.result.best = Some(Extreme {
-                            members,
-                            eval,
-                            teams,
-                        });
-                    }
-                }
-            }
-        }
+        s.best_known(greedy);
         return Ok(s.result);
     }
-    let room = match (&greedy, by) {
-        (None, _) => others,
-        (Some((g, _)), Objective::Count) => g.len(),
-        (Some((_, c)), Objective::Cost) => {
-            let mut costs: Vec<f64> = pool.iter().map(|&i| problem.cost_of(i)).collect();
-            costs.sort_by(f64::total_cmp);
-            let mut total = 0.0;
-            costs
-                .iter()
-                .take_while(|&&x| {
-                    total += x;
-                    total <= c + 1e-9 * (1.0 + c.abs())
-                })
-                .count()
-        }
-    }
-    .min(others);
+    let room = room(problem, pool, greedy.as_ref(), by, others);
     let mut vars = survivors(problem, pool, &s.columns, &s.need, room.max(1), true);
     s.result.candidates = vars.len();
     if let Some((g, c)) = greedy {
@@ -516,111 +736,26 @@ fn search(
             s.best = Some((g, c));
         }
     }
-    let others = room;
-    let halted = |s: &mut Search| {
-        s.result.proven = false;
-        Ok(s.result.clone())
-    };
-    // Primary objective (cost, or count by lowering the cap), then the other one.
-    // For cost, first at guessed caps between the Lagrangian bound and the best
-    // known ([`GUESSES`]): the fixing at such a cap leaves far fewer
-    // candidates, and a program over those that finds a cover within the cap
-    // has found the optimum (every cover of weight up to the cap is among
-    // them); one that proves no such cover exists moves to the next guess.
-    let mut settled = false;
+    // Primary objective (cost, or count by lowering the cap), then the ties.
     let big = vars.len() > tuning.guess_above;
-    if let Some(f) = fixing.as_ref().filter(|_| by == Objective::Cost && big) {
-        for frac in GUESSES {
-            let u = f.bound + frac * (f.upper - f.bound);
-            if !u.is_finite() || u >= max_cost {
-                break;
-            }
-            let guess = survivors(
-                problem,
-                &f.within(u),
-                &s.columns,
-                &s.need,
-                room.max(1),
-                true,
-            );
-            let known = s.best.take();
-            match s.cheapest_within(&guess, others, u, Some(GUESS_NODES))? {
-                Step::Infeasible => s.best = known,
-                Step::Halted => return halted(&mut s),
-                Step::Better => {
-                    vars = guess;
-                    settled = true;
-                    break;
-                }
-                // A lighter cover may have been found (now the best, a warm
-                // start): the full program settles it.
-                Step::Unsettled => {
-                    s.best = s.best.take().or(known);
-                    break;
-                }
-            }
-        }
-    }
-    if !settled {
-        match s.cheapest(&vars, others, max_cost)? {
+    let guessed = match fixing.as_ref().filter(|_| by == Objective::Cost && big) {
+        Some(f) => s.guesses(f, room)?,
+        None => Guess::Open,
+    };
+    match guessed {
+        Guess::Halted => return Ok(s.halted()),
+        Guess::Settled(guess) => vars = guess,
+        Guess::Open => match s.cheapest(&vars, room, s.max_cost)? {
             Step::Infeasible => return Ok(s.result),
-            Step::Halted | Step::Unsettled => return halted(&mut s),
+            Step::Halted | Step::Unsettled => return Ok(s.halted()),
             Step::Better => {}
-        }
+        },
     }
     if !tuning.ties && objective == Objective::Cost {
-        s.result.bound = forced_cost + s.best_count_cost().1;
+        s.result.bound = s.forced_cost + s.best_count_cost().1;
         return Ok(s.result);
     }
-    let tol = |c: f64| c + 1e-9 * (1.0 + c.abs());
-    let (_, c0) = s.best_count_cost();
-    let fewest = match (objective, count) {
-        (Objective::Cost, _) => 0,
-        (Objective::Count, Some(k)) => k,
-        (Objective::Count, None) => count_bound(&s, &vars, others, max_cost)?,
-    };
-    let cap = match objective {
-        Objective::Cost => tol(c0),
-        Objective::Count => max_cost,
-    };
-    s.result.bound = match objective {
-        Objective::Cost => forced_cost + c0,
-        Objective::Count => (fewest + usize::from(forced.is_some())) as f64,
-    };
-    loop {
-        let (k, _) = s.best_count_cost();
-        if k <= fewest {
-            break;
-        }
-        match s.cheapest(&vars, k - 1, cap)? {
-            Step::Infeasible => break,
-            Step::Halted | Step::Unsettled => return halted(&mut s),
-            Step::Better => {}
-        }
-    }
-    // Time: the same count and cost with every member arriving earlier.
-    let (k, c) = s.best_count_cost();
-    let cap = tol(c);
-    loop {
-        let latest = s.best.as_ref().map_or(0.0, |b| {
-            b.0.iter()
-                .map(|&(m, _)| problem.time_of(m as usize))
-                .fold(0.0, f64::max)
-        });
-        if forced.is_some_and(|f| problem.time_of(f) >= latest) {
-            break; // the forced member sets the time
-        }
-        vars.retain(|&i| problem.time_of(i) < latest);
-        match s.cheapest(&vars, k, cap)? {
-            Step::Infeasible => break,
-            Step::Halted | Step::Unsettled => return halted(&mut s),
-            Step::Better => {}
-        }
-    }
-    if let Some(b) = &s.result.best {
-        s.result.bound = primary(&b.eval, objective);
-    }
-    Ok(s.result)
+    s.ties(vars, objective, count, room)
 }
 
 /// The caps the cheapest coalition's first programs try, as shares of the gap
