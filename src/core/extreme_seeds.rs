@@ -45,7 +45,7 @@
 use super::exact::single_objective::{self as exact, ExtremeResult};
 use super::exact::{teamwise, ExactError, ExactLimits};
 use super::problem::{Problem, Scratch, CAP_TOL};
-use super::teams::{TeamState, QUICK_NODES, SEARCH_BUDGET};
+use super::teams::{TeamState, Teams, QUICK_NODES, SEARCH_BUDGET};
 use std::time::{Duration, Instant};
 
 /// A coalition to seed a search with.
@@ -82,72 +82,25 @@ pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
 /// the first prefix the short checks find feasible, with no proof that no
 /// shorter one is (proven only when the sums' lower bound is that prefix).
 fn fastest_from(problem: &Problem, scratch: &mut Scratch, prove: bool) -> Option<Seeded> {
-    let order = problem.by_arrival();
-    let n = order.len();
-    // The feasible prefixes found, by length (a check in coverage `subtasks`
-    // can take milliseconds, and a proof of infeasibility most of them).
-    let mut known: Vec<(usize, Vec<u32>, Vec<u16>)> = Vec::new();
-    // A check of the prefix of `len` within `budget` search nodes: its teams
-    // when feasible and found.
-    let mut check = |len: usize, budget: u64, scratch: &mut Scratch| {
-        if let Some((_, p, t)) = known.iter().find(|k| k.0 == len) {
-            return Some((p.clone(), t.clone()));
-        }
-        let mut prefix: Vec<u32> = order[..len].iter().map(|&i| i as u32).collect();
-        prefix.sort_unstable();
-        let teams = problem.assign_within(&prefix, scratch, budget)?;
-        known.push((len, prefix.clone(), teams.clone()));
-        Some((prefix, teams))
-    };
     // The shortest prefix whose sums cover the requirement (a lower bound, exact
     // when sums decide feasibility), from running sums in arrival order.
+    let order = problem.by_arrival();
+    let n = order.len();
     let bound = sums_cover_from(problem, &order)?;
-    let lo = bound;
-    let lo = if problem.needs_member_check() {
-        // Up from there (galloping) with short checks, which find the teams of
-        // most feasible prefixes but prove no prefix infeasible, to a prefix
-        // known feasible; the whole prefix when none is found.
-        let (mut step, mut at) = (1, lo);
-        loop {
-            if check(at, if prove { QUICK_NODES } else { GALLOP_NODES }, scratch).is_some() {
-                break;
-            }
-            if at == n {
-                check(n, SEARCH_BUDGET, scratch)?;
-                break;
-            }
-            at = (lo + step).min(n);
-            step *= 2;
-        }
-        // The shortest feasible prefix is in [lo, at] (feasibility only grows
-        // with the prefix). The one just below the known feasible one first:
-        // when it is infeasible (the usual case) the answer is found with a
-        // single proof; else bisection, every check exact.
-        let (mut a, mut b) = (if prove { lo } else { at }, at);
-        if a < b {
-            match check(b - 1, SEARCH_BUDGET, scratch) {
-                Some(_) => b -= 1,
-                None => a = b,
-            }
-        }
-        while a < b {
-            let mid = a + (b - a) / 2;
-            if check(mid, SEARCH_BUDGET, scratch).is_some() {
-                b = mid;
-            } else {
-                a = mid + 1;
-            }
-        }
-        a
-    } else {
-        lo
+    let mut prefixes = Prefixes {
+        problem,
+        order,
+        known: Vec::new(),
     };
-    let mut feasible = |len: usize, scratch: &mut Scratch| check(len, SEARCH_BUDGET, scratch);
+    let lo = match problem.needs_member_check() {
+        true => prefixes.shortest(bound, prove, scratch)?,
+        false => bound,
+    };
     let th = problem.thresholds;
     let mut last = None;
     for len in lo..n.min(lo + EXTENSIONS + 1) {
-        let (prefix, teams) = feasible(len, scratch)?;
-        let keep = order[len - 1] as u32;
+        let (prefix, teams) = prefixes.check(len, SEARCH_BUDGET, scratch)?;
+        let keep = prefixes.order[len - 1] as u32;
         let (members, teams) = reduce(problem, prefix, teams, Some(keep), scratch);
         let point = problem.objectives(&members);
         let fits = members.len() <= th.max_robots && point[1] <= th.max_cost;
@@ -163,6 +116,75 @@ fn fastest_from(problem: &Problem, scratch: &mut Scratch, prove: bool) -> Option
         last = Some(seeded);
     }
     last
+}
+
+/// The prefixes of the arrival order checked for a team assignment.
+struct Prefixes<'a> {
+    problem: &'a Problem,
+    /// The candidates in arrival order.
+    order: Vec<usize>,
+    /// The feasible prefixes found, by length, with their teams (a check in
+    /// coverage `subtasks` can take milliseconds, and a proof of
+    /// infeasibility most of them).
+    known: Vec<(usize, Vec<u32>, Vec<u16>)>,
+}
+
+impl Prefixes<'_> {
+    /// A check of the prefix of `len` within `budget` search nodes: its
+    /// members and teams when feasible and found.
+    fn check(
+        &mut self,
+        len: usize,
+        budget: u64,
+        scratch: &mut Scratch,
+    ) -> Option<(Vec<u32>, Vec<u16>)> {
+        if let Some((_, p, t)) = self.known.iter().find(|k| k.0 == len) {
+            return Some((p.clone(), t.clone()));
+        }
+        let mut prefix: Vec<u32> = self.order[..len].iter().map(|&i| i as u32).collect();
+        prefix.sort_unstable();
+        let teams = self.problem.assign_within(&prefix, scratch, budget)?;
+        self.known.push((len, prefix.clone(), teams.clone()));
+        Some((prefix, teams))
+    }
+
+    /// The shortest feasible prefix from `lo` up (coverage `subtasks`; with
+    /// `prove` false, the first the short checks find feasible). Up from `lo`
+    /// (galloping) with short checks, which find the teams of most feasible
+    /// prefixes but prove no prefix infeasible, to a prefix known feasible
+    /// (the whole prefix when none is found); then, the answer in between
+    /// (feasibility only grows with the prefix), the one just below the known
+    /// feasible one first: when it is infeasible (the usual case) the answer
+    /// is found with a single proof; else bisection, every check exact.
+    fn shortest(&mut self, lo: usize, prove: bool, scratch: &mut Scratch) -> Option<usize> {
+        let n = self.order.len();
+        let (mut step, mut at) = (1, lo);
+        let short = if prove { QUICK_NODES } else { GALLOP_NODES };
+        while self.check(at, short, scratch).is_none() {
+            if at == n {
+                self.check(n, SEARCH_BUDGET, scratch)?;
+                break;
+            }
+            at = (lo + step).min(n);
+            step *= 2;
+        }
+        let (mut a, mut b) = (if prove { lo } else { at }, at);
+        if a < b {
+            match self.check(b - 1, SEARCH_BUDGET, scratch) {
+                Some(_) => b -= 1,
+                None => a = b,
+            }
+        }
+        while a < b {
+            let mid = a + (b - a) / 2;
+            if self.check(mid, SEARCH_BUDGET, scratch).is_some() {
+                b = mid;
+            } else {
+                a = mid + 1;
+            }
+        }
+        Some(a)
+    }
 }
 
 /// The length of the shortest prefix of `order` whose extended sums cover the
@@ -187,53 +209,103 @@ fn sums_cover_from(problem: &Problem, order: &[usize]) -> Option<usize> {
 /// arrive within `max_time` (see the module docs); `None` when the greedy cover
 /// does not reach feasibility.
 pub fn greedy_cover(problem: &Problem, by_cost: bool, scratch: &mut Scratch) -> Option<Seeded> {
-    let th = problem.thresholds;
-    let pool = greedy_pool(problem, by_cost);
-    let ew = problem.ext_width();
-    let mut chosen: Vec<u32> = Vec::new();
-    let mut taken = vec![false; problem.len()];
-    let mut state = TeamState::default();
-    let rules = problem
-        .team_rules()
-        .filter(|t| !t.has_different_constraints());
-    let mut deficit = vec![0.0; ew];
-    if let Some(t) = rules {
-        t.start(problem, &[], &mut state, scratch.teams_mut());
+    let mut g = Greedy::new(problem, by_cost, scratch);
+    let cap = problem.thresholds.max_robots.min(problem.len()).max(1) * 2;
+    while g.chosen.len() < cap {
+        let missing = g.missing();
+        if !missing && (g.rules.is_some() || feasible_members(problem, &g.chosen, scratch)) {
+            break;
+        }
+        let i = g.best(missing)?;
+        g.add(i);
     }
-    let req = problem.ext_requirement();
-    let mut sums = vec![0.0; ew];
-    let cap = th.max_robots.min(problem.len()).max(1) * 2;
-    while chosen.len() < cap {
-        match rules {
-            Some(t) => t.shortfall(&state, &mut deficit),
+    let (chosen, teams) = g.finish(scratch)?;
+    let (members, teams) = reduce(problem, chosen, teams, None, scratch);
+    Some(Seeded {
+        members,
+        teams,
+        what: if by_cost { "cheapest" } else { "smallest" },
+        proven: false,
+    })
+}
+
+/// A greedy cover under way ([`greedy_cover`]).
+struct Greedy<'a> {
+    problem: &'a Problem,
+    by_cost: bool,
+    pool: Vec<u32>,
+    chosen: Vec<u32>,
+    taken: Vec<bool>,
+    /// In coverage `subtasks` (without `different` constraints), the team
+    /// rules and the teams so far; else the column sums.
+    rules: Option<&'a Teams>,
+    state: TeamState,
+    sums: Vec<f64>,
+    /// What is still missing, per extended column.
+    deficit: Vec<f64>,
+}
+
+impl<'a> Greedy<'a> {
+    fn new(problem: &'a Problem, by_cost: bool, scratch: &mut Scratch) -> Self {
+        let ew = problem.ext_width();
+        let rules = problem
+            .team_rules()
+            .filter(|t| !t.has_different_constraints());
+        let mut state = TeamState::default();
+        if let Some(t) = rules {
+            t.start(problem, &[], &mut state, scratch.teams_mut());
+        }
+        Greedy {
+            problem,
+            by_cost,
+            pool: greedy_pool(problem, by_cost),
+            chosen: Vec::new(),
+            taken: vec![false; problem.len()],
+            rules,
+            state,
+            sums: vec![0.0; ew],
+            deficit: vec![0.0; ew],
+        }
+    }
+
+    /// Updates the deficit; true when a needed column is still short.
+    fn missing(&mut self) -> bool {
+        let req = self.problem.ext_requirement();
+        match self.rules {
+            Some(t) => t.shortfall(&self.state, &mut self.deficit),
             None => {
-                for c in 0..ew {
-                    deficit[c] = (req[c] - sums[c]).max(0.0);
+                for (c, d) in self.deficit.iter_mut().enumerate() {
+                    *d = (req[c] - self.sums[c]).max(0.0);
                 }
             }
         }
-        let missing = problem.ext_positive().iter().any(|&c| deficit[c] > CAP_TOL);
-        if !missing && (rules.is_some() || feasible_members(problem, &chosen, scratch)) {
-            break;
-        }
+        let positive = self.problem.ext_positive();
+        positive.iter().any(|&c| self.deficit[c] > CAP_TOL)
+    }
+
+    /// The candidate of the largest relative cover of the deficit (per unit
+    /// of cost when `by_cost`; when nothing is `missing`, any useful one).
+    fn best(&self, missing: bool) -> Option<u32> {
+        let problem = self.problem;
+        let req = problem.ext_requirement();
         let mut best: Option<(u32, f64)> = None;
-        for &i in &pool {
-            if taken[i as usize] {
+        for &i in &self.pool {
+            if self.taken[i as usize] {
                 continue;
             }
             let row = problem.ext_row(i as usize);
-            let gain = match rules {
-                Some(t) => t.best_for(row, &state).1,
+            let gain = match self.rules {
+                Some(t) => t.best_for(row, &self.state).1,
                 None => {
                     problem
                         .ext_positive()
                         .iter()
-                        .map(|&c| row[c].min(deficit[c]) / req[c])
+                        .map(|&c| row[c].min(self.deficit[c]) / req[c])
                         .sum::<f64>()
                         + if missing { 0.0 } else { 1e-9 }
                 }
             };
-            let score = if by_cost {
+            let score = if self.by_cost {
                 gain / problem.cost_of(i as usize).max(1e-9)
             } else {
                 gain
@@ -242,32 +314,35 @@ pub fn greedy_cover(problem: &Problem, by_cost: bool, scratch: &mut Scratch) -> 
                 best = Some((i, score));
             }
         }
-        let (i, _) = best?;
-        taken[i as usize] = true;
-        chosen.push(i);
-        let row = problem.ext_row(i as usize);
-        match rules {
+        best.map(|b| b.0)
+    }
+
+    fn add(&mut self, i: u32) {
+        self.taken[i as usize] = true;
+        self.chosen.push(i);
+        let row = self.problem.ext_row(i as usize);
+        match self.rules {
             Some(t) => {
-                let (team, _) = t.best_for(row, &state);
-                t.add(i, team, row, &mut state);
+                let (team, _) = t.best_for(row, &self.state);
+                t.add(i, team, row, &mut self.state);
             }
-            None => sums.iter_mut().zip(row).for_each(|(s, r)| *s += r),
+            None => self.sums.iter_mut().zip(row).for_each(|(s, r)| *s += r),
         }
     }
-    chosen.sort_unstable();
-    let teams = match rules {
-        Some(t) if t.all_covered(&state) => state.members.iter().map(|x| x.1).collect(),
-        Some(_) => return None,
-        None if feasible_members(problem, &chosen, scratch) => Vec::new(),
-        None => return None,
-    };
-    let (members, teams) = reduce(problem, chosen, teams, None, scratch);
-    Some(Seeded {
-        members,
-        teams,
-        what: if by_cost { "cheapest" } else { "smallest" },
-        proven: false,
-    })
+
+    /// The cover (sorted) and its teams, when feasible.
+    fn finish(mut self, scratch: &mut Scratch) -> Option<(Vec<u32>, Vec<u16>)> {
+        self.chosen.sort_unstable();
+        let teams = match self.rules {
+            Some(t) if t.all_covered(&self.state) => {
+                self.state.members.iter().map(|x| x.1).collect()
+            }
+            Some(_) => return None,
+            None if feasible_members(self.problem, &self.chosen, scratch) => Vec::new(),
+            None => return None,
+        };
+        Some((self.chosen, teams))
+    }
 }
 
 /// Candidates the greedy cover looks at: those arriving within `max_time`, at
@@ -327,11 +402,11 @@ fn reduce(
             .total_cmp(&problem.cost_of(a as usize))
             .then(a.cmp(&b))
     });
-    if let Some(rules) = problem
+    let rules = problem
         .team_rules()
-        .filter(|t| !t.has_different_constraints())
-    {
-        if teams.len() == members.len() {
+        .filter(|t| !t.has_different_constraints());
+    match rules {
+        Some(rules) if teams.len() == members.len() => {
             let mut state = TeamState::default();
             rules.start_with(problem, &members, &teams, &mut state);
             for m in order {
@@ -340,18 +415,26 @@ fn reduce(
                 }
                 rules.remove_if_spare(m, problem.ext_row(m as usize), &mut state);
             }
-            let members = state.members.iter().map(|x| x.0).collect();
-            let teams = state.members.iter().map(|x| x.1).collect();
-            return (members, teams);
+            state.members.into_iter().unzip()
         }
+        _ => reduce_by_sums(problem, members, &order, scratch),
     }
-    // Sums with slack per column; an exact check where sums cannot decide.
+}
+
+/// [`reduce`] without a team witness: sums with slack per column, an exact
+/// check where sums cannot decide; the candidates tried in `order`.
+fn reduce_by_sums(
+    problem: &Problem,
+    members: Vec<u32>,
+    order: &[u32],
+    scratch: &mut Scratch,
+) -> (Vec<u32>, Vec<u16>) {
     let ew = problem.ext_width();
     let req = problem.ext_requirement();
     let mut sums = vec![0.0; ew];
     problem.add_rows(&members, &mut sums);
     let mut current = members;
-    for m in order {
+    for &m in order {
         if current.len() <= 1 {
             break;
         }
@@ -384,11 +467,10 @@ fn reduce(
 /// up to which the cheapest and smallest coalitions are also solved exactly
 /// by per-robot programs ([`super::exact::single_objective`], each within
 /// [`EXACT_EXTREME_PROGRAMS`]); above it the programs cost more than the whole
-/// search, and the best coalition known is seeded instead. At 10,000 robots
-/// (coverage `task`, seeds 1-5) the cheapest coalition's programs see 20-500
-/// candidates and are proven. The smallest count is settled before that, by
-/// the type programs ([`super::exact::single_objective`]'s `min count`), proven at
-/// every size measured; only its cost tie is left to the per-robot programs.
+/// search, and the best coalition known is seeded instead (measured in
+/// `results/extremes.md`). The smallest count is settled before that, by the
+/// type programs ([`super::exact::single_objective`]'s `min count`); only its
+/// cost tie is left to the per-robot programs.
 pub const EXACT_EXTREMES_UP_TO: usize = 1_000;
 
 /// Work limit of each exact extreme, in programs solved (the best found so far is
@@ -405,8 +487,7 @@ pub const EXACT_TEAMWISE_UP_TO: usize = 7_000;
 /// Work limit of the team-by-team cheapest, in programs: each branch of its
 /// search re-solves teams, and a team's program over many candidates may first
 /// try guessed caps (programs too), so it needs more than
-/// [`EXACT_EXTREME_PROGRAMS`]: at 40, 10,000 robots seed 3 stopped 2% above the
-/// optimum it proves in 66.
+/// [`EXACT_EXTREME_PROGRAMS`] (`results/extremes.md`).
 pub const TEAMWISE_PROGRAMS: u64 = 80;
 
 /// Which objectives the task ranks by at all (a positive weight): the exact
@@ -467,9 +548,8 @@ pub fn quick(problem: &Problem) -> Vec<Seeded> {
 /// exact smallest. In coverage `subtasks` the exact fastest when the `quick`
 /// one is not proven, the exact cheapest (team by team, up
 /// to [`EXACT_TEAMWISE_UP_TO`] candidates) when `weighted.cost`, and the exact
-/// smallest when `weighted.count`: the smallest's type programs take 7-17 ms
-/// at 1,000 robots and 53-113 ms at 10,000 (one case 714 ms), too much for
-/// every request. With a `deadline` (a solve's `solve_budget_ms`) the searches
+/// smallest when `weighted.count` (the smallest's type programs take too long
+/// for every request, `results/extremes.md`). With a `deadline` (a solve's `solve_budget_ms`) the searches
 /// stop there too, with the best found so far (then not proven); without one
 /// they are bounded by programs and nodes only, so the seeds do not depend on
 /// the machine.

@@ -3,10 +3,8 @@
 //! staircases of [`super::exact::stairs`], in coverage `subtasks` the
 //! time-cost staircase found team by team ([`team_staircase_seeds`]).
 //!
-//! The search alone leaves most of the exact front out (at 1,000 robots,
-//! coverage `task`, its front held 16 points against 52 exact ones and 0.94-0.96
-//! of their hypervolume), while each step of a staircase is one exact program
-//! (about 1 ms there). So where those programs are small enough, the seeds
+//! The search alone leaves most of the exact front out, while each step of a
+//! staircase is one exact program of about a millisecond. So where those programs are small enough, the seeds
 //! hold the steps the [`STAIRS_PROGRAMS`] budget reaches, count by count from
 //! the smallest coalition's, and the search runs from them.
 //!
@@ -26,17 +24,11 @@
 //! left free: a step is the cheapest of its time, not the smallest). A team's
 //! cover found for one bound is kept for the next while its members still
 //! arrive in time ([`super::exact::teamwise::TeamCovers`]), so most steps
-//! re-solve one team. What it gives (`coalition generate` scenarios, 300
-//! robots, demand 3, seeds 1-5, against the exact front): hypervolume share
-//! 0.84-0.98 -> 0.987-1.000 (median 0.933 -> 0.990), error ratio 0.33-0.81 ->
-//! at most 0.12; what it costs: 15-23 ms there (the whole staircase, 210-280
-//! programs), 51-82 ms at 1,000 robots and 87-228 ms at 2,000. What it gives
-//! up: the points between the staircase and the smallest coalitions are left
-//! to the search; above [`TEAM_STAIRS_UP_TO`] candidates and with `different`
-//! constraints it does not run; [`TEAM_STAIRS_PROGRAMS`] cuts the fastest
-//! steps first (at 2,000 robots the whole staircase takes 477-947 programs,
-//! and on two of five seeds the front then lost hypervolume near the fastest
-//! coalitions against the search alone).
+//! re-solve one team. What it gives and costs against the exact front is
+//! measured in `results/interior.md`. What it gives up: the points between
+//! the staircase and the smallest coalitions are left to the search; above
+//! [`TEAM_STAIRS_UP_TO`] candidates and with `different` constraints it does
+//! not run; [`TEAM_STAIRS_PROGRAMS`] cuts the fastest steps first.
 //!
 //! # References
 //!

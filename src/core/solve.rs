@@ -954,12 +954,14 @@ mod tests {
                 one.0.iter().map(x).fold(f64::INFINITY, f64::min)
             };
             if coverage == Coverage::Task {
-                let cheapest = crate::core::exact::single_objective::min_cost(&p, &limits).expect("runs");
+                let cheapest =
+                    crate::core::exact::single_objective::min_cost(&p, &limits).expect("runs");
                 let best = cheapest.best.expect("feasible");
                 assert!((least(|c| c.2) - p.objectives(&best.members)[1]).abs() < 1e-9);
             }
             let fewest = one.0.iter().map(|c| c.0.len()).min();
-            let smallest = crate::core::exact::single_objective::min_count(&p, &limits).expect("runs");
+            let smallest =
+                crate::core::exact::single_objective::min_count(&p, &limits).expect("runs");
             assert_eq!(
                 fewest,
                 smallest.best.map(|b| b.members.len()),

@@ -75,7 +75,8 @@ fn exact_extremes(problem: &Problem, limit: f64) -> Extremes {
     let time = fastest(problem, &mut Scratch::default()).map_or((None, false), |s| {
         (Some(problem.objectives(&s.members)[0]), s.proven)
     });
-    let from = |r: Result<crate::core::exact::single_objective::ExtremeResult, _>, k: usize| match r {
+    let from = |r: Result<crate::core::exact::single_objective::ExtremeResult, _>, k: usize| match r
+    {
         // The optimum is known when proven, or when the value meets the
         // proven bound (the type programs' count, its cost tie open).
         Ok(r) => {

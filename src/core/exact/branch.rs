@@ -36,10 +36,8 @@
 //!
 //! The search counts its nodes; past [`NODE_LIMIT`] it stops and says so, and
 //! the caller hands the program (the best cover found as a warm start) to the
-//! general solver. Measured: a per-team cost program at 5,000 robots (64
-//! candidates, 4 members) the general solver took 7.1 s for, 32 ms; with more
-//! than [`MOST`] members the bounds are too weak and the general solver goes
-//! first.
+//! general solver. With more than [`MOST`] members the bounds are too weak
+//! and the general solver goes first (both measured in `results/extremes.md`).
 //!
 //! # References
 //!
@@ -89,9 +87,8 @@ const REASCEND_ABOVE: usize = 3;
 const NODE_ASCENT: usize = 30;
 
 /// Programs of at most this many members go to the search first. With more
-/// the bound is too weak: at 10,000 robots (coverage `task`, 14-22 members,
-/// 20-500 candidates) it needed up to 46,000 nodes or stopped at the limit,
-/// where the general solver took 16-300 ms.
+/// the bound is too weak: it needs tens of thousands of nodes or stops at the
+/// limit where the general solver takes milliseconds (`results/extremes.md`).
 pub(super) const MOST: usize = 12;
 
 /// Nodes a search may visit before it stops.
@@ -126,39 +123,8 @@ pub(super) fn lightest(p: &Cover, start: Option<&[usize]>, limit: u64) -> Found 
 /// [`lightest`] with the root's ascent started from `y` (the multipliers of
 /// a search over more candidates) and [`NODE_ASCENT`] iterations, when given.
 fn lightest_from(p: &Cover, start: Option<&[usize]>, limit: u64, y: Option<Vec<f64>>) -> Found {
-    let m = p.need.len();
     let n = p.weights.len();
-    let row = |i: usize| &p.rows[i * m..(i + 1) * m];
-    let mut by_ratio = Vec::with_capacity(m);
-    let mut by_value = Vec::with_capacity(m);
-    for c in 0..m {
-        let mut of: Vec<u32> = (0..n as u32)
-            .filter(|&i| row(i as usize)[c] > 0.0)
-            .collect();
-        let ratio = |i: u32| p.weights[i as usize] / row(i as usize)[c];
-        of.sort_by(|&a, &b| ratio(a).total_cmp(&ratio(b)).then(a.cmp(&b)));
-        by_ratio.push(of.clone());
-        of.sort_by(|&a, &b| {
-            row(b as usize)[c]
-                .total_cmp(&row(a as usize)[c])
-                .then(a.cmp(&b))
-        });
-        by_value.push(of);
-    }
-    let mut s = Search {
-        p,
-        m,
-        by_ratio,
-        by_value,
-        available: vec![true; n],
-        chosen: Vec::new(),
-        short: p.need.to_vec(),
-        best: None,
-        nodes: 0,
-        limit,
-        y: vec![0.0; m],
-        negative: Vec::new(),
-    };
+    let mut s = Search::new(p, limit);
     let iterations = match y {
         Some(y) => {
             s.y = y;
@@ -222,6 +188,47 @@ fn on_kept(p: &Cover, kept: &[usize], best: Option<Vec<usize>>, limit: u64, y: V
 fn sorted(mut v: Vec<usize>) -> Vec<usize> {
     v.sort_unstable();
     v
+}
+
+impl<'a> Search<'a> {
+    /// The search's start: every candidate available, nothing chosen, no
+    /// multipliers; per column the contributors by weight per unit, and by
+    /// value.
+    fn new(p: &'a Cover<'a>, limit: u64) -> Self {
+        let m = p.need.len();
+        let n = p.weights.len();
+        let row = |i: usize| &p.rows[i * m..(i + 1) * m];
+        let mut by_ratio = Vec::with_capacity(m);
+        let mut by_value = Vec::with_capacity(m);
+        for c in 0..m {
+            let mut of: Vec<u32> = (0..n as u32)
+                .filter(|&i| row(i as usize)[c] > 0.0)
+                .collect();
+            let ratio = |i: u32| p.weights[i as usize] / row(i as usize)[c];
+            of.sort_by(|&a, &b| ratio(a).total_cmp(&ratio(b)).then(a.cmp(&b)));
+            by_ratio.push(of.clone());
+            of.sort_by(|&a, &b| {
+                row(b as usize)[c]
+                    .total_cmp(&row(a as usize)[c])
+                    .then(a.cmp(&b))
+            });
+            by_value.push(of);
+        }
+        Search {
+            p,
+            m,
+            by_ratio,
+            by_value,
+            available: vec![true; n],
+            chosen: Vec::new(),
+            short: p.need.to_vec(),
+            best: None,
+            nodes: 0,
+            limit,
+            y: vec![0.0; m],
+            negative: Vec::new(),
+        }
+    }
 }
 
 impl Search<'_> {

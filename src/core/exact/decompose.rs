@@ -32,8 +32,7 @@
 //! so the children hold every coalition and each child's combination bounds
 //! its own. Nodes are taken least bound first, and the first whose covers are
 //! disjoint is the optimum. Past [`NODES`] nodes the sweep's solver takes the
-//! program (at 2,000 robots, D 6, 60-65 of some 25,000 programs before
-//! [`NODES`] was raised from 64).
+//! program.
 //!
 //! The tables cost a few single-cover programs per level, and `A` needs no
 //! program at all: the cheapest cover of team `t` by at most `s` candidates of
@@ -61,9 +60,7 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 /// Most nodes the branching of one program expands before the solver takes
-/// the program. Exact fronts at 2,000 robots (D 6, seeds 1, 4, 5): 4.4 /
-/// 21.0 / 10.7 s at 256 nodes, 6.9 / 39.8 / 10.2 at 64, 5.0 / 18.1 / 12.9 at
-/// 512.
+/// the program (chosen by the exact fronts' times in `results/exact.md`).
 pub const NODES: usize = 256;
 
 /// A set of candidates (sorted indices) and its cost.

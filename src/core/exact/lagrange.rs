@@ -18,31 +18,25 @@
 //!
 //! In coverage `subtasks` each team `k` has its own needs and multipliers `y_k`,
 //! and a candidate, which serves one team, has the reduced cost
-//! `w_i - max_k y_k.a_ik`; the same argument holds. There the bound is weaker
-//! (at 1,000 robots 5.7-6.7 against optima of 7.2-7.8), yet it leaves 90-190 of
-//! about 600 candidates for the cheapest coalition, and proving it took 1.4 s
-//! instead of 3.2-4.9 s (seeds 1-3, 40 programs).
+//! `w_i - max_k y_k.a_ik`; the same argument holds. There the bound is weaker,
+//! yet it still drops most candidates of the cheapest coalition.
 //!
-//! What it gives: at 5,000-10,000 candidates the greedy cover is within a few
-//! percent of the optimum and the cover built from the multipliers closer still
-//! (cost 1.6%, 4.9% and 0% above the optimum on 10,000-robot scenarios, seeds
-//! 1-3), and most candidates' reduced costs exceed that gap: the cheapest
-//! coalition's programs see 20-500 of about 6,000 candidates. Unit weights (the
+//! What it gives: at thousands of candidates the greedy cover is within a few
+//! percent of the optimum and the cover built from the multipliers closer
+//! still, and most candidates' reduced costs exceed that gap, so the cheapest
+//! coalition's programs see a small share of the candidates. Unit weights (the
 //! smallest coalition) leave most candidates. What it costs: two ascents of
 //! [`ITERATIONS`] iterations and one greedy cover. An iteration passes over the
 //! candidates that can have a negative reduced cost (a screen from the last
-//! full pass, see [`ascend`]), and the cover rescores lazily: at 6,000
-//! candidates that took the cheapest coalition's whole search 27-52% fewer
-//! instructions on `coalition generate` scenarios of 10,000 robots (seeds 1,
-//! 3, 5; 10% on seeds 2 and 4, where the programs take most).
+//! full pass, see [`ascend`]), and the cover rescores lazily.
 //!
 //! The local search of one team's cover (a member swapped for a lighter
 //! candidate, or two members for one, among the candidates the first fixing
 //! left, then the ascent again over those) lowers the known weight where the
-//! multipliers' cover was off: at 10,000 robots (coverage `task`, seed 2) the
-//! candidates left fell from 519 to 142; with the optimum's own weight they
-//! would be 34-65 (seeds 1, 2, 4), which is what the guessed caps of
-//! [`super::single_objective`] exploit.
+//! multipliers' cover was off, and with it the candidates left; with the
+//! optimum's own weight they would be fewer still, which is what the guessed
+//! caps of [`super::single_objective`] exploit. The measurements are in
+//! `results/exact.md`.
 //!
 //! # References
 //!
@@ -148,7 +142,9 @@ pub(super) fn fix(
         .collect();
     let mut fixed = Fixed { kept, bound, upper };
     if layout.spans.len() == 1 {
-        lighter(&rows, &weights, &layout, &y, &reduced, &mut fixed, accept_at);
+        lighter(
+            &rows, &weights, &layout, &y, &reduced, &mut fixed, accept_at,
+        );
     }
     fixed.kept.iter_mut().for_each(|k| k.0 = pool[k.0]);
     fixed
@@ -693,7 +689,10 @@ impl Picking<'_> {
                 .zip(&self.layout.need[a..b])
                 .all(|((x, s), d)| s - x >= d - CAP_TOL);
             if spare {
-                self.sums[a..b].iter_mut().zip(row).for_each(|(s, x)| *s -= x);
+                self.sums[a..b]
+                    .iter_mut()
+                    .zip(row)
+                    .for_each(|(s, x)| *s -= x);
             } else {
                 kept.push(p);
             }

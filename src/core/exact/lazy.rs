@@ -8,8 +8,7 @@
 //! score still equals its bound is the best one (Minoux's accelerated greedy).
 //! Ties go to the lowest key, as a scan in key order that keeps the first
 //! strictly better score would have it; the picks are those of that scan, at
-//! a fraction of its work (at 6,000 candidates a full scan per pick took the
-//! cheapest coalition's greedy cover about 3 ms).
+//! a fraction of its work (`results/exact.md`).
 //!
 //! # References
 //!

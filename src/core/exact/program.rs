@@ -87,7 +87,7 @@ pub(super) struct Program<'a> {
     /// Try [`branch::lightest`] first where it applies (one cover, nobody
     /// forced, by cost, at most [`branch::MOST`] members). The extremes do;
     /// the sweep's programs, which microlp settles in about a millisecond
-    /// each, do not (the exact front at 1,000 robots took 8-11% longer with it).
+    /// each, do not (the exact front took longer with it, `results/extremes.md`).
     pub branch_first: bool,
     /// At most this many branch-and-bound nodes (the dedicated search's and
     /// the general solver's each); past them the answer is the best found, not
@@ -100,19 +100,21 @@ pub(super) struct Program<'a> {
 pub(super) enum Answer {
     /// No subset meets the constraints.
     Infeasible,
-    /// The chosen candidates and their teams (`teams[j]` of `chosen[j]`;
-    /// `forced_team` the forced candidate's); `proven` when the solver proved
-    /// them optimal (else the best found before the time limit, `bound` the
-    /// solver's proven lower bound on the objective then).
-    Found {
-        chosen: Vec<u32>,
-        teams: Vec<u16>,
-        forced_team: u16,
-        proven: bool,
-        bound: Option<f64>,
-    },
+    /// A solution.
+    Found(Solution),
     /// The time limit passed before any solution was found.
     Stopped,
+}
+
+/// The chosen candidates and their teams (`teams[j]` of `chosen[j]`;
+/// `forced_team` the forced candidate's); `proven` when the solver proved
+/// them optimal (else the best found before a limit).
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Solution {
+    pub chosen: Vec<u32>,
+    pub teams: Vec<u16>,
+    pub forced_team: u16,
+    pub proven: bool,
 }
 
 /// The optimal objective of a linear program (`None`: infeasible).
@@ -125,6 +127,13 @@ pub(super) fn relaxed_objective(lp: microlp::Problem) -> Result<Option<f64>, Exa
         Err(microlp::Error::Infeasible) => Ok(None),
         Err(e) => Err(ExactError::Solver(e.to_string())),
     }
+}
+
+/// A constraint that the variables `mine` sum to (`Le`: at most, `Eq`:
+/// exactly) one.
+fn add_sum(lp: &mut microlp::Problem, mine: &[(u16, microlp::Variable)], op: ComparisonOp) {
+    let terms: Vec<_> = mine.iter().map(|&(_, v)| (v, 1.0)).collect();
+    lp.add_constraint(terms.as_slice(), op, 1.0);
 }
 
 /// The program's variables: per candidate of `vars` (then the forced one, last),
@@ -160,47 +169,53 @@ impl Program<'_> {
     fn build(&self, integral: bool) -> (microlp::Problem, Slots) {
         let mut lp = microlp::Problem::new(OptimizationDirection::Minimize);
         let p = self.problem;
-        let add = |lp: &mut microlp::Problem, c: f64| {
-            if integral {
-                lp.add_binary_var(c)
-            } else {
-                lp.add_var(c, (0.0, 1.0))
-            }
-        };
         let mut slots: Slots = Vec::with_capacity(self.vars.len() + 1);
         for &i in self.vars {
             let c = if self.by_count { 1.0 } else { p.cost_of(i) };
-            let mine: Vec<(u16, microlp::Variable)> = self
-                .cover
-                .slots(p, i)
-                .into_iter()
-                .map(|t| (t, add(&mut lp, c)))
-                .collect();
+            let mine = self.slot_vars(&mut lp, i, c, integral);
             if mine.len() > 1 {
-                let terms: Vec<_> = mine.iter().map(|&(_, v)| (v, 1.0)).collect();
-                lp.add_constraint(terms.as_slice(), ComparisonOp::Le, 1.0);
+                add_sum(&mut lp, &mine, ComparisonOp::Le);
             }
             slots.push(mine);
         }
         if let Some(f) = self.cover.forced {
-            let mine: Vec<(u16, microlp::Variable)> = self
-                .cover
-                .slots(p, f)
-                .into_iter()
-                .map(|t| (t, add(&mut lp, 0.0)))
-                .collect();
+            let mine = self.slot_vars(&mut lp, f, 0.0, integral);
             if !mine.is_empty() {
-                let terms: Vec<_> = mine.iter().map(|&(_, v)| (v, 1.0)).collect();
-                lp.add_constraint(terms.as_slice(), ComparisonOp::Eq, 1.0);
+                add_sum(&mut lp, &mine, ComparisonOp::Eq);
             }
             slots.push(mine);
         }
+        self.add_covers(&mut lp, &slots);
+        self.add_caps(&mut lp, &slots[..self.vars.len()]);
+        (lp, slots)
+    }
+
+    /// Candidate `i`'s variables, one per team it can add to, of objective
+    /// coefficient `c`.
+    fn slot_vars(
+        &self,
+        lp: &mut microlp::Problem,
+        i: usize,
+        c: f64,
+        integral: bool,
+    ) -> Vec<(u16, microlp::Variable)> {
+        let mut add = || match integral {
+            true => lp.add_binary_var(c),
+            false => lp.add_var(c, (0.0, 1.0)),
+        };
+        let teams = self.cover.slots(self.problem, i);
+        teams.into_iter().map(|t| (t, add())).collect()
+    }
+
+    /// The covering constraints: per team and needed column.
+    fn add_covers(&self, lp: &mut microlp::Problem, slots: &Slots) {
+        let p = self.problem;
         let everyone: Vec<usize> = self.vars.iter().copied().chain(self.cover.forced).collect();
         for (t, (columns, need)) in self.cover.teams.iter().enumerate() {
             for (&k, &need) in columns.iter().zip(need) {
                 let terms: Vec<(microlp::Variable, f64)> = everyone
                     .iter()
-                    .zip(&slots)
+                    .zip(slots)
                     .filter_map(|(&i, mine)| {
                         // Capping at the need keeps the integer program and
                         // tightens its relaxation.
@@ -214,7 +229,11 @@ impl Program<'_> {
                 lp.add_constraint(terms.as_slice(), ComparisonOp::Ge, need - CAP_TOL);
             }
         }
-        let chosen = &slots[..self.vars.len()];
+    }
+
+    /// The count and cost caps on the `chosen` variables, where they bind.
+    fn add_caps(&self, lp: &mut microlp::Problem, chosen: &[Vec<(u16, microlp::Variable)>]) {
+        let p = self.problem;
         let per_var = |w: &dyn Fn(usize) -> f64| -> Vec<(microlp::Variable, f64)> {
             self.vars
                 .iter()
@@ -234,7 +253,6 @@ impl Program<'_> {
             let terms = per_var(&|i| p.cost_of(i));
             lp.add_constraint(terms.as_slice(), ComparisonOp::Le, cap);
         }
-        (lp, slots)
     }
 
     /// A lower bound on the program's optimal cost (its linear relaxation), or
@@ -252,33 +270,19 @@ impl Program<'_> {
         limit: Option<Duration>,
     ) -> Result<Answer, ExactError> {
         if self.cover.is_empty() {
-            return Ok(Answer::Found {
+            return Ok(Answer::Found(Solution {
                 chosen: Vec::new(),
                 teams: Vec::new(),
                 forced_team: 0,
                 proven: true,
-                bound: Some(0.0),
-            });
+            }));
         }
         if self.cover.forced.is_none() && (self.most == 0 || self.vars.is_empty()) {
             return Ok(Answer::Infeasible);
         }
         let mut warm = warm.map(<[(u32, u16)]>::to_vec);
-        if self.branch_first
-            && self.cover.teams.len() == 1
-            && self.cover.forced.is_none()
-            && !self.by_count
-            && self.most.min(self.vars.len()) <= branch::MOST
-        {
-            match self.branch_and_bound(warm.as_deref()) {
-                Found::Optimal(chosen) => return Ok(self.found(chosen)),
-                Found::Infeasible => return Ok(Answer::Infeasible),
-                Found::Stopped(best) => {
-                    if let Some(best) = best {
-                        warm = Some(best.iter().map(|&j| (self.vars[j] as u32, 0)).collect());
-                    }
-                }
-            }
+        if let Some(answer) = self.dedicated(&mut warm) {
+            return Ok(answer);
         }
         let (lp, slots) = self.build(true);
         let mut options = SolveOptions::default();
@@ -290,16 +294,45 @@ impl Program<'_> {
             Err(microlp::Error::Infeasible) => return Ok(Answer::Infeasible),
             Err(e) => return Err(ExactError::Solver(e.to_string())),
         };
-        let Some(solution) = outcome.solution() else {
-            return Ok(Answer::Stopped);
-        };
+        Ok(match outcome.solution() {
+            Some(solution) => self.read(solution, &slots),
+            None => Answer::Stopped,
+        })
+    }
+
+    /// The dedicated search's answer where it applies ([`Program::branch_first`])
+    /// and settles the program; where it stops first, its best cover becomes
+    /// the `warm` start.
+    fn dedicated(&self, warm: &mut Option<Vec<(u32, u16)>>) -> Option<Answer> {
+        let applies = self.branch_first
+            && self.cover.teams.len() == 1
+            && self.cover.forced.is_none()
+            && !self.by_count
+            && self.most.min(self.vars.len()) <= branch::MOST;
+        if !applies {
+            return None;
+        }
+        match self.branch_and_bound(warm.as_deref()) {
+            Found::Optimal(chosen) => Some(self.found(chosen)),
+            Found::Infeasible => Some(Answer::Infeasible),
+            Found::Stopped(best) => {
+                if let Some(best) = best {
+                    *warm = Some(best.iter().map(|&j| (self.vars[j] as u32, 0)).collect());
+                }
+                None
+            }
+        }
+    }
+
+    /// The members and teams of the solver's `solution`.
+    fn read(&self, solution: &microlp::Solution, slots: &Slots) -> Answer {
         let team_of = |mine: &[(u16, microlp::Variable)]| {
             mine.iter()
                 .find(|&&(_, v)| solution.var_value_raw(v) > 0.5)
                 .map(|&(t, _)| t)
         };
         let (mut chosen, mut teams) = (Vec::new(), Vec::new());
-        for (&i, mine) in self.vars.iter().zip(&slots) {
+        for (&i, mine) in self.vars.iter().zip(slots) {
             if let Some(t) = team_of(mine) {
                 chosen.push(i as u32);
                 teams.push(t);
@@ -309,12 +342,11 @@ impl Program<'_> {
             Some(_) => slots.last().and_then(|m| team_of(m)).unwrap_or(0),
             None => 0,
         };
-        Ok(Answer::Found {
+        Answer::Found(Solution {
             chosen,
             teams,
             forced_team,
             proven: solution.status() == SolutionStatus::Optimal,
-            bound: solution.stats().best_bound,
         })
     }
 
@@ -349,17 +381,12 @@ impl Program<'_> {
 
     /// The answer of a proven cover: positions into `vars`, all in team 0.
     fn found(&self, chosen: Vec<usize>) -> Answer {
-        let cost = chosen
-            .iter()
-            .map(|&j| self.problem.cost_of(self.vars[j]))
-            .sum();
-        Answer::Found {
+        Answer::Found(Solution {
             teams: vec![0; chosen.len()],
             chosen: chosen.into_iter().map(|j| self.vars[j] as u32).collect(),
             forced_team: 0,
             proven: true,
-            bound: Some(cost),
-        }
+        })
     }
 
     /// The solver's start values for the members `warm` in their teams (a

@@ -136,7 +136,7 @@ fn whole(
 /// arriving by `max_time`), with at most `max_robots` members: [`min_cost`]
 /// without its ties (a cheapest coalition, not the one of fewest members and
 /// earliest arrival among the cheapest; the programs that settle the ties are
-/// the hardest ones, one took microlp 7 s at 5,000 robots).
+/// the hardest ones).
 pub(super) fn min_cost_in(
     problem: &Problem,
     pool: &[usize],
@@ -370,29 +370,23 @@ impl Search<'_> {
             nodes,
         };
         let warm = self.best.as_ref().map(|b| b.0.clone());
-        let (chosen, teams, forced_team, proven) =
-            match program.solve(warm.as_deref(), remaining)? {
-                Answer::Infeasible => return Ok(Step::Infeasible),
-                Answer::Stopped if nodes.is_some() => return Ok(Step::Unsettled),
-                Answer::Stopped => return Ok(Step::Halted),
-                Answer::Found {
-                    chosen,
-                    teams,
-                    forced_team,
-                    proven,
-                    ..
-                } => (chosen, teams, forced_team, proven),
-            };
-        let cost = chosen
+        let found = match program.solve(warm.as_deref(), remaining)? {
+            Answer::Infeasible => return Ok(Step::Infeasible),
+            Answer::Stopped if nodes.is_some() => return Ok(Step::Unsettled),
+            Answer::Stopped => return Ok(Step::Halted),
+            Answer::Found(found) => found,
+        };
+        let cost = found
+            .chosen
             .iter()
             .map(|&m| self.problem.cost_of(m as usize))
             .sum();
-        let pairs: Vec<(u32, u16)> = chosen.into_iter().zip(teams).collect();
+        let pairs: Vec<(u32, u16)> = found.chosen.into_iter().zip(found.teams).collect();
         let mut all = pairs.clone();
-        all.extend(self.forced.map(|f| (f as u32, forced_team)));
+        all.extend(self.forced.map(|f| (f as u32, found.forced_team)));
         self.result.best = Some(verified(self.problem, all, &mut self.scratch)?);
         self.best = Some((pairs, cost));
-        Ok(match (proven, nodes) {
+        Ok(match (found.proven, nodes) {
             (true, _) => Step::Better,
             (false, Some(_)) => Step::Unsettled,
             (false, None) => Step::Halted,
@@ -428,16 +422,21 @@ impl Search<'_> {
         true
     }
 
-    /// The smallest count over capability types ([`super::types`]), at most
-    /// that of the `greedy` cover; once known (and within the cost cap) only
-    /// the cheapest coalition of that many members is left to find, and its
-    /// coalition becomes the best and the `greedy` cover.
+    /// For `min count`, the smallest count over capability types
+    /// ([`super::types`]), at most that of the `greedy` cover; once known (and
+    /// within the cost cap) only the cheapest coalition of that many members
+    /// is left to find, and its coalition becomes the best and the `greedy`
+    /// cover.
     fn fewest(
         &mut self,
+        objective: Objective,
         pool: &[usize],
         others: usize,
         greedy: &mut Option<Known>,
     ) -> Result<Count, ExactError> {
+        if objective == Objective::Cost {
+            return Ok(Count::Open);
+        }
         let most = greedy.as_ref().map_or(others, |(g, _)| g.len());
         let (problem, limits, start) = (self.problem, self.limits, self.start);
         let programs = &mut self.result.programs;
@@ -543,7 +542,14 @@ impl Search<'_> {
                 break;
             }
             let within = f.within(u);
-            let guess = survivors(self.problem, &within, &self.columns, &self.need, room.max(1), true);
+            let guess = survivors(
+                self.problem,
+                &within,
+                &self.columns,
+                &self.need,
+                room.max(1),
+                true,
+            );
             let known = self.best.take();
             match self.cheapest_within(&guess, room, u, Some(GUESS_NODES))? {
                 Step::Infeasible => self.best = known,
@@ -558,6 +564,31 @@ impl Search<'_> {
             }
         }
         Ok(Guess::Open)
+    }
+
+    /// The primary optimum over `vars`, first at guessed caps where the
+    /// fixing `guesses` gives them: the candidates it was found over, or
+    /// `None` when the search ends here (nothing is feasible, or a limit
+    /// stopped it: then not proven).
+    fn primary(
+        &mut self,
+        vars: Vec<usize>,
+        guesses: Option<&lagrange::Fixed>,
+        room: usize,
+    ) -> Result<Option<Vec<usize>>, ExactError> {
+        let step = match guesses.map(|f| self.guesses(f, room)).transpose()? {
+            Some(Guess::Halted) => Step::Halted,
+            Some(Guess::Settled(guess)) => return Ok(Some(guess)),
+            Some(Guess::Open) | None => self.cheapest(&vars, room, self.max_cost)?,
+        };
+        match step {
+            Step::Better => Ok(Some(vars)),
+            Step::Infeasible => Ok(None),
+            Step::Halted | Step::Unsettled => {
+                self.result.proven = false;
+                Ok(None)
+            }
+        }
     }
 
     /// The ties after the primary optimum over `vars`: the count lowered
@@ -696,25 +727,20 @@ fn search(
 ) -> Result<ExtremeResult, ExactError> {
     super::check_model(problem)?;
     let mut s = Search::new(problem, forced, limits);
-    if forced.is_none() && (most == 0 || s.columns.is_empty()) {
-        // Nothing fits (or the task needs nothing, which a valid task never does).
-        return Ok(s.result);
-    }
-    if s.forced_alone(objective) {
+    // Nothing fits (or the task needs nothing, which a valid task never
+    // does), or the forced member alone is the answer.
+    if (forced.is_none() && (most == 0 || s.columns.is_empty())) || s.forced_alone(objective) {
         return Ok(s.result);
     }
     let others = most.saturating_sub(usize::from(forced.is_some()));
     let fit = s.fit();
     let mut greedy = greedy_cover(problem, pool, &s.columns, &s.need, objective)
         .and_then(|(g, c)| fit.admit(g, c, others, &mut s.scratch));
-    let mut count = None;
-    if objective == Objective::Count {
-        match s.fewest(pool, others, &mut greedy)? {
-            Count::Nothing => return Ok(s.result),
-            Count::Known(k) => count = Some(k),
-            Count::Open => {}
-        }
-    }
+    let count = match s.fewest(objective, pool, others, &mut greedy)? {
+        Count::Nothing => return Ok(s.result),
+        Count::Known(k) => Some(k),
+        Count::Open => None,
+    };
     // With the count known, ties are broken by cost: what follows is the
     // cheapest coalition of that many members.
     let (by, others) = match count {
@@ -729,28 +755,15 @@ fn search(
         return Ok(s.result);
     }
     let room = room(problem, pool, greedy.as_ref(), by, others);
-    let mut vars = survivors(problem, pool, &s.columns, &s.need, room.max(1), true);
+    let vars = survivors(problem, pool, &s.columns, &s.need, room.max(1), true);
     s.result.candidates = vars.len();
-    if let Some((g, c)) = greedy {
-        if g.iter().all(|m| vars.contains(&(m.0 as usize))) {
-            s.best = Some((g, c));
-        }
-    }
+    s.best = greedy.filter(|(g, _)| g.iter().all(|m| vars.contains(&(m.0 as usize))));
     // Primary objective (cost, or count by lowering the cap), then the ties.
     let big = vars.len() > tuning.guess_above;
-    let guessed = match fixing.as_ref().filter(|_| by == Objective::Cost && big) {
-        Some(f) => s.guesses(f, room)?,
-        None => Guess::Open,
+    let guesses = fixing.as_ref().filter(|_| by == Objective::Cost && big);
+    let Some(vars) = s.primary(vars, guesses, room)? else {
+        return Ok(s.result);
     };
-    match guessed {
-        Guess::Halted => return Ok(s.halted()),
-        Guess::Settled(guess) => vars = guess,
-        Guess::Open => match s.cheapest(&vars, room, s.max_cost)? {
-            Step::Infeasible => return Ok(s.result),
-            Step::Halted | Step::Unsettled => return Ok(s.halted()),
-            Step::Better => {}
-        },
-    }
     if !tuning.ties && objective == Objective::Cost {
         s.result.bound = s.forced_cost + s.best_count_cost().1;
         return Ok(s.result);

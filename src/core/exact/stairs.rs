@@ -244,9 +244,9 @@ impl<'a> Sweep<'a> {
         let chosen = match program.solve(warm.as_deref(), remaining)? {
             Answer::Infeasible => return Ok(Step::Infeasible),
             Answer::Stopped => return Ok(Step::Halted),
-            Answer::Found { chosen, proven, .. } => {
-                self.out.proven &= proven;
-                chosen
+            Answer::Found(found) => {
+                self.out.proven &= found.proven;
+                found.chosen
             }
         };
         let pairs = chosen.iter().map(|&m| (m, 0)).collect();

@@ -334,20 +334,13 @@ impl Sweep<'_> {
         let warm = self.warm_start(others, &vars);
         let program = Program::cheapest(self.problem, &vars, &level.cover, others, level.cost_cap);
         self.result.subproblems += 1;
-        let (chosen, teams, forced_team, proven) =
-            match program.solve(warm.as_deref(), self.remaining())? {
-                Answer::Infeasible => return Ok(None),
-                Answer::Stopped => return Err(Halt::Limit),
-                Answer::Found {
-                    chosen,
-                    teams,
-                    forced_team,
-                    proven,
-                    ..
-                } => (chosen, teams, forced_team, proven),
-            };
-        let (cost, count) = self.record(level.h, chosen, teams, forced_team)?;
-        if !proven {
+        let found = match program.solve(warm.as_deref(), self.remaining())? {
+            Answer::Infeasible => return Ok(None),
+            Answer::Stopped => return Err(Halt::Limit),
+            Answer::Found(found) => found,
+        };
+        let (cost, count) = self.record(level.h, found.chosen, found.teams, found.forced_team)?;
+        if !found.proven {
             self.result.optimal = false;
             return Err(Halt::Limit);
         }

@@ -39,8 +39,8 @@
 //!    team the coalition meets the bound and is the minimum. Otherwise step 4
 //!    runs on the joint program from the better of the two bounds (with every
 //!    team's variables: one general integer per type and team), and only under
-//!    a wall time (at 1,000 robots one such program took 5-54 s); without one
-//!    the answer is a halt.
+//!    a wall time (one such program can take many seconds,
+//!    `results/extremes.md`); without one the answer is a halt.
 //!
 //! Costs play no part: ties in the count are broken by the caller. Each integer
 //! program and the relaxation count as one program against the limits.
@@ -224,38 +224,12 @@ fn group(
     most: usize,
 ) -> Vec<Type> {
     let w = columns.len();
-    let mut flat = Vec::with_capacity(pool.len() * w);
-    let mut ids = Vec::with_capacity(pool.len());
-    for &i in pool {
-        let row = problem.ext_row(i);
-        let at = flat.len();
-        flat.extend(columns.iter().zip(caps).map(|(&k, &d)| row[k].min(d)));
-        if flat[at..].iter().any(|&x| x > 0.0) {
-            ids.push(i);
-        } else {
-            flat.truncate(at);
-        }
-    }
+    let (flat, ids) = capped(problem, pool, columns, caps);
     let row_of = |j: usize| &flat[j * w..(j + 1) * w];
     // The distinct rows by hashing, then the types by row and each type's
     // members by cost, arrival and index: the order of one sort of the
-    // candidates by all four (10% fewer cycles in the smallest coalition at
-    // 10,000 robots, where the sort compared rows about 75,000 times).
-    let mut index: HashMap<Vec<u64>, usize, FixedState> = HashMap::default();
-    let mut key: Vec<u64> = Vec::with_capacity(w);
-    let mut buckets: Vec<(usize, Vec<usize>)> = Vec::new();
-    for (j, &i) in ids.iter().enumerate() {
-        key.clear();
-        // `+ 0.0`: -0.0 and 0.0 are one value (as `==` has them).
-        key.extend(row_of(j).iter().map(|&x| (x + 0.0).to_bits()));
-        match index.get(key.as_slice()) {
-            Some(&b) => buckets[b].1.push(i),
-            None => {
-                index.insert(key.clone(), buckets.len());
-                buckets.push((j, vec![i]));
-            }
-        }
-    }
+    // candidates by all four.
+    let mut buckets = buckets(&flat, w, &ids);
     let by_row = |a: &[f64], b: &[f64]| {
         a.iter()
             .zip(b)
@@ -279,6 +253,55 @@ fn group(
             }
         })
         .collect()
+}
+
+/// The rows of the candidates of `pool` that add to some column, capped at
+/// `caps` and laid end to end, and those candidates.
+fn capped(
+    problem: &Problem,
+    pool: &[usize],
+    columns: &[usize],
+    caps: &[f64],
+) -> (Vec<f64>, Vec<usize>) {
+    let w = columns.len();
+    let mut flat = Vec::with_capacity(pool.len() * w);
+    let mut ids = Vec::with_capacity(pool.len());
+    for &i in pool {
+        let row = problem.ext_row(i);
+        let at = flat.len();
+        flat.extend(columns.iter().zip(caps).map(|(&k, &d)| row[k].min(d)));
+        if flat[at..].iter().any(|&x| x > 0.0) {
+            ids.push(i);
+        } else {
+            flat.truncate(at);
+        }
+    }
+    (flat, ids)
+}
+
+/// The candidates `ids` (of rows `flat`, `w` wide) by distinct row: each
+/// row's first position and its candidates, in the order first seen.
+fn buckets(flat: &[f64], w: usize, ids: &[usize]) -> Vec<(usize, Vec<usize>)> {
+    let mut index: HashMap<Vec<u64>, usize, FixedState> = HashMap::default();
+    let mut key: Vec<u64> = Vec::with_capacity(w);
+    let mut buckets: Vec<(usize, Vec<usize>)> = Vec::new();
+    for (j, &i) in ids.iter().enumerate() {
+        key.clear();
+        // `+ 0.0`: -0.0 and 0.0 are one value (as `==` has them).
+        key.extend(
+            flat[j * w..(j + 1) * w]
+                .iter()
+                .map(|&x| (x + 0.0).to_bits()),
+        );
+        match index.get(key.as_slice()) {
+            Some(&b) => buckets[b].1.push(i),
+            None => {
+                index.insert(key.clone(), buckets.len());
+                buckets.push((j, vec![i]));
+            }
+        }
+    }
+    buckets
 }
 
 /// The types that fewer than `most` usable robots of other types dominate

@@ -92,9 +92,8 @@ impl Covers {
     /// candidates, none of them `blocked`, costing less than `below` (`None`:
     /// none found). Each size searches below the size before (a cover no
     /// cheaper adds nothing). One search for all sizes, cut at each depth by
-    /// the best of one member more, cut too loosely near the root: at 2,000
-    /// robots (D 6, seeds 1, 4, 5) whole solves took 2-8% more instructions
-    /// with it.
+    /// the best of one member more, cut too loosely near the root (whole
+    /// solves took more instructions with it, `results/interior.md`).
     pub fn table(
         &self,
         most: usize,

@@ -62,20 +62,9 @@ pub(super) fn ladder(ctx: &Context, archive: &mut Archive) -> usize {
             .filter(|q| q.1 <= k)
             .map(|q| q.0)
             .fold(f64::INFINITY, f64::min);
-        let mut lo = times.partition_point(|&t| t <= fastest);
-        let mut hi = times.partition_point(|&t| t < known).min(last + 1);
-        let mut best = None;
-        while lo < hi {
-            let mid = lo + (hi - lo) / 2;
-            match at(mid).filter(|s| s.len() <= k) {
-                Some(s) => {
-                    best = Some(s);
-                    hi = mid;
-                }
-                None => lo = mid + 1,
-            }
-        }
-        found.extend(best);
+        let lo = times.partition_point(|&t| t <= fastest);
+        let hi = times.partition_point(|&t| t < known).min(last + 1);
+        found.extend(first_within(&mut at, lo, hi, k));
     }
     let mut scratch = Scratch::default();
     let mut offered = 0;
@@ -83,6 +72,28 @@ pub(super) fn ladder(ctx: &Context, archive: &mut Archive) -> usize {
         offered += usize::from(offer(p, archive, pairs, &mut scratch));
     }
     offered
+}
+
+/// The staffing (`at`) of the first position in `lo..hi` that `at` staffs
+/// with at most `k` members, by bisection.
+fn first_within(
+    at: &mut impl FnMut(usize) -> Option<Vec<(u32, u16)>>,
+    mut lo: usize,
+    mut hi: usize,
+    k: usize,
+) -> Option<Vec<(u32, u16)>> {
+    let mut best = None;
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        match at(mid).filter(|s| s.len() <= k) {
+            Some(s) => {
+                best = Some(s);
+                hi = mid;
+            }
+            None => lo = mid + 1,
+        }
+    }
+    best
 }
 
 /// At most `k` members arriving by `by`, with their teams (`None`: none

@@ -11,8 +11,7 @@
 //!    more teams): for each count below the fastest coalition's, down to the
 //!    fewest that can staff every team at all, the first arrival of a
 //!    coalition of that many members, bisected over the arrival order with
-//!    each team's fewest cover. The search leaves these out most: at 2,000
-//!    robots they held 2-4% of the exact front's hypervolume where missing.
+//!    each team's fewest cover. The search leaves these out most.
 //! 1. **Single-member moves** ([`moves`]), each member keeping its team:
 //!    *drop* the dearest member whose team (the whole coalition in coverage
 //!    `task`) still covers its requirement without it; else *swap* a member,
