@@ -148,14 +148,10 @@ impl Prefixes<'_> {
         Some((prefix, teams))
     }
 
-    /// The shortest feasible prefix from `lo` up (coverage `subtasks`; with
-    /// `prove` false, the first the short checks find feasible). Up from `lo`
-    /// (galloping) with short checks, which find the teams of most feasible
-    /// prefixes but prove no prefix infeasible, to a prefix known feasible
-    /// (the whole prefix when none is found); then, the answer in between
-    /// (feasibility only grows with the prefix), the one just below the known
-    /// feasible one first: when it is infeasible (the usual case) the answer
-    /// is found with a single proof; else bisection, every check exact.
+    /// The shortest feasible prefix from `lo` up in coverage `subtasks` (with
+    /// `prove` false, the first the short checks find feasible): galloping
+    /// with short checks, then the one just below, then bisection (see the
+    /// module docs).
     fn shortest(&mut self, lo: usize, prove: bool, scratch: &mut Scratch) -> Option<usize> {
         let n = self.order.len();
         let (mut step, mut at) = (1, lo);
@@ -685,7 +681,8 @@ mod tests {
         // from the first prefix, the teams do not), two robots of no use, r3
         // (s0 = 2): the shortest feasible prefix has 4 members; the short
         // checks gallop over 1, 2, 3, 5.
-        use crate::core::model::{CriteriaWeights, Robot, SubTask, Task};
+        use crate::core::exact::cases::task_of;
+        use crate::core::model::{Robot, SubTask};
         let robot = |i: usize, s0: f64| Robot {
             id: format!("r{i}"),
             sensing: vec![s0, 0.0],
@@ -705,18 +702,8 @@ mod tests {
             sensing: vec![2.0, 0.0],
             actuating: vec![0.0, 0.0],
         };
-        let task = Task {
-            id: "t".into(),
-            target: [0.0; 3],
-            subtasks: vec![sub(1), sub(2)],
-            locational_constraints: vec![],
-            max_robots: 10,
-            max_time: 1e9,
-            max_cost: 1e9,
-            min_battery: 0.0,
-            criteria_weights: CriteriaWeights::default(),
-            coverage: Coverage::Subtasks,
-        };
+        let mut task = task_of(vec![sub(1), sub(2)], Vec::new(), Coverage::Subtasks);
+        task.max_robots = 10;
         let idx: Vec<usize> = (0..robots.len()).collect();
         let p = Problem::new(&robots, &idx, &task, FeasibilityWeights::default());
         let f = fastest(&p, &mut Scratch::default()).expect("feasible");

@@ -117,15 +117,15 @@ pub fn team_staircase_seeds(problem: &Problem, budget: Option<Duration>) -> Vec<
     let mut before = f64::INFINITY;
     let mut out = Vec::new();
     let mut covers = teamwise::TeamCovers::default();
+    let whole = ExactLimits {
+        time: budget,
+        programs: Some(TEAM_STAIRS_PROGRAMS),
+        ..ExactLimits::default()
+    };
     while programs < TEAM_STAIRS_PROGRAMS {
-        let limits = ExactLimits {
-            time: budget.map(|b| b.saturating_sub(start.elapsed())),
-            programs: Some(TEAM_STAIRS_PROGRAMS - programs),
-            ..ExactLimits::default()
-        };
-        if limits.time.is_some_and(|t| t.is_zero()) {
+        let Some(limits) = whole.left(start, programs) else {
             break;
-        }
+        };
         let Some(Ok(r)) = teamwise::min_cost_by_teams_within(problem, &limits, before, &mut covers)
         else {
             break;

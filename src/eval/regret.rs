@@ -18,7 +18,7 @@
 use super::experiments::{generate_in, points, problem_of, record, run, run_id, Progress};
 use super::plan::{Config, Plan, Size};
 use super::raw::{RawData, RegretRecord, StaffingRecord};
-use crate::core::exact::single_objective::{min_cost, min_count};
+use crate::core::exact::single_objective::{min_cost, min_count, ExtremeResult};
 use crate::core::exact::{exact_front, ExactLimits};
 use crate::core::extreme_seeds::fastest;
 use crate::core::metrics::Point;
@@ -75,8 +75,7 @@ fn exact_extremes(problem: &Problem, limit: f64) -> Extremes {
     let time = fastest(problem, &mut Scratch::default()).map_or((None, false), |s| {
         (Some(problem.objectives(&s.members)[0]), s.proven)
     });
-    let from = |r: Result<crate::core::exact::single_objective::ExtremeResult, _>, k: usize| match r
-    {
+    let from = |r: Result<ExtremeResult, _>, k: usize| match r {
         // The optimum is known when proven, or when the value meets the
         // proven bound (the type programs' count, its cost tie open).
         Ok(r) => {

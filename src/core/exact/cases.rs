@@ -29,6 +29,36 @@ pub(super) fn front_within_thresholds(p: &Problem) -> Vec<Point> {
         .collect()
 }
 
+/// A task of `subtasks` and `constraints` at the origin, with thresholds that
+/// do not bind (at most 50 robots).
+pub(crate) fn task_of(
+    subtasks: Vec<SubTask>,
+    constraints: Vec<LocationalConstraint>,
+    coverage: Coverage,
+) -> Task {
+    Task {
+        id: "t".into(),
+        target: [0.0; 3],
+        subtasks,
+        locational_constraints: constraints,
+        max_robots: 50,
+        max_time: 1e9,
+        max_cost: 1e9,
+        min_battery: 0.0,
+        criteria_weights: CriteriaWeights::default(),
+        coverage,
+    }
+}
+
+/// A `same` constraint on sensor and actuator `k`.
+pub(crate) fn same_on(k: usize) -> LocationalConstraint {
+    LocationalConstraint {
+        sensor: k,
+        actuator: k,
+        relation: Relation::Same,
+    }
+}
+
 /// A `generate` scenario in coverage `task`, battery-filtered.
 pub(super) fn generated_problem(robots: usize, seed: u64, demand: u32) -> Problem {
     let mut s = generate(robots, seed, demand);
@@ -70,24 +100,8 @@ pub(super) fn random_subtasks_problem(
             ],
         })
         .collect();
-    let mut task = Task {
-        id: "t".into(),
-        target: [0.0; 3],
-        subtasks,
-        locational_constraints: (0..rng.gen_range(0..=2))
-            .map(|k| LocationalConstraint {
-                sensor: k,
-                actuator: k,
-                relation: Relation::Same,
-            })
-            .collect(),
-        max_robots: 50,
-        max_time: 1e9,
-        max_cost: 1e9,
-        min_battery: 0.0,
-        criteria_weights: CriteriaWeights::default(),
-        coverage: Coverage::Subtasks,
-    };
+    let constraints = (0..rng.gen_range(0..=2)).map(same_on).collect();
+    let mut task = task_of(subtasks, constraints, Coverage::Subtasks);
     if case % 2 == 1 {
         task.max_robots = rng.gen_range(2..=6);
         task.max_time = f64::from(rng.gen_range(20..=50));
@@ -142,31 +156,16 @@ pub(super) fn random_task_problem(rng: &mut rand_pcg::Pcg64, case: usize) -> Pro
             position: [f64::from(rng.gen_range(1..5)) * 10.0, 0.0, 0.0],
         })
         .collect();
-    let mut task = Task {
-        id: "t".into(),
-        target: [0.0; 3],
-        subtasks: vec![SubTask {
-            name: "a".into(),
-            sensing: vec![
-                f64::from(rng.gen_range(0..=4)),
-                f64::from(rng.gen_range(1..=4)),
-            ],
-            actuating: vec![f64::from(rng.gen_range(0..=4)), 0.0],
-        }],
-        locational_constraints: (0..rng.gen_range(0..=2))
-            .map(|k| LocationalConstraint {
-                sensor: k,
-                actuator: k,
-                relation: Relation::Same,
-            })
-            .collect(),
-        max_robots: 50,
-        max_time: 1e9,
-        max_cost: 1e9,
-        min_battery: 0.0,
-        criteria_weights: CriteriaWeights::default(),
-        coverage: crate::core::model::Coverage::Task,
+    let subtask = SubTask {
+        name: "a".into(),
+        sensing: vec![
+            f64::from(rng.gen_range(0..=4)),
+            f64::from(rng.gen_range(1..=4)),
+        ],
+        actuating: vec![f64::from(rng.gen_range(0..=4)), 0.0],
     };
+    let constraints = (0..rng.gen_range(0..=2)).map(same_on).collect();
+    let mut task = task_of(vec![subtask], constraints, Coverage::Task);
     // Every other case with binding thresholds: the front within them is
     // the enumerated front's points within them (a point dominating one
     // within the thresholds is within them too).

@@ -63,6 +63,14 @@ use std::time::Instant;
 /// the program (chosen by the exact fronts' times in `results/exact.md`).
 pub const NODES: usize = 256;
 
+/// The work the tables may do: the sweep's limits and start, and the
+/// programs it has solved (which the tables' programs add to).
+pub(super) struct Budget<'b> {
+    pub limits: &'b ExactLimits,
+    pub start: Instant,
+    pub programs: &'b mut u64,
+}
+
 /// A set of candidates (sorted indices) and its cost.
 type Set = (f64, Vec<u32>);
 
@@ -142,20 +150,18 @@ impl Tables {
     }
 
     /// Computes the `B` tables of level `h` over `prefix` (the candidates
-    /// before it). Counts its programs in `programs`; false when a limit
+    /// before it). Counts its programs in the `budget`; false when a limit
     /// stopped a program before its proof (the tables are then unusable).
     pub(super) fn enter(
         &mut self,
         h: usize,
         prefix: &[usize],
-        limits: &ExactLimits,
-        start: Instant,
-        programs: &mut u64,
+        budget: &mut Budget,
     ) -> Result<bool, ExactError> {
         self.h = h;
         self.cache.clear();
         for t in 0..self.alone.len() {
-            let Some(table) = self.table_of(t, Some(h), prefix, limits, start, programs)? else {
+            let Some(table) = self.table_of(t, Some(h), prefix, budget)? else {
                 return Ok(false);
             };
             self.level[t] = table;
@@ -170,9 +176,7 @@ impl Tables {
         t: usize,
         forced: Option<usize>,
         pool: &[usize],
-        limits: &ExactLimits,
-        start: Instant,
-        programs: &mut u64,
+        budget: &mut Budget,
     ) -> Result<Option<Table>, ExactError> {
         let team = &self.alone[t];
         let mut table: Table = vec![None; self.most + 1];
@@ -192,16 +196,11 @@ impl Tables {
         let extra = usize::from(forced.is_some());
         let mut cap = self.most;
         loop {
-            let left = ExactLimits {
-                time: limits.time.map(|l| l.saturating_sub(start.elapsed())),
-                programs: limits.programs.map(|m| m.saturating_sub(*programs)),
-                candidates: None,
-            };
-            if left.programs == Some(0) || left.time.is_some_and(|l| l.is_zero()) {
+            let Some(left) = budget.limits.left(budget.start, *budget.programs) else {
                 return Ok(None);
-            }
+            };
             let r = min_cost_with(team, pool, forced, cap + extra, &left)?;
-            *programs += r.programs.max(1);
+            *budget.programs += r.programs.max(1);
             if !r.proven {
                 return Ok(None);
             }
@@ -295,9 +294,7 @@ impl Tables {
         prefix: &[usize],
         others: usize,
         max_cost: f64,
-        limits: &ExactLimits,
-        start: Instant,
-        programs: &mut u64,
+        budget: &mut Budget,
     ) -> Result<Settled, ExactError> {
         let teams = self.alone.len();
         // Nodes to build (`h`'s team, the exclusions): first the roots.
@@ -308,7 +305,7 @@ impl Tables {
         let mut expanded = 0;
         loop {
             for (last, excluded) in pending.drain(..) {
-                match self.node(prefix, last, excluded, others, limits, start, programs)? {
+                match self.node(prefix, last, excluded, others, budget)? {
                     Some(Some(n)) if n.bound <= max_cost + CAP_TOL => open.push(n),
                     Some(_) => {}
                     None => return Ok(Settled::Unsettled),
@@ -342,16 +339,13 @@ impl Tables {
     /// The node of `h` in team `last` under `excluded` (over `prefix`, the
     /// candidates before `h`): `Some(None)` when its tables admit no
     /// coalition, `None` when a limit stopped a table.
-    #[allow(clippy::too_many_arguments)]
     fn node(
         &mut self,
         prefix: &[usize],
         last: usize,
         excluded: Vec<Vec<u32>>,
         others: usize,
-        limits: &ExactLimits,
-        start: Instant,
-        programs: &mut u64,
+        budget: &mut Budget,
     ) -> Result<Option<Option<Node>>, ExactError> {
         let mut tables = Vec::with_capacity(excluded.len());
         for (t, out) in excluded.iter().enumerate() {
@@ -371,7 +365,7 @@ impl Tables {
                 .filter(|&i| out.binary_search(&(i as u32)).is_err())
                 .collect();
             let forced = with_h.then_some(self.h);
-            let Some(table) = self.table_of(t, forced, &pool, limits, start, programs)? else {
+            let Some(table) = self.table_of(t, forced, &pool, budget)? else {
                 return Ok(None);
             };
             self.cache.insert(key, table.clone());

@@ -108,7 +108,7 @@
 
 mod branch;
 #[cfg(test)]
-mod cases;
+pub(crate) mod cases;
 mod decompose;
 mod lagrange;
 mod lazy;
@@ -123,7 +123,7 @@ pub mod single_objective;
 
 use super::pareto::Point;
 use super::problem::{Archive, Evaluation, Problem, Scratch};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Why the exact front could not be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -164,6 +164,18 @@ impl ExactLimits {
             time: Some(limit),
             ..ExactLimits::default()
         }
+    }
+
+    /// What is left of the time and programs after `used` programs since
+    /// `start` (no candidate limit); `None` when nothing is.
+    pub(crate) fn left(&self, start: Instant, used: u64) -> Option<ExactLimits> {
+        let left = ExactLimits {
+            time: self.time.map(|l| l.saturating_sub(start.elapsed())),
+            programs: self.programs.map(|m| m.saturating_sub(used)),
+            candidates: None,
+        };
+        let spent = left.programs == Some(0) || left.time.is_some_and(|l| l.is_zero());
+        (!spent).then_some(left)
     }
 }
 

@@ -461,14 +461,12 @@ impl Search<'_> {
     }
 
     /// Exact reduced-cost fixing of `pool` against the `greedy` cover's weight
-    /// ([`super::lagrange`]; no candidate it drops is in a cover as good, and
-    /// a lighter cover it finds replaces `greedy`). `None` where it is of no
-    /// use: in coverage `subtasks` with a forced member (which serves one team
-    /// the programs choose, so the teams' full needs are no relaxation), with
-    /// no candidate allowed for the programs, and for the cost tie of a
-    /// `known_count` over more candidates than the programs may see (its
-    /// bound ignores the count, and the smallest coalition's cost is far above
-    /// it).
+    /// ([`super::lagrange`]; a lighter cover it finds replaces `greedy`).
+    /// `None` where it is of no use: in coverage `subtasks` with a forced
+    /// member (who serves one team, so the teams' full needs are no
+    /// relaxation), with no candidate allowed for the programs, and for the
+    /// cost tie of a `known_count` over more candidates than the programs may
+    /// see (its bound ignores the count).
     fn fix(
         &mut self,
         pool: &[usize],
@@ -529,12 +527,8 @@ impl Search<'_> {
         }
     }
 
-    /// The cheapest cover's first programs, at guessed caps between the
-    /// Lagrangian bound and the best known ([`GUESSES`]): the fixing at such a
-    /// cap leaves far fewer candidates, and a program over those that finds a
-    /// cover within the cap has found the optimum (every cover of weight up to
-    /// the cap is among them); one that proves no such cover exists moves to
-    /// the next guess.
+    /// The cheapest cover's first programs, at the guessed caps of the module
+    /// docs ([`GUESSES`]).
     fn guesses(&mut self, f: &lagrange::Fixed, room: usize) -> Result<Guess, ExactError> {
         for frac in GUESSES {
             let u = f.bound + frac * (f.upper - f.bound);
@@ -681,11 +675,9 @@ fn unassigned(members: Vec<u32>, eval: Evaluation) -> Extreme {
     }
 }
 
-/// The most members besides the forced one a solution as good as the
-/// `greedy` cover can have (no more than `others`): for min cost, no more than
-/// the cheapest candidates of `pool` whose costs fit in the greedy cost; for
-/// min count, no more than the greedy count. Pruning then needs only that
-/// many dominators.
+/// The most members besides the forced one (at most `others`) of a solution
+/// as good as the `greedy` cover: as many of the cheapest candidates of `pool`
+/// as fit in its cost (min cost), or its count (min count).
 fn room(
     problem: &Problem,
     pool: &[usize],
@@ -911,11 +903,10 @@ fn with_forced(chosen: &[u32], forced: Option<usize>) -> Vec<u32> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::cases::{same_on, task_of};
     use super::*;
     use crate::core::generate::generate;
-    use crate::core::model::{
-        CriteriaWeights, LocationalConstraint, Relation, Robot, SubTask, Task,
-    };
+    use crate::core::model::{Coverage, Robot, SubTask};
     use crate::core::pareto::Point;
     use crate::core::problem::{filter_robots, FeasibilityWeights};
     use rand::{Rng, SeedableRng};
@@ -934,31 +925,16 @@ mod tests {
                 position: [f64::from(rng.gen_range(1..4)) * 10.0, 0.0, 0.0],
             })
             .collect();
-        let mut task = Task {
-            id: "t".into(),
-            target: [0.0; 3],
-            subtasks: vec![SubTask {
-                name: "a".into(),
-                sensing: vec![
-                    f64::from(rng.gen_range(0..=4)),
-                    f64::from(rng.gen_range(1..=4)),
-                ],
-                actuating: vec![f64::from(rng.gen_range(0..=3)), 0.0],
-            }],
-            locational_constraints: (0..rng.gen_range(0..=1))
-                .map(|_| LocationalConstraint {
-                    sensor: 0,
-                    actuator: 0,
-                    relation: Relation::Same,
-                })
-                .collect(),
-            max_robots: 50,
-            max_time: 1e9,
-            max_cost: 1e9,
-            min_battery: 0.0,
-            criteria_weights: CriteriaWeights::default(),
-            coverage: crate::core::model::Coverage::Task,
+        let subtask = SubTask {
+            name: "a".into(),
+            sensing: vec![
+                f64::from(rng.gen_range(0..=4)),
+                f64::from(rng.gen_range(1..=4)),
+            ],
+            actuating: vec![f64::from(rng.gen_range(0..=3)), 0.0],
         };
+        let constraints = (0..rng.gen_range(0..=1)).map(|_| same_on(0)).collect();
+        let mut task = task_of(vec![subtask], constraints, Coverage::Task);
         if case % 2 == 1 {
             task.max_robots = rng.gen_range(1..=4);
             task.max_time = f64::from(rng.gen_range(10..=30));
@@ -1090,7 +1066,7 @@ mod tests {
         assert!(found >= 30, "only {found} cheapest coalitions existed");
         for seed in 1..=3 {
             let mut sc = generate(600, seed, 3);
-            sc.task.coverage = crate::core::model::Coverage::Task;
+            sc.task.coverage = Coverage::Task;
             let c = filter_robots(&sc.robots, sc.task.min_battery);
             let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
             let pool: Vec<usize> = (0..p.len()).collect();
@@ -1170,7 +1146,7 @@ mod tests {
     #[test]
     fn a_program_budget_gives_the_best_found_marked_not_proven() {
         let mut s = generate(300, 2, 3);
-        s.task.coverage = crate::core::model::Coverage::Task;
+        s.task.coverage = Coverage::Task;
         let c = filter_robots(&s.robots, s.task.min_battery);
         let p = Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default());
         let full = min_cost(&p, &ExactLimits::none()).unwrap();

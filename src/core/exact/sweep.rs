@@ -1,6 +1,6 @@
 //! The epsilon-constraint sweep over the levels (last members) of the arrival
 //! order; see the module docs of [`super`].
-use super::decompose::{Settled, Tables};
+use super::decompose::{Budget, Settled, Tables};
 use super::program::{Answer, Cover, Program};
 use super::prune::Dominance;
 use super::{ExactError, ExactFront, ExactLimits};
@@ -115,7 +115,12 @@ pub(super) fn run(problem: &Problem, limits: &ExactLimits) -> Result<ExactFront,
         if let Some(t) = tables.as_mut() {
             let r = &mut sweep.result;
             let mut used = r.subproblems + r.relaxations;
-            let entered = t.enter(h, &order[..pos], limits, start, &mut used)?;
+            let mut budget = Budget {
+                limits,
+                start,
+                programs: &mut used,
+            };
+            let entered = t.enter(h, &order[..pos], &mut budget)?;
             r.subproblems = used - r.relaxations;
             if !entered {
                 proven = false;
@@ -379,7 +384,12 @@ impl Sweep<'_> {
         }
         let r = &mut self.result;
         let mut used = r.subproblems + r.relaxations;
-        let settled = t.settle(prefix, others, max_cost, self.limits, self.start, &mut used)?;
+        let mut budget = Budget {
+            limits: self.limits,
+            start: self.start,
+            programs: &mut used,
+        };
+        let settled = t.settle(prefix, others, max_cost, &mut budget)?;
         r.subproblems = used - r.relaxations;
         Ok(settled)
     }

@@ -152,20 +152,9 @@ impl Search<'_> {
     /// Team `t`'s cheapest cover without the candidates of `excluded`, by its
     /// program.
     fn solve_team(&mut self, t: usize, excluded: &[usize]) -> Result<Team, ExactError> {
-        let limits = ExactLimits {
-            time: self
-                .limits
-                .time
-                .map(|l| l.saturating_sub(self.start.elapsed())),
-            programs: self
-                .limits
-                .programs
-                .map(|m| m.saturating_sub(self.programs)),
-            candidates: None,
-        };
-        if limits.programs == Some(0) || limits.time.is_some_and(|l| l.is_zero()) {
+        let Some(limits) = self.limits.left(self.start, self.programs) else {
             return Ok(Team::Halted);
-        }
+        };
         let pool: Vec<usize> = self
             .pool
             .iter()

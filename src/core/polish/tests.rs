@@ -1,8 +1,9 @@
 use super::cover::Covers;
 use super::*;
+use crate::core::exact::cases::task_of;
 use crate::core::extreme_seeds::quick;
 use crate::core::generate::generate;
-use crate::core::model::{Coverage, CriteriaWeights, Robot, SubTask, Task};
+use crate::core::model::{Coverage, Robot, SubTask, Task};
 use crate::core::pareto::weakly_dominates;
 use crate::core::problem::{filter_robots, FeasibilityWeights};
 use rand::{Rng, SeedableRng};
@@ -30,26 +31,14 @@ fn robot(id: &str, sensing: [f64; 3], cost: f64, distance: f64) -> Robot {
 
 /// A task of the given sub-tasks' sensing needs.
 fn task(subtasks: &[[f64; 3]], coverage: Coverage) -> Task {
-    Task {
-        id: "t".into(),
-        target: [0.0, 0.0, 0.0],
-        subtasks: subtasks
-            .iter()
-            .enumerate()
-            .map(|(k, s)| SubTask {
-                name: format!("s{k}"),
-                sensing: s.to_vec(),
-                actuating: vec![0.0, 0.0],
-            })
-            .collect(),
-        locational_constraints: Vec::new(),
-        max_robots: 10,
-        max_time: 1e9,
-        max_cost: 1e9,
-        min_battery: 0.0,
-        criteria_weights: CriteriaWeights::default(),
-        coverage,
-    }
+    let subtasks = subtasks.iter().enumerate().map(|(k, s)| SubTask {
+        name: format!("s{k}"),
+        sensing: s.to_vec(),
+        actuating: vec![0.0, 0.0],
+    });
+    let mut task = task_of(subtasks.collect(), Vec::new(), coverage);
+    task.max_robots = 10;
+    task
 }
 
 /// The problem of `robots` (all of them candidates) and `task`.
