@@ -166,11 +166,21 @@ impl ExactLimits {
         }
     }
 
+    /// Whether one more program may start, `used` programs after `start`.
+    pub(crate) fn allow(&self, start: Instant, used: u64) -> bool {
+        self.programs.is_none_or(|m| used < m) && self.time.is_none_or(|t| start.elapsed() < t)
+    }
+
+    /// The wall time left after `start` (`None`: no time limit).
+    pub(crate) fn remaining(&self, start: Instant) -> Option<Duration> {
+        self.time.map(|t| t.saturating_sub(start.elapsed()))
+    }
+
     /// What is left of the time and programs after `used` programs since
     /// `start` (no candidate limit); `None` when nothing is.
     pub(crate) fn left(&self, start: Instant, used: u64) -> Option<ExactLimits> {
         let left = ExactLimits {
-            time: self.time.map(|l| l.saturating_sub(start.elapsed())),
+            time: self.remaining(start),
             programs: self.programs.map(|m| m.saturating_sub(used)),
             candidates: None,
         };

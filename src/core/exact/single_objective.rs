@@ -784,10 +784,9 @@ fn take_program(
     start: Instant,
     programs: &mut u64,
 ) -> Option<Option<Duration>> {
-    let open = limits.programs.is_none_or(|m| *programs < m)
-        && limits.time.is_none_or(|t| start.elapsed() < t);
+    let open = limits.allow(start, *programs);
     *programs += u64::from(open);
-    open.then(|| limits.time.map(|t| t.saturating_sub(start.elapsed())))
+    open.then(|| limits.remaining(start))
 }
 
 /// A coalition of `(candidate, team)` pairs checked by [`super::checked`].

@@ -221,9 +221,7 @@ impl<'a> Sweep<'a> {
         last: Option<&[u32]>,
     ) -> Result<Step, ExactError> {
         let (p, limits) = (self.problem, self.limits);
-        if limits.time.is_some_and(|t| self.start.elapsed() >= t)
-            || limits.programs.is_some_and(|m| self.out.programs >= m)
-        {
+        if !limits.allow(self.start, self.out.programs) {
             return Ok(Step::Halted);
         }
         let vars = survivors(p, pool, &self.columns, &self.need, k, false);
@@ -240,8 +238,7 @@ impl<'a> Sweep<'a> {
             nodes: Some(STEP_NODES),
         };
         self.out.programs += 1;
-        let remaining = limits.time.map(|t| t.saturating_sub(self.start.elapsed()));
-        let chosen = match program.solve(warm.as_deref(), remaining)? {
+        let chosen = match program.solve(warm.as_deref(), limits.remaining(self.start))? {
             Answer::Infeasible => return Ok(Step::Infeasible),
             Answer::Stopped => return Ok(Step::Halted),
             Answer::Found(found) => {

@@ -156,14 +156,7 @@ impl Sweep<'_> {
     /// Whether the budget allows one more program.
     fn budget_left(&self) -> bool {
         let programs = self.result.subproblems + self.result.relaxations;
-        self.limits.programs.is_none_or(|m| programs < m)
-            && self.limits.time.is_none_or(|t| self.start.elapsed() < t)
-    }
-
-    fn remaining(&self) -> Option<std::time::Duration> {
-        self.limits
-            .time
-            .map(|t| t.saturating_sub(self.start.elapsed()))
+        self.limits.allow(self.start, programs)
     }
 
     /// Every front point whose last member is `h`, `prefix` the candidates
@@ -339,7 +332,7 @@ impl Sweep<'_> {
         let warm = self.warm_start(others, &vars);
         let program = Program::cheapest(self.problem, &vars, &level.cover, others, level.cost_cap);
         self.result.subproblems += 1;
-        let found = match program.solve(warm.as_deref(), self.remaining())? {
+        let found = match program.solve(warm.as_deref(), self.limits.remaining(self.start))? {
             Answer::Infeasible => return Ok(None),
             Answer::Stopped => return Err(Halt::Limit),
             Answer::Found(found) => found,
