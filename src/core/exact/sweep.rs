@@ -113,16 +113,7 @@ pub(super) fn run(problem: &Problem, limits: &ExactLimits) -> Result<ExactFront,
             break;
         }
         if let Some(t) = tables.as_mut() {
-            let r = &mut sweep.result;
-            let mut used = r.subproblems + r.relaxations;
-            let mut budget = Budget {
-                limits,
-                start,
-                programs: &mut used,
-            };
-            let entered = t.enter(h, &order[..pos], &mut budget)?;
-            r.subproblems = used - r.relaxations;
-            if !entered {
+            if !sweep.on_budget(|b| t.enter(h, &order[..pos], b))? {
                 proven = false;
                 break;
             }
@@ -375,16 +366,21 @@ impl Sweep<'_> {
             self.result.subproblems += 1;
             return Ok(Settled::Optimal(pairs, team_h));
         }
+        self.on_budget(|b| t.settle(prefix, others, max_cost, b))
+    }
+
+    /// `f` on the team tables' budget: the sweep's limits and programs, the
+    /// programs `f` solves counted as subproblems.
+    fn on_budget<T>(&mut self, f: impl FnOnce(&mut Budget) -> T) -> T {
         let r = &mut self.result;
         let mut used = r.subproblems + r.relaxations;
-        let mut budget = Budget {
+        let out = f(&mut Budget {
             limits: self.limits,
             start: self.start,
             programs: &mut used,
-        };
-        let settled = t.settle(prefix, others, max_cost, &mut budget)?;
+        });
         r.subproblems = used - r.relaxations;
-        Ok(settled)
+        out
     }
 
     /// Whether the last member `h` alone is feasible (`covers`: its row covers
