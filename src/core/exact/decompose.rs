@@ -2,7 +2,7 @@
 //!
 //! A program of the sweep with a variable per robot and sub-task took microlp
 //! seconds at 1,000 robots; each team alone is a plain cover, which the
-//! single-cover machinery of [`super::extremes`] solves in milliseconds. So the
+//! single-cover machinery of [`super::single_objective`] solves in milliseconds. So the
 //! sweep's program `P(h, K)` (the cheapest coalition of the level's last member
 //! `h` and at most `K` members of the prefix before it) is first answered from
 //! per-team tables:
@@ -32,8 +32,7 @@
 //! so the children hold every coalition and each child's combination bounds
 //! its own. Nodes are taken least bound first, and the first whose covers are
 //! disjoint is the optimum. Past [`NODES`] nodes the sweep's solver takes the
-//! program (at 2,000 robots, D 6, 60-65 of some 25,000 programs before
-//! [`NODES`] was raised from 64).
+//! program.
 //!
 //! The tables cost a few single-cover programs per level, and `A` needs no
 //! program at all: the cheapest cover of team `t` by at most `s` candidates of
@@ -54,17 +53,23 @@
 //!   blocks whose optima add up to a bound).
 //! - R. Bellman, "Dynamic Programming", Princeton University Press, 1957 (the
 //!   min-plus combination of the blocks' tables under a shared capacity).
-use super::extremes::min_cost_with;
+use super::single_objective::min_cost_with;
 use super::{ExactError, ExactLimits};
 use crate::core::problem::{Problem, CAP_TOL};
 use std::collections::HashMap;
 use std::time::Instant;
 
 /// Most nodes the branching of one program expands before the solver takes
-/// the program. Exact fronts at 2,000 robots (D 6, seeds 1, 4, 5): 4.4 /
-/// 21.0 / 10.7 s at 256 nodes, 6.9 / 39.8 / 10.2 at 64, 5.0 / 18.1 / 12.9 at
-/// 512.
+/// the program (chosen by the exact fronts' times in `results/exact.md`).
 pub const NODES: usize = 256;
+
+/// The work the tables may do: the sweep's limits and start, and the
+/// programs it has solved (which the tables' programs add to).
+pub(super) struct Budget<'b> {
+    pub limits: &'b ExactLimits,
+    pub start: Instant,
+    pub programs: &'b mut u64,
+}
 
 /// A set of candidates (sorted indices) and its cost.
 type Set = (f64, Vec<u32>);
@@ -145,20 +150,18 @@ impl Tables {
     }
 
     /// Computes the `B` tables of level `h` over `prefix` (the candidates
-    /// before it). Counts its programs in `programs`; false when a limit
+    /// before it). Counts its programs in the `budget`; false when a limit
     /// stopped a program before its proof (the tables are then unusable).
     pub(super) fn enter(
         &mut self,
         h: usize,
         prefix: &[usize],
-        limits: &ExactLimits,
-        start: Instant,
-        programs: &mut u64,
+        budget: &mut Budget,
     ) -> Result<bool, ExactError> {
         self.h = h;
         self.cache.clear();
         for t in 0..self.alone.len() {
-            let Some(table) = self.table_of(t, Some(h), prefix, limits, start, programs)? else {
+            let Some(table) = self.table_of(t, Some(h), prefix, budget)? else {
                 return Ok(false);
             };
             self.level[t] = table;
@@ -173,9 +176,7 @@ impl Tables {
         t: usize,
         forced: Option<usize>,
         pool: &[usize],
-        limits: &ExactLimits,
-        start: Instant,
-        programs: &mut u64,
+        budget: &mut Budget,
     ) -> Result<Option<Table>, ExactError> {
         let team = &self.alone[t];
         let mut table: Table = vec![None; self.most + 1];
@@ -195,16 +196,11 @@ impl Tables {
         let extra = usize::from(forced.is_some());
         let mut cap = self.most;
         loop {
-            let left = ExactLimits {
-                time: limits.time.map(|l| l.saturating_sub(start.elapsed())),
-                programs: limits.programs.map(|m| m.saturating_sub(*programs)),
-                candidates: None,
-            };
-            if left.programs == Some(0) || left.time.is_some_and(|l| l.is_zero()) {
+            let Some(left) = budget.limits.left(budget.start, *budget.programs) else {
                 return Ok(None);
-            }
+            };
             let r = min_cost_with(team, pool, forced, cap + extra, &left)?;
-            *programs += r.programs.max(1);
+            *budget.programs += r.programs.max(1);
             if !r.proven {
                 return Ok(None);
             }
@@ -298,9 +294,7 @@ impl Tables {
         prefix: &[usize],
         others: usize,
         max_cost: f64,
-        limits: &ExactLimits,
-        start: Instant,
-        programs: &mut u64,
+        budget: &mut Budget,
     ) -> Result<Settled, ExactError> {
         let teams = self.alone.len();
         // Nodes to build (`h`'s team, the exclusions): first the roots.
@@ -311,7 +305,7 @@ impl Tables {
         let mut expanded = 0;
         loop {
             for (last, excluded) in pending.drain(..) {
-                match self.node(prefix, last, excluded, others, limits, start, programs)? {
+                match self.node(prefix, last, excluded, others, budget)? {
                     Some(Some(n)) if n.bound <= max_cost + CAP_TOL => open.push(n),
                     Some(_) => {}
                     None => return Ok(Settled::Unsettled),
@@ -345,16 +339,13 @@ impl Tables {
     /// The node of `h` in team `last` under `excluded` (over `prefix`, the
     /// candidates before `h`): `Some(None)` when its tables admit no
     /// coalition, `None` when a limit stopped a table.
-    #[allow(clippy::too_many_arguments)]
     fn node(
         &mut self,
         prefix: &[usize],
         last: usize,
         excluded: Vec<Vec<u32>>,
         others: usize,
-        limits: &ExactLimits,
-        start: Instant,
-        programs: &mut u64,
+        budget: &mut Budget,
     ) -> Result<Option<Option<Node>>, ExactError> {
         let mut tables = Vec::with_capacity(excluded.len());
         for (t, out) in excluded.iter().enumerate() {
@@ -374,7 +365,7 @@ impl Tables {
                 .filter(|&i| out.binary_search(&(i as u32)).is_err())
                 .collect();
             let forced = with_h.then_some(self.h);
-            let Some(table) = self.table_of(t, forced, &pool, limits, start, programs)? else {
+            let Some(table) = self.table_of(t, forced, &pool, budget)? else {
                 return Ok(None);
             };
             self.cache.insert(key, table.clone());

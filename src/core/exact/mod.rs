@@ -1,6 +1,6 @@
 //! The exact Pareto front within the task's thresholds, by an epsilon-constraint
 //! sweep over integer programs; and the exact single-objective extremes
-//! ([`extremes`]).
+//! ([`single_objective`]).
 //!
 //! # Method
 //!
@@ -108,7 +108,7 @@
 
 mod branch;
 #[cfg(test)]
-mod cases;
+pub(crate) mod cases;
 mod decompose;
 mod lagrange;
 mod lazy;
@@ -119,11 +119,11 @@ mod sweep;
 pub mod teamwise;
 mod types;
 
-pub mod extremes;
+pub mod single_objective;
 
 use super::pareto::Point;
 use super::problem::{Archive, Evaluation, Problem, Scratch};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Why the exact front could not be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -143,11 +143,11 @@ pub struct ExactLimits {
     pub time: Option<Duration>,
     /// Programs (integer programs and relaxations) solved; deterministic.
     pub programs: Option<u64>,
-    /// An extreme search ([`extremes`]) stops before its per-robot programs,
+    /// An extreme search ([`single_objective`]) stops before its per-robot programs,
     /// not proven, when more candidates than this are left after its exact
     /// pruning: its coalition is then the best known (for the smallest, the
     /// type programs' coalition, whose count is proven when it meets
-    /// [`extremes::ExtremeResult::bound`]); `Some(0)` skips the fixing too.
+    /// [`single_objective::ExtremeResult::bound`]); `Some(0)` skips the fixing too.
     /// Deterministic. The exact front ignores it.
     pub candidates: Option<usize>,
 }
@@ -164,6 +164,28 @@ impl ExactLimits {
             time: Some(limit),
             ..ExactLimits::default()
         }
+    }
+
+    /// Whether one more program may start, `used` programs after `start`.
+    pub(crate) fn allow(&self, start: Instant, used: u64) -> bool {
+        self.programs.is_none_or(|m| used < m) && self.time.is_none_or(|t| start.elapsed() < t)
+    }
+
+    /// The wall time left after `start` (`None`: no time limit).
+    pub(crate) fn remaining(&self, start: Instant) -> Option<Duration> {
+        self.time.map(|t| t.saturating_sub(start.elapsed()))
+    }
+
+    /// What is left of the time and programs after `used` programs since
+    /// `start` (no candidate limit); `None` when nothing is.
+    pub(crate) fn left(&self, start: Instant, used: u64) -> Option<ExactLimits> {
+        let left = ExactLimits {
+            time: self.remaining(start),
+            programs: self.programs.map(|m| m.saturating_sub(used)),
+            candidates: None,
+        };
+        let spent = left.programs == Some(0) || left.time.is_some_and(|l| l.is_zero());
+        (!spent).then_some(left)
     }
 }
 
@@ -424,7 +446,7 @@ mod tests {
             ExactError::DifferentConstraints
         );
         assert_eq!(
-            extremes::min_cost(&p, &ExactLimits::none()).unwrap_err(),
+            single_objective::min_cost(&p, &ExactLimits::none()).unwrap_err(),
             ExactError::DifferentConstraints
         );
     }
