@@ -2,6 +2,7 @@
 //!
 //! - [`msgs`]: Rust mirrors of `coalition_msgs` (checked against `msg/msg/*.msg`),
 //! - [`convert`]: those messages to and from the application layer's types,
+//! - [`error`]: why the node cannot start,
 //! - [`names`]: every topic name, node names and namespaces,
 //! - [`qos`]: the QoS of every endpoint,
 //! - [`args`]: the ROS command line and environment,
@@ -16,6 +17,7 @@
 pub mod args;
 pub mod backlog;
 pub mod convert;
+pub mod error;
 pub mod marker_msgs;
 pub mod markers;
 pub mod msgs;

@@ -20,6 +20,7 @@ use ros2_client::rcl_interfaces::{
 };
 use ros2_client::{Message, Name, Node, ParameterValue, Server, ServiceMapping, ServiceTypeName};
 
+use super::error::StartError;
 use super::param_descriptors;
 use super::qos;
 
@@ -35,13 +36,13 @@ pub struct ParamServices {
     describe: Srv<DescribeParametersRequest, DescribeParametersResponse>,
 }
 
-fn server<Req, Resp>(node: &mut Node, service: &str, ty: &str) -> Result<Srv<Req, Resp>, String>
+fn server<Req, Resp>(node: &mut Node, service: &str, ty: &str) -> Result<Srv<Req, Resp>, StartError>
 where
     Req: Message + Clone + 'static,
     Resp: Message + 'static,
 {
     let fqn = node.fully_qualified_name();
-    let name = Name::new(&fqn, service).map_err(|e| format!("bad service name {service}: {e}"))?;
+    let name = Name::new(&fqn, service).map_err(|e| StartError::name("service", service, &e))?;
     node.create_server(
         ServiceMapping::Enhanced,
         &name,
@@ -49,13 +50,13 @@ where
         qos::services(),
         qos::services(),
     )
-    .map_err(|e| format!("cannot create the service {fqn}/{service}: {e}"))
+    .map_err(|e| StartError::middleware(format!("create the service {fqn}/{service}"))(&e))
 }
 
 impl ParamServices {
     /// Creates the servers `<node>/get_parameters` ... on `node` (whose
     /// own parameter services must be off).
-    pub fn create(node: &mut Node) -> Result<ParamServices, String> {
+    pub fn create(node: &mut Node) -> Result<ParamServices, StartError> {
         Ok(ParamServices {
             get: server(node, "get_parameters", "GetParameters")?,
             types: server(node, "get_parameter_types", "GetParameterTypes")?,

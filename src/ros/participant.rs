@@ -6,20 +6,19 @@ use ros2_client::Context;
 use rustdds::DomainParticipantBuilder;
 
 use super::args::RosEnv;
+use super::error::StartError;
 
 /// Builds the participant on `ROS_DOMAIN_ID`; when the environment asks for
 /// localhost only, discovery and data use the loopback interface alone.
-pub fn context(env: &RosEnv) -> Result<Context, String> {
+pub fn context(env: &RosEnv) -> Result<Context, StartError> {
     let mut builder = DomainParticipantBuilder::new(env.domain_id);
     if env.localhost_only() {
         builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
     }
-    let participant = builder.build().map_err(|e| {
-        format!(
-            "cannot create the DDS participant on domain {}: {e:?}",
-            env.domain_id
-        )
-    })?;
+    let doing = format!("create the DDS participant on domain {}", env.domain_id);
+    let participant = builder
+        .build()
+        .map_err(|e| StartError::middleware(doing)(&format!("{e:?}")))?;
     Context::from_domain_participant(participant)
-        .map_err(|e| format!("cannot create the ROS context: {e:?}"))
+        .map_err(|e| StartError::middleware("create the ROS context")(&format!("{e:?}")))
 }

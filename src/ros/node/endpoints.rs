@@ -8,6 +8,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use crate::app::MAX_ROBOTS;
+use crate::ros::error::StartError;
 use crate::ros::marker_msgs::MarkerArray;
 use crate::ros::msgs::{
     CoalitionAssignment, FleetStatus, RobotBattery, RobotCapabilities, RobotPose,
@@ -36,10 +37,10 @@ fn describe(q: &QosProfile) -> String {
 }
 
 /// The topic `topic` of `M`'s type.
-fn topic<M: RosType>(node: &mut Node, topic: &str, qos: &QosProfile) -> Result<Topic, String> {
-    let name = Name::parse(topic).map_err(|e| format!("bad topic name {topic}: {e}"))?;
+fn topic<M: RosType>(node: &mut Node, topic: &str, qos: &QosProfile) -> Result<Topic, StartError> {
+    let name = Name::parse(topic).map_err(|e| StartError::name("topic", topic, &e))?;
     node.create_topic(&name, M::type_name(), qos)
-        .map_err(|e| format!("cannot create topic {topic}: {e}"))
+        .map_err(|e| StartError::middleware(format!("create topic {topic}"))(&e))
 }
 
 fn log_endpoint<M: RosType>(what: &str, topic: &str, qos: &QosProfile) {
@@ -51,11 +52,11 @@ fn subscribe<M: RosType + DeserializeOwned + 'static>(
     node: &mut Node,
     topic: &str,
     qos: QosProfile,
-) -> Result<Subscription<M>, String> {
+) -> Result<Subscription<M>, StartError> {
     let t = self::topic::<M>(node, topic, &qos)?;
     let s = node
         .create_subscription::<M>(&t, Some(qos.clone()))
-        .map_err(|e| format!("cannot subscribe to {topic}: {e}"))?;
+        .map_err(|e| StartError::middleware(format!("subscribe to {topic}"))(&e))?;
     log_endpoint::<M>("subscribed to", topic, &qos);
     Ok(s)
 }
@@ -64,11 +65,11 @@ fn advertise<M: RosType + Serialize>(
     node: &mut Node,
     topic: &str,
     qos: QosProfile,
-) -> Result<Publisher<M>, String> {
+) -> Result<Publisher<M>, StartError> {
     let t = self::topic::<M>(node, topic, &qos)?;
     let p = node
         .create_publisher::<M>(&t, Some(qos.clone()))
-        .map_err(|e| format!("cannot publish on {topic}: {e}"))?;
+        .map_err(|e| StartError::middleware(format!("publish on {topic}"))(&e))?;
     log_endpoint::<M>("publishing on", topic, &qos);
     Ok(p)
 }
@@ -117,7 +118,7 @@ pub(super) struct Endpoints {
 }
 
 impl Endpoints {
-    pub(super) fn create(node: &mut Node, s: &Settings) -> Result<Endpoints, String> {
+    pub(super) fn create(node: &mut Node, s: &Settings) -> Result<Endpoints, StartError> {
         let t = |rel: &str| names::resolve(&s.namespace, rel, &s.remaps);
         let depth = usize::try_from(s.params.capabilities_depth).unwrap_or(1);
         fn out<M: Serialize>(topic: String, publisher: Publisher<M>) -> Out<M> {

@@ -49,6 +49,7 @@ use crate::app::journal::{self, Journal, Record, Writer};
 use crate::app::{concurrency, Params};
 
 use super::args::RosEnv;
+use super::error::StartError;
 use super::marker_msgs::MarkerArray;
 use super::param_services::ParamServices;
 use super::participant;
@@ -115,13 +116,13 @@ fn check_period(p: &Params) -> Duration {
 }
 
 /// The journal of `state_dir` and what it held (`None` without a state_dir).
-fn open_journal(p: &Params) -> Result<Option<(Journal, Vec<Record>)>, String> {
+fn open_journal(p: &Params) -> Result<Option<(Journal, Vec<Record>)>, StartError> {
     if p.state_dir.is_empty() {
         info!("state_dir is empty: no journal, a restart forgets tasks and coalitions");
         return Ok(None);
     }
     let dir = std::path::Path::new(&p.state_dir);
-    let (j, loaded) = Journal::open(dir).map_err(|e| format!("parameter 'state_dir': {e}"))?;
+    let (j, loaded) = Journal::open(dir)?;
     journal::log_warnings(j.path(), &loaded);
     info!(
         "journal {}: {} record(s) to restore",
@@ -149,7 +150,7 @@ fn create_node(
     settings: &Settings,
     shared: &Arc<Mutex<Params>>,
     changed: smol::channel::Sender<String>,
-) -> Result<Node, String> {
+) -> Result<Node, StartError> {
     let mut options = NodeOptions::new()
         .enable_rosout(true)
         // Served by `ParamServices` (descriptors with ranges and read-only flags).
@@ -177,11 +178,11 @@ fn create_node(
             Ok(())
         }));
     let (ns, name) = (&settings.namespace, &settings.name);
-    let node_name =
-        NodeName::new(ns, name).map_err(|e| format!("bad node name {ns}/{name}: {e}"))?;
+    let node_name = NodeName::new(ns, name)
+        .map_err(|e| StartError::name("node", &format!("{ns}/{name}"), &e))?;
     let node = context
         .new_node(node_name, options)
-        .map_err(|e| format!("cannot create the node: {e}"))?;
+        .map_err(|e| StartError::middleware("create the node")(&e))?;
     info!(
         "node {} on ROS_DOMAIN_ID {} ({}), discovery range {}",
         node.fully_qualified_name(),
@@ -199,11 +200,11 @@ fn create_node(
 /// The journal's writer thread and the event loop's ends of it.
 fn start_writer(
     journal: Option<(Journal, Vec<Record>)>,
-) -> Result<(Option<Writer>, Option<JournalEnds>), String> {
+) -> Result<(Option<Writer>, Option<JournalEnds>), StartError> {
     let Some((j, restore)) = journal else {
         return Ok((None, None));
     };
-    let w = journal::spawn_writer(j).map_err(|e| e.to_string())?;
+    let w = journal::spawn_writer(j)?;
     let ends = JournalEnds {
         records: w.records.clone(),
         durable: w.durable.clone(),
@@ -225,10 +226,10 @@ fn close_writer(writer: Option<Writer>) {
 }
 
 /// Starts ros2-client's spinner (discovery, parameter services) on `executor`.
-fn spin(node: &mut Node, executor: &smol::LocalExecutor<'_>) -> Result<(), String> {
+fn spin(node: &mut Node, executor: &smol::LocalExecutor<'_>) -> Result<(), StartError> {
     let spinner = node
         .spinner()
-        .map_err(|e| format!("cannot start the spinner: {e}"))?;
+        .map_err(|e| StartError::middleware("start the spinner")(&e))?;
     executor
         .spawn(async move {
             if let Err(e) = spinner.spin().await {
@@ -248,7 +249,7 @@ fn log_solver(p: &Params) {
 
 /// Runs the node until `shutdown` receives (or closes). Errors are start-up
 /// failures (participant, node, endpoints).
-pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<(), String> {
+pub fn run(settings: Settings, shutdown: smol::channel::Receiver<()>) -> Result<(), StartError> {
     let journal = open_journal(&settings.params)?;
     let context = participant::context(&settings.env)?;
     let shared = Arc::new(Mutex::new(settings.params.clone()));

@@ -8,6 +8,7 @@ use std::sync::{Arc, Mutex};
 use crate::app::Output;
 use crate::ros::backlog::Conflating;
 use crate::ros::convert;
+use crate::ros::error::StartError;
 use crate::ros::marker_msgs::MarkerArray;
 use crate::ros::msgs::{
     CoalitionAssignment, FleetStatus, RobotStateSnapshot, RobotStateTransition,
@@ -212,7 +213,7 @@ impl Publishing {
     pub(super) fn start(
         outs: Outs,
         markers: smol::channel::Sender<Vec<MarkerArray>>,
-    ) -> Result<(Publishing, Queues, smol::channel::Receiver<u64>), String> {
+    ) -> Result<(Publishing, Queues, smol::channel::Receiver<u64>), StartError> {
         let states_topic = outs.states.topic.clone();
         let transitions = Arc::new(Mutex::new(Conflating::new(CONFLATE_AFTER)));
         let transitions_out = Arc::clone(&transitions);
@@ -226,7 +227,10 @@ impl Publishing {
                 smol::block_on(outs.run(transitions_out, wake_rx, answers_rx, published_tx));
                 let _ = done_tx.try_send(());
             })
-            .map_err(|e| format!("cannot start the publishing thread: {e}"))?;
+            .map_err(|source| StartError::Thread {
+                name: "the publishing thread".into(),
+                source,
+            })?;
         let queues = Queues {
             transitions: Arc::clone(&transitions),
             wake: wake_tx,

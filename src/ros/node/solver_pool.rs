@@ -3,6 +3,7 @@ use log::debug;
 
 use crate::app::Job;
 use crate::core::solve::{solve, Outcome};
+use crate::ros::error::StartError;
 
 /// The message of a panic payload.
 fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
@@ -60,7 +61,7 @@ pub(super) struct Solver {
 }
 
 impl Solver {
-    pub(super) fn start(threads: usize) -> Result<Solver, String> {
+    pub(super) fn start(threads: usize) -> Result<Solver, StartError> {
         let (jobs, queue) = smol::channel::unbounded::<Job>();
         let (done, results) = smol::channel::unbounded::<Solved>();
         let s = Solver {
@@ -76,7 +77,7 @@ impl Solver {
 
     /// Starts threads until there are `n` (`concurrent_solves` may grow at
     /// run time; extra threads then wait idle).
-    pub(super) fn grow(&self, n: usize) -> Result<(), String> {
+    pub(super) fn grow(&self, n: usize) -> Result<(), StartError> {
         while self.threads.get() < n {
             let k = self.threads.get();
             let (rx, tx) = (self.queue.clone(), self.done.clone());
@@ -91,7 +92,10 @@ impl Solver {
                         }
                     }
                 })
-                .map_err(|e| format!("cannot start solver thread {k}: {e}"))?;
+                .map_err(|source| StartError::Thread {
+                    name: format!("solver thread {k}"),
+                    source,
+                })?;
             self.threads.set(k + 1);
         }
         Ok(())
