@@ -1,6 +1,7 @@
 //! The CLI's errors and their exit codes.
 use crate::core::enumerate::EnumerateError;
 use crate::core::model::FieldError;
+use crate::eval::plots::PlotError;
 use std::path::PathBuf;
 
 /// Exit code of bad input: an unreadable, malformed or invalid file (and clap's
@@ -55,12 +56,12 @@ pub enum CliError {
         source: std::io::Error,
     },
     /// A map could not be drawn or written.
-    #[error("{}: cannot write the map: {message}", path.display())]
+    #[error("{}: cannot write the map: {source}", path.display())]
     Map {
         /// The file.
         path: PathBuf,
         /// Why.
-        message: String,
+        source: PlotError,
     },
     /// Standard output could not be written.
     #[error("cannot write to standard output: {0}")]

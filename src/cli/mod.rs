@@ -290,9 +290,9 @@ fn draw_map(
         target: scenario.task.target,
         teams,
     };
-    write_map(&input, path).map_err(|message| CliError::Map {
+    write_map(&input, path).map_err(|source| CliError::Map {
         path: path.to_path_buf(),
-        message,
+        source,
     })
 }
 
@@ -312,13 +312,10 @@ fn map_cmd(args: &MapArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
     Ok(())
 }
 
-fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
-    let mut scenario = files::read_scenario(&args.scenario)?;
-    if let Some(c) = args.coverage {
-        scenario.task.coverage = c;
-    }
+/// The solver settings of `solve`'s options (the defaults where not given).
+fn solver_config(args: &SolveArgs) -> SolverConfig {
     let defaults = SolverConfig::default();
-    let cfg = SolverConfig {
+    SolverConfig {
         algorithm: args.algorithm.unwrap_or(defaults.algorithm),
         profile: args.profile.unwrap_or(defaults.profile),
         population: args.population.unwrap_or(defaults.population),
@@ -331,7 +328,15 @@ fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
             ..ExactLimits::default()
         },
         ..defaults
-    };
+    }
+}
+
+fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
+    let mut scenario = files::read_scenario(&args.scenario)?;
+    if let Some(c) = args.coverage {
+        scenario.task.coverage = c;
+    }
+    let cfg = solver_config(args);
     let what = if cfg.algorithm == Algorithm::Exact {
         "exact: epsilon-constraint sweep of integer programs".to_string()
     } else {

@@ -41,39 +41,14 @@ pub fn outcome(o: &Outcome, fleet: usize) -> String {
         o.algorithm, o.profile, o.seed
     );
     let _ = writeln!(s, "candidates   {} of {} robots", o.candidates, fleet);
-    if o.algorithm == "enumerate" {
-        let _ = writeln!(s, "evaluations  {} subsets (exhaustive)", o.evaluations);
-    } else if let Some(optimal) = o.optimal {
-        let _ = writeln!(
-            s,
-            "programs     {} integer programs and relaxations; front {}",
-            o.evaluations,
-            if optimal {
-                "proven optimal"
-            } else {
-                "NOT proven optimal (limit reached: the best found so far)"
-            }
-        );
-    } else {
-        let _ = writeln!(
-            s,
-            "evaluations  {} (population {}, {} iterations)",
-            o.evaluations, o.population, o.iterations
-        );
-    }
+    let _ = writeln!(s, "{}", work(o));
     let _ = writeln!(
         s,
         "front        {} feasible non-dominated coalitions",
         o.front.len()
     );
-    match &o.selected {
-        Some(c) => {
-            let _ = writeln!(s, "selected     {}", coalition(c));
-        }
-        None => {
-            let _ = writeln!(s, "selected     none");
-        }
-    }
+    let selected = o.selected.as_ref().map_or_else(|| "none".into(), coalition);
+    let _ = writeln!(s, "selected     {selected}");
     let _ = writeln!(s, "note         {}", o.selection_note);
     for st in &o.subtasks {
         let _ = writeln!(
@@ -97,29 +72,40 @@ pub fn outcome(o: &Outcome, fleet: usize) -> String {
     s
 }
 
+/// The line of the work done: subsets enumerated, integer programs solved, or
+/// coalitions evaluated.
+fn work(o: &Outcome) -> String {
+    if o.algorithm == "enumerate" {
+        format!("evaluations  {} subsets (exhaustive)", o.evaluations)
+    } else if let Some(optimal) = o.optimal {
+        format!(
+            "programs     {} integer programs and relaxations; front {}",
+            o.evaluations,
+            if optimal {
+                "proven optimal"
+            } else {
+                "NOT proven optimal (limit reached: the best found so far)"
+            }
+        )
+    } else {
+        format!(
+            "evaluations  {} (population {}, {} iterations)",
+            o.evaluations, o.population, o.iterations
+        )
+    }
+}
+
 /// The metrics table: one row per front, then the set-coverage matrix.
 pub fn metrics(
     report: &MetricsReport,
     algorithms: &[Option<String>],
     reference: Option<&str>,
 ) -> String {
-    let mut s = String::new();
-    match reference {
-        Some(r) => {
-            let _ = writeln!(
-                s,
-                "reference: the true front of {r} ({} points)",
-                report.reference_size
-            );
-        }
-        None => {
-            let _ = writeln!(
-                s,
-                "reference: the non-dominated union of the fronts ({} points)",
-                report.reference_size
-            );
-        }
-    }
+    let mut s = match reference {
+        Some(r) => format!("reference: the true front of {r}"),
+        None => "reference: the non-dominated union of the fronts".to_string(),
+    };
+    let _ = writeln!(s, " ({} points)", report.reference_size);
     let width = report
         .fronts
         .iter()
@@ -150,6 +136,12 @@ pub fn metrics(
             opt(f.hypervolume)
         );
     }
+    coverage_matrix(&mut s, report, width);
+    s
+}
+
+/// The set-coverage matrix of the metrics table (`width`: of its name column).
+fn coverage_matrix(s: &mut String, report: &MetricsReport, width: usize) {
     let _ = writeln!(
         s,
         "\nset coverage SC(row, column): share of column's points weakly dominated by row's"
@@ -173,5 +165,4 @@ pub fn metrics(
         }
         let _ = writeln!(s);
     }
-    s
 }

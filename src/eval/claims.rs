@@ -11,20 +11,16 @@
 //! is beyond [`MARGIN`] and at least [`AGREE`] of the pairs agree on the order;
 //! otherwise the verdict is "within noise". The numbers are shown as
 //! `median [min, max]` over all runs.
-//!
-//! An earlier rule (medians apart by more than the larger range, max - min, on
-//! every seed) let one slow run decide and flipped 4 of 24 verdicts between two
-//! runs at the same commit; so did timing QMOPSO on both cores against one-thread
-//! baselines, which made its times depend on what else held the second core.
 use std::collections::BTreeMap;
 
-use super::experiments::scaling_configs;
-use super::plan::Config;
-use super::raw::{RawData, RunRecord};
-use super::stats::{cell, median, num, Format};
-use super::tables::{
-    coverage_values, large_sizes, metric_values, share, Table, RATIO, SECONDS, SPACING,
+use super::cells::{
+    coverage_values, large_sizes, metric_of, metric_values, run_of, share, Table, RATIO, SECONDS,
+    SPACING,
 };
+use super::experiments::scaling_configs;
+use super::plan::{Config, Plan};
+use super::raw::{MetricRecord, RawData, RunRecord};
+use super::stats::{cell, median, num, Format};
 use crate::core::solve::{Algorithm, Profile};
 
 /// Share below which a time is called negligible.
@@ -37,27 +33,6 @@ fn med(values: &[Option<f64>]) -> Option<f64> {
 
 fn show(x: Option<f64>, f: Format) -> String {
     x.map_or_else(|| "n/a".into(), |v| num(v, f))
-}
-
-/// Median of a metric of one configuration in one experiment and size.
-pub fn metric_median(
-    raw: &RawData,
-    experiment: &str,
-    reference: &str,
-    robots: usize,
-    config: &str,
-    field: fn(&super::raw::MetricRecord) -> Option<f64>,
-) -> Option<f64> {
-    med(&metric_values(
-        raw,
-        |m| {
-            m.experiment == experiment
-                && m.reference == reference
-                && m.robots == robots
-                && m.config == config
-        },
-        field,
-    ))
 }
 
 /// The outcome of one case of a claim.
@@ -170,9 +145,9 @@ fn range(v: &[f64]) -> (f64, f64) {
 }
 
 /// Median ratio `b / a` beyond which (or below whose inverse) two times can be
-/// called different. Two quick evaluations at the same commit on this 2-core
-/// machine moved one configuration's median time by 5-9% (so a ratio of two
-/// medians by up to about 15%); a smaller difference is not a finding.
+/// called different: about twice the run-to-run change of one configuration's
+/// median time between two evaluations at one commit (`docs/evaluation.md`); a
+/// smaller difference is not a finding.
 pub const MARGIN: f64 = 0.15;
 
 /// Share of the paired runs that must agree on the order for a verdict.
@@ -259,6 +234,7 @@ fn spread(runs: &BySeed, f: Format) -> String {
     cell(&all, f)
 }
 
+/// QMOPSO and the baselines of one profile.
 struct Trio {
     q: Config,
     n: Config,
@@ -277,342 +253,370 @@ fn plan_repeats(raw: &RawData) -> usize {
     raw.plan.as_ref().map_or(1, |p| p.timing_repeats.max(1))
 }
 
+/// What every claim's rows are computed from.
+struct Ctx<'a> {
+    raw: &'a RawData,
+    plan: &'a Plan,
+    profile: Profile,
+    tr: Trio,
+}
+
+impl Ctx<'_> {
+    /// One row: the claim, the profile, the paper's numbers, ours, the verdict.
+    fn row(&self, claim: String, paper: &str, ours: String, verdict: String) -> Vec<String> {
+        vec![claim, self.profile.to_string(), paper.into(), ours, verdict]
+    }
+
+    /// The three configurations' medians of a metric.
+    fn medians(
+        &self,
+        experiment: &str,
+        reference: &str,
+        robots: usize,
+        field: fn(&MetricRecord) -> Option<f64>,
+    ) -> [Option<f64>; 3] {
+        let tr = &self.tr;
+        [&tr.q, &tr.n, &tr.s].map(|c| {
+            let keep = metric_of(experiment, reference, robots, &c.id);
+            med(&metric_values(self.raw, keep, field))
+        })
+    }
+}
+
+/// `a vs b, c` of the three configurations' values.
+fn versus(v: &[Option<f64>; 3], f: Format) -> String {
+    format!("{} vs {}, {}", show(v[0], f), show(v[1], f), show(v[2], f))
+}
+
+fn error_ratio(m: &MetricRecord) -> Option<f64> {
+    m.error_ratio
+}
+
+fn spacing(m: &MetricRecord) -> Option<f64> {
+    m.spacing
+}
+
+/// One claim: appends its rows (none when it has no data to judge).
+type Claim = fn(&Ctx, &mut Vec<Vec<String>>);
+
+/// The claims in table order (for each profile).
+const CLAIMS: [Claim; 8] = [
+    table2_convergence,
+    table2_spacing,
+    table3_error_ratio,
+    table3_coverage,
+    table4_spacing,
+    fig1_evolution,
+    fig2_times,
+    fig3_fig4_shares,
+];
+
 /// The claims table.
 pub fn table(raw: &RawData) -> Table {
-    let mut t = Table {
-        id: "claims".into(),
-        title: format!(
+    let mut t = Table::new(
+        "claims",
+        &format!(
             "The paper's claims against our numbers (medians over the seeds; times and time shares as median [min, max] over {} runs of each of the timing seeds, every algorithm on one thread; one time is called lower only when the median ratio of the paired runs is beyond {:.0}% and at least {:.0}% of the pairs agree: otherwise \"within noise\"; \"negligible\" means below {:.0}% of the compared time)",
             plan_repeats(raw),
             MARGIN * 100.0,
             AGREE * 100.0,
             NEGLIGIBLE * 100.0
         ),
-        header: ["Claim (paper)", "Profile", "Paper's numbers", "Our numbers", "Verdict"].iter().map(|s| s.to_string()).collect(),
-        rows: Vec::new(),
-    };
+        &["Claim (paper)", "Profile", "Paper's numbers", "Our numbers", "Verdict"],
+    );
     let Some(plan) = raw.plan.as_ref() else {
         return t;
     };
-    let small = plan.small.size.robots;
-    let er = |m: &super::raw::MetricRecord| m.error_ratio;
-    let sp = |m: &super::raw::MetricRecord| m.spacing;
     for profile in [Profile::Scaled, Profile::Paper] {
-        let tr = trio(profile);
-        let p = profile.to_string();
-
-        // Table II: NSGA-II converges better at 10 robots.
-        let (eq, en) = (
-            metric_median(raw, "small", "true", small, &tr.q.id, er),
-            metric_median(raw, "small", "true", small, &tr.n.id, er),
-        );
-        let (sc_qn, sc_nq) = (
-            med(&coverage_values(raw, "small", small, &tr.q.id, &tr.n.id)),
-            med(&coverage_values(raw, "small", small, &tr.n.id, &tr.q.id)),
-        );
-        // Which side each measure favours: NSGA-II (Yes), QMOPSO (No) or neither.
-        let er_side = eq.zip(en).map(|(q, n)| tri(n < q, n == q));
-        let sc_side = sc_qn.zip(sc_nq).map(|(qn, nq)| tri(nq > qn, nq == qn));
-        let side = |t: Tri| match t {
-            Tri::Yes => "favours NSGA-II",
-            Tri::No => "favours QMOPSO",
-            Tri::Tie | Tri::Noise => "ties",
+        let ctx = Ctx {
+            raw,
+            plan,
+            profile,
+            tr: trio(profile),
         };
-        let v = match (er_side, sc_side) {
-            (Some(Tri::Yes), Some(Tri::Yes)) => "holds".to_string(),
-            (Some(Tri::No), Some(Tri::No)) => "does not hold (QMOPSO better on both)".to_string(),
-            (Some(Tri::Tie), Some(Tri::Tie)) => "does not hold (tie on both)".to_string(),
-            (Some(a), Some(b)) => {
-                format!("partly: error ratio {}, set coverage {}", side(a), side(b))
-            }
-            _ => "undefined (no data)".to_string(),
-        };
-        t.rows.push(vec![
-            format!("Table II: at {small} robots NSGA-II converges better than QMOPSO (lower error ratio, SC(NSGA-II, QMOPSO) > SC(QMOPSO, NSGA-II))"),
-            p.clone(),
-            "ER 0.6 (QMOPSO) vs 0.8 (NSGA-II); SC(Q,N) 0.3, SC(N,Q) 0.66".into(),
-            format!(
-                "ER {} vs {}; SC(Q,N) {}, SC(N,Q) {}",
-                show(eq, RATIO),
-                show(en, RATIO),
-                show(sc_qn, Format::Fixed(2)),
-                show(sc_nq, Format::Fixed(2))
-            ),
-            v,
-        ]);
-
-        // Table II: QMOPSO lowest spacing at 10 robots.
-        let s3: Vec<Option<f64>> = [&tr.q, &tr.n, &tr.s]
-            .iter()
-            .map(|c| metric_median(raw, "small", "true", small, &c.id, sp))
-            .collect();
-        t.rows.push(vec![
-            format!("Table II: at {small} robots QMOPSO has the lowest spacing (best diversity)"),
-            p.clone(),
-            "31.63 vs 51.45 (NSGA-II), 67.14 (SPEA-II)".into(),
-            format!(
-                "{} vs {}, {}",
-                show(s3[0], SPACING),
-                show(s3[1], SPACING),
-                show(s3[2], SPACING)
-            ),
-            verdict(&[(format!("{small} robots"), lowest(s3[0], s3[1], s3[2]))]),
-        ]);
-
-        // Table III: lowest error ratio (union, and exact where computed).
-        let large = large_sizes(raw);
-        for (reference, experiment) in [("union", "quality"), ("exact", "exact")] {
-            let mut cases = Vec::new();
-            let mut ours = Vec::new();
-            for s in &large {
-                if reference == "exact"
-                    && !raw
-                        .exact
-                        .iter()
-                        .any(|e| e.robots == s.robots && e.front_size.is_some())
-                {
-                    continue;
-                }
-                let v: Vec<Option<f64>> = [&tr.q, &tr.n, &tr.s]
-                    .iter()
-                    .map(|c| metric_median(raw, experiment, reference, s.robots, &c.id, er))
-                    .collect();
-                ours.push(format!(
-                    "{}: {} vs {}, {}",
-                    s.robots,
-                    show(v[0], RATIO),
-                    show(v[1], RATIO),
-                    show(v[2], RATIO)
-                ));
-                cases.push((format!("{} robots", s.robots), lowest(v[0], v[1], v[2])));
-            }
-            if cases.is_empty() {
-                continue;
-            }
-            t.rows.push(vec![
-                format!("Table III: QMOPSO has the lowest error ratio for large problems (reference: {reference})"),
-                p.clone(),
-                "1000: 0.23 vs 0.32, 0.30; 5000: 0.20 vs 0.31, 0.41; 10000: 0.11 vs 0.26, 0.2 (union)".into(),
-                ours.join("; "),
-                verdict(&cases),
-            ]);
+        for claim in CLAIMS {
+            claim(&ctx, &mut t.rows);
         }
-
-        // Table III: set coverage.
-        let mut cases = Vec::new();
-        let mut ours = Vec::new();
-        for s in &large {
-            let c = |a: &Config, b: &Config| {
-                med(&coverage_values(raw, "quality", s.robots, &a.id, &b.id))
-            };
-            let (qn, nq, qs, sq) = (
-                c(&tr.q, &tr.n),
-                c(&tr.n, &tr.q),
-                c(&tr.q, &tr.s),
-                c(&tr.s, &tr.q),
-            );
-            ours.push(format!(
-                "{}: SC(Q,N) {} / SC(N,Q) {}, SC(Q,S) {} / SC(S,Q) {}",
-                s.robots,
-                show(qn, Format::Fixed(2)),
-                show(nq, Format::Fixed(2)),
-                show(qs, Format::Fixed(2)),
-                show(sq, Format::Fixed(2))
-            ));
-            let ok = (|| {
-                let (qn, nq, qs, sq) = (qn?, nq?, qs?, sq?);
-                Some(tri(qn > nq && qs > sq, qn >= nq && qs >= sq))
-            })();
-            cases.push((format!("{} robots", s.robots), ok));
-        }
-        t.rows.push(vec![
-            "Table III: QMOPSO covers NSGA-II and SPEA-II more than they cover it, at every large size".into(),
-            p.clone(),
-            "1000: 0.72/0, 0.8/0.1; 5000: 0.9/0.1, 1/0; 10000: 1/0, 0.93/0".into(),
-            ours.join("; "),
-            verdict(&cases),
-        ]);
-
-        // Table IV: spacing.
-        let mut cases = Vec::new();
-        let mut ours = Vec::new();
-        for s in &large {
-            let v: Vec<Option<f64>> = [&tr.q, &tr.n, &tr.s]
-                .iter()
-                .map(|c| metric_median(raw, "quality", "union", s.robots, &c.id, sp))
-                .collect();
-            ours.push(format!(
-                "{}: {} vs {}, {}",
-                s.robots,
-                show(v[0], SPACING),
-                show(v[1], SPACING),
-                show(v[2], SPACING)
-            ));
-            cases.push((format!("{} robots", s.robots), lowest(v[0], v[1], v[2])));
-        }
-        t.rows.push(vec![
-            "Table IV: QMOPSO has the lowest spacing (best diversity) at every large size".into(),
-            p.clone(),
-            "1000: 18.23 vs 23.11, 40.36; 5000: 16.11 vs 35.61, 37.22; 10000: 8.24 vs 19.23, 28.19"
-                .into(),
-            ours.join("; "),
-            verdict(&cases),
-        ]);
-
-        // Fig. 1: evolves faster.
-        let mut cases = Vec::new();
-        let mut ours = Vec::new();
-        for &it in plan.fig1.at.iter().filter(|&&i| i > 0) {
-            let hv = |c: &Config| {
-                raw.snapshots
-                    .iter()
-                    .find(|s| s.config == c.id && s.iteration == it)
-                    .map(|s| s.hypervolume)
-            };
-            let (q, n, s) = (hv(&tr.q), hv(&tr.n), hv(&tr.s));
-            ours.push(format!(
-                "it. {it}: {} vs {}, {}",
-                show(q, RATIO),
-                show(n, RATIO),
-                show(s, RATIO)
-            ));
-            cases.push((format!("iteration {it}"), highest(q, n, s)));
-        }
-        t.rows.push(vec![
-            format!(
-                "Fig. 1: QMOPSO's front evolves more quickly than NSGA-II's and SPEA-II's ({} robots, population {}; measured as a higher hypervolume at each iteration)",
-                plan.fig1.size.robots, plan.fig1.population
-            ),
-            p.clone(),
-            "qualitative (plots only)".into(),
-            ours.join("; "),
-            verdict(&cases),
-        ]);
-
-        // Fig. 2: processing time.
-        let sec = |id: &str, robots: usize| {
-            by_seed(
-                raw,
-                |r| r.experiment == "scaling" && r.robots == robots && r.config == id,
-                // The solving thread's CPU time where it was measured (wall time
-                // in raw data from before): see `super::cpu`.
-                |r| Some(r.cpu_seconds.unwrap_or(r.seconds)),
-            )
-        };
-        let nofilter = scaling_configs()
-            .into_iter()
-            .find(|c| c.algorithm == Algorithm::Qmopso && c.profile == profile && !c.filter);
-        let nf_id = nofilter.map(|c| c.id).unwrap_or_default();
-        let mut c_fast = Vec::new();
-        let mut c_filter = Vec::new();
-        let mut c_nf_fast = Vec::new();
-        let mut ours = Vec::new();
-        let mut ours_f = Vec::new();
-        let mut ours_nf = Vec::new();
-        for s in &plan.scaling_sizes {
-            let (q, n, sp2, nf) = (
-                sec(&tr.q.id, s.robots),
-                sec(&tr.n.id, s.robots),
-                sec(&tr.s.id, s.robots),
-                sec(&nf_id, s.robots),
-            );
-            ours.push(format!(
-                "{}: {} vs {}, {}",
-                s.robots,
-                spread(&q, SECONDS),
-                spread(&n, SECONDS),
-                spread(&sp2, SECONDS)
-            ));
-            ours_f.push(format!(
-                "{}: {} with vs {} without",
-                s.robots,
-                spread(&q, SECONDS),
-                spread(&nf, SECONDS)
-            ));
-            ours_nf.push(format!(
-                "{}: {} vs {}, {}",
-                s.robots,
-                spread(&nf, SECONDS),
-                spread(&n, SECONDS),
-                spread(&sp2, SECONDS)
-            ));
-            let name = format!("{}", s.robots);
-            c_fast.push((name.clone(), lowest_runs(&q, &n, &sp2)));
-            c_filter.push((name.clone(), separated_below(&q, &nf)));
-            c_nf_fast.push((name, lowest_runs(&nf, &n, &sp2)));
-        }
-        t.rows.push(vec![
-            "Fig. 2: QMOPSO's processing time is lower than NSGA-II's and SPEA-II's (CPU seconds of the solving thread, by robots)".into(),
-            p.clone(),
-            "qualitative (plot; \"significantly short processing time\")".into(),
-            ours.join("; "),
-            verdict(&c_fast),
-        ]);
-        t.rows.push(vec![
-            "Fig. 2: filtering lowers QMOPSO's processing time (CPU seconds of the solving thread, by robots)".into(),
-            p.clone(),
-            "qualitative (plot)".into(),
-            ours_f.join("; "),
-            verdict(&c_filter),
-        ]);
-        t.rows.push(vec![
-            "Fig. 2: even without filtering QMOPSO is faster than NSGA-II and SPEA-II (CPU seconds of the solving thread, by robots)".into(),
-            p.clone(),
-            "qualitative (plot)".into(),
-            ours_nf.join("; "),
-            verdict(&c_nf_fast),
-        ]);
-
-        // Fig. 3: feasibility share.
-        let mut cases = Vec::new();
-        let mut ours = Vec::new();
-        for &pop in &plan.populations {
-            let v = by_seed(
-                raw,
-                |r| r.experiment == "popsize" && r.population == pop && r.config == tr.q.id,
-                |r| share(r.t_feasibility, r.t_feasibility + r.t_repository).map(|x| x * 100.0),
-            );
-            ours.push(format!(
-                "population {pop}: {} %",
-                spread(&v, Format::Fixed(1))
-            ));
-            cases.push((
-                format!("population {pop}"),
-                runs_below(&v, NEGLIGIBLE * 100.0),
-            ));
-        }
-        t.rows.push(vec![
-            "Fig. 3: the feasibility check takes a negligible share of the repository update time (ours: feasibility / (feasibility + archive update))".into(),
-            p.clone(),
-            "qualitative (plot)".into(),
-            ours.join("; "),
-            verdict(&cases),
-        ]);
-
-        // Fig. 4: filtering share.
-        let mut cases = Vec::new();
-        let mut ours = Vec::new();
-        for s in &plan.scaling_sizes {
-            let v = by_seed(
-                raw,
-                |r| r.experiment == "scaling" && r.robots == s.robots && r.config == tr.q.id,
-                |r| share(r.t_filter, r.seconds).map(|x| x * 100.0),
-            );
-            ours.push(format!("{}: {} %", s.robots, spread(&v, Format::Sig(2))));
-            cases.push((
-                format!("{} robots", s.robots),
-                runs_below(&v, NEGLIGIBLE * 100.0),
-            ));
-        }
-        t.rows.push(vec![
-            "Fig. 4: filtering time is negligible against the whole processing time".into(),
-            p.clone(),
-            "qualitative (plot)".into(),
-            ours.join("; "),
-            verdict(&cases),
-        ]);
     }
     t
+}
+
+/// Table II: NSGA-II converges better at the smallest size.
+fn table2_convergence(ctx: &Ctx, rows: &mut Vec<Vec<String>>) {
+    let (raw, tr, small) = (ctx.raw, &ctx.tr, ctx.plan.small.size.robots);
+    let [eq, en, _] = ctx.medians("small", "true", small, error_ratio);
+    let (sc_qn, sc_nq) = (
+        med(&coverage_values(raw, "small", small, &tr.q.id, &tr.n.id)),
+        med(&coverage_values(raw, "small", small, &tr.n.id, &tr.q.id)),
+    );
+    // Which side each measure favours: NSGA-II (Yes), QMOPSO (No) or neither.
+    let er_side = eq.zip(en).map(|(q, n)| tri(n < q, n == q));
+    let sc_side = sc_qn.zip(sc_nq).map(|(qn, nq)| tri(nq > qn, nq == qn));
+    let side = |t: Tri| match t {
+        Tri::Yes => "favours NSGA-II",
+        Tri::No => "favours QMOPSO",
+        Tri::Tie | Tri::Noise => "ties",
+    };
+    let v = match (er_side, sc_side) {
+        (Some(Tri::Yes), Some(Tri::Yes)) => "holds".to_string(),
+        (Some(Tri::No), Some(Tri::No)) => "does not hold (QMOPSO better on both)".to_string(),
+        (Some(Tri::Tie), Some(Tri::Tie)) => "does not hold (tie on both)".to_string(),
+        (Some(a), Some(b)) => {
+            format!("partly: error ratio {}, set coverage {}", side(a), side(b))
+        }
+        _ => "undefined (no data)".to_string(),
+    };
+    rows.push(ctx.row(
+        format!("Table II: at {small} robots NSGA-II converges better than QMOPSO (lower error ratio, SC(NSGA-II, QMOPSO) > SC(QMOPSO, NSGA-II))"),
+        "ER 0.6 (QMOPSO) vs 0.8 (NSGA-II); SC(Q,N) 0.3, SC(N,Q) 0.66",
+        format!(
+            "ER {} vs {}; SC(Q,N) {}, SC(N,Q) {}",
+            show(eq, RATIO),
+            show(en, RATIO),
+            show(sc_qn, Format::Fixed(2)),
+            show(sc_nq, Format::Fixed(2))
+        ),
+        v,
+    ));
+}
+
+/// Table II: QMOPSO has the lowest spacing at the smallest size.
+fn table2_spacing(ctx: &Ctx, rows: &mut Vec<Vec<String>>) {
+    let small = ctx.plan.small.size.robots;
+    let s3 = ctx.medians("small", "true", small, spacing);
+    rows.push(ctx.row(
+        format!("Table II: at {small} robots QMOPSO has the lowest spacing (best diversity)"),
+        "31.63 vs 51.45 (NSGA-II), 67.14 (SPEA-II)",
+        versus(&s3, SPACING),
+        verdict(&[(format!("{small} robots"), lowest(s3[0], s3[1], s3[2]))]),
+    ));
+}
+
+/// Table III: QMOPSO has the lowest error ratio at the large sizes (against the
+/// union, and against the exact fronts where computed).
+fn table3_error_ratio(ctx: &Ctx, rows: &mut Vec<Vec<String>>) {
+    let raw = ctx.raw;
+    for (reference, experiment) in [("union", "quality"), ("exact", "exact")] {
+        let mut cases = Vec::new();
+        let mut ours = Vec::new();
+        for s in &large_sizes(raw) {
+            let computed = || {
+                raw.exact
+                    .iter()
+                    .any(|e| e.robots == s.robots && e.front_size.is_some())
+            };
+            if reference == "exact" && !computed() {
+                continue;
+            }
+            let v = ctx.medians(experiment, reference, s.robots, error_ratio);
+            ours.push(format!("{}: {}", s.robots, versus(&v, RATIO)));
+            cases.push((format!("{} robots", s.robots), lowest(v[0], v[1], v[2])));
+        }
+        if cases.is_empty() {
+            continue;
+        }
+        rows.push(ctx.row(
+            format!("Table III: QMOPSO has the lowest error ratio for large problems (reference: {reference})"),
+            "1000: 0.23 vs 0.32, 0.30; 5000: 0.20 vs 0.31, 0.41; 10000: 0.11 vs 0.26, 0.2 (union)",
+            ours.join("; "),
+            verdict(&cases),
+        ));
+    }
+}
+
+/// Table III: QMOPSO covers the baselines more than they cover it.
+fn table3_coverage(ctx: &Ctx, rows: &mut Vec<Vec<String>>) {
+    let (raw, tr) = (ctx.raw, &ctx.tr);
+    let mut cases = Vec::new();
+    let mut ours = Vec::new();
+    for s in &large_sizes(raw) {
+        let c =
+            |a: &Config, b: &Config| med(&coverage_values(raw, "quality", s.robots, &a.id, &b.id));
+        let (qn, nq, qs, sq) = (
+            c(&tr.q, &tr.n),
+            c(&tr.n, &tr.q),
+            c(&tr.q, &tr.s),
+            c(&tr.s, &tr.q),
+        );
+        let f = Format::Fixed(2);
+        ours.push(format!(
+            "{}: SC(Q,N) {} / SC(N,Q) {}, SC(Q,S) {} / SC(S,Q) {}",
+            s.robots,
+            show(qn, f),
+            show(nq, f),
+            show(qs, f),
+            show(sq, f)
+        ));
+        let ok = (|| {
+            let (qn, nq, qs, sq) = (qn?, nq?, qs?, sq?);
+            Some(tri(qn > nq && qs > sq, qn >= nq && qs >= sq))
+        })();
+        cases.push((format!("{} robots", s.robots), ok));
+    }
+    rows.push(ctx.row(
+        "Table III: QMOPSO covers NSGA-II and SPEA-II more than they cover it, at every large size".into(),
+        "1000: 0.72/0, 0.8/0.1; 5000: 0.9/0.1, 1/0; 10000: 1/0, 0.93/0",
+        ours.join("; "),
+        verdict(&cases),
+    ));
+}
+
+/// Table IV: QMOPSO has the lowest spacing at every large size.
+fn table4_spacing(ctx: &Ctx, rows: &mut Vec<Vec<String>>) {
+    let mut cases = Vec::new();
+    let mut ours = Vec::new();
+    for s in &large_sizes(ctx.raw) {
+        let v = ctx.medians("quality", "union", s.robots, spacing);
+        ours.push(format!("{}: {}", s.robots, versus(&v, SPACING)));
+        cases.push((format!("{} robots", s.robots), lowest(v[0], v[1], v[2])));
+    }
+    rows.push(ctx.row(
+        "Table IV: QMOPSO has the lowest spacing (best diversity) at every large size".into(),
+        "1000: 18.23 vs 23.11, 40.36; 5000: 16.11 vs 35.61, 37.22; 10000: 8.24 vs 19.23, 28.19",
+        ours.join("; "),
+        verdict(&cases),
+    ));
+}
+
+/// Fig. 1: QMOPSO's front evolves faster (a higher hypervolume at each iteration).
+fn fig1_evolution(ctx: &Ctx, rows: &mut Vec<Vec<String>>) {
+    let (plan, tr) = (ctx.plan, &ctx.tr);
+    let mut cases = Vec::new();
+    let mut ours = Vec::new();
+    for &it in plan.fig1.at.iter().filter(|&&i| i > 0) {
+        let hv = |c: &Config| {
+            let mut snapshots = ctx.raw.snapshots.iter();
+            let at = snapshots.find(|s| s.config == c.id && s.iteration == it);
+            at.map(|s| s.hypervolume)
+        };
+        let v = [hv(&tr.q), hv(&tr.n), hv(&tr.s)];
+        ours.push(format!("it. {it}: {}", versus(&v, RATIO)));
+        cases.push((format!("iteration {it}"), highest(v[0], v[1], v[2])));
+    }
+    rows.push(ctx.row(
+        format!(
+            "Fig. 1: QMOPSO's front evolves more quickly than NSGA-II's and SPEA-II's ({} robots, population {}; measured as a higher hypervolume at each iteration)",
+            plan.fig1.size.robots, plan.fig1.population
+        ),
+        "qualitative (plots only)",
+        ours.join("; "),
+        verdict(&cases),
+    ));
+}
+
+/// The CPU seconds of the solving thread (wall time in raw data from before it
+/// was measured: see `super::cpu`) of one configuration's timing runs.
+fn cpu_runs(raw: &RawData, id: &str, robots: usize) -> BySeed {
+    by_seed(raw, run_of("scaling", robots, id), |r| {
+        Some(r.cpu_seconds.unwrap_or(r.seconds))
+    })
+}
+
+/// Fig. 2: processing times, with and without the filter.
+fn fig2_times(ctx: &Ctx, rows: &mut Vec<Vec<String>>) {
+    let tr = &ctx.tr;
+    let nofilter = scaling_configs()
+        .into_iter()
+        .find(|c| c.algorithm == Algorithm::Qmopso && c.profile == ctx.profile && !c.filter);
+    let nf_id = nofilter.map(|c| c.id).unwrap_or_default();
+    let mut claims = [
+        (
+            "QMOPSO's processing time is lower than NSGA-II's and SPEA-II's",
+            "qualitative (plot; \"significantly short processing time\")",
+            Vec::new(),
+            Vec::new(),
+        ),
+        (
+            "filtering lowers QMOPSO's processing time",
+            "qualitative (plot)",
+            Vec::new(),
+            Vec::new(),
+        ),
+        (
+            "even without filtering QMOPSO is faster than NSGA-II and SPEA-II",
+            "qualitative (plot)",
+            Vec::new(),
+            Vec::new(),
+        ),
+    ];
+    for s in &ctx.plan.scaling_sizes {
+        let ids = [&tr.q.id, &tr.n.id, &tr.s.id, &nf_id];
+        let [q, n, sp, nf] = ids.map(|id| cpu_runs(ctx.raw, id, s.robots));
+        let spreads = |a: &BySeed| {
+            let [a, n, sp] = [a, &n, &sp].map(|x| spread(x, SECONDS));
+            format!("{}: {a} vs {n}, {sp}", s.robots)
+        };
+        let (with, without) = (spread(&q, SECONDS), spread(&nf, SECONDS));
+        let found = [
+            (spreads(&q), lowest_runs(&q, &n, &sp)),
+            (
+                format!("{}: {with} with vs {without} without", s.robots),
+                separated_below(&q, &nf),
+            ),
+            (spreads(&nf), lowest_runs(&nf, &n, &sp)),
+        ];
+        for (claim, (ours, case)) in claims.iter_mut().zip(found) {
+            claim.2.push(ours);
+            claim.3.push((s.robots.to_string(), case));
+        }
+    }
+    for (claim, paper, ours, cases) in claims {
+        rows.push(ctx.row(
+            format!("Fig. 2: {claim} (CPU seconds of the solving thread, by robots)"),
+            paper,
+            ours.join("; "),
+            verdict(&cases),
+        ));
+    }
+}
+
+/// Figs. 3 and 4: the feasibility check's share of the repository update and the
+/// filtering's share of the processing time are negligible.
+fn fig3_fig4_shares(ctx: &Ctx, rows: &mut Vec<Vec<String>>) {
+    let (raw, plan, q) = (ctx.raw, ctx.plan, &ctx.tr.q.id);
+    let percent = |keep: &dyn Fn(&RunRecord) -> bool, part: fn(&RunRecord) -> Option<f64>| {
+        by_seed(raw, keep, |r| part(r).map(|x| x * 100.0))
+    };
+    let mut cases = Vec::new();
+    let mut ours = Vec::new();
+    for &pop in &plan.populations {
+        let v = percent(
+            &|r| r.experiment == "popsize" && r.population == pop && &r.config == q,
+            |r| share(r.t_feasibility, r.t_feasibility + r.t_repository),
+        );
+        ours.push(format!(
+            "population {pop}: {} %",
+            spread(&v, Format::Fixed(1))
+        ));
+        cases.push((
+            format!("population {pop}"),
+            runs_below(&v, NEGLIGIBLE * 100.0),
+        ));
+    }
+    rows.push(ctx.row(
+        "Fig. 3: the feasibility check takes a negligible share of the repository update time (ours: feasibility / (feasibility + archive update))".into(),
+        "qualitative (plot)",
+        ours.join("; "),
+        verdict(&cases),
+    ));
+    let mut cases = Vec::new();
+    let mut ours = Vec::new();
+    for s in &plan.scaling_sizes {
+        let v = percent(&run_of("scaling", s.robots, q), |r| {
+            share(r.t_filter, r.seconds)
+        });
+        ours.push(format!("{}: {} %", s.robots, spread(&v, Format::Sig(2))));
+        cases.push((
+            format!("{} robots", s.robots),
+            runs_below(&v, NEGLIGIBLE * 100.0),
+        ));
+    }
+    rows.push(ctx.row(
+        "Fig. 4: filtering time is negligible against the whole processing time".into(),
+        "qualitative (plot)",
+        ours.join("; "),
+        verdict(&cases),
+    ));
 }
 
 #[cfg(test)]

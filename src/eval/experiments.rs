@@ -7,7 +7,7 @@ use super::raw::{
     SeedRecord, SnapshotRecord,
 };
 use crate::core::enumerate::true_front;
-use crate::core::exact::{exact_front, ExactLimits};
+use crate::core::exact::{exact_front, ExactError, ExactFront, ExactLimits};
 use crate::core::generate;
 use crate::core::metrics::{hypervolume, reference_set, MetricsReport, Point};
 use crate::core::model::{Coverage, Scenario};
@@ -34,6 +34,17 @@ pub(super) fn generate_in(coverage: Coverage, robots: usize, seed: u64, demand: 
 /// The fronts of every scenario of the quality benchmark, keyed by `(robots,
 /// seed)`: `(run id, configuration, front)` per configuration.
 pub type ScenarioFronts = HashMap<(usize, u64), Vec<(String, Config, Vec<Point>)>>;
+
+/// One scenario of an experiment: what its records are filed under.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Case<'a> {
+    /// The experiment (`small`, `quality`, ...).
+    pub(super) experiment: &'a str,
+    /// The scenario's size.
+    pub(super) size: Size,
+    /// The scenario's (and the optimizers') seed.
+    pub(super) seed: u64,
+}
 
 /// Progress lines on stderr, prefixed with the elapsed time.
 #[derive(Debug)]
@@ -172,17 +183,19 @@ pub(super) struct Fronts {
 impl Fronts {
     /// Metric records of every front against `reference` (`None`: the union), and
     /// the coverage pairs when `coverage` is set.
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn metrics(
         &self,
         raw: &mut RawData,
-        experiment: &str,
-        size: Size,
-        seed: u64,
+        case: Case,
         reference: &str,
         truth: Option<&[Point]>,
         coverage: bool,
     ) {
+        let Case {
+            experiment,
+            size,
+            seed,
+        } = case;
         let named: Vec<(&str, &[Point])> = self
             .items
             .iter()
@@ -230,18 +243,19 @@ impl Fronts {
 }
 
 /// Runs the six configurations on one scenario, recording runs and fronts.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn run_all(
     raw: &mut RawData,
     progress: &Progress,
-    experiment: &str,
+    case: Case,
     scenario: &Scenario,
-    size: Size,
-    seed: u64,
-    population: usize,
-    iterations: usize,
+    (population, iterations): (usize, usize),
     mut observe: Option<&mut HashMap<String, Snapshots>>,
 ) -> Fronts {
+    let Case {
+        experiment,
+        size,
+        seed,
+    } = case;
     let mut items = Vec::new();
     for cfg in configs() {
         let id = run_id(experiment, size.robots, seed, &cfg.id);
@@ -319,18 +333,14 @@ pub fn small(plan: &Plan, raw: &mut RawData, progress: &Progress) {
                 id: format!("true/{}/{seed}", sp.size.robots),
                 points: truth.clone(),
             });
-            let fronts = run_all(
-                raw,
-                progress,
-                "small",
-                &scenario,
-                sp.size,
+            let case = Case {
+                experiment: "small",
+                size: sp.size,
                 seed,
-                sp.population,
-                sp.iterations,
-                None,
-            );
-            fronts.metrics(raw, "small", sp.size, seed, "true", Some(&truth), true);
+            };
+            let budget = (sp.population, sp.iterations);
+            let fronts = run_all(raw, progress, case, &scenario, budget, None);
+            fronts.metrics(raw, case, "true", Some(&truth), true);
         } else {
             progress.say(&format!(
                 "small: seed {seed} has no feasible coalition (empty true front), skipped"
@@ -353,20 +363,17 @@ pub fn quality(plan: &Plan, raw: &mut RawData, progress: &Progress) -> ScenarioF
             let scenario = generate(size.robots, seed, size.demand);
             let is_largest = Some(size) == largest;
             let mut snaps: HashMap<String, Snapshots> = HashMap::new();
-            let fronts = run_all(
-                raw,
-                progress,
-                "quality",
-                &scenario,
+            let case = Case {
+                experiment: "quality",
                 size,
                 seed,
-                plan.population,
-                plan.iterations,
-                is_largest.then_some(&mut snaps),
-            );
-            fronts.metrics(raw, "quality", size, seed, "union", None, true);
+            };
+            let budget = (plan.population, plan.iterations);
+            let observe = is_largest.then_some(&mut snaps);
+            let fronts = run_all(raw, progress, case, &scenario, budget, observe);
+            fronts.metrics(raw, case, "union", None, true);
             if is_largest {
-                long_runs(plan, raw, progress, &scenario, size, seed, &fronts, &snaps);
+                long_runs(plan, raw, progress, &scenario, case, &fronts, &snaps);
             }
             kept.insert((size.robots, seed), fronts.items);
         }
@@ -376,17 +383,16 @@ pub fn quality(plan: &Plan, raw: &mut RawData, progress: &Progress) -> ScenarioF
 
 /// The long NSGA-II runs at the largest size, the `union+long` metrics and the
 /// hypervolume-against-evaluations curves.
-#[allow(clippy::too_many_arguments)]
 fn long_runs(
     plan: &Plan,
     raw: &mut RawData,
     progress: &Progress,
     scenario: &Scenario,
-    size: Size,
-    seed: u64,
+    case: Case,
     fronts: &Fronts,
     snaps: &HashMap<String, Snapshots>,
 ) {
+    let (size, seed) = (case.size, case.seed);
     let mut all = Fronts {
         items: fronts.items.clone(),
     };
@@ -424,12 +430,27 @@ fn long_runs(
         long_snaps.insert(cfg.id.clone(), s);
         all.items.push((id, cfg, p));
     }
-    all.metrics(raw, "long", size, seed, "union+long", None, false);
-    let reference = all.union();
-    let Some((ideal, nadir)) = crate::core::metrics::ideal_nadir(&reference) else {
+    let long = Case {
+        experiment: "long",
+        ..case
+    };
+    all.metrics(raw, long, "union+long", None, false);
+    convergence(raw, case, &all.union(), [snaps, &long_snaps]);
+}
+
+/// The hypervolume-against-evaluations curves of the quality runs and the long
+/// runs of one scenario, against the union of all their final fronts.
+fn convergence(
+    raw: &mut RawData,
+    case: Case,
+    reference: &[Point],
+    snaps: [&HashMap<String, Snapshots>; 2],
+) {
+    let (size, seed) = (case.size, case.seed);
+    let Some((ideal, nadir)) = crate::core::metrics::ideal_nadir(reference) else {
         return;
     };
-    for (experiment, map) in [("quality", snaps), ("long", &long_snaps)] {
+    for (experiment, map) in ["quality", "long"].into_iter().zip(snaps) {
         let mut ids: Vec<&String> = map.keys().collect();
         ids.sort();
         for id in ids {
@@ -456,112 +477,147 @@ fn long_runs(
 pub fn exact(plan: &Plan, raw: &mut RawData, progress: &Progress, quality: &ScenarioFronts) {
     for &size in &plan.exact.sizes {
         let reuse = plan.quality_sizes.contains(&size);
-        let seeds: Vec<u64> = if reuse {
-            plan.seeds.clone()
+        let n = if reuse {
+            plan.seeds.len()
         } else {
-            plan.seeds
-                .iter()
-                .copied()
-                .take(plan.exact.seeds_new)
-                .collect()
+            plan.exact.seeds_new
         };
-        for seed in seeds {
-            let scenario = generate(size.robots, seed, size.demand);
-            let problem = problem_of(&scenario);
-            progress.say(&format!(
-                "exact: {} robots, seed {seed}: {} candidates, integer-programming sweep...",
-                size.robots,
-                problem.len()
-            ));
-            let limits = ExactLimits::time(Duration::from_secs_f64(plan.exact.limit_seconds));
-            // A front cut short by the limit is no reference.
-            let result = match exact_front(&problem, &limits) {
-                Ok(f) if f.optimal => Ok(f),
-                Ok(f) => Err(format!(
-                    "time limit of {:.0} s reached after {} integer programs",
-                    plan.exact.limit_seconds, f.subproblems
-                )),
-                Err(e) => Err(e.to_string()),
-            };
-            let fronts = match quality.get(&(size.robots, seed)) {
-                Some(items) if reuse => Fronts {
-                    items: items.clone(),
-                },
-                _ => {
-                    let f = run_all(
-                        raw,
-                        progress,
-                        "exact",
-                        &scenario,
-                        size,
-                        seed,
-                        plan.population,
-                        plan.iterations,
-                        None,
-                    );
-                    f.metrics(raw, "exact", size, seed, "union", None, false);
-                    f
-                }
-            };
-            let union = fronts.union();
-            let mut rec = ExactRecord {
-                robots: size.robots,
-                demand: size.demand,
+        for &seed in plan.seeds.iter().take(n) {
+            let case = Case {
+                experiment: "exact",
+                size,
                 seed,
-                candidates: problem.len(),
-                front_size: None,
-                subproblems: None,
-                seconds: 0.0,
-                error: None,
-                union_size: union.len(),
-                union_on_exact: 0,
-                union_violations: 0,
-                matches_enumeration: None,
             };
-            match result {
-                Ok(f) => {
-                    let pts = f.points();
-                    progress.say(&format!(
-                        "exact: {} robots, seed {seed}: {} points from {} integer programs in {:.1} s",
-                        size.robots,
-                        pts.len(),
-                        f.subproblems,
-                        f.seconds
-                    ));
-                    rec.front_size = Some(pts.len());
-                    rec.subproblems = Some(f.subproblems);
-                    rec.seconds = f.seconds;
-                    rec.union_on_exact = union
-                        .iter()
-                        .filter(|u| pts.iter().any(|p| same_point(p, u)))
-                        .count();
-                    // The exact front is the one within the thresholds.
-                    rec.union_violations = union
-                        .iter()
-                        .filter(|u| problem.thresholds.violated(u).is_none())
-                        .filter(|u| !pts.iter().any(|p| weakly_dominates(p, u)))
-                        .count();
-                    if problem.len() <= crate::core::enumerate::MAX_CANDIDATES {
-                        rec.matches_enumeration = true_front(&problem)
-                            .ok()
-                            .map(|e| same_front(&e.archive.points(), &pts));
-                    }
-                    fronts.metrics(raw, "exact", size, seed, "exact", Some(&pts), false);
-                    raw.fronts.push(FrontRecord {
-                        id: format!("exact/{}/{seed}", size.robots),
-                        points: pts,
-                    });
-                }
-                Err(e) => {
-                    progress.say(&format!(
-                        "exact: {} robots, seed {seed}: failed: {e}",
-                        size.robots
-                    ));
-                    rec.error = Some(e);
-                }
-            }
-            raw.exact.push(rec);
+            let reused = quality.get(&(size.robots, seed)).filter(|_| reuse);
+            exact_case(plan, raw, progress, case, reused);
         }
+    }
+}
+
+/// The exact front of one scenario against the six fronts (`reused`, else run
+/// now).
+fn exact_case(
+    plan: &Plan,
+    raw: &mut RawData,
+    progress: &Progress,
+    case: Case,
+    reused: Option<&Vec<(String, Config, Vec<Point>)>>,
+) {
+    let (size, seed) = (case.size, case.seed);
+    let scenario = generate(size.robots, seed, size.demand);
+    let problem = problem_of(&scenario);
+    progress.say(&format!(
+        "exact: {} robots, seed {seed}: {} candidates, integer-programming sweep...",
+        size.robots,
+        problem.len()
+    ));
+    let result = proven_front(&problem, plan.exact.limit_seconds);
+    let fronts = match reused {
+        Some(items) => Fronts {
+            items: items.clone(),
+        },
+        None => union_fronts(plan, raw, progress, case, &scenario),
+    };
+    let union = fronts.union();
+    let mut rec = ExactRecord {
+        robots: size.robots,
+        demand: size.demand,
+        seed,
+        candidates: problem.len(),
+        union_size: union.len(),
+        ..ExactRecord::default()
+    };
+    match result {
+        Ok(f) => {
+            let pts = f.points();
+            progress.say(&format!(
+                "exact: {} robots, seed {seed}: {} points from {} integer programs in {:.1} s",
+                size.robots,
+                pts.len(),
+                f.subproblems,
+                f.seconds
+            ));
+            (rec.subproblems, rec.seconds) = (Some(f.subproblems), f.seconds);
+            compare_exact(&mut rec, &problem, &union, &pts);
+            fronts.metrics(raw, case, "exact", Some(&pts), false);
+            raw.fronts.push(FrontRecord {
+                id: format!("exact/{}/{seed}", size.robots),
+                points: pts,
+            });
+        }
+        Err(e) => {
+            progress.say(&format!(
+                "exact: {} robots, seed {seed}: failed: {e}",
+                size.robots
+            ));
+            rec.error = Some(e.to_string());
+        }
+    }
+    raw.exact.push(rec);
+}
+
+/// Runs the six configurations on a scenario and records their metrics against
+/// the union of their fronts.
+pub(super) fn union_fronts(
+    plan: &Plan,
+    raw: &mut RawData,
+    progress: &Progress,
+    case: Case,
+    scenario: &Scenario,
+) -> Fronts {
+    let budget = (plan.population, plan.iterations);
+    let f = run_all(raw, progress, case, scenario, budget, None);
+    f.metrics(raw, case, "union", None, false);
+    f
+}
+
+/// Why a scenario has no exact reference front.
+#[derive(Debug, thiserror::Error)]
+pub(super) enum NoReference {
+    /// The sweep ran out of time: a front cut short is no reference.
+    #[error("time limit of {limit:.0} s reached after {programs} integer programs")]
+    Limit {
+        /// The limit, seconds.
+        limit: f64,
+        /// Integer programs solved until then.
+        programs: u64,
+    },
+    /// The exact method does not apply or failed.
+    #[error(transparent)]
+    Exact(#[from] ExactError),
+}
+
+/// The exact front of `problem` if the sweep finishes within `limit` seconds.
+pub(super) fn proven_front(problem: &Problem, limit: f64) -> Result<ExactFront, NoReference> {
+    let f = exact_front(problem, &ExactLimits::time(Duration::from_secs_f64(limit)))?;
+    if f.optimal {
+        Ok(f)
+    } else {
+        Err(NoReference::Limit {
+            limit,
+            programs: f.subproblems,
+        })
+    }
+}
+
+/// Fills `rec` with how the union of the six fronts stands to the exact front
+/// `pts`, and (for enumerable instances) whether enumeration gives that front.
+fn compare_exact(rec: &mut ExactRecord, problem: &Problem, union: &[Point], pts: &[Point]) {
+    rec.front_size = Some(pts.len());
+    rec.union_on_exact = union
+        .iter()
+        .filter(|u| pts.iter().any(|p| same_point(p, u)))
+        .count();
+    // The exact front is the one within the thresholds.
+    rec.union_violations = union
+        .iter()
+        .filter(|u| problem.thresholds.violated(u).is_none())
+        .filter(|u| !pts.iter().any(|p| weakly_dominates(p, u)))
+        .count();
+    if problem.len() <= crate::core::enumerate::MAX_CANDIDATES {
+        rec.matches_enumeration = true_front(problem)
+            .ok()
+            .map(|e| same_front(&e.archive.points(), pts));
     }
 }
 

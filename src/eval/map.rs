@@ -6,12 +6,13 @@
 use std::collections::HashMap;
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::core::model::Robot;
 use crate::core::solve::SubTaskSplit;
 
-use super::plots::{register_font, FONT};
+use super::plots::{file_error, register_font, PlotError, FONT};
 
 /// Colours of the sub-task teams, in order (then repeated).
 const TEAM_COLORS: [RGBColor; 6] = [
@@ -50,9 +51,9 @@ fn bounds(m: &MapInput) -> ((f64, f64), (f64, f64)) {
 }
 
 /// Writes the map of `m` to `path` (SVG).
-pub fn write_map(m: &MapInput, path: &Path) -> Result<(), String> {
+pub fn write_map(m: &MapInput, path: &Path) -> Result<(), PlotError> {
     register_font()?;
-    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let fail = |e: &dyn std::fmt::Display| file_error(path, e);
     let root = SVGBackend::new(path, (900, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let ((x0, x1), (y0, y1)) = bounds(m);
@@ -71,6 +72,27 @@ pub fn write_map(m: &MapInput, path: &Path) -> Result<(), String> {
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| fail(&e))?;
+    draw_robots(&mut chart, m).map_err(|e| fail(&e))?;
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| fail(&e))?;
+    root.present().map_err(|e| fail(&e))
+}
+
+type MapChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The fleet in grey, each team in its colour with lines to the target, and the
+/// target, each with its legend entry.
+fn draw_robots(
+    chart: &mut MapChart,
+    m: &MapInput,
+) -> Result<(), DrawingAreaErrorKind<std::io::Error>> {
     let team_of: HashMap<&str, usize> = m
         .teams
         .iter()
@@ -85,8 +107,7 @@ pub fn write_map(m: &MapInput, path: &Path) -> Result<(), String> {
     chart
         .draw_series(
             others.map(|r| Circle::new(xy(r.position), 2, RGBColor(170, 170, 170).filled())),
-        )
-        .map_err(|e| fail(&e))?
+        )?
         .label(format!("fleet ({} robots)", m.robots.len()))
         .legend(|(x, y)| Circle::new((x + 10, y), 3, RGBColor(170, 170, 170).filled()));
     for (k, team) in m.teams.iter().enumerate() {
@@ -96,22 +117,19 @@ pub fn write_map(m: &MapInput, path: &Path) -> Result<(), String> {
             .iter()
             .filter(|r| team_of.get(r.id.as_str()) == Some(&k))
             .collect();
-        chart
-            .draw_series(members.iter().map(|r| {
-                PathElement::new(
-                    vec![xy(r.position), xy(m.target)],
-                    color.mix(0.5).stroke_width(1),
-                )
-            }))
-            .map_err(|e| fail(&e))?;
+        chart.draw_series(members.iter().map(|r| {
+            PathElement::new(
+                vec![xy(r.position), xy(m.target)],
+                color.mix(0.5).stroke_width(1),
+            )
+        }))?;
         let covered = if team.covered { "" } else { ", NOT covered" };
         chart
             .draw_series(
                 members
                     .iter()
                     .map(|r| Circle::new(xy(r.position), 5, color.filled())),
-            )
-            .map_err(|e| fail(&e))?
+            )?
             .label(format!(
                 "{}: {} robot(s){covered}",
                 team.name,
@@ -120,19 +138,10 @@ pub fn write_map(m: &MapInput, path: &Path) -> Result<(), String> {
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
     }
     chart
-        .draw_series([Cross::new(xy(m.target), 10, RED.stroke_width(3))])
-        .map_err(|e| fail(&e))?
+        .draw_series([Cross::new(xy(m.target), 10, RED.stroke_width(3))])?
         .label("target")
         .legend(|(x, y)| Cross::new((x + 10, y), 6, RED.stroke_width(3)));
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))
+    Ok(())
 }
 
 #[cfg(test)]

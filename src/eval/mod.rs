@@ -12,6 +12,7 @@
 //!
 //! The experiments are in [`experiments`], the plan (sizes, seeds, populations) in
 //! [`plan`]; `--quick` runs the same experiments on a smaller [`plan::Plan::quick`].
+pub mod cells;
 pub mod claims;
 pub mod cpu;
 pub mod experiments;
@@ -27,6 +28,7 @@ pub mod stats;
 pub mod subtasks;
 pub mod tables;
 
+use crate::core::model::Coverage;
 use experiments::Progress;
 use plan::Plan;
 use raw::RawData;
@@ -62,7 +64,7 @@ pub enum EvalError {
     },
     /// A figure could not be drawn.
     #[error("figure: {0}")]
-    Plot(String),
+    Plot(#[from] plots::PlotError),
     /// The raw data could not be serialized.
     #[error("cannot serialize the raw data: {0}")]
     Json(#[from] serde_json::Error),
@@ -93,18 +95,19 @@ pub struct Summary {
     pub tables: usize,
 }
 
-fn write(path: &Path, text: &str) -> Result<(), EvalError> {
-    std::fs::write(path, text).map_err(|source| EvalError::Io {
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
+    |source| EvalError::Io {
         path: path.to_path_buf(),
         source,
-    })
+    }
+}
+
+fn write(path: &Path, text: &str) -> Result<(), EvalError> {
+    std::fs::write(path, text).map_err(io_error(path))
 }
 
 fn mkdir(path: &Path) -> Result<(), EvalError> {
-    std::fs::create_dir_all(path).map_err(|source| EvalError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    std::fs::create_dir_all(path).map_err(io_error(path))
 }
 
 /// Runs the evaluation described by `opts` (see the module docs).
@@ -115,11 +118,10 @@ pub fn evaluate(opts: &EvalOptions) -> Result<Summary, EvalError> {
     } else {
         Plan::full(opts.seeds.unwrap_or(5), opts.first_seed)
     };
-    mkdir(&opts.out)?;
-    let raw_dir = opts.out.join("raw");
-    mkdir(&raw_dir)?;
-    let fig_dir = opts.out.join("figures");
-    mkdir(&fig_dir)?;
+    let (raw_dir, fig_dir) = (opts.out.join("raw"), opts.out.join("figures"));
+    for dir in [&opts.out, &raw_dir, &fig_dir] {
+        mkdir(dir)?;
+    }
     progress.say(&format!(
         "{} evaluation into {} (seeds {:?})",
         plan.mode,
@@ -131,41 +133,13 @@ pub fn evaluate(opts: &EvalOptions) -> Result<Summary, EvalError> {
         command: opts.command.clone(),
         ..RawData::default()
     };
-    progress.say("test case 1 at the smallest size (true fronts by enumeration)");
-    experiments::small(&plan, &mut raw, &progress);
-    progress.say("quality benchmark, long runs and convergence");
-    let fronts = experiments::quality(&plan, &mut raw, &progress);
-    progress.say("exact reference fronts");
-    experiments::exact(&plan, &mut raw, &progress, &fronts);
-    progress.say("quality benchmark in coverage subtasks");
-    subtasks::quality(&plan, &mut raw, &progress);
-    progress.say("regret of the selected coalitions, coverage task and subtasks");
-    regret::regret(
-        &plan,
-        &mut raw,
-        &progress,
-        crate::core::model::Coverage::Task,
-    );
-    regret::regret(
-        &plan,
-        &mut raw,
-        &progress,
-        crate::core::model::Coverage::Subtasks,
-    );
-    progress.say("Fig. 1 snapshots");
-    experiments::fig1(&plan, &mut raw, &progress);
-    progress.say("Figs. 2 and 4: processing time against fleet size");
-    experiments::scaling(&plan, &mut raw, &progress);
-    progress.say("Fig. 3: population sizes");
-    experiments::popsize(&plan, &mut raw, &progress);
+    run_experiments(&plan, &mut raw, &progress);
     progress.say("drawing the figures");
-    raw.figures = figures::write_all(&raw, &fig_dir).map_err(EvalError::Plot)?;
+    raw.figures = figures::write_all(&raw, &fig_dir)?;
     raw.wall_seconds = progress.elapsed();
     let tables = tables::build(&raw);
-    write(
-        &opts.out.join("report.md"),
-        &report::markdown(&raw, &tables),
-    )?;
+    let report = opts.out.join("report.md");
+    write(&report, &report::markdown(&raw, &tables))?;
     write(&opts.out.join("quality.md"), &report::quality(&tables))?;
     write(&raw_dir.join("raw.json"), &serde_json::to_string(&raw)?)?;
     write(
@@ -180,13 +154,35 @@ pub fn evaluate(opts: &EvalOptions) -> Result<Summary, EvalError> {
         raw.runs.len(),
         raw.figures.len(),
         tables.len(),
-        opts.out.join("report.md").display()
+        report.display()
     ));
     Ok(Summary {
-        report: opts.out.join("report.md"),
+        report,
         wall_seconds: raw.wall_seconds,
         runs: raw.runs.len(),
         figures: raw.figures.len(),
         tables: tables.len(),
     })
+}
+
+/// Every experiment of the plan, in order, into `raw`.
+fn run_experiments(plan: &Plan, raw: &mut RawData, progress: &Progress) {
+    progress.say("test case 1 at the smallest size (true fronts by enumeration)");
+    experiments::small(plan, raw, progress);
+    progress.say("quality benchmark, long runs and convergence");
+    let fronts = experiments::quality(plan, raw, progress);
+    progress.say("exact reference fronts");
+    experiments::exact(plan, raw, progress, &fronts);
+    progress.say("quality benchmark in coverage subtasks");
+    subtasks::quality(plan, raw, progress);
+    progress.say("regret of the selected coalitions, coverage task and subtasks");
+    for coverage in [Coverage::Task, Coverage::Subtasks] {
+        regret::regret(plan, raw, progress, coverage);
+    }
+    progress.say("Fig. 1 snapshots");
+    experiments::fig1(plan, raw, progress);
+    progress.say("Figs. 2 and 4: processing time against fleet size");
+    experiments::scaling(plan, raw, progress);
+    progress.say("Fig. 3: population sizes");
+    experiments::popsize(plan, raw, progress);
 }

@@ -93,6 +93,11 @@ pub fn demand_for(robots: usize) -> u32 {
 }
 
 impl Size {
+    /// `robots` robots with demand `demand`.
+    pub const fn new(robots: usize, demand: u32) -> Size {
+        Size { robots, demand }
+    }
+
     /// The size with the demand of [`demand_for`].
     pub fn scaled(robots: usize) -> Size {
         Size {
@@ -213,41 +218,23 @@ impl Plan {
             timing_repeats: 5,
             seeds: list,
             small: SmallPlan {
-                size: Size {
-                    robots: 10,
-                    demand: 1,
-                },
+                size: Size::new(10, 1),
                 population: 200,
                 iterations: 100,
                 seeds,
                 max_scan: 1000,
             },
             quality_sizes: vec![
-                Size {
-                    robots: 10,
-                    demand: 1,
-                },
-                Size {
-                    robots: 1000,
-                    demand: 4,
-                },
-                Size {
-                    robots: 5000,
-                    demand: 10,
-                },
-                Size {
-                    robots: 10000,
-                    demand: 20,
-                },
+                Size::new(10, 1),
+                Size::new(1000, 4),
+                Size::new(5000, 10),
+                Size::new(10000, 20),
             ],
             population: 100,
             iterations: 100,
             long_generations: 1000,
             fig1: SnapshotPlan {
-                size: Size {
-                    robots: 5000,
-                    demand: 10,
-                },
+                size: Size::new(5000, 10),
                 population: 200,
                 iterations: 100,
                 at: vec![0, 5, 10, 25, 50, 100],
@@ -256,22 +243,10 @@ impl Plan {
                 .into_iter()
                 .map(Size::scaled)
                 .collect(),
-            popsize_size: Size {
-                robots: 10000,
-                demand: 20,
-            },
+            popsize_size: Size::new(10000, 20),
             populations: vec![25, 50, 100, 200, 400],
             exact: ExactPlan {
-                sizes: vec![
-                    Size {
-                        robots: 1000,
-                        demand: 4,
-                    },
-                    Size {
-                        robots: 2000,
-                        demand: 6,
-                    },
-                ],
+                sizes: vec![Size::new(1000, 4), Size::new(2000, 6)],
                 seeds_new: 3,
                 limit_seconds: 120.0,
             },
@@ -301,83 +276,37 @@ impl Plan {
             timing_repeats: 15,
             seeds: list,
             small: SmallPlan {
-                size: Size {
-                    robots: 10,
-                    demand: 1,
-                },
+                size: Size::new(10, 1),
                 population: 50,
                 iterations: 20,
                 seeds,
                 max_scan: 200,
             },
-            quality_sizes: vec![
-                Size {
-                    robots: 10,
-                    demand: 1,
-                },
-                Size {
-                    robots: 200,
-                    demand: 2,
-                },
-                Size {
-                    robots: 1000,
-                    demand: 4,
-                },
-            ],
+            quality_sizes: vec![Size::new(10, 1), Size::new(200, 2), Size::new(1000, 4)],
             population: 50,
             iterations: 30,
             long_generations: 150,
             fig1: SnapshotPlan {
-                size: Size {
-                    robots: 1000,
-                    demand: 4,
-                },
+                size: Size::new(1000, 4),
                 population: 50,
                 iterations: 30,
                 at: vec![0, 5, 10, 30],
             },
             scaling_sizes: [10, 200, 1000].into_iter().map(Size::scaled).collect(),
-            popsize_size: Size {
-                robots: 1000,
-                demand: 4,
-            },
+            popsize_size: Size::new(1000, 4),
             populations: vec![20, 50],
             exact: ExactPlan {
-                sizes: vec![
-                    Size {
-                        robots: 200,
-                        demand: 2,
-                    },
-                    Size {
-                        robots: 300,
-                        demand: 3,
-                    },
-                ],
+                sizes: vec![Size::new(200, 2), Size::new(300, 3)],
                 seeds_new: 1,
                 limit_seconds: 60.0,
             },
             regret: RegretPlan {
-                front_sizes: vec![
-                    Size {
-                        robots: 200,
-                        demand: 2,
-                    },
-                    Size {
-                        robots: 300,
-                        demand: 3,
-                    },
-                ],
+                front_sizes: vec![Size::new(200, 2), Size::new(300, 3)],
                 extreme_sizes: vec![Size::scaled(1000)],
                 front_limit_seconds: 30.0,
                 extreme_limit_seconds: 10.0,
             },
-            subtasks_sizes: vec![
-                Size {
-                    robots: 200,
-                    demand: 2,
-                },
-                Size::scaled(1000),
-            ],
+            subtasks_sizes: vec![Size::new(200, 2), Size::scaled(1000)],
         }
     }
 

@@ -4,20 +4,53 @@
 use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 /// The font family name the figures use.
 pub(crate) const FONT: &str = "sans-serif";
 
-/// Registers the embedded font once; returns an error text when it is unusable.
-pub(crate) fn register_font() -> Result<(), String> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+/// Why a figure or a map could not be drawn or written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlotError {
+    /// The embedded font (`DejaVu Sans` or `DejaVu Sans Bold`) is unusable.
+    #[error("the embedded {0} font could not be loaded")]
+    Font(&'static str),
+    /// plotters could not draw an element.
+    #[error("{0}")]
+    Draw(String),
+    /// A file could not be written.
+    #[error("{}: {message}", path.display())]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+}
+
+impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotError {
+    fn from(e: DrawingAreaErrorKind<E>) -> PlotError {
+        PlotError::Draw(e.to_string())
+    }
+}
+
+/// A [`PlotError::File`] of `path`.
+pub(crate) fn file_error(path: &Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError::File {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Registers the embedded font once.
+pub(crate) fn register_font() -> Result<(), PlotError> {
+    static DONE: OnceLock<Result<(), PlotError>> = OnceLock::new();
     DONE.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
-            .map_err(|_| "the embedded DejaVu Sans font could not be loaded".to_string())?;
+            .map_err(|_| PlotError::Font("DejaVu Sans"))?;
         plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold())
-            .map_err(|_| "the embedded DejaVu Sans Bold font could not be loaded".to_string())
+            .map_err(|_| PlotError::Font("DejaVu Sans Bold"))
     })
     .clone()
 }
@@ -124,8 +157,8 @@ impl Figure {
         }
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        root.fill(&WHITE)?;
         match self {
             Figure::Lines(c) => draw_lines(root, c),
             Figure::Fronts(c) => draw_fronts(root, c),
@@ -134,7 +167,7 @@ impl Figure {
 }
 
 /// Writes `figure` as `stem.svg` and `stem.png`.
-pub fn save(figure: &Figure, stem: &Path) -> Result<(), String> {
+pub fn save(figure: &Figure, stem: &Path) -> Result<(), PlotError> {
     register_font()?;
     let size = figure.size();
     let svg = stem.with_extension("svg");
@@ -142,31 +175,30 @@ pub fn save(figure: &Figure, stem: &Path) -> Result<(), String> {
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
         figure.draw(&root)?;
-        root.present()
-            .map_err(|e| format!("{}: {e}", svg.display()))?;
+        root.present().map_err(|e| file_error(&svg, e))?;
     }
     let mut buf = vec![0u8; size.0 as usize * size.1 as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
         figure.draw(&root)?;
-        root.present()
-            .map_err(|e| format!("{}: {e}", png.display()))?;
+        root.present().map_err(|e| file_error(&png, e))?;
     }
-    write_png(&png, size, &buf).map_err(|e| format!("{}: {e}", png.display()))
+    write_png(&png, size, &buf)
 }
 
 /// Encodes an RGB buffer as PNG with the best compression (plotters' own encoder
 /// would pull in the `image` crate and compress less).
-fn write_png(path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+fn write_png(path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> Result<(), PlotError> {
+    let fail = |e: &dyn std::fmt::Display| file_error(path, e);
+    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     enc.set_compression(png::Compression::Best);
     enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
-    let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-    writer.write_image_data(rgb).map_err(|e| e.to_string())?;
-    writer.finish().map_err(|e| e.to_string())
+    let mut writer = enc.write_header().map_err(|e| fail(&e))?;
+    writer.write_image_data(rgb).map_err(|e| fail(&e))?;
+    writer.finish().map_err(|e| fail(&e))
 }
 
 /// A tick label: up to 4 significant digits, no trailing zeros (`0.009`, `1000`,
@@ -220,7 +252,7 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
 fn draw_lines<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     c: &LineChart,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let xs = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
     let ys = c.series.iter().flat_map(|s| {
         s.points
@@ -238,12 +270,12 @@ fn draw_lines<DB: DrawingBackend>(
         .y_label_area_size(90);
     match (c.log_x, c.log_y) {
         (true, true) => lines_into(
-            builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()),
+            builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?,
             c,
         ),
-        (true, false) => lines_into(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1), c),
-        (false, true) => lines_into(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale()), c),
-        (false, false) => lines_into(builder.build_cartesian_2d(x0..x1, y0..y1), c),
+        (true, false) => lines_into(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?, c),
+        (false, true) => lines_into(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?, c),
+        (false, false) => lines_into(builder.build_cartesian_2d(x0..x1, y0..y1)?, c),
     }
 }
 
@@ -255,17 +287,15 @@ fn style_of(color: RGBColor, width: u32) -> ShapeStyle {
     }
 }
 
-fn lines_into<'a, DB, X, Y, E>(
-    chart: Result<ChartContext<'a, DB, Cartesian2d<X, Y>>, E>,
+fn lines_into<'a, DB, X, Y>(
+    mut chart: ChartContext<'a, DB, Cartesian2d<X, Y>>,
     c: &LineChart,
-) -> Result<(), String>
+) -> Result<(), PlotError>
 where
     DB: DrawingBackend + 'a,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
-    E: std::fmt::Display,
 {
-    let mut chart = chart.map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
         .x_desc(&c.x_label)
@@ -276,62 +306,9 @@ where
         .label_style((FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(200, 200, 200))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    let keep = |x: f64, y: f64| {
-        x.is_finite() && y.is_finite() && (!c.log_x || x > 0.0) && (!c.log_y || y > 0.0)
-    };
+        .draw()?;
     for s in &c.series {
-        let pts: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .copied()
-            .filter(|&(x, y)| keep(x, y))
-            .collect();
-        let line = style_of(s.color, 2);
-        let anno = if s.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(pts.clone(), 10, 6, line))
-                .map_err(|e| e.to_string())?
-        } else {
-            chart
-                .draw_series(LineSeries::new(pts.clone(), line))
-                .map_err(|e| e.to_string())?
-        };
-        let color = s.color;
-        let dashed = s.dashed;
-        let marker = s.marker;
-        anno.label(s.label.clone()).legend(move |(x, y)| {
-            let style = style_of(color, 2);
-            let (a, b) = if dashed {
-                ((0, 8), (15, 26))
-            } else {
-                ((0, 26), (26, 26))
-            };
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(a.0, 0), (a.1, 0)], style)
-                + PathElement::new(vec![(b.0, 0), (b.1, 0)], style)
-                + marker_element((13, 0), marker, color)
-        });
-        for &(x, lo, hi) in &s.whiskers {
-            if keep(x, lo) && keep(x, hi) {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(x, lo), (x, hi)],
-                        style_of(s.color, 1),
-                    )))
-                    .map_err(|e| e.to_string())?;
-            }
-        }
-        let every = s.marker_every.max(1);
-        chart
-            .draw_series(
-                pts.iter()
-                    .enumerate()
-                    .filter(|(i, _)| i % every == 0 || *i + 1 == pts.len())
-                    .map(|(_, &p)| EmptyElement::at(p) + marker_element((0, 0), s.marker, s.color)),
-            )
-            .map_err(|e| e.to_string())?;
+        draw_series(&mut chart, s, c.log_x, c.log_y)?;
     }
     let pos = match c.legend {
         Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
@@ -345,8 +322,66 @@ where
         .label_font((FONT, 16))
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
+    Ok(())
+}
+
+/// One series: its line (with the legend entry), whiskers and markers; points
+/// a log axis cannot show are left out.
+fn draw_series<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    s: &Series,
+    log_x: bool,
+    log_y: bool,
+) -> Result<(), PlotError>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let keep = |x: f64, y: f64| {
+        x.is_finite() && y.is_finite() && (!log_x || x > 0.0) && (!log_y || y > 0.0)
+    };
+    let pts: Vec<(f64, f64)> = s
+        .points
+        .iter()
+        .copied()
+        .filter(|&(x, y)| keep(x, y))
+        .collect();
+    let line = style_of(s.color, 2);
+    let anno = if s.dashed {
+        chart.draw_series(DashedLineSeries::new(pts.clone(), 10, 6, line))?
+    } else {
+        chart.draw_series(LineSeries::new(pts.clone(), line))?
+    };
+    let (color, dashed, marker) = (s.color, s.dashed, s.marker);
+    anno.label(s.label.clone()).legend(move |(x, y)| {
+        let style = style_of(color, 2);
+        let (a, b) = if dashed {
+            ((0, 8), (15, 26))
+        } else {
+            ((0, 26), (26, 26))
+        };
+        EmptyElement::at((x, y))
+            + PathElement::new(vec![(a.0, 0), (a.1, 0)], style)
+            + PathElement::new(vec![(b.0, 0), (b.1, 0)], style)
+            + marker_element((13, 0), marker, color)
+    });
+    for &(x, lo, hi) in &s.whiskers {
+        if keep(x, lo) && keep(x, hi) {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x, lo), (x, hi)],
+                style_of(s.color, 1),
+            )))?;
+        }
+    }
+    let every = s.marker_every.max(1);
+    chart.draw_series(
+        pts.iter()
+            .enumerate()
+            .filter(|(i, _)| i % every == 0 || *i + 1 == pts.len())
+            .map(|(_, &p)| EmptyElement::at(p) + marker_element((0, 0), s.marker, s.color)),
+    )?;
     Ok(())
 }
 
@@ -372,10 +407,8 @@ fn marker_element<DB: DrawingBackend>(
 fn draw_fronts<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     c: &FrontsChart,
-) -> Result<(), String> {
-    let area = root
-        .titled(&c.title, (FONT, 24).into_font().style(FontStyle::Bold))
-        .map_err(|e| e.to_string())?;
+) -> Result<(), PlotError> {
+    let area = root.titled(&c.title, (FONT, 24).into_font().style(FontStyle::Bold))?;
     let (_, h) = area.dim_in_pixel();
     let (plots, strip) = area.split_vertically(h.saturating_sub(44));
     let panels = plots.split_evenly((1, 3));
@@ -396,8 +429,7 @@ fn draw_fronts<DB: DrawingBackend>(
             .margin(12)
             .x_label_area_size(50)
             .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
+            .build_cartesian_2d(x0..x1, y0..y1)?;
         chart
             .configure_mesh()
             .x_desc(xl)
@@ -408,38 +440,36 @@ fn draw_fronts<DB: DrawingBackend>(
             .label_style((FONT, 14))
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(200, 200, 200))
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
         for (k, f) in c.fronts.iter().enumerate() {
             let color = f.color;
             let r = radius(k);
-            chart
-                .draw_series(f.points.iter().map(|p| {
-                    EmptyElement::at((p[ix], p[iy]))
-                        + Circle::new((0, 0), r, color.filled())
-                        + Circle::new((0, 0), r, BLACK.mix(0.35))
-                }))
-                .map_err(|e| e.to_string())?;
+            chart.draw_series(f.points.iter().map(|p| {
+                EmptyElement::at((p[ix], p[iy]))
+                    + Circle::new((0, 0), r, color.filled())
+                    + Circle::new((0, 0), r, BLACK.mix(0.35))
+            }))?;
         }
     }
-    // Legend strip below the panels.
+    legend_strip(&strip, c)
+}
+
+/// The fronts' legend: a strip below the panels.
+fn legend_strip<DB: DrawingBackend>(
+    strip: &DrawingArea<DB, Shift>,
+    c: &FrontsChart,
+) -> Result<(), PlotError> {
     let (w, _) = strip.dim_in_pixel();
-    let slot = (w as i32 - 40) / n.max(1) as i32;
+    let slot = (w as i32 - 40) / c.fronts.len().max(1) as i32;
     for (k, f) in c.fronts.iter().enumerate() {
         let x = 40 + slot * k as i32;
-        strip
-            .draw(&Circle::new((x, 20), 7, f.color.filled()))
-            .map_err(|e| e.to_string())?;
-        strip
-            .draw(&Circle::new((x, 20), 7, BLACK.mix(0.35)))
-            .map_err(|e| e.to_string())?;
-        strip
-            .draw(&Text::new(
-                f.label.clone(),
-                (x + 14, 11),
-                (FONT, 17).into_font(),
-            ))
-            .map_err(|e| e.to_string())?;
+        strip.draw(&Circle::new((x, 20), 7, f.color.filled()))?;
+        strip.draw(&Circle::new((x, 20), 7, BLACK.mix(0.35)))?;
+        strip.draw(&Text::new(
+            f.label.clone(),
+            (x + 14, 11),
+            (FONT, 17).into_font(),
+        ))?;
     }
     Ok(())
 }

@@ -150,7 +150,7 @@ pub struct SnapshotRecord {
 }
 
 /// One exact reference front.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ExactRecord {
     /// Robots.
     pub robots: usize,
@@ -361,28 +361,26 @@ fn csv(header: &[&str], rows: impl Iterator<Item = Vec<String>>) -> String {
     out
 }
 
+/// The CSV of `records` with one column per named field, headed by the field
+/// names.
+macro_rules! fields_csv {
+    ($records:expr => $($field:ident),+ $(,)?) => {
+        csv(
+            &[$(stringify!($field)),+],
+            $records.iter().map(|r| vec![$(r.$field.field()),+]),
+        )
+    };
+}
+
 impl RawData {
-    /// `regret.csv` and `staffing.csv`.
-    fn regret_csv(&self) -> [String; 2] {
-        let regret = csv(
-            &[
-                "coverage",
-                "robots",
-                "demand",
-                "seed",
-                "config",
-                "weights",
-                "reference",
-                "selected_time",
-                "selected_cost",
-                "selected_robots",
-                "optimal_time",
-                "optimal_cost",
-                "optimal_robots",
-                "ratio_time",
-                "ratio_cost",
-                "ratio_robots",
-            ],
+    /// `regret.csv`: the selection's and the reference's objectives and their
+    /// ratios as three columns each.
+    fn regret_csv(&self) -> String {
+        let header = "coverage,robots,demand,seed,config,weights,reference,\
+            selected_time,selected_cost,selected_robots,optimal_time,optimal_cost,optimal_robots,\
+            ratio_time,ratio_cost,ratio_robots";
+        csv(
+            &[header],
             self.regret.iter().map(|r| {
                 let mut row = vec![
                     r.coverage.field(),
@@ -398,248 +396,54 @@ impl RawData {
                 row.extend(r.ratio.iter().map(CsvField::field));
                 row
             }),
-        );
-        let staffing = csv(
-            &[
-                "coverage",
-                "robots",
-                "demand",
-                "seed",
-                "config",
-                "weights",
-                "split_covered",
-                "staffable",
-            ],
-            self.staffing.iter().map(|s| {
-                vec![
-                    s.coverage.field(),
-                    s.robots.field(),
-                    s.demand.field(),
-                    s.seed.field(),
-                    s.config.field(),
-                    s.weights.field(),
-                    s.split_covered.field(),
-                    s.staffable.field(),
-                ]
-            }),
-        );
-        [regret, staffing]
+        )
+    }
+
+    /// `snapshots.csv`: one row per point of each snapshot.
+    fn snapshots_csv(&self) -> String {
+        let header = "config,robots,seed,iteration,evaluations,hypervolume,time,cost,robot_count";
+        let rows = self.snapshots.iter().flat_map(|s| {
+            s.points.iter().map(move |p| {
+                let mut row = vec![s.config.field(), s.robots.field(), s.seed.field()];
+                row.extend([
+                    s.iteration.field(),
+                    s.evaluations.field(),
+                    s.hypervolume.field(),
+                ]);
+                row.extend(p.iter().map(CsvField::field));
+                row
+            })
+        });
+        csv(&[header], rows)
     }
 
     /// The CSV files of the raw data: `(file name, contents)`.
     pub fn csv_files(&self) -> Vec<(&'static str, String)> {
-        let runs = csv(
-            &[
-                "id",
-                "experiment",
-                "robots",
-                "demand",
-                "seed",
-                "config",
-                "population",
-                "iterations",
-                "candidates",
-                "evaluations",
-                "seconds",
-                "cpu_seconds",
-                "t_filter",
-                "t_evaluate",
-                "t_feasibility",
-                "t_repository",
-                "t_ranking",
-                "t_repair",
-                "front_size",
-                "selected_time",
-                "selected_cost",
-                "selected_robots",
-            ],
-            self.runs.iter().map(|r| {
-                vec![
-                    r.id.field(),
-                    r.experiment.field(),
-                    r.robots.field(),
-                    r.demand.field(),
-                    r.seed.field(),
-                    r.config.field(),
-                    r.population.field(),
-                    r.iterations.field(),
-                    r.candidates.field(),
-                    r.evaluations.field(),
-                    r.seconds.field(),
-                    r.cpu_seconds.field(),
-                    r.t_filter.field(),
-                    r.t_evaluate.field(),
-                    r.t_feasibility.field(),
-                    r.t_repository.field(),
-                    r.t_ranking.field(),
-                    r.t_repair.field(),
-                    r.front_size.field(),
-                    r.selected_time.field(),
-                    r.selected_cost.field(),
-                    r.selected_robots.field(),
-                ]
-            }),
-        );
-        let metrics = csv(
-            &[
-                "run",
-                "experiment",
-                "robots",
-                "seed",
-                "config",
-                "reference",
-                "reference_size",
-                "front_size",
-                "error_ratio",
-                "spacing",
-                "spacing_normalized",
-                "hypervolume",
-            ],
-            self.metrics.iter().map(|m| {
-                vec![
-                    m.run.field(),
-                    m.experiment.field(),
-                    m.robots.field(),
-                    m.seed.field(),
-                    m.config.field(),
-                    m.reference.field(),
-                    m.reference_size.field(),
-                    m.front_size.field(),
-                    m.error_ratio.field(),
-                    m.spacing.field(),
-                    m.spacing_normalized.field(),
-                    m.hypervolume.field(),
-                ]
-            }),
-        );
-        let coverage = csv(
-            &["experiment", "robots", "seed", "a", "b", "value"],
-            self.coverage.iter().map(|c| {
-                vec![
-                    c.experiment.field(),
-                    c.robots.field(),
-                    c.seed.field(),
-                    c.a.field(),
-                    c.b.field(),
-                    c.value.field(),
-                ]
-            }),
-        );
-        let convergence = csv(
-            &[
-                "experiment",
-                "robots",
-                "seed",
-                "config",
-                "iteration",
-                "evaluations",
-                "hypervolume",
-                "front_size",
-            ],
-            self.convergence.iter().map(|c| {
-                vec![
-                    c.experiment.field(),
-                    c.robots.field(),
-                    c.seed.field(),
-                    c.config.field(),
-                    c.iteration.field(),
-                    c.evaluations.field(),
-                    c.hypervolume.field(),
-                    c.front_size.field(),
-                ]
-            }),
-        );
-        let snapshots = csv(
-            &[
-                "config",
-                "robots",
-                "seed",
-                "iteration",
-                "evaluations",
-                "hypervolume",
-                "time",
-                "cost",
-                "robot_count",
-            ],
-            self.snapshots.iter().flat_map(|s| {
-                s.points.iter().map(move |p| {
-                    vec![
-                        s.config.field(),
-                        s.robots.field(),
-                        s.seed.field(),
-                        s.iteration.field(),
-                        s.evaluations.field(),
-                        s.hypervolume.field(),
-                        p[0].field(),
-                        p[1].field(),
-                        p[2].field(),
-                    ]
-                })
-            }),
-        );
-        let exact = csv(
-            &[
-                "robots",
-                "demand",
-                "seed",
-                "candidates",
-                "front_size",
-                "subproblems",
-                "seconds",
-                "error",
-                "union_size",
-                "union_on_exact",
-                "union_violations",
-                "matches_enumeration",
-            ],
-            self.exact.iter().map(|e| {
-                vec![
-                    e.robots.field(),
-                    e.demand.field(),
-                    e.seed.field(),
-                    e.candidates.field(),
-                    e.front_size.field(),
-                    e.subproblems.field(),
-                    e.seconds.field(),
-                    e.error.field(),
-                    e.union_size.field(),
-                    e.union_on_exact.field(),
-                    e.union_violations.field(),
-                    e.matches_enumeration.field(),
-                ]
-            }),
-        );
-        let seeds = csv(
-            &[
-                "robots",
-                "demand",
-                "seed",
-                "candidates",
-                "true_front_size",
-                "exact_matches",
-                "used",
-            ],
-            self.seed_scan.iter().map(|s| {
-                vec![
-                    s.robots.field(),
-                    s.demand.field(),
-                    s.seed.field(),
-                    s.candidates.field(),
-                    s.true_front_size.field(),
-                    s.exact_matches.field(),
-                    s.used.field(),
-                ]
-            }),
-        );
-        let [regret, staffing] = self.regret_csv();
+        let staffing = fields_csv!(self.staffing =>
+            coverage, robots, demand, seed, config, weights, split_covered, staffable);
+        let runs = fields_csv!(self.runs =>
+            id, experiment, robots, demand, seed, config, population, iterations, candidates,
+            evaluations, seconds, cpu_seconds, t_filter, t_evaluate, t_feasibility, t_repository,
+            t_ranking, t_repair, front_size, selected_time, selected_cost, selected_robots);
+        let metrics = fields_csv!(self.metrics =>
+            run, experiment, robots, seed, config, reference, reference_size, front_size,
+            error_ratio, spacing, spacing_normalized, hypervolume);
+        let coverage = fields_csv!(self.coverage => experiment, robots, seed, a, b, value);
+        let convergence = fields_csv!(self.convergence =>
+            experiment, robots, seed, config, iteration, evaluations, hypervolume, front_size);
+        let exact = fields_csv!(self.exact =>
+            robots, demand, seed, candidates, front_size, subproblems, seconds, error, union_size,
+            union_on_exact, union_violations, matches_enumeration);
+        let seeds = fields_csv!(self.seed_scan =>
+            robots, demand, seed, candidates, true_front_size, exact_matches, used);
         vec![
-            ("regret.csv", regret),
+            ("regret.csv", self.regret_csv()),
             ("staffing.csv", staffing),
             ("runs.csv", runs),
             ("metrics.csv", metrics),
             ("coverage.csv", coverage),
             ("convergence.csv", convergence),
-            ("snapshots.csv", snapshots),
+            ("snapshots.csv", self.snapshots_csv()),
             ("exact.csv", exact),
             ("seeds.csv", seeds),
         ]

@@ -192,7 +192,6 @@ fn indices(problem: &Problem, ids: &[String]) -> Vec<u32> {
 
 /// Runs the configurations under every weight vector and the nearest-first rule;
 /// returns the selections and every front point within the thresholds.
-#[allow(clippy::too_many_arguments)]
 fn selections(
     plan: &Plan,
     raw: &mut RawData,
@@ -243,6 +242,12 @@ fn selections(
         size.robots,
         out.len()
     ));
+    out.extend(nearest_selections(problem, scenario));
+    (out, known)
+}
+
+/// The nearest-first rule's coalition, the same under every weight vector.
+fn nearest_selections(problem: &Problem, scenario: &Scenario) -> Vec<Selection> {
     let nearest = fastest(problem, &mut Scratch::default()).filter(|f| {
         problem
             .thresholds
@@ -261,18 +266,17 @@ fn selections(
     };
     let split = split_subtasks(problem, &scenario.task, &members);
     let split_covered = point.is_some()
-        && (coverage == Coverage::Subtasks
+        && (scenario.task.coverage == Coverage::Subtasks
             || (!split.is_empty() && split.iter().all(|t| t.covered)));
-    for w in WEIGHTS {
-        out.push(Selection {
+    WEIGHTS
+        .map(|w| Selection {
             config: NEAREST.into(),
             weights: w,
             point,
             members: members.clone(),
             split_covered,
-        });
-    }
-    (out, known)
+        })
+        .into()
 }
 
 /// The regret records (and staffing records) of one scenario.

@@ -1,13 +1,14 @@
 //! The report's tables of the regret experiment and of coverage `subtasks`:
 //! the regret of the selected coalition per coverage mode, how often the
 //! selection staffs every sub-task, and the quality benchmark in coverage
-//! `subtasks`. Computed from the raw data only, like [`super::tables`].
+//! `subtasks`. Computed from the raw data only, like [`super::tables`], which lists them
+//! after its own.
+use super::cells::{hv_er_cells, metric_of, run_of, seed_list, selection_cells, Table};
 use super::plan::{configs, Size};
-use super::raw::{MetricRecord, RawData, RegretRecord, RunRecord, StaffingRecord};
+use super::raw::{RawData, RegretRecord, StaffingRecord};
 use super::regret::{regret_configs, weights_id, NEAREST, WEIGHTS};
-use super::stats::{cell, median_cell};
+use super::stats::cell;
 use super::subtasks::EXPERIMENT;
-use super::tables::{metric_values, run_values, Table, COUNT, OBJECTIVE, RATIO};
 
 /// Ratios: 3 decimals.
 const REGRET: super::stats::Format = super::stats::Format::Fixed(3);
@@ -172,7 +173,7 @@ fn quality_table(raw: &RawData) -> Option<Table> {
             "Quality benchmark in coverage subtasks: population {}, {} iterations, seeds {}; hypervolume and error ratio against the union of the six fronts and against the exact front where it finished within its limit (tried up to the exact experiment's sizes; n/a elsewhere); selected coalition (time weight 1) as medians over the seeds that selected one",
             plan.population,
             plan.iterations,
-            plan.seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
+            seed_list(&plan.seeds)
         ),
         &[
             "Robots (D)",
@@ -190,39 +191,15 @@ fn quality_table(raw: &RawData) -> Option<Table> {
     );
     for &size in &plan.subtasks_sizes {
         for c in configs() {
-            let run = |r: &RunRecord| {
-                r.experiment == EXPERIMENT && r.robots == size.robots && r.config == c.id
-            };
-            let met = |reference: &'static str| {
-                let id = c.id.clone();
-                move |m: &MetricRecord| {
-                    m.experiment == EXPERIMENT
-                        && m.reference == reference
-                        && m.robots == size.robots
-                        && m.config == id
-                }
-            };
-            let runs = run_values(raw, run, |r| Some(r.front_size as f64));
-            let selected = run_values(raw, run, |r| r.selected_time)
-                .iter()
-                .flatten()
-                .count();
-            t.rows.push(vec![
-                format!("{} ({})", size.robots, size.demand),
-                c.label.clone(),
-                median_cell(&runs, COUNT),
-                cell(&metric_values(raw, met("union"), |m| m.hypervolume), RATIO),
-                cell(&metric_values(raw, met("union"), |m| m.error_ratio), RATIO),
-                cell(&metric_values(raw, met("exact"), |m| m.hypervolume), RATIO),
-                cell(&metric_values(raw, met("exact"), |m| m.error_ratio), RATIO),
-                median_cell(&run_values(raw, run, |r| r.selected_time), OBJECTIVE),
-                median_cell(&run_values(raw, run, |r| r.selected_cost), OBJECTIVE),
-                median_cell(
-                    &run_values(raw, run, |r| r.selected_robots.map(|v| v as f64)),
-                    COUNT,
-                ),
-                format!("{selected}/{}", runs.len()),
-            ]);
+            let [front, selection @ ..] =
+                selection_cells(raw, run_of(EXPERIMENT, size.robots, &c.id));
+            let mut row = vec![format!("{} ({})", size.robots, size.demand), c.label, front];
+            for reference in ["union", "exact"] {
+                let met = metric_of(EXPERIMENT, reference, size.robots, &c.id);
+                row.extend(hv_er_cells(raw, met));
+            }
+            row.extend(selection);
+            t.rows.push(row);
         }
     }
     Some(t)

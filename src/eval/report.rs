@@ -1,7 +1,8 @@
 //! The Markdown report: the tables of [`super::tables::build`], the figures and
 //! the text around them (which states the setup and computed facts only).
+use super::cells::{large_sizes, Table};
+use super::plan::Plan;
 use super::raw::RawData;
-use super::tables::Table;
 use std::fmt::Write as _;
 
 fn find<'a>(tables: &'a [Table], id: &str) -> Option<&'a Table> {
@@ -17,18 +18,11 @@ fn put(out: &mut String, tables: &[Table], id: &str) {
 
 fn figure(out: &mut String, raw: &RawData, id: &str) {
     if let Some(f) = raw.figures.iter().find(|f| f.id == id) {
-        let png = f
-            .files
-            .iter()
-            .find(|p| p.ends_with(".png"))
-            .cloned()
-            .unwrap_or_default();
-        let svg = f
-            .files
-            .iter()
-            .find(|p| p.ends_with(".svg"))
-            .cloned()
-            .unwrap_or_default();
+        let file = |ext: &str| f.files.iter().find(|p| p.ends_with(ext)).cloned();
+        let (png, svg) = (
+            file(".png").unwrap_or_default(),
+            file(".svg").unwrap_or_default(),
+        );
         let _ = writeln!(
             out,
             "![{}]({png})\n\n*{}* ([SVG]({svg}))\n",
@@ -81,12 +75,37 @@ fn regret_sections(out: &mut String, tables: &[Table]) {
     put(out, tables, "staffing");
 }
 
+/// One part of the report: appends its text for the raw data of this plan and
+/// the tables of [`super::tables::build`].
+type Section = fn(&mut String, &RawData, &Plan, &[Table]);
+
+/// The parts in report order.
+const SECTIONS: [Section; 9] = [
+    intro,
+    setup,
+    claims,
+    test_case_1,
+    larger_sizes,
+    exact,
+    quality_sections,
+    figures,
+    raw_files,
+];
+
 /// The whole report.
 pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
-    let mut out = String::new();
     let Some(plan) = raw.plan.as_ref() else {
         return "# Evaluation report\n\nNo plan was run.\n".into();
     };
+    let mut out = String::new();
+    for section in SECTIONS {
+        section(&mut out, raw, plan, tables);
+    }
+    out
+}
+
+/// The title and where the numbers come from.
+fn intro(out: &mut String, raw: &RawData, plan: &Plan, _: &[Table]) {
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
     let _ = writeln!(out, "# Evaluation report ({} mode)\n", plan.mode);
     let _ = writeln!(
@@ -99,7 +118,10 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
          integration test checks that they agree).\n",
         raw.command, raw.wall_seconds
     );
+}
 
+/// The setup: scenarios, configurations, sizes, metrics.
+fn setup(out: &mut String, _: &RawData, plan: &Plan, _: &[Table]) {
     out.push_str("## Setup\n\n");
     let _ = writeln!(
         out,
@@ -127,14 +149,20 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
         list(&plan.seeds),
         plan.small.size.robots,
     );
+}
 
+/// The paper's claims beside ours.
+fn claims(out: &mut String, _: &RawData, _: &Plan, tables: &[Table]) {
     out.push_str("## The paper side by side\n\n");
     out.push_str(
         "Each claim of the paper, its numbers, ours (medians) and a verdict computed by the rule in the claim's text. \
          Q, N, S are QMOPSO, NSGA-II and SPEA-II of the same profile.\n\n",
     );
-    put(&mut out, tables, "claims");
+    put(out, tables, "claims");
+}
 
+/// Test case 1 at the smallest size (Table II) and the seeds scanned.
+fn test_case_1(out: &mut String, raw: &RawData, plan: &Plan, tables: &[Table]) {
     out.push_str("## Test case 1: convergence and diversity (Tables II-IV)\n\n");
     let used: Vec<u64> = raw
         .seed_scan
@@ -179,10 +207,14 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
             }
         );
     }
-    put(&mut out, tables, "seeds");
-    put(&mut out, tables, "table2");
-    put(&mut out, tables, "table2_sc");
-    let large = super::tables::large_sizes(raw);
+    put(out, tables, "seeds");
+    put(out, tables, "table2");
+    put(out, tables, "table2_sc");
+}
+
+/// Test case 1 at the larger sizes (Tables III and IV).
+fn larger_sizes(out: &mut String, raw: &RawData, _: &Plan, tables: &[Table]) {
+    let large = large_sizes(raw);
     let _ = writeln!(
         out,
         "### {} robots\n",
@@ -192,11 +224,14 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    put(&mut out, tables, "table3");
+    put(out, tables, "table3");
     for s in &large {
-        put(&mut out, tables, &format!("table3_sc_{}", s.robots));
+        put(out, tables, &format!("table3_sc_{}", s.robots));
     }
+}
 
+/// The exact reference fronts.
+fn exact(out: &mut String, raw: &RawData, plan: &Plan, tables: &[Table]) {
     out.push_str("## Exact reference fronts (beyond the paper)\n\n");
     let violations: usize = raw.exact.iter().map(|e| e.union_violations).sum();
     let failed = raw.exact.iter().filter(|e| e.front_size.is_none()).count();
@@ -216,28 +251,34 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
          anything the exact method missed); {} instance(s) failed.\n",
         plan.small.size.robots, plan.exact.limit_seconds, violations, failed
     );
-    put(&mut out, tables, "exact");
-    put(&mut out, tables, "exact_metrics");
+    put(out, tables, "exact");
+    put(out, tables, "exact_metrics");
+}
 
+/// The quality benchmark, the regret and coverage subtasks.
+fn quality_sections(out: &mut String, _: &RawData, _: &Plan, tables: &[Table]) {
     out.push_str("## Quality benchmark\n\n");
     out.push_str(
         "The quality table (also written alone as `quality.md`). The 10-robot rows use seeds as given, \
          so seeds without a feasible coalition count as runs without a selection.\n\n",
     );
-    put(&mut out, tables, "quality");
-    put(&mut out, tables, "long");
-    regret_sections(&mut out, tables);
+    put(out, tables, "quality");
+    put(out, tables, "long");
+    regret_sections(out, tables);
+}
 
+/// Figs. 1-4 and the convergence, each with its table.
+fn figures(out: &mut String, raw: &RawData, _: &Plan, tables: &[Table]) {
     out.push_str("## Fig. 1: fronts at several iterations\n\n");
     for c in super::plan::configs() {
-        figure(&mut out, raw, &format!("fig1_{}", c.id));
+        figure(out, raw, &format!("fig1_{}", c.id));
     }
-    put(&mut out, tables, "fig1_hv");
+    put(out, tables, "fig1_hv");
 
     out.push_str("## Fig. 2: processing time against the number of robots\n\n");
     out.push_str("Median over the seeds, whiskers from the fastest to the slowest run.\n\n");
-    figure(&mut out, raw, "fig2");
-    put(&mut out, tables, "fig2");
+    figure(out, raw, "fig2");
+    put(out, tables, "fig2");
 
     out.push_str("## Fig. 3: feasibility check against repository update\n\n");
     out.push_str(
@@ -245,21 +286,24 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
          offering the evaluated coalitions to the archive (constraint-domination comparisons and insertions). Seconds \
          summed over a whole run.\n\n",
     );
-    figure(&mut out, raw, "fig3");
-    put(&mut out, tables, "fig3");
+    figure(out, raw, "fig3");
+    put(out, tables, "fig3");
 
     out.push_str("## Fig. 4: filtering time against processing time\n\n");
-    figure(&mut out, raw, "fig4");
-    put(&mut out, tables, "fig4");
+    figure(out, raw, "fig4");
+    put(out, tables, "fig4");
 
     out.push_str("## Convergence: hypervolume against evaluations\n\n");
     out.push_str(
         "The archive of every run recorded after each iteration (every 10th generation for the long runs), its hypervolume \
          computed at the end against the union of all eight final fronts of the scenario.\n\n",
     );
-    figure(&mut out, raw, "convergence");
-    put(&mut out, tables, "convergence");
+    figure(out, raw, "convergence");
+    put(out, tables, "convergence");
+}
 
+/// What the raw files hold.
+fn raw_files(out: &mut String, _: &RawData, _: &Plan, _: &[Table]) {
     out.push_str("## Raw files\n\n");
     out.push_str(
         "- `raw/raw.json`: the plan, every run, metric, coverage pair, convergence point, snapshot, exact front record, seed \
@@ -268,5 +312,4 @@ pub fn markdown(raw: &RawData, tables: &[Table]) -> String {
          - `raw/metrics.csv`: one row per run and reference set. `raw/coverage.csv`: SC(a, b) per scenario.\n\
          - `raw/convergence.csv`, `raw/snapshots.csv`, `raw/exact.csv`, `raw/seeds.csv`, `raw/regret.csv` (one row per selection of the regret runs), `raw/staffing.csv`, `raw/tables.json`.\n",
     );
-    out
 }

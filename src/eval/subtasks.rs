@@ -3,12 +3,10 @@
 //! team, with hypervolume and error ratio against the union of the six fronts
 //! and, where the exact method finishes within its limit (tried up to the
 //! exact experiment's sizes), against the exact front.
-use super::experiments::{generate_in, problem_of, run_all, Progress};
+use super::experiments::{generate_in, problem_of, proven_front, union_fronts, Case, Progress};
 use super::plan::Plan;
 use super::raw::RawData;
-use crate::core::exact::{exact_front, ExactLimits};
 use crate::core::model::Coverage;
-use std::time::Duration;
 
 /// The experiment name of the subtasks-mode quality runs and metrics.
 pub const EXPERIMENT: &str = "quality-subtasks";
@@ -19,18 +17,12 @@ pub fn quality(plan: &Plan, raw: &mut RawData, progress: &Progress) {
     for &size in &plan.subtasks_sizes {
         for &seed in &plan.seeds {
             let scenario = generate_in(Coverage::Subtasks, size.robots, seed, size.demand);
-            let fronts = run_all(
-                raw,
-                progress,
-                EXPERIMENT,
-                &scenario,
+            let case = Case {
+                experiment: EXPERIMENT,
                 size,
                 seed,
-                plan.population,
-                plan.iterations,
-                None,
-            );
-            fronts.metrics(raw, EXPERIMENT, size, seed, "union", None, false);
+            };
+            let fronts = union_fronts(plan, raw, progress, case, &scenario);
             // The exact reference only up to the exact experiment's sizes: in
             // this mode the programs carry a variable per robot and sub-task,
             // and larger fleets would only run into the limit.
@@ -38,12 +30,8 @@ pub fn quality(plan: &Plan, raw: &mut RawData, progress: &Progress) {
                 continue;
             }
             let problem = problem_of(&scenario);
-            let limits = ExactLimits::time(Duration::from_secs_f64(plan.exact.limit_seconds));
-            if let Ok(f) = exact_front(&problem, &limits) {
-                if f.optimal {
-                    let pts = f.points();
-                    fronts.metrics(raw, EXPERIMENT, size, seed, "exact", Some(&pts), false);
-                }
+            if let Ok(f) = proven_front(&problem, plan.exact.limit_seconds) {
+                fronts.metrics(raw, case, "exact", Some(&f.points()), false);
             }
         }
     }
