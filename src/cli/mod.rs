@@ -229,17 +229,24 @@ fn with_progress<T>(
     })
 }
 
+/// Why a `--time-limit` value is refused.
+#[derive(Debug, thiserror::Error)]
+pub enum SecondsError {
+    /// Not a number.
+    #[error("not a number of seconds: {0:?}")]
+    NotANumber(String),
+    /// Zero, negative, not finite, or 1e9 or more.
+    #[error("must be a positive number of seconds below 1e9, got {0}")]
+    OutOfRange(String),
+}
+
 /// A positive, finite number of seconds.
-fn parse_seconds(s: &str) -> Result<Duration, String> {
-    let x: f64 = s
-        .parse()
-        .map_err(|_| format!("not a number of seconds: {s:?}"))?;
+fn parse_seconds(s: &str) -> Result<Duration, SecondsError> {
+    let x: f64 = s.parse().map_err(|_| SecondsError::NotANumber(s.into()))?;
     if x.is_finite() && x > 0.0 && x < 1e9 {
         Ok(Duration::from_secs_f64(x))
     } else {
-        Err(format!(
-            "must be a positive number of seconds below 1e9, got {s}"
-        ))
+        Err(SecondsError::OutOfRange(s.into()))
     }
 }
 

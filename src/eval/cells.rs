@@ -85,6 +85,32 @@ pub fn seed_list(seeds: &[u64]) -> String {
     v.join(", ")
 }
 
+/// The seeds of the smallest size's scan that are used (or, with `used` false,
+/// skipped).
+pub fn scanned_seeds(raw: &RawData, used: bool) -> Vec<u64> {
+    let scanned = raw.seed_scan.iter().filter(|s| s.used == used);
+    scanned.map(|s| s.seed).collect()
+}
+
+/// The first columns of the quality tables: size, algorithm, front size and the
+/// metrics against the union.
+pub const QUALITY_COLUMNS: [&str; 5] = [
+    "Robots (D)",
+    "Algorithm",
+    "Front points",
+    "Hypervolume (union)",
+    "Error ratio (union)",
+];
+
+/// The last columns of the quality tables: the cells of [`selection_cells`]
+/// after the front size.
+pub const SELECTION_COLUMNS: [&str; 4] = [
+    "Selected time (s)",
+    "Selected cost",
+    "Selected robots",
+    "Seeds with a selection",
+];
+
 /// Metric values of the records matching `keep`, one per record.
 pub fn metric_values(
     raw: &RawData,

@@ -2,12 +2,10 @@
 //!
 //! The evaluation runs every algorithm on one thread, so the CPU time that
 //! thread spends in a solve is the solve's whole work, without the time it waited
-//! while another process held its core. On this kind of shared 2-core virtual
-//! machine that is not where most of the spread comes from: CPU and wall times of
-//! a run agree within a few percent, and both double for stretches of many runs
-//! (the same 1,000-robot solve took 6.5-7 ms or 14-16 ms of CPU), as the core
-//! itself slows down. The claims' paired comparisons
-//! ([`super::claims`]) are what copes with that.
+//! while another process held its core. It does not remove the spread of a
+//! shared machine whose cores themselves slow down for stretches of runs
+//! (`results/README.md`); the claims' paired comparisons ([`super::claims`]) cope
+//! with that.
 
 /// CPU seconds the calling thread has used so far (`CLOCK_THREAD_CPUTIME_ID`),
 /// or `None` where the clock cannot be read.

@@ -3,7 +3,10 @@
 //! selection staffs every sub-task, and the quality benchmark in coverage
 //! `subtasks`. Computed from the raw data only, like [`super::tables`], which lists them
 //! after its own.
-use super::cells::{hv_er_cells, metric_of, run_of, seed_list, selection_cells, Table};
+use super::cells::{
+    hv_er_cells, metric_of, run_of, seed_list, selection_cells, Table, QUALITY_COLUMNS,
+    SELECTION_COLUMNS,
+};
 use super::plan::{configs, Size};
 use super::raw::{RawData, RegretRecord, StaffingRecord};
 use super::regret::{regret_configs, weights_id, NEAREST, WEIGHTS};
@@ -134,26 +137,20 @@ fn staffing_table(raw: &RawData) -> Option<Table> {
             "Split covered, (1,0,0)",
         ],
     );
-    let count = |v: &[&&StaffingRecord], f: &dyn Fn(&StaffingRecord) -> bool| {
-        format!("{}/{}", v.iter().filter(|s| f(s)).count(), v.len())
-    };
     for size in sizes(recs.iter().map(|s| (s.robots, s.demand))) {
         for (id, label) in algorithms() {
-            let mut row = vec![format!("{} ({})", size.robots, size.demand), label];
-            for w in WEIGHTS {
+            // `k/n`: of the n records of this size, algorithm and weights, k pass.
+            let count = |w: [f64; 3], pass: fn(&StaffingRecord) -> bool| {
                 let wid = weights_id(w);
                 let v: Vec<&&StaffingRecord> = recs
                     .iter()
                     .filter(|s| s.robots == size.robots && s.config == id && s.weights == wid)
                     .collect();
-                row.push(count(&v, &|s| s.staffable));
-            }
-            let wid = weights_id(WEIGHTS[0]);
-            let v: Vec<&&StaffingRecord> = recs
-                .iter()
-                .filter(|s| s.robots == size.robots && s.config == id && s.weights == wid)
-                .collect();
-            row.push(count(&v, &|s| s.split_covered));
+                format!("{}/{}", v.iter().filter(|s| pass(s)).count(), v.len())
+            };
+            let mut row = vec![format!("{} ({})", size.robots, size.demand), label];
+            row.extend(WEIGHTS.map(|w| count(w, |s| s.staffable)));
+            row.push(count(WEIGHTS[0], |s| s.split_covered));
             t.rows.push(row);
         }
     }
@@ -176,18 +173,11 @@ fn quality_table(raw: &RawData) -> Option<Table> {
             seed_list(&plan.seeds)
         ),
         &[
-            "Robots (D)",
-            "Algorithm",
-            "Front points",
-            "Hypervolume (union)",
-            "Error ratio (union)",
-            "Hypervolume (exact)",
-            "Error ratio (exact)",
-            "Selected time (s)",
-            "Selected cost",
-            "Selected robots",
-            "Seeds with a selection",
-        ],
+            &QUALITY_COLUMNS[..],
+            &["Hypervolume (exact)", "Error ratio (exact)"],
+            &SELECTION_COLUMNS,
+        ]
+        .concat(),
     );
     for &size in &plan.subtasks_sizes {
         for c in configs() {

@@ -1,6 +1,6 @@
 //! The Markdown report: the tables of [`super::tables::build`], the figures and
 //! the text around them (which states the setup and computed facts only).
-use super::cells::{large_sizes, Table};
+use super::cells::{large_sizes, scanned_seeds, seed_list, Table};
 use super::plan::Plan;
 use super::raw::RawData;
 use std::fmt::Write as _;
@@ -29,10 +29,6 @@ fn figure(out: &mut String, raw: &RawData, id: &str) {
             f.title, f.title
         );
     }
-}
-
-fn list(v: &[u64]) -> String {
-    v.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
 }
 
 /// The quality benchmark alone (written as `quality.md`).
@@ -146,7 +142,7 @@ fn setup(out: &mut String, _: &RawData, plan: &Plan, _: &[Table]) {
         plan.quality_sizes.iter().map(|s| format!("{} (D = {})", s.robots, s.demand)).collect::<Vec<_>>().join(", "),
         plan.population,
         plan.iterations,
-        list(&plan.seeds),
+        seed_list(&plan.seeds),
         plan.small.size.robots,
     );
 }
@@ -164,18 +160,7 @@ fn claims(out: &mut String, _: &RawData, _: &Plan, tables: &[Table]) {
 /// Test case 1 at the smallest size (Table II) and the seeds scanned.
 fn test_case_1(out: &mut String, raw: &RawData, plan: &Plan, tables: &[Table]) {
     out.push_str("## Test case 1: convergence and diversity (Tables II-IV)\n\n");
-    let used: Vec<u64> = raw
-        .seed_scan
-        .iter()
-        .filter(|s| s.used)
-        .map(|s| s.seed)
-        .collect();
-    let empty: Vec<u64> = raw
-        .seed_scan
-        .iter()
-        .filter(|s| !s.used)
-        .map(|s| s.seed)
-        .collect();
+    let (used, empty) = (scanned_seeds(raw, true), scanned_seeds(raw, false));
     let _ = writeln!(
         out,
         "### {} robots\n\nAt {} robots with D = {} many scenarios have no feasible coalition at all. Seeds were scanned from {} upwards \
@@ -186,8 +171,8 @@ fn test_case_1(out: &mut String, raw: &RawData, plan: &Plan, tables: &[Table]) {
         plan.small.size.demand,
         plan.seeds.first().copied().unwrap_or(1),
         plan.small.seeds,
-        list(&used),
-        if empty.is_empty() { "none".to_string() } else { list(&empty) },
+        seed_list(&used),
+        if empty.is_empty() { "none".to_string() } else { seed_list(&empty) },
     );
     let sizes: Vec<usize> = raw
         .seed_scan

@@ -5,7 +5,8 @@
 pub use super::cells::{all_configs, label, share, Table};
 use super::cells::{
     coverage_values, hv_er_cells, large_sizes, metric_of, metric_values, run_of, run_values,
-    seed_list, selection_cells, COUNT, RATIO, SECONDS, SPACING,
+    scanned_seeds, seed_list, selection_cells, COUNT, QUALITY_COLUMNS, RATIO, SECONDS,
+    SELECTION_COLUMNS, SPACING,
 };
 use super::experiments::{long_config, scaling_configs};
 use super::plan::{configs, Config, Plan};
@@ -114,12 +115,7 @@ fn seeds(raw: &RawData, plan: &Plan, out: &mut Vec<Table>) {
 
 /// Table II and its set coverage.
 fn table2(raw: &RawData, plan: &Plan, out: &mut Vec<Table>) {
-    let used: Vec<u64> = raw
-        .seed_scan
-        .iter()
-        .filter(|s| s.used)
-        .map(|s| s.seed)
-        .collect();
+    let used = scanned_seeds(raw, true);
     let mut t = Table::new(
         "table2",
         &format!(
@@ -307,17 +303,7 @@ fn quality(raw: &RawData, plan: &Plan, out: &mut Vec<Table>) {
             plan.iterations,
             seed_list(&plan.seeds)
         ),
-        &[
-            "Robots (D)",
-            "Algorithm",
-            "Front points",
-            "Hypervolume (union)",
-            "Error ratio (union)",
-            "Selected time (s)",
-            "Selected cost",
-            "Selected robots",
-            "Seeds with a selection",
-        ],
+        &[&QUALITY_COLUMNS[..], &SELECTION_COLUMNS].concat(),
     );
     for &size in &plan.quality_sizes {
         for c in &configs() {
