@@ -117,13 +117,16 @@ fn lines(
     })
 }
 
+/// Vertical whiskers `(x, low, high)` of a series.
+type Whiskers = Vec<(f64, f64, f64)>;
+
 /// Median and min-max whiskers of `value` over the runs `keep` takes at each x.
 fn curve(
     raw: &RawData,
     xs: &[usize],
     keep: impl Fn(&RunRecord, usize) -> bool,
     value: fn(&RunRecord) -> f64,
-) -> (Vec<(f64, f64)>, Vec<(f64, f64, f64)>) {
+) -> (Vec<(f64, f64)>, Whiskers) {
     let mut pts = Vec::new();
     let mut wh = Vec::new();
     for &x in xs {
