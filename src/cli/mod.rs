@@ -139,16 +139,9 @@ pub struct SolveArgs {
     /// machine's cores].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
-    /// Coverage mode: `subtasks` (every sub-task staffed by its own team) or `task`
-    /// (the paper's model) [default: the scenario's `coverage`, else subtasks].
-    #[arg(long)]
-    pub coverage: Option<Coverage>,
-    /// Write the front file here.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Print the front file JSON instead of the summary.
-    #[arg(long)]
-    pub json: bool,
+    /// Coverage mode, front file, output form.
+    #[command(flatten)]
+    pub front: FrontArgs,
     /// Also draw a map (SVG) of the fleet, the target and the selected team of
     /// each sub-task.
     #[arg(long)]
@@ -170,11 +163,10 @@ pub struct MapArgs {
     pub out: PathBuf,
 }
 
-/// Arguments of `enumerate`.
+/// The options `solve` and `enumerate` share: the coverage mode and where the
+/// front goes.
 #[derive(Debug, Args)]
-pub struct EnumerateArgs {
-    /// The scenario file.
-    pub scenario: PathBuf,
+pub struct FrontArgs {
     /// Coverage mode: `subtasks` (every sub-task staffed by its own team) or `task`
     /// (the paper's model) [default: the scenario's `coverage`, else subtasks].
     #[arg(long)]
@@ -185,6 +177,45 @@ pub struct EnumerateArgs {
     /// Print the front file JSON instead of the summary.
     #[arg(long)]
     pub json: bool,
+}
+
+impl FrontArgs {
+    /// The scenario file at `path`, in this coverage mode if one is given.
+    fn scenario(&self, path: &Path) -> Result<Scenario, CliError> {
+        let mut scenario = files::read_scenario(path)?;
+        if let Some(c) = self.coverage {
+            scenario.task.coverage = c;
+        }
+        Ok(scenario)
+    }
+
+    /// Writes the front file and prints the summary or the JSON.
+    fn emit(
+        &self,
+        outcome: &Outcome,
+        fleet: usize,
+        stdout: &mut dyn Write,
+    ) -> Result<(), CliError> {
+        if let Some(path) = &self.out {
+            files::write_json(path, outcome)?;
+        }
+        if self.json {
+            stdout.write_all(files::to_json(outcome)?.as_bytes())?;
+        } else {
+            stdout.write_all(report::outcome(outcome, fleet).as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
+/// Arguments of `enumerate`.
+#[derive(Debug, Args)]
+pub struct EnumerateArgs {
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// Coverage mode, front file, output form.
+    #[command(flatten)]
+    pub front: FrontArgs,
 }
 
 /// Arguments of `metrics`.
@@ -266,25 +297,6 @@ fn generate_cmd(args: &GenerateArgs, stdout: &mut dyn Write) -> Result<(), CliEr
     }
 }
 
-/// Writes the front file and prints the summary or the JSON.
-fn emit(
-    outcome: &Outcome,
-    fleet: usize,
-    out: Option<&Path>,
-    json: bool,
-    stdout: &mut dyn Write,
-) -> Result<(), CliError> {
-    if let Some(path) = out {
-        files::write_json(path, outcome)?;
-    }
-    if json {
-        stdout.write_all(files::to_json(outcome)?.as_bytes())?;
-    } else {
-        stdout.write_all(report::outcome(outcome, fleet).as_bytes())?;
-    }
-    Ok(())
-}
-
 fn draw_map(
     scenario: &Scenario,
     teams: &[SubTaskSplit],
@@ -339,10 +351,7 @@ fn solver_config(args: &SolveArgs) -> SolverConfig {
 }
 
 fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
-    let mut scenario = files::read_scenario(&args.scenario)?;
-    if let Some(c) = args.coverage {
-        scenario.task.coverage = c;
-    }
+    let scenario = args.front.scenario(&args.scenario)?;
     let cfg = solver_config(args);
     let what = if cfg.algorithm == Algorithm::Exact {
         "exact: epsilon-constraint sweep of integer programs".to_string()
@@ -376,20 +385,11 @@ fn solve_cmd(args: &SolveArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
         );
         draw_map(&scenario, &outcome.subtasks, title, path)?;
     }
-    emit(
-        &outcome,
-        scenario.robots.len(),
-        args.out.as_deref(),
-        args.json,
-        stdout,
-    )
+    args.front.emit(&outcome, scenario.robots.len(), stdout)
 }
 
 fn enumerate_cmd(args: &EnumerateArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
-    let mut scenario = files::read_scenario(&args.scenario)?;
-    if let Some(c) = args.coverage {
-        scenario.task.coverage = c;
-    }
+    let scenario = args.front.scenario(&args.scenario)?;
     let start = Instant::now();
     let robots = &scenario.robots;
     let task = &scenario.task;
@@ -418,13 +418,7 @@ fn enumerate_cmd(args: &EnumerateArgs, stdout: &mut dyn Write) -> Result<(), Cli
     outcome.profile = "exhaustive".into();
     outcome.evaluations = enumeration.subsets;
     outcome.seconds = start.elapsed().as_secs_f64();
-    emit(
-        &outcome,
-        robots.len(),
-        args.out.as_deref(),
-        args.json,
-        stdout,
-    )
+    args.front.emit(&outcome, robots.len(), stdout)
 }
 
 /// The `metrics --json` document: the report plus where it came from.
