@@ -1,13 +1,17 @@
 //! The report's tables of the regret experiment and of coverage `subtasks`:
 //! the regret of the selected coalition per coverage mode, how often the
 //! selection staffs every sub-task, and the quality benchmark in coverage
-//! `subtasks`. Computed from the raw data only, like [`super::tables`].
+//! `subtasks`. Computed from the raw data only, like [`super::tables`], which lists them
+//! after its own.
+use super::cells::{
+    hv_er_cells, metric_of, run_of, seed_list, selection_cells, Table, QUALITY_COLUMNS,
+    SELECTION_COLUMNS,
+};
 use super::plan::{configs, Size};
-use super::raw::{MetricRecord, RawData, RegretRecord, RunRecord, StaffingRecord};
+use super::raw::{RawData, RegretRecord, StaffingRecord};
 use super::regret::{regret_configs, weights_id, NEAREST, WEIGHTS};
-use super::stats::{cell, median_cell};
+use super::stats::cell;
 use super::subtasks::EXPERIMENT;
-use super::tables::{metric_values, run_values, Table, COUNT, OBJECTIVE, RATIO};
 
 /// Ratios: 3 decimals.
 const REGRET: super::stats::Format = super::stats::Format::Fixed(3);
@@ -133,26 +137,20 @@ fn staffing_table(raw: &RawData) -> Option<Table> {
             "Split covered, (1,0,0)",
         ],
     );
-    let count = |v: &[&&StaffingRecord], f: &dyn Fn(&StaffingRecord) -> bool| {
-        format!("{}/{}", v.iter().filter(|s| f(s)).count(), v.len())
-    };
     for size in sizes(recs.iter().map(|s| (s.robots, s.demand))) {
         for (id, label) in algorithms() {
-            let mut row = vec![format!("{} ({})", size.robots, size.demand), label];
-            for w in WEIGHTS {
+            // `k/n`: of the n records of this size, algorithm and weights, k pass.
+            let count = |w: [f64; 3], pass: fn(&StaffingRecord) -> bool| {
                 let wid = weights_id(w);
                 let v: Vec<&&StaffingRecord> = recs
                     .iter()
                     .filter(|s| s.robots == size.robots && s.config == id && s.weights == wid)
                     .collect();
-                row.push(count(&v, &|s| s.staffable));
-            }
-            let wid = weights_id(WEIGHTS[0]);
-            let v: Vec<&&StaffingRecord> = recs
-                .iter()
-                .filter(|s| s.robots == size.robots && s.config == id && s.weights == wid)
-                .collect();
-            row.push(count(&v, &|s| s.split_covered));
+                format!("{}/{}", v.iter().filter(|s| pass(s)).count(), v.len())
+            };
+            let mut row = vec![format!("{} ({})", size.robots, size.demand), label];
+            row.extend(WEIGHTS.map(|w| count(w, |s| s.staffable)));
+            row.push(count(WEIGHTS[0], |s| s.split_covered));
             t.rows.push(row);
         }
     }
@@ -172,57 +170,26 @@ fn quality_table(raw: &RawData) -> Option<Table> {
             "Quality benchmark in coverage subtasks: population {}, {} iterations, seeds {}; hypervolume and error ratio against the union of the six fronts and against the exact front where it finished within its limit (tried up to the exact experiment's sizes; n/a elsewhere); selected coalition (time weight 1) as medians over the seeds that selected one",
             plan.population,
             plan.iterations,
-            plan.seeds.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
+            seed_list(&plan.seeds)
         ),
         &[
-            "Robots (D)",
-            "Algorithm",
-            "Front points",
-            "Hypervolume (union)",
-            "Error ratio (union)",
-            "Hypervolume (exact)",
-            "Error ratio (exact)",
-            "Selected time (s)",
-            "Selected cost",
-            "Selected robots",
-            "Seeds with a selection",
-        ],
+            &QUALITY_COLUMNS[..],
+            &["Hypervolume (exact)", "Error ratio (exact)"],
+            &SELECTION_COLUMNS,
+        ]
+        .concat(),
     );
     for &size in &plan.subtasks_sizes {
         for c in configs() {
-            let run = |r: &RunRecord| {
-                r.experiment == EXPERIMENT && r.robots == size.robots && r.config == c.id
-            };
-            let met = |reference: &'static str| {
-                let id = c.id.clone();
-                move |m: &MetricRecord| {
-                    m.experiment == EXPERIMENT
-                        && m.reference == reference
-                        && m.robots == size.robots
-                        && m.config == id
-                }
-            };
-            let runs = run_values(raw, run, |r| Some(r.front_size as f64));
-            let selected = run_values(raw, run, |r| r.selected_time)
-                .iter()
-                .flatten()
-                .count();
-            t.rows.push(vec![
-                format!("{} ({})", size.robots, size.demand),
-                c.label.clone(),
-                median_cell(&runs, COUNT),
-                cell(&metric_values(raw, met("union"), |m| m.hypervolume), RATIO),
-                cell(&metric_values(raw, met("union"), |m| m.error_ratio), RATIO),
-                cell(&metric_values(raw, met("exact"), |m| m.hypervolume), RATIO),
-                cell(&metric_values(raw, met("exact"), |m| m.error_ratio), RATIO),
-                median_cell(&run_values(raw, run, |r| r.selected_time), OBJECTIVE),
-                median_cell(&run_values(raw, run, |r| r.selected_cost), OBJECTIVE),
-                median_cell(
-                    &run_values(raw, run, |r| r.selected_robots.map(|v| v as f64)),
-                    COUNT,
-                ),
-                format!("{selected}/{}", runs.len()),
-            ]);
+            let [front, selection @ ..] =
+                selection_cells(raw, run_of(EXPERIMENT, size.robots, &c.id));
+            let mut row = vec![format!("{} ({})", size.robots, size.demand), c.label, front];
+            for reference in ["union", "exact"] {
+                let met = metric_of(EXPERIMENT, reference, size.robots, &c.id);
+                row.extend(hv_er_cells(raw, met));
+            }
+            row.extend(selection);
+            t.rows.push(row);
         }
     }
     Some(t)
