@@ -112,9 +112,6 @@ mod robots;
 pub mod solving;
 pub mod types;
 
-#[cfg(test)]
-mod tests;
-
 pub use journal::Record;
 pub use params::Params;
 pub use restore::Restored;

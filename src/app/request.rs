@@ -8,7 +8,8 @@
 //! `min_battery` parameter, and all three weights 0 mean the node's
 //! `weight_*` parameters.
 use crate::core::model::{
-    Coverage, CriteriaWeights, LocationalConstraint as Lc, Relation, SubTask, Task,
+    not_finite_nonneg, Coverage, CriteriaWeights, LocationalConstraint as Lc, Relation, SubTask,
+    Task,
 };
 use crate::core::solve::Outcome;
 
@@ -48,13 +49,7 @@ impl Verdict {
 }
 
 fn finite_nonneg(field: &str, x: f64) -> Result<(), Verdict> {
-    if !x.is_finite() || x < 0.0 {
-        return Err(Verdict::rejected(
-            field,
-            format!("must be a finite number >= 0, got {x}"),
-        ));
-    }
-    Ok(())
+    not_finite_nonneg(x).map_or(Ok(()), |m| Err(Verdict::rejected(field, m)))
 }
 
 /// Validates `req` against the fleet's vector lengths (`None`: no robot known

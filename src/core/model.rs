@@ -447,13 +447,15 @@ fn check_finite_vec(path: &str, v: &[f64], nonneg: bool) -> Result<(), FieldErro
 }
 
 fn check_nonneg(path: &str, x: f64) -> Result<(), FieldError> {
-    if !x.is_finite() || x < 0.0 {
-        return Err(FieldError::new(
-            path,
-            format!("must be a finite number >= 0, got {x}"),
-        ));
+    match not_finite_nonneg(x) {
+        Some(message) => Err(FieldError::new(path, message)),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+/// What is wrong with `x` as a finite number >= 0, if anything.
+pub fn not_finite_nonneg(x: f64) -> Option<String> {
+    (!x.is_finite() || x < 0.0).then(|| format!("must be a finite number >= 0, got {x}"))
 }
 
 /// Hand-made robots and tasks for the tests of the core.

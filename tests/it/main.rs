@@ -1,4 +1,5 @@
 //! The single integration-test binary (one binary links faster than many).
+mod app;
 mod cli;
 mod coverage;
 mod eval;

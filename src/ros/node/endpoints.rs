@@ -36,16 +36,26 @@ fn describe(q: &QosProfile) -> String {
     )
 }
 
-/// The topic `topic` of `M`'s type.
-fn topic<M: RosType>(node: &mut Node, topic: &str, qos: &QosProfile) -> Result<Topic, StartError> {
+/// An endpoint of `M` on `topic`, made by `make` on its topic (`doing` and
+/// `done` say what it is, for the error and the log).
+fn endpoint<M: RosType, T, E: std::fmt::Display>(
+    node: &mut Node,
+    (topic, qos): (&str, QosProfile),
+    (doing, done): (&str, &str),
+    make: impl FnOnce(&mut Node, &Topic, QosProfile) -> Result<T, E>,
+) -> Result<T, StartError> {
     let name = Name::parse(topic).map_err(|e| StartError::name("topic", topic, &e))?;
-    node.create_topic(&name, M::type_name(), qos)
-        .map_err(|e| StartError::middleware(format!("create topic {topic}"))(&e))
-}
-
-fn log_endpoint<M: RosType>(what: &str, topic: &str, qos: &QosProfile) {
-    let (package, name) = (M::PACKAGE, M::NAME);
-    info!("{what} {topic} [{package}/msg/{name}] ({})", describe(qos));
+    let t = node
+        .create_topic(&name, M::type_name(), &qos)
+        .map_err(|e| StartError::middleware(format!("create topic {topic}"))(&e))?;
+    let made = make(node, &t, qos.clone())
+        .map_err(|e| StartError::middleware(format!("{doing} {topic}"))(&e))?;
+    let (package, type_name) = (M::PACKAGE, M::NAME);
+    info!(
+        "{done} {topic} [{package}/msg/{type_name}] ({})",
+        describe(&qos)
+    );
+    Ok(made)
 }
 
 fn subscribe<M: RosType + DeserializeOwned + 'static>(
@@ -53,12 +63,10 @@ fn subscribe<M: RosType + DeserializeOwned + 'static>(
     topic: &str,
     qos: QosProfile,
 ) -> Result<Subscription<M>, StartError> {
-    let t = self::topic::<M>(node, topic, &qos)?;
-    let s = node
-        .create_subscription::<M>(&t, Some(qos.clone()))
-        .map_err(|e| StartError::middleware(format!("subscribe to {topic}"))(&e))?;
-    log_endpoint::<M>("subscribed to", topic, &qos);
-    Ok(s)
+    let names = ("subscribe to", "subscribed to");
+    endpoint::<M, _, _>(node, (topic, qos), names, |n, t, q| {
+        n.create_subscription::<M>(t, Some(q))
+    })
 }
 
 fn advertise<M: RosType + Serialize>(
@@ -66,12 +74,10 @@ fn advertise<M: RosType + Serialize>(
     topic: &str,
     qos: QosProfile,
 ) -> Result<Publisher<M>, StartError> {
-    let t = self::topic::<M>(node, topic, &qos)?;
-    let p = node
-        .create_publisher::<M>(&t, Some(qos.clone()))
-        .map_err(|e| StartError::middleware(format!("publish on {topic}"))(&e))?;
-    log_endpoint::<M>("publishing on", topic, &qos);
-    Ok(p)
+    let names = ("publish on", "publishing on");
+    endpoint::<M, _, _>(node, (topic, qos), names, |n, t, q| {
+        n.create_publisher::<M>(t, Some(q))
+    })
 }
 
 /// A publisher that counts and logs (sparingly) its failures.

@@ -1,10 +1,12 @@
-use super::types::{Constraint, Need};
-use super::*;
-use crate::core::fleet::{Capabilities, RobotState, Transition};
+//! The application layer at its API, without DDS: commits in arrival order,
+//! idempotence, bounds, events, repairs and restarts.
+use coalition::app::types::{Constraint, Need};
+use coalition::app::*;
+use coalition::core::fleet::{Capabilities, RobotState, Transition};
 use std::collections::HashSet;
 
-use crate::core::solve::{default_threads, Algorithm, Outcome, Profile};
-use request::task_seed;
+use coalition::app::request::task_seed;
+use coalition::core::solve::{default_threads, Algorithm, Outcome, Profile};
 
 /// A node with no robots whose robots go offline after `stale_after_s`.
 fn app(stale_after_s: f64) -> App {
@@ -98,7 +100,7 @@ fn transitions(out: &[Output]) -> Vec<&Transition> {
 
 fn run(c: &mut App, out: &mut Vec<Output>) {
     while let Some(job) = c.next_job(&params(), 0.0, out) {
-        let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
+        let o = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
         c.solved(job.ticket, Ok(o), out);
     }
 }
@@ -130,7 +132,7 @@ fn solve_then_commit_moves_only_the_members() {
     // one solve at a time with concurrent_solves 1
     c.request(request("t2", 1.0));
     assert!(c.next_job(&params(), 0.0, &mut out).is_none());
-    let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
+    let o = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
     c.solved(job.ticket, Ok(o), &mut out);
     let a = assignments(&out)[0].clone();
     assert_eq!(a.status, Status::Assigned, "{}", a.reason);
@@ -184,7 +186,7 @@ fn start_all(c: &mut App, p: &Params, out: &mut Vec<Output>) -> Vec<Job> {
 }
 
 fn solve_job(j: &Job) -> Outcome {
-    crate::core::solve::solve(&j.robots, &j.task, &j.cfg)
+    coalition::core::solve::solve(&j.robots, &j.task, &j.cfg)
 }
 
 #[test]
@@ -395,7 +397,7 @@ fn event_during_solve_is_applied_after() {
     let job = c.next_job(&params(), 0.0, &mut out).unwrap();
     c.event(event("t", EventKind::Cancelled, &[]), &mut out);
     out.clear();
-    let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
+    let o = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
     c.solved(job.ticket, Ok(o), &mut out);
     assert_eq!(assignments(&out)[0].status, Status::Assigned);
     let s = c.status();
@@ -429,7 +431,7 @@ fn staleness_is_published() {
 
 fn run_at(c: &mut App, now: f64, out: &mut Vec<Output>) {
     while let Some(job) = c.next_job(&params(), now, out) {
-        let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
+        let o = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
         c.solved(job.ticket, Ok(o), out);
     }
 }
@@ -456,7 +458,7 @@ fn moves(out: &[Output], robot: &str) -> Vec<(RobotState, RobotState)> {
 /// The states under the names of the message's constants.
 #[allow(non_snake_case)]
 mod S {
-    pub use crate::core::fleet::RobotState::{
+    pub use coalition::core::fleet::RobotState::{
         Allocated as ALLOCATED, Busy as BUSY, Idle as IDLE, Offline as OFFLINE,
     };
 }
@@ -631,7 +633,7 @@ fn a_repair_runs_while_a_solve_runs_and_wins_its_robots() {
     assert_eq!((r.task_id.as_str(), r.revision), ("t1", 1));
     assert_eq!(r.status, Status::Assigned, "{}", r.reason);
     // t2's snapshot had the robot the repair took: t2 is solved again.
-    let o = crate::core::solve::solve(&job.robots, &job.task, &job.cfg);
+    let o = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
     let picked_taken = o
         .selected
         .as_ref()
@@ -645,7 +647,7 @@ fn a_repair_runs_while_a_solve_runs_and_wins_its_robots() {
         );
         let again = c.next_job(&params(), 6.1, &mut out).unwrap();
         assert_eq!(again.attempt, 1);
-        let o = crate::core::solve::solve(&again.robots, &again.task, &again.cfg);
+        let o = coalition::core::solve::solve(&again.robots, &again.task, &again.cfg);
         c.solved(again.ticket, Ok(o), &mut out);
     }
     let b = assignments(&out)[0].clone();
