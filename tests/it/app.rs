@@ -418,7 +418,7 @@ fn event_during_solve_is_applied_after() {
 fn staleness_is_published() {
     let mut c = coord(2);
     let mut out = Vec::new();
-    c.robot(battery(&"r01", 0.9), 4.0);
+    c.robot(battery("r01", 0.9), 4.0);
     c.tick(6.0, &mut out);
     let t = transitions(&out);
     assert_eq!(t.len(), 1);
