@@ -52,7 +52,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::core::model::Task;
 
-use super::types::{Answer, Event, Request};
+use super::interface::{Answer, Event, Request};
 
 /// The journal's file name inside `state_dir`.
 pub const FILE_NAME: &str = "journal.jsonl";
@@ -318,7 +318,7 @@ pub fn log_warnings(path: &Path, loaded: &Loaded) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::app::types::Need;
+    use crate::app::interface::Need;
 
     fn request(id: &str) -> Request {
         Request {

@@ -3,7 +3,7 @@
 //! from which the typed [`Params`], the defaults, the rules, the parameter
 //! file reading and (in [`crate::ros`]) the `-p` values, the descriptors and
 //! the parameter services all derive. Nothing here knows ROS: values are
-//! [`Value`]s, converted to and from `ParameterValue` in `crate::ros::params`.
+//! [`Value`]s, converted to and from `ParameterValue` in `crate::ros::param_values`.
 //!
 //! # Where values come from
 //!

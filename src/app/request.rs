@@ -13,8 +13,8 @@ use crate::core::model::{
 };
 use crate::core::solve::Outcome;
 
+use super::interface::{coverage, Answer, Constraint, Need, Request, Status, Team};
 use super::params::Params;
-use super::types::{coverage, Answer, Constraint, Need, Request, Status, Team};
 
 /// Why a request gets no solve.
 #[derive(Debug, Clone, PartialEq, Eq)]

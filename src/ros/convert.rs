@@ -4,7 +4,7 @@
 //! stamped on the way out, when the message is made.
 use log::warn;
 
-use crate::app::types::{Constraint, Need};
+use crate::app::interface::{Constraint, Need};
 use crate::app::{Answer, Counts, Event, EventKind, Request, RobotUpdate, Status, Team};
 use crate::core::fleet::{Capabilities, RobotState, Transition};
 

@@ -8,7 +8,7 @@
 use ros2_client::parameters::raw;
 use ros2_client::ParameterValue;
 
-use super::params::{spec, Kind, Range, BUILTIN};
+use super::param_values::{spec, Kind, Range, BUILTIN};
 
 /// The `rcl_interfaces/ParameterDescriptor` of `name` with its current
 /// `value` (`None`: not a parameter of the node, described as such).
@@ -63,7 +63,7 @@ pub fn describe(name: &str, value: Option<&ParameterValue>) -> raw::ParameterDes
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros::params::{parse_params_file, Params, SPECS};
+    use crate::ros::param_values::{parse_params_file, Params, SPECS};
 
     #[test]
     fn every_parameter_of_the_file_has_a_descriptor_and_no_other() {

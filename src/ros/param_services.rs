@@ -20,9 +20,9 @@ use ros2_client::rcl_interfaces::{
 };
 use ros2_client::{Message, Name, Node, ParameterValue, Server, ServiceMapping, ServiceTypeName};
 
-use super::error::StartError;
 use super::param_descriptors;
 use super::qos;
+use super::start_error::StartError;
 
 type Srv<Req, Resp> = Server<Req, Resp>;
 

@@ -6,7 +6,7 @@ use ros2_client::Context;
 use rustdds::DomainParticipantBuilder;
 
 use super::args::RosEnv;
-use super::error::StartError;
+use super::start_error::StartError;
 
 /// Builds the participant on `ROS_DOMAIN_ID`; when the environment asks for
 /// localhost only, discovery and data use the loopback interface alone.

@@ -1,6 +1,6 @@
 //! The application layer at its API, without DDS: commits in arrival order,
 //! idempotence, bounds, events, repairs and restarts.
-use coalition::app::types::{Constraint, Need};
+use coalition::app::interface::{Constraint, Need};
 use coalition::app::*;
 use coalition::core::fleet::{Capabilities, RobotState, Transition};
 use std::collections::HashSet;

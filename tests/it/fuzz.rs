@@ -7,7 +7,7 @@
 //!
 //! The seeds in `tests/data/fuzz/` (valid and near-valid inputs) are the corpus the
 //! mutations start from; proptest's own shrinking finds minimal failing inputs.
-use coalition::app::types::{Constraint, Need};
+use coalition::app::interface::{Constraint, Need};
 use coalition::app::{
     Answer, App, Event, EventKind, Output, Params, Record, Request, RobotUpdate, Status,
 };

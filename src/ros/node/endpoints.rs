@@ -8,12 +8,12 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use crate::app::MAX_ROBOTS;
-use crate::ros::error::StartError;
 use crate::ros::marker_msgs::MarkerArray;
 use crate::ros::msgs::{
     CoalitionAssignment, FleetStatus, RobotBattery, RobotCapabilities, RobotPose,
     RobotStateSnapshot, RobotStateTransition, RosType, TaskEvent, TaskRequest,
 };
+use crate::ros::start_error::StartError;
 use crate::ros::{names, qos};
 
 use super::{Settings, SNAPSHOT_CHUNK};

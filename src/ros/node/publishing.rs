@@ -8,11 +8,11 @@ use std::sync::{Arc, Mutex};
 use crate::app::Output;
 use crate::ros::backlog::Conflating;
 use crate::ros::convert;
-use crate::ros::error::StartError;
 use crate::ros::marker_msgs::MarkerArray;
 use crate::ros::msgs::{
     CoalitionAssignment, FleetStatus, RobotStateSnapshot, RobotStateTransition,
 };
+use crate::ros::start_error::StartError;
 
 use super::endpoints::{Out, Outs};
 use super::lock;

@@ -3,7 +3,7 @@ use log::debug;
 
 use crate::app::Job;
 use crate::core::solve::{solve, Outcome};
-use crate::ros::error::StartError;
+use crate::ros::start_error::StartError;
 
 /// The message of a panic payload.
 fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {

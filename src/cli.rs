@@ -26,7 +26,7 @@
 //! usage errors), 1 when output cannot be written.
 pub mod error;
 pub mod files;
-pub mod report;
+pub mod summary;
 
 use crate::core::enumerate::true_front;
 use crate::core::exact::ExactLimits;
@@ -202,7 +202,7 @@ impl FrontArgs {
         if self.json {
             stdout.write_all(files::to_json(outcome)?.as_bytes())?;
         } else {
-            stdout.write_all(report::outcome(outcome, fleet).as_bytes())?;
+            stdout.write_all(summary::outcome(outcome, fleet).as_bytes())?;
         }
         Ok(())
     }
@@ -464,7 +464,7 @@ fn metrics_cmd(args: &MetricsArgs, stdout: &mut dyn Write) -> Result<(), CliErro
         };
         stdout.write_all(files::to_json(&out)?.as_bytes())?;
     } else {
-        let text = report::metrics(&report, &algorithms, reference_name.as_deref());
+        let text = summary::metrics(&report, &algorithms, reference_name.as_deref());
         stdout.write_all(text.as_bytes())?;
     }
     Ok(())

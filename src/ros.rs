@@ -2,11 +2,11 @@
 //!
 //! - [`msgs`]: Rust mirrors of `coalition_msgs` (checked against `msg/msg/*.msg`),
 //! - [`convert`]: those messages to and from the application layer's types,
-//! - [`error`]: why the node cannot start,
+//! - [`start_error`]: why the node cannot start,
 //! - [`names`]: every topic name, node names and namespaces,
 //! - [`qos`]: the QoS of every endpoint,
 //! - [`args`]: the ROS command line and environment,
-//! - [`params`]: the node's parameters and the parameter file,
+//! - [`param_values`]: the parameters' values as ROS parameter values,
 //! - [`participant`]: the DDS participant (domain, localhost-only),
 //! - [`backlog`]: the bounded queue of state transitions before the writer,
 //! - [`param_descriptors`], [`param_services`]: what `ros2 param describe`
@@ -17,7 +17,6 @@
 pub mod args;
 pub mod backlog;
 pub mod convert;
-pub mod error;
 pub mod marker_msgs;
 pub mod markers;
 pub mod msgs;
@@ -25,6 +24,7 @@ pub mod names;
 pub mod node;
 pub mod param_descriptors;
 pub mod param_services;
-pub mod params;
+pub mod param_values;
 pub mod participant;
 pub mod qos;
+pub mod start_error;

@@ -3,7 +3,7 @@
 //! concurrent solves ([`solving`]), idempotence, coalition repair
 //! ([`repairs`]), the journal's records ([`journal`]) and their replay
 //! ([`restore`]), and says what to publish ([`Output`]). The ROS adapter
-//! (`crate::ros`) converts messages to [`types`] at the edge, feeds them and
+//! (`crate::ros`) converts messages to [`interface`] at the edge, feeds them and
 //! timer ticks in, runs the [`Job`]s handed out on its solver threads, writes
 //! the [`Record`]s handed out to the journal, and publishes the outputs in the
 //! order given once their records are durable.
@@ -103,6 +103,7 @@ use crate::core::fleet::Fleet;
 use crate::core::model::Task;
 
 mod events;
+pub mod interface;
 pub mod journal;
 pub mod params;
 mod repairs;
@@ -110,14 +111,13 @@ pub mod request;
 mod restore;
 mod robots;
 pub mod solving;
-pub mod types;
 
+pub use interface::{Answer, Counts, Event, EventKind, Job, Output, Request, Status, Team};
 pub use journal::Record;
 pub use params::Params;
 pub use restore::Restored;
 pub use robots::RobotUpdate;
 pub use solving::{concurrency, pool_threads, solver_config};
-pub use types::{Answer, Counts, Event, EventKind, Job, Output, Request, Status, Team};
 
 /// Seconds between two retries of the repair of unrepaired tasks.
 pub const REPAIR_RETRY_S: f64 = 1.0;

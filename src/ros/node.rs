@@ -49,10 +49,10 @@ use crate::app::journal::{self, Journal, Record, Writer};
 use crate::app::{concurrency, Params};
 
 use super::args::RosEnv;
-use super::error::StartError;
 use super::marker_msgs::MarkerArray;
 use super::param_services::ParamServices;
 use super::participant;
+use super::start_error::StartError;
 
 mod endpoints;
 mod event_loop;
