@@ -38,48 +38,87 @@ pub fn absolute(namespace: &str, name: &str) -> String {
     format!("{ns}/{name}")
 }
 
-/// Checks a node name: `[A-Za-z_][A-Za-z0-9_]*`, no `__`.
-pub fn check_node_name(name: &str) -> Result<(), String> {
-    let mut chars = name.chars();
+/// What is wrong with a node name or a namespace.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum NameError {
+    /// No node name at all.
+    #[error("the node name is empty")]
+    Empty,
+    /// A node name starting with a character other than a letter or `_`.
+    #[error("node name {0:?} must not start with {1:?}")]
+    NodeStart(String, char),
+    /// A namespace token (`ns`, the token, its first character) likewise.
+    #[error("namespace {0:?}: token {1:?} must not start with {2:?}")]
+    TokenStart(String, String, char),
+    /// A character, `__` or `//` that ROS names do not allow.
+    #[error("{kind} {name:?} contains {what}")]
+    Contains {
+        /// "node name" or "namespace".
+        kind: &'static str,
+        /// The name as given.
+        name: String,
+        /// What it contains, quoted.
+        what: String,
+    },
+}
+
+/// Why a token is not `[A-Za-z_][A-Za-z0-9_]*` without `__`.
+enum Fault {
+    Empty,
+    Start(char),
+    /// What it contains, quoted.
+    Contains(String),
+}
+
+fn check_token(tok: &str) -> Result<(), Fault> {
+    let mut chars = tok.chars();
     match chars.next() {
-        None => return Err("the node name is empty".into()),
+        None => return Err(Fault::Empty),
         Some(c) if c.is_ascii_alphabetic() || c == '_' => {}
-        Some(c) => return Err(format!("node name {name:?} must not start with {c:?}")),
+        Some(c) => return Err(Fault::Start(c)),
     }
     if let Some(c) = chars.find(|c| !(c.is_ascii_alphanumeric() || *c == '_')) {
-        return Err(format!("node name {name:?} contains {c:?}"));
+        return Err(Fault::Contains(format!("{c:?}")));
     }
-    if name.contains("__") {
-        return Err(format!("node name {name:?} contains \"__\""));
+    if tok.contains("__") {
+        return Err(Fault::Contains("\"__\"".into()));
     }
     Ok(())
+}
+
+/// Checks a node name: `[A-Za-z_][A-Za-z0-9_]*`, no `__`.
+pub fn check_node_name(name: &str) -> Result<(), NameError> {
+    let contains = |what| NameError::Contains {
+        kind: "node name",
+        name: name.to_string(),
+        what,
+    };
+    check_token(name).map_err(|e| match e {
+        Fault::Start(c) => NameError::NodeStart(name.to_string(), c),
+        Fault::Empty => NameError::Empty,
+        Fault::Contains(what) => contains(what),
+    })
 }
 
 /// Normalizes and checks a namespace: the result is absolute and has no
 /// trailing slash (`/` for the root). A relative namespace (`team1`) is taken
 /// as absolute (`/team1`).
-pub fn normalize_namespace(ns: &str) -> Result<String, String> {
+pub fn normalize_namespace(ns: &str) -> Result<String, NameError> {
     let trimmed = ns.trim_matches('/');
     if trimmed.is_empty() {
         return Ok("/".into());
     }
+    let contains = |what: String| NameError::Contains {
+        kind: "namespace",
+        name: ns.to_string(),
+        what,
+    };
     for tok in trimmed.split('/') {
-        let mut chars = tok.chars();
-        match chars.next() {
-            None => return Err(format!("namespace {ns:?} contains \"//\"")),
-            Some(c) if c.is_ascii_alphabetic() || c == '_' => {}
-            Some(c) => {
-                return Err(format!(
-                    "namespace {ns:?}: token {tok:?} must not start with {c:?}"
-                ))
-            }
-        }
-        if let Some(c) = chars.find(|c| !(c.is_ascii_alphanumeric() || *c == '_')) {
-            return Err(format!("namespace {ns:?} contains {c:?}"));
-        }
-        if tok.contains("__") {
-            return Err(format!("namespace {ns:?} contains \"__\""));
-        }
+        check_token(tok).map_err(|e| match e {
+            Fault::Start(c) => NameError::TokenStart(ns.to_string(), tok.to_string(), c),
+            Fault::Empty => contains("\"//\"".into()),
+            Fault::Contains(what) => contains(what),
+        })?;
     }
     Ok(format!("/{trimmed}"))
 }
@@ -171,5 +210,28 @@ mod tests {
         assert!(normalize_namespace("/a//b").is_err());
         assert!(normalize_namespace("/9a").is_err());
         assert!(normalize_namespace("/a b").is_err());
+        // the messages name the name and what is wrong with it
+        let msg = |r: Result<(), NameError>| r.unwrap_err().to_string();
+        assert_eq!(msg(check_node_name("")), "the node name is empty");
+        assert_eq!(
+            msg(check_node_name("1abc")),
+            "node name \"1abc\" must not start with '1'"
+        );
+        assert_eq!(
+            msg(check_node_name("a-b")),
+            "node name \"a-b\" contains '-'"
+        );
+        assert_eq!(
+            msg(check_node_name("a__b")),
+            "node name \"a__b\" contains \"__\""
+        );
+        let ns = |n| normalize_namespace(n).unwrap_err().to_string();
+        assert_eq!(ns("/a//b"), "namespace \"/a//b\" contains \"//\"");
+        assert_eq!(
+            ns("/9a"),
+            "namespace \"/9a\": token \"9a\" must not start with '9'"
+        );
+        assert_eq!(ns("/a b"), "namespace \"/a b\" contains ' '");
+        assert_eq!(ns("/a__b"), "namespace \"/a__b\" contains \"__\"");
     }
 }
