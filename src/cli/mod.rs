@@ -19,6 +19,10 @@
 //!   evaluation and the quality benchmark ([`crate::eval`]): scenarios, every
 //!   algorithm and profile, a Markdown report with figures and the raw numbers.
 //!
+//! - `plan MULTI [--algorithm planner|fcfs] [--time-limit S] [--out PLAN] [--json]`:
+//!   several tasks planned together ([`crate::core::plan`]); `generate --tasks K`
+//!   writes such a scenario; `plan-bench` compares the planners ([`plan::bench`]).
+//!
 //! Output: a human-readable summary on stdout, the result as JSON with `--json`
 //! (for `solve` and `enumerate`: the front file). Progress goes to stderr, only for
 //! work that takes more than a second. Errors: one line `error: FILE: PATH: what`
@@ -26,6 +30,7 @@
 //! usage errors), 1 when output cannot be written.
 pub mod error;
 pub mod files;
+pub mod plan;
 pub mod report;
 
 use crate::core::enumerate::true_front;
@@ -69,6 +74,10 @@ pub enum Command {
     Evaluate(EvaluateArgs),
     /// Draw a map (SVG) of a scenario's fleet and target, and optionally teams.
     Map(MapArgs),
+    /// Plan several tasks together (a multi-task scenario) and write a plan file.
+    Plan(plan::PlanArgs),
+    /// Benchmark the planners against first come, first served.
+    PlanBench(plan::bench::PlanBenchArgs),
 }
 
 /// Arguments of `evaluate`.
@@ -103,6 +112,15 @@ pub struct GenerateArgs {
     /// Coverage mode written into the task: `subtasks` or `task`.
     #[arg(long, default_value_t = Coverage::Subtasks)]
     pub coverage: Coverage,
+    /// Write a multi-task scenario with this many tasks (`"tasks": [...]`).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub tasks: Option<u32>,
+    /// With `--tasks`: priorities uniform in 0..LEVELS.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub priority_levels: u32,
+    /// With `--tasks`: every task's deadline, seconds.
+    #[arg(long, value_parser = parse_seconds)]
+    pub deadline: Option<Duration>,
     /// Write the scenario here instead of standard output.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -244,6 +262,9 @@ fn parse_seconds(s: &str) -> Result<Duration, String> {
 }
 
 fn generate_cmd(args: &GenerateArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(k) = args.tasks {
+        return plan::generate_multi_cmd(args, k as usize, stdout);
+    }
     let scenario = with_progress(
         &format!("generating {} robots...", args.robots),
         |_, secs| format!("generated in {secs:.2} s"),
@@ -502,6 +523,8 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
         Command::Enumerate(a) => enumerate_cmd(a, stdout),
         Command::Metrics(a) => metrics_cmd(a, stdout),
         Command::Evaluate(a) => evaluate_cmd(a, stdout),
+        Command::Plan(a) => plan::plan_cmd(a, stdout),
+        Command::PlanBench(a) => plan::bench::bench_cmd(a, stdout),
     }?;
     stdout.flush()?;
     Ok(())

@@ -18,6 +18,7 @@ pub mod metrics;
 pub mod model;
 pub mod optimizer;
 pub mod pareto;
+pub mod plan;
 pub mod polish;
 pub mod problem;
 pub mod promethee;

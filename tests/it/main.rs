@@ -5,3 +5,4 @@ mod eval;
 mod extremes;
 mod fuzz;
 mod golden;
+mod plan;

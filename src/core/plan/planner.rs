@@ -1,0 +1,529 @@
+//! The default planner of `coalition plan`: constructive plans in several orders
+//! (priority first; within a level by regret, by deadline, by arrival, by the
+//! tasks' own fastest coalitions), the best improved by local moves (re-solve a
+//! task over the robots left, drop a task and re-insert it after an unstaffed
+//! one, re-order pairs of tasks whose coalitions overlap) until no move helps or
+//! the budget is spent, and finally every coalition re-selected by [`solve`] over
+//! the robots left for it when that is not slower.
+//!
+//! A coalition of the construction is a task's fastest over the free robots: the
+//! shortest feasible prefix of the free candidates by arrival (exact for the
+//! arrival time, since feasibility only grows with members), pruned of every
+//! member it can do without, so that a task takes few robots from the others.
+//!
+//! Not proven: neither the staffed counts nor the sums are proven optimal
+//! (`optimal` stays false); every plan passes [`super::check::check_plan`] (a
+//! coalition failing it is dropped, never returned).
+use super::check::{check_plan, PlanCheckError};
+use super::fcfs::{fcfs, reason, Owners};
+use super::{with_deadline, MultiScenario, Plan, PlanScore, TaskPlan};
+use crate::core::model::Task;
+use crate::core::problem::{filter_robots, Problem, Scratch};
+use crate::core::solve::{solve, summary, CoalitionSummary, SolverConfig};
+use crate::core::teams::SEARCH_BUDGET_INNER;
+use std::time::{Duration, Instant};
+
+/// Default planning budget.
+pub const DEFAULT_BUDGET: Duration = Duration::from_millis(800);
+/// Largest wave ordered by regret (it costs about a fastest-coalition search per
+/// pair of tasks and step).
+pub const REGRET_MAX_TASKS: usize = 40;
+
+/// What configures the planner.
+#[derive(Debug, Clone)]
+pub struct PlannerConfig {
+    /// The single-task solver (the final re-selection and single tasks).
+    pub solver: SolverConfig,
+    /// Wall-time budget of the local moves and the re-selection.
+    pub budget: Duration,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            solver: SolverConfig::default(),
+            budget: DEFAULT_BUDGET,
+        }
+    }
+}
+
+/// One task's search data.
+struct Ctx {
+    task: Task,
+    priority: u32,
+    deadline: f64,
+    problem: Problem,
+    /// Candidates by arrival, fastest first.
+    order: Vec<u32>,
+}
+
+/// The planner's state: each task's members (candidate indices of its problem)
+/// and who holds each robot.
+#[derive(Clone)]
+struct State {
+    members: Vec<Option<Vec<u32>>>,
+    owner: Vec<Option<usize>>,
+}
+
+struct Planner<'a> {
+    scenario: &'a MultiScenario,
+    ctxs: Vec<Ctx>,
+    scratch: Scratch,
+    end: Instant,
+}
+
+impl<'a> Planner<'a> {
+    fn new(scenario: &'a MultiScenario, end: Instant) -> Planner<'a> {
+        let ctxs = scenario
+            .tasks
+            .iter()
+            .map(|t| {
+                let task = with_deadline(t);
+                let candidates = filter_robots(&scenario.robots, task.min_battery);
+                let mut problem =
+                    Problem::new(&scenario.robots, &candidates, &task, Default::default());
+                problem.set_search_budget(SEARCH_BUDGET_INNER);
+                let order = problem.by_arrival().into_iter().map(|i| i as u32).collect();
+                Ctx {
+                    priority: t.priority,
+                    deadline: t.deadline.unwrap_or(f64::INFINITY),
+                    task,
+                    problem,
+                    order,
+                }
+            })
+            .collect();
+        Planner {
+            scenario,
+            ctxs,
+            scratch: Scratch::default(),
+            end,
+        }
+    }
+
+    fn empty(&self) -> State {
+        State {
+            members: vec![None; self.ctxs.len()],
+            owner: vec![None; self.scenario.robots.len()],
+        }
+    }
+
+    fn feasible(&mut self, t: usize, members: &[u32]) -> bool {
+        !members.is_empty()
+            && self.ctxs[t]
+                .problem
+                .evaluate(members, &mut self.scratch)
+                .feasible
+    }
+
+    /// Task `t`'s fastest coalition over the robots free for it in `state`.
+    fn fastest(&mut self, t: usize, state: &State) -> Option<Vec<u32>> {
+        let ctx = &self.ctxs[t];
+        let avail: Vec<u32> = ctx
+            .order
+            .iter()
+            .copied()
+            .filter(|&i| state.owner[ctx.problem.source_index(i as usize)].is_none_or(|o| o == t))
+            .collect();
+        let n = avail.len();
+        let (mut lo, mut hi) = (0, 1.min(n));
+        while hi < n && !self.feasible(t, &avail[..hi]) {
+            (lo, hi) = (hi, (hi * 2).min(n));
+        }
+        if hi == 0 || !self.feasible(t, &avail[..hi]) {
+            return None;
+        }
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if self.feasible(t, &avail[..mid]) {
+                hi = mid
+            } else {
+                lo = mid
+            }
+        }
+        let mut members = avail[..hi].to_vec();
+        for k in (0..hi.saturating_sub(1)).rev() {
+            let m = members.remove(k);
+            if !self.feasible(t, &members) {
+                members.insert(k, m);
+            }
+        }
+        self.within_limits(t, &members).then_some(members)
+    }
+
+    fn within_limits(&self, t: usize, members: &[u32]) -> bool {
+        let task = &self.ctxs[t].task;
+        let [time, cost, count] = self.ctxs[t].problem.objectives(members);
+        time <= task.max_time && cost <= task.max_cost && count as usize <= task.max_robots
+    }
+
+    fn assign(&self, state: &mut State, t: usize, members: Option<Vec<u32>>) {
+        if let Some(old) = state.members[t].take() {
+            for &m in &old {
+                state.owner[self.ctxs[t].problem.source_index(m as usize)] = None;
+            }
+        }
+        if let Some(new) = &members {
+            for &m in new {
+                state.owner[self.ctxs[t].problem.source_index(m as usize)] = Some(t);
+            }
+        }
+        state.members[t] = members;
+    }
+
+    fn time(&self, t: usize, members: &[u32]) -> f64 {
+        self.ctxs[t].problem.objectives(members)[0]
+    }
+
+    fn score(&self, state: &State) -> PlanScore {
+        let lines: Vec<TaskPlan> = (0..self.ctxs.len())
+            .map(|t| TaskPlan {
+                id: String::new(),
+                priority: self.ctxs[t].priority,
+                selected: state.members[t].as_ref().map(|m| {
+                    let [time, cost, count] = self.ctxs[t].problem.objectives(m);
+                    CoalitionSummary {
+                        robots: Vec::new(),
+                        time,
+                        cost,
+                        robot_count: count as usize,
+                        subtasks: Vec::new(),
+                    }
+                }),
+                reason: String::new(),
+            })
+            .collect();
+        PlanScore::of(&lines)
+    }
+
+    /// Staffs the tasks one by one in `order` (each its fastest over the free robots).
+    fn construct(&mut self, order: &[usize]) -> State {
+        let mut state = self.empty();
+        for &t in order {
+            let c = self.fastest(t, &state);
+            self.assign(&mut state, t, c);
+        }
+        state
+    }
+
+    /// Regret order: within the highest priority left, the task whose fastest
+    /// coalition gets slowest (or impossible) when another task takes its best
+    /// coalition first is staffed first.
+    fn construct_regret(&mut self) -> State {
+        let mut state = self.empty();
+        let mut left: Vec<usize> = (0..self.ctxs.len()).collect();
+        while !left.is_empty() {
+            let top = left
+                .iter()
+                .map(|&t| self.ctxs[t].priority)
+                .max()
+                .unwrap_or(0);
+            let level: Vec<usize> = left
+                .iter()
+                .copied()
+                .filter(|&t| self.ctxs[t].priority == top)
+                .collect();
+            let best: Vec<Option<Vec<u32>>> =
+                level.iter().map(|&t| self.fastest(t, &state)).collect();
+            let pick = self.most_regret(&state, &level, &best);
+            self.assign(&mut state, level[pick], best[pick].clone());
+            left.retain(|&t| t != level[pick]);
+        }
+        state
+    }
+
+    fn most_regret(&mut self, state: &State, level: &[usize], best: &[Option<Vec<u32>>]) -> usize {
+        let mut pick = (0, f64::NEG_INFINITY, f64::INFINITY);
+        for (a, &ta) in level.iter().enumerate() {
+            let Some(ca) = &best[a] else { continue };
+            let base = self.time(ta, ca);
+            let mut regret = 0.0f64;
+            for (b, &tb) in level.iter().enumerate() {
+                let Some(cb) = &best[b] else { continue };
+                if a == b || !self.overlaps(ta, ca, tb, cb) {
+                    continue;
+                }
+                let mut trial = state.clone();
+                self.assign(&mut trial, tb, Some(cb.clone()));
+                regret = regret.max(
+                    self.fastest(ta, &trial)
+                        .map_or(f64::INFINITY, |c| self.time(ta, &c) - base),
+                );
+            }
+            if regret > pick.1 || (regret == pick.1 && base < pick.2) {
+                pick = (a, regret, base);
+            }
+        }
+        pick.0
+    }
+
+    fn overlaps(&self, ta: usize, ca: &[u32], tb: usize, cb: &[u32]) -> bool {
+        let src = |t: usize, m: u32| self.ctxs[t].problem.source_index(m as usize);
+        ca.iter()
+            .any(|&x| cb.iter().any(|&y| src(ta, x) == src(tb, y)))
+    }
+}
+
+impl Planner<'_> {
+    fn out_of_time(&self) -> bool {
+        Instant::now() >= self.end
+    }
+
+    /// `candidate` replaces `state` when it is better in the spec's order.
+    fn keep_better(&self, state: &mut State, candidate: State) -> bool {
+        let better = self.score(&candidate).compare(&self.score(state)).is_gt();
+        if better {
+            *state = candidate;
+        }
+        better
+    }
+
+    /// The static orders: priority first, then file order, deadline, and the
+    /// tasks' own fastest times over the whole fleet (slowest and fastest first).
+    fn orders(&mut self) -> Vec<Vec<usize>> {
+        let n = self.ctxs.len();
+        let empty = self.empty();
+        let alone: Vec<f64> = (0..n)
+            .map(|t| {
+                self.fastest(t, &empty)
+                    .map_or(f64::INFINITY, |c| self.time(t, &c))
+            })
+            .collect();
+        let by = |key: &dyn Fn(usize) -> f64| {
+            let mut o: Vec<usize> = (0..n).collect();
+            o.sort_by(|&a, &b| {
+                let (pa, pb) = (self.ctxs[a].priority, self.ctxs[b].priority);
+                pb.cmp(&pa).then(key(a).total_cmp(&key(b))).then(a.cmp(&b))
+            });
+            o
+        };
+        vec![
+            by(&|_| 0.0),
+            by(&|t| self.ctxs[t].deadline),
+            by(&|t| -alone[t]),
+            by(&|t| alone[t]),
+        ]
+    }
+
+    /// The best constructive plan.
+    fn constructive(&mut self) -> State {
+        let mut best = self.empty();
+        if self.ctxs.len() <= REGRET_MAX_TASKS {
+            best = self.construct_regret();
+        }
+        for order in self.orders() {
+            let s = self.construct(&order);
+            self.keep_better(&mut best, s);
+        }
+        best
+    }
+
+    /// Re-solves every staffed task over the robots left for it (never slower).
+    fn resolve_each(&mut self, state: &mut State) -> bool {
+        let mut improved = false;
+        for t in 0..self.ctxs.len() {
+            let Some(old) = state.members[t].clone() else {
+                continue;
+            };
+            if let Some(c) = self.fastest(t, state) {
+                let (tn, to) = (self.time(t, &c), self.time(t, &old));
+                if tn < to - 1e-9 || (tn <= to + 1e-9 && c.len() < old.len()) {
+                    self.assign(state, t, Some(c));
+                    improved = true;
+                }
+            }
+        }
+        improved
+    }
+
+    /// For every unstaffed task: drop one staffed task of no higher priority,
+    /// staff the unstaffed one, then re-insert the dropped one; kept when better.
+    fn reinsert(&mut self, state: &mut State) -> bool {
+        let mut improved = false;
+        for u in 0..self.ctxs.len() {
+            if state.members[u].is_some() {
+                continue;
+            }
+            for s in 0..self.ctxs.len() {
+                if self.out_of_time() {
+                    return improved;
+                }
+                if state.members[s].is_none() || self.ctxs[s].priority > self.ctxs[u].priority {
+                    continue;
+                }
+                let mut trial = state.clone();
+                self.assign(&mut trial, s, None);
+                let cu = self.fastest(u, &trial);
+                if cu.is_none() {
+                    continue;
+                }
+                self.assign(&mut trial, u, cu);
+                let cs = self.fastest(s, &trial);
+                self.assign(&mut trial, s, cs);
+                if self.keep_better(state, trial) {
+                    improved = true;
+                    break;
+                }
+            }
+        }
+        improved
+    }
+
+    /// Pairs of staffed tasks whose coalitions are near each other: both
+    /// released and re-staffed in the other order; kept when better.
+    fn reorder_pairs(&mut self, state: &mut State) -> bool {
+        let mut improved = false;
+        let n = self.ctxs.len();
+        for a in 0..n {
+            for b in 0..n {
+                if self.out_of_time() {
+                    return improved;
+                }
+                if a == b || state.members[a].is_none() || state.members[b].is_none() {
+                    continue;
+                }
+                let mut trial = state.clone();
+                self.assign(&mut trial, a, None);
+                self.assign(&mut trial, b, None);
+                let cb = self.fastest(b, &trial);
+                self.assign(&mut trial, b, cb);
+                let ca = self.fastest(a, &trial);
+                self.assign(&mut trial, a, ca);
+                improved |= self.keep_better(state, trial);
+            }
+        }
+        improved
+    }
+
+    fn improve(&mut self, state: &mut State) {
+        loop {
+            let mut improved = self.resolve_each(state);
+            if !self.out_of_time() {
+                improved |= self.reinsert(state);
+            }
+            if !self.out_of_time() && self.ctxs.len() <= REGRET_MAX_TASKS {
+                improved |= self.reorder_pairs(state);
+            }
+            if !improved || self.out_of_time() {
+                return;
+            }
+        }
+    }
+
+    fn summary_of(&self, t: usize, members: &[u32]) -> CoalitionSummary {
+        let p = &self.ctxs[t].problem;
+        summary(p, members, p.objectives(members), &[])
+    }
+}
+
+/// Task `k`'s line given `selected`, with the reason when it is none.
+fn line(
+    scenario: &MultiScenario,
+    owners: &Owners,
+    k: usize,
+    selected: Option<CoalitionSummary>,
+    alone: Option<&[String]>,
+) -> TaskPlan {
+    let t = &scenario.tasks[k];
+    let reason = match &selected {
+        Some(_) => String::new(),
+        None => reason(scenario, owners, alone, "no coalition of the whole fleet meets its requirement, constraints, thresholds and deadline"),
+    };
+    TaskPlan {
+        id: t.task.id.clone(),
+        priority: t.priority,
+        selected,
+        reason,
+    }
+}
+
+/// Re-selects every staffed task with [`solve`] over the robots left for it,
+/// kept when it is not slower than the planner's coalition; stops at `end`.
+fn reselect(
+    scenario: &MultiScenario,
+    owners: &mut Owners,
+    lines: &mut [Option<CoalitionSummary>],
+    cfg: &SolverConfig,
+    end: Instant,
+) {
+    for (k, line) in lines.iter_mut().enumerate() {
+        let Some(old) = line.as_ref() else { continue };
+        if Instant::now() >= end {
+            return;
+        }
+        let free = owners.free_for(&scenario.robots, Some(k));
+        let out = solve(&free, &with_deadline(&scenario.tasks[k]), cfg);
+        if let Some(s) = out.selected.filter(|s| s.time <= old.time + 1e-9) {
+            owners.release(old);
+            owners.take(&s, k);
+            *line = Some(s);
+        }
+    }
+}
+
+/// Drops every coalition the independent check refuses (not expected).
+fn drop_refused(scenario: &MultiScenario, plan: &mut Plan) {
+    while let Err(e) = check_plan(scenario, plan) {
+        let bad = match &e {
+            PlanCheckError::Infeasible { task, .. } | PlanCheckError::UnknownRobot { task, .. } => {
+                task.clone()
+            }
+            PlanCheckError::Shared { second, .. } => second.clone(),
+            PlanCheckError::Tasks => return,
+        };
+        let Some(l) = plan.tasks.iter_mut().find(|l| l.id == bad) else {
+            return;
+        };
+        l.selected = None;
+        l.reason = format!("the plan's coalition failed the independent check: {e}");
+        *plan = Plan::new(
+            &plan.algorithm,
+            plan.seconds,
+            std::mem::take(&mut plan.tasks),
+        );
+    }
+}
+
+/// Plans the scenario's tasks together (see the module docs). A single task is
+/// answered by [`solve`] exactly.
+pub fn plan(scenario: &MultiScenario, cfg: &PlannerConfig) -> Plan {
+    let start = Instant::now();
+    if scenario.tasks.len() == 1 {
+        let mut p = fcfs(scenario, &cfg.solver);
+        p.algorithm = "planner".into();
+        return p;
+    }
+    let end = start + cfg.budget;
+    let mut planner = Planner::new(scenario, end);
+    let mut state = planner.constructive();
+    planner.improve(&mut state);
+    let empty = planner.empty();
+    let mut owners = Owners::new(&scenario.robots);
+    let mut lines: Vec<Option<CoalitionSummary>> = Vec::with_capacity(scenario.tasks.len());
+    for (t, m) in state.members.iter().enumerate() {
+        let s = m.as_ref().map(|m| planner.summary_of(t, m));
+        if let Some(s) = &s {
+            owners.take(s, t);
+        }
+        lines.push(s);
+    }
+    reselect(scenario, &mut owners, &mut lines, &cfg.solver, end);
+    let tasks = lines
+        .into_iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let alone = if s.is_none() {
+                planner
+                    .fastest(k, &empty)
+                    .map(|m| planner.summary_of(k, &m).robots)
+            } else {
+                None
+            };
+            line(scenario, &owners, k, s, alone.as_deref())
+        })
+        .collect();
+    let mut plan = Plan::new("planner", start.elapsed().as_secs_f64(), tasks);
+    drop_refused(scenario, &mut plan);
+    plan.seconds = start.elapsed().as_secs_f64();
+    plan
+}

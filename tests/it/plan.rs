@@ -1,0 +1,108 @@
+//! `coalition plan` and `generate --tasks`: the plan file as the spec has it,
+//! every coalition valid for the independent check, and bad input named.
+use coalition::core::plan::check::check_plan;
+use coalition::core::plan::{MultiScenario, Plan};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_coalition"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("it-plan-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn plan_writes_the_spec_plan_file() {
+    let dir = scratch("file");
+    let multi = dir.join("multi.json");
+    let out = dir.join("plan.json");
+    let m = multi.to_str().expect("utf-8");
+    ok(&run(&[
+        "generate",
+        "--robots",
+        "120",
+        "--seed",
+        "2",
+        "--tasks",
+        "6",
+        "--priority-levels",
+        "2",
+        "--out",
+        m,
+    ]));
+    let o = run(&["plan", m, "--out", out.to_str().expect("utf-8"), "--json"]);
+    ok(&o);
+    let v: Value = serde_json::from_slice(&o.stdout).expect("json");
+    for key in [
+        "algorithm",
+        "seconds",
+        "optimal",
+        "staffed",
+        "staffed_by_priority",
+        "sum_time",
+        "sum_cost",
+        "tasks",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing");
+    }
+    let tasks = v["tasks"].as_array().expect("tasks");
+    assert_eq!(tasks.len(), 6);
+    for t in tasks {
+        assert!(t["id"].is_string() && t["priority"].is_u64() && t["reason"].is_string());
+        if t["selected"].is_null() {
+            assert!(!t["reason"].as_str().unwrap_or("").is_empty());
+        } else {
+            for key in ["robots", "time", "cost", "robot_count", "subtasks"] {
+                assert!(t["selected"].get(key).is_some(), "{key} missing");
+            }
+        }
+    }
+    let plan: Plan =
+        serde_json::from_str(&std::fs::read_to_string(&out).expect("plan file")).expect("plan");
+    let scenario =
+        MultiScenario::from_json(&std::fs::read_to_string(&multi).expect("read")).expect("valid");
+    check_plan(&scenario, &plan).expect("every coalition valid");
+    let base = run(&["plan", m, "--algorithm", "fcfs", "--json"]);
+    ok(&base);
+    let base: Plan = serde_json::from_slice(&base.stdout).expect("fcfs plan");
+    assert!(!plan.score().compare(&base.score()).is_lt() || plan.staffed >= base.staffed);
+}
+
+#[test]
+fn bad_multi_task_input_names_the_field() {
+    let dir = scratch("bad");
+    let multi = dir.join("bad.json");
+    let m = multi.to_str().expect("utf-8");
+    ok(&run(&[
+        "generate", "--robots", "5", "--seed", "1", "--tasks", "2", "--out", m,
+    ]));
+    let mut v: Value =
+        serde_json::from_str(&std::fs::read_to_string(&multi).expect("read")).expect("json");
+    v["tasks"][1]["deadline"] = serde_json::json!("soon");
+    std::fs::write(&multi, v.to_string()).expect("write");
+    let o = run(&["plan", m]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.starts_with(&format!("error: {m}: tasks[1].deadline: ")),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1);
+}
