@@ -18,9 +18,11 @@ use super::check::{check_plan, PlanCheckError};
 use super::fcfs::{fcfs, reason, Owners};
 use super::{with_deadline, MultiScenario, Plan, PlanScore, TaskPlan};
 use crate::core::model::Task;
+use crate::core::optimizer::rng_from_seed;
 use crate::core::problem::{filter_robots, Problem, Scratch};
 use crate::core::solve::{solve, summary, CoalitionSummary, SolverConfig};
 use crate::core::teams::SEARCH_BUDGET_INNER;
+use rand::seq::SliceRandom;
 use std::time::{Duration, Instant};
 
 /// Default planning budget.
@@ -28,6 +30,16 @@ pub const DEFAULT_BUDGET: Duration = Duration::from_millis(800);
 /// Largest wave ordered by regret (it costs about a fastest-coalition search per
 /// pair of tasks and step).
 pub const REGRET_MAX_TASKS: usize = 40;
+/// Fleets larger than this give each task only its [`POOL`] earliest-arriving
+/// candidates (memory and time stay linear in the tasks).
+pub const POOL_ABOVE: usize = 2000;
+/// Candidates per task in fleets over [`POOL_ABOVE`] robots: a heuristic limit
+/// (in a 10,000-robot fleet with 500 tasks each pool spans about 130 m around its
+/// target, where a dozen tasks need about 80 robots), not proven harmless.
+pub const POOL: usize = 512;
+/// Share of the budget for the local moves and restarts; the rest re-selects the
+/// coalitions with [`solve`].
+pub const MOVES_SHARE: f64 = 0.6;
 
 /// What configures the planner.
 #[derive(Debug, Clone)]
@@ -65,6 +77,18 @@ struct State {
     owner: Vec<Option<usize>>,
 }
 
+/// The candidates of `task` the planner looks at (see [`POOL`]).
+fn pool(scenario: &MultiScenario, task: &Task) -> Vec<usize> {
+    let mut c = filter_robots(&scenario.robots, task.min_battery);
+    if scenario.robots.len() > POOL_ABOVE && c.len() > POOL {
+        let time = |i: usize| scenario.robots[i].travel_time(task.target);
+        c.select_nth_unstable_by(POOL, |&a, &b| time(a).total_cmp(&time(b)).then(a.cmp(&b)));
+        c.truncate(POOL);
+        c.sort_unstable();
+    }
+    c
+}
+
 struct Planner<'a> {
     scenario: &'a MultiScenario,
     ctxs: Vec<Ctx>,
@@ -79,7 +103,7 @@ impl<'a> Planner<'a> {
             .iter()
             .map(|t| {
                 let task = with_deadline(t);
-                let candidates = filter_robots(&scenario.robots, task.min_battery);
+                let candidates = pool(scenario, &task);
                 let mut problem =
                     Problem::new(&scenario.robots, &candidates, &task, Default::default());
                 problem.set_search_budget(SEARCH_BUDGET_INNER);
@@ -410,6 +434,20 @@ impl Planner<'_> {
         }
     }
 
+    /// Until the budget: a random order within every priority level, built and
+    /// improved; kept when better (iterated local search).
+    fn restarts(&mut self, best: &mut State, seed: u64) {
+        let mut rng = rng_from_seed(seed);
+        let mut order: Vec<usize> = (0..self.ctxs.len()).collect();
+        while !self.out_of_time() {
+            order.shuffle(&mut rng);
+            order.sort_by_key(|&t| std::cmp::Reverse(self.ctxs[t].priority));
+            let mut s = self.construct(&order);
+            self.improve(&mut s);
+            self.keep_better(best, s);
+        }
+    }
+
     fn summary_of(&self, t: usize, members: &[u32]) -> CoalitionSummary {
         let p = &self.ctxs[t].problem;
         summary(p, members, p.objectives(members), &[])
@@ -494,9 +532,10 @@ pub fn plan(scenario: &MultiScenario, cfg: &PlannerConfig) -> Plan {
         return p;
     }
     let end = start + cfg.budget;
-    let mut planner = Planner::new(scenario, end);
+    let mut planner = Planner::new(scenario, start + cfg.budget.mul_f64(MOVES_SHARE));
     let mut state = planner.constructive();
     planner.improve(&mut state);
+    planner.restarts(&mut state, cfg.solver.seed);
     let empty = planner.empty();
     let mut owners = Owners::new(&scenario.robots);
     let mut lines: Vec<Option<CoalitionSummary>> = Vec::with_capacity(scenario.tasks.len());
