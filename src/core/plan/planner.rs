@@ -3,8 +3,12 @@
 //! tasks' own fastest coalitions), the best improved by local moves (re-solve a
 //! task over the robots left, drop a task and re-insert it after an unstaffed
 //! one, re-order pairs of tasks whose coalitions overlap) until no move helps or
-//! the budget is spent, and finally every coalition re-selected by [`solve`] over
-//! the robots left for it when that is not slower.
+//! the budget is spent, then restarts from random orders within the priority
+//! levels (iterated local search) until [`MOVES_SHARE`] of the budget, and finally
+//! every coalition re-selected by [`solve`] over the robots left for it when that
+//! is not slower. Measured against first come, first served in
+//! `results/plan.md` (`coalition plan-bench`). The result may vary with the
+//! machine's speed (the restarts stop at the budget).
 //!
 //! A coalition of the construction is a task's fastest over the free robots: the
 //! shortest feasible prefix of the free candidates by arrival (exact for the
