@@ -77,22 +77,27 @@ pub fn plan_cmd(args: &PlanArgs, stdout: &mut dyn Write) -> Result<(), CliError>
     Ok(())
 }
 
-/// The human-readable summary of a plan.
-pub fn summary(plan: &Plan) -> String {
-    let mut s = String::new();
+/// The staffed counts per priority level, highest first, joined by `sep`.
+pub fn levels(plan: &Plan, label: &str, sep: &str) -> String {
     let levels: Vec<String> = plan
         .score()
         .levels
         .iter()
-        .map(|(p, n)| format!("priority {p}: {n}"))
+        .map(|(p, n)| format!("{label}{p}:{n}"))
         .collect();
+    levels.join(sep)
+}
+
+/// The human-readable summary of a plan.
+pub fn summary(plan: &Plan) -> String {
+    let mut s = String::new();
     let _ = writeln!(
         s,
         "{}: {} of {} tasks staffed ({}), summed arrival {:.1} s, summed cost {:.2}, {:.3} s{}",
         plan.algorithm,
         plan.staffed,
         plan.tasks.len(),
-        levels.join(", "),
+        levels(plan, "priority ", ", "),
         plan.sum_time,
         plan.sum_cost,
         plan.seconds,

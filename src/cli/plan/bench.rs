@@ -84,12 +84,6 @@ fn row(scenario: &MultiScenario, plan: &Plan) -> String {
                     .is_some_and(|s| t.deadline.is_some_and(|d| s.time <= d))
         })
         .count();
-    let levels: Vec<String> = plan
-        .score()
-        .levels
-        .iter()
-        .map(|(p, n)| format!("{p}:{n}"))
-        .collect();
     let checked = if check_plan(scenario, plan).is_ok() {
         "yes"
     } else {
@@ -99,7 +93,7 @@ fn row(scenario: &MultiScenario, plan: &Plan) -> String {
         "| {} | {} ({}) | {:.1} | {:.1} | {} | {:.3} | {} |",
         plan.algorithm,
         plan.staffed,
-        levels.join(" "),
+        super::levels(plan, "", " "),
         plan.sum_time,
         latest,
         if with_deadline == 0 {
