@@ -16,6 +16,7 @@ pub mod genetic;
 pub mod interior;
 pub mod metrics;
 pub mod model;
+pub mod multi_task;
 pub mod optimizer;
 pub mod pareto;
 pub mod polish;

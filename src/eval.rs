@@ -11,14 +11,14 @@
 //!   [`tables::build`]).
 //!
 //! The experiments are in [`experiments`], the plan (sizes, seeds, populations) in
-//! [`plan`]; `--quick` runs the same experiments on a smaller [`plan::Plan::quick`].
+//! [`experiment_plan`]; `--quick` runs the same experiments on a smaller [`experiment_plan::Plan::quick`].
 pub mod cells;
 pub mod claims;
 pub mod cpu;
+pub mod experiment_plan;
 pub mod experiments;
 pub mod figures;
 pub mod map;
-pub mod plan;
 pub mod plots;
 pub mod raw;
 pub mod regret;
@@ -29,8 +29,8 @@ pub mod subtasks;
 pub mod tables;
 
 use crate::core::model::Coverage;
+use experiment_plan::Plan;
 use experiments::Progress;
-use plan::Plan;
 use raw::RawData;
 use std::path::{Path, PathBuf};
 

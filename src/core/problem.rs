@@ -50,6 +50,8 @@ pub fn filter_robots(robots: &[Robot], min_battery: f64) -> Vec<usize> {
 #[derive(Debug, Clone)]
 pub struct Problem {
     ids: Vec<String>,
+    /// Index of each candidate in the robots slice the problem was built from.
+    source: Vec<usize>,
     dims: usize,
     /// Extended rows, `ew` wide: the capabilities (sensing then actuating), then for
     /// every `same` constraint the carrier's sensing and actuating amounts (0 for a
@@ -114,6 +116,7 @@ impl Problem {
         Problem {
             planes: std::sync::OnceLock::new(),
             ids: rows.ids,
+            source: candidates.to_vec(),
             dims,
             ext: rows.ext,
             ew,
@@ -154,6 +157,11 @@ impl Problem {
     /// Id of candidate `i`.
     pub fn id(&self, i: usize) -> &str {
         &self.ids[i]
+    }
+
+    /// Index of candidate `i` in the robots slice the problem was built from.
+    pub fn source_index(&self, i: usize) -> usize {
+        self.source[i]
     }
 
     /// Capability vector (sensing then actuating) of candidate `i`.

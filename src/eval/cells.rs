@@ -5,8 +5,8 @@
 //! Cells of repeated measurements are `median [min, max]` over the seeds, with
 //! ` (k/n)` when only k of the n runs had a value (an empty front has no error
 //! ratio, a front of fewer than 2 points no spacing) and `n/a` when none had.
+use super::experiment_plan::{Config, Size};
 use super::experiments::{long_config, scaling_configs};
-use super::plan::{Config, Size};
 use super::raw::{MetricRecord, RawData, RunRecord};
 use super::stats::{cell, median_cell, Format};
 use crate::core::solve::Profile;

@@ -5,7 +5,7 @@
 //!
 //! Timing claims (Figs. 2-4) are judged against the run-to-run noise: every
 //! timing case runs several times on the same scenario and seed
-//! ([`super::plan::Plan::timing_repeats`]), each configuration once per repeat
+//! ([`super::experiment_plan::Plan::timing_repeats`]), each configuration once per repeat
 //! cycle, every algorithm on one thread. Two times are compared run by run: one
 //! is called lower than the other only when the median ratio of the paired runs
 //! is beyond [`MARGIN`] and at least [`AGREE`] of the pairs agree on the order;
@@ -17,8 +17,8 @@ use super::cells::{
     coverage_values, large_sizes, metric_of, metric_values, run_of, share, Table, RATIO, SECONDS,
     SPACING,
 };
+use super::experiment_plan::{Config, Plan};
 use super::experiments::scaling_configs;
-use super::plan::{Config, Plan};
 use super::raw::{MetricRecord, RawData, RunRecord};
 use super::stats::{cell, median, num, Format};
 use crate::core::solve::{Algorithm, Profile};

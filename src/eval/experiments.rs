@@ -1,7 +1,7 @@
 //! The experiments: they generate the scenarios, run the optimizers and fill a
 //! [`RawData`] with runs, metrics, coverage pairs, snapshots and exact fronts.
 use super::cpu::timed;
-use super::plan::{configs, Config, Plan, Size};
+use super::experiment_plan::{configs, Config, Plan, Size};
 use super::raw::{
     ConvergenceRecord, CoverageRecord, ExactRecord, FrontRecord, MetricRecord, RawData, RunRecord,
     SeedRecord, SnapshotRecord,

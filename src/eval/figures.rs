@@ -1,8 +1,8 @@
 //! Builds the report's figures from the raw data and writes them (SVG and PNG)
 //! under `DIR/figures/`.
 use super::cells::{all_configs, label};
+use super::experiment_plan::{configs, Config, Plan};
 use super::experiments::scaling_configs;
-use super::plan::{configs, Config, Plan};
 use super::plots::{
     file_error, save, sequential, Figure, FrontSeries, FrontsChart, Legend, LineChart, Marker,
     PlotError, Series,

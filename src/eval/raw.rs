@@ -2,7 +2,7 @@
 //! every snapshot. They are written to `DIR/raw/` as JSON (all of it, in
 //! `raw.json`) and as CSV (one file per record kind), and every table of the
 //! report is computed from them ([`super::tables::build`]).
-use super::plan::Plan;
+use super::experiment_plan::Plan;
 use crate::core::metrics::Point;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -23,7 +23,7 @@ pub struct RunRecord {
     pub demand: u32,
     /// Scenario seed (also the optimizer's seed).
     pub seed: u64,
-    /// Configuration id ([`super::plan::Config::id`]).
+    /// Configuration id ([`super::experiment_plan::Config::id`]).
     pub config: String,
     /// Population size.
     pub population: usize,

@@ -15,8 +15,8 @@
 //!
 //! The ratio is `selected / reference` of the objective the weight vector puts
 //! first (time, cost, robots; for (1,1,1) each of the three).
+use super::experiment_plan::{Config, Plan, Size};
 use super::experiments::{generate_in, points, problem_of, record, run, run_id, Progress};
-use super::plan::{Config, Plan, Size};
 use super::raw::{RawData, RegretRecord, StaffingRecord};
 use crate::core::exact::single_objective::{min_cost, min_count, ExtremeResult};
 use crate::core::exact::{exact_front, ExactLimits};

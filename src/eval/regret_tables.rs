@@ -7,7 +7,7 @@ use super::cells::{
     hv_er_cells, metric_of, run_of, seed_list, selection_cells, Table, QUALITY_COLUMNS,
     SELECTION_COLUMNS,
 };
-use super::plan::{configs, Size};
+use super::experiment_plan::{configs, Size};
 use super::raw::{RawData, RegretRecord, StaffingRecord};
 use super::regret::{regret_configs, weights_id, NEAREST, WEIGHTS};
 use super::stats::cell;

@@ -1,7 +1,7 @@
 //! The Markdown report: the tables of [`super::tables::build`], the figures and
 //! the text around them (which states the setup and computed facts only).
 use super::cells::{large_sizes, scanned_seeds, seed_list, Table};
-use super::plan::Plan;
+use super::experiment_plan::Plan;
 use super::raw::RawData;
 use std::fmt::Write as _;
 
@@ -255,7 +255,7 @@ fn quality_sections(out: &mut String, _: &RawData, _: &Plan, tables: &[Table]) {
 /// Figs. 1-4 and the convergence, each with its table.
 fn figures(out: &mut String, raw: &RawData, _: &Plan, tables: &[Table]) {
     out.push_str("## Fig. 1: fronts at several iterations\n\n");
-    for c in super::plan::configs() {
+    for c in super::experiment_plan::configs() {
         figure(out, raw, &format!("fig1_{}", c.id));
     }
     put(out, tables, "fig1_hv");

@@ -3,8 +3,8 @@
 //! team, with hypervolume and error ratio against the union of the six fronts
 //! and, where the exact method finishes within its limit (tried up to the
 //! exact experiment's sizes), against the exact front.
+use super::experiment_plan::Plan;
 use super::experiments::{generate_in, problem_of, proven_front, union_fronts, Case, Progress};
-use super::plan::Plan;
 use super::raw::RawData;
 use crate::core::model::Coverage;
 

@@ -8,8 +8,8 @@ use super::cells::{
     scanned_seeds, seed_list, selection_cells, COUNT, QUALITY_COLUMNS, RATIO, SECONDS,
     SELECTION_COLUMNS, SPACING,
 };
+use super::experiment_plan::{configs, Config, Plan};
 use super::experiments::{long_config, scaling_configs};
-use super::plan::{configs, Config, Plan};
 use super::raw::{MetricRecord, RawData, RunRecord};
 use super::stats::{cell, median_cell, num, Format};
 use super::{claims, regret_tables};

@@ -6,3 +6,4 @@ mod eval;
 mod extremes;
 mod fuzz;
 mod golden;
+mod plan;
