@@ -156,9 +156,34 @@ pub struct Team {
     pub covered: bool,
 }
 
+/// Wall-clock time since the Unix epoch, as messages stamp it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Stamp {
+    /// Seconds.
+    pub sec: i32,
+    /// Nanoseconds, < 1e9.
+    pub nanosec: u32,
+}
+
+impl Stamp {
+    /// Now.
+    pub fn now() -> Stamp {
+        let d = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
+        Stamp {
+            sec: i32::try_from(d.as_secs()).unwrap_or(i32::MAX),
+            nanosec: d.subsec_nanos(),
+        }
+    }
+}
+
 /// The answer to a request, or a revision of it.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Answer {
+    /// When it was made: an answer published again (a repeated request, a
+    /// restart) is the same answer, stamp included.
+    pub stamp: Stamp,
     /// Task id of the request answered.
     pub task_id: String,
     /// How it was answered.

@@ -13,6 +13,7 @@ use crate::core::model::{Robot, Task};
 use crate::core::problem::FeasibilityWeights;
 use crate::core::repair::{repair, NoRepair, Repaired};
 
+use super::interface::Stamp;
 use super::request::{count, team};
 use super::{list, Answer, App, Output, Record, Status, REPAIR_RETRY_S};
 
@@ -312,6 +313,7 @@ fn repaired(task_id: &str, revision: u32, cause: &str, r: Repaired) -> Answer {
         )
     };
     Answer {
+        stamp: Stamp::now(),
         task_id: task_id.to_string(),
         status: Status::Assigned,
         reason: format!("{cause}; {what}"),
@@ -335,6 +337,7 @@ fn repaired(task_id: &str, revision: u32, cause: &str, r: Repaired) -> Answer {
 /// The revision of a coalition no repair restores: the remaining members.
 fn unrepaired(task_id: &str, revision: u32, cause: &str, kept: &[String], e: &NoRepair) -> Answer {
     Answer {
+        stamp: Stamp::now(),
         task_id: task_id.to_string(),
         status: Status::Infeasible,
         reason: format!(

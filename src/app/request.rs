@@ -13,7 +13,7 @@ use crate::core::model::{
 };
 use crate::core::solve::Outcome;
 
-use super::interface::{coverage, Answer, Constraint, Need, Request, Status, Team};
+use super::interface::{coverage, Answer, Constraint, Need, Request, Stamp, Status, Team};
 use super::params::Params;
 
 /// Why a request gets no solve.
@@ -272,6 +272,7 @@ pub fn verdict_answer(
     algorithm: &str,
 ) -> Answer {
     Answer {
+        stamp: Stamp::now(),
         task_id: task_id.to_string(),
         status: match verdict {
             Verdict::Rejected { .. } => Status::Rejected,
@@ -298,6 +299,7 @@ pub fn team(name: &str, robots: &[String], covered: bool) -> Team {
 /// The answer for a solve's outcome.
 pub fn outcome_answer(task_id: &str, out: &Outcome) -> Answer {
     let mut a = Answer {
+        stamp: Stamp::now(),
         task_id: task_id.to_string(),
         candidates: count(out.candidates),
         front_size: count(out.front.len()),

@@ -1,7 +1,8 @@
 //! Messages to the application layer's types and back, at the edge: the only
 //! place that knows both. A message's header is dropped on the way in (two
 //! requests that differ only in their header are the same request) and
-//! stamped on the way out, when the message is made.
+//! stamped on the way out: an answer with the time it was made (published
+//! again, it is the same message), everything else when the message is made.
 use log::warn;
 
 use crate::app::interface::{Constraint, Need};
@@ -10,7 +11,7 @@ use crate::core::fleet::{Capabilities, RobotState, Transition};
 
 use super::msgs::{
     CoalitionAssignment, FleetStatus, Header, RobotBattery, RobotCapabilities, RobotPose,
-    RobotStateSnapshot, RobotStateTransition, SubTaskAssignment, TaskEvent, TaskRequest,
+    RobotStateSnapshot, RobotStateTransition, SubTaskAssignment, TaskEvent, TaskRequest, Time,
 };
 
 /// A `TaskRequest` as a request.
@@ -104,10 +105,17 @@ pub fn status_code(s: Status) -> u8 {
     }
 }
 
-/// An answer as a `CoalitionAssignment`, stamped now.
+/// An answer as a `CoalitionAssignment`, stamped when the answer was made.
 pub fn assignment(a: &Answer) -> CoalitionAssignment {
+    let stamp = Time {
+        sec: a.stamp.sec,
+        nanosec: a.stamp.nanosec,
+    };
     CoalitionAssignment {
-        header: Header::now(),
+        header: Header {
+            stamp,
+            frame_id: String::new(),
+        },
         task_id: a.task_id.clone(),
         status: status_code(a.status),
         reason: a.reason.clone(),
@@ -266,9 +274,14 @@ mod tests {
         ] {
             let a = Answer {
                 status: s,
+                stamp: crate::app::interface::Stamp { sec: 7, nanosec: 9 },
                 ..Answer::default()
             };
-            assert_eq!(assignment(&a).status, code);
+            let m = assignment(&a);
+            assert_eq!(m.status, code);
+            // published again (a repeat, a restart), it is the same message
+            assert_eq!(m.header.stamp, Time { sec: 7, nanosec: 9 });
+            assert_eq!(m, assignment(&a));
         }
         let codes = [
             RobotState::Idle,
