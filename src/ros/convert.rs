@@ -107,13 +107,9 @@ pub fn status_code(s: Status) -> u8 {
 
 /// An answer as a `CoalitionAssignment`, stamped when the answer was made.
 pub fn assignment(a: &Answer) -> CoalitionAssignment {
-    let stamp = Time {
-        sec: a.stamp.sec,
-        nanosec: a.stamp.nanosec,
-    };
     CoalitionAssignment {
         header: Header {
-            stamp,
+            stamp: Time::from(a.stamp),
             frame_id: String::new(),
         },
         task_id: a.task_id.clone(),

@@ -81,12 +81,15 @@ message! {
 impl Time {
     /// The system (wall) clock now, as ROS stamps are.
     pub fn now() -> Time {
-        let d = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap_or_default();
+        Time::from(crate::app::interface::Stamp::now())
+    }
+}
+
+impl From<crate::app::interface::Stamp> for Time {
+    fn from(s: crate::app::interface::Stamp) -> Time {
         Time {
-            sec: i32::try_from(d.as_secs()).unwrap_or(i32::MAX),
-            nanosec: d.subsec_nanos(),
+            sec: s.sec,
+            nanosec: s.nanosec,
         }
     }
 }
