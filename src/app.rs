@@ -300,10 +300,16 @@ fn list(ids: &[String]) -> String {
     s
 }
 
+/// Counts one more of something logged sparingly: true the first time and
+/// every `every`-th time after (when it is to be logged).
+pub fn count_and_log_now(count: &mut u64, every: u64) -> bool {
+    *count += 1;
+    *count == 1 || count.is_multiple_of(every)
+}
+
 /// Logs a refusal the first time and every `every`-th time after.
 fn warn_sparingly(count: &mut u64, every: u64, message: impl FnOnce(u64) -> String) {
-    *count += 1;
-    if *count == 1 || count.is_multiple_of(every) {
+    if count_and_log_now(count, every) {
         warn!("{}", message(*count));
     }
 }

@@ -291,8 +291,7 @@ pub fn spawn_writer(mut journal: Journal) -> Result<Writer, JournalError> {
                     continue;
                 };
                 if let Err(e) = journal.append(&batch) {
-                    failures += 1;
-                    if failures == 1 || failures.is_multiple_of(100) {
+                    if super::count_and_log_now(&mut failures, 100) {
                         error!("{e} ({failures} failed write(s)): the node's state is NOT safe against a crash");
                     }
                 }

@@ -34,7 +34,8 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 use crate::core::fleet::{Fleet, RobotState};
 
 use super::marker_msgs::{ColorRGBA, Marker, MarkerArray, Pose, Vector3};
-use super::msgs::{CoalitionAssignment, Header, Point, TaskEvent, TaskRequest};
+use super::msgs::{Header, Point, TaskEvent, TaskRequest};
+use crate::app::{Answer, Status as AnswerStatus};
 
 /// Largest marker message, bytes of CDR.
 pub const MAX_MESSAGE_BYTES: usize = 64 * 1024;
@@ -144,14 +145,14 @@ impl Scene {
     }
 
     /// An answer or revision was published.
-    pub fn on_assignment(&mut self, a: &CoalitionAssignment, now: f64) {
+    pub fn on_assignment(&mut self, a: &Answer, now: f64) {
         let Some(t) = self.tasks.get_mut(&a.task_id) else {
             return;
         };
         let status = match a.status {
-            CoalitionAssignment::ASSIGNED => Status::Assigned,
-            CoalitionAssignment::INFEASIBLE => Status::Infeasible,
-            _ => Status::Rejected,
+            AnswerStatus::Assigned => Status::Assigned,
+            AnswerStatus::Infeasible => Status::Infeasible,
+            AnswerStatus::Rejected => Status::Rejected,
         };
         // A REJECTED for a used id answers another request, not this task.
         if status == Status::Rejected && t.status != Status::Queued {
@@ -363,7 +364,6 @@ fn pack(markers: Vec<Marker>, max_bytes: usize) -> Vec<MarkerArray> {
 mod tests {
     use super::*;
     use crate::core::fleet::{Capabilities, Fleet};
-    use crate::ros::msgs::SubTaskAssignment;
 
     fn fleet(n: usize) -> Fleet {
         let mut f = Fleet::new(5.0);
@@ -391,14 +391,14 @@ mod tests {
         }
     }
 
-    fn answer(id: &str, status: u8, members: &[&str], revision: u32) -> CoalitionAssignment {
-        CoalitionAssignment {
+    fn answer(id: &str, status: AnswerStatus, members: &[&str], revision: u32) -> Answer {
+        Answer {
             task_id: id.into(),
             status,
             robot_ids: members.iter().map(|s| s.to_string()).collect(),
-            subtasks: vec![SubTaskAssignment::default()],
+            subtasks: vec![Default::default()],
             revision,
-            ..CoalitionAssignment::default()
+            ..Answer::default()
         }
     }
 
@@ -447,12 +447,7 @@ mod tests {
         let _ = f.lock(&ids, "t1");
         let _ = f.assign("t1", &ids);
         s.on_assignment(
-            &answer(
-                "t1",
-                CoalitionAssignment::ASSIGNED,
-                &["r00001", "r00002"],
-                0,
-            ),
+            &answer("t1", AnswerStatus::Assigned, &["r00001", "r00002"], 0),
             0.5,
         );
         let arrays = s.picture(&f, "map", 1.0, MAX_MESSAGE_BYTES);
@@ -472,7 +467,7 @@ mod tests {
             .count();
         assert_eq!(busy, 2);
         // A REJECTED for the same id (another request) changes nothing.
-        s.on_assignment(&answer("t1", CoalitionAssignment::REJECTED, &[], 0), 1.5);
+        s.on_assignment(&answer("t1", AnswerStatus::Rejected, &[], 0), 1.5);
         s.on_event(&TaskEvent {
             task_id: "t1".into(),
             event: TaskEvent::COMPLETED,
@@ -499,7 +494,7 @@ mod tests {
         s.on_request(&request("bad", [f64::NAN, 0.0, 0.0]));
         assert_eq!(s.task_count(), 0);
         s.on_request(&request("t2", [1.0, 2.0, 0.0]));
-        s.on_assignment(&answer("t2", CoalitionAssignment::REJECTED, &[], 0), 0.0);
+        s.on_assignment(&answer("t2", AnswerStatus::Rejected, &[], 0), 0.0);
         let _ = s.picture(&f, "map", FINISHED_VISIBLE_S - 1.0, MAX_MESSAGE_BYTES);
         assert_eq!(s.task_count(), 1);
         let _ = s.picture(&f, "map", FINISHED_VISIBLE_S + 0.1, MAX_MESSAGE_BYTES);

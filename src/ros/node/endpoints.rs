@@ -7,7 +7,7 @@ use rustdds::Topic;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::app::MAX_ROBOTS;
+use crate::app::{count_and_log_now, MAX_ROBOTS};
 use crate::ros::marker_msgs::MarkerArray;
 use crate::ros::msgs::{
     CoalitionAssignment, FleetStatus, RobotBattery, RobotCapabilities, RobotPose,
@@ -90,8 +90,7 @@ pub(super) struct Out<M: Serialize> {
 impl<M: Serialize> Out<M> {
     pub(super) async fn publish(&mut self, m: M) {
         if let Err(e) = self.publisher.async_publish(m).await {
-            self.failures += 1;
-            if self.failures == 1 || self.failures.is_multiple_of(1000) {
+            if count_and_log_now(&mut self.failures, 1000) {
                 warn!(
                     "{}: publish failed ({} failure(s) so far): {e}",
                     self.topic, self.failures

@@ -11,7 +11,7 @@ use futures::{select, FutureExt, StreamExt};
 use log::{debug, error, info, warn};
 use ros2_client::Node;
 
-use crate::app::{concurrency, App, Output, Params, Record, RobotUpdate};
+use crate::app::{concurrency, count_and_log_now, App, Output, Params, Record, RobotUpdate};
 use crate::ros::markers::{Scene, MAX_MESSAGE_BYTES};
 use crate::ros::msgs::{FleetStatus, TaskEvent, TaskRequest};
 use crate::ros::{convert, names};
@@ -213,9 +213,8 @@ impl EventLoop<'_> {
         match r {
             Ok((m, _)) => then(self, m),
             Err(e) => {
-                self.read_errors += 1;
-                let n = self.read_errors;
-                if n == 1 || n.is_multiple_of(1000) {
+                if count_and_log_now(&mut self.read_errors, 1000) {
+                    let n = self.read_errors;
                     warn!("{topic}: cannot read a message ({n} read error(s) so far): {e}");
                 }
             }
@@ -351,7 +350,7 @@ impl EventLoop<'_> {
         let now = self.now();
         for o in &out {
             if let Output::Answer(a) = o {
-                self.scene.on_assignment(&convert::assignment(a), now);
+                self.scene.on_assignment(a, now);
             }
         }
         if draw {
@@ -377,15 +376,13 @@ impl EventLoop<'_> {
         let picture = self
             .scene
             .picture(self.app.fleet(), frame, now, MAX_MESSAGE_BYTES);
-        if self.queues.markers.try_send(picture).is_err() {
-            self.pictures_skipped += 1;
+        let skipped = self.queues.markers.try_send(picture).is_err();
+        if skipped && count_and_log_now(&mut self.pictures_skipped, 100) {
             let n = self.pictures_skipped;
-            if n == 1 || n.is_multiple_of(100) {
-                debug!(
-                    "{}: the writer is behind, {n} marker update(s) skipped",
-                    names::MARKERS
-                );
-            }
+            debug!(
+                "{}: the writer is behind, {n} marker update(s) skipped",
+                names::MARKERS
+            );
         }
     }
 
