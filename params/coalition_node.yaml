@@ -61,6 +61,18 @@ coalition_node:
     # arrival order (0..=1024; 0: as many as solver_threads; 1: one at a time, each
     # solve on all solver_threads). See docs/concurrency.md.
     concurrent_solves: 0
+    # Requests pending together are planned together as one wave (docs/planning.md):
+    # each request gets its answer as today, from a joint plan of the wave (higher
+    # priority first, then the least summed arrival). false: each request alone, in
+    # arrival order (first come, first served).
+    plan_together: true
+    # Seconds a request waits for others to be planned with it (0..=10): until none
+    # has arrived for this long, at most ten times this after the first of the wave.
+    planning_window_s: 0.005
+    # A request that no idle robots can staff may take members of committed tasks of
+    # strictly lower priority; those tasks are repaired from other robots, or answered
+    # again (a new revision) with a reason naming the task that took their robots.
+    preemption: true
     # Requests received and not answered yet (1..=1000000); a request beyond it is
     # answered REJECTED naming max_queued_requests and changes nothing.
     max_queued_requests: 10000

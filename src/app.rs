@@ -15,7 +15,7 @@
 //! | [`App::robot`] | a robot's capabilities, battery or pose |
 //! | [`App::request`] | a task request: journaled and queued (or `REJECTED` at the bound) |
 //! | [`App::event`] | a task event: releases members, schedules repairs |
-//! | [`App::start_next`] / [`App::solved`] | hand out solves, take their results, commit in order |
+//! | [`App::start_work`] / [`App::done`] | hand out solves and waves' plans, take their results, commit in order ([`waves`]; [`App::start_next`] / [`App::solved`]: single solves only) |
 //! | [`App::tick`] | the periodic check: staleness, repairs, retries |
 //! | [`App::restore`] | replay a journal at start |
 //! | [`App::status`] / [`App::snapshot`] | counts and every robot's state |
@@ -106,13 +106,17 @@ mod events;
 pub mod interface;
 pub mod journal;
 pub mod params;
+mod preemption;
 mod repairs;
 pub mod request;
 mod restore;
 mod robots;
 pub mod solving;
+pub mod waves;
 
-pub use interface::{Answer, Counts, Event, EventKind, Job, Output, Request, Status, Team};
+pub use interface::{
+    Answer, Counts, Done, Event, EventKind, Job, Output, Request, Status, Team, Wave, Work,
+};
 pub use journal::Record;
 pub use params::Params;
 pub use restore::Restored;
@@ -173,6 +177,11 @@ pub struct App {
     last_retry: f64,
     hold_until: f64,
     replaying: bool,
+    /// The time of the last call that gave one (for repairs made at a commit).
+    now: f64,
+    /// Requests queued so far (the planning window sees arrivals by it).
+    received: u64,
+    gather: Option<waves::Gather>,
 }
 
 impl App {
@@ -200,6 +209,18 @@ impl App {
             last_retry: f64::NEG_INFINITY,
             hold_until: f64::NEG_INFINITY,
             replaying: false,
+            now: 0.0,
+            received: 0,
+            gather: None,
+        }
+    }
+
+    /// The end of work handed out by [`App::start_work`]: committed as
+    /// [`App::solved`] or [`App::planned`] does.
+    pub fn done(&mut self, d: Done, out: &mut Vec<Output>) {
+        match d {
+            Done::Solved { ticket, result } => self.solved(ticket, result, out),
+            Done::Planned { ticket, result } => self.planned(ticket, result, out),
         }
     }
 

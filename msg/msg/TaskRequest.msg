@@ -28,3 +28,10 @@ uint8 COVERAGE_DEFAULT=0
 uint8 COVERAGE_TASK=1
 uint8 COVERAGE_SUBTASKS=2
 uint8 coverage
+# Urgency: larger is more urgent (0: routine). Requests pending together are
+# planned together, higher priority first; with the parameter `preemption` on, a
+# request may take members of committed tasks of strictly lower priority.
+uint8 priority
+# Latest arrival of the coalition's last member, in seconds from when the node plans
+# the request (0: none). A hard limit like max_time; the smaller of the two applies.
+float64 deadline

@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::core::fleet::Transition;
 use crate::core::model::{Robot, Task};
-use crate::core::solve::SolverConfig;
+use crate::core::multi_task::planner::{plan, PlannerConfig};
+use crate::core::multi_task::{MultiScenario, Plan};
+use crate::core::solve::{solve, Outcome, SolverConfig};
 
 /// The coverage mode a request asks for.
 pub mod coverage {
@@ -85,6 +87,15 @@ pub struct Request {
     pub weight_robots: f64,
     /// Coverage mode ([`coverage`]).
     pub coverage: u8,
+    /// Urgency: larger is more urgent (0: routine). Requests pending together
+    /// are planned higher priority first; preemption takes members only from
+    /// tasks of strictly lower priority.
+    #[serde(default)]
+    pub priority: u8,
+    /// Latest arrival of the last member, seconds from when the request is
+    /// planned (0: none); a hard limit like `max_time`.
+    #[serde(default, with = "lossless::f64")]
+    pub deadline: f64,
 }
 
 /// What an operator says of a task.
@@ -241,6 +252,107 @@ pub struct Job {
     pub task: Task,
     /// The solver's configuration.
     pub cfg: SolverConfig,
+}
+
+/// A wave of requests planned together off the event loop.
+#[derive(Debug, Clone)]
+pub struct Wave {
+    /// Which wave it is (give it back to [`super::App::planned`]).
+    pub ticket: u64,
+    /// The snapshot of the idle fleet and the wave's tasks.
+    pub scenario: MultiScenario,
+    /// The planner's configuration.
+    pub cfg: PlannerConfig,
+}
+
+/// Work to run off the event loop: a solve or a wave's plan.
+#[derive(Debug, Clone)]
+pub enum Work {
+    /// One request solved alone.
+    Solve(Job),
+    /// The requests pending together, planned as one.
+    Plan(Wave),
+}
+
+/// What [`Work::run`] gives back, for [`super::App::done`].
+#[derive(Debug, Clone)]
+pub enum Done {
+    /// A solve's end (`Err`: the solver failed).
+    Solved {
+        /// The job's ticket.
+        ticket: u64,
+        /// The outcome.
+        result: Result<Outcome, String>,
+    },
+    /// A plan's end (`Err`: the planner failed).
+    Planned {
+        /// The wave's ticket.
+        ticket: u64,
+        /// The plan.
+        result: Result<Plan, String>,
+    },
+}
+
+impl Work {
+    /// Runs the work, a panic caught as an error.
+    pub fn run(self) -> Done {
+        match self {
+            Work::Solve(job) => Done::Solved {
+                ticket: job.ticket,
+                result: caught(|| solve(&job.robots, &job.task, &job.cfg)),
+            },
+            Work::Plan(w) => Done::Planned {
+                ticket: w.ticket,
+                result: caught(|| plan(&w.scenario, &w.cfg)),
+            },
+        }
+    }
+
+    /// What it is, for logs.
+    pub fn describe(&self) -> String {
+        match self {
+            Work::Solve(j) => format!(
+                "task {:?}: solve {} over {} candidates ({}, {} thread(s))",
+                j.task_id,
+                j.attempt + 1,
+                j.robots.len(),
+                j.cfg.algorithm,
+                j.cfg.threads
+            ),
+            Work::Plan(w) => format!(
+                "a wave of {} requests planned over {} candidates",
+                w.scenario.tasks.len(),
+                w.scenario.robots.len()
+            ),
+        }
+    }
+
+    /// The failure reported when the work cannot be run at all.
+    pub fn failed(&self, why: &str) -> Done {
+        match self {
+            Work::Solve(j) => Done::Solved {
+                ticket: j.ticket,
+                result: Err(why.to_string()),
+            },
+            Work::Plan(w) => Done::Planned {
+                ticket: w.ticket,
+                result: Err(why.to_string()),
+            },
+        }
+    }
+}
+
+/// `f()`, a panic as its message.
+fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| {
+        if let Some(s) = p.downcast_ref::<&str>() {
+            (*s).to_string()
+        } else if let Some(s) = p.downcast_ref::<String>() {
+            s.clone()
+        } else {
+            "the solver panicked".to_string()
+        }
+    })
 }
 
 /// The fleet and the queue, counted (what the fleet status reports).

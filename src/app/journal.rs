@@ -127,6 +127,19 @@ pub enum Record {
         /// The revised answer as published.
         answer: Answer,
     },
+    /// Members of a committed task were taken by a request of higher priority
+    /// (preemption): they leave `task_id` (the task's revision follows the
+    /// answer of `by`).
+    Preempted {
+        /// Sequence number.
+        seq: u64,
+        /// The task that lost them.
+        task_id: String,
+        /// The members taken.
+        robot_ids: Vec<String>,
+        /// The task that took them.
+        by: String,
+    },
     /// Every answer and revision up to `upto` has been handed to the middleware.
     Published {
         /// Sequence number.
@@ -144,6 +157,7 @@ impl Record {
             | Record::Answer { seq, .. }
             | Record::Event { seq, .. }
             | Record::Revision { seq, .. }
+            | Record::Preempted { seq, .. }
             | Record::Published { seq, .. } => *seq,
         }
     }

@@ -142,6 +142,8 @@ pub enum Kind {
     Int,
     /// A double.
     Double,
+    /// A boolean.
+    Bool,
 }
 
 impl Kind {
@@ -150,6 +152,7 @@ impl Kind {
             Kind::Str | Kind::Choice(_) => "a string",
             Kind::Int => "an integer",
             Kind::Double => "a double",
+            Kind::Bool => "a boolean",
         }
     }
 }
@@ -332,6 +335,19 @@ impl Typed for f64 {
     }
 }
 
+impl Typed for bool {
+    const KIND: Kind = Kind::Bool;
+    fn to_value(&self) -> Value {
+        Value::Boolean(*self)
+    }
+    fn from_value(name: &str, v: &Value, _: bool) -> Result<bool, ParamError> {
+        match v {
+            Value::Boolean(b) => Ok(*b),
+            _ => Err(wrong_type(name, Self::KIND, v)),
+        }
+    }
+}
+
 impl Typed for String {
     const KIND: Kind = Kind::Str;
     fn to_value(&self) -> Value {
@@ -491,6 +507,13 @@ parameters! {
     concurrent_solves: i64 = 0, Range::Int(0, 1024), rw,
         "requests solved at once, 0..=1024 (0: as many as solver_threads; 1: one at a time)",
         "requests solved at once (0: as many as solver_threads; 1: one at a time)";
+    plan_together: bool = true, Range::Any, rw,
+        "plan the requests pending together as one wave (false: each alone, in arrival order)", "";
+    planning_window_s: f64 = 0.005, floats(0.0, 10.0, false, false), rw,
+        "seconds a request waits for others to be planned with it, in [0, 10]: until none has arrived for this long (at most ten times this after the first)",
+        "0: no wait (requests pending together are still planned together)";
+    preemption: bool = true, Range::Any, rw,
+        "a request no idle robots can staff may take members of committed tasks of strictly lower priority (they are repaired or answered again)", "";
     max_queued_requests: i64 = 10_000, Range::Int(1, 1_000_000), rw,
         "requests received and not answered yet, 1..=1000000; one more is REJECTED",
         "requests received and not answered yet; one more is answered REJECTED";
@@ -952,7 +975,7 @@ mod tests {
             let wrong = match s.kind {
                 Kind::Str | Kind::Choice(_) => V::Integer(1),
                 Kind::Int => V::Double(1.5),
-                Kind::Double => V::String("x".into()),
+                Kind::Double | Kind::Bool => V::String("x".into()),
             };
             let e = p.set(s.name, &wrong, true).unwrap_err();
             assert_eq!(e.name, s.name);

@@ -56,6 +56,7 @@ impl App {
     /// that did are repaired (unless a restore holds), and unrepaired tasks
     /// are retried every [`REPAIR_RETRY_S`].
     pub fn tick(&mut self, now: f64, out: &mut Vec<Output>) {
+        self.now = now;
         let stale = self.fleet.check_stale(now);
         if !stale.is_empty() {
             info!(
@@ -73,7 +74,7 @@ impl App {
         self.run_repairs(now, out);
     }
 
-    fn run_repairs(&mut self, now: f64, out: &mut Vec<Output>) {
+    pub(super) fn run_repairs(&mut self, now: f64, out: &mut Vec<Output>) {
         if self.is_holding(now) || self.replaying {
             return;
         }

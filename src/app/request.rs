@@ -4,7 +4,8 @@
 //! Validation names the request's own fields (`subtasks[1].sensing`,
 //! `locational_constraints[0].relation`, `weight_cost`, ...). Conversion rules:
 //! `max_robots` 0 means no limit (`usize::MAX`), `max_time` / `max_cost` 0 mean
-//! no limit (`f64::MAX`), a negative `min_battery` means the node's
+//! no limit (`f64::MAX`), a `deadline` (0: none) bounds the arrival like
+//! `max_time` (the smaller applies), a negative `min_battery` means the node's
 //! `min_battery` parameter, and all three weights 0 mean the node's
 //! `weight_*` parameters.
 use crate::core::model::{
@@ -84,7 +85,7 @@ pub fn to_task(
         } else {
             req.max_robots as usize
         },
-        max_time: unlimited(req.max_time),
+        max_time: unlimited(req.max_time).min(unlimited(req.deadline)),
         max_cost: unlimited(req.max_cost),
         min_battery: if min_battery < 0.0 {
             params.min_battery
@@ -120,6 +121,7 @@ fn check_fields(req: &Request) -> Result<(), Verdict> {
     }
     finite_nonneg("max_time", req.max_time)?;
     finite_nonneg("max_cost", req.max_cost)?;
+    finite_nonneg("deadline", req.deadline)?;
     let min_battery = f64::from(req.min_battery);
     if min_battery.is_nan() || min_battery > 1.0 {
         return Err(Verdict::rejected(
@@ -294,6 +296,27 @@ pub fn team(name: &str, robots: &[String], covered: bool) -> Team {
         robot_ids,
         covered,
     }
+}
+
+/// The answer to `req` for its solve's outcome: an `INFEASIBLE` answer of a
+/// request with a deadline says the earliest arrival found (the front is
+/// found before the limits apply).
+pub fn solved_answer(req: &Request, out: &Outcome) -> Answer {
+    let mut a = outcome_answer(&req.task_id, out);
+    if a.status == Status::Infeasible && req.deadline > 0.0 {
+        let earliest = out
+            .front
+            .iter()
+            .map(|c| c.time)
+            .fold(f64::INFINITY, f64::min);
+        if earliest.is_finite() {
+            a.reason = format!(
+                "{}; deadline {} s: the earliest arrival found is {earliest:.1} s",
+                a.reason, req.deadline
+            );
+        }
+    }
+    a
 }
 
 /// The answer for a solve's outcome.

@@ -111,6 +111,11 @@ impl App {
                 self.replay_revision(&removed, &added, &answer, now);
                 replay.seen.push((seq, answer));
             }
+            Record::Preempted {
+                task_id, robot_ids, ..
+            } => {
+                self.fleet.release(&task_id, Some(&robot_ids), "restored");
+            }
             Record::Published { upto, .. } => replay.watermark = replay.watermark.max(upto),
         }
     }

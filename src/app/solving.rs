@@ -33,13 +33,14 @@
 use log::{debug, info, warn};
 
 use crate::core::exact::ExactLimits;
+use crate::core::fleet::RobotState;
 use crate::core::model::{Robot, Task};
 use crate::core::problem::FeasibilityWeights;
 use crate::core::solve::{default_threads, Outcome, PsoParams, SolverConfig};
 
-use super::request::{outcome_answer, task_seed, to_task, verdict_answer, Verdict};
+use super::request::{solved_answer, task_seed, to_task, verdict_answer, Verdict};
 use super::{
-    list, warn_sparingly, Answer, Answered, App, Job, Output, Params, Record, Request, Status,
+    list, warn_sparingly, Answer, Answered, App, Job, Output, Params, Record, Request, Status, Work,
 };
 
 /// A request taken from the queue, until its commit.
@@ -49,20 +50,47 @@ pub(super) struct Flight {
     pub(super) stage: Stage,
 }
 
+/// One solve of a request: its task and which try it is.
+pub(super) struct Attempt {
+    pub(super) task: Task,
+    /// 0 first, one more for each solve again.
+    pub(super) attempt: u32,
+    /// The candidates include the members of committed tasks of lower
+    /// priority (preemption).
+    pub(super) preempt: bool,
+}
+
+impl Attempt {
+    pub(super) fn first(task: Task) -> Attempt {
+        Attempt {
+            task,
+            attempt: 0,
+            preempt: false,
+        }
+    }
+}
+
 /// Where a request in the window stands.
 pub(super) enum Stage {
     /// Decided at the front (no solve was needed when it was taken).
     Decide,
-    /// Its solve runs (`attempt` 0 first, one more per re-solve).
-    Solving { task: Task, attempt: u32 },
-    /// Its solve ended; committed once it is at the front.
-    Solved {
-        task: Task,
-        attempt: u32,
-        result: Box<Result<Outcome, String>>,
+    /// Planned with the other requests of the wave `wave` (one job for all).
+    Planning {
+        at: Attempt,
+        wave: u64,
+        /// Candidates of its task in the wave's snapshot.
+        candidates: u32,
     },
-    /// At the front, its selection lost a member: to be solved again.
-    Conflict { task: Task, attempt: u32 },
+    /// Its solve runs.
+    Solving(Attempt),
+    /// Its solve (or its wave's plan) ended; committed once it is at the front.
+    Solved {
+        at: Attempt,
+        result: Box<Result<Answer, String>>,
+    },
+    /// At the front, to be solved again: its selection lost a member, or no
+    /// idle robots staff it and it may take members of lower priority.
+    Again(Attempt),
 }
 
 /// The solver configuration for `task_id` under the parameters `p`.
@@ -146,6 +174,7 @@ impl App {
             request: m.clone(),
         });
         self.queue.push_back(m);
+        self.received += 1;
         None
     }
 
@@ -173,21 +202,53 @@ impl App {
     /// Answers queued requests that need no solve, and hands out the next
     /// solve unless `concurrent_solves` run or a restore holds. `params` is
     /// the current parameter set, `now` the monotonic time in seconds.
+    /// Requests are taken one at a time here, never as a wave (`plan_together`
+    /// is ignored): for callers that run one solve at a time.
     pub fn next_job(&mut self, params: &Params, now: f64, out: &mut Vec<Output>) -> Option<Job> {
         let mut job = None;
-        self.start(params, now, out, 1, &mut |j| job = Some(j));
+        let single = Params {
+            plan_together: false,
+            ..params.clone()
+        };
+        self.start(&single, now, out, 1, &mut |w| {
+            if let Work::Solve(j) = w {
+                job = Some(j)
+            }
+        });
         job
     }
 
-    /// Commits what is ready at the front of the window, and starts solves
-    /// (handing each to `start`) until `concurrent_solves` run; returns how
-    /// many it started. A re-solve of the front after a conflict comes first.
+    /// [`App::start_work`] with requests taken one at a time, never as a
+    /// wave (`plan_together` is ignored).
     pub fn start_next(
         &mut self,
         params: &Params,
         now: f64,
         out: &mut Vec<Output>,
         mut start: impl FnMut(Job),
+    ) -> usize {
+        let single = Params {
+            plan_together: false,
+            ..params.clone()
+        };
+        self.start(&single, now, out, usize::MAX, &mut |w| {
+            if let Work::Solve(j) = w {
+                start(j)
+            }
+        })
+    }
+
+    /// Commits what is ready at the front of the window, and starts work
+    /// (handing each to `start`): a wave of the requests pending together
+    /// when `plan_together` holds and nothing earlier is in the window, else
+    /// single solves until `concurrent_solves` run; returns how many it
+    /// started. A solve again of the front comes first.
+    pub fn start_work(
+        &mut self,
+        params: &Params,
+        now: f64,
+        out: &mut Vec<Output>,
+        mut start: impl FnMut(Work),
     ) -> usize {
         self.start(params, now, out, usize::MAX, &mut start)
     }
@@ -198,8 +259,10 @@ impl App {
         now: f64,
         out: &mut Vec<Output>,
         max: usize,
-        start: &mut dyn FnMut(Job),
+        start: &mut dyn FnMut(Work),
     ) -> usize {
+        self.now = now;
+        let gathering = self.gathering(params, now);
         if self.is_holding(now) {
             return 0;
         }
@@ -211,7 +274,7 @@ impl App {
             self.commit(out);
             if matches!(
                 self.window.front().map(|f| &f.stage),
-                Some(Stage::Decide | Stage::Conflict { .. })
+                Some(Stage::Decide | Stage::Again(_))
             ) {
                 if started >= max {
                     break;
@@ -220,6 +283,15 @@ impl App {
             }
             if started >= max || self.running >= concurrency(params) {
                 break;
+            }
+            if params.plan_together {
+                if !self.window.is_empty() || gathering {
+                    break;
+                }
+                if self.queue.len() >= 2 {
+                    started += usize::from(self.take_wave(params, now, start));
+                    continue;
+                }
             }
             let Some(req) = self.queue.front() else {
                 break;
@@ -232,7 +304,7 @@ impl App {
             };
             if let Some(job) = self.take(req, params, now) {
                 started += 1;
-                start(job);
+                start(Work::Solve(job));
             }
         }
         started
@@ -255,7 +327,7 @@ impl App {
         self.window.push_back(Flight {
             ticket,
             request: req,
-            stage: Stage::Solving { task, attempt: 0 },
+            stage: Stage::Solving(Attempt::first(task)),
         });
         self.running += 1;
         Some(job)
@@ -312,23 +384,27 @@ impl App {
         params: &Params,
         now: f64,
         out: &mut Vec<Output>,
-        start: &mut dyn FnMut(Job),
+        start: &mut dyn FnMut(Work),
     ) -> bool {
         let Some(front) = self.window.front_mut() else {
             return false;
         };
-        if !matches!(front.stage, Stage::Decide | Stage::Conflict { .. }) {
+        if !matches!(front.stage, Stage::Decide | Stage::Again(_)) {
             return false;
         }
         let ticket = front.ticket;
         let request = front.request.clone();
-        let (task, robots, attempt) = match std::mem::replace(&mut front.stage, Stage::Decide) {
-            Stage::Conflict { task, attempt } => {
-                let robots = self.fleet.candidates(task.min_battery, now);
-                (task, robots, attempt + 1)
+        let (at, robots) = match std::mem::replace(&mut front.stage, Stage::Decide) {
+            Stage::Again(at) => {
+                let robots = self.pool(&at, request.priority, now);
+                let at = Attempt {
+                    attempt: at.attempt + 1,
+                    ..at
+                };
+                (at, robots)
             }
             Stage::Decide => match self.decide(&request, params, now, out) {
-                Some((task, robots)) => (task, robots, 0),
+                Some(first) => first,
                 None => {
                     self.window.pop_front();
                     self.apply_pending(&request.task_id, out);
@@ -340,25 +416,33 @@ impl App {
                 return false;
             }
         };
-        let job = self.job(ticket, &request, task.clone(), robots, params, attempt);
+        let job = self.job(
+            ticket,
+            &request,
+            at.task.clone(),
+            robots,
+            params,
+            at.attempt,
+        );
         if let Some(f) = self.window.front_mut() {
-            f.stage = Stage::Solving { task, attempt };
+            f.stage = Stage::Solving(at);
         }
         self.running += 1;
-        start(job);
+        start(Work::Solve(job));
         true
     }
 
     /// The serial node's decision for a request at the front: answered now
     /// (stored answer again, `REJECTED`, `INFEASIBLE` without candidates),
-    /// or its task and candidates when it must be solved.
+    /// or its first solve and candidates when it must be solved (with the
+    /// members of lower priority when no robot is idle and it may preempt).
     fn decide(
         &mut self,
         req: &Request,
         params: &Params,
         now: f64,
         out: &mut Vec<Output>,
-    ) -> Option<(Task, Vec<Robot>)> {
+    ) -> Option<(Attempt, Vec<Robot>)> {
         if let Some(prev) = self.answered.get(&req.task_id) {
             let again = prev.request == *req;
             let prev_answer = prev.answer.clone();
@@ -395,7 +479,17 @@ impl App {
         };
         let robots = self.fleet.candidates(task.min_battery, now);
         if !robots.is_empty() {
-            return Some((task, robots));
+            return Some((Attempt::first(task), robots));
+        }
+        if self.may_preempt(req) {
+            let at = Attempt {
+                preempt: true,
+                ..Attempt::first(task.clone())
+            };
+            let robots = self.pool(&at, req.priority, now);
+            if !robots.is_empty() {
+                return Some((at, robots));
+            }
         }
         let c = self.fleet.counts();
         let v = Verdict::Infeasible(format!(
@@ -414,18 +508,18 @@ impl App {
             warn!("a solve ended for no request in the window (ticket {ticket}, ignored)");
             return;
         };
-        let (task, attempt) = match std::mem::replace(&mut f.stage, Stage::Decide) {
-            Stage::Solving { task, attempt } => (task, attempt),
+        let at = match std::mem::replace(&mut f.stage, Stage::Decide) {
+            Stage::Solving(at) => at,
             other => {
                 f.stage = other;
                 warn!("a solve ended for a request not being solved (ticket {ticket}, ignored)");
                 return;
             }
         };
+        let answer = result.map(|o| solved_answer(&f.request, &o));
         f.stage = Stage::Solved {
-            task,
-            attempt,
-            result: Box::new(result),
+            at,
+            result: Box::new(answer),
         };
         self.running = self.running.saturating_sub(1);
         self.commit(out);
@@ -433,42 +527,49 @@ impl App {
 
     /// Commits the solved requests at the front of the window, in order,
     /// until one is still solving, must be decided, or lost a member.
-    fn commit(&mut self, out: &mut Vec<Output>) {
+    pub(super) fn commit(&mut self, out: &mut Vec<Output>) {
         while let Some(front) = self.window.front_mut() {
             let Stage::Solved { .. } = front.stage else {
                 return;
             };
-            let Stage::Solved {
-                task,
-                attempt,
-                result,
-            } = std::mem::replace(&mut front.stage, Stage::Decide)
+            let Stage::Solved { at, result } = std::mem::replace(&mut front.stage, Stage::Decide)
             else {
                 return;
             };
             let request = front.request.clone();
             let task_id = request.task_id.clone();
             match *result {
-                Ok(outcome) => {
-                    let a = outcome_answer(&task_id, &outcome);
-                    if a.status == Status::Assigned {
-                        let taken = self.taken(&a.robot_ids);
-                        if !taken.is_empty() {
-                            info!(
-                                "task {task_id:?}: {} of its selected robots were taken since its snapshot ({}); solved again",
-                                taken.len(),
-                                list(&taken)
-                            );
-                            self.resolves += 1;
-                            if let Some(f) = self.window.front_mut() {
-                                f.stage = Stage::Conflict { task, attempt };
-                            }
-                            return;
-                        }
-                        self.commit_members(&request, a, task, out);
-                    } else {
-                        self.answer(&request, a, true, None, Vec::new(), out);
+                Ok(a) if a.status == Status::Assigned => {
+                    let taken = self.taken(&a.robot_ids, &at, request.priority);
+                    if !taken.is_empty() {
+                        info!(
+                            "task {task_id:?}: {} of its selected robots were taken since its snapshot ({}); solved again",
+                            taken.len(),
+                            list(&taken)
+                        );
+                        self.resolves += 1;
+                        self.again(at);
+                        return;
                     }
+                    if at.preempt {
+                        self.commit_preempting(&request, a, at.task, out);
+                    } else {
+                        self.commit_members(&request, a, at.task, out);
+                    }
+                }
+                Ok(a) => {
+                    if !at.preempt && self.may_preempt(&request) {
+                        info!(
+                            "task {task_id:?} (priority {}): no idle robots staff it; solved again with the members of committed tasks of lower priority",
+                            request.priority
+                        );
+                        self.again(Attempt {
+                            preempt: true,
+                            ..at
+                        });
+                        return;
+                    }
+                    self.answer(&request, a, true, None, Vec::new(), out);
                 }
                 Err(e) => {
                     let v = Verdict::Infeasible(format!("solver failed: {e}"));
@@ -481,17 +582,32 @@ impl App {
         }
     }
 
-    /// The selected robots that are no longer idle and online.
-    fn taken(&self, ids: &[String]) -> Vec<String> {
+    /// The front is to be solved again.
+    fn again(&mut self, at: Attempt) {
+        if let Some(f) = self.window.front_mut() {
+            f.stage = Stage::Again(at);
+        }
+    }
+
+    /// The selected robots that are no longer idle and online (nor, when the
+    /// attempt may preempt, busy in a task of lower priority than `priority`).
+    fn taken(&self, ids: &[String], at: &Attempt, priority: u8) -> Vec<String> {
         ids.iter()
-            .filter(|id| self.fleet.state(id) != Some(crate::core::fleet::RobotState::Idle))
+            .filter(|id| self.fleet.state(id) != Some(RobotState::Idle))
+            .filter(|id| !(at.preempt && self.preemptible(id, priority)))
             .cloned()
             .collect()
     }
 
     /// Commits an `ASSIGNED` answer whose members are all idle: the answer,
     /// then each member's `IDLE -> ALLOCATED` and `ALLOCATED -> BUSY`.
-    fn commit_members(&mut self, request: &Request, a: Answer, task: Task, out: &mut Vec<Output>) {
+    pub(super) fn commit_members(
+        &mut self,
+        request: &Request,
+        a: Answer,
+        task: Task,
+        out: &mut Vec<Output>,
+    ) {
         let task_id = request.task_id.clone();
         let mut transitions = self.fleet.lock(&a.robot_ids, &task_id);
         for t in &mut transitions {

@@ -45,6 +45,8 @@ pub fn request(m: TaskRequest) -> Request {
         weight_cost: m.weight_cost,
         weight_robots: m.weight_robots,
         coverage: m.coverage,
+        priority: m.priority,
+        deadline: m.deadline,
     }
 }
 

@@ -242,6 +242,10 @@ message! {
         weight_robots: f64 = "float64",
         /// Coverage mode (`COVERAGE_*`).
         coverage: u8 = "uint8",
+        /// Urgency (larger is more urgent; 0: routine).
+        priority: u8 = "uint8",
+        /// Latest arrival of the last member, seconds (0: none).
+        deadline: f64 = "float64",
     }
     constants {
         /// The node's `coverage` parameter.
@@ -874,6 +878,8 @@ mod tests {
             weight_cost: 0.5,
             weight_robots: 0.0,
             coverage: TaskRequest::COVERAGE_TASK,
+            priority: 3,
+            deadline: 120.5,
         };
         let bytes = ser(&req);
         let (back, _): (TaskRequest, usize) =

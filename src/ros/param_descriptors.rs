@@ -40,6 +40,7 @@ pub fn describe(name: &str, value: Option<&ParameterValue>) -> raw::ParameterDes
             Kind::Str | Kind::Choice(_) => raw::ParameterType::STRING,
             Kind::Int => raw::ParameterType::INTEGER,
             Kind::Double => raw::ParameterType::DOUBLE,
+            Kind::Bool => raw::ParameterType::BOOL,
         };
     }
     out.read_only = s.read_only;

@@ -405,6 +405,8 @@ fn request_msg(id: &str, demand: f64) -> TaskRequest {
         weight_cost: 0.0,
         weight_robots: 0.0,
         coverage: TaskRequest::COVERAGE_DEFAULT,
+        priority: 0,
+        deadline: 0.0,
     }
 }
 

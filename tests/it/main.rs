@@ -7,3 +7,4 @@ mod extremes;
 mod fuzz;
 mod golden;
 mod plan;
+mod waves;

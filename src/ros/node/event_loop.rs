@@ -11,14 +11,14 @@ use futures::{select, FutureExt, StreamExt};
 use log::{debug, error, info, warn};
 use ros2_client::Node;
 
-use crate::app::{concurrency, count_and_log_now, App, Output, Params, Record, RobotUpdate};
+use crate::app::{concurrency, count_and_log_now, App, Done, Output, Params, Record, RobotUpdate};
 use crate::ros::markers::{Scene, MAX_MESSAGE_BYTES};
 use crate::ros::msgs::{FleetStatus, TaskEvent, TaskRequest};
 use crate::ros::{convert, names};
 
 use super::endpoints::Subs;
 use super::publishing::{send, Held, Publish, Queues};
-use super::solver_pool::{Solved, Solver};
+use super::solver_pool::Solver;
 use super::{
     check_period, lock, markers_timer, period, JournalEnds, DRAIN_MAX, SNAPSHOT_CHUNK,
     SNAPSHOT_PERIOD_S,
@@ -111,6 +111,8 @@ pub(super) async fn run(cx: Context<'_>) {
     let mut requests = pin!(subs.requests.async_stream());
     let mut events = pin!(subs.events.async_stream());
     let mut timers = Timers::new(&l.current);
+    // The end of the planning window, when requests wait for it.
+    let mut wake = FutureExt::fuse(smol::Timer::never());
     l.push_status();
     info!("ready");
     loop {
@@ -135,11 +137,16 @@ pub(super) async fn run(cx: Context<'_>) {
             upto = durable_rx.select_next_some() => l.held.durable(upto, &l.queues),
             seq = published_rx.select_next_some() => l.app.mark_published(seq),
             s = solved_rx.select_next_some() => l.solved(s, &mut out),
+            _ = wake => {},
             name = param_rx.select_next_some() => l.param_changed(&name, &mut timers),
             _ = shutdown.next() => break,
             complete => break,
         }
         l.start_solves(&mut out);
+        if let Some(at) = l.app.wake_at(&l.current) {
+            let t = l.start + Duration::from_secs_f64(at.max(0.0));
+            wake = FutureExt::fuse(smol::Timer::at(t));
+        }
         l.after(out, draw);
     }
     l.finish(&mut durable_rx).await;
@@ -238,9 +245,8 @@ impl EventLoop<'_> {
         }
     }
 
-    fn solved(&mut self, (ticket, task_id, result): Solved, out: &mut Vec<Output>) {
-        debug!("task {task_id:?}: solve finished");
-        self.app.solved(ticket, result, out);
+    fn solved(&mut self, done: Done, out: &mut Vec<Output>) {
+        self.app.done(done, out);
         self.push_status();
     }
 
@@ -338,7 +344,7 @@ impl EventLoop<'_> {
         let solver = self.solver;
         let started = self
             .app
-            .start_next(&snapshot, now, out, |job| solver.solve(job));
+            .start_work(&snapshot, now, out, |work| solver.solve(work));
         if started > 0 || out.len() != n {
             self.push_status();
         }

@@ -1,48 +1,14 @@
 //! The pool of solver threads.
 use log::debug;
 
-use crate::app::Job;
-use crate::core::solve::{solve, Outcome};
+use crate::app::{Done, Work};
 use crate::ros::start_error::StartError;
 
-/// The message of a panic payload.
-fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "solver panicked".to_string()
-    }
+/// Runs `work`, a panic caught as an error.
+fn run(work: Work) -> Done {
+    debug!("{}", work.describe());
+    work.run()
 }
-
-/// A solve's result: the job's ticket and task id, and the outcome.
-pub(super) type Solved = (u64, String, Result<Outcome, String>);
-
-/// Solves `job`, catching a panic as an error.
-fn run_job(job: Job) -> Solved {
-    let Job {
-        ticket,
-        task_id,
-        attempt,
-        robots,
-        task,
-        cfg,
-    } = job;
-    debug!(
-        "task {task_id:?}: solve {} over {} candidates ({} population {} iterations {}, {} thread(s))",
-        attempt + 1,
-        robots.len(),
-        cfg.algorithm,
-        cfg.population,
-        cfg.iterations,
-        cfg.threads
-    );
-    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solve(&robots, &task, &cfg)))
-        .map_err(panic_message);
-    (ticket, task_id, r)
-}
-
 /// The pool of solver threads, each started once (a thread per request cost
 /// a millisecond or more of each answer's latency) and taking jobs from one
 /// shared channel: as many run at once as there are threads, and the
@@ -50,20 +16,20 @@ fn run_job(job: Job) -> Solved {
 /// back on the event loop's channel in the order they end. The threads end
 /// when the event loop drops its end of `jobs`.
 pub(super) struct Solver {
-    jobs: smol::channel::Sender<Job>,
+    jobs: smol::channel::Sender<Work>,
     /// The workers' end of `jobs`, for the threads added later.
-    queue: smol::channel::Receiver<Job>,
-    /// The workers' end of `results`, and for a job that cannot be handed over.
-    done: smol::channel::Sender<Solved>,
-    /// The results, in the order the solves end.
-    pub(super) results: smol::channel::Receiver<Solved>,
+    queue: smol::channel::Receiver<Work>,
+    /// The workers' end of `results`, and for work that cannot be handed over.
+    done: smol::channel::Sender<Done>,
+    /// The results, in the order the work ends.
+    pub(super) results: smol::channel::Receiver<Done>,
     threads: std::cell::Cell<usize>,
 }
 
 impl Solver {
     pub(super) fn start(threads: usize) -> Result<Solver, StartError> {
-        let (jobs, queue) = smol::channel::unbounded::<Job>();
-        let (done, results) = smol::channel::unbounded::<Solved>();
+        let (jobs, queue) = smol::channel::unbounded::<Work>();
+        let (done, results) = smol::channel::unbounded::<Done>();
         let s = Solver {
             jobs,
             queue,
@@ -87,7 +53,7 @@ impl Solver {
                 .spawn(move || {
                     while let Ok(job) = rx.recv_blocking() {
                         // The receiver is gone only when the node shuts down.
-                        if tx.send_blocking(run_job(job)).is_err() {
+                        if tx.send_blocking(run(job)).is_err() {
                             break;
                         }
                     }
@@ -101,16 +67,14 @@ impl Solver {
         Ok(())
     }
 
-    /// Hands `job` to the pool (its result comes back as usual, a failure
+    /// Hands `work` to the pool (its result comes back as usual, a failure
     /// too).
-    pub(super) fn solve(&self, job: Job) {
-        if let Err(e) = self.jobs.try_send(job) {
-            let job = e.into_inner();
-            let _ = self.done.try_send((
-                job.ticket,
-                job.task_id,
-                Err("the solver threads are gone".to_string()),
-            ));
+    pub(super) fn solve(&self, work: Work) {
+        if let Err(e) = self.jobs.try_send(work) {
+            let work = e.into_inner();
+            let _ = self
+                .done
+                .try_send(work.failed("the solver threads are gone"));
         }
     }
 }
