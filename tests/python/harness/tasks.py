@@ -23,10 +23,12 @@ def make_request(task_id: str,
                  max_robots: int = 0, max_time: float = 0.0, max_cost: float = 0.0,
                  min_battery: float = -1.0,
                  weights: Tuple[float, float, float] = (0.0, 0.0, 0.0),
-                 coverage: str = "default") -> TaskRequest:
+                 coverage: str = "default", priority: int = 0, deadline: float = 0.0) -> TaskRequest:
     """A TaskRequest. `subtasks` are (name, sensing, actuating); `constraints`
     are (sensor, actuator, relation); `weights` are (time, cost, robots);
-    `coverage` is "default" (the node's parameter), "task" or "subtasks".
+    `coverage` is "default" (the node's parameter), "task" or "subtasks";
+    `priority` (larger is more urgent) and `deadline` (s, 0: none) as in
+    TaskRequest.msg.
     Defaults mean "no limit" / "the node's default" as in TaskRequest.msg."""
     msg = TaskRequest()
     msg.task_id = task_id
@@ -49,6 +51,8 @@ def make_request(task_id: str,
     msg.min_battery = float(min_battery)
     msg.weight_time, msg.weight_cost, msg.weight_robots = (float(w) for w in weights)
     msg.coverage = _COVERAGES[coverage]
+    msg.priority = int(priority)
+    msg.deadline = float(deadline)
     return msg
 
 

@@ -38,12 +38,13 @@ class Answer:
     subtasks: List[tuple]  # (name, robot ids, covered)
     reason: str
     algorithm: str = ""
+    time: float = 0.0  # the answer's arrival of the last member, s
 
     @staticmethod
     def from_msg(t: float, a: CoalitionAssignment) -> "Answer":
         return Answer(t, a.task_id, STATUS_NAMES.get(a.status, str(a.status)), int(getattr(a, "revision", 0)),
                       list(a.robot_ids), [(s.name, list(s.robot_ids), bool(s.covered)) for s in a.subtasks],
-                      a.reason, a.algorithm)
+                      a.reason, a.algorithm, float(a.time))
 
 
 @dataclass
@@ -63,6 +64,8 @@ class Record:
         self.events: List[Event] = []
         self.answers: List[Answer] = []
         self.requested: Dict[str, float] = {}  # task -> time of (first) request
+        self.priority: Dict[str, int] = {}  # task -> its request's priority
+        self.deadline: Dict[str, float] = {}  # task -> its request's deadline (0: none)
         self.completed: Dict[str, float] = {}  # task -> time its work finished (COMPLETED sent)
         self.closed: Dict[str, tuple] = {}  # task -> (time, FAILED/CANCELLED/COMPLETED by operator)
         self.snapshots: List[Snapshot] = []

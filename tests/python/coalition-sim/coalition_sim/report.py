@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from statistics import mean
+from statistics import mean, median
 from typing import List
 
 from .expectations import Result
@@ -31,6 +31,7 @@ def write(out_dir: Path, title: str, speed: float, record: Record, results: List
               + (f" Node log: `{node_log}`." if node_log else ""), ""]
     lines += ["## Expectations", "", "| result | expectation | detail |", "| --- | --- | --- |"]
     lines += [f"| {'PASS' if r.ok else 'FAIL'} | {_cell(r.name)} | {_cell(r.detail)} |" for r in results]
+    lines += ["", "## Response per priority level", ""] + _priorities(record)
     lines += ["", "## Tasks", ""] + _tasks(record)
     lines += ["", "## Utilisation", ""] + _utilisation(record)
     lines += ["", "## Maps", ""] + _maps(out_dir, record)
@@ -61,6 +62,33 @@ def _tasks(record: Record) -> List[str]:
             f"{'' if assigned is None else f'{assigned - req:.1f}'} | {sum(1 for a in answers if a.revision > 0)} | "
             f"{len(answers[-1].robots) if answers else 0} | {finished} | "
             f"{'' if done is None else f'{done - req:.1f}'} |")
+    return rows
+
+
+def _priorities(record: Record) -> List[str]:
+    """Per priority level, highest first: tasks, how many were assigned and
+    how fast, deadlines met (the assignment's arrival of the last member
+    within the task's deadline) and tasks that lost robots to preemption."""
+    rows = ["| priority | tasks | assigned | to assignment, median / max (s) | deadlines met | lost robots to "
+            "preemption |", "| ---: | ---: | ---: | --- | --- | ---: |"]
+    levels = sorted({record.priority.get(t, 0) for t in record.tasks()}, reverse=True)
+    for level in levels:
+        tasks = [t for t in record.tasks() if record.priority.get(t, 0) == level]
+        waits, met, with_deadline, preempted = [], 0, 0, 0
+        for task in tasks:
+            assigned = record.assigned_at(task)
+            if assigned is not None:
+                waits.append(assigned - record.requested[task])
+            answers = record.answers_for(task)
+            deadline = record.deadline.get(task, 0.0)
+            if deadline > 0:
+                with_deadline += 1
+                first = next((a for a in answers if a.status == "ASSIGNED"), None)
+                met += int(first is not None and first.time <= deadline)
+            preempted += int(any(a.revision > 0 and "taken by task" in a.reason for a in answers))
+        speed = f"{median(waits):.1f} / {max(waits):.1f}" if waits else ""
+        rows.append(f"| {level} | {len(tasks)} | {len(waits)} | {speed} | "
+                    f"{f'{met} of {with_deadline}' if with_deadline else 'none set'} | {preempted} |")
     return rows
 
 

@@ -16,7 +16,7 @@ _RELATIONS = {"same": SAME, "different": DIFFERENT}
 _COVERAGE = ("default", "task", "subtasks")
 
 TASK_FIELDS = ("id", "target", "subtasks", "locational_constraints", "max_robots", "max_time", "max_cost",
-               "min_battery", "criteria_weights", "coverage")
+               "min_battery", "criteria_weights", "coverage", "priority", "deadline")
 SUBTASK_FIELDS = ("name", "sensing", "actuating", "duration")
 
 
@@ -40,13 +40,16 @@ class TaskSpec:
     min_battery: float = -1.0
     weights: Tuple[float, float, float] = (0.0, 0.0, 0.0)
     coverage: str = "default"
+    priority: int = 0  # larger is more urgent
+    deadline: float = 0.0  # latest arrival of the last member, s (0: none)
 
     def to_request(self) -> TaskRequest:
         """The TaskRequest; `coverage` goes into the message when the built
         message class has the field (and must be "default" otherwise)."""
         msg = make_request(
             self.id, [(st.name, st.sensing, st.actuating) for st in self.subtasks], self.constraints,
-            self.target, self.max_robots, self.max_time, self.max_cost, self.min_battery, self.weights)
+            self.target, self.max_robots, self.max_time, self.max_cost, self.min_battery, self.weights,
+            priority=self.priority, deadline=self.deadline)
         if hasattr(msg, "coverage"):
             msg.coverage = {"default": TaskRequest.COVERAGE_DEFAULT, "task": TaskRequest.COVERAGE_TASK,
                             "subtasks": TaskRequest.COVERAGE_SUBTASKS}[self.coverage]
@@ -94,6 +97,8 @@ class TaskSpec:
             weights=tuple(number(weights.get(k, 0.0), f"{where}.criteria_weights.{k}", minimum=0.0)
                           for k in ("time", "cost", "robots")),
             coverage=coverage,
+            priority=integer(d.get("priority", 0), f"{where}.priority"),
+            deadline=number(d.get("deadline", 0.0), f"{where}.deadline", minimum=0.0),
         )
 
 

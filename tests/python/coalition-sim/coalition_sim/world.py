@@ -310,6 +310,8 @@ class World:
             self.specs[spec.id] = spec
             t = self.clock.now()
             self.record.requested[spec.id] = t
+            self.record.priority[spec.id] = spec.priority
+            self.record.deadline[spec.id] = spec.deadline
             need = [sum(v) for v in zip(*[st.sensing for st in spec.subtasks])] + \
                 [sum(v) for v in zip(*[st.actuating for st in spec.subtasks])]
             self.record.add(Event(t, "request", spec.id, [], f"{len(spec.subtasks)} sub-tasks, needs {need} "

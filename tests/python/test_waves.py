@@ -1,0 +1,89 @@
+"""Requests published together are planned as one wave; a critical request
+takes robots from routine tasks (preemption), which get new revisions; a
+deadline no coalition meets is INFEASIBLE with the earliest arrival found."""
+
+from coalition_msgs.msg import CoalitionAssignment
+
+from harness import BUSY, IDLE, Robot, generate_robots, make_request
+from harness.checks import assert_covers, assert_status
+
+NEED = [("s", [1, 0, 0], [0, 1, 0])]
+
+
+def line_robots(n, x0=0.0):
+    """`n` alike robots on a line (one sensing unit of kind 0, one actuating
+    unit of kind 1), robot i at x = x0 + 10 i."""
+    return [Robot(id=f"p{i}", sensing=[1.0, 0.0, 0.0], actuating=[0.0, 1.0, 0.0], battery=0.9,
+                  speed=1.0, cost=1.0, position=[x0 + 10.0 * i, 0.0, 0.0]) for i in range(n)]
+
+
+def test_requests_published_together_are_one_wave(rig):
+    # A window long enough that the publishing loop's gaps stay inside it.
+    rig.start_node(["-p", "planning_window_s:=0.5"])
+    rig.start_fleet(generate_robots(80, seed=71))
+    rig.wait_ready()
+    mark = rig.outputs.assignments.mark()
+    requests = {}
+    for k in range(8):
+        req = make_request(f"t-wave-{k}", [("s", [2, 0, 0], [0, 2, 0])], min_battery=0.0,
+                           target=(120.0 * k, 900.0 - 100.0 * k, 0.0), priority=k % 3)
+        requests[req.task_id] = req
+        rig.tasks.send(req)
+    answers = {t: rig.outputs.wait_assignment(t, timeout=60.0, since=mark) for t in requests}
+    owner = {}
+    for task_id, a in answers.items():
+        assert_status(a, CoalitionAssignment.ASSIGNED)
+        assert_covers(a, requests[task_id], rig.robots)
+        assert "planned together with the 7 other request(s)" in a.reason, a.reason
+        assert a.algorithm == "planner", a.algorithm
+        for rid in a.robot_ids:
+            assert rid not in owner, f"{rid} is in both {owner[rid]} and {task_id}"
+            owner[rid] = task_id
+    rig.outputs.wait_status_counts(busy=len(owner), tasks_active=len(requests), tasks_queued=0)
+    again = rig.outputs.assignments.messages(mark)
+    assert len([a for a in again if a.revision == 0]) == len(requests), "each request answered once"
+
+
+def test_a_critical_request_preempts_routine_tasks(rig):
+    rig.start_node()
+    rig.start_fleet(line_robots(6))
+    rig.wait_ready()
+    routine = [make_request(f"t-routine-{k}", [("s", [3, 0, 0], [0, 3, 0])], min_battery=0.0,
+                            target=(0.0, 0.0, 0.0)) for k in range(2)]
+    first = {}
+    for req in routine:
+        a = rig.solve_settled(req)
+        assert_status(a, CoalitionAssignment.ASSIGNED)
+        first[req.task_id] = set(a.robot_ids)
+    rig.outputs.wait_status_counts(busy=6, idle=0)
+    states = rig.outputs.states.mark()
+    mark = rig.outputs.assignments.mark()
+    critical = make_request("t-critical", [("s", [2, 0, 0], [0, 2, 0])], min_battery=0.0,
+                            target=(0.0, 0.0, 0.0), priority=5)
+    rig.tasks.send(critical)
+    a = rig.outputs.wait_assignment("t-critical", since=mark)
+    assert_status(a, CoalitionAssignment.ASSIGNED)
+    assert "preemption" in a.reason, a.reason
+    taken = set(a.robot_ids)
+    losers = [t for t, members in first.items() if members & taken]
+    assert losers, "the critical task took robots of a routine task"
+    for task_id in losers:
+        rev = rig.outputs.assignments.wait_for(lambda m, t=task_id: m.task_id == t and m.revision == 1,
+                                               30.0, f"revision 1 of {task_id}", since=mark)
+        assert "t-critical" in rev.reason, rev.reason
+        assert not (set(rev.robot_ids) & taken), "a robot in two coalitions"
+        assert rev.status in (CoalitionAssignment.ASSIGNED, CoalitionAssignment.INFEASIBLE)
+    for rid in taken:
+        rig.outputs.wait_transition(rid, BUSY, IDLE, since=states)
+        t = rig.outputs.wait_transition(rid, 1, BUSY, since=states)
+        assert t.task_id == "t-critical", t.task_id
+
+
+def test_an_unreachable_deadline_is_infeasible_with_the_earliest_arrival(rig):
+    rig.start_node()
+    rig.start_fleet(line_robots(4, x0=100.0))
+    rig.wait_ready()
+    req = make_request("t-deadline", NEED, min_battery=0.0, target=(0.0, 0.0, 0.0), deadline=50.0)
+    a = rig.solve(req)
+    assert_status(a, CoalitionAssignment.INFEASIBLE)
+    assert "deadline 50 s: the earliest arrival found is 100.0 s" in a.reason, a.reason
