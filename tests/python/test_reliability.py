@@ -55,8 +55,10 @@ TASKS_KILL = 12
 
 def test_kill_9_with_queued_requests_and_active_coalitions_then_restart(rig, tmp_path):
     state = tmp_path / "state"
-    # Slow solves (0.4 s each) so that requests are still queued at the kill.
-    params = ["-p", f"state_dir:={state}", "-p", "stale_after_s:=2.0", "-p", "iterations:=5000"]
+    # Slow solves (0.4 s each), one request at a time (not planned as one wave),
+    # so that requests are still queued at the kill.
+    params = ["-p", f"state_dir:={state}", "-p", "stale_after_s:=2.0", "-p", "iterations:=5000",
+              "-p", "plan_together:=false"]
     rig.start_node(params)
     rig.start_fleet(generate_robots(N_KILL, seed=7), period_s=0.2)
     rig.wait_ready()
