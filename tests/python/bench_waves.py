@@ -119,11 +119,13 @@ def main():
     ap.add_argument("--cases", default="big,scarce")
     args = ap.parse_args()
     rows = []
-    with tempfile.TemporaryDirectory() as tmp, RosSession() as session:
+    with tempfile.TemporaryDirectory() as tmp:
         for case in args.cases.split(","):
             for mode in MODES:
                 print(f"[bench] {case} / {mode}", flush=True)
-                rows.append(run(session, Path(tmp), case, mode))
+                # A session (DDS domain) of its own: no robot of a run before is heard.
+                with RosSession() as session:
+                    rows.append(run(session, Path(tmp), case, mode))
     git = __import__("subprocess").run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                                        cwd=REPO_ROOT).stdout.strip()
     lines = ["# Many requests published together: waves against one by one", "",
