@@ -353,3 +353,142 @@ fn a_negative_deadline_is_rejected_naming_it() {
     assert_eq!(a.status, Status::Rejected);
     assert!(a.reason.starts_with("deadline"), "{}", a.reason);
 }
+
+mod properties {
+    use super::*;
+    use coalition::app::EventKind;
+    use proptest::prelude::*;
+    use std::collections::HashMap;
+
+    #[derive(Debug, Clone)]
+    enum Op {
+        /// Requests sent together (id, demand, priority), then the work run.
+        Burst(Vec<(u8, u8, u8)>),
+        /// A task event for `t{id}`.
+        Done(u8, u8),
+    }
+
+    fn op() -> impl Strategy<Value = Op> {
+        prop_oneof![
+            3 => prop::collection::vec((0u8..10, 1u8..4, 0u8..3), 1..5).prop_map(Op::Burst),
+            1 => (0u8..10, 0u8..3).prop_map(|(id, k)| Op::Done(id, k)),
+        ]
+    }
+
+    fn props() -> Params {
+        Params {
+            population: 10,
+            iterations: 5,
+            stale_after_s: 1e6,
+            planning_window_s: 0.0,
+            ..Params::default()
+        }
+    }
+
+    /// Random sessions with waves, priorities and preemption on a fleet of
+    /// eight (returns how many preemptions it made): every request answered once within its burst, no robot in two
+    /// coalitions, each robot's transitions a chain, no task losing a robot to
+    /// one of equal or lower priority, and a restore from the journal giving
+    /// the same coalitions and stored answers.
+    fn session(ops: &[Op]) -> Result<usize, TestCaseError> {
+        let p = props();
+        let mut c = fleet(8);
+        c.set_params(&p);
+        c.enable_journal();
+        let mut priority: HashMap<String, u8> = HashMap::new();
+        let mut state: HashMap<String, RobotState> = HashMap::new();
+        let mut records = Vec::new();
+        for op in ops {
+            let mut out = Vec::new();
+            let mut sent = 0;
+            match op {
+                Op::Burst(reqs) => {
+                    for &(id, demand, prio) in reqs {
+                        let r = request(&format!("t{id}"), f64::from(demand), f64::from(id), prio);
+                        priority.entry(r.task_id.clone()).or_insert(prio);
+                        c.request(r);
+                        sent += 1;
+                    }
+                }
+                Op::Done(id, k) => {
+                    let kind = [
+                        EventKind::Completed,
+                        EventKind::Failed,
+                        EventKind::Cancelled,
+                    ][*k as usize];
+                    let e = Event {
+                        task_id: format!("t{id}"),
+                        kind,
+                        robot_ids: Vec::new(),
+                    };
+                    c.event(e, &mut out);
+                }
+            }
+            drive(&mut c, &p, 0.0, &mut out);
+            prop_assert_eq!(c.queued(), 0);
+            let new = c.take_records();
+            let answered = new
+                .iter()
+                .filter(|r| matches!(r, Record::Answer { .. }))
+                .count();
+            prop_assert_eq!(answered, sent, "one answer per request sent");
+            for o in &out {
+                if let Output::Transition(t) = o {
+                    let from = state.get(&t.robot_id).copied().unwrap_or(RobotState::Idle);
+                    prop_assert_eq!(from, t.from, "transition chain of {}", t.robot_id);
+                    state.insert(t.robot_id.clone(), t.to);
+                }
+            }
+            let mut owner = HashSet::new();
+            for (_, members) in c.fleet().memberships() {
+                for m in members {
+                    prop_assert!(owner.insert(m.clone()), "{} in two coalitions", m);
+                }
+            }
+            records.extend(new);
+        }
+        let mut preempted = 0;
+        for r in &records {
+            if let Record::Preempted { task_id, by, .. } = r {
+                prop_assert!(
+                    priority[by] > priority[task_id],
+                    "{} took robots of {}",
+                    by,
+                    task_id
+                );
+                preempted += 1;
+            }
+        }
+        let mut back = App::new(&p);
+        back.enable_journal();
+        back.restore(records, 1.0);
+        prop_assert_eq!(back.fleet().memberships(), c.fleet().memberships());
+        for k in 0..10 {
+            let id = format!("t{k}");
+            prop_assert_eq!(back.stored_answer(&id), c.stored_answer(&id), "{}", id);
+        }
+        Ok(preempted)
+    }
+
+    #[test]
+    fn waves_keep_the_nodes_guarantees() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let preempted = AtomicUsize::new(0);
+        let config = ProptestConfig {
+            cases: 40,
+            ..ProptestConfig::default()
+        };
+        let mut runner = proptest::test_runner::TestRunner::new(config);
+        let ops = prop::collection::vec(op(), 1..12);
+        runner
+            .run(&ops, |ops| {
+                preempted.fetch_add(session(&ops)?, Ordering::Relaxed);
+                Ok(())
+            })
+            .unwrap();
+        assert!(
+            preempted.load(Ordering::Relaxed) > 0,
+            "no session preempted: the property never met the case"
+        );
+    }
+}
