@@ -2,6 +2,7 @@
 mod app;
 mod cli;
 mod coverage;
+mod dds;
 mod eval;
 mod extremes;
 mod fuzz;

@@ -745,7 +745,7 @@ impl Writer {
       builder = builder.heartbeat_msg(
         self.entity_id(),
         self.send_buffer.first_change_sequence_number(),
-        self.send_buffer.last_change_sequence_number(),
+        self.heartbeat_last(last_seq),
         self.next_heartbeat_count(),
         self.endianness,
         EntityId::UNKNOWN, // to all readers
@@ -1087,7 +1087,7 @@ impl Writer {
         .heartbeat_msg(
           self.entity_id(), // from Writer
           self.send_buffer.first_change_sequence_number(),
-          self.send_buffer.last_change_sequence_number(),
+          self.heartbeat_last(self.last_sent),
           self.next_heartbeat_count(),
           self.endianness,
           EntityId::UNKNOWN, // to Reader
@@ -1280,7 +1280,7 @@ impl Writer {
               .heartbeat_msg(
                 self.entity_id(),
                 self.send_buffer.first_change_sequence_number(),
-                last_seq,
+                self.heartbeat_last(self.last_sent),
                 self.next_heartbeat_count(),
                 self.endianness,
                 reader_guid.entity_id,
@@ -1713,6 +1713,23 @@ impl Writer {
     self.send_buffer.remove_changes_before(first_keeper);
   }
 
+  // The last sequence number a HEARTBEAT may announce, `sent` being the last
+  // sample the message carries or that went out before it. In push mode a
+  // sample admitted to the send buffer but not transmitted yet is never
+  // announced: a reader that takes a writer's first HEARTBEAT as the start of
+  // its history (Cyclone DDS does so for a volatile reader of a writer of
+  // another vendor) would acknowledge it unseen and discard it on arrival. Not
+  // below `first - 1`, so a HEARTBEAT stays valid after unsent samples were
+  // evicted.
+  fn heartbeat_last(&self, sent: SequenceNumber) -> SequenceNumber {
+    let last = self.send_buffer.last_change_sequence_number();
+    if !self.push_mode {
+      return last;
+    }
+    let before_first = self.send_buffer.first_change_sequence_number() - SequenceNumber::from(1);
+    max(sent, self.last_sent).min(last).max(before_first)
+  }
+
   pub(crate) fn next_heartbeat_count(&self) -> i32 {
     self
       .heartbeat_message_counter
@@ -2009,7 +2026,7 @@ impl Writer {
           if self.is_reliable() && !self.like_stateless {
             let new_reader_guid = reader_proxy.remote_reader_guid;
             let first = self.send_buffer.first_change_sequence_number();
-            let last = self.send_buffer.last_change_sequence_number();
+            let last = self.heartbeat_last(self.last_sent);
             let hb_message = MessageBuilder::new()
               .ts_msg(self.endianness, Some(Timestamp::now()))
               .heartbeat_msg(
@@ -2512,7 +2529,7 @@ impl<'a> Iterator for FragmentationIter<'a> {
                 .heartbeat_msg(
                   writer.entity_id(), // from Writer
                   writer.send_buffer.first_change_sequence_number(),
-                  writer.send_buffer.last_change_sequence_number(),
+                  writer.heartbeat_last(cc.sequence_number),
                   writer.next_heartbeat_count(),
                   writer.endianness,
                   reader_entity_id, // to Reader
@@ -2570,7 +2587,7 @@ impl<'a> Iterator for FragmentationIter<'a> {
           message_builder = message_builder.heartbeat_msg(
             writer.entity_id(),
             writer.send_buffer.first_change_sequence_number(),
-            writer.send_buffer.last_change_sequence_number(),
+            writer.heartbeat_last(cc.sequence_number),
             writer.next_heartbeat_count(),
             writer.endianness,
             reader_entity_id, // to Reader
