@@ -102,98 +102,118 @@ def check_discovery(cy: CycloneSession) -> None:
         raise AssertionError(f"{e}: {problems()}") from None
 
 
-def test_cyclone_dds_graph(mtu, tmp_path):
-    domain = next_domain_id()
-    cy = CycloneSession(domain)
-    robots = generate_robots(ROBOTS, seed=7)
-    by_id = {r.id: r for r in robots}
-    node = NodeProcess(["--ros-args", "-p", "status_period_s:=0.2", "-p", "seed:=1", "-p", "markers_rate_hz:=5.0"],
-                       domain, tmp_path / "coalition_node.log")
-    fleet = None
-    try:
-        states = cy.reader(dds_topic("/", "coalition/robot_states"), RobotStateTransition, qos(10000))
-        answers = cy.reader(dds_topic("/", "coalition/assignments"), CoalitionAssignment,
-                            qos(100, transient_local=True))
-        status = cy.reader(dds_topic("/", "coalition/fleet_status"), FleetStatus, qos(1, transient_local=True))
-        markers = cy.reader(dds_topic("/", "coalition/markers"), MarkerArray, qos(1000))
-        tasks = cy.writer(dds_topic("/", "coalition/task_requests"), TaskRequest, qos(100))
-        events = cy.writer(dds_topic("/", "coalition/task_events"), TaskEvent, qos(100))
-        check_discovery(cy)
-        fleet = CycloneFleet(cy, robots).start()
-        cy.wait_until(lambda: any(s.robots_known == ROBOTS and s.idle == ROBOTS for s in status.items), WAIT,
-                      "a fleet status of every robot known and idle")
-        start_round = fleet.rounds
-        cy.wait_until(lambda: fleet.rounds >= start_round + 2, WAIT, "two more fleet rounds")
+class Graph:
+    """The Cyclone DDS side of one test: readers of the node's outputs,
+    writers of its inputs, the fleet."""
 
-        def answer(task_id):
-            found = [a for a in answers.items if a.task_id == task_id]
-            return found[-1] if found else None
+    def __init__(self, cy: CycloneSession, robots):
+        self.cy = cy
+        self.robots = {r.id: r for r in robots}
+        self.states = cy.reader(dds_topic("/", "coalition/robot_states"), RobotStateTransition, qos(10000))
+        self.answers = cy.reader(dds_topic("/", "coalition/assignments"), CoalitionAssignment,
+                                 qos(100, transient_local=True))
+        self.status = cy.reader(dds_topic("/", "coalition/fleet_status"), FleetStatus, qos(1, transient_local=True))
+        self.markers = cy.reader(dds_topic("/", "coalition/markers"), MarkerArray, qos(1000))
+        self.tasks = cy.writer(dds_topic("/", "coalition/task_requests"), TaskRequest, qos(100))
+        self.events = cy.writer(dds_topic("/", "coalition/task_events"), TaskEvent, qos(100))
+        self.fleet = CycloneFleet(cy, robots)
+        self.assigned = []
 
-        def send_all(msgs):
-            for m in msgs:
-                tasks.write(m)
-            return cy.wait_until(lambda: all(answer(m.task_id) for m in msgs) and [answer(m.task_id) for m in msgs],
-                                 WAIT, f"answers to {[m.task_id for m in msgs]}")
+    def start_fleet(self) -> None:
+        self.fleet.start()
+        n = len(self.robots)
+        self.cy.wait_until(lambda: any(s.robots_known == n and s.idle == n for s in self.status.items), WAIT,
+                           "a fleet status of every robot known and idle")
+        start_round = self.fleet.rounds
+        self.cy.wait_until(lambda: self.fleet.rounds >= start_round + 2, WAIT, "two more fleet rounds")
 
-        # A burst of small tasks (the first burst is the one that lost a transition).
-        burst = [request(f"t{i}", [1, 0, 0], [0, 1, 0], max_robots=3) for i in range(8)]
-        # A large request (and so answer, 30 KB) in fragments: long sub-task names.
-        big = [SubTask(f"st{k}-" + "x" * 10000, [1.0 if k == j else 0.0 for j in range(3)], [0.0, 0.0, 0.0])
-               for k in range(3)]
-        burst.append(request("big", [], [], subtasks=big))
-        burst.append(request("impossible", [1000, 0, 0], [0, 0, 0]))
-        burst.append(request("bad", [1, 0, 0], [0, 0, 0], weight_time=-1.0))
-        got = send_all(burst)
-        by_task = {a.task_id: a for a in got}
-        assert by_task["impossible"].status == INFEASIBLE, by_task["impossible"]
-        assert by_task["bad"].status == REJECTED and "weight_time" in by_task["bad"].reason, by_task["bad"]
-        assert by_task["big"].status == ASSIGNED, by_task["big"].reason
-        assert [s.name for s in by_task["big"].subtasks] == [s.name for s in big]
-        assigned = [a for a in got if a.status == ASSIGNED]
-        assert len(assigned) >= 8, [(a.task_id, a.status, a.reason) for a in got]
-        for a in assigned:
-            assert set(a.robot_ids) <= set(by_id), a.robot_ids
+    def answer(self, task_id):
+        found = [a for a in self.answers.items if a.task_id == task_id]
+        return found[-1] if found else None
 
-        def member_moves(a):
-            return {(t.robot_id, t.from_state, t.to_state) for t in states.items if t.task_id == a.task_id}
+    def send_all(self, msgs) -> dict:
+        """Send every request at once (a burst); task id -> its answer."""
+        for m in msgs:
+            self.tasks.write(m)
+        self.cy.wait_until(lambda: all(self.answer(m.task_id) for m in msgs), WAIT,
+                           f"answers to {[m.task_id for m in msgs]}")
+        got = {m.task_id: self.answer(m.task_id) for m in msgs}
+        for a in got.values():
+            assert set(a.robot_ids) <= set(self.robots), a.robot_ids
+        self.assigned += [a for a in got.values() if a.status == ASSIGNED]
+        return got
 
-        def all_moved():
-            return all(member_moves(a) >= {(r, f, t) for r in a.robot_ids for f, t in ((IDLE, ALLOCATED),
-                                                                                         (ALLOCATED, BUSY))}
-                       for a in assigned)
-        cy.wait_until(all_moved, WAIT, "every member's IDLE->ALLOCATED->BUSY")
+    def wait_members_busy(self) -> None:
+        """Every member of every ASSIGNED answer went IDLE->ALLOCATED->BUSY."""
+        def moves(a):
+            return {(t.robot_id, t.from_state, t.to_state) for t in self.states.items if t.task_id == a.task_id}
 
-        # Release: every task completed, every member back to IDLE.
-        for a in assigned:
-            events.write(TaskEvent(Header(), a.task_id, COMPLETED, []))
-        members = {r for a in assigned for r in a.robot_ids}
-        cy.wait_until(lambda: members <= {t.robot_id for t in states.items if t.from_state == BUSY
-                                          and t.to_state == IDLE}, WAIT, "every member released to IDLE")
-        # A second burst on the released fleet.
-        again = send_all([request(f"u{i}", [0, 1, 0], [1, 0, 0], max_robots=3) for i in range(8)])
-        again_assigned = [a for a in again if a.status == ASSIGNED]
-        assert again_assigned, [(a.task_id, a.reason) for a in again]
-        assigned += again_assigned
-        cy.wait_until(all_moved, WAIT, "every member's transitions of the second burst")
-        assert not chain_breaks(states.items), chain_breaks(states.items)
+        def done():
+            return all(moves(a) >= {(r, f, t) for r in a.robot_ids for f, t in ((IDLE, ALLOCATED), (ALLOCATED, BUSY))}
+                       for a in self.assigned)
+        self.cy.wait_until(done, WAIT, "every member's IDLE->ALLOCATED->BUSY")
 
-        # A late transient-local reader gets the stored answers.
-        late = cy.reader(dds_topic("/", "coalition/assignments"), CoalitionAssignment,
-                         qos(100, transient_local=True))
-        want = {a.task_id for a in got + again}
-        cy.wait_until(lambda: want <= {a.task_id for a in late.items}, WAIT, "the late reader's history")
+    def release_all(self) -> None:
+        """Every task completed: every member back to IDLE."""
+        for a in self.assigned:
+            self.events.write(TaskEvent(Header(), a.task_id, COMPLETED, []))
+        members = {r for a in self.assigned for r in a.robot_ids}
+        self.cy.wait_until(lambda: members <= {t.robot_id for t in self.states.items
+                                               if (t.from_state, t.to_state) == (BUSY, IDLE)},
+                           WAIT, "every member released to IDLE")
 
-        # RViz markers: a picture with every robot.
-        def robots_in_a_picture():
-            pictures = {}
-            for msg in markers.items:
+    def wait_picture_of_every_robot(self) -> None:
+        def pictures():
+            robots = {}
+            for msg in self.markers.items:
                 for m in msg.markers:
                     if m.ns == "robots":
                         key = (m.header.stamp.sec, m.header.stamp.nanosec)
-                        pictures[key] = pictures.get(key, 0) + len(m.points)
-            return any(n == ROBOTS for n in pictures.values())
-        cy.wait_until(robots_in_a_picture, WAIT, "a marker picture of every robot")
+                        robots[key] = robots.get(key, 0) + len(m.points)
+            return robots
+        self.cy.wait_until(lambda: len(self.robots) in pictures().values(), WAIT, "a marker picture of every robot")
+
+
+def first_burst() -> list:
+    """Small tasks, a 30 KB request (long sub-task names: its answer is as
+    large), an impossible one and an invalid one, all at once."""
+    burst = [request(f"t{i}", [1, 0, 0], [0, 1, 0], max_robots=3) for i in range(8)]
+    big = [SubTask(f"st{k}-" + "x" * 10000, [1.0 if k == j else 0.0 for j in range(3)], [0.0, 0.0, 0.0])
+           for k in range(3)]
+    burst.append(request("big", [], [], subtasks=big))
+    burst.append(request("impossible", [1000, 0, 0], [0, 0, 0]))
+    burst.append(request("bad", [1, 0, 0], [0, 0, 0], weight_time=-1.0))
+    return burst
+
+
+def test_cyclone_dds_graph(mtu, tmp_path):
+    domain = next_domain_id()
+    cy = CycloneSession(domain)
+    node = NodeProcess(["--ros-args", "-p", "status_period_s:=0.2", "-p", "seed:=1", "-p", "markers_rate_hz:=5.0"],
+                       domain, tmp_path / "coalition_node.log")
+    graph = Graph(cy, generate_robots(ROBOTS, seed=7))
+    try:
+        check_discovery(cy)
+        graph.start_fleet()
+        burst = first_burst()
+        got = graph.send_all(burst)
+        assert got["impossible"].status == INFEASIBLE, got["impossible"]
+        assert got["bad"].status == REJECTED and "weight_time" in got["bad"].reason, got["bad"]
+        assert got["big"].status == ASSIGNED, got["big"].reason
+        assert [s.name for s in got["big"].subtasks] == [s.name for s in burst[8].subtasks]
+        assert len(graph.assigned) == 9, [(a.task_id, a.status, a.reason) for a in got.values()]
+        graph.wait_members_busy()
+        graph.release_all()
+        again = graph.send_all([request(f"u{i}", [0, 1, 0], [1, 0, 0], max_robots=3) for i in range(8)])
+        assert len(graph.assigned) > 9, [(a.task_id, a.reason) for a in again.values()]
+        graph.wait_members_busy()
+        assert not chain_breaks(graph.states.items), chain_breaks(graph.states.items)
+
+        # A late transient-local reader gets the stored answers.
+        late = cy.reader(dds_topic("/", "coalition/assignments"), CoalitionAssignment, qos(100, transient_local=True))
+        want = set(got) | set(again)
+        cy.wait_until(lambda: want <= {a.task_id for a in late.items}, WAIT, "the late reader's history")
+        graph.wait_picture_of_every_robot()
     finally:
-        if fleet is not None:
-            fleet.stop()
+        graph.fleet.stop()
         node.stop()

@@ -350,7 +350,8 @@ class CycloneFleet:
 
     def stop(self) -> None:
         self._stop.set()
-        self._thread.join(timeout=10.0)
+        if self._thread.ident is not None:  # started
+            self._thread.join(timeout=10.0)
 
 
 def endpoints_of(collector: Collector, prefix: str) -> Dict[str, Any]:
