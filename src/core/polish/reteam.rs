@@ -88,6 +88,10 @@ fn restaff(ctx: &Context, covers: &[Covers], pairs: &mut Vec<(u32, u16)>, which:
             blocked[m as usize] = true;
         }
     }
+    if size == 0 {
+        // Teams with no members (sub-tasks that need nothing) cost nothing.
+        return false;
+    }
     let found = match which {
         [t] => covers[*t]
             .cheapest(size, cost, Some(&blocked))
@@ -158,4 +162,32 @@ fn best_pair(
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::core::generate::generate;
+    use crate::core::solve::{solve, SolverConfig};
+
+    /// Two sub-tasks that need nothing have empty teams: re-staffing the
+    /// pair has no member to work with (it once searched covers of
+    /// `usize::MAX` members and never ended).
+    #[test]
+    fn sub_tasks_that_need_nothing_end_with_an_answer() {
+        let mut s = generate(50, 3, 2);
+        let (r, d) = (s.robots[0].sensing.len(), s.robots[0].actuating.len());
+        let mut need = vec![0.0; r];
+        need[0] = 1.0;
+        for (k, st) in s.task.subtasks.iter_mut().enumerate() {
+            st.sensing = if k == 0 { need.clone() } else { vec![0.0; r] };
+            st.actuating = vec![0.0; d];
+        }
+        assert!(s.task.subtasks.len() >= 3);
+        s.task.locational_constraints.clear();
+        let out = solve(&s.robots, &s.task, &SolverConfig::default());
+        let sel = out
+            .selected
+            .expect("one robot with sensing kind 0 covers the task");
+        assert!(sel.robot_count >= 1);
+    }
 }
