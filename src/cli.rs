@@ -31,6 +31,7 @@
 pub mod error;
 pub mod files;
 pub mod plan;
+pub mod size_bench;
 pub mod summary;
 
 use crate::core::enumerate::true_front;
@@ -78,6 +79,8 @@ pub enum Command {
     Plan(plan::PlanArgs),
     /// Benchmark the planners against first come, first served.
     PlanBench(plan::bench::PlanBenchArgs),
+    /// Benchmark the default solve over the fleet sizes (200-20,000 robots).
+    SizeBench(size_bench::SizeBenchArgs),
 }
 
 /// Arguments of `evaluate`.
@@ -157,6 +160,10 @@ pub struct SolveArgs {
     /// machine's cores].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
+    /// `full`: the whole front; `answer`: only the work the selected
+    /// coalition needs, as the node does (docs/model.md) [default: full].
+    #[arg(long = "front")]
+    pub front_mode: Option<solve::FrontMode>,
     /// Coverage mode, front file, output form.
     #[command(flatten)]
     pub front: FrontArgs,
@@ -363,6 +370,7 @@ fn solver_config(args: &SolveArgs) -> SolverConfig {
         seed: args.seed.unwrap_or(defaults.seed),
         filter: !args.no_filter,
         threads: args.threads.map_or(defaults.threads, |t| t as usize),
+        front: args.front_mode.unwrap_or(defaults.front),
         exact: ExactLimits {
             time: args.time_limit,
             ..ExactLimits::default()
@@ -531,6 +539,7 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
         Command::Evaluate(a) => evaluate_cmd(a, stdout),
         Command::Plan(a) => plan::plan_cmd(a, stdout),
         Command::PlanBench(a) => plan::bench::bench_cmd(a, stdout),
+        Command::SizeBench(a) => size_bench::size_bench_cmd(a, stdout),
     }?;
     stdout.flush()?;
     Ok(())

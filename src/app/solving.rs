@@ -35,7 +35,7 @@ use log::{debug, info, warn};
 use crate::core::exact::ExactLimits;
 use crate::core::model::{Robot, Task};
 use crate::core::problem::FeasibilityWeights;
-use crate::core::solve::{default_threads, Outcome, PsoParams, SolverConfig};
+use crate::core::solve::{default_threads, FrontMode, Outcome, PsoParams, SolverConfig};
 
 use super::request::{outcome_answer, task_seed, to_task, verdict_answer, Verdict};
 use super::{
@@ -95,6 +95,8 @@ pub fn solver_config(p: &Params, task_id: &str) -> SolverConfig {
                 .then(|| std::time::Duration::from_secs_f64(p.exact_time_limit_s)),
             ..ExactLimits::default()
         },
+        // The node answers with one coalition (docs/model.md).
+        front: FrontMode::Answer,
         ..SolverConfig::default()
     }
 }

@@ -491,10 +491,16 @@ pub const TEAMWISE_PROGRAMS: u64 = 80;
 /// those.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Weighted {
+    /// The time weight is positive.
+    pub time: bool,
     /// The cost weight is positive.
     pub cost: bool,
     /// The robot-count weight is positive.
     pub count: bool,
+    /// Only the weighted criteria's exact extremes (a solve that only
+    /// answers, one positive weight): in coverage `task` too, and the exact
+    /// fastest only when time is weighted.
+    pub only: bool,
 }
 
 /// The cheapest coalition of coverage `subtasks`, team by team, within
@@ -545,7 +551,9 @@ pub fn quick(problem: &Problem) -> Vec<Seeded> {
 /// one is not proven, the exact cheapest (team by team, up
 /// to [`EXACT_TEAMWISE_UP_TO`] candidates) when `weighted.cost`, and the exact
 /// smallest when `weighted.count` (the smallest's type programs take too long
-/// for every request, `results/extremes.md`). With a `deadline` (a solve's `solve_budget_ms`) the searches
+/// for every request, `results/extremes.md`). With `weighted.only` (one
+/// positive weight, a solve that only answers) only that criterion's search
+/// runs, in both coverages. With a `deadline` (a solve's `solve_budget_ms`) the searches
 /// stop there too, with the best found so far (then not proven); without one
 /// they are bounded by programs and nodes only, so the seeds do not depend on
 /// the machine.
@@ -576,21 +584,21 @@ pub fn exact_jobs<'a>(
     };
     let mut jobs: Vec<Job<'a>> = Vec::new();
     let unproven = quick.iter().any(|s| s.what == "fastest" && !s.proven);
-    if unproven && problem.needs_member_check() {
+    if unproven && problem.needs_member_check() && (weighted.time || !weighted.only) {
         jobs.push(Box::new(move || {
             fastest(problem, &mut Scratch::default())
                 .into_iter()
                 .collect()
         }));
     }
-    if !teams {
+    if !teams && (weighted.cost || !weighted.only) {
         jobs.push(run("cheapest", exact::min_cost));
     } else if weighted.cost && problem.len() <= EXACT_TEAMWISE_UP_TO {
         jobs.push(Box::new(move || {
             cheapest_by_teams(problem, left()).into_iter().collect()
         }));
     }
-    if !teams || weighted.count {
+    if (!teams && !weighted.only) || weighted.count {
         jobs.push(run("smallest", exact::min_count));
     }
     jobs
@@ -716,8 +724,10 @@ mod tests {
         assert_eq!((q[0].members.clone(), q[0].proven), (vec![3, 4], false));
         assert_eq!(p.objectives(&q[0].members)[0], 50.0);
         let both = Weighted {
+            time: false,
             cost: false,
             count: false,
+            only: false,
         };
         let late: Vec<Seeded> = exact_jobs(&p, &q, both, None)
             .into_iter()
@@ -729,8 +739,10 @@ mod tests {
     #[test]
     fn every_extreme_is_found_in_both_coverages() {
         let both = Weighted {
+            time: true,
             cost: true,
             count: true,
+            only: false,
         };
         for (coverage, seed) in [
             (Coverage::Task, 1),

@@ -73,6 +73,7 @@
 use super::archive::Archive;
 use super::exact::checked;
 use super::problem::{Problem, Scratch, CAP_TOL};
+use super::promethee::net_flows_range_vshape;
 use super::teams::SEARCH_BUDGET_INNER;
 use moves::{Known, Moves};
 use std::collections::HashSet;
@@ -108,13 +109,25 @@ pub const REGROUP_NODES: u64 = 250_000;
 /// Improves every coalition of `archive` by the passes of the module docs
 /// and offers the results to it; returns how many it offered. With a
 /// `deadline` (a solve's wall-time budget) no coalition is started after it.
-pub fn polish(problem: &Problem, archive: &mut Archive, deadline: Option<Instant>) -> usize {
+/// With `best` `(weights, k)` each pass starts only from the `k` coalitions
+/// of highest PROMETHEE II net flow under `weights` (the range as `p`, the
+/// repository as it stands then; those over a threshold left out): the part
+/// of the front a selection under those weights can pick; the corners of
+/// pass 0 (which differ in count only) are added only when the count weight
+/// is positive.
+pub fn polish(
+    problem: &Problem,
+    archive: &mut Archive,
+    deadline: Option<Instant>,
+    best: Option<([f64; 3], usize)>,
+) -> usize {
     if problem.len() > POLISH_UP_TO || problem.has_different() || problem.is_empty() {
         return 0;
     }
-    let ctx = Context::new(problem, deadline);
+    let ctx = Context::new(problem, deadline, best);
     let mut offered = 0;
-    if problem.teams() >= 2 {
+    let counted = best.is_none_or(|(w, _)| w[2] > 0.0);
+    if problem.teams() >= 2 && counted {
         offered += ladder::ladder(&ctx, archive);
     }
     offered += ctx.pass(archive, false);
@@ -137,10 +150,17 @@ pub(crate) struct Context<'a> {
     /// Per team, its requirement's positive extended columns.
     columns: Vec<Vec<usize>>,
     deadline: Option<Instant>,
+    /// The weights and count of the coalitions every pass starts from (all
+    /// when `None`).
+    best: Option<([f64; 3], usize)>,
 }
 
 impl<'a> Context<'a> {
-    fn new(problem: &'a Problem, deadline: Option<Instant>) -> Self {
+    fn new(
+        problem: &'a Problem,
+        deadline: Option<Instant>,
+        best: Option<([f64; 3], usize)>,
+    ) -> Self {
         let mut by_cost: Vec<u32> = (0..problem.len() as u32).collect();
         by_cost.sort_by(|&a, &b| {
             problem
@@ -166,6 +186,7 @@ impl<'a> Context<'a> {
             by_arrival,
             columns,
             deadline,
+            best,
         }
     }
 
@@ -186,7 +207,7 @@ impl<'a> Context<'a> {
     ) -> usize {
         let mut scratch = Scratch::default();
         let mut offered = 0;
-        for (members, teams) in starts(archive) {
+        for (members, teams) in self.starts(archive) {
             if self.late() {
                 break;
             }
@@ -246,13 +267,36 @@ impl<'a> Context<'a> {
     }
 }
 
-/// The coalitions of `archive` with their teams (empty when unknown).
-fn starts(archive: &Archive) -> Vec<(Vec<u32>, Vec<u16>)> {
-    archive
-        .entries()
-        .iter()
-        .map(|e| (e.members.clone(), e.teams.clone()))
-        .collect()
+impl Context<'_> {
+    /// The coalitions of `archive` a pass starts from, with their teams
+    /// (empty when unknown): all of them, or with [`Context::best`] those of
+    /// highest net flow within the thresholds, best first.
+    fn starts(&self, archive: &Archive) -> Vec<(Vec<u32>, Vec<u16>)> {
+        let entries = archive.entries();
+        let mut order: Vec<usize> = (0..entries.len()).collect();
+        if let Some((weights, most)) = self.best {
+            let th = &self.problem.thresholds;
+            order.retain(|&i| th.violated(&entries[i].eval.point).is_none());
+            let points: Vec<_> = order.iter().map(|&i| entries[i].eval.point).collect();
+            let flows = net_flows_range_vshape(&points, weights).unwrap_or_default();
+            let mut ranked: Vec<(f64, usize)> = flows.into_iter().zip(order).collect();
+            // Ties as the selection breaks them: lower time, cost, count.
+            let point = |i: usize| entries[i].eval.point;
+            ranked.sort_by(|a, b| {
+                let (pa, pb) = (point(a.1), point(b.1));
+                (b.0.total_cmp(&a.0))
+                    .then(pa[0].total_cmp(&pb[0]))
+                    .then(pa[1].total_cmp(&pb[1]))
+                    .then(pa[2].total_cmp(&pb[2]))
+                    .then(a.1.cmp(&b.1))
+            });
+            order = ranked.into_iter().take(most).map(|r| r.1).collect();
+        }
+        order
+            .into_iter()
+            .map(|i| (entries[i].members.clone(), entries[i].teams.clone()))
+            .collect()
+    }
 }
 
 /// A coalition's teams: all 0 with a single team, `teams` when there is one

@@ -15,6 +15,9 @@ use std::fmt;
 use std::str::FromStr;
 use std::time::{Duration, Instant};
 
+mod focus;
+pub use focus::{Criterion, Focus, FrontMode, UnknownFrontMode, SELECTABLE};
+
 /// The search algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -133,6 +136,9 @@ pub struct SolverConfig {
     /// Limits of [`Algorithm::Exact`] (default: none); when one is reached the
     /// front found so far is the answer, with [`Outcome::optimal`] false.
     pub exact: ExactLimits,
+    /// The whole front (default) or the work the selected coalition needs
+    /// (the node's; see [`focus`]). Scaled profile only.
+    pub front: FrontMode,
 }
 
 /// The machine's cores (1 when unknown): the default of [`SolverConfig::threads`].
@@ -155,6 +161,7 @@ impl Default for SolverConfig {
             deadline: None,
             threads: default_threads(),
             exact: ExactLimits::none(),
+            front: FrontMode::Full,
         }
     }
 }
@@ -321,12 +328,13 @@ fn search(
     start: Instant,
 ) -> optimizer::RunResult {
     let deadline = cfg.deadline.map(|d| start + d);
+    let focus = Focus::of(cfg.front, &task.criteria_weights);
     let (mut seeds, mut quick_secs, mut late) = (Vec::new(), 0.0, None);
     if cfg.profile == Profile::Scaled {
         let t = Instant::now();
         seeds = super::extreme_seeds::quick(problem);
         quick_secs = t.elapsed().as_secs_f64();
-        late = late_seeds(problem, task, &seeds, cfg, deadline);
+        late = late_seeds(problem, task, focus, &seeds, cfg, deadline);
     }
     let stop = Stop {
         iterations: cfg.iterations,
@@ -338,9 +346,15 @@ fn search(
     let mut run = optimizer::run_seeded(problem, opt, stop, cfg.seed, observer, cfg.threads, seeds);
     if cfg.profile == Profile::Scaled {
         // Local moves on the front's coalitions (each result weakly
-        // dominates its start; see `polish`).
+        // dominates its start; see `polish`): on every one, or on those
+        // PROMETHEE II can select (the pick alone for one criterion).
         let t = Instant::now();
-        super::polish::polish(problem, &mut run.archive, deadline);
+        let best = match focus {
+            Focus::Full => None,
+            Focus::Mixed(w) => Some((w, SELECTABLE)),
+            Focus::One(_) => Some((task.criteria_weights.as_array(), 1)),
+        };
+        super::polish::polish(problem, &mut run.archive, deadline, best);
         run.timings.interior += t.elapsed().as_secs_f64();
     }
     run.timings.extremes += quick_secs;
@@ -353,10 +367,13 @@ fn search(
 pub const LATE_SEEDS_SHARE: f64 = 0.75;
 
 /// The scaled profile's late seeds: the exact extremes' searches and then the
-/// staircases from every extreme (none when no coalition is feasible).
+/// staircases from every extreme (none when no coalition is feasible); under
+/// the `focus` of a single criterion only its exact extreme (for time, with
+/// the cheapest coalition of that time).
 fn late_seeds<'a>(
     problem: &'a Problem,
     task: &Task,
+    focus: Focus,
     quick: &[super::extreme_seeds::Seeded],
     cfg: &SolverConfig,
     deadline: Option<Instant>,
@@ -365,9 +382,19 @@ fn late_seeds<'a>(
         return None;
     }
     let w = &task.criteria_weights;
-    let weighted = super::extreme_seeds::Weighted {
-        cost: w.cost > 0.0,
-        count: w.robots > 0.0,
+    let weighted = match focus {
+        Focus::One(c) => super::extreme_seeds::Weighted {
+            time: c == Criterion::Time,
+            cost: c == Criterion::Cost,
+            count: c == Criterion::Count,
+            only: true,
+        },
+        Focus::Full | Focus::Mixed(_) => super::extreme_seeds::Weighted {
+            time: true,
+            cost: w.cost > 0.0,
+            count: w.robots > 0.0,
+            only: false,
+        },
     };
     let left = move || deadline.map(|d| d.saturating_duration_since(Instant::now()));
     let jobs = super::extreme_seeds::exact_jobs(problem, quick, weighted, deadline);
@@ -375,6 +402,14 @@ fn late_seeds<'a>(
     let then = move |found: &[super::extreme_seeds::Seeded]| {
         let mut all = quick;
         all.extend_from_slice(found);
+        if focus == Focus::One(Criterion::Time) {
+            return focus::cheapest_of_the_fastest(problem, &all, left())
+                .into_iter()
+                .collect();
+        }
+        if !focus.stairs() {
+            return Vec::new();
+        }
         let mut stairs = super::interior::staircase_seeds(problem, &all, left());
         stairs.extend(super::interior::team_staircase_seeds(problem, left()));
         stairs

@@ -16,7 +16,7 @@
 //! and is offered.
 use super::cover::Covers;
 use super::moves::{Known, Moves};
-use super::{offer, starts, Context};
+use super::{offer, Context};
 use crate::core::archive::Archive;
 use crate::core::problem::{Scratch, CAP_TOL};
 
@@ -27,7 +27,7 @@ pub(super) fn reteam(ctx: &Context, archive: &mut Archive) -> usize {
     let mut scratch = Scratch::default();
     let mut known = Known::default();
     let mut offered = 0;
-    for (members, teams) in starts(archive) {
+    for (members, teams) in ctx.starts(archive) {
         if ctx.late() {
             break;
         }

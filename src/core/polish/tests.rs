@@ -94,12 +94,12 @@ fn a_coalition_drops_swaps_and_moves_earlier() {
     let mut archive = archive_of(&p, &[0, 1], &[]);
     let mut late = archive.clone();
     assert_eq!(
-        polish(&p, &mut late, Some(Instant::now())),
+        polish(&p, &mut late, Some(Instant::now()), None),
         0,
         "past the deadline"
     );
     assert_eq!(member_sets(&late), vec![vec![0, 1]]);
-    assert_eq!(polish(&p, &mut archive, None), 2);
+    assert_eq!(polish(&p, &mut archive, None, None), 2);
     assert_eq!(member_sets(&archive), vec![vec![2], vec![3]]);
 }
 
@@ -110,7 +110,7 @@ fn a_coalition_drops_swaps_and_moves_earlier() {
 #[test]
 fn a_swap_that_needs_new_teams_is_taken_in_the_second_pass() {
     let p = x_y_z();
-    let ctx = Context::new(&p, None);
+    let ctx = Context::new(&p, None, None);
     let mut archive = archive_of(&p, &[0, 1], &[0, 1]);
     assert_eq!(ctx.pass(&mut archive, false), 0, "pass 1 keeps the teams");
     assert_eq!(member_sets(&archive), vec![vec![0, 1]]);
@@ -135,7 +135,7 @@ fn a_team_is_restaffed_by_a_cheaper_cover() {
     ];
     let task = task(&[[2.0, 2.0, 0.0], [0.0, 0.0, 1.0]], Coverage::Subtasks);
     let p = hand(&robots, &task);
-    let ctx = Context::new(&p, None);
+    let ctx = Context::new(&p, None, None);
     let mut archive = archive_of(&p, &[0, 1, 2], &[0, 0, 1]);
     assert_eq!(
         ctx.pass(&mut archive, false) + ctx.pass(&mut archive, true),
@@ -153,7 +153,7 @@ fn a_team_is_restaffed_by_a_cheaper_cover() {
 #[test]
 fn two_teams_are_restaffed_together() {
     let p = x_y_z();
-    let ctx = Context::new(&p, None);
+    let ctx = Context::new(&p, None, None);
     let mut archive = archive_of(&p, &[0, 1], &[0, 1]);
     assert_eq!(reteam::reteam(&ctx, &mut archive), 1);
     assert_eq!(member_sets(&archive), vec![vec![1, 2]]);
@@ -175,7 +175,7 @@ fn the_moves_later_walk_the_time_cost_staircase() {
     ];
     let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
     let p = hand(&robots, &task);
-    let ctx = Context::new(&p, None);
+    let ctx = Context::new(&p, None, None);
     let mut archive = archive_of(&p, &[0, 1], &[0, 1]);
     assert_eq!(ctx.delays(&mut archive), 2);
     assert_eq!(
@@ -291,7 +291,7 @@ fn the_ladder_adds_the_first_arrival_of_fewer_members() {
     ];
     let task = task(&[[2.0, 0.0, 0.0], [0.0, 2.0, 0.0]], Coverage::Subtasks);
     let p = hand(&robots, &task);
-    let ctx = Context::new(&p, None);
+    let ctx = Context::new(&p, None, None);
     let mut archive = archive_of(&p, &[0, 1, 2], &[0, 0, 1]);
     assert_eq!(ladder::ladder(&ctx, &mut archive), 1);
     assert_eq!(member_sets(&archive), vec![vec![0, 1, 2], vec![2, 3]]);
@@ -316,7 +316,7 @@ fn moves_keep_coalitions_feasible_and_dominate_their_starts() {
                 assert!(eval.feasible);
                 archive.offer_with_teams(&s.members, &eval, &s.teams);
             }
-            offered += polish(&p, &mut archive, None);
+            offered += polish(&p, &mut archive, None, None);
             for e in archive.entries() {
                 assert!(
                     p.evaluate(&e.members, &mut scratch).feasible,
