@@ -24,9 +24,10 @@
 //! needs a team assignment, and proving that none exists is most of a check's
 //! cost: short checks (a team search of [`QUICK_NODES`] nodes, which finds the
 //! teams of most feasible prefixes and proves nothing infeasible) gallop up to
-//! a prefix known feasible; then the prefix just below it is checked exactly
-//! (infeasible: done, with one proof), else the rest is bisected with exact
-//! checks. The same prefix and teams as exact checks throughout (the search is
+//! a prefix known feasible; then the prefixes below it are checked exactly,
+//! one at a time down to the first infeasible one: one proof of
+//! infeasibility at most (a feasible prefix's check is mostly the greedy
+//! assignment's). The same prefix and teams as exact checks throughout (the search is
 //! deterministic, a short one its beginning).
 //!
 //! # The cheapest and the smallest coalitions (greedy)
@@ -150,7 +151,7 @@ impl Prefixes<'_> {
 
     /// The shortest feasible prefix from `lo` up in coverage `subtasks` (with
     /// `prove` false, the first the short checks find feasible): galloping
-    /// with short checks, then the one just below, then bisection (see the
+    /// with short checks, then exact checks down from there (see the
     /// module docs).
     fn shortest(&mut self, lo: usize, prove: bool, scratch: &mut Scratch) -> Option<usize> {
         let n = self.order.len();
@@ -164,22 +165,15 @@ impl Prefixes<'_> {
             at = (lo + step).min(n);
             step *= 2;
         }
-        let (mut a, mut b) = (if prove { lo } else { at }, at);
-        if a < b {
-            match self.check(b - 1, SEARCH_BUDGET, scratch) {
-                Some(_) => b -= 1,
-                None => a = b,
-            }
+        // Down from the feasible `at` one prefix at a time: the first
+        // infeasible one ends it (feasibility only grows with the prefix),
+        // so at most one proof of infeasibility, the costly kind (bisection
+        // made one per halving: 20,000 robots seed 1, two of 23-27 ms).
+        let (a, mut b) = (if prove { lo } else { at }, at);
+        while b > a && self.check(b - 1, SEARCH_BUDGET, scratch).is_some() {
+            b -= 1;
         }
-        while a < b {
-            let mid = a + (b - a) / 2;
-            if self.check(mid, SEARCH_BUDGET, scratch).is_some() {
-                b = mid;
-            } else {
-                a = mid + 1;
-            }
-        }
-        Some(a)
+        Some(b)
     }
 }
 
