@@ -13,7 +13,17 @@ use coalition::core::exact::ExactLimits;
 use coalition::core::generate::generate;
 use coalition::core::model::{Coverage, CriteriaWeights, Relation, Scenario};
 use coalition::core::problem::{filter_robots, FeasibilityWeights, Problem};
-use coalition::core::solve::{solve, SolverConfig};
+use coalition::core::solve::{solve, FrontMode, SolverConfig};
+
+/// Both front modes: the whole front, and the node's (the answer only).
+const MODES: [FrontMode; 2] = [FrontMode::Full, FrontMode::Answer];
+
+fn config(front: FrontMode) -> SolverConfig {
+    SolverConfig {
+        front,
+        ..SolverConfig::default()
+    }
+}
 
 /// The arrival time of the last member of the shortest feasible prefix.
 fn nearest_first_time(sc: &Scenario) -> Option<f64> {
@@ -69,14 +79,16 @@ fn time_weight_selects_the_fastest_feasible_coalition() {
             let mut sc = generate(robots, seed, demand);
             sc.task.coverage = Coverage::Task;
             let best = nearest_first_time(&sc).expect("feasible");
-            let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
-            let sel = out.selected.expect("selected");
-            assert!(sel.robot_count <= sc.task.max_robots);
-            assert!(
-                (sel.time - best).abs() <= 1e-9 * best.max(1.0),
-                "{robots} robots, seed {seed}: selected time {} vs fastest {best}",
-                sel.time
-            );
+            for front in MODES {
+                let out = solve(&sc.robots, &sc.task, &config(front));
+                let sel = out.selected.expect("selected");
+                assert!(sel.robot_count <= sc.task.max_robots);
+                assert!(
+                    (sel.time - best).abs() <= 1e-9 * best.max(1.0),
+                    "{robots} robots, seed {seed}, {front}: selected time {} vs fastest {best}",
+                    sel.time
+                );
+            }
         }
     }
 }
@@ -103,19 +115,21 @@ fn cost_and_count_weights_select_the_exact_cheapest_and_smallest() {
                     cost: w_cost,
                     robots: w_count,
                 };
-                let out = solve(&sc.robots, &task, &SolverConfig::default());
-                let sel = out.selected.expect("selected");
-                if w_cost > 0.0 {
-                    assert!(
-                        sel.cost <= cost * (1.0 + 1e-9),
-                        "{robots} robots, seed {seed}: selected cost {} vs cheapest {cost}",
-                        sel.cost
-                    );
-                } else {
-                    assert_eq!(
-                        sel.robot_count as f64, count,
-                        "{robots} robots, seed {seed}: selected count vs smallest"
-                    );
+                for front in MODES {
+                    let out = solve(&sc.robots, &task, &config(front));
+                    let sel = out.selected.expect("selected");
+                    if w_cost > 0.0 {
+                        assert!(
+                            sel.cost <= cost * (1.0 + 1e-9),
+                            "{robots} robots, seed {seed}, {front}: selected cost {} vs cheapest {cost}",
+                            sel.cost
+                        );
+                    } else {
+                        assert_eq!(
+                            sel.robot_count as f64, count,
+                            "{robots} robots, seed {seed}, {front}: selected count vs smallest"
+                        );
+                    }
                 }
             }
         }
@@ -148,12 +162,14 @@ fn count_weight_selects_the_smallest_in_subtasks_coverage() {
                 cost: 0.0,
                 robots: 1.0,
             };
-            let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
-            let sel = out.selected.expect("selected");
-            assert_eq!(
-                sel.robot_count as f64, count,
-                "{robots} robots, seed {seed}: selected count vs smallest"
-            );
+            for front in MODES {
+                let out = solve(&sc.robots, &sc.task, &config(front));
+                let sel = out.selected.expect("selected");
+                assert_eq!(
+                    sel.robot_count as f64, count,
+                    "{robots} robots, seed {seed}, {front}: selected count vs smallest"
+                );
+            }
         }
     }
 }
