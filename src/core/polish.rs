@@ -114,7 +114,8 @@ pub const REGROUP_NODES: u64 = 250_000;
 /// repository as it stands then; those over a threshold left out): the part
 /// of the front a selection under those weights can pick; the corners of
 /// pass 0 (which differ in count only) are added only when the count weight
-/// is positive.
+/// is positive, and the later, cheaper coalitions of pass 4 only when the
+/// cost weight is.
 pub fn polish(
     problem: &Problem,
     archive: &mut Archive,
@@ -134,7 +135,10 @@ pub fn polish(
     if problem.teams() >= 2 {
         offered += ctx.pass(archive, true);
         offered += reteam::reteam(&ctx, archive);
-        offered += ctx.delays(archive);
+        // A later, cheaper coalition can be picked only when cost counts.
+        if best.is_none_or(|(w, _)| w[1] > 0.0) {
+            offered += ctx.delays(archive);
+        }
     }
     offered
 }
