@@ -16,7 +16,7 @@ use std::str::FromStr;
 use std::time::{Duration, Instant};
 
 mod focus;
-pub use focus::{Criterion, Focus, FrontMode, UnknownFrontMode, SELECTABLE};
+pub use focus::{Criterion, Focus, FrontMode, UnknownFrontMode};
 
 /// The search algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -346,12 +346,11 @@ fn search(
     let mut run = optimizer::run_seeded(problem, opt, stop, cfg.seed, observer, cfg.threads, seeds);
     if cfg.profile == Profile::Scaled {
         // Local moves on the front's coalitions (each result weakly
-        // dominates its start; see `polish`): on every one, or on those
-        // PROMETHEE II can select (the pick alone for one criterion).
+        // dominates its start; see `polish`): on every one, or on the pick
+        // alone for one criterion's least.
         let t = Instant::now();
         let best = match focus {
-            Focus::Full => None,
-            Focus::Mixed(w) => Some((w, SELECTABLE)),
+            Focus::Full | Focus::Mixed(_) => None,
             Focus::One(_) => Some((task.criteria_weights.as_array(), 1)),
         };
         super::polish::polish(problem, &mut run.archive, deadline, best);

@@ -16,10 +16,12 @@
 //!   at the same time, count no higher: the tie-break); the other extremes,
 //!   the staircases of the front's interior and the moves on the rest of the
 //!   front do not run.
-//! - **mixed weights**: the extremes and the staircases run as for the full
-//!   front (they fix the ranges and the staircase the pick lies on), and the
-//!   moves on the front start only from the [`SELECTABLE`] coalitions of best
-//!   weighted value, the range taken from the front at that point.
+//! - **mixed weights**: everything runs as for the full front (the extremes
+//!   fix the ranges, the staircases and the moves the points the pick lies
+//!   among). Moves from only the 6 or 16 coalitions of highest net flow
+//!   missed the exact front's pick on 3 of 20 cases at 1,000 and 2,000
+//!   robots (weights time 0.5, cost 0.5) where the full moves miss 1
+//!   (`results/size_bench.md`), so they are not restricted.
 //!
 //! The search runs as configured in both modes (its cost does not grow with
 //! the fleet), so the front an answer reports (`front_size`) is the
@@ -100,10 +102,6 @@ pub enum Focus {
     /// PROMETHEE II's pick under these weights (two or more positive).
     Mixed([f64; 3]),
 }
-
-/// Coalitions of best weighted value the moves start from under mixed
-/// weights (a count, so answers do not depend on the machine).
-pub const SELECTABLE: usize = 6;
 
 impl Focus {
     /// The focus of `mode` under the task's `weights`.
