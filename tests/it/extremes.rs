@@ -3,17 +3,15 @@
 //! coverage `task` feasibility is the capability sums plus the carriers' sums of
 //! the `same` constraints, so the shortest feasible prefix in arrival order gives
 //! the least possible time), on generated fleets of 1,000, 5,000 and 10,000 robots.
-//! Under cost weight 1 and robot-count weight 1 the selected coalition is the
-//! exact cheapest and smallest one (proven by the exact extremes without any
-//! limit, which agree with enumeration on small cases in the library's tests);
-//! in coverage `subtasks` the selected count is the smallest, proven by the
-//! type programs' bound.
-use coalition::core::exact::single_objective::{min_cost, min_count};
-use coalition::core::exact::ExactLimits;
+//! Under cost weight 1 and robot-count weight 1, in both coverage modes, the
+//! selected coalition passes an independent model check and is the cheapest
+//! and smallest one: checked against an oracle that shares no code with the
+//! solve (`oracle.rs`: a 0-1 program over a provably sufficient pool, solved by
+//! branch and bound, with its relaxation's bound as a certificate).
+use crate::oracle::{optimum, Model, Objective};
 use coalition::core::generate::generate;
 use coalition::core::model::{Coverage, CriteriaWeights, Relation, Scenario};
-use coalition::core::problem::{filter_robots, FeasibilityWeights, Problem};
-use coalition::core::solve::{solve, SolverConfig};
+use coalition::core::solve::{solve, CoalitionSummary, SolverConfig};
 
 /// The arrival time of the last member of the shortest feasible prefix.
 fn nearest_first_time(sc: &Scenario) -> Option<f64> {
@@ -81,79 +79,133 @@ fn time_weight_selects_the_fastest_feasible_coalition() {
     }
 }
 
+/// The solve's selection under `weights`, as teams of robot indices (one team
+/// in coverage `task`), after the model check.
+fn selected_teams(
+    sc: &Scenario,
+    model: &Model,
+    weights: CriteriaWeights,
+) -> (CoalitionSummary, Vec<Vec<usize>>) {
+    let mut task = sc.task.clone();
+    task.criteria_weights = weights;
+    let out = solve(&sc.robots, &task, &SolverConfig::default());
+    let sel = out.selected.expect("selected");
+    let teams = match task.coverage {
+        Coverage::Task => vec![model.index(&sel.robots)],
+        Coverage::Subtasks => sel
+            .subtasks
+            .iter()
+            .map(|s| model.index(&s.robots))
+            .collect(),
+    };
+    model
+        .check(&teams)
+        .unwrap_or_else(|e| panic!("the selected coalition fails the model check: {e}"));
+    (sel, teams)
+}
+
+const COST: CriteriaWeights = CriteriaWeights {
+    time: 0.0,
+    cost: 1.0,
+    robots: 0.0,
+};
+const COUNT: CriteriaWeights = CriteriaWeights {
+    time: 0.0,
+    cost: 0.0,
+    robots: 1.0,
+};
+
+/// Under cost weight 1 and under robot-count weight 1 the selected coalition
+/// passes the model check and is the oracle's cheapest / smallest (`oracle.rs`:
+/// a 0-1 program over a provably sufficient pool); the relaxation's bound, a
+/// certificate computed here, is met.
 #[test]
-fn cost_and_count_weights_select_the_exact_cheapest_and_smallest() {
+fn cost_and_count_weights_select_the_cheapest_and_smallest() {
+    let mut cases = 0;
     for (robots, demand) in [(1000, 4), (5000, 10), (10_000, 20)] {
         for seed in 1..=3 {
             let mut sc = generate(robots, seed, demand);
             sc.task.coverage = Coverage::Task;
-            let c = filter_robots(&sc.robots, sc.task.min_battery);
-            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
-            let (cheapest, smallest) = (
-                min_cost(&p, &ExactLimits::none()).expect("exact cheapest"),
-                min_count(&p, &ExactLimits::none()).expect("exact smallest"),
+            let model = Model::new(&sc.robots, &sc.task);
+            assert!(
+                model.pool().len() < model.candidates().len(),
+                "{robots} robots: nothing pruned"
             );
-            assert!(cheapest.proven && smallest.proven);
-            let cost = cheapest.best.expect("a cheapest coalition").eval.point[1];
-            let count = smallest.best.expect("a smallest coalition").eval.point[2];
-            for (w_cost, w_count) in [(1.0, 0.0), (0.0, 1.0)] {
-                let mut task = sc.task.clone();
-                task.criteria_weights = CriteriaWeights {
-                    time: 0.0,
-                    cost: w_cost,
-                    robots: w_count,
-                };
-                let out = solve(&sc.robots, &task, &SolverConfig::default());
-                let sel = out.selected.expect("selected");
-                if w_cost > 0.0 {
-                    assert!(
-                        sel.cost <= cost * (1.0 + 1e-9),
-                        "{robots} robots, seed {seed}: selected cost {} vs cheapest {cost}",
-                        sel.cost
-                    );
-                } else {
-                    assert_eq!(
-                        sel.robot_count as f64, count,
-                        "{robots} robots, seed {seed}: selected count vs smallest"
-                    );
-                }
+            for (weights, objective) in [(COST, Objective::Cost), (COUNT, Objective::Count)] {
+                let best = optimum(&model, objective).expect("a feasible coalition");
+                let got = selected_value(&sc, &model, weights, objective);
+                let case = format!("{robots} robots, seed {seed}: selected {objective:?} {got}");
+                assert!(
+                    got >= best.lower_bound - 1e-6,
+                    "{case} below the certificate {}",
+                    best.lower_bound
+                );
+                assert!(
+                    (got - best.value).abs() <= 1e-9 * best.value.max(1.0),
+                    "{case}, the oracle's optimum {}",
+                    best.value
+                );
+                cases += 1;
             }
         }
     }
+    assert_eq!(cases, 3 * 3 * 2);
 }
 
-/// Coverage `subtasks`: under robot-count weight 1 the selected coalition has
-/// the fewest members possible, the minimum proven by the type programs' bound
-/// (every team's own fewest members, summed, met by a coalition).
+/// The selected coalition's cost or count under `weights`.
+fn selected_value(
+    sc: &Scenario,
+    model: &Model,
+    weights: CriteriaWeights,
+    objective: Objective,
+) -> f64 {
+    let (sel, _) = selected_teams(sc, model, weights);
+    match objective {
+        Objective::Cost => sel.cost,
+        Objective::Count => sel.robot_count as f64,
+    }
+}
+
+/// Coverage `subtasks` (teams are disjoint): under robot-count weight 1 the
+/// selected coalition passes the model check and meets the certificate
+/// "every team's own fewest members, summed" (each team's minimum by the
+/// oracle alone), so no coalition has fewer members; under cost weight 1 its
+/// cost is at least the teams' own cheapest, summed, and on 1,000 robots it is
+/// the oracle's cheapest of the whole program.
 #[test]
-fn count_weight_selects_the_smallest_in_subtasks_coverage() {
-    let types_only = ExactLimits {
-        candidates: Some(0),
-        ..ExactLimits::default()
-    };
+fn cost_and_count_weights_select_the_cheapest_and_smallest_in_subtasks_coverage() {
+    let mut cases = 0;
     for (robots, demand) in [(1000, 4), (5000, 10), (10_000, 20)] {
         for seed in 1..=3 {
             let mut sc = generate(robots, seed, demand);
             sc.task.coverage = Coverage::Subtasks;
-            let c = filter_robots(&sc.robots, sc.task.min_battery);
-            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
-            let smallest = min_count(&p, &types_only).expect("smallest");
-            let count = smallest.best.expect("a smallest coalition").eval.point[2];
-            assert_eq!(
-                count, smallest.bound,
-                "{robots} robots, seed {seed}: not proven"
-            );
-            sc.task.criteria_weights = CriteriaWeights {
-                time: 0.0,
-                cost: 0.0,
-                robots: 1.0,
+            let model = Model::new(&sc.robots, &sc.task);
+            let alone = |objective| -> f64 {
+                (0..model.teams.len())
+                    .map(|t| optimum(&model.alone(t), objective).expect("a team").value)
+                    .sum()
             };
-            let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
-            let sel = out.selected.expect("selected");
+            let case = format!("{robots} robots, seed {seed}");
+            let count = selected_value(&sc, &model, COUNT, Objective::Count);
             assert_eq!(
-                sel.robot_count as f64, count,
-                "{robots} robots, seed {seed}: selected count vs smallest"
+                count,
+                alone(Objective::Count),
+                "{case}: selected count vs the teams' fewest, summed"
             );
+            let cost = selected_value(&sc, &model, COST, Objective::Cost);
+            assert!(
+                cost >= alone(Objective::Cost) - 1e-9,
+                "{case}: cost {cost} below the teams' cheapest"
+            );
+            if robots == 1000 {
+                let best = optimum(&model, Objective::Cost).expect("a feasible coalition");
+                assert!(
+                    (cost - best.value).abs() <= 1e-9 * best.value,
+                    "{case}: cost {cost} vs {best:?}"
+                );
+            }
+            cases += 1;
         }
     }
+    assert_eq!(cases, 3 * 3);
 }

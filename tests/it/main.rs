@@ -6,4 +6,5 @@ mod eval;
 mod extremes;
 mod fuzz;
 mod golden;
+mod oracle;
 mod plan;
