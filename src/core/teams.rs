@@ -1372,11 +1372,21 @@ mod tests {
         rules.counted_out(members.len(), sc.teams_mut())
     }
 
-    /// Whether the exact search alone (no count conditions) staffs `members`.
-    fn searched(p: &Problem, members: &[u32], sc: &mut Scratch) -> bool {
+    /// What the exact search (no count conditions) says of `members`:
+    /// `Some(true)` staffed, `Some(false)` proven unstaffable (by the search or
+    /// by a relaxation's), `None` when every search gave up within
+    /// [`SEARCH_BUDGET`] (never counted as either).
+    fn searched(p: &Problem, members: &[u32], sc: &mut Scratch) -> Option<bool> {
         let rules = p.team_rules().expect("teams");
         rules.gather(p, members, sc.teams_mut());
-        rules.decide(p, members, sc.teams_mut(), SEARCH_BUDGET)
+        let found = rules.search(p, members, sc.teams_mut(), SEARCH_BUDGET);
+        let mut refuted = || {
+            rules.relaxed.iter().any(|r| {
+                r.gather(p, members, sc.teams_mut());
+                r.search(p, members, sc.teams_mut(), SEARCH_BUDGET) == Some(false)
+            })
+        };
+        found.or_else(|| refuted().then_some(false))
     }
 
     /// What the aggregate sums let pass and no assignment staffs: one member
@@ -1400,7 +1410,7 @@ mod tests {
         );
         let p = problem(&robots, &split);
         assert!(counted_out(&p, &[0], &mut sc));
-        assert!(!searched(&p, &[0], &mut sc));
+        assert_eq!(searched(&p, &[0], &mut sc), Some(false));
         // Both need 2 of kind 0: `big` and `small` sum to 4.5 >= 4.
         let same = task(
             &[([2.0, 0.0], none), ([2.0, 0.0], none)],
@@ -1409,9 +1419,9 @@ mod tests {
         );
         let p = problem(&robots, &same);
         assert!(counted_out(&p, &[1, 2], &mut sc));
-        assert!(!searched(&p, &[1, 2], &mut sc));
+        assert_eq!(searched(&p, &[1, 2], &mut sc), Some(false));
         assert!(!counted_out(&p, &[1, 3], &mut sc));
-        assert!(searched(&p, &[1, 3], &mut sc));
+        assert_eq!(searched(&p, &[1, 3], &mut sc), Some(true));
     }
 
     /// On generated fleets, no set the conditions refute can be staffed (by
@@ -1445,7 +1455,11 @@ mod tests {
                     continue;
                 }
                 refuted += 1;
-                assert!(!searched(&p, &members, &mut sc), "seed {seed}: {members:?}");
+                assert_eq!(
+                    searched(&p, &members, &mut sc),
+                    Some(false),
+                    "seed {seed}: {members:?} refuted but not proven unstaffable"
+                );
             }
         }
         assert!(refuted > 0, "no set refuted");
@@ -1572,6 +1586,7 @@ mod tests {
         // In task mode the carriers r0 + r3 alone suffice too, and {r0, r1, r2}
         // fails (carriers supply 1 < 2).
         let q = problem(&robots, &tt);
+        assert!(q.evaluate(&[0, 3], &mut sc).feasible);
         assert!(!q.evaluate(&[0, 1, 2], &mut sc).feasible);
     }
 

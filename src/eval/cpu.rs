@@ -35,16 +35,28 @@ pub fn timed<T>(f: impl FnOnce() -> T) -> (T, Option<f64>) {
 mod tests {
     use super::*;
 
+    /// The clock counts the calling thread's own work only: a thread blocked
+    /// while another does the work uses less CPU than the worker, whatever
+    /// the machine's load (a blocked thread runs no code).
     #[test]
-    fn counts_work_and_not_sleep() {
-        let (_, slept) = timed(|| std::thread::sleep(std::time::Duration::from_millis(50)));
-        let (sum, busy) = timed(|| {
-            (0..20_000_000u64).fold(0u64, |a, x| a.wrapping_add(std::hint::black_box(x) * x))
+    fn counts_work_and_not_waiting() {
+        let (worked, waited) = timed(|| {
+            std::thread::spawn(|| {
+                timed(|| {
+                    (0..20_000_000u64)
+                        .fold(0u64, |a, x| a.wrapping_add(std::hint::black_box(x) * x))
+                })
+            })
+            .join()
+            .expect("worker")
         });
+        let (sum, busy) = worked;
         assert!(sum > 0);
-        let (slept, busy) = (slept.expect("thread clock"), busy.expect("thread clock"));
-        // A sleeping thread uses (almost) no CPU; a busy one uses some.
-        assert!(busy > 0.0, "busy loop took {busy} s of CPU");
-        assert!(slept < 0.025, "a 50 ms sleep took {slept} s of CPU");
+        let (busy, waited) = (busy.expect("thread clock"), waited.expect("thread clock"));
+        assert!(busy > 0.0, "the busy loop took {busy} s of CPU");
+        assert!(
+            waited < busy,
+            "waiting took {waited} s of CPU, the work {busy} s"
+        );
     }
 }

@@ -466,8 +466,20 @@ mod tests {
             .filter(|c| **c == state_color(RobotState::Busy))
             .count();
         assert_eq!(busy, 2);
-        // A REJECTED for the same id (another request) changes nothing.
+        // A REJECTED for the same id (another request) changes nothing: the
+        // same label and team line, no deletion.
         s.on_assignment(&answer("t1", AnswerStatus::Rejected, &[], 0), 1.5);
+        let arrays = s.picture(&f, "map", 1.6, MAX_MESSAGE_BYTES);
+        let ms = all(&arrays);
+        let label = ms.iter().find(|m| m.ns == NS_LABELS).expect("a label");
+        assert_eq!(label.text, "t1 ASSIGNED (2 robots)");
+        let team = ms
+            .iter()
+            .find(|m| m.ns == NS_TEAMS)
+            .expect("a team line list");
+        assert_eq!(team.points.len(), 4);
+        assert!(ms.iter().all(|m| m.action == Marker::ADD));
+        assert_eq!(s.task_count(), 1);
         s.on_event(&TaskEvent {
             task_id: "t1".into(),
             event: TaskEvent::COMPLETED,

@@ -1,4 +1,4 @@
-//! QoS of every endpoint, per the spec's table (`ros-interface.md`).
+//! QoS of every endpoint, per the topic table of `docs/interface.md`.
 //!
 //! Subscriptions always get an explicit QoS. RustDDS caps a `KeepAll` reader
 //! cache at 64 samples, so every reader is `KeepLast` with a large depth.
@@ -125,7 +125,86 @@ mod tests {
         )
     }
 
-    /// The table of `ros-interface.md`, as literals (reliable, transient local,
+    /// The QoS column of one row of the topic table: (reliable, transient
+    /// local, depth), the depth the first number after "keep last".
+    fn row_shape(qos: &str) -> (bool, bool, usize) {
+        let depth = qos
+            .split("keep last ")
+            .nth(1)
+            .and_then(|rest| {
+                let digits: String = rest
+                    .trim_start_matches(|c: char| !c.is_ascii_digit())
+                    .chars()
+                    .take_while(|c| c.is_ascii_digit() || *c == ',')
+                    .filter(|c| *c != ',')
+                    .collect();
+                digits.parse().ok()
+            })
+            .unwrap_or_else(|| panic!("no depth in {qos:?}"));
+        assert!(
+            qos.starts_with("reliable") || qos.starts_with("best effort"),
+            "{qos}"
+        );
+        assert!(
+            qos.contains("transient local") || qos.contains("volatile"),
+            "{qos}"
+        );
+        (
+            qos.starts_with("reliable"),
+            qos.contains("transient local"),
+            depth,
+        )
+    }
+
+    /// Every row of the topic table of `docs/interface.md` is the QoS the node
+    /// gives that endpoint, and every endpoint has a row (both ways).
+    #[test]
+    fn every_row_of_the_docs_topic_table_is_the_endpoints_qos() {
+        use crate::ros::names;
+        let doc =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/interface.md"))
+                .expect("docs/interface.md");
+        let section = doc
+            .split("\n## Topics and QoS\n")
+            .nth(1)
+            .expect("the topic section");
+        let rows: Vec<(String, String)> = section
+            .split("\n## ")
+            .next()
+            .unwrap_or("")
+            .lines()
+            .filter_map(|l| l.strip_prefix("| `"))
+            .map(|l| {
+                let cells: Vec<&str> = l.split(" | ").collect();
+                let topic = cells[0].trim_end_matches('`').to_string();
+                (topic, cells[3].trim_end_matches(" |").trim().to_string())
+            })
+            .collect();
+        let snapshot_depth = crate::app::MAX_ROBOTS.div_ceil(crate::ros::node::SNAPSHOT_CHUNK);
+        let endpoints = [
+            (names::CAPABILITIES, capabilities(10_000)),
+            (names::BATTERY, telemetry()),
+            (names::POSE, telemetry()),
+            (names::TASK_REQUESTS, task_input()),
+            (names::TASK_EVENTS, task_input()),
+            (names::ASSIGNMENTS, assignments()),
+            (names::ROBOT_STATES, robot_states()),
+            (names::FLEET_STATUS, fleet_status()),
+            (
+                names::ROBOT_STATES_SNAPSHOT,
+                robot_states_snapshot(snapshot_depth),
+            ),
+            (names::MARKERS, markers()),
+        ];
+        assert_eq!(rows.len(), endpoints.len(), "{rows:?}");
+        for (topic, q) in &endpoints {
+            let row = rows.iter().find(|(t, _)| t == topic);
+            let (_, text) = row.unwrap_or_else(|| panic!("{topic} has no row"));
+            assert_eq!(shape(q), row_shape(text), "{topic}: {text}");
+        }
+    }
+
+    /// The topic table of `docs/interface.md`, as literals (reliable, transient local,
     /// depth), so that a changed constant fails here instead of moving the
     /// expectation with it.
     #[test]

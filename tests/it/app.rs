@@ -330,6 +330,19 @@ fn robots_beyond_the_bound_and_events_for_unknown_tasks_leave_no_trace() {
         c.take_records().is_empty(),
         "unknown tasks: nothing journaled"
     );
+    // r7's battery heard above counts: with capabilities and a pose, r7 is a
+    // robot with that battery.
+    let caps = Capabilities {
+        robot_id: "r7".into(),
+        sensing: vec![1.0],
+        actuating: vec![1.0],
+        speed: 1.0,
+        cost: 1.0,
+    };
+    c.robot(RobotUpdate::Capabilities(caps), 0.0);
+    c.robot(pose("r7", 1.0), 0.0);
+    let heard = c.fleet().robot("r7").map(|r| r.battery);
+    assert!(heard.is_some_and(|b| (b - 0.6).abs() < 1e-6), "{heard:?}");
 }
 
 #[test]
@@ -611,8 +624,10 @@ fn no_repair_says_why_keeps_the_rest_and_is_retried() {
     assert_eq!(c.status().tasks_active, 0);
 }
 
-#[test]
-fn a_repair_runs_while_a_solve_runs_and_wins_its_robots() {
+/// t1 is assigned, t2's solve is handed out, then one of t1's members goes
+/// offline and the repair takes a robot of t2's snapshot: the app, t2's job,
+/// the repair's answer and the robot it took.
+fn repair_during_a_solve() -> (App, Job, Answer, String) {
     let mut c = coord(6);
     let mut out = Vec::new();
     c.request(request("t1", 2.0));
@@ -632,27 +647,90 @@ fn a_repair_runs_while_a_solve_runs_and_wins_its_robots() {
     let r = assignments(&out)[0].clone();
     assert_eq!((r.task_id.as_str(), r.revision), ("t1", 1));
     assert_eq!(r.status, Status::Assigned, "{}", r.reason);
-    // t2's snapshot had the robot the repair took: t2 is solved again.
-    let o = coalition::core::solve::solve(&job.robots, &job.task, &job.cfg);
-    let picked_taken = o
+    let taken: Vec<&String> = r
+        .robot_ids
+        .iter()
+        .filter(|id| !a.robot_ids.contains(id))
+        .collect();
+    assert_eq!(
+        taken.len(),
+        1,
+        "the repair takes one robot: {:?}",
+        r.robot_ids
+    );
+    let taken = taken[0].clone();
+    assert!(
+        job.robots.iter().any(|rb| rb.id == taken),
+        "from t2's snapshot"
+    );
+    (c, job, r, taken)
+}
+
+/// t2's solve on its snapshot with only the robots `keep` lets through.
+fn solve_on(job: &Job, keep: impl Fn(&str) -> bool) -> Outcome {
+    let robots: Vec<_> = job.robots.iter().filter(|r| keep(&r.id)).cloned().collect();
+    coalition::core::solve::solve(&robots, &job.task, &job.cfg)
+}
+
+#[test]
+fn a_repair_that_takes_a_selected_robot_makes_the_solve_run_again() {
+    let (mut c, job, r, taken) = repair_during_a_solve();
+    // Two candidates left, the taken one among them: t2 (need 2) selects both.
+    let other = job
+        .robots
+        .iter()
+        .map(|rb| rb.id.clone())
+        .find(|id| *id != taken)
+        .unwrap();
+    let o = solve_on(&job, |id| id == taken || id == other);
+    let picked = o
         .selected
         .as_ref()
-        .is_some_and(|s| s.robots.iter().any(|id| r.robot_ids.contains(id)));
-    out.clear();
+        .map(|s| s.robots.clone())
+        .unwrap_or_default();
+    assert!(
+        picked.contains(&taken),
+        "the case: t2 selected the taken robot ({picked:?})"
+    );
+    let mut out = Vec::new();
     c.solved(job.ticket, Ok(o), &mut out);
-    if picked_taken {
-        assert!(
-            assignments(&out).is_empty(),
-            "not committed over the repair"
-        );
-        let again = c.next_job(&params(), 6.1, &mut out).unwrap();
-        assert_eq!(again.attempt, 1);
-        let o = coalition::core::solve::solve(&again.robots, &again.task, &again.cfg);
-        c.solved(again.ticket, Ok(o), &mut out);
-    }
+    assert!(
+        assignments(&out).is_empty(),
+        "not committed over the repair"
+    );
+    let again = c.next_job(&params(), 6.1, &mut out).unwrap();
+    assert_eq!(again.attempt, 1);
+    assert!(again.robots.iter().all(|rb| !r.robot_ids.contains(&rb.id)));
+    let o = coalition::core::solve::solve(&again.robots, &again.task, &again.cfg);
+    c.solved(again.ticket, Ok(o), &mut out);
     let b = assignments(&out)[0].clone();
-    assert_eq!(b.task_id, "t2");
+    assert_eq!(
+        (b.task_id.as_str(), b.status),
+        ("t2", Status::Assigned),
+        "{}",
+        b.reason
+    );
     assert!(b.robot_ids.iter().all(|id| !r.robot_ids.contains(id)));
+}
+
+#[test]
+fn a_repair_that_takes_no_selected_robot_lets_the_solve_commit() {
+    let (mut c, job, r, taken) = repair_during_a_solve();
+    let o = solve_on(&job, |id| id != taken);
+    let mut out = Vec::new();
+    c.solved(job.ticket, Ok(o), &mut out);
+    let b = assignments(&out)[0].clone();
+    assert_eq!(
+        (b.task_id.as_str(), b.status),
+        ("t2", Status::Assigned),
+        "{}",
+        b.reason
+    );
+    assert!(b.robot_ids.iter().all(|id| !r.robot_ids.contains(id)));
+    assert!(
+        c.next_job(&params(), 6.1, &mut out).is_none(),
+        "no second solve"
+    );
 }
 
 #[test]

@@ -527,10 +527,12 @@ mod tests {
             let want = brute(&p, &pool, most);
             let cover = Cover::subtasks(&p, None);
             // Without a wall time the joint program is not run: the answer is
-            // then either the teams-one-at-a-time minimum or a halt.
+            // then either the teams-one-at-a-time minimum or a halt. With one,
+            // a day that no case comes near, so the answer never depends on
+            // the machine's speed: it must be the brute force's.
             let mut untimed = || Some(None);
             let quick = fewest(&p, &pool, &cover, most, &mut untimed).unwrap();
-            let mut timed = || Some(Some(Duration::from_secs(10)));
+            let mut timed = || Some(Some(Duration::from_secs(86_400)));
             let full = fewest(&p, &pool, &cover, most, &mut timed).unwrap();
             for (got, what) in [(&quick, "untimed"), (&full, "timed")] {
                 match got {
