@@ -159,8 +159,32 @@ impl<'a> Model<'a> {
     }
 
     /// The model check of a coalition given as teams of robot indices (one
-    /// team in coverage `task`): `Err` names the rule it breaks.
+    /// team in coverage `task`): [`Model::covers`] and the thresholds.
     pub fn check(&self, teams: &[Vec<usize>]) -> Result<(), String> {
+        self.covers(teams)?;
+        let all = teams.concat();
+        if all.len() > self.most() {
+            return Err(format!(
+                "{} members over max_robots {}",
+                all.len(),
+                self.task.max_robots
+            ));
+        }
+        let cands = self.candidates();
+        if let Some(i) = all.iter().find(|i| !cands.contains(i)) {
+            return Err(format!("{} arrives after max_time", self.robots[*i].id));
+        }
+        let cost: f64 = all.iter().map(|&i| self.robots[i].cost).sum();
+        if cost > limit(self.task.max_cost) {
+            return Err(format!("cost {cost} over max_cost"));
+        }
+        Ok(())
+    }
+
+    /// Whether the teams cover the needs (the optimizers' feasibility, before
+    /// the thresholds): members in one team each, every one passing the
+    /// battery rule, every team supplying its requirement and its carriers.
+    pub fn covers(&self, teams: &[Vec<usize>]) -> Result<(), String> {
         if teams.len() != self.teams.len() {
             return Err(format!(
                 "{} teams for {} needs",
@@ -175,19 +199,14 @@ impl<'a> Model<'a> {
         if all.len() != n {
             return Err("a member in two teams".into());
         }
-        if n == 0 || n > self.most() {
-            return Err(format!("{n} members (max_robots {})", self.task.max_robots));
+        if n == 0 {
+            return Err("no member".into());
         }
-        let cands = self.candidates();
-        if let Some(i) = all.iter().find(|i| !cands.contains(i)) {
-            return Err(format!(
-                "{} fails the battery rule or max_time",
-                self.robots[*i].id
-            ));
-        }
-        let cost: f64 = all.iter().map(|&i| self.robots[i].cost).sum();
-        if cost > limit(self.task.max_cost) {
-            return Err(format!("cost {cost} over max_cost"));
+        if let Some(&i) = all
+            .iter()
+            .find(|&&i| self.robots[i].battery < self.task.min_battery)
+        {
+            return Err(format!("{} fails the battery rule", self.robots[i].id));
         }
         match (0..teams.len()).find(|&t| !self.team_covers(&teams[t], &self.teams[t])) {
             Some(t) => Err(format!("team {t} does not cover its requirement")),
