@@ -979,8 +979,9 @@ mod tests {
     }
 
     /// The exact extremes and staircases found beside the search give the
-    /// same answer on one thread and on two, in both coverages, and the
-    /// front holds the exact cheapest and smallest.
+    /// same answer on one thread and on two, in both coverages (that the
+    /// front holds the cheapest and smallest is checked against an independent
+    /// oracle in tests/it/extremes.rs).
     #[test]
     fn late_seeds_give_the_same_answer_on_any_threads() {
         use crate::core::model::Coverage;
@@ -1000,28 +1001,7 @@ mod tests {
                     .collect();
                 (front, o.selected.map(|c| c.robots))
             };
-            let one = go(1);
-            assert_eq!(one, go(2), "{coverage:?}");
-            let c = filter_robots(&sc.robots, sc.task.min_battery);
-            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
-            let limits = crate::core::exact::ExactLimits::default();
-            let least = |x: fn(&(Vec<String>, f64, f64)) -> f64| {
-                one.0.iter().map(x).fold(f64::INFINITY, f64::min)
-            };
-            if coverage == Coverage::Task {
-                let cheapest =
-                    crate::core::exact::single_objective::min_cost(&p, &limits).expect("runs");
-                let best = cheapest.best.expect("feasible");
-                assert!((least(|c| c.2) - p.objectives(&best.members)[1]).abs() < 1e-9);
-            }
-            let fewest = one.0.iter().map(|c| c.0.len()).min();
-            let smallest =
-                crate::core::exact::single_objective::min_count(&p, &limits).expect("runs");
-            assert_eq!(
-                fewest,
-                smallest.best.map(|b| b.members.len()),
-                "{coverage:?}"
-            );
+            assert_eq!(go(1), go(2), "{coverage:?}");
         }
     }
 }

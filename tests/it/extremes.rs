@@ -147,9 +147,43 @@ fn cost_and_count_weights_select_the_cheapest_and_smallest() {
                 );
                 cases += 1;
             }
+            if robots == 1000 {
+                // The default solve's front holds both (the late exact seeds).
+                let (cost, count) = front_least(&sc, &model);
+                let best = |o| optimum(&model, o).expect("feasible").value;
+                assert!(
+                    (cost - best(Objective::Cost)).abs() < 1e-9,
+                    "seed {seed}: front's least cost {cost}"
+                );
+                assert_eq!(
+                    count,
+                    best(Objective::Count),
+                    "seed {seed}: front's fewest members"
+                );
+            }
         }
     }
     assert_eq!(cases, 3 * 3 * 2);
+}
+
+/// The least cost and the fewest members on the front of the default solve,
+/// each front coalition passing the model check.
+fn front_least(sc: &Scenario, model: &Model) -> (f64, f64) {
+    let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
+    assert!(!out.front.is_empty());
+    for c in &out.front {
+        let teams = match sc.task.coverage {
+            Coverage::Task => vec![model.index(&c.robots)],
+            Coverage::Subtasks => c.subtasks.iter().map(|s| model.index(&s.robots)).collect(),
+        };
+        if let Err(e) = model.check(&teams) {
+            panic!("a front coalition fails the model check: {e}");
+        }
+    }
+    let least = |f: &dyn Fn(&CoalitionSummary) -> f64| {
+        out.front.iter().map(f).fold(f64::INFINITY, f64::min)
+    };
+    (least(&|c| c.cost), least(&|c| c.robot_count as f64))
 }
 
 /// The selected coalition's cost or count under `weights`.
