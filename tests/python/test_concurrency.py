@@ -1,5 +1,6 @@
-"""Requests that arrive together are queued and answered one by one; a robot
-is never in two coalitions at once (paper eq. 16)."""
+"""Requests that arrive together are queued and answered one by one, in the
+order they arrived; a robot is never in two coalitions at once (the model's
+exclusivity rule, docs/model.md)."""
 
 from coalition_msgs.msg import CoalitionAssignment
 
@@ -26,6 +27,12 @@ def test_concurrent_requests_get_disjoint_coalitions(rig):
     answers = {}
     for task_id in requests:
         answers[task_id] = rig.outputs.wait_assignment(task_id, timeout=60.0, since=mark)
+    # One by one, in arrival order (one publisher, reliable: the order sent).
+    order = []
+    for a in rig.outputs.assignments.messages(since=mark):
+        if a.task_id in requests and a.task_id not in order:
+            order.append(a.task_id)
+    assert order == list(requests), order
     owner = {}
     for task_id, a in answers.items():
         assert_status(a, CoalitionAssignment.ASSIGNED)
@@ -86,3 +93,4 @@ def test_a_late_client_gets_every_robots_state_from_the_snapshot(rig, session):
             return False
         return all(robots[r] == ((BUSY, owner[r]) if r in owner else (0, "")) for r in rig.robots)
     session.wait_until(matches, 15.0, "a snapshot with every robot's current state")
+    assert late.messages() and all(len(c.robot_ids) <= 1000 for c in late.messages())

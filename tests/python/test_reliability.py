@@ -157,7 +157,6 @@ def test_a_restart_after_a_clean_stop_keeps_tasks_and_idempotence(rig, tmp_path)
     # The same request after the restart: the stored answer, no second coalition.
     mark = rig.outputs.assignments.mark()
     rig.session.wait_until(lambda: rig.tasks.requests_pub.get_subscription_count() >= 1, 15.0, "matched")
-    time.sleep(2.5)  # the restored node serves requests stale_after_s after start
     b = rig.solve(req, timeout=30.0)
     assert assignment_key(b) == assignment_key(a)
     moved = [describe_transition(t) for t in rig.outputs.transitions(since=states)

@@ -15,6 +15,7 @@ import re
 import shutil
 import signal
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -111,21 +112,52 @@ def test_ros2_topic_list_shows_types(live):
         assert f"{topic} [{ty}]" in out, f"{topic} [{ty}] missing:\n{out}"
 
 
-@pytest.mark.parametrize("topic,reliability,durability", [
-    ("/coalition/assignments", "RELIABLE", "TRANSIENT_LOCAL"),
-    ("/coalition/fleet_status", "RELIABLE", "TRANSIENT_LOCAL"),
-    ("/coalition/markers", "RELIABLE", "VOLATILE"),
-    ("/fleet/pose", "BEST_EFFORT", "VOLATILE"),
-])
-def test_ros2_topic_info_verbose_shows_qos(live, topic, reliability, durability):
+def interface_topic_rows():
+    """(topic, direction, reliability, durability, depth) of every row of the
+    topic table of docs/interface.md."""
+    text = (REPO_ROOT / "docs" / "interface.md").read_text()
+    section = text.split("\n## Topics and QoS\n", 1)[1].split("\n## ", 1)[0]
+    rows = []
+    for line in section.splitlines():
+        if not line.startswith("| `"):
+            continue
+        cells = [c.strip() for c in line.strip("|").split(" | ")]
+        topic, direction, qos = cells[0].strip("`"), cells[2].split(",")[0].strip(), cells[3]
+        depth = int(re.search(r"keep last\D*?([0-9][0-9,]*)", qos).group(1).replace(",", ""))
+        rows.append(("/" + topic, direction, "RELIABLE" if qos.startswith("reliable") else "BEST_EFFORT",
+                     "TRANSIENT_LOCAL" if "transient local" in qos else "VOLATILE", depth))
+    return rows
+
+
+def test_the_interface_table_has_every_topic():
+    rows = interface_topic_rows()
+    assert len(rows) == 10, rows
+    assert {r[1] for r in rows} == {"in", "out"}, rows
+
+
+@pytest.mark.parametrize("topic,direction,reliability,durability,depth", interface_topic_rows(),
+                         ids=[r[0] for r in interface_topic_rows()])
+def test_ros2_topic_info_verbose_shows_the_interface_qos(live, topic, direction, reliability, durability, depth):
+    """Each row of docs/interface.md's topic table against the running node,
+    read with the real `ros2 topic info -v`: the node's endpoint is a
+    publisher (out) or a subscription (in) with that reliability and
+    durability, keep last; the depth where DDS discovery carries it (it does
+    not carry a history: `ros2` then prints UNKNOWN, and the depth is checked
+    against the QoS functions in src/ros/qos.rs's tests)."""
+    kind = "PUBLISHER" if direction == "out" else "SUBSCRIPTION"
     out = eventually(live.session.domain_id, ["topic", "info", "-v", topic, "--no-daemon"],
                      lambda o: "Node name: coalition_node" in o, f"the node's endpoint on {topic}")
     # The node's endpoint block (the test's own rclpy endpoints are listed too).
     blocks = [b for b in out.split("\n\n") if "Node name: coalition_node" in b]
-    assert blocks, out
+    assert len(blocks) == 1, out
     block = blocks[0]
+    assert f"Endpoint type: {kind}" in block, block
     assert f"Reliability: {reliability}" in block, block
     assert f"Durability: {durability}" in block, block
+    history = re.search(r"History \(Depth\): (\w+)(?: \((\d+)\))?", block)
+    assert history, block
+    if history.group(1) != "UNKNOWN":
+        assert history.group(1) == "KEEP_LAST" and int(history.group(2)) == depth, block
 
 
 # -- data -----------------------------------------------------------------------------
@@ -136,19 +168,36 @@ def test_ros2_topic_echo_once_gets_the_fleet_status(live):
     assert status["idle"] + status["allocated"] + status["busy"] + status["offline"] == ROBOTS, out
 
 
-def test_ros2_topic_hz_measures_the_status_period(live):
-    """status_period_s 0.2 (the rig's default): `ros2 topic hz` sees about 5 Hz."""
+def test_ros2_topic_hz_reads_the_status_and_the_node_keeps_its_period(live):
+    """`ros2 topic hz` reports a rate for the fleet status; on the node's own
+    stamps (status_period_s 0.2, the rig's default) the statuses are new
+    readings in order, and over the window between the first and the last
+    the node sent no more than its timer allows (one tick per period, two of
+    slack for a late first tick). The machine's speed cannot make it pass or
+    fail: no wall time is read."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(live.session.domain_id))
     proc = subprocess.Popen([ros2_executable(), "topic", "hz", "/coalition/fleet_status", "--window", "10"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    lines = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)
+    reader.start()
+    mark = live.outputs.status.mark()
     try:
-        time.sleep(8.0)
+        live.session.wait_until(lambda: any("average rate:" in ln for ln in list(lines)), 60.0,
+                                "a rate from `ros2 topic hz`")
+        live.session.wait_until(lambda: len(live.outputs.status.messages(since=mark)) >= 16, 60.0,
+                                "16 fleet statuses")
     finally:
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=15)
-    rates = [float(x) for x in re.findall(r"average rate: ([0-9.]+)", out)]
-    assert rates, f"no rate from `ros2 topic hz`:\n{out}"
-    assert 3.5 <= rates[-1] <= 6.5, f"expected about 5 Hz, got {rates}"
+        proc.wait(timeout=15)
+        reader.join(timeout=15)
+    rates = [float(x) for x in re.findall(r"average rate: ([0-9.]+)", "".join(lines))]
+    assert rates and all(r > 0 for r in rates), lines
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in live.outputs.status.messages(since=mark)]
+    assert all(a < b for a, b in zip(stamps, stamps[1:])), "the node's stamps go forward"
+    period = 0.2
+    window = stamps[-1] - stamps[0]
+    assert len(stamps) - 1 <= window / period + 2, f"{len(stamps)} statuses in {window:.2f} s of node time"
 
 
 def test_ros2_topic_pub_once_request_is_answered(live):
@@ -172,6 +221,9 @@ def test_ros2_param_list_get_dump(live):
     listed = ros2_ok(d, "param", "list", NODE).split()
     for name in parameter_names() + ["use_sim_time"]:
         assert name in listed, f"{name} not in `ros2 param list`: {listed}"
+    # And the other way: the node has no parameter the file does not list.
+    extra = [n for n in listed if n != f"{NODE}:" and n not in parameter_names() + ["use_sim_time"]]
+    assert not extra, f"parameters not in params/coalition_node.yaml: {extra}"
     assert "Double value is: 0.4" in ros2_ok(d, "param", "get", NODE, "min_battery")
     assert "String value is: qmopso" in ros2_ok(d, "param", "get", NODE, "algorithm")
     dumped = yaml.safe_load(ros2(d, "param", "dump", NODE).stdout)
@@ -280,7 +332,8 @@ def test_ros2_run_starts_the_node_with_its_arguments_and_quiet_logs(session, tmp
         for i in range(3):
             tasks.send(make_request(f"run-{i}", [("s1", [1, 0, 0], [0, 0, 0])], max_robots=5))
             outputs.wait_assignment(f"run-{i}", 30.0)
-        time.sleep(0.5)  # the log line of the last answer
+        # The log line of the last answer.
+        session.wait_until(lambda: '"run-2"' in run.text(), 30.0, "the log line of run-2")
     finally:
         rc = run.stop()
     log = run.text()

@@ -129,7 +129,9 @@ def test_runner_refuses_an_invalid_file_with_exit_code_2(tmp_path):
 
 
 def test_examples_parse():
-    for path in sorted((REPO_ROOT / "tests" / "scenarios").glob("*.yaml")):
+    paths = sorted((REPO_ROOT / "tests" / "scenarios").glob("*.yaml"))
+    assert [p.name for p in paths] == ["earthquake.yaml", "flood.yaml"], paths
+    for path in paths:
         sc = Scenario.load(path)
         assert sc.expect and sc.timeline, path
 
@@ -168,10 +170,7 @@ def test_a_burst_expands_into_requests_with_ids_times_and_seeded_targets():
 
 def test_coverage_goes_into_the_request_when_the_message_has_the_field():
     spec = TaskSpec("c", [0.0, 0.0, 0.0], [SubTaskSpec("s", [1, 0, 0], [0, 0, 0])], coverage="task")
-    if hasattr(TaskRequest(), "coverage"):
-        assert spec.to_request().coverage == TaskRequest.COVERAGE_TASK
-    else:
-        with pytest.raises(ScenarioError, match="task 'c': coverage 'task' asked"):
-            spec.to_request()
+    assert hasattr(TaskRequest(), "coverage"), "msg/msg/TaskRequest.msg has the coverage field"
+    assert spec.to_request().coverage == TaskRequest.COVERAGE_TASK
     spec.coverage = "default"
-    assert getattr(spec.to_request(), "coverage", 0) == 0
+    assert spec.to_request().coverage == TaskRequest.COVERAGE_DEFAULT

@@ -1,6 +1,6 @@
 """Topic names and QoS profiles of the node's ROS contract.
 
-Every name here is relative (as in shared/spec/ros-interface.md); `topic()`
+Every name here is relative (as in docs/interface.md); `topic()`
 turns one into an absolute name under a namespace, so that every helper of
 the harness can be pointed at a remapped node (`-r __ns:=/team1`).
 """
