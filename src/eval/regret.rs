@@ -388,15 +388,20 @@ mod tests {
         }
         assert!(exact > 0, "no ratio against an exact reference");
         // The nearest-first rule is the exact fastest coalition.
+        let mut nearest = 0;
         for r in raw
             .regret
             .iter()
             .filter(|r| r.config == NEAREST && r.weights == "1-0-0" && r.reference != BEST_FOUND)
         {
-            if let Some(v) = r.ratio[0] {
-                assert!((v - 1.0).abs() < 1e-9, "{r:?}");
-            }
+            let v = r.ratio[0].expect("a time ratio against an exact reference");
+            assert!((v - 1.0).abs() < 1e-9, "{r:?}");
+            nearest += 1;
         }
+        assert!(
+            nearest > 0,
+            "no nearest-first row against an exact reference"
+        );
         // Only the objectives the weights put first have a ratio.
         for r in &raw.regret {
             let w = WEIGHTS

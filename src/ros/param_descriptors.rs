@@ -75,13 +75,26 @@ mod tests {
             assert_eq!(d.description, spec(n).unwrap().description);
             assert_ne!(d.r#type, raw::ParameterType::NOT_SET, "{n}");
         }
+        assert!(!in_file.is_empty());
         for s in SPECS {
             assert!(
                 in_file.iter().any(|(n, _)| n == s.name),
                 "{} not in the file",
                 s.name
             );
+            // The other way: every parameter has a descriptor of its own.
+            let d = describe(s.name, None);
+            assert_ne!(
+                d.r#type,
+                raw::ParameterType::NOT_SET,
+                "{}: no descriptor",
+                s.name
+            );
+            assert_eq!(d.description, s.description, "{}", s.name);
         }
+        // The parameter table and the documentation's name the same
+        // parameters both ways: src/app/params.rs'
+        // every_parameter_has_one_entry_and_the_docs_table_lists_the_same.
         assert!(describe("nope", None)
             .description
             .contains("not a parameter"));

@@ -388,7 +388,12 @@ fn check_regret(out: &Path, md: &HashMap<String, (Vec<String>, Vec<Vec<String>>)
     assert!(exact > 0);
     let staffing = read_csv(&out.join("raw/staffing.csv"));
     assert!(staffing.iter().any(|s| s["coverage"] == "task"));
-    for s in staffing.iter().filter(|s| s["coverage"] == "subtasks") {
+    let subtasks: Vec<_> = staffing
+        .iter()
+        .filter(|s| s["coverage"] == "subtasks")
+        .collect();
+    assert!(!subtasks.is_empty(), "no subtasks row in staffing.csv");
+    for s in subtasks {
         assert_eq!(s["staffable"], "true", "{s:?}");
     }
     let t = &md["regret_task"];

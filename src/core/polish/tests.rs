@@ -299,13 +299,14 @@ fn the_ladder_adds_the_first_arrival_of_fewer_members() {
     assert_eq!(corner.map(|e| e.eval.point[0]), Some(5.0));
 }
 
-/// Every coalition the passes offer is feasible, and every start is weakly
-/// dominated by the repository afterwards; the greedy and fastest seeds of
-/// these scenarios are improved (the moves apply).
+/// Every coalition the repository holds after the passes is feasible (its
+/// teams verified), every start is weakly dominated by the repository
+/// afterwards, and some start of these scenarios is strictly dominated (the
+/// moves improved it).
 #[test]
 fn moves_keep_coalitions_feasible_and_dominate_their_starts() {
     for coverage in [Coverage::Task, Coverage::Subtasks] {
-        let mut offered = 0;
+        let (mut offered, mut improved, mut held) = (0, 0, 0);
         for seed in 1..=3 {
             let p = problem(300, seed, coverage);
             let mut archive = Archive::new();
@@ -316,8 +317,10 @@ fn moves_keep_coalitions_feasible_and_dominate_their_starts() {
                 assert!(eval.feasible);
                 archive.offer_with_teams(&s.members, &eval, &s.teams);
             }
+            assert!(!starts.is_empty(), "{coverage:?} seed {seed}: no start");
             offered += polish(&p, &mut archive, None);
             for e in archive.entries() {
+                held += 1;
                 assert!(
                     p.evaluate(&e.members, &mut scratch).feasible,
                     "{coverage:?}"
@@ -335,8 +338,12 @@ fn moves_keep_coalitions_feasible_and_dominate_their_starts() {
                         .any(|e| weakly_dominates(&e.eval.point, &start)),
                     "{coverage:?} seed {seed}: a start lost"
                 );
+                let better = |p: &[f64; 3]| weakly_dominates(p, &start) && *p != start;
+                improved += usize::from(archive.entries().iter().any(|e| better(&e.eval.point)));
             }
         }
+        assert!(held > 0, "{coverage:?}: an empty repository");
         assert!(offered > 0, "{coverage:?}: no move applied");
+        assert!(improved > 0, "{coverage:?}: no start improved");
     }
 }
