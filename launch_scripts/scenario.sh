@@ -6,7 +6,8 @@
 #
 #   FILE      a YAML scenario (examples: tests/scenarios/*.yaml)
 #   --speed   time factor: 1 wall second = K simulated seconds (default: the
-#             file's sim.speed); the node's staleness is scaled with it
+#             file's sim.speed); the node's staleness is scaled with it, and
+#             the world waits at an assigned_within deadline for the answer
 #   --out     report folder (default target/scenarios/NAME): report.md (timeline,
 #             per-task times, utilisation, map pictures map_N.svg), record.json
 #             and the node's log
@@ -20,7 +21,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 
 if [ "$#" -lt 1 ] || [ "$1" = "-h" ] || [ "$1" = "--help" ]; then
-    sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
     [ "$#" -ge 1 ] && exit 0 || exit 2
 fi
 

@@ -174,3 +174,32 @@ def test_coverage_goes_into_the_request_when_the_message_has_the_field():
     assert spec.to_request().coverage == TaskRequest.COVERAGE_TASK
     spec.coverage = "default"
     assert spec.to_request().coverage == TaskRequest.COVERAGE_DEFAULT
+
+
+def test_the_clock_waits_at_an_owed_answers_deadline_and_goes_on_after_it():
+    """`assigned_within` is simulated time: the world stands still at the
+    request time + N until the answer comes (however slow the node), then goes
+    on from there; a hold longer than max_hold_wall is dropped. Driven by a
+    fake wall clock, so no wall time is read."""
+    from coalition_sim.clock import SimClock
+    wall = [100.0]
+    clock = SimClock(speed=10.0, max_hold_wall=60.0, monotonic=lambda: wall[0])
+    clock.start()
+    clock.hold("t", 30.0)
+    wall[0] += 2.0
+    assert clock.now() == 20.0
+    wall[0] += 50.0  # 500 simulated seconds of wall time: held at 30
+    assert clock.now() == 30.0
+    assert clock.at_monotonic(wall[0] - 1.0) == 30.0, "an answer that arrived while held is at the deadline"
+    assert clock.release("t") == 49.0, "the wall seconds it stood still"
+    wall[0] += 1.0
+    assert clock.now() == 40.0, "it goes on from the deadline, not from the wall"
+    assert clock.at_monotonic(101.0) == 10.0, "times before the hold are unchanged"
+    clock.hold("u", 45.0)
+    wall[0] += 1.0
+    assert clock.now() == 45.0
+    wall[0] += 61.0
+    assert clock.now() == 45.0
+    wall[0] += 1.0
+    assert clock.now() == 55.0, "a hold past max_hold_wall is dropped: the world goes on"
+    assert clock.release("u") == 0.0

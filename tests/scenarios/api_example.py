@@ -36,7 +36,10 @@ def main() -> int:
         SubTaskSpec("dig", sensing=[0, 0, 0], actuating=[4, 3, 0], duration=90),
     ])
 
-    with Simulation(robots, speed=a.speed, stale_after_s=30, out_dir=Path(a.out), seed=1) as sim:
+    # The world waits at 30 simulated seconds after the request for the answer
+    # (the "assigned within 30 s" below is then simulated time, not wall time).
+    with Simulation(robots, speed=a.speed, stale_after_s=30, out_dir=Path(a.out), seed=1,
+                    answer_within={"landslide": 30}) as sim:
         sim.send(task)
         answer = sim.wait_answer("landslide", sim_seconds=120)
         print(f"t={answer.t:.1f} s: {answer.status}, members {answer.robots}")

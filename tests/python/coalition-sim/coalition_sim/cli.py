@@ -13,7 +13,7 @@ from pathlib import Path
 
 from harness.node_proc import REPO_ROOT
 
-from . import report
+from . import expectations, report
 from .expectations import Result, check_all
 from .player import Player
 from .scenario import Scenario
@@ -39,7 +39,8 @@ def main(argv=None) -> int:
     print(f"[scenario] {sc.name}: {len(sc.robots)} robots, {len(sc.timeline)} timeline entries, "
           f"{len(sc.expect)} expectations, speed {speed:g}, report in {out}", flush=True)
     sim = Simulation(sc.robots, speed=speed, stale_after_s=sc.stale_after_s, battery=sc.battery,
-                     node_params=sc.node_params, out_dir=out, seed=sc.seed)
+                     node_params=sc.node_params, out_dir=out, seed=sc.seed,
+                     answer_within=expectations.answer_deadlines(sc.expect))
     try:
         sim.start()
     except (ScenarioError, AssertionError) as e:

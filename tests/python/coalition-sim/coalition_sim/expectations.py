@@ -5,7 +5,10 @@ prints with PASS/FAIL and a detail. `task` is a task id or a shell-style
 pattern (`flood-*`) that must match at least one requested task; the
 expectation holds when it holds for every matching task. Times are simulated
 seconds: `assigned_within` from the task's request to its first ASSIGNED
-answer, `completed_by` from the start of the play.
+answer (the runner holds the simulated clock at that deadline until the
+answer arrives, so it means "assigned before the world moved that long on",
+never a wall-clock bound: see `clock.SimClock.hold`), `completed_by` from the
+start of the play.
 """
 
 from __future__ import annotations
@@ -65,7 +68,7 @@ def _assigned_within(e: Expectation, record: Record, task: str) -> Optional[str]
     if a.status != "ASSIGNED":
         return f"{task}: {a.status} ({a.reason})"
     took = a.t - record.requested[task]
-    return None if took <= e.seconds else f"{task}: assigned after {took:.1f} s > {e.seconds:g} s"
+    return None if took <= e.seconds + 1e-6 else f"{task}: assigned after {took:.1f} s > {e.seconds:g} s"
 
 
 def _status(e: Expectation, record: Record, task: str) -> Optional[str]:
@@ -165,6 +168,16 @@ def parse(entry: dict, where: str) -> Expectation:
     extra = f" {e.status}" if e.status else (f" {e.seconds:g} s" if "seconds" in args else "")
     e.name = str(entry.get("name", f"{kind} {e.task}{extra}"))
     return e
+
+
+def answer_deadlines(expectations: List[Expectation]) -> Dict[str, float]:
+    """Task id pattern -> the simulated seconds its `assigned_within`
+    expectations allow (the shortest), for `Simulation(answer_within=...)`."""
+    out: Dict[str, float] = {}
+    for e in expectations:
+        if e.kind == "assigned_within":
+            out[e.task] = min(e.seconds, out.get(e.task, e.seconds))
+    return out
 
 
 def check_all(expectations: List[Expectation], record: Record) -> List[Result]:

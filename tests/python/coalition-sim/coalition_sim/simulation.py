@@ -47,16 +47,20 @@ class Simulation:
     (given here in simulated seconds) and `status_period_s` (1 simulated
     second) are divided by K, and the fleet publishes battery and pose five
     times per staleness window (at most every 0.5 s, at least every 0.05 s
-    of wall time)."""
+    of wall time). `answer_within` (task id pattern -> simulated seconds):
+    the world does not move past that long after a matching request until
+    its answer arrives (see `clock.SimClock.hold`)."""
 
     def __init__(self, robots: Sequence[Robot], speed: float = 1.0, stale_after_s: float = 30.0,
                  battery: Optional[BatteryModel] = None, node_params: Optional[Dict[str, object]] = None,
-                 out_dir=None, seed: int = 1, namespace: str = "/"):
+                 out_dir=None, seed: int = 1, namespace: str = "/",
+                 answer_within: Optional[Dict[str, float]] = None):
         if not robots:
             raise ScenarioError("fleet: no robots")
         if not stale_after_s > 0:
             raise ScenarioError(f"sim.stale_after_s: must be > 0, got {stale_after_s}")
         self.robots = list(robots)
+        self.answer_within = dict(answer_within or {})
         self.clock = SimClock(speed)
         self.stale_after_s = float(stale_after_s)
         self.battery = battery or BatteryModel()
@@ -97,7 +101,7 @@ class Simulation:
         self.rig.fleet = FleetSimulator(self.session, self.robots, self.namespace, period_s=period).start()
         self.rig.wait_ready(timeout)
         self.world = World(self.rig.fleet, self.rig.outputs, self.rig.tasks, self.clock, self.record,
-                           self.battery)
+                           self.battery, self.answer_within)
         self.clock.start()
         self.world.start()
         self.world.snapshot("start")

@@ -17,6 +17,7 @@ coverage split may leave one empty) is worked by the whole coalition.
 
 from __future__ import annotations
 
+import fnmatch
 import math
 import threading
 import time
@@ -70,7 +71,11 @@ class World:
     capabilities once and battery and pose periodically)."""
 
     def __init__(self, fleet: FleetSimulator, outputs: NodeOutputs, tasks: TaskClient, clock: SimClock,
-                 record: Record, battery: BatteryModel):
+                 record: Record, battery: BatteryModel, answer_within: Optional[Dict[str, float]] = None):
+        """`answer_within`: task id pattern (shell style) -> simulated seconds
+        within which its first answer is expected; the clock is held there
+        until it arrives (`SimClock.hold`)."""
+        self.answer_within = dict(answer_within or {})
         self.fleet = fleet
         self.outputs = outputs
         self.tasks = tasks
@@ -134,6 +139,11 @@ class World:
                 continue  # the same answer published again
             self._seen.add(key)
             answer = Answer.from_msg(self.clock.at_monotonic(mono), msg)
+            if answer.revision == 0:
+                waited = self.clock.release(answer.task)
+                if waited > 0:
+                    self.record.add(Event(answer.t, "wait", answer.task, [],
+                                          f"the world waited {waited:.1f} wall s for the answer"))
             self.record.add_answer(answer)
             self._apply(answer)
 
@@ -314,6 +324,9 @@ class World:
                 [sum(v) for v in zip(*[st.actuating for st in spec.subtasks])]
             self.record.add(Event(t, "request", spec.id, [], f"{len(spec.subtasks)} sub-tasks, needs {need} "
                                   f"at ({spec.target[0]:.0f}, {spec.target[1]:.0f})"))
+            within = [s for pattern, s in self.answer_within.items() if fnmatch.fnmatchcase(spec.id, pattern)]
+            if within:
+                self.clock.hold(spec.id, t + min(within))
         self.tasks.send(msg)
 
     def pick(self, task: str, count: int = 1, travelling: bool = True) -> List[str]:
