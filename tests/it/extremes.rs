@@ -243,3 +243,59 @@ fn cost_and_count_weights_select_the_cheapest_and_smallest_in_subtasks_coverage(
     }
     assert_eq!(cases, 3 * 3);
 }
+
+/// Every coalition of the default solve's front is Pareto-optimal, checked
+/// by the oracle alone (not by the exact front the interior's own tests
+/// compare with), on the interior tests' scenarios (400 robots, coverage
+/// `task`): with its time and its count as limits no coalition is cheaper;
+/// with its time and cost as limits none has fewer members; and with a time
+/// strictly below its own none costs as little with as few members.
+#[test]
+fn every_front_coalition_is_pareto_optimal() {
+    let mut checked = 0;
+    for seed in 1..=3 {
+        let mut sc = generate(400, seed, 3);
+        sc.task.coverage = Coverage::Task;
+        let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
+        assert!(
+            out.front.len() >= 10,
+            "seed {seed}: {} points",
+            out.front.len()
+        );
+        for c in &out.front {
+            let limited = |time: f64, robots: usize, cost: f64| {
+                let mut t = sc.task.clone();
+                (t.max_time, t.max_robots, t.max_cost) = (time, robots, cost);
+                t
+            };
+            let case = format!("seed {seed}: {:?}", c.point());
+            let task = limited(c.time * (1.0 + 1e-12), c.robot_count, sc.task.max_cost);
+            let model = Model::new(&sc.robots, &task);
+            if let Err(e) = model.check(&[model.index(&c.robots)]) {
+                panic!("{case}: fails the model check: {e}");
+            }
+            let cheapest = optimum(&model, Objective::Cost).expect("the coalition itself");
+            assert!(
+                cheapest.value >= c.cost - 1e-9,
+                "{case}: {} is cheaper",
+                cheapest.value
+            );
+            let task = limited(
+                c.time * (1.0 + 1e-12),
+                c.robot_count,
+                c.cost * (1.0 + 1e-12),
+            );
+            let fewest = optimum(&Model::new(&sc.robots, &task), Objective::Count).expect("itself");
+            assert_eq!(fewest.value, c.robot_count as f64, "{case}: fewer members");
+            let task = limited(
+                c.time * (1.0 - 1e-12),
+                c.robot_count,
+                c.cost * (1.0 + 1e-12),
+            );
+            let sooner = optimum(&Model::new(&sc.robots, &task), Objective::Cost);
+            assert!(sooner.is_none(), "{case}: as cheap and sooner: {sooner:?}");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 30);
+}

@@ -348,7 +348,11 @@ pub fn optimum(m: &Model, objective: Objective) -> Option<Optimum> {
     while !proven(&out, grid(m, &pool, objective)) {
         let nodes = out.stats().nodes_solved;
         assert!(nodes < MOST_NODES, "the oracle gave up after {nodes} nodes");
-        out = out.resume().expect("the branch and bound goes on");
+        out = match out.resume() {
+            Ok(out) => out,
+            Err(microlp::Error::Infeasible) => return None,
+            Err(e) => panic!("0-1 program: {e}"),
+        };
     }
     let sol = out.solution().expect("a solution");
     let teams: Vec<Vec<usize>> = x
