@@ -3,17 +3,15 @@
 //! coverage `task` feasibility is the capability sums plus the carriers' sums of
 //! the `same` constraints, so the shortest feasible prefix in arrival order gives
 //! the least possible time), on generated fleets of 1,000, 5,000 and 10,000 robots.
-//! Under cost weight 1 and robot-count weight 1 the selected coalition is the
-//! exact cheapest and smallest one (proven by the exact extremes without any
-//! limit, which agree with enumeration on small cases in the library's tests);
-//! in coverage `subtasks` the selected count is the smallest, proven by the
-//! type programs' bound.
-use coalition::core::exact::single_objective::{min_cost, min_count};
-use coalition::core::exact::ExactLimits;
+//! Under cost weight 1 and robot-count weight 1, in both coverage modes, the
+//! selected coalition passes an independent model check and is the cheapest
+//! and smallest one: checked against an oracle that shares no code with the
+//! solve (`oracle.rs`: a 0-1 program over a provably sufficient pool, solved by
+//! branch and bound, with its relaxation's bound as a certificate).
+use crate::oracle::{optimum, Model, Objective};
 use coalition::core::generate::generate;
 use coalition::core::model::{Coverage, CriteriaWeights, Relation, Scenario};
-use coalition::core::problem::{filter_robots, FeasibilityWeights, Problem};
-use coalition::core::solve::{solve, FrontMode, SolverConfig};
+use coalition::core::solve::{solve, CoalitionSummary, FrontMode, SolverConfig};
 
 /// Both front modes: the whole front, and the node's (the answer only).
 const MODES: [FrontMode; 2] = [FrontMode::Full, FrontMode::Answer];
@@ -93,83 +91,237 @@ fn time_weight_selects_the_fastest_feasible_coalition() {
     }
 }
 
+/// The solve's selection under `weights`, as teams of robot indices (one team
+/// in coverage `task`), after the model check.
+fn selected_teams(
+    sc: &Scenario,
+    model: &Model,
+    weights: CriteriaWeights,
+    front: FrontMode,
+) -> (CoalitionSummary, Vec<Vec<usize>>) {
+    let mut task = sc.task.clone();
+    task.criteria_weights = weights;
+    let out = solve(&sc.robots, &task, &config(front));
+    let sel = out.selected.expect("selected");
+    let teams = match task.coverage {
+        Coverage::Task => vec![model.index(&sel.robots)],
+        Coverage::Subtasks => sel
+            .subtasks
+            .iter()
+            .map(|s| model.index(&s.robots))
+            .collect(),
+    };
+    model
+        .check(&teams)
+        .unwrap_or_else(|e| panic!("the selected coalition fails the model check: {e}"));
+    (sel, teams)
+}
+
+const COST: CriteriaWeights = CriteriaWeights {
+    time: 0.0,
+    cost: 1.0,
+    robots: 0.0,
+};
+const COUNT: CriteriaWeights = CriteriaWeights {
+    time: 0.0,
+    cost: 0.0,
+    robots: 1.0,
+};
+
+/// Under cost weight 1 and under robot-count weight 1 the selected coalition
+/// passes the model check and is the oracle's cheapest / smallest (`oracle.rs`:
+/// a 0-1 program over a provably sufficient pool); the relaxation's bound, a
+/// certificate computed here, is met.
 #[test]
-fn cost_and_count_weights_select_the_exact_cheapest_and_smallest() {
+fn cost_and_count_weights_select_the_cheapest_and_smallest() {
+    let mut cases = 0;
     for (robots, demand) in [(1000, 4), (5000, 10), (10_000, 20)] {
         for seed in 1..=3 {
             let mut sc = generate(robots, seed, demand);
             sc.task.coverage = Coverage::Task;
-            let c = filter_robots(&sc.robots, sc.task.min_battery);
-            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
-            let (cheapest, smallest) = (
-                min_cost(&p, &ExactLimits::none()).expect("exact cheapest"),
-                min_count(&p, &ExactLimits::none()).expect("exact smallest"),
+            let model = Model::new(&sc.robots, &sc.task);
+            assert!(
+                model.pool().len() < model.candidates().len(),
+                "{robots} robots: nothing pruned"
             );
-            assert!(cheapest.proven && smallest.proven);
-            let cost = cheapest.best.expect("a cheapest coalition").eval.point[1];
-            let count = smallest.best.expect("a smallest coalition").eval.point[2];
-            for (w_cost, w_count) in [(1.0, 0.0), (0.0, 1.0)] {
-                let mut task = sc.task.clone();
-                task.criteria_weights = CriteriaWeights {
-                    time: 0.0,
-                    cost: w_cost,
-                    robots: w_count,
-                };
-                for front in MODES {
-                    let out = solve(&sc.robots, &task, &config(front));
-                    let sel = out.selected.expect("selected");
-                    if w_cost > 0.0 {
-                        assert!(
-                            sel.cost <= cost * (1.0 + 1e-9),
-                            "{robots} robots, seed {seed}, {front}: selected cost {} vs cheapest {cost}",
-                            sel.cost
-                        );
-                    } else {
-                        assert_eq!(
-                            sel.robot_count as f64, count,
-                            "{robots} robots, seed {seed}, {front}: selected count vs smallest"
-                        );
-                    }
-                }
+            for (weights, objective) in [(COST, Objective::Cost), (COUNT, Objective::Count)] {
+                let best = optimum(&model, objective).expect("a feasible coalition");
+                let got = selected_value(&sc, &model, weights, objective);
+                let case = format!("{robots} robots, seed {seed}: selected {objective:?} {got}");
+                assert!(
+                    got >= best.lower_bound - 1e-6,
+                    "{case} below the certificate {}",
+                    best.lower_bound
+                );
+                assert!(
+                    (got - best.value).abs() <= 1e-9 * best.value.max(1.0),
+                    "{case}, the oracle's optimum {}",
+                    best.value
+                );
+                cases += 1;
             }
-        }
-    }
-}
-
-/// Coverage `subtasks`: under robot-count weight 1 the selected coalition has
-/// the fewest members possible, the minimum proven by the type programs' bound
-/// (every team's own fewest members, summed, met by a coalition).
-#[test]
-fn count_weight_selects_the_smallest_in_subtasks_coverage() {
-    let types_only = ExactLimits {
-        candidates: Some(0),
-        ..ExactLimits::default()
-    };
-    for (robots, demand) in [(1000, 4), (5000, 10), (10_000, 20)] {
-        for seed in 1..=3 {
-            let mut sc = generate(robots, seed, demand);
-            sc.task.coverage = Coverage::Subtasks;
-            let c = filter_robots(&sc.robots, sc.task.min_battery);
-            let p = Problem::new(&sc.robots, &c, &sc.task, FeasibilityWeights::default());
-            let smallest = min_count(&p, &types_only).expect("smallest");
-            let count = smallest.best.expect("a smallest coalition").eval.point[2];
-            assert_eq!(
-                count, smallest.bound,
-                "{robots} robots, seed {seed}: not proven"
-            );
-            sc.task.criteria_weights = CriteriaWeights {
-                time: 0.0,
-                cost: 0.0,
-                robots: 1.0,
-            };
-            for front in MODES {
-                let out = solve(&sc.robots, &sc.task, &config(front));
-                let sel = out.selected.expect("selected");
+            if robots == 1000 {
+                // The default solve's front holds both (the late exact seeds).
+                let (cost, count) = front_least(&sc, &model);
+                let best = |o| optimum(&model, o).expect("feasible").value;
+                assert!(
+                    (cost - best(Objective::Cost)).abs() < 1e-9,
+                    "seed {seed}: front's least cost {cost}"
+                );
                 assert_eq!(
-                    sel.robot_count as f64, count,
-                    "{robots} robots, seed {seed}, {front}: selected count vs smallest"
+                    count,
+                    best(Objective::Count),
+                    "seed {seed}: front's fewest members"
                 );
             }
         }
     }
+    assert_eq!(cases, 3 * 3 * 2);
+}
+
+/// The least cost and the fewest members on the front of the default solve,
+/// each front coalition passing the model check.
+fn front_least(sc: &Scenario, model: &Model) -> (f64, f64) {
+    let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
+    assert!(!out.front.is_empty());
+    for c in &out.front {
+        let teams = match sc.task.coverage {
+            Coverage::Task => vec![model.index(&c.robots)],
+            Coverage::Subtasks => c.subtasks.iter().map(|s| model.index(&s.robots)).collect(),
+        };
+        if let Err(e) = model.check(&teams) {
+            panic!("a front coalition fails the model check: {e}");
+        }
+    }
+    let least = |f: &dyn Fn(&CoalitionSummary) -> f64| {
+        out.front.iter().map(f).fold(f64::INFINITY, f64::min)
+    };
+    (least(&|c| c.cost), least(&|c| c.robot_count as f64))
+}
+
+/// The selected coalition's cost or count under `weights`, the same in both
+/// front modes (each selection passing the model check).
+fn selected_value(
+    sc: &Scenario,
+    model: &Model,
+    weights: CriteriaWeights,
+    objective: Objective,
+) -> f64 {
+    let values: Vec<f64> = MODES
+        .iter()
+        .map(|&front| {
+            let (sel, _) = selected_teams(sc, model, weights, front);
+            match objective {
+                Objective::Cost => sel.cost,
+                Objective::Count => sel.robot_count as f64,
+            }
+        })
+        .collect();
+    assert!(
+        (values[0] - values[1]).abs() <= 1e-9 * values[0].max(1.0),
+        "{objective:?}: full front {} vs answer mode {}",
+        values[0],
+        values[1]
+    );
+    values[0]
+}
+
+/// Coverage `subtasks` (teams are disjoint): under robot-count weight 1 the
+/// selected coalition passes the model check and meets the certificate
+/// "every team's own fewest members, summed" (each team's minimum by the
+/// oracle alone), so no coalition has fewer members; under cost weight 1 its
+/// cost is at least the teams' own cheapest, summed, and on 1,000 robots it is
+/// the oracle's cheapest of the whole program.
+#[test]
+fn cost_and_count_weights_select_the_cheapest_and_smallest_in_subtasks_coverage() {
+    let mut cases = 0;
+    for (robots, demand) in [(1000, 4), (5000, 10), (10_000, 20)] {
+        for seed in 1..=3 {
+            let mut sc = generate(robots, seed, demand);
+            sc.task.coverage = Coverage::Subtasks;
+            let model = Model::new(&sc.robots, &sc.task);
+            let alone = |objective| -> f64 {
+                (0..model.teams.len())
+                    .map(|t| optimum(&model.alone(t), objective).expect("a team").value)
+                    .sum()
+            };
+            let case = format!("{robots} robots, seed {seed}");
+            let count = selected_value(&sc, &model, COUNT, Objective::Count);
+            assert_eq!(
+                count,
+                alone(Objective::Count),
+                "{case}: selected count vs the teams' fewest, summed"
+            );
+            let cost = selected_value(&sc, &model, COST, Objective::Cost);
+            assert!(
+                cost >= alone(Objective::Cost) - 1e-9,
+                "{case}: cost {cost} below the teams' cheapest"
+            );
+            if robots == 1000 {
+                let best = optimum(&model, Objective::Cost).expect("a feasible coalition");
+                assert!(
+                    (cost - best.value).abs() <= 1e-9 * best.value,
+                    "{case}: cost {cost} vs {best:?}"
+                );
+            }
+            cases += 1;
+        }
+    }
+    assert_eq!(cases, 3 * 3);
+}
+
+/// Every coalition of the default solve's front is Pareto-optimal, checked
+/// by the oracle alone (not by the exact front the interior's own tests
+/// compare with), on the interior tests' scenarios (400 robots, coverage
+/// `task`): with its time and its count as limits no coalition is cheaper;
+/// with its time and cost as limits none has fewer members; and with a time
+/// strictly below its own none costs as little with as few members.
+#[test]
+fn every_front_coalition_is_pareto_optimal() {
+    let mut checked = 0;
+    for seed in 1..=3 {
+        let mut sc = generate(400, seed, 3);
+        sc.task.coverage = Coverage::Task;
+        let out = solve(&sc.robots, &sc.task, &SolverConfig::default());
+        assert!(
+            out.front.len() >= 10,
+            "seed {seed}: {} points",
+            out.front.len()
+        );
+        for c in &out.front {
+            let limited = |time: f64, robots: usize, cost: f64| {
+                let mut t = sc.task.clone();
+                (t.max_time, t.max_robots, t.max_cost) = (time, robots, cost);
+                t
+            };
+            let case = format!("seed {seed}: {:?}", c.point());
+            let task = limited(c.time * (1.0 + 1e-12), c.robot_count, sc.task.max_cost);
+            let model = Model::new(&sc.robots, &task);
+            if let Err(e) = model.check(&[model.index(&c.robots)]) {
+                panic!("{case}: fails the model check: {e}");
+            }
+            let cheapest = optimum(&model, Objective::Cost).expect("the coalition itself");
+            assert!(
+                cheapest.value >= c.cost - 1e-9,
+                "{case}: {} is cheaper",
+                cheapest.value
+            );
+            let task = limited(
+                c.time * (1.0 + 1e-12),
+                c.robot_count,
+                c.cost * (1.0 + 1e-12),
+            );
+            let fewest = optimum(&Model::new(&sc.robots, &task), Objective::Count).expect("itself");
+            assert_eq!(fewest.value, c.robot_count as f64, "{case}: fewer members");
+            let task = limited(
+                c.time * (1.0 - 1e-12),
+                c.robot_count,
+                c.cost * (1.0 + 1e-12),
+            );
+            let sooner = optimum(&Model::new(&sc.robots, &task), Objective::Cost);
+            assert!(sooner.is_none(), "{case}: as cheap and sooner: {sooner:?}");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 30);
 }

@@ -7,5 +7,6 @@ mod eval;
 mod extremes;
 mod fuzz;
 mod golden;
+mod oracle;
 mod plan;
 mod waves;
