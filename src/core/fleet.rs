@@ -1,5 +1,5 @@
 //! Fleet state: what the node knows about every robot, and each robot's state
-//! machine (spec `ros-interface.md`, "Behaviour").
+//! machine (docs/interface.md, "Behaviour").
 //!
 //! Nothing here knows about ROS: the adapter converts messages into the plain
 //! update types below and publishes the [`Transition`]s every change returns.

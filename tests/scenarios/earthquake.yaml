@@ -1,7 +1,8 @@
 # An earthquake: 300 robots (a spread-out fleet and a depot), four sites
 # requested within a minute, members that go silent or break down on their
 # way (the node repairs each coalition with an idle robot, which drives to the
-# site), the silent ones coming back later, and every site's work done.
+# site), the silent ones coming back later, and every site's work done. The
+# hospital is the most urgent (priority 3, a deadline), the market the least.
 # Run: launch_scripts/scenario.sh tests/scenarios/earthquake.yaml [--speed K] [--out DIR]
 name: earthquake
 description: four sites after an earthquake; failures on the way and their repairs
@@ -24,6 +25,8 @@ timeline:
   - at: 5
     request:
       id: quake-hospital
+      priority: 3
+      deadline: 900         # seconds: the last member there by then
       target: [700, 750, 0]
       max_robots: 20
       subtasks:
@@ -33,6 +36,7 @@ timeline:
   - at: 10
     request:
       id: quake-school
+      priority: 2
       target: [250, 800, 0]
       max_robots: 20
       subtasks:
@@ -41,6 +45,7 @@ timeline:
   - at: 20
     request:
       id: quake-bridge
+      priority: 1
       target: [800, 200, 0]
       max_robots: 15
       subtasks:
@@ -49,6 +54,7 @@ timeline:
   - at: 60
     request:
       id: quake-market
+      priority: 0
       target: [450, 450, 0]
       max_robots: 10
       subtasks:

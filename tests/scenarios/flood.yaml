@@ -26,6 +26,7 @@ timeline:
     area: [100, 100, 900, 900]   # each target uniform in this rectangle (seeded)
     request:
       id: "flood-{i}"
+      priority: 1
       max_robots: 4
       subtasks:
         - {name: sandbags, sensing: [0, 0, 0], actuating: [2, 0, 0], duration: 30}
@@ -35,12 +36,14 @@ timeline:
     area: [200, 200, 800, 800]
     request:
       id: "pump-{i}"
+      priority: 0
       max_robots: 4
       subtasks:
         - {name: pump, sensing: [1, 0, 0], actuating: [0, 2, 1], duration: 45}
   - at: 10
     request:
       id: evacuate-all
+      priority: 2
       target: [500, 500, 0]
       subtasks:
         - {name: boats, sensing: [0, 0, 0], actuating: [0, 0, 5000], duration: 60}
