@@ -16,7 +16,8 @@ use std::time::Duration;
 /// Which planner `coalition plan` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Planner {
-    /// Constructive plans by priority and regret, improved by local moves.
+    /// Constructive plans by priority and regret, improved by local moves;
+    /// the exact joint program on small waves.
     Planner,
     /// First come, first served (the baseline).
     Fcfs,
@@ -30,7 +31,8 @@ pub struct PlanArgs {
     /// The planner [default: planner].
     #[arg(long, value_enum, default_value_t = Planner::Planner)]
     pub algorithm: Planner,
-    /// Planning budget in seconds [default: 0.8].
+    /// Wall-time safety cap in seconds [default: 2]; the plan itself stops at
+    /// a work budget, so it is the same on any machine unless the cap is hit.
     #[arg(long, value_parser = parse_seconds)]
     pub time_limit: Option<Duration>,
     /// Write the plan file here.

@@ -33,6 +33,7 @@
 //! - J.-F. Cordeau, G. Laporte et al. / Potvin and Rousseau, regret-based
 //!   insertion heuristics (serve first the request that loses most by waiting).
 pub mod check;
+pub mod exact;
 pub mod fcfs;
 pub mod planner;
 pub mod scenario;

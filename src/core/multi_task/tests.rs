@@ -166,3 +166,24 @@ fn bad_fields_are_named() {
     let back = MultiScenario::from_json(&s.to_value().expect("v").to_string()).expect("round trip");
     assert_eq!(back, s);
 }
+
+#[test]
+fn the_same_wave_gives_the_same_plan_twice() {
+    for (robots, tasks) in [(100, 5), (200, 10)] {
+        let s = generate_multi(
+            robots,
+            2,
+            2,
+            MultiSpec {
+                tasks,
+                levels: 2,
+                deadline: None,
+            },
+        );
+        let cfg = PlannerConfig::default();
+        let mut a = plan(&s, &cfg);
+        let mut b = plan(&s, &cfg);
+        (a.seconds, b.seconds) = (0.0, 0.0);
+        assert_eq!(a, b, "{robots} robots, {tasks} tasks");
+    }
+}
