@@ -15,12 +15,13 @@
 //!   time, then the summed cost);
 //! - [`check`]: a feasibility check of a plan written against the spec, not
 //!   against [`crate::core::problem::Problem`], so that it can judge the planners;
-//! - [`fcfs`]: the baseline; [`planner`]: the default planner of `coalition plan`.
+//! - [`fcfs`]: the baseline; [`planner`]: the default planner of `coalition plan`;
+//! - [`exact`]: the exact joint 0-1 program, in the spec's order.
 //!
-//! What is proven: nothing about optimality of the joint plan; every plan the
-//! planners return passes [`check`] (they re-check and drop what fails), and a
-//! single task is answered exactly as [`crate::core::solve::solve`] answers it.
-//! `optimal` in the plan file is therefore always false.
+//! What is proven: a plan is optimal (`optimal` in the plan file) only when the
+//! exact joint program finished on it; every plan the planners return passes
+//! [`check`] (they re-check and drop what fails), and a single task is answered
+//! exactly as [`crate::core::solve::solve`] answers it.
 //!
 //! # References
 //!
@@ -71,7 +72,7 @@ pub struct Plan {
     pub algorithm: String,
     /// Planning wall time, seconds.
     pub seconds: f64,
-    /// True only when no plan is proven better (never claimed today).
+    /// True only when no plan is better (the exact joint program finished).
     pub optimal: bool,
     /// Tasks given a coalition.
     pub staffed: usize,

@@ -106,3 +106,24 @@ fn bad_multi_task_input_names_the_field() {
     );
     assert_eq!(err.trim_end().lines().count(), 1);
 }
+
+#[test]
+fn planning_twice_gives_the_same_plan_file_but_its_seconds() {
+    let dir = scratch("twice");
+    let multi = dir.join("multi.json");
+    let m = multi.to_str().expect("utf-8");
+    ok(&run(&[
+        "generate", "--robots", "150", "--seed", "4", "--tasks", "8", "--out", m,
+    ]));
+    let plans: Vec<Value> = (0..2)
+        .map(|_| {
+            let o = run(&["plan", m, "--json"]);
+            ok(&o);
+            let mut v: Value = serde_json::from_slice(&o.stdout).expect("json");
+            assert!(v["seconds"].as_f64().is_some_and(|s| s >= 0.0));
+            v["seconds"] = Value::Null;
+            v
+        })
+        .collect();
+    assert_eq!(plans[0], plans[1]);
+}

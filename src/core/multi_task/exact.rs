@@ -37,9 +37,12 @@
 //! 2. With every level held: minimize the summed arrival. Here a task's
 //!    candidates are cut at `UB - (sum of the N - 1 smallest lower bounds of
 //!    the other tasks)`, `UB` the known plan's summed arrival, `N` the tasks
-//!    staffed and a task's lower bound the arrival of the shortest prefix of
-//!    its candidates that passes the test above: a plan using a later robot is
-//!    slower than `UB`.
+//!    staffed and a task's lower bound the arrival of its shortest feasible
+//!    prefix of candidates by arrival (its fastest coalition alone; a prefix
+//!    the teams' search cannot decide counts as feasible): a plan using a
+//!    later robot is slower than `UB`. When every task is staffed, tasks whose
+//!    cut candidates share no robot form independent groups, each solved alone
+//!    with its own tighter cut (module `split`).
 //! 3. With the sum held (within 1e-9 relative): minimize the summed cost.
 //!
 //! Every program is warm-started with the best plan known (the caller's, or an
@@ -66,6 +69,7 @@
 //! - L. A. Wolsey, "Integer Programming", Wiley 1998, sec. 1.5 (the
 //!   incremental formulation of a maximum over ordered values).
 mod program;
+mod split;
 #[cfg(test)]
 mod tests;
 
@@ -167,7 +171,7 @@ impl TaskData {
             lower: None,
             lower_rank: None,
         };
-        data.lower_rank = data.lower_bound();
+        data.lower_rank = data.lower_bound().map(|r| data.first_feasible(r));
         data.lower = data.lower_rank.map(|r| data.problem.time_of(data.ranks[r]));
         data
     }
@@ -196,6 +200,25 @@ impl TaskData {
             }
         }
         None
+    }
+
+    /// The first rank from `from` whose prefix is feasible or undecided by the
+    /// teams' search (then no coalition arrives before that rank's arrival:
+    /// every shorter prefix was decided infeasible, and feasibility only grows
+    /// with members).
+    fn first_feasible(&self, from: usize) -> usize {
+        let mut scratch = Scratch::default();
+        let mut prefix: Vec<u32> = self.ranks[..from].iter().map(|&c| c as u32).collect();
+        for r in from..self.ranks.len() {
+            prefix.push(self.ranks[r] as u32);
+            let gave_up = scratch.team_stats().gave_up;
+            if self.problem.evaluate(&prefix, &mut scratch).feasible
+                || scratch.team_stats().gave_up > gave_up
+            {
+                return r;
+            }
+        }
+        from
     }
 
     /// A coalition summary's `(candidate, team)` pairs (`fleet`: the fleet's
@@ -250,13 +273,20 @@ impl Known {
         }
     }
 
-    fn offer(&mut self, tasks: &[TaskData], solved: &Solved) {
-        if let Some(best) = &solved.best {
-            let other = Known::new(tasks, Program::candidates(tasks, best.clone()));
-            if other.score.compare(&self.score).is_gt() {
-                *self = other;
-            }
+    /// `sel` replaces the known plan when it is better.
+    fn offer(&mut self, tasks: &[TaskData], sel: Vec<Option<Selection>>) {
+        let other = Known::new(tasks, sel);
+        if other.score.compare(&self.score).is_gt() {
+            *self = other;
         }
+    }
+
+    /// Task `t`'s arrival in the known plan (0 when unstaffed).
+    fn time(&self, tasks: &[TaskData], t: usize) -> f64 {
+        self.sel[t].as_ref().map_or(0.0, |s| {
+            let members: Vec<u32> = s.iter().map(|p| p.0).collect();
+            tasks[t].problem.objectives(&members)[0]
+        })
     }
 
     fn staffed(&self, tasks: &[TaskData], level: u32) -> usize {
@@ -279,9 +309,11 @@ struct Run<'a> {
 }
 
 impl Run<'_> {
-    /// Solves one program; `None` when the wall cap has passed.
+    /// Solves one program over the tasks `set` (`cut[j]`: the candidates of
+    /// `set[j]`); `None` when the wall cap has passed.
     fn solve(
         &mut self,
+        set: &[usize],
         cut: &[usize],
         obj: Objective,
         fixed: &Fixed,
@@ -290,11 +322,17 @@ impl Run<'_> {
         if left.is_zero() {
             return Ok(None);
         }
-        let program = Program::build(self.tasks, self.fleet, cut, obj, fixed);
+        let sub: Vec<&TaskData> = set.iter().map(|&t| &self.tasks[t]).collect();
+        let hint: Vec<Option<Selection>> = set.iter().map(|&t| self.known.sel[t].clone()).collect();
+        let program = Program::build(&sub, self.fleet, cut, obj, fixed);
         self.programs += 1;
-        let solved = program.solve(self.tasks, Some(&self.known.sel), self.limits.nodes, left)?;
-        if let Some(s) = &solved {
-            self.known.offer(self.tasks, s);
+        let solved = program.solve(&sub, Some(&hint), self.limits.nodes, left)?;
+        if let Some(best) = solved.as_ref().and_then(|s| s.best.clone()) {
+            let mut sel = self.known.sel.clone();
+            for (&t, s) in set.iter().zip(Program::candidates(&sub, best)) {
+                sel[t] = s;
+            }
+            self.known.offer(self.tasks, sel);
         }
         Ok(solved)
     }
@@ -305,6 +343,7 @@ impl Run<'_> {
         levels.sort_unstable_by(|a, b| b.cmp(a));
         levels.dedup();
         let full: Vec<usize> = self.tasks.iter().map(|d| d.ranks.len()).collect();
+        let all: Vec<usize> = (0..self.tasks.len()).collect();
         for level in levels {
             let most = self
                 .tasks
@@ -312,7 +351,7 @@ impl Run<'_> {
                 .filter(|d| d.priority == level && d.lower.is_some())
                 .count();
             if self.known.staffed(self.tasks, level) < most {
-                let solved = self.solve(&full, Objective::Staff(level), fixed)?;
+                let solved = self.solve(&all, &full, Objective::Staff(level), fixed)?;
                 if !solved.as_ref().is_some_and(|s| s.proven) {
                     let b = solved.map_or(most, |s| ((-s.bound) + 1e-6).floor().max(0.0) as usize);
                     bound.levels.push((level, b.min(most)));
@@ -326,15 +365,17 @@ impl Run<'_> {
         Ok(true)
     }
 
-    /// The candidates a plan no slower than the known one can use.
-    fn cuts(&self) -> Vec<usize> {
-        let ub = self.known.score.sum_time;
-        let n: usize = self.known.sel.iter().filter(|s| s.is_some()).count();
-        (0..self.tasks.len())
-            .map(|t| {
-                let mut others: Vec<f64> = (0..self.tasks.len())
-                    .filter(|&o| o != t)
-                    .filter_map(|o| self.tasks[o].lower)
+    /// The candidates of the tasks `set` a plan no slower than the known one
+    /// on them can use (`cut[j]` for `set[j]`).
+    fn cuts(&self, set: &[usize]) -> Vec<usize> {
+        let ub: f64 = set.iter().map(|&t| self.known.time(self.tasks, t)).sum();
+        let n = set.iter().filter(|&&t| self.known.sel[t].is_some()).count();
+        set.iter()
+            .map(|&t| {
+                let mut others: Vec<f64> = set
+                    .iter()
+                    .filter(|&&o| o != t)
+                    .filter_map(|&o| self.tasks[o].lower)
                     .collect();
                 others.sort_by(f64::total_cmp);
                 let rest: f64 = others.iter().take(n.saturating_sub(1)).sum();
@@ -348,20 +389,34 @@ impl Run<'_> {
             .collect()
     }
 
-    /// Stages 2 and 3; `Ok(true)` when both finished.
-    fn sums(&mut self, fixed: &mut Fixed, bound: &mut JointBound) -> Result<bool, JointError> {
-        let cut = self.cuts();
-        let Some(time) = self.solve(&cut, Objective::Time, fixed)? else {
-            return Ok(false);
+    /// Stages 2 and 3, over independent groups of tasks when every task is
+    /// staffed ([`split`]); `Ok(true)` when all finished.
+    fn sums(&mut self, fixed: &Fixed, bound: &mut JointBound) -> Result<bool, JointError> {
+        let all: Vec<usize> = (0..self.tasks.len()).collect();
+        let parts = if self.known.sel.iter().all(Option::is_some) {
+            split::parts(self, all)
+        } else {
+            let cut = self.cuts(&all);
+            vec![(all, cut)]
         };
-        bound.sum_time = Some(time.bound);
-        if !time.proven {
-            return Ok(false);
+        let (mut proven, mut lower) = (true, 0.0);
+        for (set, cut) in parts {
+            let mut f = split::fixed_for(self.tasks, &set, fixed);
+            let Some(time) = self.solve(&set, &cut, Objective::Time, &f)? else {
+                return Ok(false);
+            };
+            lower += time.bound;
+            if !time.proven {
+                proven = false;
+                continue;
+            }
+            f.time = Some(time.value + HOLD * (1.0 + time.value.abs()));
+            proven &= self
+                .solve(&set, &cut, Objective::Cost, &f)?
+                .is_some_and(|s| s.proven);
         }
-        fixed.time = Some(time.value + HOLD * (1.0 + time.value.abs()));
-        Ok(self
-            .solve(&cut, Objective::Cost, fixed)?
-            .is_some_and(|s| s.proven))
+        bound.sum_time = Some(lower);
+        Ok(proven)
     }
 }
 
@@ -403,7 +458,7 @@ pub fn joint(
         programs: 0,
     };
     let (mut fixed, mut bound) = (Fixed::default(), JointBound::default());
-    let optimal = run.staff(&mut fixed, &mut bound)? && run.sums(&mut fixed, &mut bound)?;
+    let optimal = run.staff(&mut fixed, &mut bound)? && run.sums(&fixed, &mut bound)?;
     let programs = run.programs;
     let selected = summaries(scenario, &tasks, run.known.sel)?;
     Ok(JointOutcome {

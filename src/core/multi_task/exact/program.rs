@@ -59,7 +59,7 @@ impl Program {
     /// The base program over `tasks` (candidates of rank `< cut[t]` only), with
     /// `objective` and the stage's `fixed` constraints.
     pub fn build(
-        tasks: &[TaskData],
+        tasks: &[&TaskData],
         fleet: usize,
         cut: &[usize],
         objective: Objective,
@@ -84,7 +84,7 @@ impl Program {
         p
     }
 
-    fn fix(&mut self, tasks: &[TaskData], fixed: &Fixed) {
+    fn fix(&mut self, tasks: &[&TaskData], fixed: &Fixed) {
         for &(level, n) in &fixed.levels {
             let terms: Vec<(Variable, f64)> = tasks
                 .iter()
@@ -105,7 +105,7 @@ impl Program {
     }
 
     /// The warm start of `known` (per task: candidate and team pairs).
-    fn hint(&self, tasks: &[TaskData], known: &[Option<Selection>]) -> Vec<(Variable, f64)> {
+    fn hint(&self, tasks: &[&TaskData], known: &[Option<Selection>]) -> Vec<(Variable, f64)> {
         let mut out = Vec::new();
         for ((v, data), sel) in self.vars.iter().zip(tasks).zip(known) {
             let chosen: Vec<(usize, u16)> = sel
@@ -128,7 +128,7 @@ impl Program {
     /// Solves within `nodes` branch-and-bound nodes and `time` (the safety cap).
     pub fn solve(
         &self,
-        tasks: &[TaskData],
+        tasks: &[&TaskData],
         known: Option<&[Option<Selection>]>,
         nodes: u64,
         time: Duration,
@@ -175,7 +175,7 @@ impl Program {
     }
 
     /// Maps the ranks of a read solution back to candidate indices.
-    pub fn candidates(tasks: &[TaskData], sel: Vec<Option<Selection>>) -> Vec<Option<Selection>> {
+    pub fn candidates(tasks: &[&TaskData], sel: Vec<Option<Selection>>) -> Vec<Option<Selection>> {
         sel.into_iter()
             .zip(tasks)
             .map(|(s, d)| {
