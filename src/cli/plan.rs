@@ -35,6 +35,10 @@ pub struct PlanArgs {
     /// a work budget, so it is the same on any machine unless the cap is hit.
     #[arg(long, value_parser = parse_seconds)]
     pub time_limit: Option<Duration>,
+    /// Work budget: fastest-coalition searches [default: 120 per squared
+    /// task, at most 12000].
+    #[arg(long)]
+    pub searches: Option<u64>,
     /// Write the plan file here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -52,10 +56,16 @@ pub fn read_multi(path: &Path) -> Result<MultiScenario, CliError> {
     })
 }
 
-/// Runs the chosen planner with the command line's budget.
-pub fn run_planner(scenario: &MultiScenario, algorithm: Planner, budget: Option<Duration>) -> Plan {
+/// Runs the chosen planner with the command line's safety cap and work budget.
+pub fn run_planner(
+    scenario: &MultiScenario,
+    algorithm: Planner,
+    budget: Option<Duration>,
+    searches: Option<u64>,
+) -> Plan {
     let cfg = PlannerConfig {
         budget: budget.unwrap_or(DEFAULT_BUDGET),
+        searches,
         ..PlannerConfig::default()
     };
     match algorithm {
@@ -67,7 +77,7 @@ pub fn run_planner(scenario: &MultiScenario, algorithm: Planner, budget: Option<
 /// `coalition plan`.
 pub fn plan_cmd(args: &PlanArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
     let scenario = read_multi(&args.scenario)?;
-    let plan = run_planner(&scenario, args.algorithm, args.time_limit);
+    let plan = run_planner(&scenario, args.algorithm, args.time_limit, args.searches);
     if let Some(path) = &args.out {
         files::write_json(path, &plan)?;
     }

@@ -168,7 +168,7 @@ fn run_case(c: &Case, out: &mut String, totals: &mut Totals, limit: Option<Durat
     );
     let plans: Vec<Plan> = [Planner::Fcfs, Planner::Planner]
         .into_iter()
-        .map(|a| run_planner(&scenario, a, None))
+        .map(|a| run_planner(&scenario, a, None, None))
         .collect();
     let best = limit.and_then(|l| exact(&scenario, &plans[1], l));
     for (i, plan) in plans.iter().chain(best.iter().map(|b| &b.0)).enumerate() {
