@@ -16,7 +16,8 @@ use std::time::Duration;
 /// Which planner `coalition plan` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Planner {
-    /// Constructive plans by priority and regret, improved by local moves.
+    /// Constructive plans by priority and regret, improved by local moves;
+    /// the exact joint program on small waves.
     Planner,
     /// First come, first served (the baseline).
     Fcfs,
@@ -30,9 +31,14 @@ pub struct PlanArgs {
     /// The planner [default: planner].
     #[arg(long, value_enum, default_value_t = Planner::Planner)]
     pub algorithm: Planner,
-    /// Planning budget in seconds [default: 0.8].
+    /// Wall-time safety cap in seconds [default: 2]; the plan itself stops at
+    /// a work budget, so it is the same on any machine unless the cap is hit.
     #[arg(long, value_parser = parse_seconds)]
     pub time_limit: Option<Duration>,
+    /// Work budget: fastest-coalition searches [default: 120 per squared
+    /// task, at most 12000].
+    #[arg(long)]
+    pub searches: Option<u64>,
     /// Write the plan file here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -50,10 +56,16 @@ pub fn read_multi(path: &Path) -> Result<MultiScenario, CliError> {
     })
 }
 
-/// Runs the chosen planner with the command line's budget.
-pub fn run_planner(scenario: &MultiScenario, algorithm: Planner, budget: Option<Duration>) -> Plan {
+/// Runs the chosen planner with the command line's safety cap and work budget.
+pub fn run_planner(
+    scenario: &MultiScenario,
+    algorithm: Planner,
+    budget: Option<Duration>,
+    searches: Option<u64>,
+) -> Plan {
     let cfg = PlannerConfig {
         budget: budget.unwrap_or(DEFAULT_BUDGET),
+        searches,
         ..PlannerConfig::default()
     };
     match algorithm {
@@ -65,7 +77,7 @@ pub fn run_planner(scenario: &MultiScenario, algorithm: Planner, budget: Option<
 /// `coalition plan`.
 pub fn plan_cmd(args: &PlanArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
     let scenario = read_multi(&args.scenario)?;
-    let plan = run_planner(&scenario, args.algorithm, args.time_limit);
+    let plan = run_planner(&scenario, args.algorithm, args.time_limit, args.searches);
     if let Some(path) = &args.out {
         files::write_json(path, &plan)?;
     }
