@@ -87,3 +87,54 @@ def test_an_unreachable_deadline_is_infeasible_with_the_earliest_arrival(rig):
     a = rig.solve(req)
     assert_status(a, CoalitionAssignment.INFEASIBLE)
     assert "deadline 50 s: the earliest arrival found is 100.0 s" in a.reason, a.reason
+
+
+def test_a_wave_is_answered_as_coalition_plan_plans_it(rig, tmp_path):
+    """The node's answers to a wave equal the plan `coalition plan` makes of
+    the same robots and tasks (the same planner, reproducible by its work
+    budget), task by task."""
+    import json
+    import subprocess
+
+    from harness.node_proc import REPO_ROOT
+
+    robots = generate_robots(60, seed=73)
+    for r in robots:
+        r.battery = 0.9  # exact in float32, so the node's fleet equals the file's
+    rig.start_node(["-p", "planning_window_s:=0.5"])
+    rig.start_fleet(robots)
+    rig.wait_ready()
+    tasks = []
+    for k in range(6):
+        tasks.append({
+            "id": f"t-same-{k}", "target": [150.0 * k, 800.0 - 120.0 * k, 0.0], "priority": k % 2,
+            "subtasks": [{"name": "a", "sensing": [2.0, 1.0, 0.0], "actuating": [0.0, 1.0, 1.0]},
+                         {"name": "b", "sensing": [0.0, 1.0, 2.0], "actuating": [1.0, 0.0, 0.0]}],
+            "locational_constraints": [], "max_robots": 10, "max_time": 1e9, "max_cost": 1e9,
+            "min_battery": 0.0, "criteria_weights": {"time": 1.0, "cost": 0.0, "robots": 0.0},
+            "coverage": "subtasks"})
+    scenario = tmp_path / "wave.json"
+    by_id = sorted(robots, key=lambda r: r.id)  # the node's snapshot is sorted by id
+    scenario.write_text(json.dumps({"robots": [r.to_json() for r in by_id], "tasks": tasks}))
+    out = tmp_path / "plan.json"
+    subprocess.run([str(REPO_ROOT / "target" / "release" / "coalition"), "plan", str(scenario), "--out", str(out)],
+                   check=True, capture_output=True)
+    plan = {t["id"]: t for t in json.loads(out.read_text())["tasks"]}
+    mark = rig.outputs.assignments.mark()
+    for t in tasks:
+        rig.tasks.send(make_request(t["id"], [(s["name"], s["sensing"], s["actuating"]) for s in t["subtasks"]],
+                                    target=t["target"], max_robots=10, max_time=1e9, max_cost=1e9,
+                                    min_battery=0.0, weights=(1.0, 0.0, 0.0), coverage="subtasks",
+                                    priority=t["priority"]))
+    staffed = 0
+    for t in tasks:
+        a = rig.outputs.wait_assignment(t["id"], timeout=60.0, since=mark)
+        line = plan[t["id"]]
+        if line["selected"] is None:
+            assert_status(a, CoalitionAssignment.INFEASIBLE)
+            continue
+        staffed += 1
+        assert_status(a, CoalitionAssignment.ASSIGNED)
+        assert sorted(a.robot_ids) == sorted(line["selected"]["robots"]), t["id"]
+        assert abs(a.time - line["selected"]["time"]) <= 1e-6 * max(1.0, a.time), t["id"]
+    assert staffed > 0, "the plan staffs some task"
