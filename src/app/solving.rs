@@ -445,29 +445,8 @@ impl App {
         now: f64,
         out: &mut Vec<Output>,
     ) -> Option<(Attempt, Vec<Robot>)> {
-        if let Some(prev) = self.answered.get(&req.task_id) {
-            let again = prev.request == *req;
-            let prev_answer = prev.answer.clone();
-            if again {
-                debug!(
-                    "task {:?}: same request again, stored answer ({}, revision {}) published again",
-                    req.task_id,
-                    prev_answer.status.name(),
-                    prev_answer.revision
-                );
-                self.answer(req, prev_answer, false, None, Vec::new(), out);
-            } else {
-                let v = Verdict::Rejected {
-                    field: "task_id".into(),
-                    message: format!(
-                        "task id {:?} was already answered ({}) for a different request; use a new task id",
-                        req.task_id,
-                        prev_answer.status.name()
-                    ),
-                };
-                let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm.to_string());
-                self.answer(req, a, false, None, Vec::new(), out);
-            }
+        if self.answered.contains_key(&req.task_id) {
+            self.answer_again(req, params, out);
             return None;
         }
         let task = match to_task(req, self.fleet.dims(), params) {
@@ -501,6 +480,36 @@ impl App {
         let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm.to_string());
         self.answer(req, a, true, None, Vec::new(), out);
         None
+    }
+
+    /// A request whose task id is answered: the stored answer again when it
+    /// is the same request, else `REJECTED` naming `task_id`.
+    fn answer_again(&mut self, req: &Request, params: &Params, out: &mut Vec<Output>) {
+        let Some(prev) = self.answered.get(&req.task_id) else {
+            return;
+        };
+        let again = prev.request == *req;
+        let prev_answer = prev.answer.clone();
+        if again {
+            debug!(
+                "task {:?}: same request again, stored answer ({}, revision {}) published again",
+                req.task_id,
+                prev_answer.status.name(),
+                prev_answer.revision
+            );
+            self.answer(req, prev_answer, false, None, Vec::new(), out);
+            return;
+        }
+        let v = Verdict::Rejected {
+            field: "task_id".into(),
+            message: format!(
+                "task id {:?} was already answered ({}) for a different request; use a new task id",
+                req.task_id,
+                prev_answer.status.name()
+            ),
+        };
+        let a = verdict_answer(&req.task_id, &v, 0, &params.algorithm.to_string());
+        self.answer(req, a, false, None, Vec::new(), out);
     }
 
     /// The end of the solve of `ticket` (`Err`: a solver failure); what is

@@ -111,8 +111,7 @@ pub(super) async fn run(cx: Context<'_>) {
     let mut requests = pin!(subs.requests.async_stream());
     let mut events = pin!(subs.events.async_stream());
     let mut timers = Timers::new(&l.current);
-    // The end of the planning window, when requests wait for it.
-    let mut wake = FutureExt::fuse(smol::Timer::never());
+    let mut wake = FutureExt::fuse(smol::Timer::never()); // the planning window's end
     l.push_status();
     info!("ready");
     loop {
@@ -143,10 +142,7 @@ pub(super) async fn run(cx: Context<'_>) {
             complete => break,
         }
         l.start_solves(&mut out);
-        if let Some(at) = l.app.wake_at(&l.current) {
-            let t = l.start + Duration::from_secs_f64(at.max(0.0));
-            wake = FutureExt::fuse(smol::Timer::at(t));
-        }
+        wake = l.wake_timer().unwrap_or(wake);
         l.after(out, draw);
     }
     l.finish(&mut durable_rx).await;
@@ -328,6 +324,13 @@ impl EventLoop<'_> {
             (timers.status, timers.check) = (t.status, t.check);
         }
         self.current = lock(self.shared).clone();
+    }
+
+    /// A timer for the end of the planning window, when requests wait for it.
+    fn wake_timer(&self) -> Option<futures::future::Fuse<smol::Timer>> {
+        let at = self.app.wake_at(&self.current)?;
+        let t = self.start + Duration::from_secs_f64(at.max(0.0));
+        Some(FutureExt::fuse(smol::Timer::at(t)))
     }
 
     /// Hands out the solves the window has room for.
