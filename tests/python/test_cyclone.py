@@ -217,3 +217,29 @@ def test_cyclone_dds_graph(mtu, tmp_path):
     finally:
         graph.fleet.stop()
         node.stop()
+
+
+def test_the_cyclone_types_have_the_fields_of_the_msg_files():
+    """Each coalition_msgs type of harness.cyclone has exactly the fields of
+    its msg/msg/*.msg file, in order (a field added to a message and not here
+    makes the node drop every sample of it)."""
+    import dataclasses
+    import re
+    from pathlib import Path
+
+    from harness import cyclone
+
+    msg_dir = Path(__file__).resolve().parents[2] / "msg" / "msg"
+    checked = 0
+    for path in sorted(msg_dir.glob("*.msg")):
+        cls = getattr(cyclone, path.stem, None)
+        if cls is None:
+            continue
+        fields = []
+        for line in path.read_text().splitlines():
+            line = line.split("#", 1)[0].strip()
+            if line and "=" not in line:
+                fields.append(re.split(r"\s+", line)[1])
+        assert [f.name for f in dataclasses.fields(cls)] == fields, path.name
+        checked += 1
+    assert checked >= 10, f"only {checked} types checked"

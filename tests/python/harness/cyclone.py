@@ -111,6 +111,8 @@ class TaskRequest(IdlStruct, typename=_msg("coalition_msgs", "TaskRequest")):
     weight_cost: float64 = 0.0
     weight_robots: float64 = 0.0
     coverage: uint8 = 0
+    priority: uint8 = 0
+    deadline: float64 = 0.0
 
 
 @dataclass
