@@ -32,6 +32,12 @@ class Clock:
     def at_monotonic(self, m):
         return m
 
+    def hold(self, key, sim_t):
+        """The test sets the time itself: a hold changes nothing."""
+
+    def release(self, key):
+        return 0.0
+
 
 class Collector:
     def __init__(self):
