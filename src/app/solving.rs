@@ -208,11 +208,7 @@ impl App {
     /// is ignored): for callers that run one solve at a time.
     pub fn next_job(&mut self, params: &Params, now: f64, out: &mut Vec<Output>) -> Option<Job> {
         let mut job = None;
-        let single = Params {
-            plan_together: false,
-            ..params.clone()
-        };
-        self.start(&single, now, out, 1, &mut |w| {
+        self.start(params, now, out, (1, false), &mut |w| {
             if let Work::Solve(j) = w {
                 job = Some(j)
             }
@@ -229,11 +225,7 @@ impl App {
         out: &mut Vec<Output>,
         mut start: impl FnMut(Job),
     ) -> usize {
-        let single = Params {
-            plan_together: false,
-            ..params.clone()
-        };
-        self.start(&single, now, out, usize::MAX, &mut |w| {
+        self.start(params, now, out, (usize::MAX, false), &mut |w| {
             if let Work::Solve(j) = w {
                 start(j)
             }
@@ -252,19 +244,21 @@ impl App {
         out: &mut Vec<Output>,
         mut start: impl FnMut(Work),
     ) -> usize {
-        self.start(params, now, out, usize::MAX, &mut start)
+        let waves = params.plan_together;
+        self.start(params, now, out, (usize::MAX, waves), &mut start)
     }
 
+    /// Starts at most `max` pieces of work, waves among them when `waves`.
     fn start(
         &mut self,
         params: &Params,
         now: f64,
         out: &mut Vec<Output>,
-        max: usize,
+        (max, waves): (usize, bool),
         start: &mut dyn FnMut(Work),
     ) -> usize {
         self.now = now;
-        let gathering = self.gathering(params, now);
+        let gathering = self.gathering(params, now) && waves;
         if self.is_holding(now) {
             return 0;
         }
@@ -286,7 +280,7 @@ impl App {
             if started >= max || self.running >= concurrency(params) {
                 break;
             }
-            if params.plan_together {
+            if waves {
                 if !self.window.is_empty() || gathering {
                     break;
                 }
@@ -339,10 +333,7 @@ impl App {
     /// needs a solve now (not answered, valid, with candidates); `None` when
     /// it is decided at its commit.
     fn prepare(&mut self, req: &Request, params: &Params, now: f64) -> Option<(Task, Vec<Robot>)> {
-        if self.answered.contains_key(&req.task_id) {
-            return None;
-        }
-        let task = to_task(req, self.fleet.dims(), params).ok()?;
+        let task = self.plannable(req, params)?;
         let robots = self.fleet.candidates(task.min_battery, now);
         (!robots.is_empty()).then_some((task, robots))
     }

@@ -45,7 +45,7 @@ pub(super) struct Gather {
 
 impl App {
     /// Notes the arrivals since the last call; true while the planning
-    /// window holds the queue.
+    /// window is open for the requests queued.
     pub(super) fn gathering(&mut self, params: &Params, now: f64) -> bool {
         if self.queue.is_empty() {
             self.gather = None;
@@ -61,7 +61,7 @@ impl App {
             g.seen = received;
             g.last = now;
         }
-        params.plan_together && self.wake_at(params).is_some_and(|t| now < t)
+        self.wake_at(params).is_some_and(|t| now < t)
     }
 
     /// When the planning window closes for the requests queued now (`None`:
@@ -171,8 +171,12 @@ impl App {
         tasks
     }
 
-    /// The task of `req` when it is to be planned (not answered, valid).
-    fn plannable(&self, req: &Request, params: &Params) -> Option<crate::core::model::Task> {
+    /// The task of `req` when it needs a solve (not answered, valid).
+    pub(super) fn plannable(
+        &self,
+        req: &Request,
+        params: &Params,
+    ) -> Option<crate::core::model::Task> {
         if self.answered.contains_key(&req.task_id) {
             return None;
         }
