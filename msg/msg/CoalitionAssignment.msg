@@ -35,3 +35,6 @@ string algorithm
 # revised assignment with the next number. A revision that cannot restore the
 # task is INFEASIBLE, lists the members that remain (still BUSY) and says why.
 uint32 revision
+# The term of the active instance that published this (clients ignore an
+# output of a lower term than the highest they have seen).
+uint32 term

@@ -18,3 +18,6 @@ uint8 to_state
 string task_id
 # Why the change happened.
 string reason
+# The term of the active instance that published this (clients ignore an
+# output of a lower term than the highest they have seen).
+uint32 term

@@ -107,8 +107,9 @@ pub fn status_code(s: Status) -> u8 {
     }
 }
 
-/// An answer as a `CoalitionAssignment`, stamped when the answer was made.
-pub fn assignment(a: &Answer) -> CoalitionAssignment {
+/// An answer as a `CoalitionAssignment` of `term`, stamped when the answer
+/// was made.
+pub fn assignment(a: &Answer, term: u32) -> CoalitionAssignment {
     CoalitionAssignment {
         header: Header {
             stamp: Time::from(a.stamp),
@@ -127,6 +128,7 @@ pub fn assignment(a: &Answer) -> CoalitionAssignment {
         solve_seconds: a.solve_seconds,
         algorithm: a.algorithm.clone(),
         revision: a.revision,
+        term,
     }
 }
 
@@ -148,8 +150,8 @@ pub fn state_code(s: RobotState) -> u8 {
     }
 }
 
-/// A transition as a `RobotStateTransition`, stamped now.
-pub fn transition(t: Transition) -> RobotStateTransition {
+/// A transition as a `RobotStateTransition` of `term`, stamped now.
+pub fn transition(t: Transition, term: u32) -> RobotStateTransition {
     RobotStateTransition {
         header: Header::now(),
         robot_id: t.robot_id,
@@ -157,6 +159,7 @@ pub fn transition(t: Transition) -> RobotStateTransition {
         to_state: state_code(t.to),
         task_id: t.task_id,
         reason: t.reason,
+        term,
     }
 }
 
@@ -275,11 +278,12 @@ mod tests {
                 stamp: crate::app::interface::Stamp { sec: 7, nanosec: 9 },
                 ..Answer::default()
             };
-            let m = assignment(&a);
+            let m = assignment(&a, 3);
             assert_eq!(m.status, code);
+            assert_eq!(m.term, 3);
             // published again (a repeat, a restart), it is the same message
             assert_eq!(m.header.stamp, Time { sec: 7, nanosec: 9 });
-            assert_eq!(m, assignment(&a));
+            assert_eq!(m, assignment(&a, 3));
         }
         let codes = [
             RobotState::Idle,

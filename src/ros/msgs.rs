@@ -271,6 +271,49 @@ message! {
 }
 
 message! {
+    /// `coalition_msgs/Leader`: one coordinator instance announcing itself.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    Leader in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// The term it is active in (a standby: the highest seen).
+        term: u32 = "uint32",
+        /// Takeover order: lower goes first.
+        instance_rank: i32 = "int32",
+        /// [`Self::ROLE_ACTIVE`], [`Self::ROLE_STANDBY`] or [`Self::ROLE_SYNCING`].
+        role: u8 = "uint8",
+        /// The last journal record written or applied.
+        journal_seq: u64 = "uint64",
+        /// The instance's fully qualified node name.
+        node_name: String = "string",
+    }
+    constants {
+        /// Answers and publishes.
+        ROLE_ACTIVE: u8 = 0, "uint8";
+        /// Holds the active's state; may take over.
+        ROLE_STANDBY: u8 = 1, "uint8";
+        /// Catching up; may not take over yet.
+        ROLE_SYNCING: u8 = 2, "uint8";
+    }
+}
+
+message! {
+    /// `coalition_msgs/JournalRecords`: consecutive journal records of the
+    /// active instance, replicated to its standbys.
+    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+    JournalRecords in PACKAGE {
+        /// Header.
+        header: Header = "std_msgs/Header",
+        /// The sender's term.
+        term: u32 = "uint32",
+        /// Sequence number of `records[0]`.
+        first_seq: u64 = "uint64",
+        /// One journal record (a JSON line) each.
+        records: Vec<String> = "string[]",
+    }
+}
+
+message! {
     /// `coalition_msgs/CoalitionAssignment`.
     #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
     CoalitionAssignment in PACKAGE {
@@ -303,6 +346,8 @@ message! {
         /// 0 for the answer to the request, then 1, 2, ... for each revision of
         /// the same task's coalition (repair after a lost or failed member).
         revision: u32 = "uint32",
+        /// The term of the active instance that published it.
+        term: u32 = "uint32",
     }
     constants {
         /// A coalition was formed and its members are BUSY.
@@ -330,6 +375,8 @@ message! {
         task_id: String = "string",
         /// Why.
         reason: String = "string",
+        /// The term of the active instance that published it.
+        term: u32 = "uint32",
     }
     constants {
         /// Available.
@@ -473,6 +520,8 @@ mod tests {
             e::<RobotStateSnapshot>(),
             e::<TaskEvent>(),
             e::<FleetStatus>(),
+            e::<Leader>(),
+            e::<JournalRecords>(),
         ]
         .into_iter()
         .collect()
@@ -830,6 +879,15 @@ mod tests {
             rec(&FleetStatus {
                 header: header(),
                 ..FleetStatus::default()
+            }),
+            rec(&Leader {
+                header: header(),
+                ..Leader::default()
+            }),
+            rec(&JournalRecords {
+                header: header(),
+                records: vec!["{}".into()],
+                ..JournalRecords::default()
             }),
         ]
     }

@@ -104,6 +104,8 @@ pub(super) struct Queues {
     pub(super) answers: smol::channel::Sender<Publish>,
     /// Marker pictures for [`publish_markers`] (bounded: one waits at most).
     pub(super) markers: smol::channel::Sender<Vec<MarkerArray>>,
+    /// The term the outputs are published in (the instance's while active).
+    pub(super) term: std::cell::Cell<u32>,
 }
 
 impl Queues {
@@ -179,10 +181,10 @@ pub(super) fn send(out: Vec<Output>, seq: Option<u64>, queues: &Queues) {
     let mut transitions = Vec::new();
     for (i, o) in out.into_iter().enumerate() {
         match o {
-            Output::Transition(t) => transitions.push(convert::transition(t)),
+            Output::Transition(t) => transitions.push(convert::transition(t, queues.term.get())),
             Output::Answer(a) => {
                 let mark = if Some(i) == last { seq } else { None };
-                let m = convert::assignment(&a);
+                let m = convert::assignment(&a, queues.term.get());
                 // Unbounded: fails only if the publishing thread is gone.
                 let _ = queues.answers.try_send(Publish::Assignment(m, mark));
             }
@@ -237,6 +239,7 @@ impl Publishing {
             answers: answers_tx,
             markers,
             queued: std::cell::Cell::new(0),
+            term: std::cell::Cell::new(0),
         };
         let p = Publishing {
             thread,

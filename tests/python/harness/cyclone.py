@@ -146,6 +146,7 @@ class CoalitionAssignment(IdlStruct, typename=_msg("coalition_msgs", "CoalitionA
     solve_seconds: float64
     algorithm: str
     revision: uint32
+    term: uint32
 
 
 @dataclass
@@ -156,6 +157,7 @@ class RobotStateTransition(IdlStruct, typename=_msg("coalition_msgs", "RobotStat
     to_state: uint8
     task_id: str
     reason: str
+    term: uint32
 
 
 @dataclass
