@@ -306,8 +306,8 @@ message! {
         header: Header = "std_msgs/Header",
         /// The sender's term.
         term: u32 = "uint32",
-        /// Sequence number of `records[0]`.
-        first_seq: u64 = "uint64",
+        /// The record that `records[0]` directly follows (0: the start).
+        after_seq: u64 = "uint64",
         /// One journal record (a JSON line) each.
         records: Vec<String> = "string[]",
     }
