@@ -86,3 +86,9 @@ coalition_node:
     markers_rate_hz: 1.0
     # frame_id of the markers: the frame the robots' positions are given in.
     markers_frame_id: map
+    # Takeover order among the node's instances under one namespace (read-only):
+    # the lowest rank among the live standbys takes over (docs/failover.md).
+    instance_rank: 0
+    # Seconds the active instance may be silent on coalition/leader before a
+    # standby takes over (0.01..60); every instance announces itself every lease / 5.
+    failover_lease_s: 0.5

@@ -103,6 +103,7 @@ use crate::core::fleet::Fleet;
 use crate::core::model::Task;
 
 mod events;
+pub mod follow;
 pub mod interface;
 pub mod journal;
 pub mod params;
@@ -111,12 +112,14 @@ mod repairs;
 pub mod request;
 mod restore;
 mod robots;
+pub mod roles;
 pub mod solving;
 pub mod waves;
 
 pub use interface::{
     Answer, Counts, Done, Event, EventKind, Job, Output, Request, Status, Team, Wave, Work,
 };
+pub use follow::Follower;
 pub use journal::Record;
 pub use params::Params;
 pub use restore::Restored;
@@ -182,6 +185,8 @@ pub struct App {
     /// Requests queued so far (the planning window sees arrivals by it).
     received: u64,
     gather: Option<waves::Gather>,
+    /// What records applied so far said to publish (a restore, a standby).
+    followed: restore::Replay,
 }
 
 impl App {
@@ -212,6 +217,7 @@ impl App {
             now: 0.0,
             received: 0,
             gather: None,
+            followed: restore::Replay::default(),
         }
     }
 

@@ -44,7 +44,7 @@
 //! answers after that mark are published again (they may or may not have gone
 //! out; a duplicate is the same answer).
 use std::fs::{File, OpenOptions};
-use std::io::{Seek, SeekFrom, Write};
+use std::io::{Seek, SeekFrom, Write as _};
 use std::path::{Path, PathBuf};
 
 use log::{error, warn};
@@ -140,6 +140,16 @@ pub enum Record {
         /// The task that took them.
         by: String,
     },
+    /// This instance became active in `term` (at start, or by taking over
+    /// from another): the journal's records after it are this term's.
+    Term {
+        /// Sequence number.
+        seq: u64,
+        /// The term.
+        term: u32,
+        /// The node name of the instance.
+        node: String,
+    },
     /// Every answer and revision up to `upto` has been handed to the middleware.
     Published {
         /// Sequence number.
@@ -158,6 +168,7 @@ impl Record {
             | Record::Event { seq, .. }
             | Record::Revision { seq, .. }
             | Record::Preempted { seq, .. }
+            | Record::Term { seq, .. }
             | Record::Published { seq, .. } => *seq,
         }
     }
@@ -166,6 +177,18 @@ impl Record {
     pub fn to_line(&self) -> Result<String, JournalError> {
         Ok(serde_json::to_string(self)?)
     }
+}
+
+/// The last term a journal's records name (0: none).
+pub fn last_term(records: &[Record]) -> u32 {
+    records
+        .iter()
+        .filter_map(|r| match r {
+            Record::Term { term, .. } => Some(*term),
+            _ => None,
+        })
+        .max()
+        .unwrap_or(0)
 }
 
 /// What a journal file holds.
@@ -257,6 +280,23 @@ impl Journal {
         &self.path
     }
 
+    /// Moves the file so far to `journal.jsonl.<suffix>` and starts an empty
+    /// one in its place.
+    pub fn restart(&mut self, suffix: &str) -> Result<(), JournalError> {
+        let kept = self.path.with_extension(format!("jsonl.{suffix}"));
+        std::fs::rename(&self.path, &kept).map_err(io("keep the journal as", &kept))?;
+        self.file = OpenOptions::new()
+            .create(true)
+            .write(true)
+            .truncate(true)
+            .open(&self.path)
+            .map_err(io("start a new journal", &self.path))?;
+        if let Some(d) = self.path.parent().and_then(|d| File::open(d).ok()) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+
     /// Appends `records` with one write, then fsyncs the data.
     pub fn append(&mut self, records: &[Record]) -> Result<(), JournalError> {
         if records.is_empty() {
@@ -274,12 +314,23 @@ impl Journal {
     }
 }
 
+/// What the writer thread is asked to do.
+#[derive(Debug)]
+pub enum Write {
+    /// Append these records.
+    Append(Vec<Record>),
+    /// Start a new journal: the file so far is kept beside it with this
+    /// suffix (`journal.jsonl.<suffix>`), for the record. A standby that
+    /// follows a new active instance rebuilds its journal from that one's.
+    Restart(String),
+}
+
 /// The writer thread's ends: send record batches on `records`; `durable`
 /// brings the highest sequence number on disk after each write; join `thread`
 /// after dropping `records` to flush what is left.
 pub struct Writer {
-    /// Batches of records to append.
-    pub records: smol::channel::Sender<Vec<Record>>,
+    /// Batches of records to append, and restarts.
+    pub records: smol::channel::Sender<Write>,
     /// Highest durable sequence number after each write.
     pub durable: smol::channel::Receiver<u64>,
     /// The thread (ends when `records` is dropped and drained).
@@ -291,26 +342,46 @@ pub struct Writer {
 /// reported as done anyway: the node keeps serving (its outputs are not held
 /// forever), but says loudly that its state is no longer safe.
 pub fn spawn_writer(mut journal: Journal) -> Result<Writer, JournalError> {
-    let (tx, rx) = smol::channel::unbounded::<Vec<Record>>();
+    let (tx, rx) = smol::channel::unbounded::<Write>();
     let (done_tx, done_rx) = smol::channel::unbounded::<u64>();
     let thread = std::thread::Builder::new()
         .name("journal".into())
         .spawn(move || {
             let mut failures = 0u64;
-            while let Ok(mut batch) = rx.recv_blocking() {
-                while let Ok(more) = rx.try_recv() {
-                    batch.extend(more);
-                }
-                let Some(hi) = batch.iter().map(Record::seq).max() else {
-                    continue;
+            let mut next = rx.recv_blocking().ok();
+            while let Some(w) = next.take() {
+                let mut batch = match w {
+                    Write::Append(b) => b,
+                    Write::Restart(suffix) => {
+                        if let Err(e) = journal.restart(&suffix) {
+                            error!("{e}: the node's state is NOT safe against a crash");
+                        }
+                        next = rx.recv_blocking().ok();
+                        continue;
+                    }
                 };
-                if let Err(e) = journal.append(&batch) {
-                    if super::count_and_log_now(&mut failures, 100) {
-                        error!("{e} ({failures} failed write(s)): the node's state is NOT safe against a crash");
+                // Group commit: every batch waiting, up to a restart.
+                while let Ok(more) = rx.try_recv() {
+                    match more {
+                        Write::Append(b) => batch.extend(b),
+                        restart => {
+                            next = Some(restart);
+                            break;
+                        }
                     }
                 }
-                // The event loop is gone only at shutdown.
-                let _ = done_tx.send_blocking(hi);
+                if let Some(hi) = batch.iter().map(Record::seq).max() {
+                    if let Err(e) = journal.append(&batch) {
+                        if super::count_and_log_now(&mut failures, 100) {
+                            error!("{e} ({failures} failed write(s)): the node's state is NOT safe against a crash");
+                        }
+                    }
+                    // The event loop is gone only at shutdown.
+                    let _ = done_tx.send_blocking(hi);
+                }
+                if next.is_none() {
+                    next = rx.recv_blocking().ok();
+                }
             }
         })
         .map_err(JournalError::Thread)?;
@@ -435,12 +506,18 @@ mod tests {
         // the writer thread appends and reports what is durable
         let (j, _) = Journal::open(&dir.join("w")).unwrap();
         let mut w = spawn_writer(j).unwrap();
-        w.records.send_blocking(records()).unwrap();
+        w.records.send_blocking(Write::Append(records())).unwrap();
         assert_eq!(w.durable.recv_blocking().unwrap(), 3);
+        // a restart keeps the file so far beside the new one
+        w.records.send_blocking(Write::Restart("term-1".into())).unwrap();
+        w.records.send_blocking(Write::Append(records()[2..].to_vec())).unwrap();
+        assert_eq!(w.durable.recv_blocking().unwrap(), 3);
+        let kept = std::fs::read(dir.join("w").join("journal.jsonl.term-1")).unwrap();
+        assert_eq!(parse(&kept).records.len(), 3);
+        let (_, loaded) = Journal::open(&dir.join("w")).unwrap();
+        assert_eq!(loaded.records, records()[2..].to_vec());
         drop(w.records);
         w.thread.take().unwrap().join().unwrap();
-        let (_, loaded) = Journal::open(&dir.join("w")).unwrap();
-        assert_eq!(loaded.records.len(), 3);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -525,6 +525,12 @@ parameters! {
         "0: no markers; at most this many marker updates a second";
     markers_frame_id: String = "map", Range::Name, rw,
         "frame_id of the markers (the frame of the robots' positions)", "non-empty, no spaces";
+    instance_rank: i64 = 0, Range::Int(-1_000_000, 1_000_000), ro,
+        "takeover order of this instance among the node's instances in one namespace (lower goes first; read-only)",
+        "applies at start-up; instances of one rank are ordered by node name";
+    failover_lease_s: f64 = 0.5, floats(0.01, 60.0, false, false), rw,
+        "seconds the active instance may be silent on coalition/leader before a standby takes over, in [0.01, 60]; every instance announces itself every lease / 5",
+        "a standby takes over after this long without hearing the active";
 }
 
 impl Spec {

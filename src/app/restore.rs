@@ -30,11 +30,11 @@ pub struct Restored {
 }
 
 /// The answers met during a replay, by sequence number, and the last mark.
-#[derive(Default)]
-struct Replay {
-    seen: Vec<(u64, Answer)>,
-    watermark: u64,
-    max_seq: u64,
+#[derive(Debug, Default)]
+pub(super) struct Replay {
+    pub(super) seen: Vec<(u64, Answer)>,
+    pub(super) watermark: u64,
+    pub(super) max_seq: u64,
 }
 
 impl App {
@@ -44,7 +44,7 @@ impl App {
     pub fn restore(&mut self, records: Vec<Record>, now: f64) -> Restored {
         self.replaying = true;
         let n = records.len();
-        let mut replay = Replay::default();
+        let mut replay = std::mem::take(&mut self.followed);
         for r in records {
             self.replay(r, now, &mut replay);
         }
@@ -68,7 +68,7 @@ impl App {
         }
     }
 
-    fn replay(&mut self, r: Record, now: f64, replay: &mut Replay) {
+    pub(super) fn replay(&mut self, r: Record, now: f64, replay: &mut Replay) {
         let mut sink = Vec::new();
         replay.max_seq = replay.max_seq.max(r.seq());
         match r {
@@ -117,6 +117,7 @@ impl App {
                 self.fleet.release(&task_id, Some(&robot_ids), "restored");
             }
             Record::Published { upto, .. } => replay.watermark = replay.watermark.max(upto),
+            Record::Term { .. } => {}
         }
     }
 
@@ -167,7 +168,7 @@ impl App {
     /// The answers after the publication mark, then the latest answer of
     /// every active task not among them; with how many were after the mark
     /// and how many tasks are active.
-    fn to_republish(&self, replay: Replay) -> (Vec<Answer>, usize, usize) {
+    pub(super) fn to_republish(&self, replay: Replay) -> (Vec<Answer>, usize, usize) {
         let mut republish: Vec<Answer> = replay
             .seen
             .into_iter()

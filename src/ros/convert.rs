@@ -6,11 +6,12 @@
 use log::warn;
 
 use crate::app::interface::{Constraint, Need};
+use crate::app::roles::{Announce, Role};
 use crate::app::{Answer, Counts, Event, EventKind, Request, RobotUpdate, Status, Team};
 use crate::core::fleet::{Capabilities, RobotState, Transition};
 
 use super::msgs::{
-    CoalitionAssignment, FleetStatus, Header, RobotBattery, RobotCapabilities, RobotPose,
+    CoalitionAssignment, FleetStatus, Header, Leader, RobotBattery, RobotCapabilities, RobotPose,
     RobotStateSnapshot, RobotStateTransition, SubTaskAssignment, TaskEvent, TaskRequest, Time,
 };
 
@@ -161,6 +162,42 @@ pub fn transition(t: Transition, term: u32) -> RobotStateTransition {
         reason: t.reason,
         term,
     }
+}
+
+/// An instance's announcement as a `Leader`, stamped now.
+pub fn leader(a: &Announce) -> Leader {
+    Leader {
+        header: Header::now(),
+        term: a.term,
+        instance_rank: a.rank,
+        role: match a.role {
+            Role::Active => Leader::ROLE_ACTIVE,
+            Role::Standby => Leader::ROLE_STANDBY,
+            Role::Syncing => Leader::ROLE_SYNCING,
+        },
+        journal_seq: a.seq,
+        node_name: a.name.clone(),
+    }
+}
+
+/// A `Leader` as an announcement (`None`: an unknown role or no name).
+pub fn announce(m: Leader) -> Option<Announce> {
+    let role = match m.role {
+        Leader::ROLE_ACTIVE => Role::Active,
+        Leader::ROLE_STANDBY => Role::Standby,
+        Leader::ROLE_SYNCING => Role::Syncing,
+        _ => return None,
+    };
+    if m.node_name.is_empty() {
+        return None;
+    }
+    Some(Announce {
+        name: m.node_name,
+        term: m.term,
+        rank: m.instance_rank,
+        role,
+        seq: m.journal_seq,
+    })
 }
 
 /// The counts as a `FleetStatus`, stamped now.

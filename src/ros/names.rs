@@ -26,6 +26,11 @@ pub const MARKERS: &str = "coalition/markers";
 /// Every robot's state in chunks, for late or lagging clients (out).
 pub const ROBOT_STATES_SNAPSHOT: &str = "coalition/robot_states_snapshot";
 
+/// The instances' announcements (in and out, `coalition_msgs/Leader`).
+pub const LEADER: &str = "coalition/leader";
+/// The active instance's journal records, for its standbys (in and out).
+pub const JOURNAL: &str = "coalition/journal";
+
 /// The node's default name.
 pub const DEFAULT_NODE_NAME: &str = "coalition_node";
 

@@ -134,8 +134,8 @@ fn open_journal(p: &Params) -> Result<Option<(Journal, Vec<Record>)>, StartError
 
 /// The event loop's ends of the journal.
 struct JournalEnds {
-    /// Record batches for the writer thread.
-    records: smol::channel::Sender<Vec<Record>>,
+    /// Record batches (and restarts) for the writer thread.
+    records: smol::channel::Sender<journal::Write>,
     /// Highest durable sequence number after each write.
     durable: smol::channel::Receiver<u64>,
     /// The journal's records at start, to replay.

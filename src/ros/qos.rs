@@ -109,6 +109,20 @@ pub fn markers() -> QosProfile {
     writer(false, MARKERS_DEPTH)
 }
 
+/// `coalition/leader`, read and written by every instance: reliable,
+/// volatile, keep last 100 (announcements are periodic: a late reader needs
+/// none of the old ones).
+pub fn leader() -> QosProfile {
+    writer(false, TASK_DEPTH)
+}
+
+/// `coalition/journal`, read and written by every instance: reliable,
+/// volatile, keep last 1000 batches (a standby that misses one asks for the
+/// records again from where it is).
+pub fn journal() -> QosProfile {
+    writer(false, ROBOT_STATES_DEPTH)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,6 +209,8 @@ mod tests {
                 robot_states_snapshot(snapshot_depth),
             ),
             (names::MARKERS, markers()),
+            (names::LEADER, leader()),
+            (names::JOURNAL, journal()),
         ];
         assert_eq!(rows.len(), endpoints.len(), "{rows:?}");
         for (topic, q) in &endpoints {
@@ -219,6 +235,8 @@ mod tests {
         assert_eq!(shape(&assignments()), (true, true, 100));
         assert_eq!(shape(&robot_states()), (true, false, 1000));
         assert_eq!(shape(&fleet_status()), (true, true, 1));
+        assert_eq!(shape(&leader()), (true, false, 100));
+        assert_eq!(shape(&journal()), (true, false, 1000));
         assert_eq!(telemetry().deadline, None);
     }
 }

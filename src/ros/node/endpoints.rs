@@ -10,8 +10,8 @@ use serde::Serialize;
 use crate::app::{count_and_log_now, MAX_ROBOTS};
 use crate::ros::marker_msgs::MarkerArray;
 use crate::ros::msgs::{
-    CoalitionAssignment, FleetStatus, RobotBattery, RobotCapabilities, RobotPose,
-    RobotStateSnapshot, RobotStateTransition, RosType, TaskEvent, TaskRequest,
+    CoalitionAssignment, FleetStatus, JournalRecords, Leader, RobotBattery, RobotCapabilities,
+    RobotPose, RobotStateSnapshot, RobotStateTransition, RosType, TaskEvent, TaskRequest,
 };
 use crate::ros::start_error::StartError;
 use crate::ros::{names, qos};
@@ -106,6 +106,8 @@ pub(super) struct Subs {
     pub(super) pose: Subscription<RobotPose>,
     pub(super) requests: Subscription<TaskRequest>,
     pub(super) events: Subscription<TaskEvent>,
+    pub(super) leader: Subscription<Leader>,
+    pub(super) journal: Subscription<JournalRecords>,
 }
 
 pub(super) struct Outs {
@@ -113,6 +115,8 @@ pub(super) struct Outs {
     pub(super) states: Out<RobotStateTransition>,
     pub(super) status: Out<FleetStatus>,
     pub(super) snapshot: Out<RobotStateSnapshot>,
+    pub(super) leader: Out<Leader>,
+    pub(super) journal: Out<JournalRecords>,
 }
 
 pub(super) struct Endpoints {
@@ -140,6 +144,8 @@ impl Endpoints {
                 pose: subscribe(node, &t(names::POSE), qos::telemetry())?,
                 requests: subscribe(node, &t(names::TASK_REQUESTS), qos::task_input())?,
                 events: subscribe(node, &t(names::TASK_EVENTS), qos::task_input())?,
+                leader: subscribe(node, &t(names::LEADER), qos::leader())?,
+                journal: subscribe(node, &t(names::JOURNAL), qos::journal())?,
             },
             outs: Outs {
                 assignments: out(
@@ -161,6 +167,14 @@ impl Endpoints {
                         &t(names::ROBOT_STATES_SNAPSHOT),
                         qos::robot_states_snapshot(MAX_ROBOTS.div_ceil(SNAPSHOT_CHUNK)),
                     )?,
+                ),
+                leader: out(
+                    t(names::LEADER),
+                    advertise(node, &t(names::LEADER), qos::leader())?,
+                ),
+                journal: out(
+                    t(names::JOURNAL),
+                    advertise(node, &t(names::JOURNAL), qos::journal())?,
                 ),
             },
             markers: out(

@@ -3,6 +3,8 @@
 //! parameter change, a durability report), each feeding the application
 //! layer and handing what it says to publish to the publishing queues, held
 //! until the journal has the records it was made with.
+mod failover;
+
 use std::pin::pin;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -11,13 +13,16 @@ use futures::{select, FutureExt, StreamExt};
 use log::{debug, error, info, warn};
 use ros2_client::Node;
 
-use crate::app::{concurrency, count_and_log_now, App, Done, Output, Params, Record, RobotUpdate};
+use crate::app::journal::Write;
+use crate::app::{
+    concurrency, count_and_log_now, Answer, App, Done, Output, Params, Record, RobotUpdate,
+};
 use crate::ros::markers::{Scene, MAX_MESSAGE_BYTES};
 use crate::ros::msgs::{FleetStatus, TaskEvent, TaskRequest};
 use crate::ros::{convert, names};
 
 use super::endpoints::Subs;
-use super::publishing::{send, Held, Publish, Queues};
+use super::publishing::{Held, Publish, Queues};
 use super::solver_pool::Solver;
 use super::{
     check_period, lock, markers_timer, period, JournalEnds, DRAIN_MAX, SNAPSHOT_CHUNK,
@@ -57,7 +62,8 @@ struct EventLoop<'a> {
     app: App,
     current: Params,
     held: Held,
-    records_tx: Option<smol::channel::Sender<Vec<Record>>>,
+    records_tx: Option<smol::channel::Sender<Write>>,
+    fo: failover::Failover,
     scene: Scene,
     start: Instant,
     /// Statuses to publish after this event's outputs.
@@ -74,6 +80,8 @@ struct Timers {
     status: futures::stream::Fuse<smol::Timer>,
     check: futures::stream::Fuse<smol::Timer>,
     markers: futures::stream::Fuse<smol::Timer>,
+    /// Announcements and role decisions, every lease / 5.
+    leader: futures::stream::Fuse<smol::Timer>,
 }
 
 impl Timers {
@@ -82,8 +90,13 @@ impl Timers {
             status: StreamExt::fuse(smol::Timer::interval(period(p))),
             check: StreamExt::fuse(smol::Timer::interval(check_period(p))),
             markers: StreamExt::fuse(markers_timer(p)),
+            leader: StreamExt::fuse(leader_timer(p)),
         }
     }
+}
+
+fn leader_timer(p: &Params) -> smol::Timer {
+    smol::Timer::interval(Duration::from_secs_f64(p.failover_lease_s / 5.0))
 }
 
 /// Runs the loop until the shutdown signal, then publishes what waits for
@@ -100,7 +113,7 @@ pub(super) async fn run(cx: Context<'_>) {
     let mut l = EventLoop::new(cx.node, cx.queues, cx.shared, cx.solver);
     // A receiver that never brings anything when there is no journal.
     let (_never_tx, never_rx) = smol::channel::unbounded::<u64>();
-    let mut durable_rx = pin!(journal.map_or(never_rx, |j| l.restore(j)));
+    let mut durable_rx = pin!(journal.map_or(never_rx, |j| l.open(j)));
     let mut published_rx = pin!(published_rx);
     let mut solved_rx = pin!(l.solver.results.clone());
     let mut param_rx = pin!(param_rx);
@@ -110,9 +123,11 @@ pub(super) async fn run(cx: Context<'_>) {
     let mut pose = pin!(subs.pose.async_stream());
     let mut requests = pin!(subs.requests.async_stream());
     let mut events = pin!(subs.events.async_stream());
+    let mut leader = pin!(subs.leader.async_stream());
+    let mut journal_in = pin!(subs.journal.async_stream());
     let mut timers = Timers::new(&l.current);
     let mut wake = FutureExt::fuse(smol::Timer::never()); // the planning window's end
-    l.push_status();
+    l.announce();
     info!("ready");
     loop {
         let mut out: Vec<Output> = Vec::new();
@@ -130,11 +145,14 @@ pub(super) async fn run(cx: Context<'_>) {
                 }
             },
             r = events.select_next_some() => l.read(r, names::TASK_EVENTS, |l, m| l.event(m, &mut out)),
+            r = leader.select_next_some() => l.read(r, names::LEADER, |l, m| l.on_leader(m, &mut out)),
+            r = journal_in.select_next_some() => l.read(r, names::JOURNAL, |l, m| l.on_records(m)),
+            _ = timers.leader.select_next_some() => l.leader_tick(&mut out),
             _ = timers.status.select_next_some() => l.status_tick(),
             _ = timers.check.select_next_some() => l.check(&mut out),
             _ = timers.markers.select_next_some() => draw = true,
-            upto = durable_rx.select_next_some() => l.held.durable(upto, &l.queues),
-            seq = published_rx.select_next_some() => l.app.mark_published(seq),
+            upto = durable_rx.select_next_some() => l.durable(upto),
+            seq = published_rx.select_next_some() => if l.is_active() { l.app.mark_published(seq) },
             s = solved_rx.select_next_some() => l.solved(s, &mut out),
             _ = wake => {},
             name = param_rx.select_next_some() => l.param_changed(&name, &mut timers),
@@ -156,15 +174,20 @@ impl<'a> EventLoop<'a> {
         solver: &'a Solver,
     ) -> EventLoop<'a> {
         let current = lock(shared).clone();
+        let mut app = App::new(&current);
+        app.enable_journal();
+        app.start_following();
+        let fo = failover::Failover::new(&node.fully_qualified_name(), &current, Vec::new(), 0.0);
         EventLoop {
             node,
             queues,
             shared,
             solver,
-            app: App::new(&current),
+            app,
             current,
             held: Held::default(),
             records_tx: None,
+            fo,
             scene: Scene::new(),
             start: Instant::now(),
             status_out: Vec::new(),
@@ -182,11 +205,24 @@ impl EventLoop<'_> {
         self.start.elapsed().as_secs_f64()
     }
 
-    /// Replays the journal into the app, publishes what it says to publish
-    /// again, and keeps the journal's ends; returns its durability reports.
-    fn restore(&mut self, j: JournalEnds) -> smol::channel::Receiver<u64> {
-        self.app.enable_journal();
-        let r = self.app.restore(j.restore, self.now());
+    /// Keeps the journal's ends and its records (replayed if this instance
+    /// becomes active on them); returns the durability reports.
+    fn open(&mut self, j: JournalEnds) -> smol::channel::Receiver<u64> {
+        let name = self.node.fully_qualified_name();
+        self.fo = failover::Failover::new(&name, &self.current, j.restore, self.now());
+        self.records_tx = Some(j.records);
+        j.durable
+    }
+
+    /// Replays the own journal's records into the app; returns the answers
+    /// to publish again.
+    fn restore(&mut self, records: Vec<Record>, now: f64) -> Vec<Answer> {
+        let mut app = App::new(&self.current);
+        app.enable_journal();
+        let r = app.restore(records, now);
+        // The robots heard while listening at start stay known.
+        app.adopt_robots(&self.app, now);
+        self.app = app;
         let hold = if r.hold_until > 0.0 {
             format!(
                 "; requests and repairs wait {:.1} s for the fleet to report",
@@ -199,10 +235,7 @@ impl EventLoop<'_> {
             "restored from the journal: {} record(s), {} request(s) queued again, {} active task(s) with {} member(s), {} answer(s) possibly unpublished; publishing {} answer(s) again{hold}",
             r.records, r.queued, r.active, r.members, r.unpublished, r.republish.len()
         );
-        let again = r.republish.into_iter().map(Output::Answer).collect();
-        send(again, None, &self.queues);
-        self.records_tx = Some(j.records);
-        j.durable
+        r.republish
     }
 
     /// A message read from `topic`, or a read error (counted, logged
@@ -229,15 +262,23 @@ impl EventLoop<'_> {
         out.extend(self.app.robot(u, now));
     }
 
+    /// A request: taken while active, else kept until a replicated record
+    /// matches it (or a takeover takes it).
     fn request(&mut self, m: TaskRequest, out: &mut Vec<Output>) {
         self.scene.on_request(&m);
-        out.extend(self.app.request(convert::request(m)));
+        let r = convert::request(m);
+        match self.is_active() {
+            true => out.extend(self.app.request(r)),
+            false => self.heard_request(r),
+        }
     }
 
     fn event(&mut self, m: TaskEvent, out: &mut Vec<Output>) {
         self.scene.on_event(&m);
-        if let Some(e) = convert::event(m) {
-            self.app.event(e, out);
+        let Some(e) = convert::event(m) else { return };
+        match self.is_active() {
+            true => self.app.event(e, out),
+            false => self.heard_event(e),
         }
     }
 
@@ -261,8 +302,12 @@ impl EventLoop<'_> {
         }
     }
 
-    /// The status timer: a status, a snapshot when due, the drop report.
+    /// The status timer: a status, a snapshot when due, the drop report
+    /// (none of them while not active).
     fn status_tick(&mut self) {
+        if !self.is_active() {
+            return;
+        }
         let t = self.now();
         self.push_status();
         let state = (self.queues.queued.get(), self.app.fleet().len());
@@ -323,11 +368,18 @@ impl EventLoop<'_> {
             let t = Timers::new(&next);
             (timers.status, timers.check) = (t.status, t.check);
         }
+        if next.failover_lease_s != self.current.failover_lease_s {
+            timers.leader = StreamExt::fuse(leader_timer(&next));
+            self.fo.roles.set_lease(next.failover_lease_s);
+        }
         self.current = lock(self.shared).clone();
     }
 
     /// A timer for the end of the planning window, when requests wait for it.
     fn wake_timer(&self) -> Option<futures::future::Fuse<smol::Timer>> {
+        if !self.is_active() {
+            return None;
+        }
         let at = self.app.wake_at(&self.current)?;
         let t = self.start + Duration::from_secs_f64(at.max(0.0));
         Some(FutureExt::fuse(smol::Timer::at(t)))
@@ -336,7 +388,8 @@ impl EventLoop<'_> {
     /// Hands out the solves the window has room for.
     fn start_solves(&mut self, out: &mut Vec<Output>) {
         let now = self.now();
-        if self.app.queued() <= self.app.solving() || self.app.is_holding(now) {
+        let idle = self.app.queued() <= self.app.solving() || self.app.is_holding(now);
+        if idle || !self.is_active() {
             return;
         }
         let snapshot = lock(self.shared).clone();
@@ -353,9 +406,14 @@ impl EventLoop<'_> {
         }
     }
 
-    /// After each event: the markers, the records to the writer, the outputs
-    /// (held until their records are durable), the statuses.
+    /// After each event: the markers, the records to the writer and to the
+    /// standbys, the outputs (held until their records are durable, and
+    /// applied by a live standby), the statuses. Nothing while not active.
     fn after(&mut self, out: Vec<Output>, draw: bool) {
+        if !self.is_active() {
+            self.status_out.clear();
+            return;
+        }
         let now = self.now();
         for o in &out {
             if let Output::Answer(a) = o {
@@ -367,14 +425,20 @@ impl EventLoop<'_> {
         }
         let records = self.app.take_records();
         let needs = records.last().map(Record::seq);
-        if let (Some(tx), false) = (&self.records_tx, records.is_empty()) {
-            // Unbounded: fails only if the writer thread is gone.
-            if tx.try_send(records).is_err() {
-                error!("the journal thread is gone: the node's state is NOT safe against a crash");
+        if let Some(seq) = needs {
+            self.replicate(&records);
+            match &self.records_tx {
+                // Unbounded: fails only if the writer thread is gone.
+                Some(tx) => {
+                    if tx.try_send(Write::Append(records)).is_err() {
+                        error!("the journal thread is gone: the node's state is NOT safe against a crash");
+                    }
+                }
+                None => self.made(seq),
             }
         }
-        let needs = needs.filter(|_| self.records_tx.is_some());
         self.held.push(needs, out, &self.queues);
+        self.release(now);
         for s in self.status_out.drain(..) {
             let _ = self.queues.answers.try_send(Publish::Status(s));
         }
@@ -405,7 +469,7 @@ impl EventLoop<'_> {
         let mut deadline = pin!(FutureExt::fuse(deadline));
         while !self.held.is_empty() {
             select! {
-                upto = durable_rx.select_next_some() => self.held.durable(upto, &self.queues),
+                upto = durable_rx.select_next_some() => self.durable(upto),
                 _ = deadline.as_mut() => break,
                 complete => break,
             }

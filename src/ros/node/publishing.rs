@@ -10,7 +10,8 @@ use crate::ros::backlog::Conflating;
 use crate::ros::convert;
 use crate::ros::marker_msgs::MarkerArray;
 use crate::ros::msgs::{
-    CoalitionAssignment, FleetStatus, RobotStateSnapshot, RobotStateTransition,
+    CoalitionAssignment, FleetStatus, JournalRecords, Leader, RobotStateSnapshot,
+    RobotStateTransition,
 };
 use crate::ros::start_error::StartError;
 
@@ -26,6 +27,8 @@ pub(super) enum Publish {
     Assignment(CoalitionAssignment, Option<u64>),
     Status(FleetStatus),
     Snapshot(RobotStateSnapshot),
+    Leader(Leader),
+    Records(JournalRecords),
 }
 
 impl Outs {
@@ -51,6 +54,8 @@ impl Outs {
             mut states,
             mut status,
             mut snapshot,
+            mut leader,
+            mut journal,
         } = self;
         let t = async {
             loop {
@@ -85,6 +90,8 @@ impl Outs {
                     }
                     Publish::Status(m) => status.publish(m).await,
                     Publish::Snapshot(m) => snapshot.publish(m).await,
+                    Publish::Leader(m) => leader.publish(m).await,
+                    Publish::Records(m) => journal.publish(m).await,
                 }
             }
         };
@@ -165,6 +172,12 @@ impl Held {
                 send(out, Some(n), queues);
             }
         }
+    }
+
+    /// Drops what waits (an instance that stops being active publishes none
+    /// of it).
+    pub(super) fn clear(&mut self) {
+        self.items.clear();
     }
 
     /// True while outputs wait for their records.
