@@ -17,6 +17,8 @@ ASSIGNMENTS = "coalition/assignments"
 ROBOT_STATES = "coalition/robot_states"
 FLEET_STATUS = "coalition/fleet_status"
 ROBOT_STATES_SNAPSHOT = "coalition/robot_states_snapshot"
+LEADER = "coalition/leader"
+JOURNAL = "coalition/journal"
 
 # The node's default name.
 NODE_NAME = "coalition_node"
