@@ -259,7 +259,8 @@ impl App {
     ) -> usize {
         self.now = now;
         let gathering = self.gathering(params, now) && waves;
-        if self.is_holding(now) {
+        // A follower (a standby) serves nothing: the active does.
+        if self.is_holding(now) || self.replaying {
             return 0;
         }
         let mut started = 0;

@@ -5,6 +5,7 @@ mod coverage;
 mod dds;
 mod eval;
 mod extremes;
+mod failover;
 mod fuzz;
 mod golden;
 mod oracle;

@@ -131,8 +131,8 @@ def interface_topic_rows():
 
 def test_the_interface_table_has_every_topic():
     rows = interface_topic_rows()
-    assert len(rows) == 10, rows
-    assert {r[1] for r in rows} == {"in", "out"}, rows
+    assert len(rows) == 12, rows
+    assert {r[1] for r in rows} == {"in", "out", "in and out"}, rows
 
 
 @pytest.mark.parametrize("topic,direction,reliability,durability,depth", interface_topic_rows(),
@@ -144,20 +144,19 @@ def test_ros2_topic_info_verbose_shows_the_interface_qos(live, topic, direction,
     durability, keep last; the depth where DDS discovery carries it (it does
     not carry a history: `ros2` then prints UNKNOWN, and the depth is checked
     against the QoS functions in src/ros/qos.rs's tests)."""
-    kind = "PUBLISHER" if direction == "out" else "SUBSCRIPTION"
+    kinds = {"out": ["PUBLISHER"], "in": ["SUBSCRIPTION"], "in and out": ["PUBLISHER", "SUBSCRIPTION"]}[direction]
     out = eventually(live.session.domain_id, ["topic", "info", "-v", topic, "--no-daemon"],
-                     lambda o: "Node name: coalition_node" in o, f"the node's endpoint on {topic}")
-    # The node's endpoint block (the test's own rclpy endpoints are listed too).
+                     lambda o: o.count("Node name: coalition_node") == len(kinds), f"the node's endpoints on {topic}")
+    # The node's endpoint blocks (the test's own rclpy endpoints are listed too).
     blocks = [b for b in out.split("\n\n") if "Node name: coalition_node" in b]
-    assert len(blocks) == 1, out
-    block = blocks[0]
-    assert f"Endpoint type: {kind}" in block, block
-    assert f"Reliability: {reliability}" in block, block
-    assert f"Durability: {durability}" in block, block
-    history = re.search(r"History \(Depth\): (\w+)(?: \((\d+)\))?", block)
-    assert history, block
-    if history.group(1) != "UNKNOWN":
-        assert history.group(1) == "KEEP_LAST" and int(history.group(2)) == depth, block
+    assert sorted(k for b in blocks for k in kinds if f"Endpoint type: {k}" in b) == sorted(kinds), out
+    for block in blocks:
+        assert f"Reliability: {reliability}" in block, block
+        assert f"Durability: {durability}" in block, block
+        history = re.search(r"History \(Depth\): (\w+)(?: \((\d+)\))?", block)
+        assert history, block
+        if history.group(1) != "UNKNOWN":
+            assert history.group(1) == "KEEP_LAST" and int(history.group(2)) == depth, block
 
 
 # -- data -----------------------------------------------------------------------------
@@ -368,6 +367,35 @@ def test_ros2_launch_applies_namespace_name_and_overrides(session, tmp_path):
     assert rc == 0, log
     # log_level:=warn: the node's info lines (e.g. "ready") are not printed.
     assert "ready" not in log, log
+
+
+def test_ros2_launch_failover_starts_an_active_and_a_standby(session, tmp_path):
+    from coalition_msgs.msg import Leader
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from harness import Collector, names
+    qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
+                     history=HistoryPolicy.KEEP_LAST, depth=100)
+    leaders = Collector(session, Leader, names.topic("/team3", names.LEADER), qos)
+    launch = Started(["launch", "coalition", "failover.launch.py", "namespace:=team3",
+                      f"state_root:={tmp_path / 'state'}"], session, tmp_path / "failover_launch.log", group=False)
+
+    def roles():
+        last = {}
+        for m in leaders.messages():
+            last[m.node_name] = (m.role, m.instance_rank, m.term)
+        return last
+
+    try:
+        session.wait_until(lambda: roles().get("/team3/coalition_node_a", (None,))[0] == Leader.ROLE_ACTIVE
+                           and roles().get("/team3/coalition_node_b", (None,))[0] == Leader.ROLE_STANDBY,
+                           45, "coalition_node_a ACTIVE and coalition_node_b STANDBY")
+        r = roles()
+        assert r["/team3/coalition_node_a"][1:] == (0, 1) and r["/team3/coalition_node_b"][1:] == (1, 1), r
+    finally:
+        rc = launch.stop()
+    assert rc == 0, launch.text()
+    assert (tmp_path / "state" / "a" / "journal.jsonl").is_file()
+    assert (tmp_path / "state" / "b" / "journal.jsonl").is_file()
 
 
 def test_ros2_launch_demo_runs_node_fleet_and_requests_and_writes_the_map(session, tmp_path):
