@@ -145,100 +145,37 @@ pub fn team_staircase_seeds(problem: &Problem, budget: Option<Duration>) -> Vec<
     out
 }
 
+/// What the staircases give against an oracle sharing no code with them
+/// (the whole front, the seeds point by point, the time staircase step by
+/// step) is tested in `tests/it/interior.rs`; these tests are where they do
+/// not run.
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::exact::{exact_front, ExactLimits};
     use crate::core::generate::generate;
     use crate::core::model::Coverage;
-    use crate::core::pareto::same_point;
     use crate::core::problem::{filter_robots, FeasibilityWeights};
-    use crate::core::solve::{solve, SolverConfig};
 
-    fn problem(
-        robots: usize,
-        seed: u64,
-        coverage: Coverage,
-    ) -> (Problem, crate::core::model::Scenario) {
+    fn problem(robots: usize, seed: u64, coverage: Coverage) -> Problem {
         let mut s = generate(robots, seed, 3);
         s.task.coverage = coverage;
         let c = filter_robots(&s.robots, s.task.min_battery);
-        (
-            Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default()),
-            s,
-        )
+        Problem::new(&s.robots, &c, &s.task, FeasibilityWeights::default())
     }
 
     #[test]
-    fn the_scaled_solve_holds_the_exact_front() {
-        for seed in 1..=3 {
-            let (p, s) = problem(400, seed, Coverage::Task);
-            let exact = exact_front(&p, &ExactLimits::none()).unwrap().points();
-            let out = solve(&s.robots, &s.task, &SolverConfig::default());
-            let front: Vec<_> = out.front.iter().map(|c| c.point()).collect();
-            assert!(exact.len() >= 10, "seed {seed}: {} points", exact.len());
-            for q in &exact {
-                assert!(
-                    front.iter().any(|f| same_point(f, q)),
-                    "seed {seed}: {q:?} missing"
-                );
-            }
-            assert!(out.timings.interior > 0.0);
-        }
-    }
-
-    #[test]
-    fn the_scaled_solve_nears_the_exact_front_in_subtasks() {
-        use crate::core::metrics::{error_ratio, hypervolume_against};
-        for seed in 1..=3 {
-            let (p, s) = problem(300, seed, Coverage::Subtasks);
-            let exact = exact_front(&p, &ExactLimits::none()).unwrap().points();
-            let out = solve(&s.robots, &s.task, &SolverConfig::default());
-            let front: Vec<_> = out.front.iter().map(|c| c.point()).collect();
-            let (Some(got), Some(best)) = (
-                hypervolume_against(&front, &exact),
-                hypervolume_against(&exact, &exact),
-            ) else {
-                panic!("seed {seed}: an empty front");
-            };
-            assert!(got / best >= 0.98, "seed {seed}: share {}", got / best);
-            let er = error_ratio(&front, &exact).unwrap_or(1.0);
-            assert!(er <= 0.2, "seed {seed}: error ratio {er}");
-        }
-    }
-
-    #[test]
-    fn the_team_staircase_steps_down_in_time_with_valid_teams() {
-        for seed in 1..=2 {
-            let (p, _) = problem(300, seed, Coverage::Subtasks);
-            let steps = team_staircase_seeds(&p, None);
-            assert!(steps.len() >= 3, "seed {seed}: {} steps", steps.len());
-            let mut scratch = Default::default();
-            let mut team_scratch = Default::default();
-            let rules = p.team_rules().unwrap();
-            let mut last = (f64::INFINITY, 0.0);
-            for s in &steps {
-                let e = p.evaluate(&s.members, &mut scratch);
-                assert!(e.feasible, "seed {seed}");
-                assert!(
-                    rules.verify(&p, &s.members, &s.teams, &mut team_scratch),
-                    "seed {seed}: the teams do not staff every sub-task"
-                );
-                // Each step arrives sooner and costs more than the one before.
-                assert!(e.point[0] < last.0 && e.point[1] > last.1, "seed {seed}");
-                last = (e.point[0], e.point[1]);
-            }
-        }
-        // Coverage task, and a spent budget: none.
-        let (task, _) = problem(300, 1, Coverage::Task);
-        assert!(team_staircase_seeds(&task, None).is_empty());
-        let (teams, _) = problem(300, 1, Coverage::Subtasks);
+    fn the_team_staircase_runs_only_in_subtasks_with_a_budget_left() {
+        let teams = problem(300, 1, Coverage::Subtasks);
+        assert!(!team_staircase_seeds(&teams, None).is_empty());
+        // A spent budget, and coverage task: none.
         assert!(team_staircase_seeds(&teams, Some(Duration::ZERO)).is_empty());
+        assert!(team_staircase_seeds(&problem(300, 1, Coverage::Task), None).is_empty());
     }
 
     #[test]
     fn seeds_come_only_where_the_staircases_run() {
-        let (p, _) = problem(400, 1, Coverage::Task);
+        let p = problem(400, 1, Coverage::Task);
+        // Only the seeds' sizes and the fastest's label count.
         let seed = |n: usize, what| Seeded {
             members: (0..n as u32).collect(),
             teams: Vec::new(),
@@ -246,15 +183,11 @@ mod tests {
             proven: false,
         };
         let small = [seed(4, "smallest"), seed(6, "fastest")];
-        let got = staircase_seeds(&p, &small, None);
-        assert!(!got.is_empty());
-        for g in &got {
-            assert!(p.evaluate(&g.members, &mut Default::default()).feasible);
-        }
+        assert!(!staircase_seeds(&p, &small, None).is_empty());
         // Smallest coalition beyond the branch and bound's range: none.
         assert!(staircase_seeds(&p, &[seed(STAIRS_MOST + 1, "smallest")], None).is_empty());
         // Coverage subtasks: none.
-        let (teams, _) = problem(400, 1, Coverage::Subtasks);
+        let teams = problem(400, 1, Coverage::Subtasks);
         assert!(staircase_seeds(&teams, &small, None).is_empty());
         // A spent budget: none.
         assert!(staircase_seeds(&p, &small, Some(Duration::ZERO)).is_empty());

@@ -7,6 +7,7 @@ mod eval;
 mod extremes;
 mod fuzz;
 mod golden;
+mod interior;
 mod oracle;
 mod plan;
 mod waves;

@@ -20,6 +20,8 @@
 use coalition::core::model::{Coverage, Relation, Robot, Task};
 use microlp::{ComparisonOp, OptimizationDirection, Problem as Program};
 
+pub mod front;
+
 /// Tolerance of the sums, as the model's.
 const TOL: f64 = 1e-9;
 
@@ -318,12 +320,15 @@ fn proven(out: &microlp::SolveOutcome, step: f64) -> bool {
         || (step > 0.0 && ((bound / step) - 1e-6).ceil() * step >= sol.objective() - 1e-9)
 }
 
-/// What the oracle found: the optimum (attained by a coalition that passed
-/// [`Model::check`]) and the relaxation's bound.
+/// What the oracle found: the optimum, the relaxation's bound, a coalition
+/// attaining it (its teams, one in coverage `task`; it passed
+/// [`Model::check`]) and the branch and bound nodes spent.
 #[derive(Debug)]
 pub struct Optimum {
     pub value: f64,
     pub lower_bound: f64,
+    pub teams: Vec<Vec<usize>>,
+    pub nodes: u64,
 }
 
 /// The least cost or count of a feasible coalition, `None` when there is none.
@@ -370,5 +375,7 @@ pub fn optimum(m: &Model, objective: Objective) -> Option<Optimum> {
     Some(Optimum {
         value: sol.objective(),
         lower_bound,
+        teams,
+        nodes: out.stats().nodes_solved,
     })
 }
