@@ -5,15 +5,16 @@
 //! still waiting for the next datagram makes Cyclone DDS's volatile readers lose
 //! it: they take a writer's first HEARTBEAT as the start of their history,
 //! acknowledge the announced sample unseen and discard it when it arrives
-//! (patches/README.md). RustDDS 0.15.1 as released fails this test.
+//! (patches/README.md). RustDDS 0.15.1 as released failed this test when it
+//! was written; the patched copy in patches/ passes it.
 //!
 //! Two participants of this process on loopback (a writer and a reader); the
 //! writer sends user data to the reader's multicast locator, and a socket of
 //! the test that joins the same group on the same port gets a copy of every
 //! datagram. It starts DDS, so it runs only in a network namespace whose one
 //! interface is loopback (`launch_scripts/netns_run.sh`, as
-//! `launch_scripts/test.sh` runs the Rust tests); elsewhere it says so and
-//! returns.
+//! `launch_scripts/test.sh` runs the Rust tests); elsewhere it runs itself
+//! again through that script and passes only when it passed there.
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Read;
 use std::net::Ipv4Addr;
@@ -51,8 +52,9 @@ type Reader = DataReader<Blob, CDRDeserializerAdapter<Blob>>;
 #[test]
 fn every_heartbeat_of_a_burst_cut_at_the_mtu_announces_only_samples_already_carried() {
     if !only_loopback() {
-        eprintln!("dds: not in a loopback-only network namespace, not started (run launch_scripts/netns_run.sh)");
-        return;
+        return in_a_namespace(
+            "dds::every_heartbeat_of_a_burst_cut_at_the_mtu_announces_only_samples_already_carried",
+        );
     }
     let mtu = loopback_mtu();
     let sniffer = Sniffer::start();
@@ -130,6 +132,32 @@ fn every_heartbeat_of_a_burst_cut_at_the_mtu_announces_only_samples_already_carr
         wire.overclaims.is_empty(),
         "HEARTBEATs announcing samples not sent yet (datagram, announced last, last carried so far): {:?}",
         &wire.overclaims[..wire.overclaims.len().min(10)]
+    );
+}
+
+/// Set on the run inside the namespace (which must then find only loopback).
+const INSIDE: &str = "COALITION_DDS_TEST_INSIDE";
+
+/// Runs the test `name` of this binary inside `launch_scripts/netns_run.sh`
+/// (a loopback-only network namespace) and requires that it ran and passed.
+fn in_a_namespace(name: &str) {
+    assert!(
+        std::env::var_os(INSIDE).is_none(),
+        "netns_run.sh gave a namespace with more than loopback"
+    );
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/launch_scripts/netns_run.sh");
+    let out = std::process::Command::new("bash")
+        .arg(script)
+        .arg(std::env::current_exe().expect("the test binary"))
+        .args(["--exact", name, "--test-threads", "1"])
+        .env(INSIDE, "1")
+        .output()
+        .expect("run launch_scripts/netns_run.sh");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && stdout.contains("1 passed"),
+        "inside the namespace: {stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
     );
 }
 

@@ -6,6 +6,10 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// A wall-time cap no plan here reaches, so each stops at its work budget
+/// alone (the default 2 s cap could cut a plan on a loaded machine).
+const DAY: &str = "86400";
+
 fn run(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_coalition"))
         .args(args)
@@ -47,7 +51,8 @@ fn plan_writes_the_spec_plan_file() {
         "--out",
         m,
     ]));
-    let o = run(&["plan", m, "--out", out.to_str().expect("utf-8"), "--json"]);
+    let path = out.to_str().expect("utf-8");
+    let o = run(&["plan", m, "--out", path, "--json", "--time-limit", DAY]);
     ok(&o);
     let v: Value = serde_json::from_slice(&o.stdout).expect("json");
     for key in [
@@ -64,14 +69,11 @@ fn plan_writes_the_spec_plan_file() {
     }
     let tasks = v["tasks"].as_array().expect("tasks");
     assert_eq!(tasks.len(), 6);
+    assert_eq!(v["staffed"], 6, "120 robots staff the six tasks");
     for t in tasks {
         assert!(t["id"].is_string() && t["priority"].is_u64() && t["reason"].is_string());
-        if t["selected"].is_null() {
-            assert!(!t["reason"].as_str().unwrap_or("").is_empty());
-        } else {
-            for key in ["robots", "time", "cost", "robot_count", "subtasks"] {
-                assert!(t["selected"].get(key).is_some(), "{key} missing");
-            }
+        for key in ["robots", "time", "cost", "robot_count", "subtasks"] {
+            assert!(t["selected"].get(key).is_some(), "{key} missing");
         }
     }
     let plan: Plan =
@@ -82,7 +84,12 @@ fn plan_writes_the_spec_plan_file() {
     let base = run(&["plan", m, "--algorithm", "fcfs", "--json"]);
     ok(&base);
     let base: Plan = serde_json::from_slice(&base.stdout).expect("fcfs plan");
-    assert!(!plan.score().compare(&base.score()).is_lt() || plan.staffed >= base.staffed);
+    assert!(
+        !plan.score().compare(&base.score()).is_lt(),
+        "the planner's {:?} is worse than first come first served's {:?}",
+        plan.score(),
+        base.score()
+    );
 }
 
 #[test]
@@ -117,7 +124,7 @@ fn planning_twice_gives_the_same_plan_file_but_its_seconds() {
     ]));
     let plans: Vec<Value> = (0..2)
         .map(|_| {
-            let o = run(&["plan", m, "--json"]);
+            let o = run(&["plan", m, "--json", "--time-limit", DAY]);
             ok(&o);
             let mut v: Value = serde_json::from_slice(&o.stdout).expect("json");
             assert!(v["seconds"].as_f64().is_some_and(|s| s >= 0.0));

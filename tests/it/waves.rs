@@ -4,7 +4,7 @@ use coalition::app::interface::{Constraint, Need};
 use coalition::app::*;
 use coalition::core::fleet::{Capabilities, RobotState};
 use coalition::core::multi_task::check::check_plan;
-use coalition::core::multi_task::planner::plan;
+use coalition::core::multi_task::Plan;
 use std::collections::HashSet;
 
 /// `n` robots with one unit of sensing kind 0 and of actuating kind 0 each
@@ -75,9 +75,9 @@ fn answers(out: &[Output]) -> Vec<Answer> {
         .collect()
 }
 
-/// Hands out work and runs it until none is left; every plan is checked
-/// against the independent model and kept.
-fn drive(c: &mut App, p: &Params, now: f64, out: &mut Vec<Output>) -> Vec<Wave> {
+/// Hands out work and runs it until none is left; every wave's plan is
+/// checked against the independent model and kept with its wave.
+fn drive(c: &mut App, p: &Params, now: f64, out: &mut Vec<Output>) -> Vec<(Wave, Plan)> {
     let mut waves = Vec::new();
     loop {
         let mut work = Vec::new();
@@ -86,10 +86,17 @@ fn drive(c: &mut App, p: &Params, now: f64, out: &mut Vec<Output>) -> Vec<Wave> 
             return waves;
         }
         for w in work {
-            if let Work::Plan(wave) = &w {
-                waves.push(wave.clone());
+            let wave = match &w {
+                Work::Plan(wave) => Some(wave.clone()),
+                Work::Solve(_) => None,
+            };
+            let done = w.run();
+            if let (Some(wave), Done::Planned { result, .. }) = (wave, &done) {
+                let plan = result.as_ref().expect("the planner runs");
+                check_plan(&wave.scenario, plan).expect("the plan passes the independent check");
+                waves.push((wave, plan.clone()));
             }
-            c.done(w.run(), out);
+            c.done(done, out);
         }
     }
 }
@@ -104,10 +111,8 @@ fn a_wave_is_one_plan_and_each_request_gets_its_line() {
     let mut out = Vec::new();
     let waves = drive(&mut c, &p, 0.0, &mut out);
     assert_eq!(waves.len(), 1, "four requests pending together: one wave");
-    let wave = &waves[0];
+    let (wave, expected) = &waves[0];
     assert_eq!(wave.scenario.tasks.len(), 4);
-    let expected = plan(&wave.scenario, &wave.cfg);
-    check_plan(&wave.scenario, &expected).expect("the plan passes the independent check");
     let got = answers(&out);
     assert_eq!(got.len(), 4, "one answer per request");
     let ids: Vec<&str> = got.iter().map(|a| a.task_id.as_str()).collect();
@@ -198,6 +203,7 @@ fn requests_arriving_while_a_wave_is_planned_form_the_next_wave() {
     let waves = drive(&mut c, &p, 0.0, &mut out);
     assert_eq!(waves.len(), 1);
     let ids: Vec<&str> = waves[0]
+        .0
         .scenario
         .tasks
         .iter()
@@ -210,6 +216,7 @@ fn requests_arriving_while_a_wave_is_planned_form_the_next_wave() {
     let taken: HashSet<&String> = got[..2].iter().flat_map(|a| &a.robot_ids).collect();
     assert!(
         waves[0]
+            .0
             .scenario
             .robots
             .iter()
@@ -247,6 +254,7 @@ fn a_critical_request_takes_members_of_a_routine_task() {
         critical.reason
     );
     assert!(critical.reason.contains("routine"), "{}", critical.reason);
+    assert_eq!(critical.robot_ids.len(), 2, "the loops below run");
     let revision = got.iter().find(|a| a.task_id == "routine").unwrap();
     assert_eq!(revision.revision, 1);
     assert_eq!(

@@ -4,6 +4,17 @@ use super::planner::{plan, PlannerConfig};
 use super::waves::{generate_multi, MultiSpec};
 use super::*;
 use crate::core::solve::solve;
+use std::time::Duration;
+
+/// The planner with a wall-time cap no plan here reaches: each stops at its
+/// work budget alone (the default 2 s cap could cut a plan on a loaded
+/// machine, and then it depends on the machine's speed).
+fn unhurried() -> PlannerConfig {
+    PlannerConfig {
+        budget: Duration::from_secs(86_400),
+        ..PlannerConfig::default()
+    }
+}
 
 fn line(id: &str, priority: u32, time: Option<f64>, cost: f64) -> TaskPlan {
     TaskPlan {
@@ -94,15 +105,17 @@ fn the_check_refuses_a_shared_robot_and_a_missed_deadline() {
         check_plan(&s, &shared),
         Err(PlanCheckError::Shared { .. })
     ));
-    // t1's deadline is 50 s: r1 (98 s away) misses it, and fails min_battery.
+    // t1's deadline is 50 s: r1 (98 s away) misses it. Its battery (0.3) is
+    // below t1's min_battery too: lowered here, so only the deadline fails.
     let mut late = s.clone();
     late.tasks[1].task.min_battery = 0.0;
     let sel = p.tasks[1].selected.as_mut().expect("t1 staffed");
     sel.robots = vec!["r1".into()];
     sel.time = 98.0;
-    if let Some(st) = sel.subtasks.first_mut() {
-        st.robots = vec!["r1".into()];
-    }
+    assert!(
+        sel.subtasks.is_empty(),
+        "one sub-task: the line lists no split"
+    );
     p.tasks[0].selected = None;
     let err = check_plan(&late, &p).expect_err("late");
     assert!(err.to_string().contains("deadline"), "{err}");
@@ -143,12 +156,12 @@ fn generated_waves_give_checked_plans_no_worse_in_staffing_than_fcfs() {
             },
         );
         let base = fcfs(&s, &Default::default());
-        let p = plan(&s, &PlannerConfig::default());
+        let p = plan(&s, &unhurried());
         check_plan(&s, &base).expect("fcfs valid");
         check_plan(&s, &p).expect("planner valid");
-        assert!(
-            p.score().levels >= base.score().levels || p.score().compare(&base.score()).is_gt()
-        );
+        // Staffed tasks per level, highest first (every level in both).
+        let (got, fcfs) = (p.score().levels, base.score().levels);
+        assert!(got >= fcfs, "{robots} robots: {got:?} vs {fcfs:?}");
     }
 }
 
@@ -180,7 +193,7 @@ fn the_same_wave_gives_the_same_plan_twice() {
                 deadline: None,
             },
         );
-        let cfg = PlannerConfig::default();
+        let cfg = unhurried();
         let mut a = plan(&s, &cfg);
         let mut b = plan(&s, &cfg);
         (a.seconds, b.seconds) = (0.0, 0.0);

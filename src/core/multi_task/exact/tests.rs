@@ -2,48 +2,31 @@ use super::*;
 use crate::core::multi_task::check::check_plan;
 use crate::core::multi_task::waves::{generate_multi, MultiSpec};
 use crate::core::multi_task::{Plan, TaskPlan};
+use crate::core::solve::SubTaskSplit;
 
 const LIMITS: JointLimits = JointLimits {
     nodes: 1_000_000,
     time: Duration::from_secs(120),
 };
 
-/// Every plan of the tiny wave: each robot to no task or one, each coalition
-/// decided by [`Problem::evaluate`]; the best score.
+/// Every plan of the tiny wave: each robot to no task or one; a task's
+/// robots staff it when [`staffed`] says so; the best score. Nothing of the
+/// program's (no [`Problem`]): feasibility is the independent check's.
 fn brute_force(s: &MultiScenario) -> PlanScore {
     let (n, k) = (s.robots.len(), s.tasks.len());
-    let tasks: Vec<TaskData> = (0..k).map(|t| TaskData::new(s, t)).collect();
-    let mut scratch = Scratch::default();
+    let table: Vec<Vec<Option<CoalitionSummary>>> = (0..k)
+        .map(|t| (0..1usize << n).map(|mask| staffed(s, t, mask)).collect())
+        .collect();
     let mut best: Option<PlanScore> = None;
     let mut owner = vec![0usize; n];
     loop {
         let lines: Vec<TaskPlan> = (0..k)
             .map(|t| {
-                let d = &tasks[t];
-                let members: Vec<u32> = (0..d.problem.len())
-                    .filter(|&c| owner[d.problem.source_index(c)] == t + 1)
-                    .map(|c| c as u32)
-                    .collect();
-                let all_mine = owner.iter().filter(|&&o| o == t + 1).count() == members.len();
-                let e = d.problem.evaluate(&members, &mut scratch);
-                let th = &d.problem.thresholds;
-                let ok = all_mine
-                    && e.feasible
-                    && e.point[0] <= th.max_time
-                    && e.point[1] <= th.max_cost
-                    && members.len() <= th.max_robots;
-                TaskPlan {
-                    id: String::new(),
-                    priority: d.priority,
-                    selected: ok.then(|| CoalitionSummary {
-                        robots: Vec::new(),
-                        time: e.point[0],
-                        cost: e.point[1],
-                        robot_count: members.len(),
-                        subtasks: Vec::new(),
-                    }),
-                    reason: String::new(),
-                }
+                let mask = (0..n)
+                    .filter(|&i| owner[i] == t + 1)
+                    .map(|i| 1 << i)
+                    .sum::<usize>();
+                line(s, t, table[t][mask].clone())
             })
             .collect();
         let score = PlanScore::of(&lines);
@@ -59,6 +42,60 @@ fn brute_force(s: &MultiScenario) -> PlanScore {
         }
     }
     best.unwrap_or_else(|| PlanScore::of(&[]))
+}
+
+/// Task `t`'s line of a plan.
+fn line(s: &MultiScenario, t: usize, selected: Option<CoalitionSummary>) -> TaskPlan {
+    TaskPlan {
+        id: s.tasks[t].task.id.clone(),
+        priority: s.tasks[t].priority,
+        selected,
+        reason: String::new(),
+    }
+}
+
+/// The robots of `mask` (bits over the fleet) as task `t`'s coalition, when
+/// some split of them into its sub-task teams passes [`check_plan`] (a plan
+/// with that line alone); `None` when none does.
+fn staffed(s: &MultiScenario, t: usize, mask: usize) -> Option<CoalitionSummary> {
+    let task = &s.tasks[t].task;
+    let members: Vec<&crate::core::model::Robot> = (0..s.robots.len())
+        .filter(|i| mask >> i & 1 == 1)
+        .map(|i| &s.robots[i])
+        .collect();
+    let teams = task.subtasks.len();
+    let time = members
+        .iter()
+        .map(|r| r.travel_time(task.target))
+        .fold(0.0, f64::max);
+    (0..teams.pow(members.len() as u32)).find_map(|code| {
+        let mut subtasks: Vec<SubTaskSplit> = task
+            .subtasks
+            .iter()
+            .map(|st| SubTaskSplit {
+                name: st.name.clone(),
+                robots: Vec::new(),
+                covered: true,
+            })
+            .collect();
+        let mut rest = code;
+        for r in &members {
+            subtasks[rest % teams].robots.push(r.id.clone());
+            rest /= teams;
+        }
+        let sel = CoalitionSummary {
+            robots: members.iter().map(|r| r.id.clone()).collect(),
+            time,
+            cost: members.iter().map(|r| r.cost).sum(),
+            robot_count: members.len(),
+            subtasks,
+        };
+        let mut lines: Vec<TaskPlan> = (0..s.tasks.len()).map(|u| line(s, u, None)).collect();
+        lines[t].selected = Some(sel.clone());
+        check_plan(s, &Plan::new("brute force", 0.0, lines))
+            .is_ok()
+            .then_some(sel)
+    })
 }
 
 fn plan_of(s: &MultiScenario, out: &JointOutcome) -> Plan {
@@ -170,9 +207,12 @@ fn a_warm_start_and_a_node_limit_keep_the_plan_valid() {
         !partial.score().compare(&best).is_gt(),
         "the optimum is at least as good"
     );
-    if let Some(lb) = out.bound.sum_time {
-        assert!(lb <= best.sum_time + 1e-6);
-    }
+    let lb = out.bound.sum_time.expect("a bound on the summed time");
+    assert!(
+        lb <= best.sum_time + 1e-6,
+        "bound {lb} over the optimum's {}",
+        best.sum_time
+    );
 }
 
 #[test]
