@@ -12,7 +12,8 @@ one wave, `plan_together` true) and once one by one in arrival order
 - scarce: 300 robots, 60 requests (robots run short).
 
 Checked per run: every request answered once, no robot in two coalitions, every
-coalition passing the model check. Reported: tasks staffed per priority level,
+coalition passing the model check (the bench exits non-zero when a run fails one,
+after writing the table). Reported: tasks staffed per priority level,
 summed arrival time of the staffed tasks (the answers' `time`), the last
 answer's delay after the last request was published, and the median latency.
 Writes results/waves.md and prints it.
@@ -141,6 +142,9 @@ def main():
     text = "\n".join(lines) + "\n"
     (REPO_ROOT / "results" / "waves.md").write_text(text, encoding="utf-8")
     print(text)
+    failed = [f"{r['case']} / {r['mode']}" for r in rows if not r["once"] or r["bad"]]
+    if failed:
+        sys.exit(f"[bench] checks failed: {', '.join(failed)}")
 
 
 if __name__ == "__main__":

@@ -205,7 +205,7 @@ def test_cyclone_dds_graph(mtu, tmp_path):
         graph.wait_members_busy()
         graph.release_all()
         again = graph.send_all([request(f"u{i}", [0, 1, 0], [1, 0, 0], max_robots=3) for i in range(8)])
-        assert len(graph.assigned) > 9, [(a.task_id, a.reason) for a in again.values()]
+        assert all(a.status == ASSIGNED for a in again.values()), [(a.task_id, a.reason) for a in again.values()]
         graph.wait_members_busy()
         assert not chain_breaks(graph.states.items), chain_breaks(graph.states.items)
 
@@ -220,9 +220,10 @@ def test_cyclone_dds_graph(mtu, tmp_path):
 
 
 def test_the_cyclone_types_have_the_fields_of_the_msg_files():
-    """Each coalition_msgs type of harness.cyclone has exactly the fields of
-    its msg/msg/*.msg file, in order (a field added to a message and not here
-    makes the node drop every sample of it)."""
+    """Each coalition_msgs type of harness.cyclone has a msg/msg/*.msg file
+    with exactly its fields, in order (a field added to a message and not here
+    makes the node drop every sample of it). Messages the harness never sends
+    or reads need no type here."""
     import dataclasses
     import re
     from pathlib import Path
@@ -230,16 +231,15 @@ def test_the_cyclone_types_have_the_fields_of_the_msg_files():
     from harness import cyclone
 
     msg_dir = Path(__file__).resolve().parents[2] / "msg" / "msg"
-    checked = 0
-    for path in sorted(msg_dir.glob("*.msg")):
-        cls = getattr(cyclone, path.stem, None)
-        if cls is None:
-            continue
+    types = [c for c in vars(cyclone).values()
+             if dataclasses.is_dataclass(c) and getattr(c, "__idl_typename__", "").startswith("coalition_msgs::")]
+    for cls in types:
+        path = msg_dir / f"{cls.__name__}.msg"
+        assert path.exists(), f"{cls.__idl_typename__}: no {path.name}"
         fields = []
         for line in path.read_text().splitlines():
             line = line.split("#", 1)[0].strip()
             if line and "=" not in line:
                 fields.append(re.split(r"\s+", line)[1])
         assert [f.name for f in dataclasses.fields(cls)] == fields, path.name
-        checked += 1
-    assert checked >= 10, f"only {checked} types checked"
+    assert len(types) >= 10, f"only {len(types)} types found"

@@ -4,7 +4,7 @@ deadline no coalition meets is INFEASIBLE with the earliest arrival found."""
 
 from coalition_msgs.msg import CoalitionAssignment
 
-from harness import BUSY, IDLE, Robot, generate_robots, make_request
+from harness import ALLOCATED, BUSY, IDLE, Robot, generate_robots, make_request
 from harness.checks import assert_covers, assert_status
 
 NEED = [("s", [1, 0, 0], [0, 1, 0])]
@@ -72,10 +72,10 @@ def test_a_critical_request_preempts_routine_tasks(rig):
                                                30.0, f"revision 1 of {task_id}", since=mark)
         assert "t-critical" in rev.reason, rev.reason
         assert not (set(rev.robot_ids) & taken), "a robot in two coalitions"
-        assert rev.status in (CoalitionAssignment.ASSIGNED, CoalitionAssignment.INFEASIBLE)
+        assert_status(rev, CoalitionAssignment.INFEASIBLE)  # no idle robot, the other routine task's equal priority
     for rid in taken:
         rig.outputs.wait_transition(rid, BUSY, IDLE, since=states)
-        t = rig.outputs.wait_transition(rid, 1, BUSY, since=states)
+        t = rig.outputs.wait_transition(rid, ALLOCATED, BUSY, since=states)
         assert t.task_id == "t-critical", t.task_id
 
 
@@ -117,8 +117,9 @@ def test_a_wave_is_answered_as_coalition_plan_plans_it(rig, tmp_path):
     by_id = sorted(robots, key=lambda r: r.id)  # the node's snapshot is sorted by id
     scenario.write_text(json.dumps({"robots": [r.to_json() for r in by_id], "tasks": tasks}))
     out = tmp_path / "plan.json"
-    subprocess.run([str(REPO_ROOT / "target" / "release" / "coalition"), "plan", str(scenario), "--out", str(out)],
-                   check=True, capture_output=True)
+    # A day's wall-time cap: the plan stops at its work budget alone (the 2 s default could cut it under load).
+    subprocess.run([str(REPO_ROOT / "target" / "release" / "coalition"), "plan", str(scenario), "--out", str(out),
+                    "--time-limit", "86400"], check=True, capture_output=True)
     plan = {t["id"]: t for t in json.loads(out.read_text())["tasks"]}
     mark = rig.outputs.assignments.mark()
     for t in tasks:
