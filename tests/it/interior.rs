@@ -1,10 +1,11 @@
 //! The front's interior against the oracle's whole Pareto front
 //! (`oracle/front.rs`: the epsilon-constraint method over the oracle's 0-1
 //! program, sharing no code with the solve, its exact module or the
-//! staircases): the default solve's front in coverage `task` is that front,
-//! vector for vector; the staircases the solve seeds are points of it; in
-//! coverage `subtasks` the time staircase is the oracle's cheapest coalition
-//! by each time and the solve's front nears the oracle's.
+//! staircases), itself checked against brute force on small fleets: the
+//! default solve's front is that front, vector for vector, in both coverage
+//! modes; the staircases the solve seeds are points of it, complete count by
+//! count; in coverage `subtasks` the time staircase is the oracle's cheapest
+//! coalition by each time, step for step (save one step pinned below).
 use crate::oracle::front::{dominates, front, same, time_cost_staircase, vector, Front, Step};
 use crate::oracle::Model;
 use coalition::core::generate::generate;
@@ -329,3 +330,4 @@ fn brute_force_front(model: &Model) -> Vec<[f64; 3]> {
     }
     out
 }
+

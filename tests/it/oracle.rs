@@ -17,6 +17,8 @@
 //! - The program: one 0-1 variable per pool robot and team, solved by
 //!   microlp's branch and bound (`is_optimal` required), with its linear
 //!   relaxation as a certificate: a lower bound every coalition meets.
+//! - The whole Pareto front ([`front`]): the program's cheapest coalition by
+//!   each count and time bound (the epsilon-constraint method).
 use coalition::core::model::{Coverage, Relation, Robot, Task};
 use microlp::{ComparisonOp, OptimizationDirection, Problem as Program};
 
