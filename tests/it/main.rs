@@ -8,6 +8,7 @@ mod extremes;
 mod failover;
 mod fuzz;
 mod golden;
+mod interior;
 mod oracle;
 mod plan;
 mod waves;

@@ -17,8 +17,12 @@
 //! - The program: one 0-1 variable per pool robot and team, solved by
 //!   microlp's branch and bound (`is_optimal` required), with its linear
 //!   relaxation as a certificate: a lower bound every coalition meets.
+//! - The whole Pareto front ([`front`]): the program's cheapest coalition by
+//!   each count and time bound (the epsilon-constraint method).
 use coalition::core::model::{Coverage, Relation, Robot, Task};
 use microlp::{ComparisonOp, OptimizationDirection, Problem as Program};
+
+pub mod front;
 
 /// Tolerance of the sums, as the model's.
 const TOL: f64 = 1e-9;
@@ -318,12 +322,15 @@ fn proven(out: &microlp::SolveOutcome, step: f64) -> bool {
         || (step > 0.0 && ((bound / step) - 1e-6).ceil() * step >= sol.objective() - 1e-9)
 }
 
-/// What the oracle found: the optimum (attained by a coalition that passed
-/// [`Model::check`]) and the relaxation's bound.
+/// What the oracle found: the optimum, the relaxation's bound, a coalition
+/// attaining it (its teams, one in coverage `task`; it passed
+/// [`Model::check`]) and the branch and bound nodes spent.
 #[derive(Debug)]
 pub struct Optimum {
     pub value: f64,
     pub lower_bound: f64,
+    pub teams: Vec<Vec<usize>>,
+    pub nodes: u64,
 }
 
 /// The least cost or count of a feasible coalition, `None` when there is none.
@@ -370,5 +377,7 @@ pub fn optimum(m: &Model, objective: Objective) -> Option<Optimum> {
     Some(Optimum {
         value: sol.objective(),
         lower_bound,
+        teams,
+        nodes: out.stats().nodes_solved,
     })
 }
