@@ -45,10 +45,11 @@ def node_binary() -> Path:
 class NodeProcess:
     """`coalition_node` started with `args` (e.g. ["--ros-args", "-p",
     "population:=50"]) in DDS domain `domain_id`, with RUST_LOG=info,rustdds=warn and its
-    stdout and stderr in `log_path`."""
+    stdout and stderr in `log_path`. `prefix` goes before the binary (e.g.
+    `ip netns exec NS`, which execs it: the pid is still the node's)."""
 
     def __init__(self, args: Sequence[str], domain_id: int, log_path: Path,
-                 env: Optional[dict] = None):
+                 env: Optional[dict] = None, prefix: Sequence[str] = ()):
         self.args = [str(a) for a in args]
         self.domain_id = domain_id
         self.log_path = Path(log_path)
@@ -62,7 +63,7 @@ class NodeProcess:
         full_env.update(env or {})
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = open(self.log_path, "wb")
-        self.command = [str(binary), *self.args]
+        self.command = [*prefix, str(binary), *self.args]
         self.proc = subprocess.Popen(self.command, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, env=full_env, cwd=REPO_ROOT,
                                      preexec_fn=_die_with_parent)
