@@ -17,6 +17,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -173,8 +174,20 @@ def test_bad_host_names():
         Hosts(["Bad-1"])
 
 
+def _dead_pid() -> int:
+    pid = 4_000_000
+    while Path(f"/proc/{pid}").exists():
+        pid += 1
+    return pid
+
+
 def test_close_deletes_namespaces_and_processes():
+    # A namespace of a run that died: the next Hosts deletes it.
+    stale = f"coal{_dead_pid()}-a"
+    subprocess.run(["ip", "netns", "add", stale], check=True)
     h = Hosts(["a", "b"], tag="c")
+    assert stale not in subprocess.run(["ip", "netns", "list"], capture_output=True, text=True,
+                                       check=True).stdout.split()
     proc = h.start("a", ["sleep", "600"], h.env(DOMAIN_ID))
     names = [h.bridge_ns, *h.namespaces.values()]
     h.close()

@@ -6,8 +6,8 @@ each other through a Linux bridge in a namespace of its own.
         hosts.cut("a")     # the cable of host a is pulled ...
         hosts.heal("a")    # ... and plugged back in
 
-Each host namespace (`coal<pid>-<host>`) has `lo` and `eth0` only: `eth0` is one
-end of a veth pair, 10.231.0.N/24, MTU 1500, multicast on, with the route
+Each host namespace (`coal<pid>-<host>`, or `coal<pid>-<tag>-<host>`) has `lo`
+and `eth0` only: `eth0` is one end of a veth pair, 10.231.0.N/24, MTU 1500, multicast on, with the route
 224.0.0.0/4 (DDS discovery) and no default route; the other end (`v-<host>`) is
 a port of the bridge `br0` in the namespace `coal<pid>-br`. Nothing else is
 connected, so no packet leaves the machine. `cut()` sets the bridge end of the
@@ -99,7 +99,9 @@ class Hosts:
             if not _HOST.match(h) or h == "br":
                 raise HostsError(f"host name {h!r}: want [a-z][a-z0-9]{{0,9}}, not 'br'")
         sweep_dead_runs()
-        base = f"{PREFIX}{os.getpid()}{tag}"
+        if tag and not re.match(r"^[a-z0-9]{1,8}$", tag):
+            raise HostsError(f"tag {tag!r}: want [a-z0-9]{{1,8}}")
+        base = f"{PREFIX}{os.getpid()}-{tag}" if tag else f"{PREFIX}{os.getpid()}"
         self.bridge_ns = f"{base}-br"
         self.namespaces: Dict[str, str] = {h: f"{base}-{h}" for h in hosts}
         self.addresses: Dict[str, str] = {h: f"{SUBNET}.{i + 1}" for i, h in enumerate(hosts)}
