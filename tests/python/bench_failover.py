@@ -22,6 +22,7 @@ a run fails a check or misses the target.
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import statistics
 import subprocess
@@ -49,10 +50,7 @@ def loadavg() -> str:
 def one_run(tmp: Path, run: int, args, kill_after: int) -> dict:
     rig = StandbyRig(tmp / f"run{run}", DOMAIN_ID, tag=f"r{run}")
     try:
-        rig.start_node("a", 0)
-        rig.start_node("b", 1)
-        rig.fleet.call("fleet", n=args.robots, seed=args.seed + run, period_s=1.0)
-        rig.fleet.call("ready", timeout=180)
+        rig.start_pair(args.robots, args.seed + run, period_s=1.0, timeout=180)
         load = loadavg()
         result = kill_during_burst(rig, burst_requests(args.requests, seed=args.seed + run), kill_after)
         result["load"] = load
@@ -72,29 +70,34 @@ def report(args, rows) -> tuple:
     lat = [r["latency"] for r in rows if "latency" in r]
     failed = [r for r in rows if r.get("error") or r.get("problems")]
     late = [x for x in lat if x > TARGET_S]
+    binary = os.environ.get("COALITION_NODE_BIN")
+    env = f"COALITION_NODE_BIN={binary} " if binary else ""
     lines = ["# Failover: kill -9 of the active during a burst", "",
              f"Run {time.strftime('%Y-%m-%d %H:%M:%S')}, git `{git}`: "
-             f"`launch_scripts/netns_run.sh .venv/bin/python tests/python/bench_failover.py --runs {args.runs} "
+             f"`{env}launch_scripts/netns_run.sh .venv/bin/python tests/python/bench_failover.py --runs {args.runs} "
              f"--robots {args.robots} --requests {args.requests} --seed {args.seed}`.",
              "Each run: fresh hosts a, b, fleet (network namespaces joined only through a bridge, MTU 1500), "
              "the active in a (rank 0), the standby in b (rank 1), default `failover_lease_s`, the fleet "
              f"and the operators in fleet; a burst of {args.requests} requests on {args.robots} robots, "
              "kill -9 of the active after a seeded number of answers. Latency: from the kill to the standby's "
-             f"first assignment at its term, as received in the fleet host (target: at most {TARGET_S:.0f} s).", ""]
+             f"first assignment at its term, as received in the fleet host (target: at most {TARGET_S:.0f} s); "
+             "`b announced ACTIVE`: from the kill to b's first ACTIVE announcement on `coalition/leader`.", ""]
     if lat:
         lines += [f"Latency over {len(lat)} runs: min {min(lat):.3f} s, median {statistics.median(lat):.3f} s, "
                   f"p90 {percentile(lat, 0.9):.3f} s, max {max(lat):.3f} s; "
                   f"{len(lat) - len(late)} of {len(lat)} within {TARGET_S:.0f} s.", ""]
     lines += [f"Runs failing a check or erroring: {len(failed)} of {len(rows)}.", "",
-              "| run | kill after answers | answered before the kill | term | latency (s) | problems | load |",
-              "|---:|---:|---:|---|---:|---|---|"]
+              "| run | kill after answers | answered before the kill | term | latency (s) | "
+              "b announced ACTIVE (s) | problems | load |",
+              "|---:|---:|---:|---|---:|---:|---|---|"]
     for r in rows:
         if r.get("error"):
-            lines.append(f"| {r['run']} | {r['kill_after']} | | | | error: {r['error']} | |")
+            lines.append(f"| {r['run']} | {r['kill_after']} | | | | | error: {r['error']} | |")
             continue
         problems = "; ".join(r["problems"][:3]) or "none"
         lines.append(f"| {r['run']} | {r['kill_after']} | {r['answered_before_kill']} | "
-                     f"{r['old_term']} -> {r['new_term']} | {r['latency']:.3f} | {problems} | {r['load']} |")
+                     f"{r['old_term']} -> {r['new_term']} | {r['latency']:.3f} | {r['announced']:.3f} | {problems} | "
+                     f"{r['load']} |")
     return "\n".join(lines) + "\n", bool(failed or late or not lat)
 
 

@@ -83,10 +83,7 @@ def test_single_instance_answers_at_its_term(standby_rig):
 @pytest.mark.parametrize("seed", [1, 2])
 def test_kill_active_during_burst(standby_rig, seed):
     rig = standby_rig()
-    rig.start_node("a", 0)
-    rig.start_node("b", 1)
-    rig.fleet.call("fleet", n=1000, seed=seed, period_s=1.0)
-    rig.fleet.call("ready", timeout=120)
+    rig.start_pair(1000, seed, period_s=1.0)
     # Kill after a seeded number of answers: 0 (before any) .. half the burst.
     result = kill_during_burst(rig, burst_requests(200, seed=seed), kill_after=(37 * seed) % 100)
     print(f"seed {seed}: kill to the standby's first output {result['latency']:.3f} s, "
@@ -104,11 +101,7 @@ def _leader_mark(rig):
 def test_link_cut_and_heal(standby_rig):
     rig = standby_rig()
     # Robots stay known through the cut on both sides (OFFLINE is not what this tests).
-    for host, rank in (("a", 0), ("b", 1)):
-        rig.start_node(host, rank, ["stale_after_s:=60.0"])
-    rig.fleet.call("fleet", n=200, seed=4)
-    rig.fleet.call("ready", timeout=60)
-    a = rig.wait_pair()
+    a = rig.start_pair(200, 4, ["stale_after_s:=60.0"])
     before, during, after = (burst_requests(20, seed=s, prefix=p) for s, p in ((5, "c"), (6, "d"), (7, "e")))
     ids = [r["task_id"] for r in before + during + after]
     rig.fleet.call("send", requests=before)
@@ -147,7 +140,7 @@ def test_link_cut_and_heal(standby_rig):
 @pytest.mark.slow
 @pytest.mark.timeout(420)
 def test_late_standby_catches_up_and_takes_over(standby_rig):
-    rig = standby_rig(transitions=True)
+    rig = standby_rig()
     fast = ["population:=20", "iterations:=20"]
     rig.start_node("a", 0, fast)
     rig.fleet.call("fleet", n=300, seed=5)
@@ -172,23 +165,24 @@ def test_late_standby_catches_up_and_takes_over(standby_rig):
     active = {t for t, x in latest.items() if x["status"] == ASSIGNED and t not in completed}
     assert len(latest) == 1000 and active, (len(latest), len(active))
 
-    # Every completion is applied (each member's BUSY->IDLE) before the standby starts.
-    releasing = sum(len(latest[t]["robot_ids"]) for t in completed)
-    rig.fleet.wait(lambda: sum(1 for _, s in rig.fleet.received("transition")
-                               if s["task_id"] in completed and s["to_state"] == 0) >= releasing,
-                   120, f"{releasing} releases")
+    # Every completion is applied before the standby starts: the active's members are BUSY, the rest IDLE.
+    busy = sum(len(latest[t]["robot_ids"]) for t in active)
+    rig.fleet.call("status", timeout=120, busy=busy, idle=300 - busy, allocated=0, offline=0)
     mark = _leader_mark(rig)
-    seq = rig.fleet.wait(lambda: next((m["journal_seq"] for _, m in rig.leaders("a", mark)), None), 30,
-                         "an announcement of a after the releases")
+    _, last = rig.fleet.wait(lambda: next((tm for tm in rig.leaders("a", mark)), None), 30,
+                             "an announcement of a after the releases")
 
     rig.start_node("b", 1, fast)
-    rig.wait_role("b", STANDBY, 120, min_term=a["term"], min_journal=seq)
+    rig.fleet.call("matched", timeout=60, instances=2)
+    rig.wait_role("b", STANDBY, 120, min_term=a["term"], min_journal=last["journal_seq"])
     rig.nodes["a"].crash()
     b = rig.wait_role("b", ACTIVE, 60, min_term=a["term"] + 1)
     rig.fleet.call("send", requests=burst_requests(1, seed=9, prefix="after"))
     # b's answer to it comes after its re-publications (one writer, in order).
     rig.wait_answered(["after0"], 60, min_term=b["term"])
     republished = {x["task_id"]: x for _, x in rig.answers() if x["term"] == b["term"] and x["task_id"] != "after0"}
-    assert set(republished) == active, (sorted(set(republished) - active)[:10], sorted(active - set(republished))[:10])
+    extra, missing = sorted(set(republished) - active), sorted(active - set(republished))
+    assert not extra and not missing, (f"b re-published {len(extra)} task(s) that are not active ({extra[:8]}) and "
+                                       f"missed {len(missing)} of the {len(active)} active ({missing[:8]})")
     diffs = [t for t in sorted(active) if without_header_and_term(republished[t]) != without_header_and_term(latest[t])]
     assert diffs == [], [(latest[t], republished[t]) for t in diffs[:3]]

@@ -10,15 +10,19 @@ driver in the fleet host:
 The driver reads one JSON command a line on stdin and writes JSON lines on
 stdout: a reply to each command (`{"id": N, "ok": true, ...}` or
 `{"id": N, "error": "..."}`), and an event for every message it receives on the
-watched topics (`{"ev": "assignment" | "leader" | "transition", "t": ARRIVAL,
+watched topics (`{"ev": "assignment" | "leader", "t": ARRIVAL,
 "msg": {...}}`, ARRIVAL being time.monotonic(), the same clock in every namespace
 of the machine). Commands (`op`):
 
-- `watch` {namespace, transitions}: subscribe to the node's outputs
-  (`NodeOutputs`) and to `coalition/leader`, and stream them;
+- `watch` {namespace}: subscribe to the node's outputs (`NodeOutputs`) and to
+  `coalition/leader`, and stream the assignments and the announcements;
 - `fleet` {n, seed, period_s}: start a `FleetSimulator` of `generate_robots(n, seed)`;
-- `ready` {timeout}: wait until the node's endpoints are matched and it reports
-  the whole fleet idle (`Rig.wait_ready`'s conditions);
+- `matched` {timeout, instances}: wait until `instances` readers are matched
+  on each topic the driver publishes;
+- `ready` {timeout, instances}: `matched`, the node's outputs matched, and the
+  whole fleet reported idle (`Rig.wait_ready`'s conditions);
+- `status` {timeout, COUNT=N...}: wait for a FleetStatus with those counts
+  (e.g. idle=250, busy=50), received after the command;
 - `send` {requests: [make_request kwargs]}: publish the requests (reply: `t`,
   the monotonic time of the first);
 - `event` {task_id, event, robot_ids}: publish a TaskEvent;
@@ -45,7 +49,7 @@ from rosidl_runtime_py.convert import message_to_ordereddict
 from . import names
 from .fleet import FleetSimulator
 from .outputs import NodeOutputs
-from .session import RosSession
+from .session import RosSession, wait_subscribers
 from .tasks import TaskClient, make_request
 
 LEADER = "coalition/leader"
@@ -69,13 +73,11 @@ class _Driver:
             sys.stdout.flush()
 
     # -- commands --------------------------------------------------------------------
-    def op_watch(self, namespace: str = "/", transitions: bool = False) -> dict:
-        self.outputs = NodeOutputs(self.session, namespace, transitions=transitions, assignments_depth=10000)
+    def op_watch(self, namespace: str = "/") -> dict:
+        self.outputs = NodeOutputs(self.session, namespace, transitions=False, assignments_depth=10000)
         self.tasks = TaskClient(self.session, namespace)
         leader = self.session.subscribe(Leader, names.topic(namespace, LEADER), names.qos(1000))
         self.collectors = [("assignment", self.outputs.assignments), ("leader", leader)]
-        if transitions:
-            self.collectors.append(("transition", self.outputs.states))
         threading.Thread(target=self._forward, name="forward", daemon=True).start()
         return {}
 
@@ -84,14 +86,30 @@ class _Driver:
         self.fleet = FleetSimulator.generated(self.session, n, seed, namespace, period_s=period_s).start()
         return {}
 
-    def op_ready(self, timeout: float = 60.0) -> dict:
-        self.outputs.wait_matched(timeout)
-        self.tasks.wait_matched(timeout)
+    def op_matched(self, timeout: float = 60.0, instances: int = 1) -> dict:
+        """Wait until `instances` readers are matched on each topic the driver
+        publishes (every instance must hear the fleet and the requests, a
+        standby too)."""
+        pubs = [self.tasks.requests_pub, self.tasks.events_pub]
         if self.fleet is not None:
-            self.fleet.wait_matched(timeout)
+            pubs += [self.fleet.capabilities_pub, self.fleet.battery_pub, self.fleet.pose_pub]
+        for pub in pubs:
+            wait_subscribers(self.session, pub, instances, timeout)
+        return {}
+
+    def op_ready(self, timeout: float = 60.0, instances: int = 1) -> dict:
+        """`matched`, the node's outputs matched, and Rig.wait_ready's fleet
+        conditions (the whole fleet known and idle, two more rounds sent)."""
+        self.outputs.wait_matched(timeout)
+        self.op_matched(timeout, instances)
+        if self.fleet is not None:
             n = len(self.fleet.robots)
             self.outputs.wait_status_counts(timeout, robots_known=n, idle=n, allocated=0, busy=0, offline=0)
             self.fleet.wait_rounds(2, timeout)
+        return {}
+
+    def op_status(self, timeout: float = 60.0, **counts) -> dict:
+        self.outputs.wait_status_counts(timeout, **counts)  # a status received after this command
         return {}
 
     def op_send(self, requests: List[dict]) -> dict:
@@ -160,7 +178,7 @@ class RemoteFleet:
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log)
         self._cond = threading.Condition()
         self._replies: Dict[int, dict] = {}
-        self.events: Dict[str, List[tuple]] = {"assignment": [], "leader": [], "transition": []}
+        self.events: Dict[str, List[tuple]] = {"assignment": [], "leader": []}
         self._next_id = 0
         self._eof = False
         self._reader = threading.Thread(target=self._read, name="remote-read", daemon=True)
@@ -183,11 +201,11 @@ class RemoteFleet:
         self._log.flush()
         return self.log_path.read_text(encoding="utf-8", errors="replace")
 
-    def call(self, op: str, timeout: float = 60.0, **args) -> dict:
+    def call(self, op: str, **args) -> dict:
         """Send a command and return its reply; a failure raises RemoteError.
-        A command that waits (`ready`) gets `args["timeout"]`, and the reply
-        `timeout` more."""
-        timeout += float(args.get("timeout", 0.0))
+        The reply is waited for 60 s, plus the command's own `timeout` (`ready`,
+        `status`)."""
+        timeout = 60.0 + float(args.get("timeout", 0.0))
         with self._cond:
             cid = self._next_id
             self._next_id += 1

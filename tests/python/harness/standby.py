@@ -99,10 +99,9 @@ def check_answers(answers: Iterable[Tuple[float, dict]], task_ids: Sequence[str]
 
 class StandbyRig:
     """Hosts a, b and fleet; the driver in the fleet host watching the root
-    namespace (and `coalition/robot_states` with `transitions`); instances
-    started with `start_node`."""
+    namespace; instances started with `start_node`."""
 
-    def __init__(self, log_dir: Path, domain_id: int, tag: str = "", transitions: bool = False):
+    def __init__(self, log_dir: Path, domain_id: int, tag: str = ""):
         self.log_dir = Path(log_dir)
         self.domain_id = domain_id
         self.hosts = Hosts(["a", "b", "fleet"], tag=tag)
@@ -110,7 +109,7 @@ class StandbyRig:
         self._starts = 0
         try:
             self.fleet = RemoteFleet(self.hosts, "fleet", domain_id, self.log_dir / "remote.log")
-            self.fleet.call("watch", transitions=transitions)
+            self.fleet.call("watch")
         except BaseException:
             self.hosts.close()
             raise
@@ -152,6 +151,20 @@ class StandbyRig:
         self.wait_role("b", STANDBY, timeout, min_term=a["term"])
         return a
 
+    def start_pair(self, robots: int, seed: int, params: Sequence[str] = (), period_s: float = 0.25,
+                   timeout: float = 120.0) -> dict:
+        """The active (a, rank 0) with a fleet of `robots` robots, ready; then
+        the standby (b, rank 1), matched too; returns a's announcement once b
+        is its standby. b starts after a is matched: when two RustDDS nodes and
+        the Fast DDS driver start together, the driver at times never learns
+        some endpoints of both nodes (seen in about one start in five here)."""
+        self.start_node("a", 0, params)
+        self.fleet.call("fleet", n=robots, seed=seed, period_s=period_s)
+        self.fleet.call("ready", timeout=timeout)
+        self.start_node("b", 1, params)
+        self.fleet.call("matched", timeout=timeout, instances=2)
+        return self.wait_pair(timeout)
+
     # -- assignments -----------------------------------------------------------------------
     def answers(self, since: int = 0) -> List[Tuple[float, dict]]:
         return self.fleet.received("assignment", since)
@@ -189,7 +202,8 @@ def kill_during_burst(rig: StandbyRig, requests: List[dict], kill_after: int, ti
     """Send `requests` at once, kill -9 the active (a) when `kill_after` of them
     are answered, and wait until the standby (b) has taken over and every
     request is answered. Returns {"latency": kill to b's first output (s),
-    "old_term", "new_term", "answered_before_kill", "problems"}."""
+    "announced": kill to b's first ACTIVE announcement (s), "old_term",
+    "new_term", "answered_before_kill", "problems"}."""
     a = rig.wait_pair()
     mark = rig.fleet.mark("assignment")
     ids = [r["task_id"] for r in requests]
@@ -209,5 +223,7 @@ def kill_during_burst(rig: StandbyRig, requests: List[dict], kill_after: int, ti
     early = [x["task_id"] for at, x in rig.answers(mark) if x["term"] != a["term"] and at <= killed_at]
     if early:
         problems.append(f"answers at another term than the active's before the kill: {early[:10]}")
-    return {"latency": first - killed_at, "old_term": a["term"], "new_term": b["term"],
+    announced = next(t for t, m in rig.leaders("b") if t > killed_at and m["role"] == ACTIVE)
+    return {"latency": first - killed_at, "announced": announced - killed_at, "old_term": a["term"],
+            "new_term": b["term"],
             "answered_before_kill": before, "problems": problems}
