@@ -163,6 +163,16 @@ pub struct TeamScratch {
     rest: Vec<u32>,
     deficit: Vec<f64>,
     suffix: Vec<f64>,
+    /// The exact search's tables: per checked column the members' values in
+    /// search order, and the suffix counts of carriers.
+    by_col: Vec<f64>,
+    carriers: Vec<u32>,
+    /// The exact search's frames: per depth the deficits on entry and the
+    /// teams to try (team, gain).
+    saved: Vec<f64>,
+    tries: Vec<(usize, f64)>,
+    /// The state key of a search node.
+    key: Vec<u64>,
     /// The search states that failed (fast deterministic hashing: a state is
     /// looked up at every node).
     failed: HashSet<Vec<u64>, foldhash::fast::FixedState>,
@@ -469,7 +479,7 @@ impl Teams {
         for j in 0..m {
             let d = def[j];
             if d > CAP_TOL {
-                g += v[j].min(d) * inv[j];
+                g += less(v[j], d) * inv[j];
             }
         }
         g
@@ -670,7 +680,7 @@ impl Teams {
     }
 
     /// Team `t`'s relative deficit with `delta(j)` added to its sums.
-    fn short(&self, sums: &[f64], t: usize, delta: &dyn Fn(usize) -> f64) -> f64 {
+    fn short(&self, sums: &[f64], t: usize, delta: impl Fn(usize) -> f64) -> f64 {
         let m = self.cols.len();
         (0..m)
             .map(|j| (self.need[t * m + j] - sums[t * m + j] - delta(j)).max(0.0) / self.total[j])
@@ -698,7 +708,7 @@ impl Teams {
         let (m, k) = (self.cols.len(), self.k);
         let n = scratch.assignment.len();
         let zero = |_: usize| 0.0;
-        let now: Vec<f64> = (0..k).map(|t| self.short(sums, t, &zero)).collect();
+        let now: Vec<f64> = (0..k).map(|t| self.short(sums, t, zero)).collect();
         let v = |i: usize, j: usize| scratch.vals[i * m + j];
         // (change, member, team, partner)
         let mut best: Option<(f64, usize, usize, Option<usize>)> = None;
@@ -709,9 +719,9 @@ impl Teams {
         };
         for i in 0..n {
             let u = scratch.assignment[i] as usize;
-            let out = self.short(sums, u, &|j| -v(i, j)) - now[u];
+            let out = self.short(sums, u, |j| -v(i, j)) - now[u];
             for t in (0..k).filter(|&t| t != u && now[t] > 0.0) {
-                let d = out + self.short(sums, t, &|j| v(i, j)) - now[t];
+                let d = out + self.short(sums, t, |j| v(i, j)) - now[t];
                 consider(&mut best, d, i, t, None);
             }
         }
@@ -723,8 +733,8 @@ impl Teams {
                     if t == u || (now[u] <= 0.0 && now[t] <= 0.0) {
                         continue;
                     }
-                    let du = self.short(sums, u, &|j| v(o, j) - v(i, j)) - now[u];
-                    let dt = self.short(sums, t, &|j| v(i, j) - v(o, j)) - now[t];
+                    let du = self.short(sums, u, |j| v(o, j) - v(i, j)) - now[u];
+                    let dt = self.short(sums, t, |j| v(i, j) - v(o, j)) - now[t];
                     consider(&mut best, du + dt, i, t, Some(o));
                 }
             }
@@ -874,17 +884,30 @@ impl Teams {
         let m = self.cols.len();
         self.order_members(problem, members, scratch);
         let n = scratch.order.len();
-        // Suffix sums over the search order.
+        // Per column, the members' values in search order, their suffix sums
+        // and the suffix counts of carriers (values above 0).
+        scratch.by_col.clear();
+        scratch.by_col.resize(m * n, 0.0);
         scratch.suffix.clear();
         scratch.suffix.resize((n + 1) * m, 0.0);
+        scratch.carriers.clear();
+        scratch.carriers.resize((n + 1) * m, 0);
         for p in (0..n).rev() {
             let i = scratch.order[p];
             for j in 0..m {
-                scratch.suffix[p * m + j] =
-                    scratch.suffix[(p + 1) * m + j] + scratch.vals[i * m + j];
+                let v = scratch.vals[i * m + j];
+                scratch.by_col[j * n + p] = v;
+                scratch.suffix[p * m + j] = scratch.suffix[(p + 1) * m + j] + v;
+                scratch.carriers[p * m + j] =
+                    scratch.carriers[(p + 1) * m + j] + u32::from(v > 0.0);
             }
         }
         self.reset_deficit(scratch);
+        // One frame per depth: the deficits on entry and the teams to try.
+        scratch.saved.clear();
+        scratch.saved.resize(n * scratch.deficit.len(), 0.0);
+        scratch.tries.clear();
+        scratch.tries.resize(n * self.k, (0, 0.0));
         scratch.failed.clear();
         let mut nodes = 0u64;
         let found = self.dfs(problem, members, 0, scratch, &mut nodes, budget);
@@ -902,43 +925,57 @@ impl Teams {
     /// members carrying the column against the number of teams still short in it.
     fn bound_ok(&self, p: usize, scratch: &TeamScratch) -> bool {
         let m = self.cols.len();
-        let order = &scratch.order;
+        let n = scratch.order.len();
+        // Every column's totals and carrier counts first, then the capped
+        // sums of the columns two or more teams are short in (the bound is
+        // their conjunction, so the order does not change it).
         for j in 0..m {
-            let (mut need, mut largest, mut short) = (0.0f64, 0.0f64, 0usize);
-            for t in 0..self.k {
-                let d = scratch.deficit[t * m + j];
-                need += d;
-                largest = largest.max(d);
-                short += usize::from(d > CAP_TOL);
-            }
+            let (need, _, short) = self.column_deficit(j, scratch);
             if need <= CAP_TOL {
                 continue;
             }
-            let total = scratch.suffix[p * m + j];
-            if need > total + CAP_TOL {
+            if need > scratch.suffix[p * m + j] + CAP_TOL {
                 return false;
             }
             if short <= 1 {
                 // One short team: the capped sum is at least min(total, need).
                 continue;
             }
-            let (mut capped, mut carriers) = (0.0, 0usize);
-            for &i in &order[p..] {
-                let v = scratch.vals[i * m + j];
-                if v > 0.0 {
-                    capped += v.min(largest);
-                    carriers += 1;
-                }
-            }
-            if need > capped + CAP_TOL || short > carriers {
+            if short > scratch.carriers[p * m + j] as usize {
                 return false;
             }
         }
-        true
+        (0..m).all(|j| {
+            let (need, largest, short) = self.column_deficit(j, scratch);
+            if need <= CAP_TOL || short <= 1 {
+                return true;
+            }
+            // A value of 0 adds 0 to the capped sum (values are not negative).
+            let capped: f64 = scratch.by_col[j * n + p..(j + 1) * n]
+                .iter()
+                .fold(0.0, |s, &v| s + v.min(largest));
+            need <= capped + CAP_TOL
+        })
+    }
+
+    /// Column `j`'s teams' total deficit, largest deficit and number of
+    /// teams short in it.
+    #[inline]
+    fn column_deficit(&self, j: usize, scratch: &TeamScratch) -> (f64, f64, usize) {
+        let m = self.cols.len();
+        let (mut need, mut largest, mut short) = (0.0f64, 0.0f64, 0usize);
+        for t in 0..self.k {
+            let d = scratch.deficit[t * m + j];
+            need += d;
+            largest = largest.max(d);
+            short += usize::from(d > CAP_TOL);
+        }
+        (need, largest, short)
     }
 
     /// One level of the search: member `scratch.order[p]`. `None` when the budget
-    /// ran out.
+    /// ran out. Its frame (the deficits on entry, the teams to try) is depth
+    /// `p`'s of the scratch, so a node allocates nothing but a failed state.
     fn dfs(
         &self,
         problem: &impl ExtRows,
@@ -952,51 +989,59 @@ impl Teams {
         if *nodes > budget {
             return None;
         }
-        let m = self.cols.len();
         let diff = self.has_different();
         if let Some(settled) = self.settled(problem, members, p, scratch) {
             return Some(settled);
         }
-        let key = if diff {
-            None
-        } else {
-            let mut key = Vec::with_capacity(1 + scratch.deficit.len());
-            key.push(p as u64);
-            key.extend(scratch.deficit.iter().map(|d| d.to_bits()));
-            if scratch.failed.contains(&key) {
+        if !diff {
+            self.state_key(p, scratch);
+            if scratch.failed.contains(scratch.key.as_slice()) {
                 return Some(false);
             }
-            Some(key)
-        };
+        }
+        let (m, w, k) = (self.cols.len(), scratch.deficit.len(), self.k);
         let i = scratch.order[p];
-        let tries = self.tries(i, scratch);
-        let saved: Vec<f64> = scratch.deficit.clone();
-        let mut tried: Vec<usize> = Vec::new();
+        let count = self.tries(i, p, scratch);
+        let frame = p * w..(p + 1) * w;
+        scratch.saved[frame.clone()].copy_from_slice(&scratch.deficit);
         let before = scratch.assignment[i];
-        let team = |t: usize| &saved[t * m..(t + 1) * m];
-        for &(t, _) in &tries {
+        for a in 0..count {
+            let t = scratch.tries[p * k + a].0;
             // Teams with the same deficits (and requirement) are interchangeable.
             // The rest of the search depends on the deficits alone.
-            if !diff && tried.iter().any(|&u| team(u) == team(t)) {
+            let saved = &scratch.saved[frame.clone()];
+            let team = |t: usize| &saved[t * m..(t + 1) * m];
+            if !diff && (0..a).any(|b| team(scratch.tries[p * k + b].0) == team(t)) {
                 continue;
             }
-            tried.push(t);
             scratch.assignment[i] = t as u16;
             self.give(i, t, scratch);
             if self.dfs(problem, members, p + 1, scratch, nodes, budget)? {
                 return Some(true);
             }
-            scratch.deficit.copy_from_slice(&saved);
+            let (deficit, saved) = (&mut scratch.deficit, &scratch.saved);
+            deficit.copy_from_slice(&saved[frame.clone()]);
         }
         // A member that helps no team: its place does not matter for the sums.
-        if tries.is_empty() && self.dfs(problem, members, p + 1, scratch, nodes, budget)? {
+        if count == 0 && self.dfs(problem, members, p + 1, scratch, nodes, budget)? {
             return Some(true);
         }
         scratch.assignment[i] = before;
-        if let Some(key) = key {
-            scratch.failed.insert(key);
+        if !diff {
+            // The deficits are those on entry again.
+            self.state_key(p, scratch);
+            scratch.failed.insert(scratch.key.clone());
         }
         Some(false)
+    }
+
+    /// The search state at depth `p` (its position and the deficits) into the
+    /// scratch's key.
+    fn state_key(&self, p: usize, scratch: &mut TeamScratch) {
+        scratch.key.clear();
+        scratch.key.push(p as u64);
+        let bits = scratch.deficit.iter().map(|d| d.to_bits());
+        scratch.key.extend(bits);
     }
 
     /// The search's answer at depth `p` when the node decides it: covered
@@ -1019,18 +1064,35 @@ impl Teams {
         None
     }
 
-    /// The teams to try member `i` in, most helped first (ties by team): those
-    /// it helps, or every team with `different` constraints.
-    fn tries(&self, i: usize, scratch: &TeamScratch) -> Vec<(usize, f64)> {
-        let m = self.cols.len();
+    /// The teams to try member `i` in at depth `p`, most helped first (ties by
+    /// team): those it helps, or every team with `different` constraints.
+    /// They go to depth `p`'s frame of the scratch; their number.
+    fn tries(&self, i: usize, p: usize, scratch: &mut TeamScratch) -> usize {
+        let (m, k) = (self.cols.len(), self.k);
         let diff = self.has_different();
         let v = &scratch.vals[i * m..(i + 1) * m];
-        let mut tries: Vec<(usize, f64)> = (0..self.k)
-            .map(|t| (t, self.gain(t, v, &scratch.deficit[t * m..(t + 1) * m])))
-            .filter(|&(_, g)| diff || g > 1e-12)
-            .collect();
-        tries.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-        tries
+        let mut count = 0;
+        for t in 0..k {
+            let g = self.gain(t, v, &scratch.deficit[t * m..(t + 1) * m]);
+            if diff || g > 1e-12 {
+                scratch.tries[p * k + count] = (t, g);
+                count += 1;
+            }
+        }
+        let frame = &mut scratch.tries[p * k..p * k + count];
+        frame.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        count
+    }
+}
+
+/// The lesser of two values that are not NaN (`f64::min` without its NaN
+/// handling: the same value, fewer instructions on the hottest loops).
+#[inline]
+fn less(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
     }
 }
 
@@ -1270,7 +1332,7 @@ impl Teams {
             // same sum as skipping it, without a branch on every column.
             for ((&c, &d), &w) in self.cols.iter().zip(balance).zip(inv) {
                 let d = if d > CAP_TOL { d } else { 0.0 };
-                g += row[c].min(d) * w;
+                g += less(row[c], d) * w;
             }
             if g > best.1 {
                 best = (t as u16, g);
