@@ -85,14 +85,14 @@ pub fn fastest(problem: &Problem, scratch: &mut Scratch) -> Option<Seeded> {
 fn fastest_from(problem: &Problem, scratch: &mut Scratch, prove: bool) -> Option<Seeded> {
     // The shortest prefix whose sums cover the requirement (a lower bound, exact
     // when sums decide feasibility), from running sums in arrival order.
-    let order = problem.by_arrival();
-    let n = order.len();
-    let bound = sums_cover_from(problem, &order)?;
+    let n = problem.len();
     let mut prefixes = Prefixes {
         problem,
-        order,
+        order: (0..n).collect(),
+        sorted: 0,
         known: Vec::new(),
     };
+    let bound = prefixes.sums_cover()?;
     let lo = match problem.needs_member_check() {
         true => prefixes.shortest(bound, prove, scratch)?,
         false => bound,
@@ -122,15 +122,61 @@ fn fastest_from(problem: &Problem, scratch: &mut Scratch, prove: bool) -> Option
 /// The prefixes of the arrival order checked for a team assignment.
 struct Prefixes<'a> {
     problem: &'a Problem,
-    /// The candidates in arrival order.
+    /// The candidates, the first `sorted` of them in arrival order (ties by
+    /// index) and every later one arriving no sooner: the order is sorted only
+    /// as far as a prefix is asked for (the fastest coalition needs tens of
+    /// the thousands).
     order: Vec<usize>,
+    sorted: usize,
     /// The feasible prefixes found, by length, with their teams (a check in
     /// coverage `subtasks` can take milliseconds, and a proof of
     /// infeasibility most of them).
     known: Vec<(usize, Vec<u32>, Vec<u16>)>,
 }
 
+/// The shortest head of the arrival order sorted at once.
+const FIRST_SORTED: usize = 256;
+
 impl Prefixes<'_> {
+    /// Sorts the arrival order at least `len` long: a partial selection of
+    /// the next ones, then their sort (the order is total, so the head is the
+    /// full sort's).
+    fn sort_to(&mut self, len: usize) {
+        if len <= self.sorted {
+            return;
+        }
+        let n = self.order.len();
+        let to = len.max(2 * self.sorted).max(FIRST_SORTED).min(n);
+        let time = |i: usize| self.problem.time_of(i);
+        let by_time = |a: &usize, b: &usize| time(*a).total_cmp(&time(*b)).then(a.cmp(b));
+        let rest = &mut self.order[self.sorted..];
+        if to < n {
+            rest.select_nth_unstable_by(to - self.sorted - 1, by_time);
+        }
+        rest[..to - self.sorted].sort_unstable_by(by_time);
+        self.sorted = to;
+    }
+
+    /// The length of the shortest prefix whose extended sums cover the
+    /// requirement, if any.
+    fn sums_cover(&mut self) -> Option<usize> {
+        let problem = self.problem;
+        let req = problem.ext_requirement();
+        let pos = problem.ext_positive();
+        let mut sums = vec![0.0; problem.ext_width()];
+        for k in 0..self.order.len() {
+            self.sort_to(k + 1);
+            let row = problem.ext_row(self.order[k]);
+            for &c in pos {
+                sums[c] += row[c];
+            }
+            if pos.iter().all(|&c| sums[c] >= req[c] - CAP_TOL) {
+                return Some(k + 1);
+            }
+        }
+        None
+    }
+
     /// A check of the prefix of `len` within `budget` search nodes: its
     /// members and teams when feasible and found.
     fn check(
@@ -142,6 +188,7 @@ impl Prefixes<'_> {
         if let Some((_, p, t)) = self.known.iter().find(|k| k.0 == len) {
             return Some((p.clone(), t.clone()));
         }
+        self.sort_to(len);
         let mut prefix: Vec<u32> = self.order[..len].iter().map(|&i| i as u32).collect();
         prefix.sort_unstable();
         let teams = self.problem.assign_within(&prefix, scratch, budget)?;
@@ -175,24 +222,6 @@ impl Prefixes<'_> {
         }
         Some(b)
     }
-}
-
-/// The length of the shortest prefix of `order` whose extended sums cover the
-/// requirement, if any.
-fn sums_cover_from(problem: &Problem, order: &[usize]) -> Option<usize> {
-    let req = problem.ext_requirement();
-    let pos = problem.ext_positive();
-    let mut sums = vec![0.0; problem.ext_width()];
-    for (k, &i) in order.iter().enumerate() {
-        let row = problem.ext_row(i);
-        for &c in pos {
-            sums[c] += row[c];
-        }
-        if pos.iter().all(|&c| sums[c] >= req[c] - CAP_TOL) {
-            return Some(k + 1);
-        }
-    }
-    None
 }
 
 /// Greedy cheapest (`by_cost`) or smallest coalition over the candidates that
