@@ -84,9 +84,9 @@ def robot(rid, x, speed=1.0, battery=1.0):
     return Robot(rid, [1.0, 0.0, 0.0], [0.0, 0.0, 0.0], battery, speed, 1.0, [x, 0.0, 0.0])
 
 
-def answer(task, teams, revision=0, status=CoalitionAssignment.ASSIGNED):
+def answer(task, teams, revision=0, status=CoalitionAssignment.ASSIGNED, term=1):
     a = CoalitionAssignment()
-    a.task_id, a.status, a.revision = task, status, revision
+    a.task_id, a.status, a.revision, a.term = task, status, revision, term
     a.robot_ids = sorted(r for ids in teams.values() for r in ids)
     for name, ids in teams.items():
         st = SubTaskAssignment()
@@ -221,3 +221,24 @@ def test_an_infeasible_revision_stalls_the_work_until_a_later_one_restores_it():
     run_until(world, clock, 45.0)
     assert tasks.events == [("t", TaskEvent.COMPLETED, [])]
     assert 40.0 <= record.completed["t"] <= 42.0
+
+
+def test_outputs_of_a_lower_term_than_seen_are_ignored():
+    """Fencing of a hot standby pair: after the new active's term-2 output, a
+    late term-1 answer of the old active (here for another task, and a
+    revision of the first) changes nothing; the term-2 republication of an
+    answer already applied is the same answer."""
+    world, clock, outputs, _tasks, record = make_world([robot("a", 0.0), robot("b", 5.0), robot("c", 9.0)])
+    for tid in ("t1", "t2"):
+        world.send(TaskSpec(tid, [100.0, 0.0, 0.0], [SubTaskSpec("s", [1, 0, 0], [0, 0, 0])]))
+    outputs.assignments.list.append((0.0, answer("t1", {"s": ["a"]}, term=1)))
+    outputs.assignments.list.append((0.5, answer("t1", {"s": ["a"]}, term=2)))
+    outputs.assignments.list.append((0.6, answer("t2", {"s": ["b"]}, term=1)))
+    outputs.assignments.list.append((0.7, answer("t1", {"s": ["c"]}, revision=1, term=1)))
+    run_until(world, clock, 1.0)
+    assert [(x.task, x.revision) for x in record.answers] == [("t1", 0)]
+    assert world.robots["a"].task == "t1" and world.robots["b"].task == "" and world.robots["c"].task == ""
+    outputs.assignments.list.append((1.5, answer("t2", {"s": ["c"]}, term=2)))
+    run_until(world, clock, 2.0)
+    assert [(x.task, x.revision) for x in record.answers] == [("t1", 0), ("t2", 0)]
+    assert world.robots["c"].task == "t2" and not record.violations

@@ -89,6 +89,7 @@ class World:
         self._seen = set()  # (task, revision) applied
         self._answer_cursor = 0
         self._state_cursor = 0
+        self._term = 0  # the highest term of the node's outputs seen (hot standby fencing)
         self._last_t = 0.0
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
@@ -134,6 +135,8 @@ class World:
         items = self.outputs.assignments.items(self._answer_cursor)
         self._answer_cursor += len(items)
         for mono, msg in items:
+            if self._stale(msg):
+                continue
             key = (msg.task_id, int(getattr(msg, "revision", 0)))
             if key in self._seen:
                 continue  # the same answer published again
@@ -146,6 +149,15 @@ class World:
                                           f"the world waited {waited:.1f} wall s for the answer"))
             self.record.add_answer(answer)
             self._apply(answer)
+
+    def _stale(self, msg) -> bool:
+        """An output of a lower term than the highest seen: a fenced-off
+        instance's, ignored (a takeover's new active publishes at a higher term)."""
+        term = int(getattr(msg, "term", 0))
+        if term < self._term:
+            return True
+        self._term = term
+        return False
 
     def _apply(self, a: Answer) -> None:
         spec = self.specs.get(a.task)
@@ -215,7 +227,7 @@ class World:
         items = self.outputs.states.items(self._state_cursor)
         self._state_cursor += len(items)
         for mono, tr in items:
-            if tr.from_state == tr.to_state:
+            if self._stale(tr) or tr.from_state == tr.to_state:
                 continue
             if tr.to_state == RobotStateTransition.OFFLINE:
                 self.record.add(Event(self.clock.at_monotonic(mono), "offline", tr.task_id, [tr.robot_id],
