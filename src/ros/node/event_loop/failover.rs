@@ -163,7 +163,7 @@ impl EventLoop<'_> {
     /// A journal write is durable up to `upto`.
     pub(super) fn durable(&mut self, upto: u64) {
         if self.is_active() {
-            self.fo.local_durable = self.fo.local_durable.max(upto);
+            self.made(upto);
             let now = self.now();
             self.release(now);
         } else {
@@ -252,9 +252,11 @@ impl EventLoop<'_> {
         let _ = self.queues.answers.try_send(Publish::Leader(m));
     }
 
-    /// The made-without-a-journal mark: records up to `seq` count as durable.
+    /// Records up to `seq` are durable (or made, without a journal): the
+    /// position this instance announces, which a syncing standby must reach.
     pub(super) fn made(&mut self, seq: u64) {
         self.fo.local_durable = self.fo.local_durable.max(seq);
+        self.fo.roles.set_seq(self.fo.local_durable);
     }
 
     /// A request heard while not active (kept until a record matches it).
