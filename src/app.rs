@@ -116,10 +116,10 @@ pub mod roles;
 pub mod solving;
 pub mod waves;
 
+pub use follow::Follower;
 pub use interface::{
     Answer, Counts, Done, Event, EventKind, Job, Output, Request, Status, Team, Wave, Work,
 };
-pub use follow::Follower;
 pub use journal::Record;
 pub use params::Params;
 pub use restore::Restored;

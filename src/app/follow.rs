@@ -76,7 +76,9 @@ impl Follower {
             if after > self.applied {
                 break;
             }
-            let Some((_, batch)) = self.early.pop_first() else { break };
+            let Some((_, batch)) = self.early.pop_first() else {
+                break;
+            };
             for r in batch {
                 if r.seq() > self.applied {
                     self.applied = r.seq();
@@ -201,7 +203,12 @@ impl App {
     /// after the old active's last publication mark, then the latest of
     /// every active task). The requests and events heard that no record
     /// matched are then taken ([`App::take_heard`]).
-    pub fn take_over(&mut self, f: &mut Follower, now: f64, out: &mut Vec<super::Output>) -> Vec<Answer> {
+    pub fn take_over(
+        &mut self,
+        f: &mut Follower,
+        now: f64,
+        out: &mut Vec<super::Output>,
+    ) -> Vec<Answer> {
         self.replaying = false;
         let replay = std::mem::take(&mut self.followed);
         self.next_seq = self.next_seq.max(replay.max_seq + 1);
@@ -258,7 +265,8 @@ impl App {
         let mut a = App::new(&self.params);
         a.fleet = self.fleet.clone();
         for (task, _) in a.fleet.memberships() {
-            a.fleet.release(&task, None, "following a new active instance");
+            a.fleet
+                .release(&task, None, "following a new active instance");
         }
         a.ids = self.ids.clone();
         a.next_ticket = self.next_ticket;
@@ -283,13 +291,22 @@ mod tests {
     #[test]
     fn records_are_applied_in_journal_order_whatever_the_arrival_order() {
         let mut f = Follower::new();
-        assert!(f.offer(2, &[line(3), line(5)], 0.0).is_empty(), "3 follows 2, not yet applied");
+        assert!(
+            f.offer(2, &[line(3), line(5)], 0.0).is_empty(),
+            "3 follows 2, not yet applied"
+        );
         assert_eq!(f.waiting_since(), Some(0.0));
-        assert_eq!(seqs(&f.offer(0, &[line(1), line(2)], 0.1)), vec![1, 2, 3, 5]);
+        assert_eq!(
+            seqs(&f.offer(0, &[line(1), line(2)], 0.1)),
+            vec![1, 2, 3, 5]
+        );
         assert_eq!(f.applied(), 5);
         assert_eq!(f.waiting_since(), None);
         // a batch sent again (a catch-up racing a live batch) applies nothing twice
-        assert_eq!(seqs(&f.offer(2, &[line(3), line(5), line(6)], 0.2)), vec![6]);
+        assert_eq!(
+            seqs(&f.offer(2, &[line(3), line(5), line(6)], 0.2)),
+            vec![6]
+        );
         assert!(f.offer(0, &["not json".into()], 0.3).is_empty());
     }
 

@@ -509,8 +509,12 @@ mod tests {
         w.records.send_blocking(Write::Append(records())).unwrap();
         assert_eq!(w.durable.recv_blocking().unwrap(), 3);
         // a restart keeps the file so far beside the new one
-        w.records.send_blocking(Write::Restart("term-1".into())).unwrap();
-        w.records.send_blocking(Write::Append(records()[2..].to_vec())).unwrap();
+        w.records
+            .send_blocking(Write::Restart("term-1".into()))
+            .unwrap();
+        w.records
+            .send_blocking(Write::Append(records()[2..].to_vec()))
+            .unwrap();
         assert_eq!(w.durable.recv_blocking().unwrap(), 3);
         let kept = std::fs::read(dir.join("w").join("journal.jsonl.term-1")).unwrap();
         assert_eq!(parse(&kept).records.len(), 3);

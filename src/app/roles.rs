@@ -180,7 +180,13 @@ impl Roles {
         if a.role == Role::Active && change.is_none() && self.leader.as_deref() == Some(&a.name) {
             self.quiet_since = now;
         }
-        self.peers.insert(a.name.clone(), Peer { said: a, heard: now });
+        self.peers.insert(
+            a.name.clone(),
+            Peer {
+                said: a,
+                heard: now,
+            },
+        );
         if let Some(Change::Follow { term, .. }) = &change {
             self.me.term = *term;
             self.me.role = Role::Syncing;
@@ -194,7 +200,9 @@ impl Roles {
     /// term; while active here, one of the same term that ranks better; while
     /// not, any active of at least this term when none is followed yet.
     fn fenced_by(&mut self, a: &Announce) -> Option<Change> {
-        if a.role != Role::Active || (self.leader.as_deref() == Some(&a.name) && a.term == self.me.term) {
+        if a.role != Role::Active
+            || (self.leader.as_deref() == Some(&a.name) && a.term == self.me.term)
+        {
             return None;
         }
         let follow = a.term > self.me.term
@@ -222,7 +230,9 @@ impl Roles {
             return None;
         }
         let go = match self.me.role {
-            Role::Standby => !self.live(now).any(|p| p.role == Role::Standby && ranks_before(p, &self.me)),
+            Role::Standby => !self
+                .live(now)
+                .any(|p| p.role == Role::Standby && ranks_before(p, &self.me)),
             Role::Syncing if self.own_journal => !self.live(now).any(|p| {
                 p.role == Role::Standby || (p.role == Role::Syncing && more_recent(p, &self.me))
             }),
@@ -242,7 +252,8 @@ impl Roles {
 
     /// True when an active was heard within the lease.
     fn active_live(&self, now: f64) -> bool {
-        self.live(now).any(|p| p.role == Role::Active && p.term >= self.me.term)
+        self.live(now)
+            .any(|p| p.role == Role::Active && p.term >= self.me.term)
     }
 
     fn live(&self, now: f64) -> impl Iterator<Item = &Announce> {
@@ -324,7 +335,13 @@ mod tests {
     fn an_instance_that_hears_an_active_at_start_follows_it_and_never_takes_over_incomplete() {
         let mut r = Roles::new("/b", 0, 0.5, 0, 0, 0.0);
         let c = r.heard(said("/a", 2, 1, Role::Active, 40), 0.1);
-        assert_eq!(c, Some(Change::Follow { leader: "/a".into(), term: 2 }));
+        assert_eq!(
+            c,
+            Some(Change::Follow {
+                leader: "/a".into(),
+                term: 2
+            })
+        );
         assert_eq!(r.role(), Role::Syncing);
         // the active goes silent before the copy is complete: no takeover
         assert_eq!(r.tick(5.0), None);
@@ -341,7 +358,11 @@ mod tests {
         b.heard(said("/a", 1, 0, Role::Active, 5), 0.3);
         b.heard(said("/c", 1, 0, Role::Standby, 5), 0.5);
         assert_eq!(b.tick(0.7), None, "the active was heard within the lease");
-        assert_eq!(b.tick(0.9), None, "a live standby of a better rank goes first");
+        assert_eq!(
+            b.tick(0.9),
+            None,
+            "a live standby of a better rank goes first"
+        );
         // the better standby is silent too: b goes
         assert_eq!(b.tick(1.0), Some(Change::Activate { term: 2 }));
     }
@@ -352,7 +373,13 @@ mod tests {
         assert_eq!(a.tick(0.6), Some(Change::Activate { term: 1 }));
         // a link cut: b took term 2 meanwhile
         let c = a.heard(said("/b", 2, 1, Role::Active, 9), 6.0);
-        assert_eq!(c, Some(Change::Follow { leader: "/b".into(), term: 2 }));
+        assert_eq!(
+            c,
+            Some(Change::Follow {
+                leader: "/b".into(),
+                term: 2
+            })
+        );
         assert_eq!(a.role(), Role::Syncing);
         a.complete();
         // a (rank 0) stays standby while b (rank 1) is active
@@ -393,6 +420,10 @@ mod tests {
         assert_eq!(a.syncing(0.7), vec![("/b".to_string(), 3)]);
         a.heard(said("/b", 1, 1, Role::Standby, 7), 0.8);
         assert_eq!(a.standby_has(0.9), Some(7));
-        assert_eq!(a.standby_has(1.4), None, "silent for a lease: not waited for");
+        assert_eq!(
+            a.standby_has(1.4),
+            None,
+            "silent for a lease: not waited for"
+        );
     }
 }

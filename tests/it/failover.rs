@@ -143,14 +143,25 @@ fn a_follower_fed_the_actives_records_holds_its_state() {
     active.event(done, &mut out);
     out.extend(active.request(request("t4", 1.0)));
     let records = active.take_records();
-    assert!(records.iter().any(|r| matches!(r, Record::Revision { .. })), "the repair happened");
+    assert!(
+        records.iter().any(|r| matches!(r, Record::Revision { .. })),
+        "the repair happened"
+    );
     deliver(&records, &mut standby, &mut f, 2.0);
-    assert_eq!(standby.snapshot(), active.snapshot(), "every robot's state and task");
+    assert_eq!(
+        standby.snapshot(),
+        active.snapshot(),
+        "every robot's state and task"
+    );
     for t in ["t0", "t1", "t2", "t3", "t4"] {
         assert_eq!(standby.stored_answer(t), active.stored_answer(t), "{t}");
     }
     assert_eq!(standby.stored_answer("t0").unwrap().revision, 1);
-    assert_eq!(standby.status(), active.status(), "counts, the queued t4 included");
+    assert_eq!(
+        standby.status(),
+        active.status(),
+        "counts, the queued t4 included"
+    );
     assert_eq!(standby.unrepaired(), active.unrepaired());
     // following journals, publishes and solves nothing
     let mut none = Vec::new();
@@ -201,7 +212,10 @@ fn a_takeover_answers_what_the_old_active_had_not_once_and_keeps_its_members() {
     let taken: HashSet<&String> = old.iter().flat_map(|a| &a.robot_ids).collect();
     for a in &new {
         assert_eq!(a.status, Status::Assigned, "{}", a.reason);
-        assert!(a.robot_ids.iter().all(|r| !taken.contains(r)), "{a:?} reuses {taken:?}");
+        assert!(
+            a.robot_ids.iter().all(|r| !taken.contains(r)),
+            "{a:?} reuses {taken:?}"
+        );
     }
     // the new active journals on from the old one's sequence
     let records = standby.take_records();

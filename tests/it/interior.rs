@@ -330,4 +330,3 @@ fn brute_force_front(model: &Model) -> Vec<[f64; 3]> {
     }
     out
 }
-

@@ -123,7 +123,9 @@ impl EventLoop<'_> {
 
     /// Another instance's announcement.
     pub(super) fn on_leader(&mut self, m: Leader, out: &mut Vec<Output>) {
-        let Some(a) = convert::announce(m) else { return };
+        let Some(a) = convert::announce(m) else {
+            return;
+        };
         let now = self.now();
         let syncing = a.role == Role::Syncing;
         if let Some(c) = self.fo.roles.heard(a, now) {
@@ -148,7 +150,9 @@ impl EventLoop<'_> {
         }
         let now = self.now();
         let ready = self.fo.follower.offer(m.after_seq, &m.records, now);
-        let Some(last) = ready.last().map(Record::seq) else { return };
+        let Some(last) = ready.last().map(Record::seq) else {
+            return;
+        };
         self.fo.history.extend(lines(&ready));
         let journaled = match &self.records_tx {
             Some(tx) => tx.try_send(Write::Append(ready.clone())).is_ok(),
@@ -225,7 +229,10 @@ impl EventLoop<'_> {
                 continue;
             }
             let term = self.fo.roles.term();
-            let Some(m) = messages(term, at, &self.fo.history[start..]).into_iter().next() else {
+            let Some(m) = messages(term, at, &self.fo.history[start..])
+                .into_iter()
+                .next()
+            else {
                 continue;
             };
             let last = start + m.records.len().saturating_sub(1);
@@ -242,7 +249,11 @@ impl EventLoop<'_> {
             return;
         }
         let local = self.fo.local_durable;
-        let mark = self.fo.roles.standby_has(now).map_or(local, |s| s.min(local));
+        let mark = self
+            .fo
+            .roles
+            .standby_has(now)
+            .map_or(local, |s| s.min(local));
         self.held.durable(mark, &self.queues);
     }
 
@@ -298,7 +309,11 @@ impl EventLoop<'_> {
             "active in term {term}: publishing {} answer(s) again",
             republish.len()
         );
-        send(republish.into_iter().map(Output::Answer).collect(), None, &self.queues);
+        send(
+            republish.into_iter().map(Output::Answer).collect(),
+            None,
+            &self.queues,
+        );
     }
 
     /// Follows the active `leader` of `term` from its journal's start: the
