@@ -2,7 +2,8 @@
 second follows the first's journal as a standby and publishes nothing but
 its announcements; killed, the active is replaced within the lease by the
 standby, which publishes the active assignments again at the next term and
-answers what the old one had not. The multi-host checks (links cut, the
+answers what the old one had not; and when the standby is lost, the active
+answers on alone. The multi-host checks (links cut, the
 fleet on another host) are in test_failover.py."""
 
 from __future__ import annotations
@@ -66,3 +67,32 @@ def test_a_standby_follows_publishes_nothing_and_takes_over_after_a_kill(session
     assert not busy & set(fifth.robot_ids)
     assert _latest(leaders, "/coalition_node_b").role == Leader.ROLE_ACTIVE
     rig.node = b
+
+
+def test_the_active_answers_on_after_its_standby_is_lost(session, rig, tmp_path):
+    """While a standby is live the active holds each output for its
+    acknowledgement; once the standby is killed its announcements stop, and
+    after a lease the active publishes on its own journal alone: the request
+    sent right after the kill is answered, once, at term 1, and a later one too."""
+    leaders = _leader_collector(session)
+    a = rig.start_node(["-r", "__node:=coalition_node_a", "-p", LEASE, "-p", "instance_rank:=0",
+                        "-p", f"state_dir:={tmp_path / 'a'}"])
+    rig.start_fleet(generate_robots(30, seed=5))
+    rig.wait_ready()
+    assert rig.solve(_request(0)).term == 1
+    b = rig.start_node(["-r", "__node:=coalition_node_b", "-p", LEASE, "-p", "instance_rank:=1",
+                        "-p", f"state_dir:={tmp_path / 'b'}"])
+    session.wait_until(lambda: (m := _latest(leaders, "/coalition_node_b")) is not None
+                       and m.role == Leader.ROLE_STANDBY and m.journal_seq > 0,
+                       30, "coalition_node_b announcing STANDBY with the journal")
+    held = rig.solve(_request(1))
+    assert held.status == CoalitionAssignment.ASSIGNED and held.term == 1
+    b.crash()
+    rig.node = a  # the rig stops its node at the end: a, still running
+    mark = rig.outputs.assignments.mark()
+    after = [rig.solve(_request(i)) for i in (2, 3)]
+    assert [(x.status, x.term) for x in after] == [(CoalitionAssignment.ASSIGNED, 1)] * 2
+    answers = [m.task_id for m in rig.outputs.assignments.messages()[mark:]]
+    assert sorted(answers) == ["t2", "t3"], answers
+    assert _latest(leaders, "/coalition_node_a").role == Leader.ROLE_ACTIVE
+    assert a.running
