@@ -59,8 +59,10 @@ fn tri(yes: bool, tie: bool) -> Tri {
 }
 
 /// Verdict over several cases (sizes, populations): `holds`, `does not hold`,
-/// `does not hold (tie)`, or which cases hold, which do not and which tie; cases
-/// without data are named.
+/// or which cases hold, which do not and which tie; cases without data are
+/// named. Ties are always named by case (`tie at 200, 1000`), as they are
+/// beside cases that hold: a quick and a full evaluation, which run other
+/// sizes, then read the same at the sizes they share.
 fn verdict(cases: &[(String, Option<Tri>)]) -> String {
     let pick = |t: Option<Tri>| -> Vec<&str> {
         cases
@@ -83,8 +85,6 @@ fn verdict(cases: &[(String, Option<Tri>)]) -> String {
         "holds".to_string()
     } else if no.len() == defined {
         "does not hold".to_string()
-    } else if tie.len() == defined {
-        "does not hold (tie)".to_string()
     } else if noise.len() == defined {
         "within noise".to_string()
     } else {
@@ -628,10 +628,7 @@ mod tests {
         assert_eq!(verdict(&[]), "undefined (no data)");
         assert_eq!(verdict(&[("a".into(), Some(Tri::Yes))]), "holds");
         assert_eq!(verdict(&[("a".into(), Some(Tri::No))]), "does not hold");
-        assert_eq!(
-            verdict(&[("a".into(), Some(Tri::Tie))]),
-            "does not hold (tie)"
-        );
+        assert_eq!(verdict(&[("a".into(), Some(Tri::Tie))]), "tie at a");
         assert_eq!(
             verdict(&[
                 ("a".into(), Some(Tri::Yes)),
