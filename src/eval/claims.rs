@@ -594,7 +594,10 @@ fn fig3_fig4_shares(ctx: &Ctx, rows: &mut Vec<Vec<String>>) {
         ));
     }
     rows.push(ctx.row(
-        "Fig. 3: the feasibility check takes a negligible share of the repository update time (ours: feasibility / (feasibility + archive update))".into(),
+        format!(
+            "Fig. 3: the feasibility check takes a negligible share of the repository update time ({} robots; ours: feasibility / (feasibility + archive update))",
+            plan.popsize_size.robots
+        ),
         "qualitative (plot)",
         ours.join("; "),
         verdict(&cases),
