@@ -72,14 +72,12 @@ impl Follower {
             .collect();
         self.early.entry(after).or_insert(records);
         let mut ready = Vec::new();
-        while let Some((&after, _)) = self.early.first_key_value() {
-            if after > self.applied {
-                break;
-            }
-            let Some((_, batch)) = self.early.pop_first() else {
-                break;
-            };
-            for r in batch {
+        while let Some(entry) = self
+            .early
+            .first_entry()
+            .filter(|e| *e.key() <= self.applied)
+        {
+            for r in entry.remove() {
                 if r.seq() > self.applied {
                     self.applied = r.seq();
                     ready.push(r);

@@ -264,6 +264,11 @@ impl Roles {
             .map(|p| &p.said)
     }
 
+    /// True when no other instance has been heard for a lease.
+    pub fn alone(&self, now: f64) -> bool {
+        self.live(now).next().is_none()
+    }
+
     /// While active: the highest journal position a live standby of this
     /// term has applied (`None`: no standby is live, nothing to wait for).
     pub fn standby_has(&self, now: f64) -> Option<u64> {

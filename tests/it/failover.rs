@@ -1,6 +1,7 @@
 //! The hot standby at the application layer's API, without DDS: a follower
 //! fed the active's journal records holds the active's state, and a takeover
 //! answers what the old active had not, once, without reusing its members.
+use crate::support::answers;
 use coalition::app::interface::{Constraint, Need};
 use coalition::app::*;
 use coalition::core::fleet::Capabilities;
@@ -74,15 +75,6 @@ fn drive(c: &mut App, now: f64, out: &mut Vec<Output>) {
             c.done(w.run(), out);
         }
     }
-}
-
-fn answers(out: &[Output]) -> Vec<Answer> {
-    out.iter()
-        .filter_map(|o| match o {
-            Output::Answer(a) => Some(a.clone()),
-            _ => None,
-        })
-        .collect()
 }
 
 fn new_pair() -> (App, App) {

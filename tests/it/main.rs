@@ -11,4 +11,5 @@ mod golden;
 mod interior;
 mod oracle;
 mod plan;
+mod support;
 mod waves;

@@ -1,5 +1,6 @@
 //! The application layer's waves (requests pending together planned as one),
 //! preemption and deadlines, at its API without DDS.
+use crate::support::answers;
 use coalition::app::interface::{Constraint, Need};
 use coalition::app::*;
 use coalition::core::fleet::{Capabilities, RobotState};
@@ -64,15 +65,6 @@ fn params() -> Params {
         planning_window_s: 0.0,
         ..Params::default()
     }
-}
-
-fn answers(out: &[Output]) -> Vec<Answer> {
-    out.iter()
-        .filter_map(|o| match o {
-            Output::Answer(a) => Some(a.clone()),
-            _ => None,
-        })
-        .collect()
 }
 
 /// Hands out work and runs it until none is left; every wave's plan is

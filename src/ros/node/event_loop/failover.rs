@@ -205,12 +205,16 @@ impl EventLoop<'_> {
         }
     }
 
-    /// While active: the records just made, to every standby.
+    /// While active: the records just made, kept for a catch-up and sent to
+    /// every live instance (none heard: nothing is sent; one that appears
+    /// catches up from the position it announces).
     pub(super) fn replicate(&mut self, records: &[Record]) {
         let after = self.fo.history.last().map_or(0, |(s, _)| *s);
         let new = lines(records);
-        for m in messages(self.fo.roles.term(), after, &new) {
-            let _ = self.queues.answers.try_send(Publish::Records(m));
+        if !self.fo.roles.alone(self.now()) {
+            for m in messages(self.fo.roles.term(), after, &new) {
+                let _ = self.queues.answers.try_send(Publish::Records(m));
+            }
         }
         self.fo.history.extend(new);
     }
